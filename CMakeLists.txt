@@ -1,0 +1,26 @@
+cmake_minimum_required(VERSION 3.20)
+project(satmd VERSION 0.1.0 LANGUAGES C CXX)
+
+# The front door is the top-level Makefile; this builds every host artefact into build/.
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Pinned LCM from the project venv (lcm==1.5.3 wheel): the Makefile passes its prefix.
+set(SATMD_LCM_PREFIX "" CACHE PATH "site-packages dir of the lcm==1.5.3 wheel")
+
+enable_testing()
+
+foreach(sub firmware msgs emulator tests)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

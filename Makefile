@@ -1,0 +1,42 @@
+# satmd: the front door. `make run` and `make test` do all set-up on a fresh Debian 12.
+SHELL := /bin/bash
+BUILD ?= build
+VENV  := .venv
+PY    := $(VENV)/bin/python
+OUT   := out
+JOBS  ?= $(shell nproc)
+
+# site-packages of the pinned lcm wheel (bin/, include/, lib/, share/java/ live there)
+LCM_PREFIX = $(shell $(PY) -c 'import lcm,os;print(os.path.dirname(os.path.dirname(lcm.__file__)))' 2>/dev/null)
+
+# Component fragments add their own targets and append to TEST_TARGETS / BENCH_TARGETS.
+TEST_TARGETS :=
+BENCH_TARGETS :=
+-include mk/*.mk
+
+.PHONY: all bootstrap build run test test-unit bench clean
+all: build
+
+bootstrap:
+	@scripts/bootstrap.sh
+
+$(BUILD)/build.ninja: CMakeLists.txt | bootstrap
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DSATMD_LCM_PREFIX="$(LCM_PREFIX)" >/dev/null
+
+build: bootstrap $(BUILD)/build.ninja
+	@cmake --build $(BUILD) -j $(JOBS)
+
+run: build
+	./satmd run-all --out $(OUT)
+
+test-unit: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+	$(PY) -m pytest -q tests/python
+
+test: test-unit $(TEST_TARGETS)
+
+bench: build $(BENCH_TARGETS)
+	$(PY) -m satmd_tools.bench
+
+clean:
+	rm -rf $(BUILD) $(OUT)
