@@ -4,6 +4,7 @@ BUILD ?= build
 VENV  := .venv
 PY    := $(VENV)/bin/python
 OUT   := out
+export PYTHONPATH := $(CURDIR)/tools
 JOBS  ?= $(shell nproc)
 
 # site-packages of the pinned lcm wheel (bin/, include/, lib/, share/java/ live there)
