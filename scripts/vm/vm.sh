@@ -1,0 +1,187 @@
+#!/usr/bin/env bash
+# A throw-away Linux VM with a real kernel's SocketCAN, for `make test-vcan`.
+#
+# This machine's kernel has no CAN, so we boot Debian 12's own kernel (whose
+# can, can-raw, can-dev and vcan modules are the ones a user's Debian box has)
+# under qemu-system-x86_64 with TCG, from a busybox initramfs that carries our
+# binaries, the shared libraries they need (ldd) and can-utils.
+#
+#   scripts/vm/vm.sh kernel                    fetch + unpack the kernel (cached)
+#   scripts/vm/vm.sh image  [-o CPIO] BIN...   initramfs with BIN... (rebuilt only if an input changed)
+#   scripts/vm/vm.sh run    [opts] SCRIPT      boot, run SCRIPT in the guest, propagate its exit code
+#        --image CPIO   initramfs to boot (default: $VM_CACHE/initramfs.cpio.gz)
+#        --share DIR    host directory mounted read-write at /share in the guest (9p);
+#                       SCRIPT is copied there, results are left there
+#        --timeout S    hard wall-clock limit for the whole boot+run (default 300)
+#        --smp N        guest CPUs (default 2: controller and emulator each get one)
+#        --mem MB       guest memory (default 768)
+#
+# In the guest, /init loads the modules, mounts /proc /sys /dev /share, creates
+# vcan0 with its txqueuelen raised *before* the link goes up (the default of 10
+# frames overflows on a burst), runs `sh /share/<SCRIPT>` with cwd /share, writes
+# its exit status to /share/vm.rc and powers off. The serial console (kernel log
+# and the script's stdout/stderr) goes to stdout and to /share/console.log.
+#
+# No network device is given to the guest: nothing can leave this machine.
+# KVM is not used on purpose (it hangs on this host); TCG is deterministic enough.
+set -euo pipefail
+
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+VM_CACHE=${VM_CACHE:-$root/.cache/vm}
+KPKG=${VM_KERNEL_PKG:-}          # e.g. linux-image-6.1.0-58-amd64; default: what linux-image-amd64 depends on
+VCAN_TXQ=${VCAN_TXQ:-4096}
+
+die() { echo "vm.sh: error: $*" >&2; exit 2; }
+log() { echo "vm.sh: $*" >&2; }
+
+kernel_pkg() {
+  if [ -n "$KPKG" ]; then echo "$KPKG"; return; fi
+  if [ -f "$VM_CACHE/kernel.pkg" ]; then cat "$VM_CACHE/kernel.pkg"; return; fi
+  local p
+  p=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
+  [ -n "$p" ] || die "cannot resolve linux-image-amd64 (apt-get update needed?)"
+  echo "$p"
+}
+
+# -> sets KDIR (unpacked package root) and KVER
+cmd_kernel() {
+  mkdir -p "$VM_CACHE"
+  local pkg; pkg=$(kernel_pkg)
+  KDIR=$VM_CACHE/$pkg
+  if [ ! -f "$KDIR/.unpacked" ]; then
+    log "fetching $pkg (once; cached in $VM_CACHE)"
+    rm -rf "$KDIR" "$VM_CACHE"/"$pkg"_*.deb
+    (cd "$VM_CACHE" && apt-get download "$pkg" >/dev/null 2>&1) || die "apt-get download $pkg failed"
+    dpkg-deb -x "$VM_CACHE"/"$pkg"_*.deb "$KDIR"
+    rm -f "$VM_CACHE"/"$pkg"_*.deb
+    touch "$KDIR/.unpacked"
+    echo "$pkg" > "$VM_CACHE/kernel.pkg"
+  fi
+  KVER=$(basename "$(ls -d "$KDIR"/lib/modules/*/ | head -1)")
+  [ -f "$KDIR/boot/vmlinuz-$KVER" ] || die "no vmlinuz in $KDIR"
+}
+
+# Module dependencies from each .ko's own modinfo section (no depmod here).
+mod_path() { find "$KDIR/lib/modules/$KVER/kernel" -name "$1.ko" -o -name "$(echo "$1" | tr _ -).ko" | head -1; }
+mod_deps() { strings "$1" | sed -n 's/^depends=//p' | tr ',' ' '; }
+MODS_ORDER=()
+mod_add() {
+  local name=$1 p d m
+  for m in "${MODS_ORDER[@]:-}"; do [ "$m" = "$name" ] && return 0; done
+  p=$(mod_path "$name"); [ -n "$p" ] || die "module $name not in $KDIR"
+  for d in $(mod_deps "$p"); do mod_add "$d"; done
+  MODS_ORDER+=("$name")
+}
+
+copy_with_libs() { # file dest_root: the file at the same absolute path + its ldd closure
+  local f=$1 dst=$2 lib
+  cp -L --parents "$f" "$dst"
+  for lib in $(ldd "$f" 2>/dev/null | awk '/=>/{print $3} /^[ \t]*\/.*ld-linux/{print $1}'); do
+    [ -f "$lib" ] && [ ! -e "$dst$lib" ] && cp -L --parents "$lib" "$dst"
+  done
+  return 0
+}
+
+cmd_image() {
+  local out="$VM_CACHE/initramfs.cpio.gz"
+  if [ "${1:-}" = "-o" ]; then out=$2; shift 2; fi
+  cmd_kernel
+  local bins=("$@") tools=(candump cansend cangen canbusload ip) b
+  local t full
+  for t in "${tools[@]}"; do
+    full=$(command -v "$t" || true); [ -n "$full" ] || die "$t not found (apt: can-utils, iproute2)"
+    bins+=("$full")
+  done
+  for b in "${bins[@]}"; do [ -x "$b" ] || die "not an executable: $b"; done
+  # inputs that decide whether to rebuild: the binaries, this script, the kernel
+  local stamp
+  stamp=$( { sha256sum "${bins[@]}" /bin/busybox "$0"; echo "$KVER $VCAN_TXQ"; } | sha256sum | cut -d' ' -f1)
+  if [ -f "$out" ] && [ "$(cat "$out.stamp" 2>/dev/null)" = "$stamp" ]; then
+    log "image up to date: $out"; echo "$out"; return 0
+  fi
+  log "building $out (${#bins[@]} executables)"
+  local r; r=$(mktemp -d "$VM_CACHE/rootfs.XXXXXX")
+  mkdir -p "$r"/{bin,sbin,proc,sys,dev,tmp,share,etc,lib/modules,usr/bin}
+  cp /bin/busybox "$r/bin/busybox"
+  # each at its own absolute path (so rpaths keep working), first on PATH
+  for b in "${bins[@]}"; do copy_with_libs "$(readlink -f "$b")" "$r"; done
+  # modules: CAN + vcan + 9p over virtio-pci, dependencies first
+  MODS_ORDER=()
+  local m
+  for m in can can_raw vcan virtio_pci 9pnet_virtio 9p; do mod_add "$m"; done
+  : > "$r/etc/modules"
+  for m in "${MODS_ORDER[@]}"; do
+    cp "$(mod_path "$m")" "$r/lib/modules/"; echo "$(basename "$(mod_path "$m")")" >> "$r/etc/modules"
+  done
+  cat > "$r/init" <<EOF
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+export PATH=/usr/local/bin:/usr/bin:/usr/sbin:/sbin:/bin
+mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev 2>/dev/null
+mount -t tmpfs tmp /tmp
+for m in \$(cat /etc/modules); do insmod /lib/modules/\$m || echo "init: insmod \$m failed"; done
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144 share /share || echo "init: 9p mount failed"
+IP=/usr/bin/ip   # iproute2: busybox sh prefers its own applets over PATH
+\$IP link set lo up
+\$IP link add dev vcan0 type vcan && \$IP link set vcan0 txqueuelen $VCAN_TXQ && \$IP link set vcan0 up \\
+  || echo "init: vcan0 setup failed"
+script=\$(sed -n 's/.*satmd.script=\([^ ]*\).*/\1/p' /proc/cmdline)
+echo "init: kernel \$(uname -r), \$(nproc) cpus, running /share/\$script"
+cd /share
+sh "/share/\$script"
+rc=\$?
+echo \$rc > /share/vm.rc
+cd /
+sync
+echo "SATMD_VM_RC=\$rc"
+umount /share
+poweroff -f
+EOF
+  chmod +x "$r/init"
+  (cd "$r" && find . | cpio -o -H newc --quiet | gzip -1) > "$out.tmp"
+  mv "$out.tmp" "$out"; echo "$stamp" > "$out.stamp"
+  rm -rf "$r"
+  echo "$out"
+}
+
+cmd_run() {
+  local image="$VM_CACHE/initramfs.cpio.gz" share="" timeout_s=300 smp=2 mem=768
+  while [ $# -gt 1 ]; do
+    case $1 in
+      --image) image=$2; shift 2;; --share) share=$2; shift 2;;
+      --timeout) timeout_s=$2; shift 2;; --smp) smp=$2; shift 2;; --mem) mem=$2; shift 2;;
+      *) die "unknown option $1";;
+    esac
+  done
+  local script=${1:-}; [ -f "$script" ] || die "no guest script given (or not a file): '$script'"
+  [ -f "$image" ] || die "no image $image (run: vm.sh image BIN...)"
+  cmd_kernel
+  [ -n "$share" ] || share=$(mktemp -d)
+  mkdir -p "$share"; share=$(cd "$share" && pwd)
+  rm -f "$share/vm.rc"
+  local sname; sname=$(basename "$script")
+  [ "$(readlink -f "$script")" = "$share/$sname" ] || cp "$script" "$share/$sname"
+  log "booting $KVER (tcg, smp $smp, timeout ${timeout_s}s), share $share"
+  local t0=$SECONDS rc=0
+  timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 \
+    -accel tcg,thread=multi -smp "$smp" -m "$mem" -nographic -no-reboot -nodefaults \
+    -serial stdio -net none \
+    -kernel "$KDIR/boot/vmlinuz-$KVER" -initrd "$image" \
+    -append "console=ttyS0 quiet loglevel=4 panic=-1 satmd.script=$sname" \
+    -virtfs "local,path=$share,mount_tag=share,security_model=none,id=share" \
+    < /dev/null | tee "$share/console.log" || rc=$?
+  local wall=$((SECONDS - t0))
+  if [ "$rc" = 124 ] || [ "$rc" = 137 ]; then die "VM timed out after ${timeout_s}s (console: $share/console.log)"; fi
+  [ -f "$share/vm.rc" ] || die "VM ended without a result (qemu rc $rc, ${wall}s; console: $share/console.log)"
+  rc=$(cat "$share/vm.rc")
+  log "guest script exit status $rc after ${wall}s"
+  return "$rc"
+}
+
+case ${1:-} in
+  kernel) shift; cmd_kernel; echo "$KDIR/boot/vmlinuz-$KVER";;
+  image) shift; cmd_image "$@";;
+  run) shift; cmd_run "$@";;
+  *) sed -n '2,/^set -e/p' "$0" | sed 's/^# \{0,1\}//;$d'; exit 2;;
+esac
