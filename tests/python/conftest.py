@@ -1,0 +1,40 @@
+"""Shared pytest set-up for tests/python: import path, the ./satmd runner, the emulator."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+
+SATMD = os.path.join(ROOT, "satmd")
+
+
+def rig_emu_path():
+    return os.environ.get("SATMD_RIG_EMU",
+                          os.path.join(os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")),
+                                       "bin", "rig-emu"))
+
+
+def run_satmd(*args, timeout=600):
+    """Run ./satmd; returns CompletedProcess (text)."""
+    return subprocess.run([SATMD, *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=ROOT)
+
+
+def last_json(stdout):
+    lines = [ln for ln in stdout.splitlines() if ln.strip()]
+    assert lines, "no output"
+    return json.loads(lines[-1])
+
+
+@pytest.fixture(scope="session")
+def rig_emu():
+    """The emulator binary; the suites that need it fail loudly (not skip) without it."""
+    exe = rig_emu_path()
+    if not os.access(exe, os.X_OK):
+        pytest.fail(f"rig-emu not built at {exe} (make build, or set SATMD_RIG_EMU)")
+    return exe

@@ -1,0 +1,361 @@
+"""./satmd: evaluate, sweep, analyse and list (see shared/spec/interfaces.md).
+
+    satmd eval [--model NAME] [--config FILE.toml] [--set KEY=VALUE]... [--json]
+    satmd run-all --out DIR [--models M ...] [--transport inproc|lcm]
+    satmd analyze LOG [LOG ...] [--json] [--plot PNG]
+    satmd plot RUN [RUN ...] --out PNG
+    satmd params [--json] | satmd models [--json]
+
+Exit status: 0 success, 2 bad input (one line on stderr naming what), 1 other failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+
+from . import frm, reference, rundata, runner
+
+DEFAULT_MODEL = "fw-davbg"
+PROG = "satmd"
+
+
+class UsageError(Exception):
+    """Bad input from the user: printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    # argparse prints usage plus the message; the contract is one clear line.
+    def error(self, message):
+        raise UsageError(f"{self.prog}: error: {message} (see `{self.prog} --help`)")
+
+
+def _band(values):
+    lo, hi = values
+    try:
+        return frm._check_band((float(lo), float(hi)))
+    except (ValueError, frm.AnalysisError) as e:
+        raise UsageError(f"{PROG}: error: --band {lo} {hi}: {e}") from None
+
+
+def _check_sets(sets):
+    for s in sets:
+        key, eq, val = s.partition("=")
+        if not eq or not key.strip() or not val.strip():
+            raise UsageError(f"{PROG}: error: --set '{s}': expected KEY=VALUE, "
+                             f"e.g. --set controller.w=115")
+    return list(sets)
+
+
+def _check_config(path):
+    if path is None:
+        return None
+    if not os.path.isfile(path):
+        raise UsageError(f"{PROG}: error: cannot read config file '{path}': no such file")
+    try:
+        with open(path, "rb") as fh:
+            fh.read(1)
+    except OSError as e:
+        raise UsageError(f"{PROG}: error: cannot read config file '{path}': "
+                         f"{e.strerror}") from None
+    return os.path.abspath(path)
+
+
+def _fmt(v, nd=2):
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{nd}f}"
+
+
+def _fmt_pct(v):
+    return "-" if v is None else f"{v:+.1f} %"
+
+
+def _result(run: rundata.RunData, band, analysis_rate_hz, total_wall_s=None,
+            transport="inproc") -> dict:
+    """Indices of one run as the JSON object eval / analyze print."""
+    a = frm.analyse(run["force_N"], run["x_m"], run.rate_hz, run.k_Npm, run.f_primary_hz,
+                    band=band, analysis_rate_hz=analysis_rate_hz)
+    d = {"model": run.model, "I1": a.indices.I1, "I2": a.indices.I2}
+    ref = reference.thesis(run.model)
+    if ref is not None and tuple(band) == tuple(ref.band):
+        d["thesis"] = {"I1": ref.I1, "I2": ref.I2}
+        d["deviation_pct"] = {"I1": reference.deviation_pct(a.indices.I1, ref.I1),
+                              "I2": reference.deviation_pct(a.indices.I2, ref.I2)}
+    else:
+        d["thesis"] = None
+        d["deviation_pct"] = None
+    d.update(r_peak=a.indices.r_peak, band=list(a.indices.band),
+             analysis_rate_hz=a.analysis_rate_hz, data_rate_hz=a.input_rate_hz,
+             n_segments=a.n_segments, nperseg=frm.NPERSEG, transport=transport)
+    m = run.meta
+    for key in ("wall_s", "sim_s", "sim_rate_hz", "k_Npm"):
+        if key in m:
+            d[key] = m[key]
+    if total_wall_s is not None:
+        d["total_wall_s"] = total_wall_s
+    d["params"] = m.get("params", {})
+    if "counters" in m:
+        d["counters"] = m["counters"]
+    d["source"] = run.source
+    d["_curve"] = (a.r, a.H)  # removed before printing
+    return d
+
+
+def _public(d: dict) -> dict:
+    return {k: v for k, v in d.items() if not k.startswith("_")}
+
+
+def _print_one(d: dict):
+    print(f"model {d['model']}   (analysis rate {d['analysis_rate_hz']:g} Hz, "
+          f"band {d['band'][0]:g} <= r <= {d['band'][1]:g}, {d['n_segments']} segments)")
+    th = d.get("thesis") or {}
+    dev = d.get("deviation_pct") or {}
+    print(f"  {'index':<6}{'value':>8}{'thesis':>9}{'dev':>10}")
+    for k in ("I1", "I2"):
+        print(f"  {k:<6}{d[k]:>8.3f}{_fmt(th.get(k)):>9}{_fmt_pct(dev.get(k)):>10}")
+    extra = []
+    if "wall_s" in d:
+        extra.append(f"emulator wall {d['wall_s']:.3f} s")
+    if "sim_s" in d:
+        extra.append(f"simulated {d['sim_s']:g} s")
+    if "total_wall_s" in d:
+        extra.append(f"total {d['total_wall_s']:.2f} s")
+    if extra:
+        print("  " + ", ".join(extra))
+
+
+# ---------------------------------------------------------------------- eval
+
+def cmd_eval(args) -> int:
+    sets = _check_sets(args.set)
+    config = _check_config(args.config)
+    band = _band(args.band)
+    run_fn = runner.get_runner(args.transport)
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="satmd-eval-") as tmp:
+        out_dir = args.keep or tmp
+        os.makedirs(out_dir, exist_ok=True)
+        run = run_fn(args.model, sets, config, out_dir)
+        d = _result(run, band, args.analysis_rate, transport=args.transport)
+    d["total_wall_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps(_public(d)))
+    else:
+        _print_one(d)
+    return 0
+
+
+# ---------------------------------------------------------------------- run-all
+
+def _run_and_analyse(run_fn, model, sets, config, out_dir, band, rate):
+    t0 = time.perf_counter()
+    try:
+        run = run_fn(model, sets, config, out_dir)
+        return _result(run, band, rate, time.perf_counter() - t0)
+    except (runner.EmuError, frm.AnalysisError, rundata.RunDataError) as e:
+        return {"model": model, "error": str(e)}
+
+
+def cmd_run_all(args) -> int:
+    from concurrent.futures import ThreadPoolExecutor
+
+    sets = _check_sets(args.set)
+    config = _check_config(args.config)
+    band = _band(args.band)
+    run_fn = runner.get_runner(args.transport)
+    os.makedirs(args.out, exist_ok=True)
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+        futs = [ex.submit(_run_and_analyse, run_fn, m, sets, config, args.out, band,
+                          args.analysis_rate) for m in args.models]
+        results = [f.result() for f in futs]
+    total = time.perf_counter() - t0
+    for d in results:
+        d["transport"] = args.transport
+    ok = [d for d in results if "error" not in d]
+    failed = [d for d in results if "error" in d]
+
+    rate = ok[0]["analysis_rate_hz"] if ok else None
+    print(f"satmd run-all: {len(args.models)} models, transport {args.transport}, "
+          f"analysis rate {_fmt(rate, 0)} Hz, band {band[0]:g} <= r <= {band[1]:g}")
+    hdr = f"{'model':<10}{'I1':>8}{'thesis':>8}{'dev':>9}   {'I2':>7}{'thesis':>8}{'dev':>9}   {'wall_s':>7}"
+    print(hdr)
+    print("-" * len(hdr))
+    for d in results:
+        if "error" in d:
+            print(f"{d['model']:<10}  FAILED: {d['error']}")
+            continue
+        th = d.get("thesis") or {}
+        dev = d.get("deviation_pct") or {}
+        print(f"{d['model']:<10}{d['I1']:>8.2f}{_fmt(th.get('I1')):>8}{_fmt_pct(dev.get('I1')):>9}"
+              f"   {d['I2']:>7.3f}{_fmt(th.get('I2')):>8}{_fmt_pct(dev.get('I2')):>9}"
+              f"   {d.get('wall_s', float('nan')):>7.2f}")
+    by_model = {d["model"]: d for d in ok}
+    summary = {}
+    for idx in ("I1", "I2"):
+        holds, got, want = reference.ordering_holds(by_model, idx)
+        if len(want) >= 2:
+            summary[f"ordering_{idx}_holds"] = holds
+            print(f"thesis ordering of {idx} ({' < '.join(want)}): "
+                  f"{'HOLDS' if holds else 'DOES NOT HOLD, measured ' + ' < '.join(got)}")
+    if "fw-davbg" in by_model and "ref-op" in by_model:
+        fw, op = by_model["fw-davbg"], by_model["ref-op"]
+        beats = fw["I1"] < op["I1"] and fw["I2"] < op["I2"]
+        summary["fw_davbg_beats_ref_op"] = beats
+        print(f"fw-davbg vs ref-op (optimal passive): I1 {fw['I1']:.2f} vs {op['I1']:.2f}, "
+              f"I2 {fw['I2']:.3f} vs {op['I2']:.3f}: {'BEATS it' if beats else 'does NOT beat it'}")
+    if ok:
+        from . import plot
+        png = os.path.join(args.out, "frm.png")
+        plot.frm_plot([(d["model"], *d["_curve"], d["I1"], d["I2"]) for d in ok], png,
+                      band=band, rate_hz=rate, yscale=args.yscale)
+        print(f"wrote {png}")
+    doc = {"models": [_public(d) for d in results], "total_wall_s": total, **summary}
+    with open(os.path.join(args.out, "indices.json"), "w") as fh:
+        json.dump(doc, fh, indent=1)
+    print(f"total wall time {total:.1f} s")
+    if args.json:
+        print(json.dumps(doc))
+    return 1 if failed else 0
+
+
+# ---------------------------------------------------------------------- analyze / plot
+
+def _load_runs(paths, args):
+    out = []
+    for p in paths:
+        if not os.path.exists(p) and not os.path.exists(p + ".npy"):
+            raise UsageError(f"{PROG}: error: cannot read '{p}': no such file")
+        try:
+            out.append(rundata.load(p, analysis_rate_hz=args.analysis_rate)
+                       if p.endswith(".lcm") else rundata.load(p))
+        except rundata.RunDataError as e:
+            raise UsageError(f"{PROG}: error: {e}") from None
+    return out
+
+
+def cmd_analyze(args) -> int:
+    band = _band(args.band)
+    runs = _load_runs(args.logs, args)
+    results = [_result(r, band, args.analysis_rate, transport="log") for r in runs]
+    if args.plot != "none":
+        from . import plot
+        png = args.plot or (os.path.splitext(args.logs[0])[0] + ".frm.png")
+        plot.frm_plot([(d["model"], *d["_curve"], d["I1"], d["I2"]) for d in results], png,
+                      band=band, rate_hz=results[0]["analysis_rate_hz"], yscale=args.yscale)
+    if args.json:
+        pub = [_public(d) for d in results]
+        for d in pub:
+            if args.brief:
+                d.pop("params", None)
+            if args.plot != "none":
+                d["plot"] = png
+        print(json.dumps(pub[0] if len(pub) == 1 else {"runs": pub}))
+    else:
+        for d in results:
+            _print_one(d)
+        if args.plot != "none":
+            print(f"wrote {png}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    args.plot = args.out
+    args.json = False
+    args.brief = False
+    return cmd_analyze(args)
+
+
+# ---------------------------------------------------------------------- listings
+
+def cmd_passthrough(args) -> int:
+    p = runner.rig_emu([args.cmd] + (["--json"] if args.json else []))
+    sys.stdout.write(p.stdout)
+    return 0
+
+
+# ---------------------------------------------------------------------- main
+
+def _add_common(p, sweep=True):
+    p.add_argument("--band", nargs=2, metavar=("R_LO", "R_HI"), default=frm.DEFAULT_BAND,
+                   help="index band in r = f/f_primary (default 0.5 1.5; the rig used 0.6 1.4)")
+    p.add_argument("--analysis-rate", type=float, default=None, metavar="HZ",
+                   help="resample to this rate before the 8192-point estimate "
+                        "(default: the data's rate, rig-emu writes 2000 Hz)")
+    if sweep:
+        p.add_argument("--config", metavar="FILE.toml", help="parameter file passed to rig-emu")
+        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override one parameter (repeatable); see `satmd params`")
+        p.add_argument("--transport", default="inproc", choices=sorted(runner.RUNNERS),
+                       help="inproc: rig-emu alone; lcm: emulator + firmware over LCM")
+
+
+def make_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog=PROG, description="satmd analysis tools (see shared/spec/interfaces.md)")
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("eval", help="run one closed-loop sweep and print I1, I2")
+    p.add_argument("--model", default=DEFAULT_MODEL, help=f"model name (default {DEFAULT_MODEL})")
+    p.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
+    p.add_argument("--keep", metavar="DIR", help="keep the run's files in DIR")
+    _add_common(p)
+    p.set_defaults(fn=cmd_eval)
+
+    p = sub.add_parser("run-all", help="all reference models + fw-davbg, table and out/frm.png")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--models", nargs="+", default=list(reference.ALL_MODELS))
+    p.add_argument("--jobs", type=int, default=2, help="sweeps in parallel (default 2)")
+    p.add_argument("--json", action="store_true", help="also print all results as one JSON line")
+    p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    _add_common(p)
+    p.set_defaults(fn=cmd_run_all)
+
+    p = sub.add_parser("analyze", help="indices and plot from a run's data (.npy+.json or .lcm)")
+    p.add_argument("logs", nargs="+", metavar="LOG")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--brief", action="store_true", help="omit params from the JSON")
+    p.add_argument("--plot", metavar="PNG", default=None,
+                   help="plot file (default LOG.frm.png; 'none' for no plot)")
+    p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    _add_common(p, sweep=False)
+    p.set_defaults(fn=cmd_analyze)
+
+    p = sub.add_parser("plot", help="plot several runs' FRM on one axis")
+    p.add_argument("logs", nargs="+", metavar="RUN")
+    p.add_argument("--out", required=True, metavar="PNG")
+    p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    _add_common(p, sweep=False)
+    p.set_defaults(fn=cmd_plot)
+
+    for name in ("params", "models"):
+        p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")
+        p.add_argument("--json", action="store_true")
+        p.set_defaults(fn=cmd_passthrough)
+    return ap
+
+
+def main(argv=None) -> int:
+    try:
+        args = make_parser().parse_args(argv)
+        return args.fn(args)
+    except UsageError as e:
+        print(str(e), file=sys.stderr)
+        return 2
+    except runner.EmuError as e:
+        print(str(e), file=sys.stderr)
+        return 2 if e.status == 2 else 1
+    except (frm.AnalysisError, rundata.RunDataError) as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

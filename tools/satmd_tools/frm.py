@@ -1,0 +1,273 @@
+"""Frequency response magnitude (FRM) and the performance indices I1 / I2.
+
+rig-model.md section 4: the primary displacement amplitude normalised by the static
+displacement F0/k, against r = f / f_primary, from a Welch H1 estimate
+(H1 = S_fx / S_ff: cross spectrum force->displacement over the force auto-spectrum),
+8192-point segments, Hann window, 75 % overlap. Then
+
+    I1 = max H(r)        over the band (default 0.5 <= r <= 1.5)
+    I2 = integral H dr   over the same band (trapezoid rule)
+
+I1, a peak, depends on the rate the series is sampled at when fed to the fixed 8192-point
+estimate (the frequency resolution is rate/8192); the published numbers correspond to
+2-2.5 kHz. Everything here therefore reports the analysis rate it used, and `analyse`
+can resample a series to a chosen analysis rate first.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+from scipy import signal
+
+NPERSEG = 8192
+OVERLAP = 0.75
+WINDOW = "hann"
+DEFAULT_BAND = (0.5, 1.5)
+RIG_BAND = (0.6, 1.4)
+DEFAULT_ANALYSIS_RATE_HZ = 2000.0
+
+
+class AnalysisError(ValueError):
+    """Input the analysis cannot use; the message names what, which value and what is allowed."""
+
+
+@dataclass
+class FrmEstimate:
+    """A Welch H1 estimate: raw complex H1 (m/N) at f_hz, and the coherence."""
+
+    f_hz: np.ndarray
+    h1: np.ndarray
+    coherence: np.ndarray
+    rate_hz: float
+    nperseg: int
+    n_segments: int
+
+
+@dataclass
+class Indices:
+    I1: float
+    I2: float
+    r_peak: float
+    band: tuple = DEFAULT_BAND
+
+    def as_dict(self) -> dict:
+        return {"I1": self.I1, "I2": self.I2, "r_peak": self.r_peak, "band": list(self.band)}
+
+
+@dataclass
+class Analysis:
+    """Everything `analyse` found: the normalised curve and its indices."""
+
+    r: np.ndarray
+    H: np.ndarray
+    coherence: np.ndarray
+    indices: Indices
+    analysis_rate_hz: float
+    input_rate_hz: float
+    n_segments: int
+    extra: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        d = self.indices.as_dict()
+        d.update(analysis_rate_hz=self.analysis_rate_hz, input_rate_hz=self.input_rate_hz,
+                 n_segments=self.n_segments, nperseg=NPERSEG)
+        d.update(self.extra)
+        return d
+
+
+def _check_series(name: str, y) -> np.ndarray:
+    a = np.asarray(y, dtype=float)
+    if a.ndim != 1:
+        raise AnalysisError(f"{name}: expected a 1-D series, got shape {a.shape}")
+    bad = ~np.isfinite(a)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise AnalysisError(f"{name}: non-finite value {a[i]} at sample {i} "
+                            f"({int(bad.sum())} of {a.size} samples); all must be finite")
+    return a
+
+
+def _check_positive(name: str, v: float) -> float:
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise AnalysisError(f"{name}: {v!r} is not a number; must be > 0") from None
+    if not math.isfinite(v) or v <= 0.0:
+        raise AnalysisError(f"{name}: {v} out of range; must be finite and > 0")
+    return v
+
+
+def welch_h1(force_N, x_m, rate_hz: float, nperseg: int = NPERSEG,
+             overlap: float = OVERLAP, window: str = WINDOW) -> FrmEstimate:
+    """H1 = S_fx / S_ff of displacement x_m to force force_N, both sampled at rate_hz."""
+    f = _check_series("force_N", force_N)
+    x = _check_series("x_m", x_m)
+    rate_hz = _check_positive("rate_hz", rate_hz)
+    if f.size != x.size:
+        raise AnalysisError(f"force_N and x_m differ in length: {f.size} vs {x.size} samples")
+    if not 0.0 <= overlap < 1.0:
+        raise AnalysisError(f"overlap: {overlap} out of range [0, 1)")
+    if f.size < nperseg:
+        raise AnalysisError(f"series too short: {f.size} samples, the {nperseg}-point "
+                            f"estimate needs at least {nperseg} "
+                            f"({nperseg / rate_hz:.2f} s at {rate_hz:g} Hz)")
+    noverlap = int(round(overlap * nperseg))
+    kw = dict(fs=rate_hz, window=window, nperseg=nperseg, noverlap=noverlap,
+              detrend="constant")
+    fr, s_ff = signal.welch(f, **kw)
+    _, s_xx = signal.welch(x, **kw)
+    # scipy's csd(a, b) is E[conj(A) B]: with a = force this is S_fx.
+    _, s_fx = signal.csd(f, x, **kw)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h1 = np.where(s_ff > 0, s_fx / s_ff, np.nan)
+        coh = np.where((s_ff > 0) & (s_xx > 0), np.abs(s_fx) ** 2 / (s_ff * s_xx), np.nan)
+    step = nperseg - noverlap
+    n_seg = 1 + (f.size - nperseg) // step
+    return FrmEstimate(fr, h1, coh, rate_hz, nperseg, n_seg)
+
+
+def normalise(est: FrmEstimate, k_Npm: float, f_primary_hz: float):
+    """(r, H): r = f / f_primary, H = |H1| * k (dynamic amplification over the static F0/k)."""
+    k_Npm = _check_positive("k_Npm", k_Npm)
+    f_primary_hz = _check_positive("f_primary_hz", f_primary_hz)
+    return est.f_hz / f_primary_hz, np.abs(est.h1) * k_Npm
+
+
+def _check_band(band) -> tuple:
+    try:
+        lo, hi = (float(band[0]), float(band[1]))
+    except (TypeError, ValueError, IndexError):
+        raise AnalysisError(f"band: {band!r} is not a pair of numbers (r_lo, r_hi)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0.0 or hi <= lo:
+        raise AnalysisError(f"band: ({lo}, {hi}) invalid; need 0 <= r_lo < r_hi, finite")
+    return lo, hi
+
+
+def indices(r, H, band=DEFAULT_BAND) -> Indices:
+    """I1 = max H over the band, I2 = trapezoid integral of H dr over the band.
+
+    The integral runs exactly from r_lo to r_hi: where an edge falls between two
+    frequency bins, H there is interpolated linearly. I1 is the largest bin inside the band.
+    """
+    r = _check_series("r", r)
+    H = np.asarray(H, dtype=float)
+    if H.shape != r.shape:
+        raise AnalysisError(f"r and H differ in shape: {r.shape} vs {H.shape}")
+    if r.size < 2 or np.any(np.diff(r) <= 0):
+        raise AnalysisError("r must be strictly increasing with at least 2 points")
+    lo, hi = _check_band(band)
+    if lo < r[0] or hi > r[-1]:
+        raise AnalysisError(f"band ({lo}, {hi}) lies outside the data, which covers "
+                            f"r in [{r[0]:.4g}, {r[-1]:.4g}]")
+    inside = (r >= lo) & (r <= hi)
+    if inside.sum() < 2:
+        raise AnalysisError(f"band ({lo}, {hi}) holds {int(inside.sum())} frequency bins; "
+                            f"need at least 2 (bin spacing dr = {r[1] - r[0]:.4g})")
+    rb, hb = r[inside], H[inside]
+    if not np.all(np.isfinite(hb)):
+        i = int(np.argmax(~np.isfinite(hb)))
+        raise AnalysisError(f"H is not finite ({hb[i]}) at r = {rb[i]:.4g} inside the band "
+                            f"(force spectrum zero there?)")
+    ip = int(np.argmax(hb))
+    i1 = float(hb[ip])
+    if rb[0] > lo:
+        rb = np.concatenate(([lo], rb))
+        hb = np.concatenate(([np.interp(lo, r, H)], hb))
+    if rb[-1] < hi:
+        rb = np.concatenate((rb, [hi]))
+        hb = np.concatenate((hb, [np.interp(hi, r, H)]))
+    i2 = float(np.sum(0.5 * (hb[1:] + hb[:-1]) * np.diff(rb)))
+    return Indices(i1, i2, float(r[inside][ip]), (lo, hi))
+
+
+def resample(y, rate_in_hz: float, rate_out_hz: float, max_den: int = 1000) -> np.ndarray:
+    """Polyphase resampling of a uniformly sampled series to rate_out_hz.
+
+    The ratio is approximated by a fraction with denominator <= max_den; the caller
+    reports the exact rate that results (see `resampled_rate`).
+    """
+    y = np.asarray(y, dtype=float)
+    fr = Fraction(rate_out_hz / rate_in_hz).limit_denominator(max_den)
+    if fr == 1:
+        return y
+    return signal.resample_poly(y, fr.numerator, fr.denominator)
+
+
+def resampled_rate(rate_in_hz: float, rate_out_hz: float, max_den: int = 1000) -> float:
+    fr = Fraction(rate_out_hz / rate_in_hz).limit_denominator(max_den)
+    return rate_in_hz * fr.numerator / fr.denominator
+
+
+def analyse(force_N, x_m, rate_hz: float, k_Npm: float, f_primary_hz: float,
+            band=DEFAULT_BAND, analysis_rate_hz: float | None = None) -> Analysis:
+    """The whole chain: optional resampling, H1, normalisation, indices.
+
+    analysis_rate_hz None analyses at the rate the data comes at.
+    """
+    rate_hz = _check_positive("rate_hz", rate_hz)
+    f = _check_series("force_N", force_N)
+    x = _check_series("x_m", x_m)
+    band = _check_band(band)
+    used = rate_hz
+    if analysis_rate_hz is not None:
+        analysis_rate_hz = _check_positive("analysis_rate_hz", analysis_rate_hz)
+        if abs(analysis_rate_hz - rate_hz) > 1e-9 * rate_hz:
+            f = resample(f, rate_hz, analysis_rate_hz)
+            x = resample(x, rate_hz, analysis_rate_hz)
+            used = resampled_rate(rate_hz, analysis_rate_hz)
+    est = welch_h1(f, x, used)
+    r, H = normalise(est, k_Npm, f_primary_hz)
+    idx = indices(r, H, band)
+    return Analysis(r, H, est.coherence, idx, used, rate_hz, est.n_segments)
+
+
+# ---- steady-state RMS helpers (for logs of fixed-frequency runs, e.g. a live w change) ----
+
+def rms(y, remove_mean: bool = True) -> float:
+    a = _check_series("y", y)
+    if a.size == 0:
+        raise AnalysisError("rms of an empty series")
+    if remove_mean:
+        a = a - a.mean()
+    return float(np.sqrt(np.mean(a * a)))
+
+
+def steady_rms(t_s, y, t_from_s: float, t_to_s: float | None = None,
+               remove_mean: bool = True) -> float:
+    """RMS of y over t_from_s <= t < t_to_s (after the transient has settled)."""
+    t = _check_series("t_s", t_s)
+    a = _check_series("y", y)
+    if t.size != a.size:
+        raise AnalysisError(f"t_s and y differ in length: {t.size} vs {a.size}")
+    hi = np.inf if t_to_s is None else t_to_s
+    sel = (t >= t_from_s) & (t < hi)
+    if sel.sum() < 2:
+        raise AnalysisError(f"window [{t_from_s}, {t_to_s}) s holds {int(sel.sum())} samples; "
+                            f"the data covers [{t[0]:.4g}, {t[-1]:.4g}] s")
+    return rms(a[sel], remove_mean)
+
+
+def windowed_rms(t_s, y, window_s: float, remove_mean: bool = True):
+    """RMS over consecutive non-overlapping windows: (t_centre_s, rms) arrays."""
+    t = _check_series("t_s", t_s)
+    a = _check_series("y", y)
+    window_s = _check_positive("window_s", window_s)
+    if t.size != a.size:
+        raise AnalysisError(f"t_s and y differ in length: {t.size} vs {a.size}")
+    if t.size < 2:
+        raise AnalysisError("windowed_rms needs at least 2 samples")
+    edges = np.arange(t[0], t[-1] + window_s, window_s)
+    centres, values = [], []
+    idx = np.searchsorted(t, edges)
+    for i0, i1 in zip(idx[:-1], idx[1:]):
+        if i1 - i0 >= 2:
+            seg = a[i0:i1]
+            if remove_mean:
+                seg = seg - seg.mean()
+            centres.append(0.5 * (t[i0] + t[i1 - 1]))
+            values.append(float(np.sqrt(np.mean(seg * seg))))
+    return np.array(centres), np.array(values)

@@ -1,0 +1,68 @@
+"""The published numbers satmd is measured against (rig-model.md sections 4-6).
+
+THESIS: simulation results of the thesis (I1-optimal tuning, band 0.5 <= r <= 1.5).
+RIG:    the laboratory rig (band 0.6 <= r <= 1.4; tuning 0.94 for DBG, 0.86 for DaVBG).
+BARE_PRIMARY: the primary alone (I1 = 1/(2 zeta) = 50, I2 ~ 4.64).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Ref:
+    I1: float
+    I2: float
+    label: str
+    band: tuple = (0.5, 1.5)
+
+
+THESIS = {
+    "ref-op": Ref(7.15, 3.20, "REF-OP optimal passive TMD"),
+    "ref-isa": Ref(3.36, 1.92, "REF-ISA ideal semi-active"),
+    "ref-dbg": Ref(6.23, 2.72, "REF-DBG practical, DBG"),
+    "ref-vbg": Ref(8.24, 2.35, "REF-VBG practical, VBG"),
+    "davbg": Ref(4.05, 2.32, "DaVBG practical, w = 115 1/s"),
+}
+
+RIG = {
+    "rig-dbg": Ref(5.7, 2.00, "rig, DBG (beta 0.94)", (0.6, 1.4)),
+    "rig-davbg": Ref(4.1, 1.73, "rig, DaVBG (beta 0.86)", (0.6, 1.4)),
+}
+
+BARE_PRIMARY = Ref(50.0, 4.64, "bare primary, zeta 1 %")
+
+# Models whose configuration is the thesis's own; `fw-davbg` is compared against REF-OP
+# (the floor any semi-active controller must beat) and REF-ISA (the practical limit).
+REFERENCE_MODELS = ("ref-op", "ref-isa", "ref-dbg", "ref-vbg", "davbg")
+ALL_MODELS = REFERENCE_MODELS + ("fw-davbg",)
+
+
+def thesis(model: str):
+    """The thesis values for a model name, or None if the thesis has none."""
+    return THESIS.get(model)
+
+
+def deviation_pct(value: float, ref: float) -> float:
+    return 100.0 * (value - ref) / ref
+
+
+def ordering(values: dict, index: str = "I1") -> list:
+    """Model names sorted best (lowest) first by the given index."""
+    return sorted(values, key=lambda m: values[m][index])
+
+
+def thesis_ordering(index: str = "I1", models=REFERENCE_MODELS) -> list:
+    return sorted((m for m in models if m in THESIS), key=lambda m: getattr(THESIS[m], index))
+
+
+def ordering_holds(results: dict, index: str = "I1"):
+    """Does the ordering of `results` ({model: {"I1":..,"I2":..}}) match the thesis's?
+
+    Only models present in both are compared. Returns (holds, measured_order, thesis_order).
+    """
+    common = [m for m in REFERENCE_MODELS if m in results and m in THESIS]
+    want = thesis_ordering(index, common)
+    got = sorted(common, key=lambda m: results[m][index])
+    return got == want, got, want
