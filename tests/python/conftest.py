@@ -38,3 +38,21 @@ def rig_emu():
     if not os.access(exe, os.X_OK):
         pytest.fail(f"rig-emu not built at {exe} (make build, or set SATMD_RIG_EMU)")
     return exe
+
+
+REFERENCE_SWEEPS = ("ref-op", "ref-isa", "ref-dbg", "ref-vbg", "davbg", "fw-davbg", "bare")
+
+
+@pytest.fixture(scope="session")
+def reference_results(rig_emu):
+    """`./satmd eval --model M --json` for every reference model, full 200 s sweeps,
+    two at a time (the machine has 2 cores), once per session: {model: result dict}."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(model):
+        p = run_satmd("eval", "--model", model, "--json")
+        assert p.returncode == 0, f"eval --model {model}: {p.stderr}"
+        return model, last_json(p.stdout)
+
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        return dict(ex.map(one, REFERENCE_SWEEPS))

@@ -31,7 +31,9 @@ RIG = {
     "rig-davbg": Ref(4.1, 1.73, "rig, DaVBG (beta 0.86)", (0.6, 1.4)),
 }
 
-BARE_PRIMARY = Ref(50.0, 4.64, "bare primary, zeta 1 %")
+BARE_PRIMARY = Ref(50.0, 4.64, "bare primary, zeta 1 % (analytic: I1 = 1/(2 zeta))")
+# rig-emu's model "bare" is the primary alone; shown beside its analytic values.
+THESIS["bare"] = BARE_PRIMARY
 
 # Models whose configuration is the thesis's own; `fw-davbg` is compared against REF-OP
 # (the floor any semi-active controller must beat) and REF-ISA (the practical limit).
