@@ -175,6 +175,10 @@ typedef struct {
     uint32_t bad_run;       /* consecutive bad/missing samples */
     ctl_out_t last;         /* last output (held on bad input) */
     ctl_counters_t counters;
+    /* bookkeeping (added) */
+    float period_nom_s;     /* 1 / rate_hz */
+    bool param_rejected_flag; /* a ctl_set_param() refusal not yet reported */
+    ctl_status_t last_status; /* status of the last ctl_step() (telemetry) */
 } ctl_t;
 
 ctl_status_t ctl_init(ctl_t *ctl, const ctl_config_t *cfg);

@@ -15,7 +15,9 @@
 extern "C" {
 #endif
 
-#define CTL_SOS_MAX 3 /* up to 6th order */
+/* Sections per cascade: a 6th-order design, or a 4th-order high-pass
+ * integrator plus its gain-correction section (see ctl_filter.c). */
+#define CTL_SOS_MAX 4
 
 /* One second-order section, transposed direct form II:
  *   y = b0 x + s1;  s1 = b1 x - a1 y + s2;  s2 = b2 x - a2 y */
@@ -38,11 +40,13 @@ void ctl_sos_reset(ctl_sos_t *f);
 
 /* Butterworth high-pass of order n (1..6) followed by k (0..2) integrations:
  * H(s) = HP_n(s) / s^k, requires n >= k. k=1: accel->velocity,
- * k=2: accel->displacement. */
+ * k=2: accel->displacement. For k > 0 a last FIR section corrects the
+ * trapezoidal integrator's gain (needs ceil(n/2) + 1 <= CTL_SOS_MAX, i.e.
+ * n <= 6 with CTL_SOS_MAX 4). Corner in (0, 0.45 rate). */
 bool ctl_design_hp_integrator(ctl_sos_t *f, uint8_t order, uint8_t integrations,
                               float corner_hz, float rate_hz);
 
-/* Butterworth low-pass of order n (1..6). */
+/* Butterworth low-pass of order n (1..6), corner in (0, 0.45 rate). */
 bool ctl_design_lowpass(ctl_sos_t *f, uint8_t order, float corner_hz, float rate_hz);
 
 #ifdef __cplusplus

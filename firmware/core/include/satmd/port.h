@@ -1,0 +1,71 @@
+/*
+ * satmd port contract: everything a target supplies to run the control loop
+ * of ctl_app.c. A port implements each function below (Linux process over
+ * LCM/SocketCAN, Cortex-M bare metal, the no-op template) and links
+ * satmd_app + satmd_core. The core itself never calls these: ctl_step() stays
+ * pure and testable without any port.
+ *
+ * Timing model: port_wait_tick() defines the loop period. In free-running
+ * mode it blocks until the next period boundary of the port's clock; in
+ * lockstep (an emulator owning time) it blocks until the next sensor frame
+ * arrives and reports that frame's time stamp. ctl_app derives period_s for
+ * ctl_step() from successive tick time stamps.
+ *
+ * All functions are called from the loop's own context only (not
+ * re-entrant, no locking needed between them).
+ */
+#ifndef SATMD_PORT_H
+#define SATMD_PORT_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "satmd/ctl.h"
+#include "satmd/ctl_app.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Block until the next loop period (or next frame in lockstep) and store its
+ * time stamp [us, monotonic, port's time base] in *t_us. Return false to end
+ * the loop (shutdown requested, end of a lockstep run). */
+bool port_wait_tick(uint64_t *t_us);
+
+/* Fill *in with the newest sensor sample for this tick: the fields of the
+ * configured sense mode, seq, and valid = false if no new sample arrived
+ * since the previous tick (frame lost, CRC error, ADC not ready). period_s is
+ * overwritten by ctl_app. Never blocks. */
+void port_read_sample(ctl_in_t *in);
+
+/* Dequeue one pending parameter request (from the host link); return false
+ * when none is left. Called repeatedly each tick, at most
+ * CTL_APP_MAX_PARAMS_PER_TICK times. Never blocks. */
+bool port_poll_param(ctl_param_t *id, float *value);
+
+/* Optional: the outcome of a dequeued parameter request, for the host to
+ * acknowledge (status CTL_OK, CTL_E_RANGE or CTL_E_UNKNOWN). */
+void port_param_result(ctl_param_t id, float value, ctl_status_t status);
+
+/* Put the damper command on the actuator (DAC, CAN frame, LCM message).
+ * out->cmd_V is within [0, 10] V. Never blocks for longer than a period. */
+void port_write_command(const ctl_out_t *out);
+
+/* Publish telemetry for this tick (may decimate or drop when the link is
+ * busy; must not block the loop). */
+void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out,
+                            const ctl_loop_stats_t *stats);
+
+/* Refresh the hardware/software watchdog. ctl_app calls it only on ticks
+ * whose work finished within the nominal period. */
+void port_watchdog_kick(void);
+
+/* Monotonic time [us], same time base as port_wait_tick(); used to measure
+ * the loop's execution time. */
+uint64_t port_time_us(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SATMD_PORT_H */

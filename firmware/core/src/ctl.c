@@ -1,0 +1,382 @@
+/*
+ * satmd firmware core: configuration, online parameters, signal chain,
+ * control laws and command shaping. See satmd/ctl.h for the contract.
+ */
+#include <math.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "satmd/ctl.h"
+#include "satmd/ctl_filter.h"
+
+#define CMD_MIN_V 0.0f
+#define CMD_MAX_V 10.0f
+
+/* ---- configuration ------------------------------------------------------ */
+
+void ctl_config_default(ctl_config_t *cfg)
+{
+    cfg->rate_hz = 500.0f;
+    cfg->sense = CTL_SENSE_ACCEL;
+    /* 3rd-order Butterworth at 1.5 Hz: HP_3/s^2 has a zero at DC, so a
+     * constant accelerometer bias leaves no steady-state displacement error;
+     * the phase lead it adds is ~2 fc/f rad (15.6 deg at 11 Hz, 7.5 deg at
+     * 23 Hz, 4.9 deg at 35 Hz), the same on x and x' so DaVBG's signal keeps
+     * its shape. See firmware/README.md for the trade-off. */
+    cfg->hp_corner_hz = 1.5f;
+    cfg->hp_order = 3u;
+    cfg->relvel_src = CTL_RELVEL_LVDT;
+    cfg->relvel_lp_hz = 100.0f;
+    cfg->law = CTL_LAW_DAVBG;
+    cfg->w_per_s = 115.0f;
+    cfg->cmd_on_V = 10.0f;
+    cfg->cmd_off_V = 0.0f;
+    cfg->cmd_passive_V = 5.0f;
+    cfg->cmd_failsafe_V = 5.0f;
+    cfg->stale_limit = 5u;
+    /* sensor classes of the rig (rig-model.md section 6) with margin:
+     * accelerometers +-50 m/s^2 (~5 g), LVDTs +-5 mm, velocities 1 m/s */
+    cfg->accel_max_mps2 = 50.0f;
+    cfg->disp_max_m = 0.005f;
+    cfg->vel_max_mps = 1.0f;
+}
+
+static bool in_range(float v, float lo, float hi)
+{
+    return isfinite(v) && v >= lo && v <= hi;
+}
+
+ctl_status_t ctl_config_check(const ctl_config_t *cfg, const char **field)
+{
+    const char *bad = NULL;
+    if (cfg == NULL) {
+        bad = "cfg";
+    } else if (!in_range(cfg->rate_hz, 10.0f, 50000.0f)) {
+        bad = "rate_hz";
+    } else if ((unsigned)cfg->sense >= (unsigned)CTL_SENSE_COUNT) {
+        bad = "sense";
+    } else if (!(isfinite(cfg->hp_corner_hz) && cfg->hp_corner_hz > 0.0f &&
+                 cfg->hp_corner_hz < 0.1f * cfg->rate_hz)) {
+        bad = "hp_corner_hz";
+    } else if (cfg->hp_order < 2u || cfg->hp_order > 4u) {
+        bad = "hp_order";
+    } else if ((unsigned)cfg->relvel_src >= (unsigned)CTL_RELVEL_COUNT) {
+        bad = "relvel_src";
+    } else if (!(isfinite(cfg->relvel_lp_hz) && cfg->relvel_lp_hz >= 0.0f &&
+                 cfg->relvel_lp_hz < 0.45f * cfg->rate_hz)) {
+        bad = "relvel_lp_hz";
+    } else if ((unsigned)cfg->law >= (unsigned)CTL_LAW_COUNT) {
+        bad = "law";
+    } else if (!in_range(cfg->w_per_s, 0.0f, 1.0e6f)) {
+        bad = "w_per_s";
+    } else if (!in_range(cfg->cmd_on_V, CMD_MIN_V, CMD_MAX_V)) {
+        bad = "cmd_on_V";
+    } else if (!in_range(cfg->cmd_off_V, CMD_MIN_V, CMD_MAX_V)) {
+        bad = "cmd_off_V";
+    } else if (!in_range(cfg->cmd_passive_V, CMD_MIN_V, CMD_MAX_V)) {
+        bad = "cmd_passive_V";
+    } else if (!in_range(cfg->cmd_failsafe_V, CMD_MIN_V, CMD_MAX_V)) {
+        bad = "cmd_failsafe_V";
+    } else if (cfg->stale_limit < 1u || cfg->stale_limit > 1000000u) {
+        bad = "stale_limit";
+    } else if (!(isfinite(cfg->accel_max_mps2) && cfg->accel_max_mps2 > 0.0f)) {
+        bad = "accel_max_mps2";
+    } else if (!(isfinite(cfg->disp_max_m) && cfg->disp_max_m > 0.0f)) {
+        bad = "disp_max_m";
+    } else if (!(isfinite(cfg->vel_max_mps) && cfg->vel_max_mps > 0.0f)) {
+        bad = "vel_max_mps";
+    }
+    if (field != NULL) {
+        *field = bad;
+    }
+    return (bad == NULL) ? CTL_OK : CTL_E_CONFIG;
+}
+
+/* ---- online parameters -------------------------------------------------- */
+
+static const ctl_param_info_t k_params[CTL_P_COUNT] = {
+    [CTL_P_LAW] = {"law", "", 0.0f, 3.0f},
+    [CTL_P_W] = {"w", "1/s", 0.0f, 1.0e6f},
+    [CTL_P_CMD_ON] = {"cmd_on", "V", CMD_MIN_V, CMD_MAX_V},
+    [CTL_P_CMD_OFF] = {"cmd_off", "V", CMD_MIN_V, CMD_MAX_V},
+    [CTL_P_CMD_PASSIVE] = {"cmd_passive", "V", CMD_MIN_V, CMD_MAX_V},
+    [CTL_P_CMD_FAILSAFE] = {"cmd_failsafe", "V", CMD_MIN_V, CMD_MAX_V},
+};
+
+const ctl_param_info_t *ctl_param_info(ctl_param_t id)
+{
+    if ((unsigned)id >= (unsigned)CTL_P_COUNT) {
+        return NULL;
+    }
+    return &k_params[id];
+}
+
+ctl_status_t ctl_set_param(ctl_t *ctl, ctl_param_t id, float value)
+{
+    const ctl_param_info_t *info = ctl_param_info(id);
+    ctl_status_t st = CTL_OK;
+    if (info == NULL) {
+        st = CTL_E_UNKNOWN;
+    } else if (!in_range(value, info->min, info->max)) {
+        st = CTL_E_RANGE; /* NaN and Inf fail in_range too */
+    } else if (id == CTL_P_LAW && value != (float)(int32_t)value) {
+        st = CTL_E_RANGE; /* the law is an integer 0..3 */
+    }
+    if (st != CTL_OK) {
+        ctl->counters.param_rejected++;
+        ctl->param_rejected_flag = true;
+        return st;
+    }
+    switch (id) {
+    case CTL_P_LAW: ctl->pending.law = (ctl_law_t)(int32_t)value; break;
+    case CTL_P_W: ctl->pending.w_per_s = value; break;
+    case CTL_P_CMD_ON: ctl->pending.cmd_on_V = value; break;
+    case CTL_P_CMD_OFF: ctl->pending.cmd_off_V = value; break;
+    case CTL_P_CMD_PASSIVE: ctl->pending.cmd_passive_V = value; break;
+    default: ctl->pending.cmd_failsafe_V = value; break; /* CTL_P_CMD_FAILSAFE */
+    }
+    ctl->pending_dirty = true;
+    ctl->counters.param_accepted++;
+    return CTL_OK;
+}
+
+static void apply_pending(ctl_t *ctl)
+{
+    ctl->cfg.law = ctl->pending.law;
+    ctl->cfg.w_per_s = ctl->pending.w_per_s;
+    ctl->cfg.cmd_on_V = ctl->pending.cmd_on_V;
+    ctl->cfg.cmd_off_V = ctl->pending.cmd_off_V;
+    ctl->cfg.cmd_passive_V = ctl->pending.cmd_passive_V;
+    ctl->cfg.cmd_failsafe_V = ctl->pending.cmd_failsafe_V;
+    ctl->pending_dirty = false;
+}
+
+/* ---- init ----------------------------------------------------------------- */
+
+static bool design_chain(ctl_t *ctl)
+{
+    const ctl_config_t *c = &ctl->cfg;
+    bool ok = ctl_design_hp_integrator(&ctl->vel_filt, c->hp_order, 1u, c->hp_corner_hz, c->rate_hz) &&
+              ctl_design_hp_integrator(&ctl->disp_filt, c->hp_order, 2u, c->hp_corner_hz, c->rate_hz);
+    if (c->relvel_src == CTL_RELVEL_ACCEL) {
+        ok = ok && ctl_design_hp_integrator(&ctl->relvel_filt, c->hp_order, 1u, c->hp_corner_hz,
+                                            c->rate_hz);
+    } else if (c->relvel_lp_hz > 0.0f) {
+        /* first order: the least phase lag for the noise it removes */
+        ok = ok && ctl_design_lowpass(&ctl->relvel_filt, 1u, c->relvel_lp_hz, c->rate_hz);
+    } else {
+        ctl->relvel_filt.n = 0u; /* pass-through */
+        ctl->relvel_filt.gain = 1.0f;
+    }
+    return ok;
+}
+
+ctl_status_t ctl_init(ctl_t *ctl, const ctl_config_t *cfg)
+{
+    if (ctl == NULL || ctl_config_check(cfg, NULL) != CTL_OK) {
+        return CTL_E_CONFIG;
+    }
+    ctl->cfg = *cfg;
+    ctl->pending = *cfg;
+    ctl->pending_dirty = false;
+    ctl->period_nom_s = 1.0f / cfg->rate_hz;
+    if (!design_chain(ctl)) {
+        return CTL_E_CONFIG;
+    }
+    ctl_reset(ctl);
+    return CTL_OK;
+}
+
+void ctl_reset(ctl_t *ctl)
+{
+    ctl_sos_reset(&ctl->vel_filt);
+    ctl_sos_reset(&ctl->disp_filt);
+    ctl_sos_reset(&ctl->relvel_filt);
+    ctl->lvdt_prev_m = 0.0f;
+    ctl->have_prev = false;
+    ctl->on = false;
+    ctl->bad_run = 0u;
+    ctl->param_rejected_flag = false;
+    ctl->last_status = CTL_OK;
+    /* before the first good sample the held command is the fail-safe level */
+    ctl->last.cmd_V = ctl->cfg.cmd_failsafe_V;
+    ctl->last.flags = 0u;
+    ctl->last.disp_est_m = 0.0f;
+    ctl->last.vel_est_mps = 0.0f;
+    ctl->last.relvel_est_mps = 0.0f;
+    ctl->last.s = 0.0f;
+    ctl_counters_t zero = {0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u};
+    ctl->counters = zero;
+}
+
+/* ---- laws ----------------------------------------------------------------- */
+
+float ctl_law_signal(ctl_law_t law, float w_per_s, float disp_m, float vel_mps)
+{
+    switch (law) {
+    case CTL_LAW_DBG: return disp_m;
+    case CTL_LAW_VBG: return vel_mps;
+    case CTL_LAW_DAVBG: return w_per_s * disp_m + vel_mps;
+    default: return 0.0f;
+    }
+}
+
+bool ctl_law_on(float s, float relvel_mps)
+{
+    /* s * relvel > 0, by signs: no underflow for tiny products */
+    return (s > 0.0f && relvel_mps > 0.0f) || (s < 0.0f && relvel_mps < 0.0f);
+}
+
+static float clamp_cmd(float v)
+{
+    if (!(v >= CMD_MIN_V)) { /* also NaN */
+        return CMD_MIN_V;
+    }
+    return (v > CMD_MAX_V) ? CMD_MAX_V : v;
+}
+
+/* ---- step ----------------------------------------------------------------- */
+
+typedef enum { SAMPLE_OK, SAMPLE_NAN, SAMPLE_RANGE } sample_check_t;
+
+static sample_check_t check_value(float v, float max, sample_check_t prev)
+{
+    if (prev == SAMPLE_NAN) {
+        return prev;
+    }
+    if (!isfinite(v)) {
+        return SAMPLE_NAN;
+    }
+    return (fabsf(v) > max) ? SAMPLE_RANGE : prev;
+}
+
+static sample_check_t check_sample(const ctl_config_t *c, const ctl_in_t *in)
+{
+    sample_check_t r = SAMPLE_OK;
+    if (c->sense == CTL_SENSE_IDEAL) {
+        r = check_value(in->disp_m, c->disp_max_m, r);
+        r = check_value(in->vel_mps, c->vel_max_mps, r);
+        r = check_value(in->relvel_mps, c->vel_max_mps, r);
+    } else {
+        r = check_value(in->accel_primary_mps2, c->accel_max_mps2, r);
+        if (c->relvel_src == CTL_RELVEL_ACCEL) {
+            r = check_value(in->accel_aux_mps2, c->accel_max_mps2, r);
+        } else {
+            r = check_value(in->lvdt_rel_m, c->disp_max_m, r);
+        }
+    }
+    return r;
+}
+
+ctl_status_t ctl_step(ctl_t *ctl, const ctl_in_t *in, ctl_out_t *out)
+{
+    ctl->counters.steps++;
+    if (ctl->pending_dirty) {
+        apply_pending(ctl);
+    }
+    const ctl_config_t *c = &ctl->cfg;
+    uint32_t flags = 0u;
+    if (ctl->param_rejected_flag) {
+        flags |= CTL_F_PARAM_REJECTED;
+        ctl->param_rejected_flag = false;
+    }
+    /* period check (NaN fails the comparison and counts as a fault) */
+    const float dev = fabsf(in->period_s - ctl->period_nom_s);
+    if (!(dev <= 0.5f * ctl->period_nom_s)) {
+        ctl->counters.period_faults++;
+        flags |= CTL_F_PERIOD;
+    }
+
+    ctl_status_t st = CTL_OK;
+    if (!in->valid) {
+        ctl->counters.missing++;
+        flags |= CTL_F_MISSING;
+        st = CTL_E_MISSING;
+    } else {
+        const sample_check_t chk = check_sample(c, in);
+        if (chk != SAMPLE_OK) {
+            if (chk == SAMPLE_NAN) {
+                ctl->counters.rejected_nan++;
+            } else {
+                ctl->counters.rejected_range++;
+            }
+            flags |= CTL_F_INPUT_REJECTED;
+            st = CTL_E_INPUT;
+        }
+    }
+
+    if (st != CTL_OK) {
+        if (ctl->bad_run < UINT32_MAX) {
+            ctl->bad_run++;
+        }
+        *out = ctl->last;
+        if (ctl->bad_run >= c->stale_limit) {
+            ctl->counters.failsafe_steps++;
+            ctl->on = false;
+            out->cmd_V = clamp_cmd(c->cmd_failsafe_V);
+            flags |= CTL_F_FAILSAFE;
+            st = CTL_E_STALE;
+        } else {
+            flags |= (out->flags & CTL_F_ON); /* the held command keeps its state */
+        }
+        out->flags = flags;
+        ctl->last_status = st;
+        return st;
+    }
+
+    /* good sample: signal chain */
+    const uint32_t gap = ctl->bad_run + 1u; /* nominal periods since the last good sample */
+    ctl->bad_run = 0u;
+    float disp, vel, relvel;
+    if (c->sense == CTL_SENSE_IDEAL) {
+        disp = in->disp_m;
+        vel = in->vel_mps;
+        relvel = in->relvel_mps;
+    } else {
+        const float a = in->accel_primary_mps2;
+        vel = ctl_sos_step(&ctl->vel_filt, a);
+        disp = ctl_sos_step(&ctl->disp_filt, a);
+        if (c->relvel_src == CTL_RELVEL_ACCEL) {
+            relvel = ctl_sos_step(&ctl->relvel_filt, a - in->accel_aux_mps2);
+        } else {
+            /* lvdt = xa - x, so x' - xa' = -d/dt lvdt (backward difference
+             * over the time since the last good sample) */
+            float d = 0.0f;
+            if (ctl->have_prev) {
+                const float dt = (float)gap * ctl->period_nom_s;
+                d = -(in->lvdt_rel_m - ctl->lvdt_prev_m) / dt;
+            }
+            ctl->lvdt_prev_m = in->lvdt_rel_m;
+            ctl->have_prev = true;
+            relvel = (ctl->relvel_filt.n > 0u) ? ctl_sos_step(&ctl->relvel_filt, d) : d;
+        }
+    }
+
+    /* law and command shaping */
+    const float s = ctl_law_signal(c->law, c->w_per_s, disp, vel);
+    float cmd;
+    bool on = false;
+    if (c->law == CTL_LAW_PASSIVE) {
+        cmd = c->cmd_passive_V;
+    } else {
+        on = ctl_law_on(s, relvel);
+        cmd = on ? c->cmd_on_V : c->cmd_off_V;
+    }
+    if (on && !ctl->on) {
+        ctl->counters.switches++;
+    }
+    ctl->on = on;
+    if (on) {
+        flags |= CTL_F_ON;
+    }
+    out->cmd_V = clamp_cmd(cmd);
+    out->flags = flags;
+    out->disp_est_m = disp;
+    out->vel_est_mps = vel;
+    out->relvel_est_mps = relvel;
+    out->s = s;
+    ctl->last = *out;
+    ctl->last_status = CTL_OK;
+    return CTL_OK;
+}
