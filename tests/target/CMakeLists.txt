@@ -1,0 +1,12 @@
+# Golden vectors, host side. The Cortex-M4F side is built by mk/arm.mk; `make
+# test-target` compares the two outputs byte for byte.
+if(TARGET satmd_core)
+  add_executable(satmd-golden-host golden.c golden_host.c)
+  target_link_libraries(satmd-golden-host PRIVATE satmd_core)
+  target_compile_options(satmd-golden-host PRIVATE
+    -std=c99 -ffp-contract=off -Wall -Wextra -Wdouble-promotion -Wshadow -Werror)
+  set_target_properties(satmd-golden-host PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  # the vectors' own expectations (every law switches, fail-safe entered and
+  # left, rejections counted); bit identity with the target is test-target's job
+  add_test(NAME golden_vectors_host COMMAND satmd-golden-host)
+endif()
