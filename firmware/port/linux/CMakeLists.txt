@@ -1,0 +1,14 @@
+# satmd-ctrl: the firmware core as a Linux process with an LCM transport.
+# Needs the core library (satmd_core) and the generated LCM types (msgs/).
+if(NOT SATMD_HAVE_LCM OR NOT TARGET satmd_lcmtypes)
+  message(STATUS "firmware/port/linux: LCM not available, satmd-ctrl skipped")
+  return()
+endif()
+if(NOT TARGET satmd_core)
+  message(STATUS "firmware/port/linux: satmd_core not defined yet, satmd-ctrl skipped")
+  return()
+endif()
+
+add_executable(satmd-ctrl satmd_ctrl.c ctrl_config.c loop_stats.c)
+target_compile_options(satmd-ctrl PRIVATE -Wall -Wextra -Werror)
+target_link_libraries(satmd-ctrl PRIVATE satmd_app satmd_core satmd_lcmtypes m)
