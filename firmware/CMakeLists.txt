@@ -9,7 +9,8 @@ set(SATMD_CORE_C_FLAGS
 add_library(satmd_core STATIC
   core/src/ctl.c
   core/src/ctl_filter.c
-  core/src/ctl_math.c)
+  core/src/ctl_math.c
+  core/src/can_codec.c)
 target_include_directories(satmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_compile_options(satmd_core PRIVATE ${SATMD_CORE_C_FLAGS})
 set_target_properties(satmd_core PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON

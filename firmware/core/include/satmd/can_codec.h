@@ -1,0 +1,278 @@
+/*
+ * satmd CAN codec: the frames of msgs/satmd.dbc, in C, for both ends.
+ *
+ * Part of the pure core (C99, no I/O, no heap, float only): the controller
+ * port and the emulator both encode and decode through this one file, so the
+ * wire is typed once here and described once in the DBC; tests/can checks the
+ * two against each other with cantools.
+ *
+ * Wire rules (see the DBC's comments):
+ *   - classic CAN, 11-bit identifiers, DLC 8, little-endian signals;
+ *   - AUTOSAR E2E Profile 2 on every frame: data[0] = CRC-8/AUTOSAR
+ *     (poly 0x2F, init 0xFF, xor-out 0xFF) over data[1..7] then the Data ID,
+ *     data[1] bits 0..3 = alive counter, Data ID = data_id_base + counter;
+ *   - a sample is RIG_ACCEL, RIG_LVDT, RIG_EXC, RIG_SYNC, all four carrying
+ *     counter = seq mod 16; RIG_SYNC completes it;
+ *   - scaled signals round to nearest (ties to even) in float and saturate at
+ *     their range; NaN/Inf travels as the raw INVALID marker and decodes to
+ *     NaN, so the core's input check rejects it.
+ *
+ * Layers: canc_encode()/canc_decode() are stateless (identifier, DLC, CRC,
+ * scaling). canc_rx_accept() adds the receiver's per-message alive-counter
+ * check and the counters. canc_sample_feed() groups accepted sensor frames
+ * into one sample.
+ */
+#ifndef SATMD_CAN_CODEC_H
+#define SATMD_CAN_CODEC_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define CANC_DLC 8u
+#define CANC_COUNTER_MOD 16u
+
+/* identifiers (11-bit) */
+#define CANC_ID_CTRL_CMD 0x080u
+#define CANC_ID_RIG_ACCEL 0x101u
+#define CANC_ID_RIG_LVDT 0x102u
+#define CANC_ID_RIG_EXC 0x103u
+#define CANC_ID_RIG_SYNC 0x104u
+#define CANC_ID_RIG_TIME 0x105u
+#define CANC_ID_CTRL_STATUS 0x200u
+#define CANC_ID_CTRL_COUNTERS 0x201u
+#define CANC_ID_OP_PARAM 0x300u
+#define CANC_ID_CTRL_PARAM_ACK 0x301u
+
+typedef enum {
+    CANC_MSG_CTRL_CMD = 0,
+    CANC_MSG_RIG_ACCEL,
+    CANC_MSG_RIG_LVDT,
+    CANC_MSG_RIG_EXC,
+    CANC_MSG_RIG_SYNC,
+    CANC_MSG_RIG_TIME,
+    CANC_MSG_CTRL_STATUS,
+    CANC_MSG_CTRL_COUNTERS,
+    CANC_MSG_OP_PARAM,
+    CANC_MSG_CTRL_PARAM_ACK,
+    CANC_MSG_COUNT
+} canc_msg_t;
+
+typedef enum {
+    CANC_OK = 0,
+    CANC_E_UNKNOWN_ID = 1, /* identifier not in the database */
+    CANC_E_DLC = 2,        /* DLC other than 8 */
+    CANC_E_CRC = 3,        /* E2E CRC mismatch */
+    CANC_E_REPEATED = 4,   /* alive counter equal to the previous one (stale) */
+    CANC_E_SEQUENCE = 5,   /* alive counter jumped more than max_delta */
+    CANC_W_CLAMPED = 6,    /* encode: a value was outside its range and saturated */
+    CANC_W_INVALID = 7     /* encode: a NaN/Inf value was sent as INVALID */
+} canc_status_t;
+
+/* A classic CAN frame as the codec sees it (the port maps its own type). */
+typedef struct {
+    uint32_t id;  /* 11-bit identifier */
+    uint8_t dlc;  /* 0..8 */
+    uint8_t data[8];
+} canc_frame_t;
+
+/* sync_flags of RIG_SYNC */
+#define CANC_SYNC_LOCKSTEP 0x1u
+#define CANC_SYNC_LAST 0x2u
+
+/* CTRL_CMD / CTRL_STATUS mode */
+#define CANC_MODE_FIXED_RATE 0u
+#define CANC_MODE_LOCKSTEP 1u
+
+/* CTRL_PARAM_ACK result (values of ctl_status_t) */
+#define CANC_PARAM_ACCEPTED 0u
+#define CANC_PARAM_RANGE 2u
+#define CANC_PARAM_UNKNOWN 3u
+
+/* CTRL_COUNTERS indices */
+typedef enum {
+    CANC_CNT_RX_OK = 0,
+    CANC_CNT_RX_CRC,
+    CANC_CNT_RX_REPEATED,
+    CANC_CNT_RX_SEQUENCE,
+    CANC_CNT_RX_DLC,
+    CANC_CNT_RX_UNKNOWN_ID,
+    CANC_CNT_RX_LOST,
+    CANC_CNT_RX_INVALID,
+    CANC_CNT_RX_KERNEL_DROPS,
+    CANC_CNT_RX_ERROR_FRAMES,
+    CANC_CNT_TX_RETRIES,
+    CANC_CNT_TX_DROPPED,
+    CANC_CNT_SAMPLES_INCOMPLETE,
+    CANC_CNT_STEPS,
+    CANC_CNT_STEPS_MISSING,
+    CANC_CNT_CORE_REJECTED,
+    CANC_CNT_PARAMS_ACCEPTED,
+    CANC_CNT_PARAMS_REJECTED,
+    CANC_CNT_COUNT
+} canc_counter_idx_t;
+
+/* ---- payloads ------------------------------------------------------------ */
+typedef struct {
+    float cmd_V;   /* 0 .. 10 V, 1 mV; NaN <-> INVALID */
+    uint32_t seq;  /* seq of the sample used, mod 2^24 */
+    uint8_t mode;  /* CANC_MODE_*, 0 .. 15 */
+    uint8_t flags; /* CTL_F_* */
+} canc_cmd_t;
+
+typedef struct {
+    float accel_primary_mps2; /* +/-838.8607 m/s^2, 0.1 mm/s^2 */
+    float accel_aux_mps2;
+} canc_accel_t;
+
+typedef struct {
+    float lvdt_primary_m; /* +/-83.88607 mm, 10 nm */
+    float lvdt_rel_m;
+} canc_lvdt_t;
+
+typedef struct {
+    float accel_shaker_mps2; /* +/-8388.607 m/s^2, 1 mm/s^2 */
+    float force_N;           /* +/-838.8607 N, 0.1 mN */
+} canc_exc_t;
+
+typedef struct {
+    uint32_t seq;
+    uint8_t flags; /* CANC_SYNC_*, 0 .. 15 */
+} canc_sync_t;
+
+typedef struct {
+    uint64_t rig_time_us; /* 48 bit */
+} canc_time_t;
+
+typedef struct {
+    uint8_t mode;  /* 0 .. 15 */
+    uint8_t law;   /* ctl_law_t */
+    uint8_t flags; /* CTL_F_* of the newest step */
+    float w_per_s;
+} canc_status_msg_t;
+
+typedef struct {
+    uint8_t index; /* canc_counter_idx_t */
+    uint32_t value;
+} canc_counter_t;
+
+typedef struct {
+    uint8_t param; /* ctl_param_t */
+    float value;
+} canc_param_t;
+
+typedef struct {
+    uint8_t param;
+    uint8_t result; /* CANC_PARAM_* */
+    float value;
+} canc_param_ack_t;
+
+/* Any one message: which, its alive counter, its payload. */
+typedef struct {
+    canc_msg_t msg;
+    uint8_t counter; /* 0 .. 15 */
+    union {
+        canc_cmd_t cmd;
+        canc_accel_t accel;
+        canc_lvdt_t lvdt;
+        canc_exc_t exc;
+        canc_sync_t sync;
+        canc_time_t time;
+        canc_status_msg_t status;
+        canc_counter_t counter;
+        canc_param_t param;
+        canc_param_ack_t ack;
+    } u;
+} canc_msg_data_t;
+
+/* ---- database ------------------------------------------------------------ */
+typedef struct {
+    uint32_t id;
+    const char *name;      /* as in the DBC */
+    uint8_t data_id_base;  /* E2E Profile 2 DataIDList[c] = base + c */
+    uint16_t cycle_ms;     /* 0: event */
+} canc_msg_info_t;
+
+/* NULL for an out-of-range msg. */
+const canc_msg_info_t *canc_msg_info(canc_msg_t msg);
+/* CANC_MSG_COUNT for an unknown identifier. */
+canc_msg_t canc_msg_from_id(uint32_t id);
+/* Name of a status / counter index, for messages and telemetry. */
+const char *canc_status_name(canc_status_t st);
+const char *canc_counter_name(canc_counter_idx_t idx);
+
+/* The E2E Profile 2 CRC of a payload (data[1..len-1], then data_id). */
+uint8_t canc_e2e_p2_crc(const uint8_t *data, size_t len, uint8_t data_id);
+
+/* ---- stateless encode / decode -------------------------------------------- */
+/* Fill *f (id, dlc 8, payload, counter, CRC). Returns CANC_OK, a warning
+ * (CANC_W_CLAMPED / CANC_W_INVALID: the frame is still valid) or
+ * CANC_E_UNKNOWN_ID for a bad m->msg (f left with dlc 0). */
+canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f);
+
+/* Identifier, DLC, CRC, then the payload into *m. No counter check. */
+canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m);
+
+/* ---- receiver ------------------------------------------------------------ */
+typedef struct {
+    uint32_t rx_ok;         /* frames accepted */
+    uint32_t rx_crc;        /* rejected: CRC */
+    uint32_t rx_repeated;   /* rejected: counter repeated */
+    uint32_t rx_sequence;   /* rejected: counter jump > max_delta (then resynchronised) */
+    uint32_t rx_dlc;        /* rejected: DLC */
+    uint32_t rx_unknown_id; /* rejected: identifier */
+    uint32_t rx_lost;       /* frames missing by counter gaps of accepted frames */
+    uint32_t rx_invalid;    /* accepted signals that carried INVALID (decoded as NaN) */
+} canc_rx_counters_t;
+
+typedef struct {
+    uint8_t max_delta;                 /* 1 .. 15: largest accepted counter step (Profile 2 MaxDeltaCounter) */
+    bool have_last[CANC_MSG_COUNT];
+    uint8_t last_counter[CANC_MSG_COUNT];
+    canc_rx_counters_t counters;
+} canc_rx_t;
+
+/* max_delta outside 1..15 is taken as 3. */
+void canc_rx_init(canc_rx_t *rx, uint8_t max_delta);
+
+/* Decode + alive-counter check + counting. On CANC_OK *m is the message;
+ * on anything else the frame is rejected (and counted). */
+canc_status_t canc_rx_accept(canc_rx_t *rx, const canc_frame_t *f, canc_msg_data_t *m);
+
+/* ---- sample assembly ----------------------------------------------------- */
+typedef struct {
+    uint32_t seq;
+    uint8_t sync_flags;
+    uint8_t have; /* bit 0 accel, 1 lvdt, 2 exc: frames of this sample present */
+    canc_accel_t accel;
+    canc_lvdt_t lvdt;
+    canc_exc_t exc;
+} canc_sample_t;
+
+typedef struct {
+    canc_sample_t cur;    /* being assembled */
+    uint8_t cur_counter[3];
+    bool cur_valid[3];
+    uint32_t complete;    /* samples with all four frames */
+    uint32_t incomplete;  /* RIG_SYNC without all matching frames */
+} canc_sample_rx_t;
+
+void canc_sample_init(canc_sample_rx_t *s);
+
+/* Feed one accepted message. Returns true when it was a RIG_SYNC: *out is
+ * then the sample (out->have == 0x7 when complete; missing parts are NaN). */
+bool canc_sample_feed(canc_sample_rx_t *s, const canc_msg_data_t *m, canc_sample_t *out);
+
+/* The four frames of one sample (accel, lvdt, exc, sync), counter = seq mod 16.
+ * Returns the worst status of the four encodes. */
+canc_status_t canc_encode_sample(const canc_sample_t *s, canc_frame_t f[4]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SATMD_CAN_CODEC_H */

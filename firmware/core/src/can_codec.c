@@ -1,0 +1,515 @@
+/*
+ * satmd CAN codec (see satmd/can_codec.h and msgs/satmd.dbc).
+ *
+ * Scaled signals use an integer inverse scale (raw = value * inv, value =
+ * raw / inv): every scale of the DBC is 1/N, N exactly representable in
+ * float, so encode is one float multiply and decode one correctly rounded
+ * float divide.
+ */
+#include "satmd/can_codec.h"
+
+#include <math.h>
+
+/* ---- database ------------------------------------------------------------ */
+static const canc_msg_info_t k_info[CANC_MSG_COUNT] = {
+    {CANC_ID_CTRL_CMD, "CTRL_CMD", 0x10u, 2u},
+    {CANC_ID_RIG_ACCEL, "RIG_ACCEL", 0x20u, 2u},
+    {CANC_ID_RIG_LVDT, "RIG_LVDT", 0x30u, 2u},
+    {CANC_ID_RIG_EXC, "RIG_EXC", 0x40u, 2u},
+    {CANC_ID_RIG_SYNC, "RIG_SYNC", 0x50u, 2u},
+    {CANC_ID_RIG_TIME, "RIG_TIME", 0x60u, 100u},
+    {CANC_ID_CTRL_STATUS, "CTRL_STATUS", 0x70u, 100u},
+    {CANC_ID_CTRL_COUNTERS, "CTRL_COUNTERS", 0x80u, 100u},
+    {CANC_ID_OP_PARAM, "OP_PARAM", 0x90u, 0u},
+    {CANC_ID_CTRL_PARAM_ACK, "CTRL_PARAM_ACK", 0xA0u, 0u},
+};
+
+const canc_msg_info_t *canc_msg_info(canc_msg_t msg)
+{
+    if ((unsigned)msg >= (unsigned)CANC_MSG_COUNT) {
+        return NULL;
+    }
+    return &k_info[msg];
+}
+
+canc_msg_t canc_msg_from_id(uint32_t id)
+{
+    unsigned i;
+    for (i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
+        if (k_info[i].id == id) {
+            return (canc_msg_t)i;
+        }
+    }
+    return CANC_MSG_COUNT;
+}
+
+const char *canc_status_name(canc_status_t st)
+{
+    switch (st) {
+    case CANC_OK: return "ok";
+    case CANC_E_UNKNOWN_ID: return "unknown_id";
+    case CANC_E_DLC: return "dlc";
+    case CANC_E_CRC: return "crc";
+    case CANC_E_REPEATED: return "repeated";
+    case CANC_E_SEQUENCE: return "sequence";
+    case CANC_W_CLAMPED: return "clamped";
+    case CANC_W_INVALID: return "invalid";
+    default: return "?";
+    }
+}
+
+static const char *const k_counter_names[CANC_CNT_COUNT] = {
+    "rx_ok", "rx_crc", "rx_repeated", "rx_sequence", "rx_dlc", "rx_unknown_id",
+    "rx_lost", "rx_invalid", "rx_kernel_drops", "rx_error_frames", "tx_retries",
+    "tx_dropped", "samples_incomplete", "steps", "steps_missing", "core_rejected",
+    "params_accepted", "params_rejected",
+};
+
+const char *canc_counter_name(canc_counter_idx_t idx)
+{
+    if ((unsigned)idx >= (unsigned)CANC_CNT_COUNT) {
+        return "?";
+    }
+    return k_counter_names[idx];
+}
+
+/* ---- E2E Profile 2 ----------------------------------------------------------- */
+static uint8_t crc8_autosar_byte(uint8_t crc, uint8_t b)
+{
+    unsigned c = (unsigned)(crc ^ b);
+    unsigned i;
+    for (i = 0u; i < 8u; ++i) {
+        c = (c & 0x80u) ? ((c << 1) ^ 0x2Fu) : (c << 1);
+    }
+    return (uint8_t)(c & 0xFFu);
+}
+
+uint8_t canc_e2e_p2_crc(const uint8_t *data, size_t len, uint8_t data_id)
+{
+    uint8_t crc = 0xFFu;
+    size_t i;
+    for (i = 1u; i < len; ++i) {
+        crc = crc8_autosar_byte(crc, data[i]);
+    }
+    crc = crc8_autosar_byte(crc, data_id);
+    return (uint8_t)(crc ^ 0xFFu);
+}
+
+/* ---- little-endian fields ------------------------------------------------ */
+static void put_u(uint8_t *d, unsigned at, unsigned nbytes, uint64_t v)
+{
+    unsigned i;
+    for (i = 0u; i < nbytes; ++i) {
+        d[at + i] = (uint8_t)((v >> (8u * i)) & 0xFFu);
+    }
+}
+
+static uint64_t get_u(const uint8_t *d, unsigned at, unsigned nbytes)
+{
+    uint64_t v = 0u;
+    unsigned i;
+    for (i = 0u; i < nbytes; ++i) {
+        v |= (uint64_t)d[at + i] << (8u * i);
+    }
+    return v;
+}
+
+static int32_t get_s24(const uint8_t *d, unsigned at)
+{
+    uint32_t u = (uint32_t)get_u(d, at, 3u);
+    if (u & 0x800000u) {
+        return (int32_t)(u | 0xFF000000u);
+    }
+    return (int32_t)u;
+}
+
+typedef union {
+    float f;
+    uint32_t u;
+} f32_bits_t;
+
+static void put_f32(uint8_t *d, unsigned at, float v)
+{
+    f32_bits_t b;
+    b.f = v;
+    put_u(d, at, 4u, b.u);
+}
+
+static float get_f32(const uint8_t *d, unsigned at)
+{
+    f32_bits_t b;
+    b.u = (uint32_t)get_u(d, at, 4u);
+    return b.f;
+}
+
+/* ---- scaling ------------------------------------------------------------- */
+#define S24_MIN (-8388607L)
+#define S24_MAX 8388607L
+#define S24_INVALID (-8388608L)
+#define CMD_RAW_MAX 10000L
+#define CMD_RAW_INVALID 65535L
+
+static canc_status_t worst(canc_status_t a, canc_status_t b)
+{
+    return (b > a) ? b : a;
+}
+
+/* value * inv rounded to nearest, ties to even, saturated to [lo, hi];
+ * NaN/Inf -> invalid. */
+static int32_t to_raw(float value, float inv, int32_t lo, int32_t hi, int32_t invalid,
+                      canc_status_t *st)
+{
+    float x;
+    float fl;
+    float frac;
+    int32_t r;
+    if (isnan(value) || isinf(value)) {
+        *st = worst(*st, CANC_W_INVALID);
+        return invalid;
+    }
+    x = value * inv;
+    if (x >= (float)hi) {
+        if (x > (float)hi) {
+            *st = worst(*st, CANC_W_CLAMPED);
+        }
+        return hi;
+    }
+    if (x <= (float)lo) {
+        if (x < (float)lo) {
+            *st = worst(*st, CANC_W_CLAMPED);
+        }
+        return lo;
+    }
+    /* |x| < 2^24 here: the integer part and the fraction are exact in float */
+    r = (int32_t)x; /* toward zero */
+    fl = (float)r;
+    if (fl > x) { /* negative non-integer: floor */
+        r -= 1;
+        fl = (float)r;
+    }
+    frac = x - fl; /* in [0, 1) */
+    if (frac > 0.5f || (frac == 0.5f && (r & 1) != 0)) {
+        r += 1;
+    }
+    return r;
+}
+
+static float from_raw(int32_t raw, float inv, int32_t invalid, bool *was_invalid)
+{
+    if (raw == invalid) {
+        *was_invalid = true;
+        return NAN;
+    }
+    return (float)raw / inv;
+}
+
+/* inverse scales of the DBC */
+#define INV_ACCEL 10000.0f /* 0.0001 m/s^2 */
+#define INV_LVDT 1.0e8f    /* 1e-8 m */
+#define INV_SHAKER 1000.0f /* 0.001 m/s^2 */
+#define INV_FORCE 10000.0f /* 0.0001 N */
+#define INV_CMD 1000.0f    /* 0.001 V */
+
+static void put_s24(uint8_t *d, unsigned at, int32_t v)
+{
+    put_u(d, at, 3u, (uint64_t)(uint32_t)v & 0xFFFFFFu);
+}
+
+/* ---- encode -------------------------------------------------------------- */
+canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
+{
+    const canc_msg_info_t *info = canc_msg_info(m->msg);
+    canc_status_t st = CANC_OK;
+    uint8_t *d = f->data;
+    uint8_t hi_nibble = 0u;
+    unsigned i;
+
+    for (i = 0u; i < 8u; ++i) {
+        d[i] = 0u;
+    }
+    if (info == NULL) {
+        f->id = 0u;
+        f->dlc = 0u;
+        return CANC_E_UNKNOWN_ID;
+    }
+    f->id = info->id;
+    f->dlc = (uint8_t)CANC_DLC;
+
+    switch (m->msg) {
+    case CANC_MSG_CTRL_CMD:
+        hi_nibble = m->u.cmd.mode;
+        put_u(d, 2u, 2u, (uint64_t)to_raw(m->u.cmd.cmd_V, INV_CMD, 0, CMD_RAW_MAX,
+                                          CMD_RAW_INVALID, &st));
+        put_u(d, 4u, 3u, m->u.cmd.seq & 0xFFFFFFu);
+        d[7] = m->u.cmd.flags;
+        break;
+    case CANC_MSG_RIG_ACCEL:
+        put_s24(d, 2u, to_raw(m->u.accel.accel_primary_mps2, INV_ACCEL, S24_MIN, S24_MAX,
+                              S24_INVALID, &st));
+        put_s24(d, 5u, to_raw(m->u.accel.accel_aux_mps2, INV_ACCEL, S24_MIN, S24_MAX,
+                              S24_INVALID, &st));
+        break;
+    case CANC_MSG_RIG_LVDT:
+        put_s24(d, 2u, to_raw(m->u.lvdt.lvdt_primary_m, INV_LVDT, S24_MIN, S24_MAX,
+                              S24_INVALID, &st));
+        put_s24(d, 5u, to_raw(m->u.lvdt.lvdt_rel_m, INV_LVDT, S24_MIN, S24_MAX, S24_INVALID,
+                              &st));
+        break;
+    case CANC_MSG_RIG_EXC:
+        put_s24(d, 2u, to_raw(m->u.exc.accel_shaker_mps2, INV_SHAKER, S24_MIN, S24_MAX,
+                              S24_INVALID, &st));
+        put_s24(d, 5u, to_raw(m->u.exc.force_N, INV_FORCE, S24_MIN, S24_MAX, S24_INVALID,
+                              &st));
+        break;
+    case CANC_MSG_RIG_SYNC:
+        hi_nibble = m->u.sync.flags;
+        put_u(d, 2u, 4u, m->u.sync.seq);
+        break;
+    case CANC_MSG_RIG_TIME:
+        put_u(d, 2u, 6u, m->u.time.rig_time_us & 0xFFFFFFFFFFFFull);
+        break;
+    case CANC_MSG_CTRL_STATUS:
+        hi_nibble = m->u.status.mode;
+        d[2] = m->u.status.law;
+        d[3] = m->u.status.flags;
+        put_f32(d, 4u, m->u.status.w_per_s);
+        break;
+    case CANC_MSG_CTRL_COUNTERS:
+        d[2] = m->u.counter.index;
+        put_u(d, 4u, 4u, m->u.counter.value);
+        break;
+    case CANC_MSG_OP_PARAM:
+        d[2] = m->u.param.param;
+        put_f32(d, 4u, m->u.param.value);
+        break;
+    case CANC_MSG_CTRL_PARAM_ACK:
+        d[2] = m->u.ack.param;
+        d[3] = m->u.ack.result;
+        put_f32(d, 4u, m->u.ack.value);
+        break;
+    default:
+        break;
+    }
+    if (hi_nibble > 15u) {
+        hi_nibble = 15u;
+        st = worst(st, CANC_W_CLAMPED);
+    }
+    d[1] = (uint8_t)((m->counter & 0x0Fu) | (uint8_t)(hi_nibble << 4));
+    d[0] = canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(info->data_id_base + (m->counter & 0x0Fu)));
+    return st;
+}
+
+/* ---- decode -------------------------------------------------------------- */
+canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
+{
+    canc_msg_t msg = canc_msg_from_id(f->id);
+    const uint8_t *d = f->data;
+    uint8_t counter;
+    uint8_t hi;
+    bool inv = false;
+
+    if (msg == CANC_MSG_COUNT) {
+        return CANC_E_UNKNOWN_ID;
+    }
+    if (f->dlc != CANC_DLC) {
+        return CANC_E_DLC;
+    }
+    counter = (uint8_t)(d[1] & 0x0Fu);
+    hi = (uint8_t)(d[1] >> 4);
+    if (canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(k_info[msg].data_id_base + counter)) != d[0]) {
+        return CANC_E_CRC;
+    }
+    m->msg = msg;
+    m->counter = counter;
+    switch (msg) {
+    case CANC_MSG_CTRL_CMD:
+        m->u.cmd.mode = hi;
+        m->u.cmd.cmd_V = from_raw((int32_t)get_u(d, 2u, 2u), INV_CMD, CMD_RAW_INVALID, &inv);
+        m->u.cmd.seq = (uint32_t)get_u(d, 4u, 3u);
+        m->u.cmd.flags = d[7];
+        break;
+    case CANC_MSG_RIG_ACCEL:
+        m->u.accel.accel_primary_mps2 = from_raw(get_s24(d, 2u), INV_ACCEL, S24_INVALID, &inv);
+        m->u.accel.accel_aux_mps2 = from_raw(get_s24(d, 5u), INV_ACCEL, S24_INVALID, &inv);
+        break;
+    case CANC_MSG_RIG_LVDT:
+        m->u.lvdt.lvdt_primary_m = from_raw(get_s24(d, 2u), INV_LVDT, S24_INVALID, &inv);
+        m->u.lvdt.lvdt_rel_m = from_raw(get_s24(d, 5u), INV_LVDT, S24_INVALID, &inv);
+        break;
+    case CANC_MSG_RIG_EXC:
+        m->u.exc.accel_shaker_mps2 = from_raw(get_s24(d, 2u), INV_SHAKER, S24_INVALID, &inv);
+        m->u.exc.force_N = from_raw(get_s24(d, 5u), INV_FORCE, S24_INVALID, &inv);
+        break;
+    case CANC_MSG_RIG_SYNC:
+        m->u.sync.flags = hi;
+        m->u.sync.seq = (uint32_t)get_u(d, 2u, 4u);
+        break;
+    case CANC_MSG_RIG_TIME:
+        m->u.time.rig_time_us = get_u(d, 2u, 6u);
+        break;
+    case CANC_MSG_CTRL_STATUS:
+        m->u.status.mode = hi;
+        m->u.status.law = d[2];
+        m->u.status.flags = d[3];
+        m->u.status.w_per_s = get_f32(d, 4u);
+        break;
+    case CANC_MSG_CTRL_COUNTERS:
+        m->u.counter.index = d[2];
+        m->u.counter.value = (uint32_t)get_u(d, 4u, 4u);
+        break;
+    case CANC_MSG_OP_PARAM:
+        m->u.param.param = d[2];
+        m->u.param.value = get_f32(d, 4u);
+        break;
+    case CANC_MSG_CTRL_PARAM_ACK:
+        m->u.ack.param = d[2];
+        m->u.ack.result = d[3];
+        m->u.ack.value = get_f32(d, 4u);
+        break;
+    default:
+        break;
+    }
+    return inv ? CANC_W_INVALID : CANC_OK;
+}
+
+/* ---- receiver ------------------------------------------------------------ */
+void canc_rx_init(canc_rx_t *rx, uint8_t max_delta)
+{
+    unsigned i;
+    rx->max_delta = (max_delta >= 1u && max_delta <= 15u) ? max_delta : 3u;
+    for (i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
+        rx->have_last[i] = false;
+        rx->last_counter[i] = 0u;
+    }
+    rx->counters.rx_ok = 0u;
+    rx->counters.rx_crc = 0u;
+    rx->counters.rx_repeated = 0u;
+    rx->counters.rx_sequence = 0u;
+    rx->counters.rx_dlc = 0u;
+    rx->counters.rx_unknown_id = 0u;
+    rx->counters.rx_lost = 0u;
+    rx->counters.rx_invalid = 0u;
+}
+
+canc_status_t canc_rx_accept(canc_rx_t *rx, const canc_frame_t *f, canc_msg_data_t *m)
+{
+    canc_status_t st = canc_decode(f, m);
+    uint8_t delta;
+    switch (st) {
+    case CANC_E_UNKNOWN_ID: rx->counters.rx_unknown_id++; return st;
+    case CANC_E_DLC: rx->counters.rx_dlc++; return st;
+    case CANC_E_CRC: rx->counters.rx_crc++; return st;
+    default: break;
+    }
+    if (rx->have_last[m->msg]) {
+        delta = (uint8_t)((m->counter - rx->last_counter[m->msg]) & 0x0Fu);
+        if (delta == 0u) {
+            rx->counters.rx_repeated++;
+            return CANC_E_REPEATED;
+        }
+        if (delta > rx->max_delta) {
+            /* Profile 2 WRONGSEQUENCE: reject, take this counter as the new reference */
+            rx->last_counter[m->msg] = m->counter;
+            rx->counters.rx_sequence++;
+            return CANC_E_SEQUENCE;
+        }
+        rx->counters.rx_lost += (uint32_t)(delta - 1u);
+    }
+    rx->have_last[m->msg] = true;
+    rx->last_counter[m->msg] = m->counter;
+    rx->counters.rx_ok++;
+    if (st == CANC_W_INVALID) {
+        rx->counters.rx_invalid++;
+    }
+    return CANC_OK;
+}
+
+/* ---- sample assembly ----------------------------------------------------- */
+static void sample_clear(canc_sample_rx_t *s)
+{
+    s->cur.seq = 0u;
+    s->cur.sync_flags = 0u;
+    s->cur.have = 0u;
+    s->cur.accel.accel_primary_mps2 = NAN;
+    s->cur.accel.accel_aux_mps2 = NAN;
+    s->cur.lvdt.lvdt_primary_m = NAN;
+    s->cur.lvdt.lvdt_rel_m = NAN;
+    s->cur.exc.accel_shaker_mps2 = NAN;
+    s->cur.exc.force_N = NAN;
+    s->cur_valid[0] = false;
+    s->cur_valid[1] = false;
+    s->cur_valid[2] = false;
+}
+
+void canc_sample_init(canc_sample_rx_t *s)
+{
+    sample_clear(s);
+    s->complete = 0u;
+    s->incomplete = 0u;
+}
+
+bool canc_sample_feed(canc_sample_rx_t *s, const canc_msg_data_t *m, canc_sample_t *out)
+{
+    unsigned part;
+    switch (m->msg) {
+    case CANC_MSG_RIG_ACCEL: part = 0u; s->cur.accel = m->u.accel; break;
+    case CANC_MSG_RIG_LVDT: part = 1u; s->cur.lvdt = m->u.lvdt; break;
+    case CANC_MSG_RIG_EXC: part = 2u; s->cur.exc = m->u.exc; break;
+    case CANC_MSG_RIG_SYNC: part = 3u; break;
+    default: return false;
+    }
+    if (part < 3u) {
+        s->cur_counter[part] = m->counter;
+        s->cur_valid[part] = true;
+        return false;
+    }
+    *out = s->cur;
+    out->seq = m->u.sync.seq;
+    out->sync_flags = m->u.sync.flags;
+    out->have = 0u;
+    for (part = 0u; part < 3u; ++part) {
+        if (s->cur_valid[part] && s->cur_counter[part] == m->counter) {
+            out->have = (uint8_t)(out->have | (1u << part));
+        }
+    }
+    if (!(out->have & 0x1u)) {
+        out->accel.accel_primary_mps2 = NAN;
+        out->accel.accel_aux_mps2 = NAN;
+    }
+    if (!(out->have & 0x2u)) {
+        out->lvdt.lvdt_primary_m = NAN;
+        out->lvdt.lvdt_rel_m = NAN;
+    }
+    if (!(out->have & 0x4u)) {
+        out->exc.accel_shaker_mps2 = NAN;
+        out->exc.force_N = NAN;
+    }
+    if (out->have == 0x7u) {
+        s->complete++;
+    } else {
+        s->incomplete++;
+    }
+    sample_clear(s);
+    return true;
+}
+
+canc_status_t canc_encode_sample(const canc_sample_t *s, canc_frame_t f[4])
+{
+    canc_msg_data_t m;
+    canc_status_t st = CANC_OK;
+    m.counter = (uint8_t)(s->seq & 0x0Fu);
+    m.msg = CANC_MSG_RIG_ACCEL;
+    m.u.accel = s->accel;
+    st = worst(st, canc_encode(&m, &f[0]));
+    m.msg = CANC_MSG_RIG_LVDT;
+    m.u.lvdt = s->lvdt;
+    st = worst(st, canc_encode(&m, &f[1]));
+    m.msg = CANC_MSG_RIG_EXC;
+    m.u.exc = s->exc;
+    st = worst(st, canc_encode(&m, &f[2]));
+    m.msg = CANC_MSG_RIG_SYNC;
+    m.u.sync.seq = s->seq;
+    m.u.sync.flags = s->sync_flags;
+    st = worst(st, canc_encode(&m, &f[3]));
+    return st;
+}
