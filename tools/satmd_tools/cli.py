@@ -231,8 +231,7 @@ def _load_runs(paths, args):
         if not os.path.exists(p) and not os.path.exists(p + ".npy"):
             raise UsageError(f"{PROG}: error: cannot read '{p}': no such file")
         try:
-            out.append(rundata.load(p, analysis_rate_hz=args.analysis_rate)
-                       if p.endswith(".lcm") else rundata.load(p))
+            out.append(rundata.load(p))
         except rundata.RunDataError as e:
             raise UsageError(f"{PROG}: error: {e}") from None
     return out

@@ -1,0 +1,90 @@
+"""./satmd analyze LOG.lcm: an lcm-logger-format log (written here with lcm.EventLog and
+the lcm-gen Python types from msgs/) gives the same indices as the in-memory series,
+with lost / repeated batches and foreign events counted, not fatal."""
+
+import os
+
+import lcm
+import numpy as np
+import pytest
+
+from conftest import ROOT, last_json, run_satmd
+from test_frm import FN_HZ, M_KG, sdof_sweep
+
+from satmd_tools import frm, lcmlog, rundata
+
+
+@pytest.fixture(scope="module")
+def sdof_run():
+    f, x, k = sdof_sweep(0.05, dur_s=100.0)
+    n = f.size
+    cols = {c: np.zeros(n) for c in lcmlog.TRUTH_COLUMNS}
+    cols["t_s"] = np.arange(n) / 2000.0
+    cols["force_N"], cols["x_m"] = f, x
+    meta = {"params": {"primary.mass": M_KG, "primary.freq_hz": FN_HZ}, "counters": {"x": 1}}
+    return rundata.RunData("sdof-lcm", cols, 2000.0, k, FN_HZ, meta, "synthetic")
+
+
+@pytest.fixture(scope="module")
+def types_ok():
+    try:
+        lcmlog.load_types()
+    except rundata.RunDataError as e:
+        pytest.fail(str(e))
+
+
+def test_log_roundtrip_matches_series(tmp_path, sdof_run, types_ok):
+    log = str(tmp_path / "sdof.lcm")
+    lcmlog.write_run(log, sdof_run)
+    back = lcmlog.load(log)
+    np.testing.assert_array_equal(back["x_m"], sdof_run["x_m"])
+    assert back.model == "sdof-lcm" and back.k_Npm == sdof_run.k_Npm
+    assert back.meta["log"]["samples_interpolated"] == 0
+    want = frm.analyse(sdof_run["force_N"], sdof_run["x_m"], 2000.0, sdof_run.k_Npm, FN_HZ)
+    p = run_satmd("analyze", log, "--json")
+    assert p.returncode == 0, p.stderr
+    d = last_json(p.stdout)
+    assert d["I1"] == pytest.approx(want.indices.I1, rel=1e-12)
+    assert d["I2"] == pytest.approx(want.indices.I2, rel=1e-12)
+    assert d["model"] == "sdof-lcm" and d["analysis_rate_hz"] == 2000.0
+    assert os.path.isfile(d["plot"])
+
+
+def test_log_with_loss_duplicates_and_foreign_events(tmp_path, sdof_run, types_ok):
+    log = str(tmp_path / "lossy.lcm")
+    lcmlog.write_run(log, sdof_run, drop_batches={100, 5000, 5001}, repeat_batches={7, 42})
+    # a foreign event (unknown fingerprint): EventLog cannot append, so concatenate a
+    # second log file (lcm-logger logs are plain sequences of event records)
+    junk = str(tmp_path / "junk.lcm")
+    w = lcm.EventLog(junk, "w", overwrite=True)
+    w.write_event(1, "OTHER", b"\x01" * 16)
+    w.close()
+    with open(log, "ab") as fh, open(junk, "rb") as j:
+        fh.write(j.read())
+    run = lcmlog.load(log)
+    c = run.meta["log"]
+    assert c["truth_duplicates_dropped"] == 2
+    assert c["samples_interpolated"] == 3 * 4
+    assert c["unknown_type"] == 1 and c["by_channel"]["OTHER"] == 1
+    clean = frm.analyse(sdof_run["force_N"], sdof_run["x_m"], 2000.0, sdof_run.k_Npm, FN_HZ)
+    lossy = frm.analyse(run["force_N"], run["x_m"], 2000.0, run.k_Npm, FN_HZ)
+    assert lossy.indices.I1 == pytest.approx(clean.indices.I1, rel=0.005)
+    assert lossy.indices.I2 == pytest.approx(clean.indices.I2, rel=0.005)
+
+
+def test_log_too_lossy_or_empty_is_a_clear_error(tmp_path, sdof_run, types_ok):
+    log = str(tmp_path / "holes.lcm")
+    lcmlog.write_run(log, sdof_run, drop_batches=set(range(1000, 1600)))
+    p = run_satmd("analyze", log)
+    assert p.returncode == 2
+    assert "2400 of 200000 samples missing" in p.stderr and len(p.stderr.splitlines()) == 1
+    empty = str(tmp_path / "empty.lcm")
+    w = lcm.EventLog(empty, "w", overwrite=True)
+    w.write_event(1, "OTHER", b"\x00" * 8)
+    w.close()
+    p = run_satmd("analyze", empty)
+    assert p.returncode == 2 and "no run_info message" in p.stderr
+    notlog = tmp_path / "garbage.lcm"
+    notlog.write_bytes(b"this is not a log at all" * 10)
+    p = run_satmd("analyze", str(notlog))
+    assert p.returncode == 2 and "garbage.lcm" in p.stderr, p.stderr

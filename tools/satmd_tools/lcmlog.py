@@ -1,0 +1,222 @@
+"""Reading an lcm-logger log of a run into RunData (`./satmd analyze LOG.lcm`).
+
+Uses lcm.EventLog and the Python types lcm-gen generates from msgs/*.lcm into
+build/msgs/python (or $SATMD_LCMTYPES_PY). Messages are recognised by their type
+fingerprint, not by channel name, so a log recorded under other channel names still reads.
+
+What a log must hold (msgs/rig_truth.lcm, msgs/run_info.lcm):
+  rig_truth  batches of the true states at the analysis rate, indexed by first_index;
+  run_info   model, k_Npm, rates, params_json, counters_json (the final one preferred).
+ctrl_status, if present, gives the controller's own counters (the newest message).
+
+Batches are put in sample order; repeated batches are dropped and gaps in the sample
+index are filled by linear interpolation, each counted in meta["log"]. A log missing more
+than MAX_GAP_FRACTION of its samples is refused.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import sys
+
+import numpy as np
+
+from . import rundata, runner
+from .rundata import RunDataError
+
+MAX_GAP_FRACTION = 0.01
+TRUTH_COLUMNS = rundata.COLUMNS + ("f_exc_hz",)
+
+
+def types_dir() -> str:
+    return os.environ.get("SATMD_LCMTYPES_PY",
+                          os.path.join(runner.build_dir(), "msgs", "python"))
+
+
+def load_types():
+    """{fingerprint bytes: class} of the generated satmd LCM types."""
+    d = types_dir()
+    if not os.path.isfile(os.path.join(d, "satmd", "rig_truth.py")):
+        raise RunDataError(f"the generated LCM Python types are not in '{d}' "
+                           f"(run `make build`, or set SATMD_LCMTYPES_PY)")
+    if d not in sys.path:
+        sys.path.insert(0, d)
+    import importlib
+    out = {}
+    for name in ("rig_truth", "run_info", "ctrl_status", "sensor_frame", "damper_cmd",
+                 "ctrl_params"):
+        try:
+            mod = importlib.import_module(f"satmd.{name}")
+        except ImportError:
+            continue  # a type this log reader does not need may not exist (yet)
+        cls = getattr(mod, name)
+        out[cls._get_packed_fingerprint()] = cls
+    if not any(c.__name__ == "rig_truth" for c in out.values()):
+        raise RunDataError(f"'{d}': no satmd.rig_truth type")
+    return out
+
+
+def _status_dict(msg) -> dict:
+    return {k: getattr(msg, k) for k in msg.__slots__}
+
+
+def load(path: str, analysis_rate_hz=None) -> RunData:  # noqa: ARG001 (rate chosen by caller)
+    import lcm
+
+    if not os.path.isfile(path):
+        raise RunDataError(f"cannot read '{path}': no such file")
+    by_fp = load_types()
+    try:
+        log = lcm.EventLog(path, "r")
+    except (IOError, OSError, ValueError) as e:
+        raise RunDataError(f"cannot read '{path}' as an LCM log: {e}") from None
+
+    counts = {"events": 0, "unknown_type": 0, "decode_errors": 0, "by_channel": {}}
+    truth = {}
+    duplicates = 0
+    info_final, info_last, status_last = None, None, None
+    try:
+        for ev in log:
+            counts["events"] += 1
+            ch = counts["by_channel"].setdefault(ev.channel, 0)
+            counts["by_channel"][ev.channel] = ch + 1
+            cls = by_fp.get(ev.data[:8])
+            if cls is None:
+                counts["unknown_type"] += 1
+                continue
+            try:
+                msg = cls.decode(ev.data)
+            except (ValueError, Exception):  # generated decode raises ValueError / struct.error
+                counts["decode_errors"] += 1
+                continue
+            kind = cls.__name__
+            if kind == "rig_truth":
+                if msg.first_index in truth:
+                    duplicates += 1
+                    continue
+                truth[msg.first_index] = msg
+            elif kind == "run_info":
+                info_last = msg
+                if msg.is_final:
+                    info_final = msg
+            elif kind == "ctrl_status":
+                status_last = msg
+    except (IOError, OSError, ValueError) as e:
+        # A truncated last record (logger killed mid-write) ends the log; keep what came before.
+        counts["truncated"] = str(e)
+    finally:
+        log.close()
+
+    info = info_final or info_last
+    if info is None:
+        raise RunDataError(f"'{path}': no run_info message ({counts['events']} events): "
+                           f"cannot tell the model or the primary stiffness k_Npm")
+    if not truth:
+        raise RunDataError(f"'{path}': no rig_truth samples ({counts['events']} events, "
+                           f"channels {', '.join(counts['by_channel']) or 'none'})")
+
+    # Assemble the series in sample order; fill gaps by interpolation (counted).
+    starts = sorted(truth)
+    msgs = [truth[s] for s in starts]
+    lens = np.array([m.n for m in msgs], dtype=np.int64)
+    first = np.array(starts, dtype=np.int64) - starts[0]
+    n_total = int(np.max(first + lens))
+    n_got = int(lens.sum())
+    # position of every received sample: its batch's first index + its offset in the batch
+    offs = np.arange(n_got) - np.repeat(np.cumsum(lens) - lens, lens)
+    pos = np.repeat(first, lens) + offs
+    cols = {}
+    for c in TRUTH_COLUMNS:
+        flat = np.fromiter(itertools.chain.from_iterable(getattr(m, c) for m in msgs),
+                           dtype=float, count=n_got)
+        col = np.full(n_total, np.nan)
+        col[pos] = flat
+        cols[c] = col
+    have = np.zeros(n_total, dtype=bool)
+    have[pos] = True
+    missing = int((~have).sum())
+    if missing > MAX_GAP_FRACTION * n_total:
+        raise RunDataError(f"'{path}': {missing} of {n_total} samples missing "
+                           f"({100.0 * missing / n_total:.1f} %, at most "
+                           f"{100 * MAX_GAP_FRACTION:g} % can be interpolated)")
+    if missing:
+        idx = np.arange(n_total)
+        for c in TRUTH_COLUMNS:
+            cols[c][~have] = np.interp(idx[~have], idx[have], cols[c][have])
+
+    try:
+        params = json.loads(info.params_json) if info.params_json else {}
+    except json.JSONDecodeError as e:
+        raise RunDataError(f"'{path}': run_info.params_json is not JSON: {e}") from None
+    try:
+        rig_counters = json.loads(info.counters_json) if info.counters_json else {}
+    except json.JSONDecodeError:
+        rig_counters = {"unparsed": info.counters_json}
+    rate = float(info.analysis_rate_hz or truth[starts[0]].analysis_rate_hz)
+    if not rate > 0:
+        raise RunDataError(f"'{path}': analysis rate {rate} Hz in the log; must be > 0")
+    if "primary.freq_hz" not in params:
+        raise RunDataError(f"'{path}': run_info.params_json has no 'primary.freq_hz'")
+
+    counts.update(truth_batches=len(truth), truth_duplicates_dropped=duplicates,
+                  samples=n_total, samples_interpolated=missing,
+                  first_index=starts[0], final_run_info=info_final is not None)
+    meta = {"model": info.model, "transport": info.transport, "params": params,
+            "k_Npm": info.k_Npm, "analysis_rate_hz": rate, "sim_rate_hz": info.sim_rate_hz,
+            "ctrl_rate_hz": info.ctrl_rate_hz, "sim_s": info.sim_s, "wall_s": info.wall_s,
+            "counters": rig_counters, "log": counts}
+    if status_last is not None:
+        meta["ctrl_status"] = _status_dict(status_last)
+    return rundata.RunData(model=info.model or os.path.basename(path), columns=cols,
+                           rate_hz=rate, k_Npm=float(info.k_Npm),
+                           f_primary_hz=float(params["primary.freq_hz"]), meta=meta,
+                           source=path)
+
+
+def write_run(path: str, run: rundata.RunData, batch: int = 4, channel_prefix="SATMD_",
+              drop_batches=(), repeat_batches=()) -> None:
+    """Write a RunData as an lcm-logger-format log (run_info + rig_truth batches).
+
+    For tests and for converting rig-emu .npy runs into logs; drop_batches / repeat_batches
+    (batch numbers) simulate loss and duplication on the wire.
+    """
+    import lcm
+
+    types = {c.__name__: c for c in load_types().values()}
+    ev = lcm.EventLog(path, "w", overwrite=True)
+    info = types["run_info"]()
+    info.model = run.model
+    info.transport = run.meta.get("transport", "inproc")
+    info.k_Npm = run.k_Npm
+    info.analysis_rate_hz = run.rate_hz
+    info.sim_rate_hz = float(run.meta.get("sim_rate_hz", 0.0))
+    info.ctrl_rate_hz = run.rate_hz / batch
+    info.params_json = json.dumps(run.meta.get("params", {}))
+    info.counters_json = json.dumps(run.meta.get("counters", {}))
+    ut = 1_700_000_000_000_000
+    ev.write_event(ut, channel_prefix + "RUN", info.encode())
+    n = run.n
+    for b, i0 in enumerate(range(0, n, batch)):
+        m = types["rig_truth"]()
+        m.utime = ut + b
+        m.seq = b
+        m.first_index = i0
+        m.analysis_rate_hz = run.rate_hz
+        i1 = min(n, i0 + batch)
+        m.n = i1 - i0
+        for c in TRUTH_COLUMNS:
+            col = run.columns.get(c)
+            m.__setattr__(c, list(col[i0:i1]) if col is not None else [0.0] * m.n)
+        if b in drop_batches:
+            continue
+        data = m.encode()
+        ev.write_event(m.utime, channel_prefix + "TRUTH", data)
+        if b in repeat_batches:
+            ev.write_event(m.utime, channel_prefix + "TRUTH", data)
+    info.is_final = True
+    info.sim_s = float(run["t_s"][-1])
+    info.wall_s = float(run.meta.get("wall_s", 0.0))
+    ev.write_event(ut + n, channel_prefix + "RUN", info.encode())
+    ev.close()
