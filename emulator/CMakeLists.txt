@@ -1,0 +1,29 @@
+# satmd emulator: the rig's physics (library satmd_emu) and its CLI (rig-emu).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+if(NOT TARGET satmd_core)
+  message(WARNING "emulator: firmware core target satmd_core not found; rig-emu is not built")
+  return()
+endif()
+
+set(SATMD_EMU_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
+
+add_library(satmd_emu STATIC
+  src/params.cpp
+  src/config.cpp
+  src/physics.cpp
+  src/sensors.cpp
+  src/sim.cpp
+  src/npy.cpp
+  src/link_inproc.cpp)
+target_include_directories(satmd_emu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(satmd_emu PUBLIC Eigen3::Eigen satmd_core PRIVATE tomlplusplus::tomlplusplus)
+target_compile_options(satmd_emu PRIVATE ${SATMD_EMU_WARNINGS} $<$<CONFIG:Release>:-O3>)
+set_target_properties(satmd_emu PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+
+add_executable(rig-emu src/main.cpp)
+target_link_libraries(rig-emu PRIVATE satmd_emu CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})

@@ -1,0 +1,108 @@
+// satmd emulator: model presets and the resolved configuration of one run.
+#ifndef SATMD_EMU_CONFIG_HPP
+#define SATMD_EMU_CONFIG_HPP
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "satmd_emu/params.hpp"
+
+namespace satmd::emu {
+
+// ---- model presets ------------------------------------------------------
+// A model is a named set of key overrides applied on top of the defaults,
+// before the config file and --set. `derive` computes keys that follow from
+// others (REF-OP's tuning from the mass ratio); it never overrides a key the
+// user set explicitly.
+struct ModelPreset {
+    std::string name;
+    std::string summary;
+    std::vector<std::pair<std::string, std::string>> overrides;
+    std::function<void(ParamSet &)> derive; // may be empty
+};
+
+const std::vector<ModelPreset> &model_presets();
+const ModelPreset *find_model(const std::string &name);
+
+// defaults -> preset overrides -> TOML file -> --set (in order) -> derived.
+// Throws ConfigError (bad model name, file, key, value).
+ParamSet build_params(const std::string &model, const std::string &config_path,
+                      const std::vector<std::string> &assignments);
+
+// ---- resolved configuration ----------------------------------------------
+enum class DamperType { None, LuGre, Ideal };
+enum class ExcitationKind { Chirp, Sine };
+enum class ControlMode { Continuous, Sampled };
+enum class Sensing { Ideal, Accel };
+enum class Law { Passive = 0, Dbg = 1, Vbg = 2, Davbg = 3 };
+enum class RelVelSource { Lvdt = 0, Accel = 1 };
+
+struct PlantConfig {
+    double m_kg, k_Npm, c_Nspm;    // primary
+    double ma_kg, ka_Npm, ca_Nspm; // auxiliary (0 when there is no TMD)
+    double omega_a_rps;            // TMD natural frequency, 2 pi beta f
+    bool has_tmd;
+};
+
+struct DamperConfig {
+    DamperType type;
+    double f_max_N, f_min_N, fc_ratio;
+    double sigma0_Npm, sigma1_Nspm, v_s_mps;
+    double act_wn_rps, act_zeta;
+    double c_on_Nspm; // ideal damper: damping coefficient at 10 V
+    // Voltage -> requested friction level, piecewise linear, clamped.
+    std::vector<CurvePoint> curve;
+    double request_N(double cmd_V) const;
+};
+
+struct ControllerConfig {
+    Law law;
+    double w_per_s;
+    ControlMode mode;
+    double rate_hz;
+    Sensing sensing;
+    double hp_hz;
+    int hp_order;
+    RelVelSource relvel;
+    double relvel_lp_hz;
+    double cmd_on_V, cmd_off_V, cmd_passive_V;
+    int delay_samples;
+};
+
+struct SensorConfig {
+    double accel_lp_hz;
+    double accel_noise_mps2, lvdt_noise_m;
+    int adc_bits;
+    double accel_range_mps2, armature_range_mps2;
+    double lvdt_table_range_m, lvdt_aux_range_m;
+    double armature_mass_kg;
+};
+
+struct ExcitationConfig {
+    ExcitationKind kind;
+    double f_start_hz, f_stop_hz, duration_s, amplitude_N, ramp_s, freq_hz;
+};
+
+struct RigConfig {
+    std::string model;
+    PlantConfig plant;
+    DamperConfig damper;
+    ControllerConfig ctl;
+    SensorConfig sensors;
+    ExcitationConfig exc;
+    double sim_rate_hz, analysis_rate_hz;
+    uint64_t seed;
+    int steps_per_sample;   // sim steps per controller sample (sampled mode)
+    int steps_per_analysis; // sim steps per written row
+};
+
+// Cross-checks the set (integral rate ratios, f_stop vs f_start, ...) and
+// fills the plain struct the simulation runs on. Throws ConfigError.
+RigConfig resolve(const std::string &model, const ParamSet &ps);
+
+} // namespace satmd::emu
+
+#endif

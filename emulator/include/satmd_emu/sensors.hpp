@@ -1,0 +1,78 @@
+// satmd emulator: the rig's sensors (rig-model.md section 6).
+//
+// Accelerometers (table, auxiliary mass, shaker armature) through charge
+// amplifiers modelled as a 2nd-order Butterworth low-pass (-3 dB at
+// accel_lp_hz), run at the integration rate; LVDTs (table to ground,
+// auxiliary mass to table) unfiltered. Every channel is sampled by an ADC of
+// adc_bits over +/- its range (step 2 range / 2^bits, clipped at the ends;
+// clipped samples are counted) with optional seeded white noise.
+#ifndef SATMD_EMU_SENSORS_HPP
+#define SATMD_EMU_SENSORS_HPP
+
+#include <cstdint>
+#include <random>
+
+#include "satmd_emu/config.hpp"
+#include "satmd_emu/link.hpp"
+#include "satmd_emu/physics.hpp"
+
+namespace satmd::emu {
+
+// Second-order section in transposed direct form II (double).
+struct Biquad {
+    double b0 = 1, b1 = 0, b2 = 0, a1 = 0, a2 = 0;
+    double s1 = 0, s2 = 0;
+    double step(double x) {
+        const double y = b0 * x + s1;
+        s1 = b1 * x - a1 * y + s2;
+        s2 = b2 * x - a2 * y;
+        return y;
+    }
+    // Butterworth low-pass, bilinear transform prewarped at the corner.
+    static Biquad butter_lowpass(double corner_hz, double rate_hz);
+};
+
+// One ADC channel: quantisation step and clipping.
+struct AdcChannel {
+    double range = 1, step = 0; // step 0: no quantisation
+    AdcChannel() = default;
+    AdcChannel(double range_, int bits);
+    double convert(double x, uint64_t &clipped) const;
+};
+
+struct SensorCounters {
+    uint64_t samples = 0;
+    uint64_t clipped = 0; // channel samples clipped at the ADC range
+};
+
+class SensorModel {
+public:
+    SensorModel(const SensorConfig &c, double sim_rate_hz, uint64_t seed);
+    // Feed the true accelerations at each integration step.
+    void update(double acc_table_mps2, double acc_aux_mps2, double acc_armature_mps2) {
+        lp_table_out_ = lp_table_.step(acc_table_mps2);
+        lp_aux_out_ = lp_aux_.step(acc_aux_mps2);
+        lp_arm_out_ = lp_arm_.step(acc_armature_mps2);
+    }
+    // Take one sample of every channel.
+    SensorFrame sample(const RigState &s, double t_s, int64_t seq, double period_s);
+    const SensorCounters &counters() const { return counters_; }
+
+private:
+    double noise(double rms) { return rms > 0 ? rms * gauss_(rng_) : 0.0; }
+    SensorConfig c_;
+    Biquad lp_table_, lp_aux_, lp_arm_;
+    double lp_table_out_ = 0, lp_aux_out_ = 0, lp_arm_out_ = 0;
+    AdcChannel adc_acc_, adc_arm_, adc_lvdt_table_, adc_lvdt_aux_;
+    std::mt19937_64 rng_;
+    std::normal_distribution<double> gauss_{0.0, 1.0};
+    SensorCounters counters_;
+};
+
+// The ideal (truth) frame of a state: measured channels = exact values.
+SensorFrame ideal_frame(const RigState &s, double acc_table_mps2, double acc_aux_mps2, double force_N,
+                        double armature_mass_kg, double t_s, int64_t seq, double period_s);
+
+} // namespace satmd::emu
+
+#endif

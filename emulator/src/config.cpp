@@ -1,0 +1,237 @@
+// satmd emulator: model presets (declared here, once) and resolution of a
+// ParamSet into the plain RigConfig the simulation runs on.
+#include "satmd_emu/config.hpp"
+
+#include <cmath>
+
+namespace satmd::emu {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+[[noreturn]] void fail(const std::string &msg) { throw ConfigError(msg); }
+
+using Overrides = std::vector<std::pair<std::string, std::string>>;
+
+// Continuous-control thesis references: ideal noiseless sensors, the law
+// evaluated at the integration rate.
+const Overrides kContinuous = {{"controller.mode", "continuous"}, {"controller.sensing", "ideal"}};
+// Firmware configurations: the core at its real loop rate with its own
+// signal chain from the accelerometers.
+const Overrides kFirmware = {{"controller.mode", "sampled"}, {"controller.rate_hz", "500"},
+                             {"controller.sensing", "accel"}, {"controller.delay_samples", "1"}};
+
+Overrides join(const Overrides &a, const Overrides &b) {
+    Overrides r = a;
+    r.insert(r.end(), b.begin(), b.end());
+    return r;
+}
+
+// REF-OP: Den Hartog's optimum for a harmonic force on an undamped primary.
+void derive_optimal_passive(ParamSet &ps) {
+    const double mu = ps.num("tmd.mass_ratio");
+    if (!ps.explicit_keys().count("tmd.beta"))
+        ps.set_number("tmd.beta", 1.0 / (1.0 + mu), "model ref-op: tmd.beta = 1/(1+mu)");
+    if (!ps.explicit_keys().count("tmd.zeta"))
+        ps.set_number("tmd.zeta", std::sqrt(3.0 * mu / (8.0 * std::pow(1.0 + mu, 3))),
+                      "model ref-op: tmd.zeta = sqrt(3 mu / (8 (1+mu)^3))");
+}
+
+std::vector<ModelPreset> build_models() {
+    return {
+        {"ref-op", "optimal passive TMD (beta = 1/(1+mu), zeta_a = sqrt(3mu/(8(1+mu)^3))), no damper",
+         join(kContinuous, {{"damper.type", "none"}, {"controller.algorithm", "passive"}}),
+         derive_optimal_passive},
+        {"ref-isa", "ideal semi-active: switchable viscous damper zeta_on 2, DBG, + 1 % passive",
+         join(kContinuous, {{"tmd.beta", "0.943"}, {"tmd.zeta", "0.01"}, {"damper.type", "ideal"},
+                            {"damper.zeta_on", "2"}, {"controller.algorithm", "dbg"}}),
+         nullptr},
+        {"ref-dbg", "practical: CDFD (LuGre) + 1 % passive, DBG",
+         join(kContinuous, {{"tmd.beta", "0.965"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                            {"controller.algorithm", "dbg"}}),
+         nullptr},
+        {"ref-vbg", "practical: CDFD (LuGre) + 1 % passive, VBG",
+         join(kContinuous, {{"tmd.beta", "0.92"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                            {"controller.algorithm", "vbg"}}),
+         nullptr},
+        {"davbg", "practical: CDFD (LuGre) + 1 % passive, DaVBG w = 115 1/s",
+         join(kContinuous, {{"tmd.beta", "0.852"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                            {"controller.algorithm", "davbg"}, {"controller.w", "115"}}),
+         nullptr},
+        {"bare", "the bare primary, no TMD (I1 = 50, I2 = 4.64 expected)",
+         join(kContinuous, {{"tmd.mass_ratio", "0"}, {"damper.type", "none"},
+                            {"controller.algorithm", "passive"}}),
+         nullptr},
+        // Product configuration. w and beta found by a search over the
+        // sampled, accel-sensed loop (see emulator/README.md, "fw-davbg tuning").
+        {"fw-davbg", "firmware at 500 Hz, accel sensing, DaVBG with the best w for that loop",
+         join(kFirmware, {{"tmd.beta", "0.852"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                          {"controller.algorithm", "davbg"}, {"controller.w", "115"}}),
+         nullptr},
+        {"fw-dbg", "firmware at 500 Hz, accel sensing, DBG (REF-DBG tuning)",
+         join(kFirmware, {{"tmd.beta", "0.965"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                          {"controller.algorithm", "dbg"}}),
+         nullptr},
+        {"fw-vbg", "firmware at 500 Hz, accel sensing, VBG (REF-VBG tuning)",
+         join(kFirmware, {{"tmd.beta", "0.92"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                          {"controller.algorithm", "vbg"}}),
+         nullptr},
+        {"fw-passive", "firmware at 500 Hz, constant command cmd_passive_V (friction-damped passive TMD)",
+         join(kFirmware, {{"tmd.beta", "0.943"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                          {"controller.algorithm", "passive"}}),
+         nullptr},
+    };
+}
+
+int integral_ratio(double num, double den, const std::string &what) {
+    const double r = num / den;
+    const double n = std::round(r);
+    if (n < 1 || std::fabs(r - n) > 1e-9 * n)
+        fail(what + ": must divide sim.rate_hz=" + fmt_num(num) + " into an integer (ratio " +
+             fmt_num(r) + ")");
+    return static_cast<int>(n);
+}
+
+} // namespace
+
+const std::vector<ModelPreset> &model_presets() {
+    static const std::vector<ModelPreset> models = build_models();
+    return models;
+}
+
+const ModelPreset *find_model(const std::string &name) {
+    for (const auto &m : model_presets())
+        if (m.name == name) return &m;
+    return nullptr;
+}
+
+ParamSet build_params(const std::string &model, const std::string &config_path,
+                      const std::vector<std::string> &assignments) {
+    const ModelPreset *mp = find_model(model);
+    if (!mp) {
+        std::string names;
+        for (const auto &m : model_presets()) names += (names.empty() ? "" : "|") + m.name;
+        fail("--model " + model + ": unknown model (one of " + names + ")");
+    }
+    ParamSet ps;
+    for (const auto &[k, v] : mp->overrides) ps.set_text(k, v, "model " + model + ": " + k + "=" + v);
+    if (!config_path.empty()) apply_toml_file(ps, config_path);
+    for (const auto &a : assignments) apply_assignment(ps, a);
+    if (mp->derive) mp->derive(ps);
+    return ps;
+}
+
+double DamperConfig::request_N(double cmd_V) const {
+    if (cmd_V <= curve.front().volt_V) return curve.front().force_N;
+    for (size_t i = 1; i < curve.size(); ++i) {
+        if (cmd_V <= curve[i].volt_V) {
+            const auto &a = curve[i - 1], &b = curve[i];
+            return a.force_N + (b.force_N - a.force_N) * (cmd_V - a.volt_V) / (b.volt_V - a.volt_V);
+        }
+    }
+    return curve.back().force_N;
+}
+
+RigConfig resolve(const std::string &model, const ParamSet &ps) {
+    RigConfig rc{};
+    rc.model = model;
+    const double two_pi = 2.0 * kPi;
+
+    PlantConfig &p = rc.plant;
+    p.m_kg = ps.num("primary.mass");
+    const double w1 = two_pi * ps.num("primary.freq_hz");
+    p.k_Npm = p.m_kg * w1 * w1;
+    p.c_Nspm = 2.0 * ps.num("primary.zeta") * p.m_kg * w1;
+    p.ma_kg = ps.num("tmd.mass_ratio") * p.m_kg;
+    p.has_tmd = p.ma_kg > 0;
+    p.omega_a_rps = w1 * ps.num("tmd.beta");
+    p.ka_Npm = p.ma_kg * p.omega_a_rps * p.omega_a_rps;
+    p.ca_Nspm = 2.0 * ps.num("tmd.zeta") * p.ma_kg * p.omega_a_rps;
+
+    DamperConfig &d = rc.damper;
+    const std::string &dt = ps.text("damper.type");
+    d.type = dt == "lugre" ? DamperType::LuGre : dt == "ideal" ? DamperType::Ideal : DamperType::None;
+    if (!p.has_tmd) d.type = DamperType::None; // nothing to attach it to
+    d.f_max_N = ps.num("damper.f_max");
+    d.f_min_N = ps.num("damper.f_min_rel") * d.f_max_N;
+    d.fc_ratio = ps.num("damper.fc_ratio");
+    d.sigma0_Npm = ps.num("damper.sigma0");
+    d.sigma1_Nspm = ps.num("damper.sigma1");
+    d.v_s_mps = ps.num("damper.v_s");
+    d.act_wn_rps = two_pi * ps.num("damper.bandwidth_hz");
+    d.act_zeta = ps.num("damper.act_zeta");
+    d.c_on_Nspm = 2.0 * ps.num("damper.zeta_on") * p.ma_kg * p.omega_a_rps;
+    const std::string &curve = ps.text("damper.curve");
+    if (curve.empty())
+        d.curve = {{0.0, d.f_min_N}, {10.0, d.f_max_N}};
+    else
+        d.curve = parse_curve("damper.curve=" + curve, curve);
+
+    ControllerConfig &c = rc.ctl;
+    const std::string &alg = ps.text("controller.algorithm");
+    c.law = alg == "dbg" ? Law::Dbg : alg == "vbg" ? Law::Vbg : alg == "davbg" ? Law::Davbg : Law::Passive;
+    c.w_per_s = ps.num("controller.w");
+    c.mode = ps.text("controller.mode") == "sampled" ? ControlMode::Sampled : ControlMode::Continuous;
+    c.rate_hz = ps.num("controller.rate_hz");
+    c.sensing = ps.text("controller.sensing") == "accel" ? Sensing::Accel : Sensing::Ideal;
+    c.hp_hz = ps.num("controller.hp_hz");
+    c.hp_order = static_cast<int>(ps.num("controller.hp_order"));
+    c.relvel = ps.text("controller.relvel") == "accel" ? RelVelSource::Accel : RelVelSource::Lvdt;
+    c.relvel_lp_hz = ps.num("controller.relvel_lp_hz");
+    c.cmd_on_V = ps.num("controller.cmd_on_V");
+    c.cmd_off_V = ps.num("controller.cmd_off_V");
+    c.cmd_passive_V = ps.num("controller.cmd_passive_V");
+    c.delay_samples = static_cast<int>(ps.num("controller.delay_samples"));
+
+    SensorConfig &s = rc.sensors;
+    s.accel_lp_hz = ps.num("sensors.accel_lp_hz");
+    s.accel_noise_mps2 = ps.num("sensors.accel_noise_mps2");
+    s.lvdt_noise_m = ps.num("sensors.lvdt_noise_m");
+    s.adc_bits = static_cast<int>(ps.num("sensors.adc_bits"));
+    s.accel_range_mps2 = ps.num("sensors.accel_range_mps2");
+    s.armature_range_mps2 = ps.num("sensors.armature_range_mps2");
+    s.lvdt_table_range_m = ps.num("sensors.lvdt_table_range_m");
+    s.lvdt_aux_range_m = ps.num("sensors.lvdt_aux_range_m");
+    s.armature_mass_kg = ps.num("sensors.armature_mass_kg");
+
+    ExcitationConfig &e = rc.exc;
+    e.kind = ps.text("excitation.kind") == "sine" ? ExcitationKind::Sine : ExcitationKind::Chirp;
+    e.f_start_hz = ps.num("excitation.f_start");
+    e.f_stop_hz = ps.num("excitation.f_stop");
+    e.duration_s = ps.num("excitation.duration_s");
+    e.amplitude_N = ps.num("excitation.amplitude_n");
+    e.ramp_s = ps.num("excitation.ramp_s");
+    e.freq_hz = ps.num("excitation.freq_hz");
+
+    rc.sim_rate_hz = ps.num("sim.rate_hz");
+    rc.analysis_rate_hz = ps.num("sim.analysis_rate_hz");
+    rc.seed = static_cast<uint64_t>(ps.num("sim.seed"));
+
+    // cross-parameter checks
+    rc.steps_per_analysis = integral_ratio(rc.sim_rate_hz, rc.analysis_rate_hz,
+                                           "sim.analysis_rate_hz=" + fmt_num(rc.analysis_rate_hz));
+    rc.steps_per_sample = 1;
+    if (c.mode == ControlMode::Sampled)
+        rc.steps_per_sample =
+            integral_ratio(rc.sim_rate_hz, c.rate_hz, "controller.rate_hz=" + fmt_num(c.rate_hz));
+    const double ctl_rate = c.mode == ControlMode::Sampled ? c.rate_hz : rc.sim_rate_hz;
+    if (c.sensing == Sensing::Accel && c.hp_hz >= 0.1 * ctl_rate)
+        fail("controller.hp_hz=" + fmt_num(c.hp_hz) + ": out of range (0, " + fmt_num(0.1 * ctl_rate) +
+             ") for a loop at " + fmt_num(ctl_rate) + " Hz");
+    if (c.relvel_lp_hz >= 0.45 * ctl_rate)
+        fail("controller.relvel_lp_hz=" + fmt_num(c.relvel_lp_hz) + ": out of range [0, " +
+             fmt_num(0.45 * ctl_rate) + ") for a loop at " + fmt_num(ctl_rate) + " Hz");
+    if (s.accel_lp_hz >= 0.45 * rc.sim_rate_hz)
+        fail("sensors.accel_lp_hz=" + fmt_num(s.accel_lp_hz) + ": out of range [1, " +
+             fmt_num(0.45 * rc.sim_rate_hz) + ") for sim.rate_hz=" + fmt_num(rc.sim_rate_hz));
+    if (e.kind == ExcitationKind::Chirp && e.f_stop_hz <= e.f_start_hz)
+        fail("excitation.f_stop=" + fmt_num(e.f_stop_hz) + ": must exceed excitation.f_start=" +
+             fmt_num(e.f_start_hz));
+    if (d.type == DamperType::LuGre && d.act_wn_rps / two_pi > 0.1 * rc.sim_rate_hz)
+        fail("damper.bandwidth_hz=" + fmt_num(d.act_wn_rps / two_pi) + ": out of range (0, " +
+             fmt_num(0.1 * rc.sim_rate_hz) + "] for sim.rate_hz=" + fmt_num(rc.sim_rate_hz));
+    return rc;
+}
+
+} // namespace satmd::emu

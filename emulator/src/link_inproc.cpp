@@ -1,0 +1,87 @@
+// satmd emulator: the firmware core linked in-process (transport "inproc").
+// The unmodified satmd_core runs in lockstep with the plant: one ctl_step
+// per sensor frame, its command returned at once.
+#include <string>
+
+#include "satmd/ctl.h"
+#include "satmd_emu/link.hpp"
+
+namespace satmd::emu {
+
+namespace {
+
+class InprocLink final : public ControllerLink {
+public:
+    explicit InprocLink(const RigConfig &rc) {
+        ctl_config_t cfg;
+        ctl_config_default(&cfg);
+        const ControllerConfig &c = rc.ctl;
+        const bool sampled = c.mode == ControlMode::Sampled;
+        cfg.rate_hz = static_cast<float>(sampled ? c.rate_hz : rc.sim_rate_hz);
+        cfg.sense = c.sensing == Sensing::Accel ? CTL_SENSE_ACCEL : CTL_SENSE_IDEAL;
+        cfg.hp_corner_hz = static_cast<float>(c.hp_hz);
+        cfg.hp_order = static_cast<uint8_t>(c.hp_order);
+        cfg.relvel_src = c.relvel == RelVelSource::Accel ? CTL_RELVEL_ACCEL : CTL_RELVEL_LVDT;
+        cfg.relvel_lp_hz = static_cast<float>(c.relvel_lp_hz);
+        cfg.law = static_cast<ctl_law_t>(static_cast<int>(c.law));
+        cfg.w_per_s = static_cast<float>(c.w_per_s);
+        cfg.cmd_on_V = static_cast<float>(c.cmd_on_V);
+        cfg.cmd_off_V = static_cast<float>(c.cmd_off_V);
+        cfg.cmd_passive_V = static_cast<float>(c.cmd_passive_V);
+        // the firmware rejects samples beyond the sensor ranges it is told
+        cfg.accel_max_mps2 = static_cast<float>(rc.sensors.accel_range_mps2);
+        cfg.disp_max_m = static_cast<float>(rc.sensors.lvdt_table_range_m);
+        const char *field = nullptr;
+        if (ctl_config_check(&cfg, &field) != CTL_OK)
+            throw ConfigError(std::string("firmware core rejected its configuration: field ") +
+                              (field ? field : "?"));
+        if (ctl_init(&ctl_, &cfg) != CTL_OK) throw ConfigError("firmware core: ctl_init failed");
+    }
+
+    Command exchange(const SensorFrame &f) override {
+        ctl_in_t in;
+        in.period_s = f.period_s;
+        in.seq = static_cast<uint32_t>(f.seq);
+        in.valid = true;
+        in.accel_primary_mps2 = f.accel_primary_mps2;
+        in.accel_aux_mps2 = f.accel_aux_mps2;
+        in.lvdt_rel_m = f.lvdt_rel_m;
+        in.disp_m = f.disp_m;
+        in.vel_mps = f.vel_mps;
+        in.relvel_mps = f.relvel_mps;
+        ctl_out_t out;
+        ctl_step(&ctl_, &in, &out);
+        return Command{f.seq, out.cmd_V, out.flags, true};
+    }
+
+    std::vector<std::pair<std::string, double>> counters() const override {
+        const ctl_counters_t &c = ctl_.counters;
+        return {{"steps", c.steps},
+                {"rejected_nan", c.rejected_nan},
+                {"rejected_range", c.rejected_range},
+                {"missing", c.missing},
+                {"failsafe_steps", c.failsafe_steps},
+                {"param_rejected", c.param_rejected},
+                {"param_accepted", c.param_accepted},
+                {"period_faults", c.period_faults},
+                {"switches", c.switches}};
+    }
+
+    std::string name() const override { return "inproc"; }
+
+private:
+    ctl_t ctl_{};
+};
+
+} // namespace
+
+std::vector<std::string> transport_names() { return {"inproc"}; }
+
+std::unique_ptr<ControllerLink> make_link(const std::string &transport, const RigConfig &rc) {
+    if (transport == "inproc") return std::make_unique<InprocLink>(rc);
+    std::string names;
+    for (const auto &n : transport_names()) names += (names.empty() ? "" : "|") + n;
+    throw ConfigError("--transport " + transport + ": not available in this build (one of " + names + ")");
+}
+
+} // namespace satmd::emu

@@ -1,0 +1,202 @@
+// rig-emu: the satmd rig emulator's command line.
+//
+//   rig-emu params [--json]
+//   rig-emu models [--json]
+//   rig-emu run --model NAME [--config F.toml] [--set KEY=VALUE]... --out PREFIX
+//               [--transport inproc] [--quiet]
+//
+// Configuration errors: one line "rig-emu: error: ..." on stderr, exit 2.
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "satmd_emu/config.hpp"
+#include "satmd_emu/link.hpp"
+#include "satmd_emu/npy.hpp"
+#include "satmd_emu/params.hpp"
+#include "satmd_emu/sim.hpp"
+
+using namespace satmd::emu;
+using nlohmann::json;
+
+namespace {
+
+const char *kind_name(ParamKind k) {
+    switch (k) {
+    case ParamKind::Real: return "real";
+    case ParamKind::Integer: return "integer";
+    case ParamKind::Enum: return "enum";
+    case ParamKind::Table: return "table";
+    }
+    return "?";
+}
+
+int cmd_params(bool as_json) {
+    json arr = json::array();
+    for (const auto &d : param_defs()) {
+        json j = {{"key", d.key}, {"kind", kind_name(d.kind)}, {"unit", d.unit}, {"help", d.help}};
+        if (d.kind == ParamKind::Real || d.kind == ParamKind::Integer) {
+            j["default"] = d.def;
+            j["min"] = d.min;
+            j["max"] = d.max;
+        } else {
+            j["default"] = d.def_text;
+            if (d.kind == ParamKind::Enum) j["choices"] = d.choices;
+        }
+        arr.push_back(j);
+    }
+    if (as_json) {
+        std::cout << arr.dump() << "\n";
+        return 0;
+    }
+    for (const auto &d : param_defs()) {
+        std::string dflt, range;
+        if (d.kind == ParamKind::Real || d.kind == ParamKind::Integer) {
+            dflt = fmt_num(d.def);
+            range = "[" + fmt_num(d.min) + ", " + fmt_num(d.max) + "]";
+        } else if (d.kind == ParamKind::Enum) {
+            dflt = d.def_text;
+            for (size_t i = 0; i < d.choices.size(); ++i) range += (i ? "|" : "") + d.choices[i];
+        } else {
+            dflt = d.def_text.empty() ? "(linear)" : d.def_text;
+            range = "V:N,...";
+        }
+        std::printf("%-28s %-8s %-12s %-24s %s\n", d.key.c_str(), d.unit.c_str(), dflt.c_str(), range.c_str(),
+                    d.help.c_str());
+    }
+    return 0;
+}
+
+int cmd_models(bool as_json) {
+    json arr = json::array();
+    for (const auto &m : model_presets()) {
+        json ov = json::object();
+        for (const auto &[k, v] : m.overrides) ov[k] = v;
+        if (m.name == "ref-op") {
+            ov["tmd.beta"] = "1/(1+tmd.mass_ratio)";
+            ov["tmd.zeta"] = "sqrt(3 mu / (8 (1+mu)^3))";
+        }
+        arr.push_back({{"name", m.name}, {"summary", m.summary}, {"overrides", ov}});
+    }
+    if (as_json) {
+        std::cout << arr.dump() << "\n";
+        return 0;
+    }
+    for (const auto &m : arr) {
+        std::printf("%-11s %s\n", m["name"].get<std::string>().c_str(), m["summary"].get<std::string>().c_str());
+        for (const auto &[k, v] : m["overrides"].items())
+            std::printf("            %s = %s\n", k.c_str(), v.get<std::string>().c_str());
+    }
+    return 0;
+}
+
+json params_json(const ParamSet &ps) {
+    json j = json::object();
+    for (const auto &d : param_defs()) {
+        if (ps.is_number(d.key))
+            j[d.key] = ps.num(d.key);
+        else
+            j[d.key] = ps.text(d.key);
+    }
+    return j;
+}
+
+int cmd_run(const std::string &model, const std::string &config, const std::vector<std::string> &sets,
+            const std::string &out, const std::string &transport, bool quiet) {
+    // everything is validated before anything is simulated
+    const ParamSet ps = build_params(model, config, sets);
+    const RigConfig rc = resolve(model, ps);
+    auto link = make_link(transport, rc);
+
+    RunResult r = simulate(rc, *link, true);
+    write_npy(out + ".npy", r.trace.data(), r.rows, kTraceCols);
+
+    const RunCounters &c = r.counters;
+    json ctl = json::object();
+    for (const auto &[k, v] : r.link_counters) ctl[k] = v;
+    json j = {
+        {"model", model},
+        {"transport", link->name()},
+        {"params", params_json(ps)},
+        {"k_Npm", rc.plant.k_Npm},
+        {"m_kg", rc.plant.m_kg},
+        {"ma_kg", rc.plant.ma_kg},
+        {"ka_Npm", rc.plant.ka_Npm},
+        {"f_primary_hz", ps.num("primary.freq_hz")},
+        {"sim_rate_hz", rc.sim_rate_hz},
+        {"analysis_rate_hz", rc.analysis_rate_hz},
+        {"controller_rate_hz", rc.ctl.mode == ControlMode::Sampled ? rc.ctl.rate_hz : rc.sim_rate_hz},
+        {"columns", std::vector<std::string>(kTraceColumnNames, kTraceColumnNames + kTraceCols)},
+        {"npy", out + ".npy"},
+        {"rows", r.rows},
+        {"wall_s", r.wall_s},
+        {"sim_s", r.sim_s},
+        {"steps_per_s", r.wall_s > 0 ? static_cast<double>(c.steps) / r.wall_s : 0.0},
+        {"counters",
+         {{"steps", c.steps},
+          {"frames", c.frames},
+          {"commands_invalid", c.commands_invalid},
+          {"seq_mismatch", c.seq_mismatch},
+          {"cmd_changes", c.cmd_changes},
+          {"adc_clipped", c.adc_clipped},
+          {"on_fraction", c.on_fraction},
+          {"damper_power_W", c.damper_power_W},
+          {"controller", ctl}}},
+    };
+    const std::string line = j.dump();
+    std::FILE *jf = std::fopen((out + ".json").c_str(), "w");
+    if (!jf || std::fputs((line + "\n").c_str(), jf) < 0 || std::fclose(jf) != 0)
+        throw std::runtime_error("cannot write " + out + ".json");
+    if (!quiet)
+        std::printf("rig-emu: %s: %.1f s simulated in %.3f s wall (%.2f M steps/s), %zu rows -> %s.npy\n",
+                    model.c_str(), r.sim_s, r.wall_s, static_cast<double>(c.steps) / r.wall_s / 1e6, r.rows,
+                    out.c_str());
+    std::cout << line << std::endl;
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+    CLI::App app{"satmd rig emulator: the 2-DOF table + SATMD physics with the firmware in the loop"};
+    app.require_subcommand(1);
+    bool json_out = false;
+    auto *p_params = app.add_subcommand("params", "list every parameter: key, unit, default, range, help");
+    p_params->add_flag("--json", json_out, "machine-readable list");
+    auto *p_models = app.add_subcommand("models", "list the model presets and their key overrides");
+    p_models->add_flag("--json", json_out, "machine-readable list");
+    auto *p_run = app.add_subcommand("run", "simulate one run and write PREFIX.npy and PREFIX.json");
+    std::string model, config, out, transport = "inproc";
+    std::vector<std::string> sets;
+    bool quiet = false;
+    p_run->add_option("--model", model, "model preset (rig-emu models)")->required();
+    p_run->add_option("--config", config, "TOML file; tables map to key prefixes");
+    p_run->add_option("--set", sets, "KEY=VALUE (repeatable, later wins)")->take_all();
+    p_run->add_option("--out", out, "output prefix")->required();
+    p_run->add_option("--transport", transport, "controller link (inproc)");
+    p_run->add_flag("--quiet", quiet, "only the JSON line on stdout");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::Success &e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError &e) {
+        std::fprintf(stderr, "rig-emu: error: %s\n", e.what());
+        return 2;
+    }
+    try {
+        if (*p_params) return cmd_params(json_out);
+        if (*p_models) return cmd_models(json_out);
+        return cmd_run(model, config, sets, out, transport, quiet);
+    } catch (const ConfigError &e) {
+        std::fprintf(stderr, "rig-emu: error: %s\n", e.what());
+        return 2;
+    } catch (const std::exception &e) {
+        std::fprintf(stderr, "rig-emu: error: %s\n", e.what());
+        return 1;
+    }
+}

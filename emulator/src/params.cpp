@@ -1,0 +1,285 @@
+// satmd emulator: every parameter, declared once.
+#include "satmd_emu/params.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+namespace satmd::emu {
+
+namespace {
+
+ParamDef real(const char *key, const char *unit, double def, double lo, double hi, const char *help) {
+    return ParamDef{key, ParamKind::Real, unit, def, lo, hi, "", {}, help};
+}
+ParamDef integer(const char *key, const char *unit, double def, double lo, double hi, const char *help) {
+    return ParamDef{key, ParamKind::Integer, unit, def, lo, hi, "", {}, help};
+}
+ParamDef word(const char *key, const char *def, std::vector<std::string> choices, const char *help) {
+    return ParamDef{key, ParamKind::Enum, "", 0, 0, 0, def, std::move(choices), help};
+}
+
+std::vector<ParamDef> build_defs() {
+    // SI units throughout. Defaults: the reference configuration of
+    // rig-model.md section 2 (REF-DBG-like: CDFD + DBG, continuous control).
+    return {
+        real("primary.mass", "kg", 950, 1, 1e6, "primary (table) mass m"),
+        real("primary.freq_hz", "Hz", 23, 0.1, 1000, "primary natural frequency; k = m (2 pi f)^2"),
+        real("primary.zeta", "", 0.01, 0, 1, "primary damping ratio; c = 2 zeta m omega"),
+        real("tmd.mass_ratio", "", 0.03, 0, 0.5, "auxiliary mass / primary mass; 0 = no TMD (bare primary)"),
+        real("tmd.beta", "", 0.965, 0.5, 1.5, "tuning ratio f_a / f_primary; ka = ma (2 pi beta f)^2"),
+        real("tmd.zeta", "", 0.01, 0, 2, "passive viscous damping ratio of the TMD; ca = 2 zeta ma omega_a"),
+        word("damper.type", "lugre", {"none", "lugre", "ideal"},
+             "controllable damper: none, LuGre dry friction (CDFD), ideal switchable viscous (ISA)"),
+        real("damper.f_max", "N", 130, 0, 1e5, "friction level when fully ON (F_S at 10 V)"),
+        real("damper.f_min_rel", "", 0.05, 0, 1, "residual friction as a fraction of f_max; floor after the actuator low-pass"),
+        real("damper.fc_ratio", "", 0.9, 0.05, 1, "Coulomb / static friction ratio F_C / F_S"),
+        real("damper.sigma0", "N/m", 6e5, 1, 1e9, "LuGre bristle stiffness"),
+        real("damper.sigma1", "N*s/m", 155, 0, 1e6, "LuGre bristle damping"),
+        real("damper.v_s", "m/s", 0.01, 1e-6, 10, "Stribeck transition velocity"),
+        real("damper.bandwidth_hz", "Hz", 115, 0.1, 1e5, "actuator 2nd-order low-pass natural frequency"),
+        real("damper.act_zeta", "", 0.7, 0.05, 5, "actuator 2nd-order low-pass damping ratio"),
+        real("damper.zeta_on", "", 2, 0, 100, "ideal damper: damping ratio at 10 V; c = (V/10) 2 zeta_on ma omega_a"),
+        ParamDef{"damper.curve", ParamKind::Table, "V:N", 0, 0, 0, "", {},
+                 "voltage -> requested friction level, \"V:N,V:N,...\" (linear between points, "
+                 "clamped outside); empty = linear 0 V -> f_min, 10 V -> f_max"},
+        word("controller.algorithm", "dbg", {"passive", "dbg", "vbg", "davbg"},
+             "control law: constant command, displacement/velocity/displacement-and-velocity groundhook"),
+        real("controller.w", "1/s", 115, 0, 1e6, "DaVBG displacement weight: s = w x + x'"),
+        word("controller.mode", "continuous", {"continuous", "sampled"},
+             "continuous: law evaluated every integration step on true states; sampled: at rate_hz with the sensor model and ZOH"),
+        real("controller.rate_hz", "Hz", 500, 10, 50000, "controller loop rate (sampled mode); must divide sim.rate_hz"),
+        word("controller.sensing", "ideal", {"ideal", "accel"},
+             "ideal: true x, x', x'-xa'; accel: the firmware's own chain from accelerometers / LVDT"),
+        real("controller.hp_hz", "Hz", 1.5, 0.01, 1000, "firmware integrator high-pass corner (accel sensing)"),
+        integer("controller.hp_order", "", 3, 2, 4, "firmware integrator high-pass order"),
+        word("controller.relvel", "lvdt", {"lvdt", "accel"},
+             "firmware relative velocity source (accel sensing): LVDT derivative or integrated accel difference"),
+        real("controller.relvel_lp_hz", "Hz", 100, 0, 25000, "low-pass after the LVDT derivative; 0 = none"),
+        real("controller.cmd_on_V", "V", 10, 0, 10, "command when ON"),
+        real("controller.cmd_off_V", "V", 0, 0, 10, "command when OFF"),
+        real("controller.cmd_passive_V", "V", 5, 0, 10, "command of the passive law"),
+        integer("controller.delay_samples", "samples", 1, 0, 100,
+                "sampled mode: the command computed from sample k is applied from t_{k+delay}"),
+        real("sensors.accel_lp_hz", "Hz", 100, 1, 1e5, "charge amplifier low-pass (2nd-order Butterworth) -3 dB corner"),
+        real("sensors.accel_noise_mps2", "m/s^2", 0, 0, 100, "accelerometer white noise RMS (seeded)"),
+        real("sensors.lvdt_noise_m", "m", 0, 0, 1e-2, "LVDT white noise RMS (seeded)"),
+        integer("sensors.adc_bits", "bit", 16, 0, 32, "ADC resolution over each sensor's range; 0 = no quantisation"),
+        real("sensors.accel_range_mps2", "m/s^2", 50, 1e-3, 1e5, "table and auxiliary accelerometer range (+/-)"),
+        real("sensors.armature_range_mps2", "m/s^2", 200, 1e-3, 1e6, "shaker armature accelerometer range (+/-)"),
+        real("sensors.lvdt_table_range_m", "m", 5e-3, 1e-6, 1, "LVDT table-to-ground range (+/-)"),
+        real("sensors.lvdt_aux_range_m", "m", 2.5e-3, 1e-6, 1, "LVDT auxiliary-to-table range (+/-)"),
+        real("sensors.armature_mass_kg", "kg", 2.943, 1e-3, 1e3, "shaker armature mass: force = mass x armature accel"),
+        word("excitation.kind", "chirp", {"chirp", "sine"}, "linear chirp f_start -> f_stop, or a fixed sine at freq_hz"),
+        real("excitation.f_start", "Hz", 11, 0.01, 1e4, "chirp start frequency"),
+        real("excitation.f_stop", "Hz", 35, 0.01, 1e4, "chirp stop frequency"),
+        real("excitation.duration_s", "s", 200, 1e-3, 1e5, "run length (chirp sweep time)"),
+        real("excitation.amplitude_n", "N", 160, 0, 1e6, "force amplitude (half peak-to-peak)"),
+        real("excitation.ramp_s", "s", 1, 0, 1e5, "soft start: force x min(1, t / ramp_s); 0 = none"),
+        real("excitation.freq_hz", "Hz", 23, 0.01, 1e4, "sine frequency (kind = sine)"),
+        real("sim.rate_hz", "Hz", 20000, 100, 1e7, "integration rate (RK4)"),
+        real("sim.analysis_rate_hz", "Hz", 2000, 1, 1e7, "rate of the written time series; must divide sim.rate_hz"),
+        integer("sim.seed", "", 1, 0, 4294967295.0, "noise generator seed"),
+    };
+}
+
+[[noreturn]] void fail(const std::string &msg) { throw ConfigError(msg); }
+
+std::string range_text(const ParamDef &d) {
+    return "[" + fmt_num(d.min) + ", " + fmt_num(d.max) + "]";
+}
+
+std::string choices_text(const ParamDef &d) {
+    std::string s;
+    for (size_t i = 0; i < d.choices.size(); ++i) s += (i ? "|" : "") + d.choices[i];
+    return s;
+}
+
+bool parse_double(const std::string &s, double &out) {
+    if (s.empty()) return false;
+    const char *b = s.c_str();
+    char *e = nullptr;
+    out = std::strtod(b, &e);
+    while (*e == ' ' || *e == '\t') ++e;
+    return e != b && *e == '\0';
+}
+
+} // namespace
+
+std::string fmt_num(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return buf;
+}
+
+const std::vector<ParamDef> &param_defs() {
+    static const std::vector<ParamDef> defs = build_defs();
+    return defs;
+}
+
+const ParamDef *find_param(const std::string &key) {
+    for (const auto &d : param_defs())
+        if (d.key == key) return &d;
+    return nullptr;
+}
+
+std::vector<CurvePoint> parse_curve(const std::string &what, const std::string &text) {
+    std::vector<CurvePoint> pts;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        auto colon = item.find(':');
+        double v = 0, f = 0;
+        if (colon == std::string::npos || !parse_double(item.substr(0, colon), v) ||
+            !parse_double(item.substr(colon + 1), f))
+            fail(what + ": point '" + item + "' is not V:N (e.g. 0:6.5,10:130)");
+        if (!std::isfinite(v) || v < 0 || v > 10)
+            fail(what + ": voltage " + fmt_num(v) + " out of range [0, 10]");
+        if (!std::isfinite(f) || f < 0 || f > 1e5)
+            fail(what + ": force " + fmt_num(f) + " out of range [0, 100000]");
+        if (!pts.empty() && v <= pts.back().volt_V)
+            fail(what + ": voltages must increase strictly (" + fmt_num(pts.back().volt_V) +
+                 " then " + fmt_num(v) + ")");
+        pts.push_back({v, f});
+    }
+    if (pts.size() < 2) fail(what + ": a curve needs at least two points V:N");
+    return pts;
+}
+
+ParamSet::ParamSet() {
+    for (const auto &d : param_defs()) {
+        if (d.kind == ParamKind::Real || d.kind == ParamKind::Integer)
+            num_[d.key] = d.def;
+        else
+            text_[d.key] = d.def_text;
+    }
+}
+
+const ParamDef &ParamSet::def_of(const std::string &key, const std::string &origin) const {
+    const ParamDef *d = find_param(key);
+    if (!d) fail(origin + ": unknown key '" + key + "' (rig-emu params lists them)");
+    return *d;
+}
+
+void ParamSet::set_number(const std::string &key, double v, const std::string &origin) {
+    const ParamDef &d = def_of(key, origin);
+    if (d.kind == ParamKind::Enum)
+        fail(origin + ": " + key + " takes one of " + choices_text(d) + ", not a number");
+    if (d.kind == ParamKind::Table)
+        fail(origin + ": " + key + " takes a table \"V:N,V:N,...\", not a number");
+    if (!std::isfinite(v)) fail(origin + ": " + key + " must be a finite number, range " + range_text(d));
+    if (v < d.min || v > d.max) fail(origin + ": out of range " + range_text(d));
+    if (d.kind == ParamKind::Integer && v != std::floor(v))
+        fail(origin + ": " + key + " must be an integer in " + range_text(d));
+    num_[key] = v;
+}
+
+void ParamSet::set_text(const std::string &key, const std::string &value, const std::string &origin) {
+    const ParamDef &d = def_of(key, origin);
+    switch (d.kind) {
+    case ParamKind::Real:
+    case ParamKind::Integer: {
+        double v = 0;
+        if (!parse_double(value, v))
+            fail(origin + ": '" + value + "' is not a number (" + key + " in " + range_text(d) +
+                 (d.unit.empty() ? "" : " " + d.unit) + ")");
+        set_number(key, v, origin);
+        return;
+    }
+    case ParamKind::Enum:
+        for (const auto &c : d.choices)
+            if (c == value) {
+                text_[key] = value;
+                return;
+            }
+        fail(origin + ": '" + value + "' is not one of " + choices_text(d));
+    case ParamKind::Table:
+        if (!value.empty()) parse_curve(origin, value);
+        text_[key] = value;
+        return;
+    }
+}
+
+double ParamSet::num(const std::string &key) const {
+    auto it = num_.find(key);
+    if (it == num_.end()) throw std::logic_error("not a numeric parameter: " + key);
+    return it->second;
+}
+
+const std::string &ParamSet::text(const std::string &key) const {
+    auto it = text_.find(key);
+    if (it == text_.end()) throw std::logic_error("not a text parameter: " + key);
+    return it->second;
+}
+
+bool ParamSet::is_number(const std::string &key) const { return num_.count(key) != 0; }
+
+std::string ParamSet::value_text(const std::string &key) const {
+    return is_number(key) ? fmt_num(num(key)) : text(key);
+}
+
+void apply_assignment(ParamSet &ps, const std::string &a) {
+    const std::string origin = "--set " + a;
+    auto eq = a.find('=');
+    if (eq == std::string::npos || eq == 0) fail(origin + ": expected KEY=VALUE");
+    std::string key = a.substr(0, eq);
+    ps.set_text(key, a.substr(eq + 1), origin);
+    ps.mark_explicit(key);
+}
+
+namespace {
+
+void apply_toml_table(ParamSet &ps, const toml::table &tbl, const std::string &prefix,
+                      const std::string &path) {
+    for (const auto &[k, node] : tbl) {
+        std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+        if (const auto *sub = node.as_table()) {
+            apply_toml_table(ps, *sub, key, path);
+            continue;
+        }
+        const auto &src = node.source().begin;
+        std::string origin = path + ":" + std::to_string(src.line) + ": " + key;
+        const ParamDef *d = find_param(key);
+        if (!d) fail(origin + ": unknown key '" + key + "' (rig-emu params lists them)");
+        if (auto v = node.value<double>()) {
+            origin += "=" + fmt_num(*v);
+            ps.set_number(key, *v, origin);
+        } else if (auto s = node.value<std::string>()) {
+            origin += "=" + *s;
+            ps.set_text(key, *s, origin);
+        } else if (const auto *arr = node.as_array(); arr && d->kind == ParamKind::Table) {
+            // [[0, 6.5], [10, 130]]
+            std::string t;
+            for (const auto &p : *arr) {
+                const auto *pa = p.as_array();
+                if (!pa || pa->size() != 2 || !(*pa)[0].value<double>() || !(*pa)[1].value<double>())
+                    fail(origin + ": expected an array of [volt_V, force_N] pairs");
+                t += (t.empty() ? "" : ",") + fmt_num(*(*pa)[0].value<double>()) + ":" +
+                     fmt_num(*(*pa)[1].value<double>());
+            }
+            ps.set_text(key, t, origin);
+        } else {
+            fail(origin + ": unsupported value type (numbers and strings only)");
+        }
+        ps.mark_explicit(key);
+    }
+}
+
+} // namespace
+
+void apply_toml_file(ParamSet &ps, const std::string &path) {
+    toml::table tbl;
+    try {
+        tbl = toml::parse_file(path);
+    } catch (const toml::parse_error &e) {
+        const auto &b = e.source().begin;
+        fail("--config " + path + ": " + std::string(e.description()) +
+             (b.line ? " (line " + std::to_string(b.line) + ")" : ""));
+    }
+    apply_toml_table(ps, tbl, "", path);
+}
+
+} // namespace satmd::emu

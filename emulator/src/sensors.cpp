@@ -1,0 +1,86 @@
+// satmd emulator: sensor model.
+#include "satmd_emu/sensors.hpp"
+
+#include <cmath>
+
+namespace satmd::emu {
+
+Biquad Biquad::butter_lowpass(double corner_hz, double rate_hz) {
+    const double kPi = 3.14159265358979323846;
+    const double K = std::tan(kPi * corner_hz / rate_hz);
+    const double r2 = std::sqrt(2.0);
+    const double norm = 1.0 / (1.0 + r2 * K + K * K);
+    Biquad b;
+    b.b0 = K * K * norm;
+    b.b1 = 2.0 * b.b0;
+    b.b2 = b.b0;
+    b.a1 = 2.0 * (K * K - 1.0) * norm;
+    b.a2 = (1.0 - r2 * K + K * K) * norm;
+    return b;
+}
+
+AdcChannel::AdcChannel(double range_, int bits) : range(range_) {
+    step = bits > 0 ? 2.0 * range_ / std::ldexp(1.0, bits) : 0.0;
+}
+
+double AdcChannel::convert(double x, uint64_t &clipped) const {
+    if (step <= 0) return x;
+    // codes -2^(b-1) .. 2^(b-1)-1, mid-tread
+    const double lo = -range, hi = range - step;
+    double v = std::round(x / step) * step;
+    if (v < lo) {
+        v = lo;
+        ++clipped;
+    } else if (v > hi) {
+        v = hi;
+        ++clipped;
+    }
+    return v;
+}
+
+SensorModel::SensorModel(const SensorConfig &c, double sim_rate_hz, uint64_t seed)
+    : c_(c), lp_table_(Biquad::butter_lowpass(c.accel_lp_hz, sim_rate_hz)), lp_aux_(lp_table_),
+      lp_arm_(lp_table_), adc_acc_(c.accel_range_mps2, c.adc_bits), adc_arm_(c.armature_range_mps2, c.adc_bits),
+      adc_lvdt_table_(c.lvdt_table_range_m, c.adc_bits), adc_lvdt_aux_(c.lvdt_aux_range_m, c.adc_bits),
+      rng_(seed) {}
+
+SensorFrame SensorModel::sample(const RigState &s, double t_s, int64_t seq, double period_s) {
+    SensorFrame f{};
+    f.seq = seq;
+    f.t_s = t_s;
+    f.period_s = static_cast<float>(period_s);
+    uint64_t &clip = counters_.clipped;
+    const double an = c_.accel_noise_mps2, ln = c_.lvdt_noise_m;
+    f.accel_primary_mps2 = static_cast<float>(adc_acc_.convert(lp_table_out_ + noise(an), clip));
+    f.accel_aux_mps2 = static_cast<float>(adc_acc_.convert(lp_aux_out_ + noise(an), clip));
+    const double arm = adc_arm_.convert(lp_arm_out_ + noise(an), clip);
+    f.accel_shaker_mps2 = static_cast<float>(arm);
+    f.force_N = static_cast<float>(c_.armature_mass_kg * arm);
+    f.lvdt_primary_m = static_cast<float>(adc_lvdt_table_.convert(s.q[0] + noise(ln), clip));
+    f.lvdt_rel_m = static_cast<float>(adc_lvdt_aux_.convert(s.q[2] - s.q[0] + noise(ln), clip));
+    f.disp_m = static_cast<float>(s.q[0]);
+    f.vel_mps = static_cast<float>(s.q[1]);
+    f.relvel_mps = static_cast<float>(s.q[1] - s.q[3]);
+    ++counters_.samples;
+    return f;
+}
+
+SensorFrame ideal_frame(const RigState &s, double acc_table_mps2, double acc_aux_mps2, double force_N,
+                        double armature_mass_kg, double t_s, int64_t seq, double period_s) {
+    SensorFrame f;
+    f.seq = seq;
+    f.t_s = t_s;
+    f.period_s = static_cast<float>(period_s);
+    f.accel_primary_mps2 = static_cast<float>(acc_table_mps2);
+    f.accel_aux_mps2 = static_cast<float>(acc_aux_mps2);
+    f.accel_shaker_mps2 = static_cast<float>(force_N / armature_mass_kg);
+    f.force_N = static_cast<float>(force_N);
+    f.lvdt_primary_m = static_cast<float>(s.q[0]);
+    f.lvdt_rel_m = static_cast<float>(s.q[2] - s.q[0]);
+    f.disp_m = static_cast<float>(s.q[0]);
+    f.vel_mps = static_cast<float>(s.q[1]);
+    f.relvel_mps = static_cast<float>(s.q[1] - s.q[3]);
+    return f;
+}
+
+} // namespace satmd::emu
