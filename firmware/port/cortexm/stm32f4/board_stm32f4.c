@@ -1,0 +1,244 @@
+/*
+ * STM32F407 board bring-up: vector table, 168 MHz clock tree, and the
+ * peripherals of the satmd controller board:
+ *
+ *   PA1 / PA2 / PA3  ADC1 IN1..IN3: primary accel, aux accel, LVDT (rel.)
+ *   PA4              DAC1: damper command 0..3.3 V (x3.03 amplifier -> 0..10 V)
+ *   PB8 / PB9        CAN1 RX / TX, 1 Mbit/s
+ *   TIM2             loop rate; its update event (TRGO) starts the ADC's
+ *                    injected group, so sampling is jitter-free
+ *   TIM5             free-running 1 MHz time base (port_time_us)
+ *   IWDG             ~10 ms, fed by the loop only when it keeps its period
+ *
+ * Every wait on hardware is bounded; a failure is reported to the caller,
+ * which decides (e.g. run without CAN) instead of hanging before the
+ * watchdog is even armed.
+ */
+#include "board_stm32f4.h"
+
+#include "../cm4.h"
+#include "stm32f4_regs.h"
+
+#define WAIT_LIMIT 200000u /* loop iterations, >> any documented start-up time */
+
+static bool wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want)
+{
+    for (uint32_t i = 0u; i < WAIT_LIMIT; ++i) {
+        if ((*reg & mask) == want) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* ---- vector table ----------------------------------------------------------- */
+
+extern uint32_t __stack_top[];
+void ADC_IRQHandler(void); /* port_stm32f4.c */
+
+#define STM32F407_IRQS 82u
+
+/* Unused slots point at the default handler (stop, watchdog resets). */
+#define D cm4_default_handler
+__attribute__((section(".vectors"), used))
+const cm4_vector_t stm32_vectors[16u + STM32F407_IRQS] = {
+    (cm4_vector_t)(uintptr_t)__stack_top, /* initial SP */
+    cm4_reset_handler,
+    D, D, D, D, D,  /* NMI, HardFault, MemManage, BusFault, UsageFault */
+    0, 0, 0, 0,     /* reserved */
+    D, D, 0, D, D,  /* SVCall, DebugMonitor, reserved, PendSV, SysTick */
+    /* external interrupts 0..81; only the ADC's is enabled */
+    D, D, D, D, D, D, /* 0.. */
+    D, D, D, D, D, D, /* 6.. */
+    D, D, D, D, D, D, /* 12.. */
+    ADC_IRQHandler, D, D, D, D, D, /* 18.. */
+    D, D, D, D, D, D, /* 24.. */
+    D, D, D, D, D, D, /* 30.. */
+    D, D, D, D, D, D, /* 36.. */
+    D, D, D, D, D, D, /* 42.. */
+    D, D, D, D, D, D, /* 48.. */
+    D, D, D, D, D, D, /* 54.. */
+    D, D, D, D, D, D, /* 60.. */
+    D, D, D, D, D, D, /* 66.. */
+    D, D, D, D, D, D, /* 72.. */
+    D, D, D, D, /* 78.. */
+};
+#undef D
+
+/* ---- clocks ------------------------------------------------------------------ */
+
+/* PLL: (source / M) * N / P = 168 MHz system, / Q = 48 MHz USB. M is chosen so
+ * the PLL input is 1 MHz for an 8 MHz crystal, or for the 16 MHz HSI. */
+static uint32_t pllcfgr(uint32_t m, bool hse)
+{
+    const uint32_t n = 336u;
+    const uint32_t p_div2 = 0u;
+    const uint32_t q = 7u;
+    return m | (n << 6) | (p_div2 << 16) | (hse ? RCC_PLLCFGR_SRC_HSE : 0u) | (q << 24);
+}
+
+bool board_clock_init(void)
+{
+    RCC_APB1ENR |= RCC_APB1ENR_PWR;
+    PWR_CR |= PWR_CR_VOS;
+    FLASH_ACR = FLASH_ACR_LATENCY_5WS | FLASH_ACR_PRFTEN | FLASH_ACR_ICEN | FLASH_ACR_DCEN;
+    RCC_CFGR = RCC_CFGR_PPRE1_DIV4 | RCC_CFGR_PPRE2_DIV2; /* AHB = SYSCLK */
+
+    RCC_CR |= RCC_CR_HSEON;
+    const bool hse = wait_set(&RCC_CR, RCC_CR_HSERDY, RCC_CR_HSERDY);
+    if (!hse) {
+        RCC_CR &= ~RCC_CR_HSEON; /* no crystal: same 168 MHz from the HSI */
+    }
+    RCC_PLLCFGR = pllcfgr(hse ? BOARD_HSE_MHZ : 16u, hse);
+    RCC_CR |= RCC_CR_PLLON;
+    if (!wait_set(&RCC_CR, RCC_CR_PLLRDY, RCC_CR_PLLRDY)) {
+        return false; /* stay on the 16 MHz HSI; caller reports it */
+    }
+    RCC_CFGR |= RCC_CFGR_SW_PLL;
+    return wait_set(&RCC_CFGR, RCC_CFGR_SWS_MASK, RCC_CFGR_SWS_PLL) && hse;
+}
+
+/* ---- analog in / out ------------------------------------------------------------ */
+
+void board_analog_init(void)
+{
+    RCC_AHB1ENR |= RCC_AHB1ENR_GPIOA;
+    RCC_APB1ENR |= RCC_APB1ENR_DAC;
+    RCC_APB2ENR |= RCC_APB2ENR_ADC1;
+    /* PA1..PA4 analog */
+    GPIO_MODER(GPIOA_BASE) |= (GPIO_MODE_ANALOG << 2) | (GPIO_MODE_ANALOG << 4) |
+                              (GPIO_MODE_ANALOG << 6) | (GPIO_MODE_ANALOG << 8);
+
+    DAC_DHR12R1 = 0u;
+    DAC_CR = DAC_CR_EN1; /* output buffer on, software trigger */
+
+    ADC_CCR = ADC_CCR_ADCPRE_DIV4;
+    /* 84 cycles per channel: 3 x (84 + 12) / 21 MHz = 14 us for the group */
+    ADC_SMPR2(ADC1_BASE) = (ADC_SMP_84_CYCLES << 3) | (ADC_SMP_84_CYCLES << 6) |
+                           (ADC_SMP_84_CYCLES << 9);
+    /* injected group of 3 (JL = 2): converted in the order JSQ2, JSQ3, JSQ4
+     * into JDR1..JDR3 */
+    ADC_JSQR(ADC1_BASE) = (2u << 20) | (1u << 5) | (2u << 10) | (3u << 15);
+    ADC_CR1(ADC1_BASE) = ADC_CR1_SCAN | ADC_CR1_JEOCIE; /* 12 bit */
+    ADC_CR2(ADC1_BASE) = ADC_CR2_ADON | ADC_CR2_JEXTSEL_TIM2_TRGO | ADC_CR2_JEXTEN_RISING;
+    cm4_nvic_enable(ADC_IRQN, 0x40u);
+}
+
+void board_dac_write(uint32_t code) { DAC_DHR12R1 = (code > 4095u) ? 4095u : code; }
+
+/* ---- timers ------------------------------------------------------------------------ */
+
+void board_timers_init(uint32_t period_us)
+{
+    RCC_APB1ENR |= RCC_APB1ENR_TIM2 | RCC_APB1ENR_TIM5;
+    /* APB1 timer clock 84 MHz -> 1 MHz */
+    TIM_PSC(TIM5_BASE) = 83u;
+    TIM_ARR(TIM5_BASE) = 0xFFFFFFFFu;
+    TIM_EGR(TIM5_BASE) = TIM_EGR_UG;
+    TIM_CR1(TIM5_BASE) = TIM_CR1_CEN;
+
+    TIM_PSC(TIM2_BASE) = 83u;
+    TIM_ARR(TIM2_BASE) = period_us - 1u;
+    TIM_CR2(TIM2_BASE) = TIM_CR2_MMS_UPDATE;
+    TIM_CR1(TIM2_BASE) = TIM_CR1_URS;
+    TIM_EGR(TIM2_BASE) = TIM_EGR_UG; /* load PSC now */
+    TIM_CR1(TIM2_BASE) = TIM_CR1_URS | TIM_CR1_CEN;
+}
+
+uint32_t board_time_us32(void) { return TIM_CNT(TIM5_BASE); }
+
+/* ---- CAN ------------------------------------------------------------------------------ */
+
+bool board_can_init(uint32_t accept_id)
+{
+    RCC_AHB1ENR |= RCC_AHB1ENR_GPIOB;
+    RCC_APB1ENR |= RCC_APB1ENR_CAN1;
+    /* PB8, PB9: alternate function 9 */
+    GPIO_MODER(GPIOB_BASE) = (GPIO_MODER(GPIOB_BASE) & ~(0xFu << 16)) |
+                             (GPIO_MODE_AF << 16) | (GPIO_MODE_AF << 18);
+    GPIO_AFRH(GPIOB_BASE) = (GPIO_AFRH(GPIOB_BASE) & ~0xFFu) | (9u << 0) | (9u << 4);
+
+    CAN_MCR = (CAN_MCR & ~CAN_MCR_SLEEP) | CAN_MCR_INRQ;
+    if (!wait_set(&CAN_MSR, CAN_MSR_INAK, CAN_MSR_INAK)) {
+        return false;
+    }
+    /* automatic bus-off recovery, transmit in request order */
+    CAN_MCR = CAN_MCR_INRQ | CAN_MCR_ABOM | CAN_MCR_TXFP;
+    CAN_BTR = CAN_BTR_1MBIT;
+
+    /* filter bank 0: 32-bit mask mode, exact standard identifier, data
+     * frames only, into FIFO 0; everything else is dropped in hardware */
+    CAN_FMR |= CAN_FMR_FINIT;
+    CAN_FA1R &= ~1u;
+    CAN_FM1R &= ~1u;
+    CAN_FS1R |= 1u;
+    CAN_FFA1R &= ~1u;
+    CAN_FR1(0u) = accept_id << CAN_ID_STD_SHIFT;
+    CAN_FR2(0u) = (0x7FFu << CAN_ID_STD_SHIFT) | CAN_RIR_IDE | CAN_RIR_RTR;
+    CAN_FA1R |= 1u;
+    CAN_FMR &= ~CAN_FMR_FINIT;
+
+    CAN_MCR &= ~CAN_MCR_INRQ; /* leaves init after 11 recessive bits */
+    return wait_set(&CAN_MSR, CAN_MSR_INAK, 0u);
+}
+
+bool board_can_send(uint32_t id, const uint8_t data[8], uint8_t dlc)
+{
+    for (uint32_t m = 0u; m < 3u; ++m) {
+        if ((CAN_TSR & (CAN_TSR_TME0 << m)) != 0u) {
+            CAN_TDTR(m) = dlc & 0xFu;
+            CAN_TDLR(m) = (uint32_t)data[0] | ((uint32_t)data[1] << 8) |
+                          ((uint32_t)data[2] << 16) | ((uint32_t)data[3] << 24);
+            CAN_TDHR(m) = (uint32_t)data[4] | ((uint32_t)data[5] << 8) |
+                          ((uint32_t)data[6] << 16) | ((uint32_t)data[7] << 24);
+            CAN_TIR(m) = (id << CAN_ID_STD_SHIFT) | CAN_TIR_TXRQ;
+            return true;
+        }
+    }
+    return false; /* all three mailboxes busy: caller counts the drop */
+}
+
+bool board_can_receive(uint32_t *id, uint8_t data[8], uint8_t *dlc, bool *overrun)
+{
+    *overrun = (CAN_RF0R & CAN_RF0R_FOVR0) != 0u;
+    if (*overrun) {
+        CAN_RF0R = CAN_RF0R_FOVR0; /* write 1 to clear */
+    }
+    if ((CAN_RF0R & CAN_RF0R_FMP0_MASK) == 0u) {
+        return false;
+    }
+    const uint32_t rir = CAN_RI0R;
+    const uint32_t lo = CAN_RDL0R;
+    const uint32_t hi = CAN_RDH0R;
+    *dlc = (uint8_t)(CAN_RDT0R & 0xFu);
+    CAN_RF0R = CAN_RF0R_RFOM0; /* release the FIFO slot */
+    *id = rir >> CAN_ID_STD_SHIFT;
+    for (uint32_t i = 0u; i < 4u; ++i) {
+        data[i] = (uint8_t)(lo >> (8u * i));
+        data[4u + i] = (uint8_t)(hi >> (8u * i));
+    }
+    return true;
+}
+
+/* ---- watchdog ---------------------------------------------------------------------------- */
+
+bool board_watchdog_start(uint32_t timeout_ms)
+{
+    IWDG_KR = IWDG_KEY_START;
+    IWDG_KR = IWDG_KEY_UNLOCK;
+    IWDG_PR = 0u; /* LSI / 4: 8 counts per ms */
+    const uint32_t reload = timeout_ms * 8u;
+    IWDG_RLR = (reload > 0xFFFu) ? 0xFFFu : reload;
+    const bool ok = wait_set(&IWDG_SR, 3u, 0u);
+    IWDG_KR = IWDG_KEY_RELOAD;
+    return ok;
+}
+
+void board_watchdog_feed(void) { IWDG_KR = IWDG_KEY_RELOAD; }
+
+bool board_reset_was_watchdog(void)
+{
+    const bool wd = (RCC_CSR & RCC_CSR_IWDGRSTF) != 0u;
+    RCC_CSR |= RCC_CSR_RMVF;
+    return wd;
+}
