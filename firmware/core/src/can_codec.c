@@ -168,14 +168,17 @@ static int32_t to_raw(float value, float inv, int32_t lo, int32_t hi, int32_t in
         return invalid;
     }
     x = value * inv;
+    /* a limit value itself may land a fraction of a step outside after the
+     * float multiply (a step is below float resolution at the top of the 24-bit
+     * ranges): only what lies a full step beyond the limit is "clamped" */
     if (x >= (float)hi) {
-        if (x > (float)hi) {
+        if (x >= (float)hi + 1.0f) {
             *st = worst(*st, CANC_W_CLAMPED);
         }
         return hi;
     }
     if (x <= (float)lo) {
-        if (x < (float)lo) {
+        if (x <= (float)lo - 1.0f) {
             *st = worst(*st, CANC_W_CLAMPED);
         }
         return lo;
