@@ -14,9 +14,8 @@ SATMD = os.path.join(ROOT, "satmd")
 
 
 def rig_emu_path():
-    return os.environ.get("SATMD_RIG_EMU",
-                          os.path.join(os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")),
-                                       "bin", "rig-emu"))
+    from satmd_tools import runner
+    return runner.rig_emu_path()
 
 
 def run_satmd(*args, timeout=600):

@@ -32,12 +32,14 @@ class EmuError(RuntimeError):
 
 
 def build_dir() -> str:
-    return os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build"))
+    """build/, or $SATMD_BUILD (a relative path is taken from the repository root)."""
+    return os.path.join(ROOT, os.environ.get("SATMD_BUILD", "build"))
 
 
 def rig_emu_path() -> str:
     """build/bin/rig-emu, or $SATMD_RIG_EMU (used by developers with their own build dir)."""
-    return os.environ.get("SATMD_RIG_EMU", os.path.join(build_dir(), "bin", "rig-emu"))
+    exe = os.environ.get("SATMD_RIG_EMU")
+    return os.path.join(ROOT, exe) if exe else os.path.join(build_dir(), "bin", "rig-emu")
 
 
 def _error_line(stderr: str, status: int) -> str:
