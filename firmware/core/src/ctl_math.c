@@ -63,6 +63,11 @@ void ctl_sincosf(float x, float *s, float *c)
     if (fabsf(x) > 1.0e9f) {
         x = 0.0f;
     }
+    if (x == 0.0f) {
+        *s = x; /* keeps the sign of zero: sin(-0) = -0 */
+        *c = 1.0f;
+        return;
+    }
     float r;
     const unsigned q = reduce_pio2(x, &r);
     const float sr = sin_poly(r);

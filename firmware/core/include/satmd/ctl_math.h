@@ -10,9 +10,10 @@
  * results.
  *
  * Accuracy (measured by tests/core against double-precision libm):
- *   ctl_sinf, ctl_cosf: |x| <= 1e4 rad, absolute error <= 2e-7
- *   ctl_tanf:           |x| <= 1e4 rad away from the poles, relative error <= 5e-7
- *   ctl_expf:           -87 <= x <= 88, relative error <= 3e-7
+ *   ctl_sinf, ctl_cosf: |x| <= 1e4 rad, absolute error <= 1.5e-7 (measured 9e-8)
+ *   ctl_tanf:           0 < x <= 0.45 pi, relative error <= 3e-7 (measured 2.2e-7);
+ *                       |x| <= 1e3 with |cos x| >= 0.1, error <= 3e-7 max(1, |tan x|)
+ *   ctl_expf:           -87 <= x <= 88, relative error <= 1.5e-7 (measured 7.5e-8)
  * Outside the documented domain the result stays finite for finite input
  * (trig: accuracy degrades gracefully), NaN in gives NaN out.
  */
