@@ -55,6 +55,10 @@ public:
     // Telemetry counters, name -> value, for the run's JSON.
     virtual std::vector<std::pair<std::string, double>> counters() const = 0;
     virtual std::string name() const = 0;
+    // Every row of the analysis series as it is produced (columns of
+    // kTraceColumnNames, sim.hpp), whether or not the trace is kept. The LCM
+    // transport publishes them as rig_truth; the default ignores them.
+    virtual void on_row(const double *row) { (void)row; }
 };
 
 // The transports this build knows ("inproc", ...).
