@@ -68,7 +68,7 @@ golden-host: $(BUILD)/build.ninja
 test-target: firmware-arm golden-host
 	$(PY) -m pytest -q -p no:cacheprovider tests/python/test_target.py
 
-# registered once the STM32 image links: TEST_TARGETS += test-target
+TEST_TARGETS += test-target
 
 $(ARM_OBJ)/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)

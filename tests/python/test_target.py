@@ -1,0 +1,123 @@
+"""Cortex-M4F target: golden vectors bit-identical on host and under QEMU, and
+the image's resource budgets (issue 5).
+
+Builds what it needs through `make firmware-arm golden-host` (fast when up to
+date), runs the host program and the mps2-an386 image under qemu-system-arm
+with semihosting, and compares the outputs byte for byte.
+"""
+import json
+import os
+import pathlib
+import re
+import subprocess
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BUILD = pathlib.Path(os.environ.get("SATMD_BUILD", "build"))
+if not BUILD.is_absolute():
+    BUILD = ROOT / BUILD
+ARM = BUILD / "arm"
+QEMU = ["qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
+        "-serial", "none", "-semihosting-config", "enable=on,target=native",
+        "-icount", "shift=7", "-kernel"]
+
+
+@pytest.fixture(scope="module")
+def built():
+    r = subprocess.run(["make", "-s", "firmware-arm", "golden-host", f"BUILD={BUILD}"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, "make firmware-arm golden-host failed:\n" + r.stdout + r.stderr
+    return r.stdout
+
+
+@pytest.fixture(scope="module")
+def outputs(built):
+    host = subprocess.run([str(BUILD / "bin" / "satmd-golden-host")], capture_output=True,
+                          text=True, timeout=60)
+    target = subprocess.run(QEMU + [str(ARM / "satmd-golden-mps2.elf")],
+                            stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                            timeout=60)
+    return host, target
+
+
+def _first_difference(a, b):
+    for i, (x, y) in enumerate(zip(a, b)):
+        if x != y:
+            return f"line {i + 1}:\n  host:   {x}\n  target: {y}"
+    return f"lengths differ: host {len(a)} lines, target {len(b)} lines"
+
+
+def test_golden_vectors_bit_identical(outputs):
+    host, target = outputs
+    assert host.returncode == 0, "host vectors failed their own checks:\n" + host.stdout[-2000:]
+    assert target.returncode == 0, (
+        f"target image exit status {target.returncode}\n{target.stderr[-2000:]}")
+    host_lines = host.stdout.splitlines()
+    target_lines = [ln for ln in target.stdout.splitlines() if not ln.startswith("#")]
+    assert len(host_lines) > 100
+    assert host_lines == target_lines, _first_difference(host_lines, target_lines)
+    assert host_lines[-1] == "end failures=0"
+
+
+def _vec(lines, name):
+    for ln in lines:
+        if ln.startswith(f"vec {name} "):
+            return dict(kv.split("=", 1) for kv in ln.split()[2:] if "=" in kv)
+    raise AssertionError(f"vector {name} missing")
+
+
+def test_golden_vectors_cover_laws_and_faults(outputs):
+    lines = outputs[0].stdout.splitlines()
+    # every law switches on the ideal and on the acceleration-integration chain
+    for name in ("ideal_dbg", "ideal_vbg", "ideal_davbg", "accel_davbg_lvdt",
+                 "accel_dbg_relacc_hp4", "accel_vbg_2khz_hp2"):
+        v = _vec(lines, name)
+        assert int(v["switches"]) > 10, (name, v)
+    for name in ("ideal_passive", "accel_passive"):
+        assert int(_vec(lines, name)["switches"]) == 0
+    w = _vec(lines, "online_w_5000_to_115")
+    assert (int(w["p_ok"]), int(w["p_rej"])) == (3, 0)
+    p = _vec(lines, "param_rejection")
+    assert (int(p["p_ok"]), int(p["p_rej"])) == (2, 6)
+    s = _vec(lines, "stale_failsafe")
+    assert int(s["failsafe"]) > 0 and int(s["missing"]) >= 20
+    assert int(s["nan"]) == 4 and int(s["range"]) == 10 and int(s["period"]) >= 1
+    rejects = [ln for ln in lines if ln.startswith("config_reject")]
+    assert len(rejects) == 5 and all(ln.endswith(" ok") for ln in rejects)
+    for ln in rejects:
+        m = re.search(r"expect=(\S+) .* field=(\S+)", ln)
+        assert m.group(1) == m.group(2), ln
+    # filter design from corner frequencies is part of the comparison
+    assert sum(1 for ln in lines if ln.startswith("coef ")) == 33
+    assert any(ln.startswith("design hp_integrator") for ln in lines)
+
+
+def test_budgets_within_limits(built):
+    fig = json.loads((ARM / "budget.json").read_text())
+    lim = fig["limits"]
+    assert fig["stack_problems"] == []
+    for key in ("flash_bytes", "ram_static_bytes", "ram_bytes", "stack_bytes",
+                "insn_per_step_davbg"):
+        assert fig[key] is not None, key
+        assert fig[key] <= lim[key], f"{key} = {fig[key]} over its limit {lim[key]}"
+    # the issue's target, independent of the limits file
+    assert fig["insn_per_step_davbg"] < 400
+    assert fig["insn_per_step"]["davbg_accel_lvdt"]["steps"] >= 1000
+    # sanity of the figures themselves: a linked image with the core in it
+    assert fig["flash_bytes"] > 4000 and fig["stack_bytes"] > 200
+
+
+def test_product_image_outputs(built):
+    for suffix in (".elf", ".map"):
+        assert (ARM / f"satmd-stm32f407{suffix}").stat().st_size > 0
+    assert "satmd-stm32f407.elf" in (ARM / "size.txt").read_text()
+    # the vector table sits at the start of flash: initial SP in RAM, reset in flash
+    r = subprocess.run(["arm-none-eabi-objdump", "-s", "-j", ".text", "--stop-address",
+                        "0x08000008", str(ARM / "satmd-stm32f407.elf")],
+                       capture_output=True, text=True, check=True)
+    words = re.search(r"8000000 ([0-9a-f]{8}) ([0-9a-f]{8})", r.stdout)
+    sp = int.from_bytes(bytes.fromhex(words.group(1)), "little")
+    reset = int.from_bytes(bytes.fromhex(words.group(2)), "little")
+    assert sp == 0x20020000
+    assert 0x08000000 < reset < 0x08100000 and reset & 1 == 1  # Thumb
