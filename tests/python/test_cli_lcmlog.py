@@ -16,7 +16,7 @@ from satmd_tools import frm, lcmlog, rundata
 
 @pytest.fixture(scope="module")
 def sdof_run():
-    f, x, k = sdof_sweep(0.05, dur_s=100.0)
+    f, x, k = sdof_sweep(0.05, dur_s=40.0)
     n = f.size
     cols = {c: np.zeros(n) for c in lcmlog.TRUTH_COLUMNS}
     cols["t_s"] = np.arange(n) / 2000.0
@@ -52,7 +52,7 @@ def test_log_roundtrip_matches_series(tmp_path, sdof_run, types_ok):
 
 def test_log_with_loss_duplicates_and_foreign_events(tmp_path, sdof_run, types_ok):
     log = str(tmp_path / "lossy.lcm")
-    lcmlog.write_run(log, sdof_run, drop_batches={100, 5000, 5001}, repeat_batches={7, 42})
+    lcmlog.write_run(log, sdof_run, drop_batches={100, 3000, 3001}, repeat_batches={7, 42})
     # a foreign event (unknown fingerprint): EventLog cannot append, so concatenate a
     # second log file (lcm-logger logs are plain sequences of event records)
     junk = str(tmp_path / "junk.lcm")
@@ -77,7 +77,7 @@ def test_log_too_lossy_or_empty_is_a_clear_error(tmp_path, sdof_run, types_ok):
     lcmlog.write_run(log, sdof_run, drop_batches=set(range(1000, 1600)))
     p = run_satmd("analyze", log)
     assert p.returncode == 2
-    assert "2400 of 200000 samples missing" in p.stderr and len(p.stderr.splitlines()) == 1
+    assert "2400 of 80000 samples missing" in p.stderr and len(p.stderr.splitlines()) == 1
     empty = str(tmp_path / "empty.lcm")
     w = lcm.EventLog(empty, "w", overwrite=True)
     w.write_event(1, "OTHER", b"\x00" * 8)
