@@ -27,3 +27,10 @@ set_target_properties(satmd_emu PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED
 add_executable(rig-emu src/main.cpp)
 target_link_libraries(rig-emu PRIVATE satmd_emu CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
+
+# LCM transport (issue 3): --transport lcm, --lcm-log, rig_truth/run_info publishing.
+if(SATMD_HAVE_LCM AND TARGET satmd_lcmtypes_cpp)
+  target_sources(satmd_emu PRIVATE src/transport_lcm.cpp)
+  target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11)
+  target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_LCM=1)
+endif()

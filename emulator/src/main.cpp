@@ -19,6 +19,9 @@
 #include "satmd_emu/npy.hpp"
 #include "satmd_emu/params.hpp"
 #include "satmd_emu/sim.hpp"
+#ifdef SATMD_HAVE_LCM
+#include "satmd_emu/transport_lcm.hpp"
+#endif
 
 using namespace satmd::emu;
 using nlohmann::json;
@@ -105,14 +108,54 @@ json params_json(const ParamSet &ps) {
     return j;
 }
 
+#ifdef SATMD_HAVE_LCM
+LcmOptions g_lcm; // --transport lcm / --lcm-log options (transport_lcm.hpp)
+#endif
+
+// The firmware configuration of a model as satmd-ctrl keys (KEY=VALUE lines),
+// so an external controller runs exactly what the in-process link runs.
+int cmd_ctl_config(const std::string &model, const std::string &config, const std::vector<std::string> &sets) {
+    const ParamSet ps = build_params(model, config, sets);
+    const RigConfig rc = resolve(model, ps);
+    const ctl_config_t c = controller_config(rc);
+    static const char *const law[] = {"passive", "dbg", "vbg", "davbg"};
+    auto f = [](const char *k, float v) { std::printf("%s=%.9g\n", k, static_cast<double>(v)); };
+    f("rate_hz", c.rate_hz);
+    std::printf("sense=%s\n", c.sense == CTL_SENSE_ACCEL ? "accel" : "ideal");
+    f("hp_corner_hz", c.hp_corner_hz);
+    std::printf("hp_order=%u\n", static_cast<unsigned>(c.hp_order));
+    std::printf("relvel_src=%s\n", c.relvel_src == CTL_RELVEL_ACCEL ? "accel" : "lvdt");
+    f("relvel_lp_hz", c.relvel_lp_hz);
+    std::printf("law=%s\n", law[static_cast<int>(c.law) & 3]);
+    f("w_per_s", c.w_per_s);
+    f("cmd_on_V", c.cmd_on_V);
+    f("cmd_off_V", c.cmd_off_V);
+    f("cmd_passive_V", c.cmd_passive_V);
+    f("cmd_failsafe_V", c.cmd_failsafe_V);
+    std::printf("stale_limit=%lu\n", static_cast<unsigned long>(c.stale_limit));
+    f("accel_max_mps2", c.accel_max_mps2);
+    f("disp_max_m", c.disp_max_m);
+    f("vel_max_mps", c.vel_max_mps);
+    return 0;
+}
+
 int cmd_run(const std::string &model, const std::string &config, const std::vector<std::string> &sets,
             const std::string &out, const std::string &transport, bool quiet) {
     // everything is validated before anything is simulated
     const ParamSet ps = build_params(model, config, sets);
     const RigConfig rc = resolve(model, ps);
-    auto link = make_link(transport, rc);
-
-    RunResult r = simulate(rc, *link, true);
+    RunResult r;
+    std::string link_name;
+#ifdef SATMD_HAVE_LCM
+    if (transport == "lcm" || !g_lcm.log_path.empty()) { // LCM transport / LCM log (issue 3)
+        r = run_lcm(rc, RunDescription{model, params_json(ps).dump()}, g_lcm, transport, link_name);
+    } else
+#endif
+    {
+        auto link = make_link(transport, rc);
+        link_name = link->name();
+        r = simulate(rc, *link, true);
+    }
     write_npy(out + ".npy", r.trace.data(), r.rows, kTraceCols);
 
     const RunCounters &c = r.counters;
@@ -120,7 +163,7 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     for (const auto &[k, v] : r.link_counters) ctl[k] = v;
     json j = {
         {"model", model},
-        {"transport", link->name()},
+        {"transport", link_name},
         {"params", params_json(ps)},
         {"k_Npm", rc.plant.k_Npm},
         {"m_kg", rc.plant.m_kg},
@@ -177,8 +220,15 @@ int main(int argc, char **argv) {
     p_run->add_option("--config", config, "TOML file; tables map to key prefixes");
     p_run->add_option("--set", sets, "KEY=VALUE (repeatable, later wins)")->take_all();
     p_run->add_option("--out", out, "output prefix")->required();
-    p_run->add_option("--transport", transport, "controller link (inproc)");
+    p_run->add_option("--transport", transport, "controller link (inproc | lcm)");
     p_run->add_flag("--quiet", quiet, "only the JSON line on stdout");
+#ifdef SATMD_HAVE_LCM
+    add_lcm_options(p_run, g_lcm);
+#endif
+    auto *p_ctl = app.add_subcommand("ctl-config", "the model's firmware configuration as satmd-ctrl KEY=VALUE lines");
+    p_ctl->add_option("--model", model, "model preset (rig-emu models)")->required();
+    p_ctl->add_option("--config", config, "TOML file; tables map to key prefixes");
+    p_ctl->add_option("--set", sets, "KEY=VALUE (repeatable, later wins)")->take_all();
 
     try {
         app.parse(argc, argv);
@@ -191,6 +241,7 @@ int main(int argc, char **argv) {
     try {
         if (*p_params) return cmd_params(json_out);
         if (*p_models) return cmd_models(json_out);
+        if (*p_ctl) return cmd_ctl_config(model, config, sets);
         return cmd_run(model, config, sets, out, transport, quiet);
     } catch (const ConfigError &e) {
         std::fprintf(stderr, "rig-emu: error: %s\n", e.what());

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "satmd/ctl.h"
 #include "satmd_emu/config.hpp"
 
 namespace satmd::emu {
@@ -60,6 +61,10 @@ public:
     // transport publishes them as rig_truth; the default ignores them.
     virtual void on_row(const double *row) { (void)row; }
 };
+
+// The firmware core's configuration for rc (what the in-process link runs;
+// rig-emu ctl-config prints it for satmd-ctrl). Not yet validated.
+ctl_config_t controller_config(const RigConfig &rc);
 
 // The transports this build knows ("inproc", ...).
 std::vector<std::string> transport_names();

@@ -49,6 +49,7 @@
 #include "satmd/ctl_app.h"
 #include "satmd/port.h"
 
+#include "can_port.h"
 #include "ctrl_config.h"
 #include "loop_stats.h"
 
@@ -225,6 +226,8 @@ static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *use
  * signals meanwhile. */
 bool port_wait_tick(uint64_t *t_us)
 {
+    if (can_port_active())
+        return can_port_wait_tick(t_us);
     if (g.stop_after_tick)
         g.ended = true;
     while (!g.ended) {
@@ -287,6 +290,10 @@ bool port_wait_tick(uint64_t *t_us)
 
 void port_read_sample(ctl_in_t *in)
 {
+    if (can_port_active()) {
+        can_port_read_sample(in);
+        return;
+    }
     memset(in, 0, sizeof *in);
     if (!g.cur_valid) {
         in->valid = false;
@@ -307,6 +314,8 @@ void port_read_sample(ctl_in_t *in)
 
 bool port_poll_param(ctl_param_t *id, float *value)
 {
+    if (can_port_active())
+        return can_port_poll_param(id, value);
     if (g.pq_n == 0)
         return false;
     *id = g.pq[g.pq_head].id;
@@ -318,6 +327,10 @@ bool port_poll_param(ctl_param_t *id, float *value)
 
 void port_param_result(ctl_param_t id, float value, ctl_status_t status)
 {
+    if (can_port_active()) {
+        can_port_param_result(id, value, status);
+        return;
+    }
     const ctl_param_info_t *pi = ctl_param_info(id);
     const char *name = pi ? pi->name : "?";
     if (status == CTL_OK) {
@@ -341,6 +354,10 @@ void port_param_result(ctl_param_t id, float value, ctl_status_t status)
 
 void port_write_command(const ctl_out_t *out)
 {
+    if (can_port_active()) {
+        can_port_write_command(out);
+        return;
+    }
     satmd_damper_cmd c;
     c.utime = wall_utime();
     c.seq = g.cur_valid ? g.cur.seq : -1;
@@ -403,6 +420,10 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
 
 void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
 {
+    if (can_port_active()) {
+        can_port_publish_telemetry(ctl, out, st);
+        return;
+    }
     if (st->ticks >= 2 && st->ticks != g.ticks_seen)
         loop_stats_period(&g.hist, (double)st->period_us);
     g.ticks_seen = st->ticks;
@@ -418,6 +439,8 @@ void port_watchdog_kick(void)
 
 uint64_t port_time_us(void)
 {
+    if (can_port_active())
+        return can_port_time_us();
     double now = mono_us();
     if (g.mode == MODE_LOCKSTEP && g.cur_valid)
         /* same time base as the ticks: the frame's rig time plus the time spent on it */
@@ -466,7 +489,9 @@ static void usage(FILE *f)
             "  --prio N                SCHED_FIFO priority 1..99 (default 80)\n"
             "  --duration S            stop after S seconds of wall time (0 = until signalled)\n"
             "  --exit-on-last          stop after the frame flagged FLAG_LAST\n"
-            "  --quiet                 no messages on stderr except errors\n");
+            "  --quiet                 no messages on stderr except errors\n"
+            "  --can IFACE             SocketCAN transport on IFACE (e.g. vcan0) instead of LCM;\n"
+            "                          frames of msgs/satmd.dbc (firmware/port/linux/can_port.h)\n");
 }
 
 static int bad(const char *msg)
@@ -502,10 +527,11 @@ int main(int argc, char **argv)
     g.last_used_seq = -1;
     g.tfd = -1;
     bool print_config = false;
+    const char *can_iface = NULL; /* --can IFACE: SocketCAN instead of LCM */
     char err[768];
 
     enum { O_MODE = 1, O_RATE, O_LAW, O_W, O_SET, O_PRINT, O_URL, O_STATUS, O_RT, O_PRIO,
-           O_DUR, O_LAST, O_QUIET, O_HELP };
+           O_DUR, O_LAST, O_QUIET, O_HELP, O_CAN };
     static const struct option opts[] = {
         {"mode", required_argument, 0, O_MODE},     {"rate", required_argument, 0, O_RATE},
         {"law", required_argument, 0, O_LAW},       {"w", required_argument, 0, O_W},
@@ -514,6 +540,7 @@ int main(int argc, char **argv)
         {"rt", required_argument, 0, O_RT},         {"prio", required_argument, 0, O_PRIO},
         {"duration", required_argument, 0, O_DUR},  {"exit-on-last", no_argument, 0, O_LAST},
         {"quiet", no_argument, 0, O_QUIET},         {"help", no_argument, 0, O_HELP},
+        {"can", required_argument, 0, O_CAN},
         {0, 0, 0, 0}};
     int o;
     double d;
@@ -582,6 +609,9 @@ int main(int argc, char **argv)
         case O_HELP:
             usage(stdout);
             return 0;
+        case O_CAN:
+            can_iface = optarg;
+            break;
         default:
             usage(stderr);
             return 2;
@@ -607,6 +637,11 @@ int main(int argc, char **argv)
     g.rate_hz = cfg.rate_hz;
     g.status_every = g.status_hz > 0.0 ? (uint64_t)fmax(1.0, round(cfg.rate_hz / g.status_hz)) : 0;
     loop_stats_init(&g.hist, 1e6 / (double)cfg.rate_hz);
+    if (can_iface != NULL) {
+        can_port_opts_t co = {can_iface, g.mode == MODE_LOCKSTEP, g.status_hz, g.duration_s,
+                              g.exit_on_last, g.quiet, g.rt, g.prio, 3};
+        return can_port_run(&g_app, &cfg, &co);
+    }
 
     /* signals through a signalfd, so the loop never misses one */
     sigset_t sigs;
@@ -651,6 +686,8 @@ int main(int argc, char **argv)
                 g.url ? g.url : "(default)");
 
     g.t_start_us = mono_us();
+    /* hello: the rig waits for a first status before it sends frame 0 */
+    publish_status(&g_app.ctl, &g_app.out, &g_app.stats);
     (void)ctl_app_run(&g_app);
 
     g.cur_valid = false;

@@ -1,0 +1,88 @@
+/*
+ * satmd: a raw SocketCAN socket, the way both Linux ends use it
+ * (satmd-ctrl --can IFACE and rig-emu --can IFACE).
+ *
+ *   - CAN_RAW bound to one interface, non-blocking;
+ *   - kernel receive filters (id/mask pairs: coarse identifier blocks, so
+ *     that unknown identifiers inside a block still reach the codec and are
+ *     counted, while the node's own traffic is filtered in the kernel);
+ *   - error frames enabled (CAN_RAW_ERR_FILTER = all classes) and counted;
+ *   - SO_RXQ_OVFL: the kernel's count of frames dropped on this socket's
+ *     receive queue, read from every recvmsg();
+ *   - SO_TIMESTAMPNS: the kernel's receive time stamp of every frame;
+ *   - bounded retry on ENOBUFS/EAGAIN when sending (the vcan/qdisc queue
+ *     full), then the frame is dropped and counted, never a blocked loop.
+ */
+#ifndef SATMD_CAN_SOCKET_H
+#define SATMD_CAN_SOCKET_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "satmd/can_codec.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    uint32_t id;   /* standard identifier to match */
+    uint32_t mask; /* bits of the identifier that must match (0x7FF: exactly id) */
+} cansock_filter_t;
+
+typedef struct {
+    int fd;
+    char iface[32];
+    int tx_attempts;            /* sends tried per frame before it is dropped (>= 1) */
+    int tx_wait_us;             /* wait between attempts [us] */
+    /* counters, cumulative since open */
+    uint64_t rx_frames;         /* data frames delivered (standard id, DLC <= 8) */
+    uint64_t rx_error_frames;   /* error frames (CAN_ERR_FLAG) */
+    uint64_t rx_other;          /* extended / RTR / oversize frames (not in the database) */
+    uint32_t rx_kernel_drops;   /* SO_RXQ_OVFL drops since open */
+    uint32_t last_err_class;    /* CAN_ERR_* class bits of the newest error frame */
+    uint64_t tx_frames;         /* frames sent */
+    uint64_t tx_retries;        /* extra attempts after ENOBUFS/EAGAIN */
+    uint64_t tx_dropped;        /* frames given up after tx_attempts */
+    uint64_t tx_errors;         /* other send errors */
+    /* internal */
+    bool have_ovfl_base;
+    uint32_t ovfl_base;
+} cansock_t;
+
+typedef enum {
+    CANSOCK_NONE = 0,  /* nothing to read now */
+    CANSOCK_DATA = 1,  /* *f is a classic data frame for the codec */
+    CANSOCK_ERROR = 2, /* an error frame (counted; class in last_err_class) */
+    CANSOCK_OTHER = 3, /* extended/RTR frame: not ours (caller counts it as unknown id) */
+    CANSOCK_FAIL = -1  /* socket error (errno) */
+} cansock_rx_kind_t;
+
+/* Open and bind. On failure returns -1 with a one-line reason in err
+ * (e.g. "vcan0: no such interface (create it: ip link add dev vcan0 type vcan)"). */
+int cansock_open(cansock_t *s, const char *iface, const cansock_filter_t *filters,
+                 size_t n_filters, char *err, size_t err_len);
+
+/* One frame if available (never blocks). t_ns: kernel receive time stamp
+ * (CLOCK_REALTIME, ns), or 0 if the kernel gave none. */
+cansock_rx_kind_t cansock_recv(cansock_t *s, canc_frame_t *f, uint64_t *t_ns);
+
+/* Send with the bounded retry. Returns 0 when sent, -1 when dropped. */
+int cansock_send(cansock_t *s, const canc_frame_t *f);
+
+/* Wait until readable or timeout_ms (-1: forever), also waking on extra_fd
+ * (>= 0) readable. Returns bit 1 socket readable, bit 2 extra_fd readable,
+ * 0 on timeout, -1 on error other than EINTR. */
+int cansock_wait(cansock_t *s, int extra_fd, int timeout_ms);
+
+void cansock_close(cansock_t *s);
+
+/* Name of an error-frame class bit set, e.g. "bus-off,ack" (static buffer). */
+const char *cansock_err_class_name(uint32_t cls);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SATMD_CAN_SOCKET_H */
