@@ -117,8 +117,10 @@ static uint64_t get_u(const uint8_t *d, unsigned at, unsigned nbytes)
 static int32_t get_s24(const uint8_t *d, unsigned at)
 {
     uint32_t u = (uint32_t)get_u(d, at, 3u);
-    if (u & 0x800000u) {
-        return (int32_t)(u | 0xFF000000u);
+    if ((u & 0x800000u) != 0u) {
+        /* two's complement by arithmetic: u < 2^24, so no out-of-range
+         * unsigned -> signed conversion (implementation-defined, C99 6.3.1.3) */
+        return (int32_t)u - 0x1000000;
     }
     return (int32_t)u;
 }
