@@ -101,8 +101,37 @@ def _result(run: rundata.RunData, band, analysis_rate_hz, total_wall_s=None,
     if "counters" in m:
         d["counters"] = m["counters"]
     d["source"] = run.source
+    d["warnings"] = _warnings(d["params"], run.f_primary_hz, band, a.analysis_rate_hz)
     d["_curve"] = (a.r, a.H)  # removed before printing
     return d
+
+
+def _warnings(params: dict, f_primary_hz: float, band, rate_hz: float) -> list:
+    """Conditions under which the indices are computed but do not mean what the thesis's do."""
+    w = []
+    kind = params.get("excitation.kind", "chirp")
+    if kind != "chirp":
+        w.append(f"excitation.kind={kind}: the FRM needs a sweep; H is only valid near the "
+                 f"excitation frequency")
+    f0, f1 = params.get("excitation.f_start"), params.get("excitation.f_stop")
+    if kind == "chirp" and f0 is not None and f1 is not None:
+        lo_hz, hi_hz = band[0] * f_primary_hz, band[1] * f_primary_hz
+        if min(f0, f1) > lo_hz * 1.001 or max(f0, f1) < hi_hz * 0.999:
+            w.append(f"the sweep {f0:g}-{f1:g} Hz does not cover the band "
+                     f"{lo_hz:.4g}-{hi_hz:.4g} Hz: unexcited bins enter the indices")
+    dur = params.get("excitation.duration_s")
+    if kind == "chirp" and dur is not None and dur < 100.0:
+        w.append(f"excitation.duration_s={dur:g}: sweeps under 100 s are not quasi-steady; "
+                 f"the indices differ from the 200 s reference")
+    if not 2000.0 <= rate_hz <= 2500.0:
+        w.append(f"analysis rate {rate_hz:g} Hz: I1 depends on it; the thesis values "
+                 f"correspond to 2000-2500 Hz")
+    return w
+
+
+def _warn(d: dict):
+    for w in d.get("warnings", ()):
+        print(f"{PROG}: warning: {d['model']}: {w}", file=sys.stderr)
 
 
 def _public(d: dict) -> dict:
@@ -142,6 +171,7 @@ def cmd_eval(args) -> int:
         run = run_fn(args.model, sets, config, out_dir)
         d = _result(run, band, args.analysis_rate, transport=args.transport)
     d["total_wall_s"] = time.perf_counter() - t0
+    _warn(d)
     if args.json:
         print(json.dumps(_public(d)))
     else:
@@ -178,6 +208,8 @@ def cmd_run_all(args) -> int:
         d["transport"] = args.transport
     ok = [d for d in results if "error" not in d]
     failed = [d for d in results if "error" in d]
+    for d in ok:
+        _warn(d)
 
     rate = ok[0]["analysis_rate_hz"] if ok else None
     print(f"satmd run-all: {len(args.models)} models, transport {args.transport}, "
@@ -241,6 +273,8 @@ def cmd_analyze(args) -> int:
     band = _band(args.band)
     runs = _load_runs(args.logs, args)
     results = [_result(r, band, args.analysis_rate, transport="log") for r in runs]
+    for d in results:
+        _warn(d)
     if args.plot != "none":
         from . import plot
         png = args.plot or (os.path.splitext(args.logs[0])[0] + ".frm.png")
