@@ -163,3 +163,19 @@ def test_rms_helpers():
     assert v[0] == pytest.approx(8e-3, rel=1e-2) and v[-1] == pytest.approx(3.7e-3, rel=1e-2)
     with pytest.raises(frm.AnalysisError, match="holds 0 samples"):
         frm.steady_rms(t, y, 20.0)
+
+
+def test_own_welch_agrees_with_scipy():
+    # The estimator is numpy-only (fast start-up of ./satmd); scipy's Welch/CSD with the
+    # same settings must give the same H1 and coherence.
+    f, x, k = sdof_sweep(0.02, dur_s=60.0, noise_m=1e-7)
+    est = frm.welch_h1(f, x, 2000.0)
+    kw = dict(fs=2000.0, window="hann", nperseg=8192, noverlap=6144, detrend="constant")
+    fr, pff = signal.welch(f, **kw)
+    _, pxx = signal.welch(x, **kw)
+    _, pfx = signal.csd(f, x, **kw)
+    np.testing.assert_allclose(est.f_hz, fr, rtol=1e-12)
+    band = (fr > 5) & (fr < 60)
+    np.testing.assert_allclose(est.h1[band], (pfx / pff)[band], rtol=1e-9)
+    np.testing.assert_allclose(est.coherence[band], (abs(pfx) ** 2 / (pff * pxx))[band],
+                               rtol=1e-9)

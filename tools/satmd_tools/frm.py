@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
-from scipy import signal
 
 NPERSEG = 8192
 OVERLAP = 0.75
@@ -115,18 +114,33 @@ def welch_h1(force_N, x_m, rate_hz: float, nperseg: int = NPERSEG,
         raise AnalysisError(f"series too short: {f.size} samples, the {nperseg}-point "
                             f"estimate needs at least {nperseg} "
                             f"({nperseg / rate_hz:.2f} s at {rate_hz:g} Hz)")
+    if window != "hann":
+        raise AnalysisError(f"window: '{window}' not supported; only 'hann'")
     noverlap = int(round(overlap * nperseg))
-    kw = dict(fs=rate_hz, window=window, nperseg=nperseg, noverlap=noverlap,
-              detrend="constant")
-    fr, s_ff = signal.welch(f, **kw)
-    _, s_xx = signal.welch(x, **kw)
-    # scipy's csd(a, b) is E[conj(A) B]: with a = force this is S_fx.
-    _, s_fx = signal.csd(f, x, **kw)
+    step = nperseg - noverlap
+    n_seg = 1 + (f.size - nperseg) // step
+    # Periodic ("DFT-even") Hann window, mean removed per segment, one-sided spectra.
+    # Scale factors (window power, rate, one-sided doubling) cancel in H1 and the
+    # coherence, so the averaged raw products are used directly.
+    win = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    s_ff = np.zeros(nperseg // 2 + 1)
+    s_xx = np.zeros(nperseg // 2 + 1)
+    s_fx = np.zeros(nperseg // 2 + 1, dtype=complex)
+    segs_f = np.lib.stride_tricks.sliding_window_view(f, nperseg)[::step][:n_seg]
+    segs_x = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::step][:n_seg]
+    chunk = 32  # segments per FFT batch: bounded memory (32 x 8192 complex = 4 MB)
+    for i in range(0, n_seg, chunk):
+        bf = segs_f[i:i + chunk]
+        bx = segs_x[i:i + chunk]
+        F = np.fft.rfft((bf - bf.mean(axis=1, keepdims=True)) * win, axis=1)
+        X = np.fft.rfft((bx - bx.mean(axis=1, keepdims=True)) * win, axis=1)
+        s_ff += np.sum(F.real ** 2 + F.imag ** 2, axis=0)
+        s_xx += np.sum(X.real ** 2 + X.imag ** 2, axis=0)
+        s_fx += np.sum(np.conj(F) * X, axis=0)
+    fr = np.arange(nperseg // 2 + 1) * (rate_hz / nperseg)
     with np.errstate(divide="ignore", invalid="ignore"):
         h1 = np.where(s_ff > 0, s_fx / s_ff, np.nan)
         coh = np.where((s_ff > 0) & (s_xx > 0), np.abs(s_fx) ** 2 / (s_ff * s_xx), np.nan)
-    step = nperseg - noverlap
-    n_seg = 1 + (f.size - nperseg) // step
     return FrmEstimate(fr, h1, coh, rate_hz, nperseg, n_seg)
 
 
@@ -194,6 +208,7 @@ def resample(y, rate_in_hz: float, rate_out_hz: float, max_den: int = 1000) -> n
     fr = Fraction(rate_out_hz / rate_in_hz).limit_denominator(max_den)
     if fr == 1:
         return y
+    from scipy import signal  # only here: importing scipy.signal costs ~0.5 s per command
     return signal.resample_poly(y, fr.numerator, fr.denominator)
 
 
