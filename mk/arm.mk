@@ -1,7 +1,7 @@
 # Cortex-M4F: the STM32F407 firmware image and the golden-vector image for
 # qemu-system-arm -M mps2-an386 (issue 5).
 #
-#   make firmware-arm   ELF + map + size report in $(BUILD)/arm/, budgets printed
+#   make firmware-arm   ELF (+ .hex/.bin) + map + size report in $(BUILD)/arm/, budgets printed
 #   make test-target    golden vectors on host and under QEMU, bit-identical; budgets
 #
 # Built with plain rules (no CMake toolchain): the image is a handful of files.
@@ -89,6 +89,8 @@ $(ARM_CORE_LIB): $(ARM_CORE_OBJ)
 $(ARM_STM32_ELF): $(ARM_STM32_OBJ) $(ARM_CORE_LIB) $(ARM_STM32_LD) firmware/port/cortexm/sections.ld
 	$(ARM_CC) $(ARM_LDFLAGS) -T $(ARM_STM32_LD) -Wl,-Map=$(@:.elf=.map) \
 	  $(ARM_STM32_OBJ) $(ARM_CORE_LIB) -o $@
+	arm-none-eabi-objcopy -O ihex $@ $(@:.elf=.hex)
+	arm-none-eabi-objcopy -O binary $@ $(@:.elf=.bin)
 
 $(ARM_MPS2_ELF): $(ARM_MPS2_OBJ) $(ARM_CORE_LIB) $(ARM_MPS2_LD) firmware/port/cortexm/sections.ld
 	$(ARM_CC) $(ARM_LDFLAGS) -T $(ARM_MPS2_LD) -Wl,-Map=$(@:.elf=.map) \

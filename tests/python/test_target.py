@@ -88,6 +88,9 @@ def test_golden_vectors_cover_laws_and_faults(outputs):
     for ln in rejects:
         m = re.search(r"expect=(\S+) .* field=(\S+)", ln)
         assert m.group(1) == m.group(2), ln
+    # the CAN codec's float scaling/rounding and CRC run on both sides too
+    can = [ln for ln in lines if ln.startswith("can ")]
+    assert len(can) == 1 and can[0].endswith(" ok") and "samples=1000" in can[0]
     # filter design from corner frequencies is part of the comparison
     assert sum(1 for ln in lines if ln.startswith("coef ")) == 33
     assert any(ln.startswith("design hp_integrator") for ln in lines)
@@ -109,7 +112,7 @@ def test_budgets_within_limits(built):
 
 
 def test_product_image_outputs(built):
-    for suffix in (".elf", ".map"):
+    for suffix in (".elf", ".map", ".hex", ".bin"):
         assert (ARM / f"satmd-stm32f407{suffix}").stat().st_size > 0
     assert "satmd-stm32f407.elf" in (ARM / "size.txt").read_text()
     # the vector table sits at the start of flash: initial SP in RAM, reset in flash
