@@ -18,3 +18,7 @@ foreach(_src ${_core_tests})
   add_test(NAME core.${t} COMMAND test_core_${t})
   set_tests_properties(core.${t} PROPERTIES TIMEOUT 20 LABELS core)
 endforeach()
+
+# benchmark (make bench-core / make bench): figures only, not a test
+add_executable(bench_core bench_core.c)
+target_link_libraries(bench_core PRIVATE satmd_core m)
