@@ -91,6 +91,13 @@ def test_golden_vectors_cover_laws_and_faults(outputs):
     # the CAN codec's float scaling/rounding and CRC run on both sides too
     can = [ln for ln in lines if ln.startswith("can ")]
     assert len(can) == 1 and can[0].endswith(" ok") and "samples=1000" in can[0]
+    # the loop body over the port contract: overrun withholds the watchdog,
+    # parameter flood bounded per tick, missing samples reach the fail-safe
+    app = [ln for ln in lines if ln.startswith("app ")]
+    assert len(app) == 1 and app[0].endswith(" ok"), app
+    a = dict(kv.split("=", 1) for kv in app[0].split()[1:-1])
+    assert (a["ticks"], a["kicks"], a["overruns"]) == ("1500", "1499", "1")
+    assert (a["applied"], a["refused"]) == ("12", "2") and int(a["failsafe"]) > 0
     # filter design from corner frequencies is part of the comparison
     assert sum(1 for ln in lines if ln.startswith("coef ")) == 33
     assert any(ln.startswith("design hp_integrator") for ln in lines)

@@ -716,6 +716,9 @@ int golden_run_all(golden_write_fn write)
     if (!run_can_codec(write)) {
         failures++;
     }
+    if (!golden_run_app(write)) {
+        failures++;
+    }
     for (size_t i = 0u; i < N_VECTORS; ++i) {
         if (!run_vector(&vectors[i], write)) {
             failures++;

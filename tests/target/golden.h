@@ -12,6 +12,7 @@
 #ifndef SATMD_GOLDEN_H
 #define SATMD_GOLDEN_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -24,6 +25,9 @@ typedef void (*golden_write_fn)(const char *buf, size_t len);
  * behaviour (e.g. "fail-safe was entered") did not show (0 = all fine).
  * Bit identity is judged by the caller comparing host and target text. */
 int golden_run_all(golden_write_fn write);
+
+/* The loop body (ctl_app) over a scripted port (golden_app.c): one line. */
+bool golden_run_app(golden_write_fn write);
 
 /* Synthetic sensor source, exposed so the target can time ctl_step on the
  * same signals. */

@@ -1,0 +1,215 @@
+/*
+ * Golden vector of the loop body (ctl_app over satmd/port.h): this file is
+ * the port, driven by a fixed script, so host and Cortex-M4F run the same
+ * ticks, time stamps, parameter requests and missing samples, and must print
+ * the same line. Script (500 Hz nominal):
+ *   time stamps with +-2 us jitter, one tick 3 ms late (tick 400);
+ *   one tick whose work takes 2.5 ms (tick 700): overrun, no watchdog kick;
+ *   parameters: w = 300 (tick 200); w = -5 refused, law = VBG, unknown id 99
+ *   refused (tick 500); 10 requests at once (tick 800): 8 this tick, 2 next;
+ *   samples missing for ticks 1000..1009 (fail-safe after 5).
+ */
+#include <string.h>
+
+#include "golden.h"
+#include "satmd/ctl_app.h"
+#include "satmd/port.h"
+
+#define APP_TICKS 1500u
+#define APP_PERIOD_US 2000u
+
+typedef struct {
+    golden_sig_t sig;
+    uint32_t tick;       /* ticks handed out */
+    uint64_t t_tick_us;
+    bool time_is_end;    /* port_time_us: second call of a tick */
+    uint32_t pending;    /* parameter requests left in this tick's queue */
+    uint32_t queued_at;  /* tick whose queue is being drained */
+    uint32_t q_pos;
+    uint32_t h;
+    uint32_t kicks;
+    uint32_t results;
+} app_port_t;
+
+static app_port_t gp;
+
+#define FNV_PRIME_APP 16777619u
+
+static void hash_u32(uint32_t w)
+{
+    for (int i = 0; i < 4; ++i) {
+        gp.h ^= (w >> (8 * i)) & 0xFFu;
+        gp.h *= FNV_PRIME_APP;
+    }
+}
+
+static void hash_f32(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    hash_u32(u);
+}
+
+bool port_wait_tick(uint64_t *t_us)
+{
+    if (gp.tick >= APP_TICKS) {
+        return false;
+    }
+    const int32_t jitter = (int32_t)((gp.tick * 7u) % 5u) - 2;
+    gp.t_tick_us += (uint64_t)((int64_t)APP_PERIOD_US + jitter);
+    if (gp.tick == 400u) {
+        gp.t_tick_us += 3000u;
+    }
+    gp.tick++;
+    gp.time_is_end = false;
+    *t_us = gp.t_tick_us;
+    return true;
+}
+
+uint64_t port_time_us(void)
+{
+    const uint32_t k = gp.tick - 1u;
+    if (!gp.time_is_end) {
+        gp.time_is_end = true;
+        return gp.t_tick_us + 5u;
+    }
+    const uint32_t work_us = (k == 700u) ? 2500u : (150u + (k % 11u));
+    return gp.t_tick_us + 5u + work_us;
+}
+
+void port_read_sample(ctl_in_t *in)
+{
+    golden_sig_next(&gp.sig, in);
+    const uint32_t k = gp.tick - 1u;
+    if ((k >= 1000u) && (k < 1010u)) {
+        in->valid = false;
+    }
+}
+
+typedef struct {
+    uint32_t tick;
+    ctl_param_t id;
+    float value;
+} request_t;
+
+static const request_t requests[] = {
+    {200u, CTL_P_W, 300.0f},
+    {500u, CTL_P_W, -5.0f},
+    {500u, CTL_P_LAW, 2.0f},
+    {500u, (ctl_param_t)99, 0.0f},
+    {800u, CTL_P_CMD_ON, 9.0f}, {800u, CTL_P_CMD_ON, 9.1f}, {800u, CTL_P_CMD_ON, 9.2f},
+    {800u, CTL_P_CMD_ON, 9.3f}, {800u, CTL_P_CMD_ON, 9.4f}, {800u, CTL_P_CMD_ON, 9.5f},
+    {800u, CTL_P_CMD_ON, 9.6f}, {800u, CTL_P_CMD_ON, 9.7f}, {800u, CTL_P_CMD_ON, 9.8f},
+    {800u, CTL_P_CMD_ON, 9.9f},
+};
+
+#define N_REQUESTS (sizeof requests / sizeof requests[0])
+
+bool port_poll_param(ctl_param_t *id, float *value)
+{
+    /* requests become visible at their tick and stay queued until taken */
+    const uint32_t k = gp.tick - 1u;
+    if ((gp.q_pos < N_REQUESTS) && (requests[gp.q_pos].tick <= k)) {
+        *id = requests[gp.q_pos].id;
+        *value = requests[gp.q_pos].value;
+        gp.q_pos++;
+        return true;
+    }
+    return false;
+}
+
+void port_param_result(ctl_param_t id, float value, ctl_status_t status)
+{
+    hash_u32(gp.tick);
+    hash_u32((uint32_t)id);
+    hash_f32(value);
+    hash_u32((uint32_t)status);
+    gp.results++;
+}
+
+void port_write_command(const ctl_out_t *out)
+{
+    hash_f32(out->cmd_V);
+    hash_u32(out->flags);
+    hash_f32(out->s);
+}
+
+void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out,
+                            const ctl_loop_stats_t *stats)
+{
+    (void)out;
+    hash_u32(stats->period_us);
+    hash_u32(stats->jitter_us);
+    hash_u32(stats->exec_us);
+    hash_u32(stats->overruns);
+    hash_f32(ctl->cfg.w_per_s);
+    hash_u32((uint32_t)ctl->cfg.law);
+}
+
+void port_watchdog_kick(void) { gp.kicks++; }
+
+/* ---- the vector --------------------------------------------------------------- */
+
+static void ln_put(char *buf, size_t *n, const char *s)
+{
+    while ((*s != '\0') && (*n < 250u)) {
+        buf[*n] = *s;
+        (*n)++;
+        s++;
+    }
+}
+
+static void ln_num(char *buf, size_t *n, const char *key, uint32_t v, bool hex)
+{
+    char tmp[12];
+    size_t k = 0u;
+    const uint32_t base = hex ? 16u : 10u;
+    ln_put(buf, n, " ");
+    ln_put(buf, n, key);
+    ln_put(buf, n, "=");
+    do {
+        tmp[k] = "0123456789abcdef"[v % base];
+        k++;
+        v /= base;
+    } while ((v != 0u) && (k < sizeof tmp));
+    while ((k > 0u) && (*n < 250u)) {
+        k--;
+        buf[*n] = tmp[k];
+        (*n)++;
+    }
+}
+
+bool golden_run_app(golden_write_fn write)
+{
+    static ctl_app_t app;
+    memset(&gp, 0, sizeof gp);
+    gp.h = 2166136261u;
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    golden_sig_init(&gp.sig, cfg.rate_hz, 18.0f, 28.0f, APP_TICKS, 51u);
+    const bool init_ok = ctl_app_init(&app, &cfg) == CTL_OK;
+    const uint32_t ran = init_ok ? ctl_app_run(&app) : 0u;
+    const ctl_loop_stats_t *st = &app.stats;
+
+    char buf[256];
+    size_t n = 0u;
+    ln_put(buf, &n, "app");
+    ln_num(buf, &n, "ticks", ran, false);
+    ln_num(buf, &n, "kicks", gp.kicks, false);
+    ln_num(buf, &n, "overruns", st->overruns, false);
+    ln_num(buf, &n, "applied", st->params_applied, false);
+    ln_num(buf, &n, "refused", st->params_refused, false);
+    ln_num(buf, &n, "period_min_us", st->period_min_us, false);
+    ln_num(buf, &n, "period_max_us", st->period_max_us, false);
+    ln_num(buf, &n, "jitter_max_us", st->jitter_max_us, false);
+    ln_num(buf, &n, "exec_max_us", st->exec_max_us, false);
+    ln_num(buf, &n, "failsafe", app.ctl.counters.failsafe_steps, false);
+    ln_num(buf, &n, "hash", gp.h, true);
+    const bool ok = init_ok && (ran == APP_TICKS) && (st->overruns == 1u) &&
+                    (gp.kicks == APP_TICKS - 1u) && (st->params_applied == 12u) &&
+                    (st->params_refused == 2u) && (gp.results == N_REQUESTS) &&
+                    (app.ctl.counters.failsafe_steps > 0u) && (st->period_max_us >= 4998u);
+    ln_put(buf, &n, ok ? " ok\n" : " FAIL\n");
+    write(buf, n);
+    return ok;
+}
