@@ -131,3 +131,58 @@ def test_product_image_outputs(built):
     reset = int.from_bytes(bytes.fromhex(words.group(2)), "little")
     assert sp == 0x20020000
     assert 0x08000000 < reset < 0x08100000 and reset & 1 == 1  # Thumb
+
+
+def _symbol_range(elf, name):
+    out = subprocess.run(["arm-none-eabi-nm", "-S", "--defined-only", str(elf)],
+                         capture_output=True, text=True, check=True).stdout
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[3] == name:
+            start = int(parts[0], 16)
+            return start, start + int(parts[1], 16)
+    raise AssertionError(f"{name} not in {elf}")
+
+
+def test_product_image_boots_to_loop_on_stm32f4_model(built, tmp_path):
+    """The STM32F407 image on QEMU's STM32F405 machine (netduinoplus2): reset,
+    .data/.bss, FPU on, clock set-up (RCC is not modelled: the bounded waits
+    give up and fall back), controller init with its filter design in float,
+    CAN init giving up without a bus, watchdog and timers, then the loop
+    asleep in port_wait_tick. No fault handler on the way. (QEMU models no
+    injected ADC conversions, so no tick arrives: the loop itself is covered
+    by the golden vectors.)"""
+    import socket
+    import time
+    elf = ARM / "satmd-stm32f407.elf"
+    lo, hi = _symbol_range(elf, "port_wait_tick")
+    flo, fhi = _symbol_range(elf, "cm4_default_handler")
+    sock_path = tmp_path / "mon.sock"
+    qemu = subprocess.Popen(
+        ["qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-serial", "none",
+         "-monitor", f"unix:{sock_path},server=on,wait=off", "-kernel", str(elf)],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    pcs = []
+    try:
+        deadline = time.monotonic() + 20.0  # generous: the boot takes well under 1 s
+        while not sock_path.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        mon = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        mon.connect(str(sock_path))
+        mon.settimeout(5.0)
+        while time.monotonic() < deadline:
+            mon.sendall(b"info registers\n")
+            buf = b""
+            while b"XPSR" not in buf:
+                buf += mon.recv(4096)
+            pc = int(re.findall(rb"R15=([0-9a-f]{8})", buf)[-1], 16)
+            pcs.append(pc)
+            assert not flo <= pc < fhi, "image ended in the fault handler"
+            if lo <= pc < hi:
+                break
+            time.sleep(0.2)
+        mon.close()
+    finally:
+        qemu.kill()
+        qemu.wait()
+    assert pcs and lo <= pcs[-1] < hi, f"PC never reached port_wait_tick: {[hex(p) for p in pcs]}"
