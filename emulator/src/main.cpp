@@ -22,6 +22,9 @@
 #ifdef SATMD_HAVE_LCM
 #include "satmd_emu/transport_lcm.hpp"
 #endif
+#ifdef SATMD_HAVE_CAN
+#include "satmd_emu/transport_can.hpp"
+#endif
 
 using namespace satmd::emu;
 using nlohmann::json;
@@ -111,6 +114,9 @@ json params_json(const ParamSet &ps) {
 #ifdef SATMD_HAVE_LCM
 LcmOptions g_lcm; // --transport lcm / --lcm-log options (transport_lcm.hpp)
 #endif
+#ifdef SATMD_HAVE_CAN
+CanOptions g_can; // --can IFACE / --transport can-inproc options (transport_can.hpp)
+#endif
 
 // The firmware configuration of a model as satmd-ctrl keys (KEY=VALUE lines),
 // so an external controller runs exactly what the in-process link runs.
@@ -119,6 +125,8 @@ int cmd_ctl_config(const std::string &model, const std::string &config, const st
     const RigConfig rc = resolve(model, ps);
     const ctl_config_t c = controller_config(rc);
     static const char *const law[] = {"passive", "dbg", "vbg", "davbg"};
+    // comment lines (#) are for the launcher: a continuous controller cannot be external
+    std::printf("# controller.mode=%s\n", rc.ctl.mode == ControlMode::Sampled ? "sampled" : "continuous");
     auto f = [](const char *k, float v) { std::printf("%s=%.9g\n", k, static_cast<double>(v)); };
     f("rate_hz", c.rate_hz);
     std::printf("sense=%s\n", c.sense == CTL_SENSE_ACCEL ? "accel" : "ideal");
@@ -146,6 +154,11 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     const RigConfig rc = resolve(model, ps);
     RunResult r;
     std::string link_name;
+#ifdef SATMD_HAVE_CAN
+    if (can_selected(g_can, transport)) { // SocketCAN transport (issue 4)
+        r = run_can(rc, g_can, transport, link_name);
+    } else
+#endif
 #ifdef SATMD_HAVE_LCM
     if (transport == "lcm" || !g_lcm.log_path.empty()) { // LCM transport / LCM log (issue 3)
         r = run_lcm(rc, RunDescription{model, params_json(ps).dump()}, g_lcm, transport, link_name);
@@ -224,6 +237,9 @@ int main(int argc, char **argv) {
     p_run->add_flag("--quiet", quiet, "only the JSON line on stdout");
 #ifdef SATMD_HAVE_LCM
     add_lcm_options(p_run, g_lcm);
+#endif
+#ifdef SATMD_HAVE_CAN
+    add_can_options(p_run, g_can);
 #endif
     auto *p_ctl = app.add_subcommand("ctl-config", "the model's firmware configuration as satmd-ctrl KEY=VALUE lines");
     p_ctl->add_option("--model", model, "model preset (rig-emu models)")->required();

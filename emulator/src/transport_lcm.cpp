@@ -97,11 +97,12 @@ private:
 // second of rig time and at the end.
 class Recorder {
 public:
-    Recorder(const RigConfig &rc, const RunDescription &d, const std::string &transport, Sink &sink)
+    Recorder(const RigConfig &rc, const RunDescription &d, const std::string &transport, Sink &sink, int truth_frames)
         : rc_(rc), exc_(rc.exc), sink_(sink), t_begin_(Clock::now()) {
         const bool sampled = rc.ctl.mode == ControlMode::Sampled;
         ctrl_rate_hz_ = sampled ? rc.ctl.rate_hz : rc.sim_rate_hz;
-        batch_n_ = sampled ? std::max(1, rc.steps_per_sample / std::max(1, rc.steps_per_analysis)) : 4;
+        const int per_frame = sampled ? std::max(1, rc.steps_per_sample / std::max(1, rc.steps_per_analysis)) : 4;
+        batch_n_ = per_frame * std::max(1, truth_frames);
         info_.model = d.model;
         info_.transport = transport;
         info_.k_Npm = rc.plant.k_Npm;
@@ -529,6 +530,8 @@ void add_lcm_options(CLI::App *cmd, LcmOptions &o) {
         ->check(CLI::Range(1, 1000000));
     cmd->add_option("--lcm-wait", o.wait_ctrl_s, "lcm: wait for the controller's first status [s]")->check(CLI::Range(0.0, 600.0));
     cmd->add_option("--lcm-log", o.log_path, "also write the run as an LCM log (run_info + rig_truth) to this file");
+    cmd->add_option("--truth-frames", o.truth_frames, "frames per rig_truth batch (default 1: one batch per frame)")
+        ->check(CLI::Range(1, 10000));
     cmd->add_flag("--progress,!--no-progress", o.progress, "one-line progress on stderr (default: when a tty)");
 }
 
@@ -539,7 +542,7 @@ RunResult run_lcm(const RigConfig &rc, const RunDescription &d, const LcmOptions
         Sink sink(nullptr, o.log_path);
         auto inner = make_link(transport, rc);
         link_name = inner->name();
-        Recorder rec(rc, d, link_name, sink);
+        Recorder rec(rc, d, link_name, sink, o.truth_frames);
         RecordingLink link(std::move(inner), rec);
         RunResult r = simulate(rc, link, true);
         rec.finish(r.sim_s, counters_json(r));
@@ -554,7 +557,7 @@ RunResult run_lcm(const RigConfig &rc, const RunDescription &d, const LcmOptions
     if (!bus.wait_controller(o.wait_ctrl_s))
         throw std::runtime_error("lcm: no ctrl_status from a controller on '" + bus.url() + "' within " + fmt(o.wait_ctrl_s) +
                                  " s: start satmd-ctrl first, on the same LCM network");
-    Recorder rec(rc, d, link_name, sink);
+    Recorder rec(rc, d, link_name, sink, o.truth_frames);
     RunResult r;
     if (!o.realtime) {
         LockstepLink link(rc, o, bus, rec);

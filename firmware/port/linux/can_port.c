@@ -253,12 +253,15 @@ bool can_port_wait_tick(uint64_t *t_us)
         if (s.ended)
             break;
         struct pollfd pf[3] = {{s.sock.fd, POLLIN, 0}, {s.sfd, POLLIN, 0}, {s.tfd, POLLIN, 0}};
-        int r = poll(pf, s.o.lockstep ? 2u : 3u, 200);
+        int r = poll(pf, s.o.lockstep ? 2u : 3u, 100);
         if (r < 0 && errno != EINTR) {
             fprintf(stderr, "satmd-ctrl: error: poll: %s\n", strerror(errno));
             s.ended = true;
             break;
         }
+        if (r == 0 && s.o.lockstep)
+            /* idle heartbeat: a rig starting later sees the controller is up */
+            send_telemetry(&s.app->ctl, &s.app->out);
         if (r > 0 && (pf[1].revents & POLLIN)) {
             struct signalfd_siginfo si;
             if (read(s.sfd, &si, sizeof si) == (ssize_t)sizeof si)
@@ -471,6 +474,7 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
                 o->lockstep ? "lockstep" : "fixed-rate", (double)cfg->rate_hz, (int)cfg->law,
                 (double)cfg->w_per_s, s.rt_note, o->iface);
     s.t_start_us = mono_us();
+    send_telemetry(&app->ctl, &app->out); /* "controller up" for a waiting rig */
 
     (void)ctl_app_run(app);
     s.ended = true;

@@ -220,6 +220,8 @@ static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     satmd_ctrl_params_decode_cleanup(&p);
 }
 
+static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st);
+
 /* ---- port.h ------------------------------------------------------------------- */
 
 /* Wait for the timer (fixed) or the next frame (lockstep), serving LCM and
@@ -245,7 +247,10 @@ bool port_wait_tick(uint64_t *t_us)
         }
         struct pollfd pf[3] = {{g.sfd, POLLIN, 0}, {g.lcm_fd, POLLIN, 0}, {g.tfd, POLLIN, 0}};
         int npf = g.tfd >= 0 ? 3 : 2;
-        int r = poll(pf, (nfds_t)npf, 200);
+        int r = poll(pf, (nfds_t)npf, 100);
+        if (r == 0 && g.mode == MODE_LOCKSTEP)
+            /* idle heartbeat: a rig starting later sees the controller is up */
+            publish_status(&g_app.ctl, &g_app.out, &g_app.stats);
         if (r < 0 && errno != EINTR) {
             fprintf(stderr, "satmd-ctrl: error: poll: %s\n", strerror(errno));
             g.ended = true;
@@ -654,6 +659,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "satmd-ctrl: error: signalfd: %s\n", strerror(errno));
         return 1;
     }
+    /* before lcm_create: LCM's receive thread inherits the scheduling policy */
+    try_realtime();
     g.lcm = lcm_create(g.url);
     if (g.lcm == NULL) {
         fprintf(stderr, "satmd-ctrl: error: cannot create LCM on '%s'\n",
@@ -664,7 +671,6 @@ int main(int argc, char **argv)
     lcm_subscription_t *s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
     lcm_subscription_t *p_sub = lcm_subscribe(g.lcm, CH_PARAMS, on_params, NULL);
     lcm_subscription_set_queue_capacity(s_sub, 1000);
-    try_realtime();
 
     if (g.mode == MODE_FIXED) {
         g.tfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
