@@ -88,8 +88,7 @@ void ADC_IRQHandler(void)
 typedef struct {
     latch_t cur;          /* the tick being processed */
     uint32_t last_seq;    /* seq handed to the core last time */
-    uint32_t time_hi;     /* upper 32 bits of the extended time base */
-    uint32_t time_lo_prev;
+    uint64_t time_us;     /* last extended reading of the 1 MHz time base */
     bool can_up;
     canc_rx_t can_rx;
     uint8_t tx_counter[CANC_MSG_COUNT];
@@ -103,24 +102,35 @@ static port_state_t port;
 
 #define TELEMETRY_EVERY 10u /* CTRL_STATUS / CTRL_COUNTERS at 50 Hz */
 
+/* Extend a 32-bit TIM5 reading (wraps after 71 min) to 64 bits by its
+ * distance from the previous reading, taken as signed: right for readings
+ * up to 35 min apart in either direction. (A tick's time stamp, latched by
+ * the ISR, can be older than the loop's last port_time_us() after an
+ * overrun; a plain "smaller means wrapped" test would add 71 minutes.) */
 static uint64_t extend_us(uint32_t lo)
 {
-    /* TIM5 wraps after 71 minutes; the loop reads it every period */
-    if (lo < port.time_lo_prev) {
-        port.time_hi++;
+    const uint32_t d = lo - (uint32_t)port.time_us;
+    if (d < 0x80000000u) {
+        port.time_us += d;
+    } else {
+        port.time_us -= (uint64_t)(0u - d);
     }
-    port.time_lo_prev = lo;
-    return ((uint64_t)port.time_hi << 32) | lo;
+    return port.time_us;
 }
 
 uint64_t port_time_us(void) { return extend_us(board_time_us32()); }
 
 bool port_wait_tick(uint64_t *t_us)
 {
+    /* test and sleep with interrupts masked: WFI still wakes on the pending
+     * ADC interrupt, so a tick arriving between the test and the WFI cannot
+     * be slept through */
+    cm4_irq_disable();
     while (!tick_pending) {
         cm4_wfi();
+        cm4_irq_enable(); /* let the ISR run */
+        cm4_irq_disable();
     }
-    cm4_irq_disable();
     port.cur.raw[0] = latch.raw[0];
     port.cur.raw[1] = latch.raw[1];
     port.cur.raw[2] = latch.raw[2];
