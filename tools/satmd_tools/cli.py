@@ -364,6 +364,9 @@ def make_parser() -> argparse.ArgumentParser:
     _add_common(p, sweep=False)
     p.set_defaults(fn=cmd_plot)
 
+    from . import lcm_set  # `set`: online parameters over LCM (issue 3)
+    lcm_set.add_parser(sub)
+
     for name in ("params", "models"):
         p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")
         p.add_argument("--json", action="store_true")
