@@ -99,12 +99,14 @@ def _count_regs(spec):
 
 
 def prologue_frames(elf, names):
-    """Frame size from the first instructions of each named function."""
+    """Frame size of each named function from its disassembly: every push,
+    vpush and sp subtraction in the body added up (conservative when two
+    paths push separately)."""
     dis = subprocess.run(["arm-none-eabi-objdump", "-d", "--no-show-raw-insn", str(elf)],
                          check=True, capture_output=True, text=True).stdout
     frames = {}
     for name in names:
-        m = re.search(r"<%s>:\n((?:.*\n){1,8})" % re.escape(name), dis)
+        m = re.search(r"<%s>:\n((?:.+\n)+)" % re.escape(name), dis)
         if not m:
             continue
         size = 0
@@ -157,11 +159,25 @@ def stack_figures(elf, ci_files, roots, isrs):
     frames.update(prologue_frames(elf, unknown))
     problems = [f"dynamic stack in {f}" for f, k in kinds.items() if k.startswith("dynamic")
                 and "bounded" not in k]
+    # functions in the image that the call graph does not know (e.g. libgcc
+    # helpers GCC calls implicitly): their largest frame is added once to the
+    # main path, conservatively, and they are listed
+    nm = subprocess.run(["arm-none-eabi-nm", "--defined-only", str(elf)], check=True,
+                        capture_output=True, text=True).stdout
+    in_image = {ln.split()[2] for ln in nm.splitlines()
+                if len(ln.split()) == 3 and ln.split()[1] in "tTW"}
+    known = {t.split(":")[-1] for t in frames} | {t.split(":")[-1] for t in edges}
+    known |= {c.split(":")[-1] for c in callees}
+    data_syms = {"stm32_vectors", "mps2_vectors"}
+    implicit = sorted(n for n in in_image - known - data_syms if not n.startswith("k_"))
+    implicit_frames = prologue_frames(elf, implicit)
+    implicit_extra = max(implicit_frames.values(), default=0)
     main_depth, main_path = 0, []
     for r in roots:
         d, p = worst_stack(r, frames, edges, problems)
         if d > main_depth:
             main_depth, main_path = d, p
+    main_depth += implicit_extra
     total = main_depth
     isr_detail = {}
     for isr in isrs:  # each handler at its own priority: they can all nest
@@ -170,7 +186,8 @@ def stack_figures(elf, ci_files, roots, isrs):
         total += d + EXC_FRAME_FP
     return {"stack_bytes": total, "stack_main_bytes": main_depth,
             "stack_main_path": " > ".join(s.split(":")[-1] for s in main_path),
-            "stack_isr_bytes": isr_detail, "stack_problems": sorted(set(problems))}
+            "stack_isr_bytes": isr_detail, "stack_implicit_callees": implicit_frames,
+            "stack_problems": sorted(set(problems))}
 
 
 INSN_RE = re.compile(r"^#insn_per_step config=(\S+) steps=(\d+) mean=(\d+) min=(\d+) max=(\d+)")
@@ -243,6 +260,9 @@ def main():
     print(f"  stack path: {fig['stack_main_path']}")
     for isr, d in fig["stack_isr_bytes"].items():
         print(f"  + {isr}: {d} B + {EXC_FRAME_FP} B exception frame (FP context)")
+    if fig["stack_implicit_callees"]:
+        print("  + functions outside the call graph (largest frame added): " +
+              ", ".join(f"{k} {v} B" for k, v in fig["stack_implicit_callees"].items()))
     for p in fig["stack_problems"]:
         print("  stack analysis problem: " + p)
         failed.append("stack_analysis")
