@@ -1,0 +1,187 @@
+"""One closed loop over LCM: lcm-logger, satmd-ctrl and rig-emu as three processes.
+
+Run inside a private network namespace (satmd_tools.lcm_netns); `run_loop()` re-enters
+one by itself when called outside. The controller is configured from the model exactly
+as the emulator's in-process link configures the core (`rig-emu ctl-config`), the log of
+everything on the bus is written by lcm-logger to OUT/<model>.lcm beside rig-emu's
+OUT/<model>.npy/.json.
+
+    python -m satmd_tools.lcm_run --model fw-davbg --out out [--set K=V]... [--realtime]
+           [--ctrl-arg ARG]... [--rig-arg ARG]... [--at-set SECONDS KEY=VALUE[,KEY=VALUE]]
+
+The last stdout line is one JSON object: rig-emu's run JSON plus "log", "controller"
+(satmd-ctrl's exit summary) and "actions" (the online changes made and their answers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+from . import lcm_netns, runner
+
+
+class LoopError(RuntimeError):
+    """A process of the loop failed; the message says which and why."""
+
+
+def lcm_bin(name: str) -> str:
+    import lcm
+    return os.path.join(os.path.dirname(os.path.dirname(lcm.__file__)), "bin", name)
+
+
+def satmd_ctrl_path() -> str:
+    return os.environ.get("SATMD_CTRL", os.path.join(runner.build_dir(), "bin", "satmd-ctrl"))
+
+
+def ctl_config(model, sets=(), config=None):
+    """('sampled'|'continuous', ['--set', 'k=v', ...]) for satmd-ctrl, from rig-emu."""
+    p = runner.rig_emu(["ctl-config", *runner.emu_args(model, sets, config)], timeout_s=30)
+    mode, args = "sampled", []
+    for ln in p.stdout.splitlines():
+        ln = ln.strip()
+        if ln.startswith("# controller.mode="):
+            mode = ln.split("=", 1)[1]
+        elif ln and not ln.startswith("#"):
+            args += ["--set", ln]
+    return mode, args
+
+
+def _stop(p, sig, timeout_s=5.0):
+    if p is None or p.poll() is not None:
+        return
+    p.send_signal(sig)
+    try:
+        p.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+
+
+def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set, quiet):
+    os.makedirs(out_dir, exist_ok=True)
+    prefix = os.path.join(out_dir, model)
+    log = prefix + ".lcm"
+    mode, ctl_sets = ctl_config(model, sets, config)
+    if mode != "sampled":
+        raise LoopError(f"model '{model}' has a continuous controller (evaluated at the "
+                        f"integration rate): it cannot run as a separate process")
+    ctrl = [satmd_ctrl_path(), "--mode", "fixed" if realtime else "lockstep", *ctl_sets,
+            *ctrl_args]
+    rig = [runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
+           prefix, "--transport", "lcm", "--quiet", *(["--realtime"] if realtime else []),
+           *rig_args]
+    for exe in (ctrl[0], rig[0]):
+        if not os.access(exe, os.X_OK):
+            raise LoopError(f"'{exe}' not found (run `make build`)")
+    logger = ctrl_p = rig_p = None
+    actions = []
+    try:
+        logger = subprocess.Popen([lcm_bin("lcm-logger"), "-q", "-f", log],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        ctrl_p = subprocess.Popen(ctrl, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                  text=True)
+        time.sleep(0.3)  # logger subscribed; rig-emu itself waits for the controller
+        if logger.poll() is not None:
+            raise LoopError(f"lcm-logger exited: {logger.stderr.read().strip()}")
+        if ctrl_p.poll() is not None:
+            raise LoopError(f"satmd-ctrl exited: {ctrl_p.stderr.read().strip()}")
+        t0 = time.monotonic()
+        rig_p = subprocess.Popen(rig, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        timers = []
+        for at_s, what in at_set:
+            def fire(what=what, at_s=at_s):
+                cmd = [sys.executable, "-m", "satmd_tools.cli", "set", *what.split(",")]
+                p = subprocess.run(cmd, capture_output=True, text=True, env=lcm_netns.env())
+                actions.append({"at_s": at_s, "wall_s": time.monotonic() - t0, "set": what,
+                                "status": p.returncode,
+                                "answer": (p.stdout + p.stderr).strip()})
+            t = threading.Timer(at_s, fire)
+            t.start()
+            timers.append(t)
+        out, err = rig_p.communicate(timeout=runner.RUN_TIMEOUT_S)
+        for t in timers:
+            t.join()
+        if rig_p.returncode != 0:
+            msg = [ln for ln in err.splitlines() if ln.startswith("rig-emu: error")]
+            raise LoopError(msg[-1] if msg else f"rig-emu exited {rig_p.returncode}: "
+                            f"{err.strip()[-400:]}")
+        lines = [ln for ln in out.splitlines() if ln.strip()]
+        doc = json.loads(lines[-1])
+    finally:
+        _stop(rig_p, signal.SIGTERM)
+        _stop(ctrl_p, signal.SIGTERM)
+        time.sleep(0.3)  # the last messages reach the logger
+        _stop(logger, signal.SIGINT)
+    ctrl_err = ctrl_p.stderr.read() if ctrl_p and ctrl_p.stderr else ""
+    summary = [ln for ln in ctrl_err.splitlines() if "stopped" in ln]
+    doc.update(log=log, controller=summary[-1] if summary else ctrl_err.strip()[-400:],
+               controller_status=ctrl_p.returncode if ctrl_p else None, actions=actions)
+    if not quiet:
+        print(f"lcm_run: {model}: {doc.get('sim_s', 0):.1f} s simulated in "
+              f"{doc.get('wall_s', 0):.2f} s wall over LCM; log {log}", file=sys.stderr)
+    return doc
+
+
+def run_loop(model, sets=(), config=None, out_dir=".", realtime=False, ctrl_args=(),
+             rig_args=(), at_set=(), quiet=True) -> dict:
+    """Run the loop (in a fresh namespace unless already in one); returns the JSON doc."""
+    if lcm_netns.inside():
+        return _inside(model, list(sets), config, out_dir, realtime, list(ctrl_args),
+                       list(rig_args), list(at_set), quiet)
+    ok, why = lcm_netns.available()
+    if not ok:
+        raise LoopError(f"cannot create a private network namespace for LCM ({why}); "
+                        f"two processes over LCM need one (no packet may leave loopback)")
+    argv = [sys.executable, "-m", "satmd_tools.lcm_run", "--model", model, "--out", out_dir]
+    for s in sets:
+        argv += ["--set", s]
+    if config:
+        argv += ["--config", config]
+    if realtime:
+        argv.append("--realtime")
+    for a in ctrl_args:
+        argv.append(f"--ctrl-arg={a}")
+    for a in rig_args:
+        argv.append(f"--rig-arg={a}")
+    for t, w in at_set:
+        argv += ["--at-set", str(t), w]
+    p = lcm_netns.run(argv, capture_output=True, text=True, timeout=runner.RUN_TIMEOUT_S + 60)
+    lines = [ln for ln in p.stdout.splitlines() if ln.strip()]
+    if p.returncode != 0 or not lines:
+        err = [ln for ln in p.stderr.splitlines() if ln.strip()]
+        raise LoopError(err[-1] if err else f"lcm_run exited {p.returncode}")
+    return json.loads(lines[-1])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m satmd_tools.lcm_run")
+    ap.add_argument("--model", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--config")
+    ap.add_argument("--realtime", action="store_true")
+    ap.add_argument("--ctrl-arg", action="append", default=[])
+    ap.add_argument("--rig-arg", action="append", default=[])
+    ap.add_argument("--at-set", nargs=2, action="append", default=[], metavar=("S", "K=V"))
+    ap.add_argument("--verbose", action="store_true")
+    a = ap.parse_args(argv)
+    try:
+        doc = run_loop(a.model, a.set, a.config, a.out, a.realtime, a.ctrl_arg, a.rig_arg,
+                       [(float(t), w) for t, w in a.at_set], quiet=not a.verbose)
+    except (LoopError, runner.EmuError) as e:
+        print(str(e) if str(e).startswith(("rig-emu", "lcm")) else f"lcm_run: error: {e}",
+              file=sys.stderr)
+        return 1
+    print(json.dumps(doc))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
