@@ -71,7 +71,9 @@ def test_golden_vectors_cover_laws_and_faults(outputs):
     lines = outputs[0].stdout.splitlines()
     # every law switches on the ideal and on the acceleration-integration chain
     for name in ("ideal_dbg", "ideal_vbg", "ideal_davbg", "accel_davbg_lvdt",
-                 "accel_dbg_relacc_hp4", "accel_vbg_2khz_hp2"):
+                 "accel_dbg_relacc_hp4", "accel_vbg_2khz_hp2",
+                 # the emulated rig's recorded motion, 16-bit ADC counts
+                 "recorded_rig_davbg", "recorded_rig_vbg", "recorded_rig_dbg_relacc"):
         v = _vec(lines, name)
         assert int(v["switches"]) > 10, (name, v)
     for name in ("ideal_passive", "accel_passive"):
@@ -99,7 +101,9 @@ def test_golden_vectors_cover_laws_and_faults(outputs):
     assert (a["ticks"], a["kicks"], a["overruns"]) == ("1500", "1499", "1")
     assert (a["applied"], a["refused"]) == ("12", "2") and int(a["failsafe"]) > 0
     # filter design from corner frequencies is part of the comparison
-    assert sum(1 for ln in lines if ln.startswith("coef ")) == 33
+    n_vec = sum(1 for ln in lines if ln.startswith("vec "))
+    assert n_vec == 14
+    assert sum(1 for ln in lines if ln.startswith("coef ")) == 3 * n_vec
     assert any(ln.startswith("design hp_integrator") for ln in lines)
 
 

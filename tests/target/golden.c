@@ -6,6 +6,7 @@
 
 #include "satmd/can_codec.h"
 #include "satmd/ctl_filter.h"
+#include "recorded_rig.h"
 
 /* ---- text output ---------------------------------------------------------- */
 
@@ -213,9 +214,22 @@ typedef struct {
     uint32_t steps;
     float f0_hz;
     float f1_hz;
-    uint32_t seed;
+    uint32_t seed;     /* synthetic source; 0 = the recorded rig sequence */
     uint32_t expect;
 } vec_t;
+
+/* one sample of the recorded rig sequence (16-bit counts -> SI) */
+static void recorded_next(uint32_t k, ctl_in_t *in)
+{
+    const int16_t *r = rec_rig[k % REC_N];
+    memset(in, 0, sizeof *in);
+    in->period_s = 1.0f / REC_RATE_HZ;
+    in->seq = k;
+    in->valid = true;
+    in->accel_primary_mps2 = (float)r[0] * REC_ACCEL_MPS2_PER_COUNT;
+    in->accel_aux_mps2 = (float)r[1] * REC_ACCEL_MPS2_PER_COUNT;
+    in->lvdt_rel_m = (float)r[2] * REC_LVDT_M_PER_COUNT;
+}
 
 static void cfg_ideal(ctl_config_t *c, ctl_law_t law)
 {
@@ -257,6 +271,12 @@ static void cfg_accel_passive(ctl_config_t *c)
     ctl_config_default(c);
     c->law = CTL_LAW_PASSIVE;
     c->cmd_passive_V = 3.25f;
+}
+
+static void cfg_accel_vbg(ctl_config_t *c)
+{
+    ctl_config_default(c);
+    c->law = CTL_LAW_VBG;
 }
 
 static void cfg_accel_w5000(ctl_config_t *c)
@@ -354,6 +374,11 @@ static const vec_t vectors[] = {
      EXP_SWITCHES | EXP_PARAM},
     {"stale_failsafe", cfg_accel_davbg, perturb_stale, 1500u, 22.0f, 24.0f, 33u,
      EXP_SWITCHES | EXP_FAILSAFE | EXP_INPUT_REJ | EXP_PERIOD},
+    /* the emulated rig's motion, recorded (recorded_rig.h) */
+    {"recorded_rig_davbg", cfg_accel_davbg, NULL, REC_N, 0.0f, 0.0f, 0u, EXP_SWITCHES},
+    {"recorded_rig_vbg", cfg_accel_vbg, NULL, REC_N, 0.0f, 0.0f, 0u, EXP_SWITCHES},
+    {"recorded_rig_dbg_relacc", cfg_accel_dbg_relacc, NULL, REC_N, 0.0f, 0.0f, 0u,
+     EXP_SWITCHES},
 };
 
 #define N_VECTORS (sizeof vectors / sizeof vectors[0])
@@ -415,7 +440,11 @@ static bool run_vector(const vec_t *v, golden_write_fn write)
 
     for (uint32_t k = 0u; k < v->steps; ++k) {
         ctl_in_t in;
-        golden_sig_next(&sig, &in);
+        if (v->seed == 0u) {
+            recorded_next(k, &in);
+        } else {
+            golden_sig_next(&sig, &in);
+        }
         if (v->perturb != NULL) {
             v->perturb(k, &ctl, &in, &log);
         }
