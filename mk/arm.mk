@@ -49,8 +49,8 @@ ARM_QEMU_CMD = $(ARM_QEMU) -M mps2-an386 -nographic -monitor none -serial none \
                -semihosting-config enable=on,target=native -icount shift=$(ARM_ICOUNT) \
                -kernel $(ARM_MPS2_ELF)
 
-# test scripts find the build dir through this
-export SATMD_BUILD := $(BUILD)
+# test scripts find the build dir through this (absolute: tests run from anywhere)
+export SATMD_BUILD := $(abspath $(BUILD))
 
 .PHONY: firmware-arm test-target golden-host
 firmware-arm: bootstrap $(ARM_STM32_ELF) $(ARM_MPS2_ELF)
