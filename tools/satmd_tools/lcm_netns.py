@@ -17,7 +17,9 @@ import shutil
 import subprocess
 import sys
 
-URL = "udpm://239.255.76.67:7667?ttl=0"
+# ttl=0: never routed; a 4 MB receive buffer (the kernel cap here) so the logger rides out
+# scheduling hiccups of a loaded machine without dropping messages
+URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 ENV_FLAG = "SATMD_NETNS"
 
 
