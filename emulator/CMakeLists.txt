@@ -34,3 +34,11 @@ if(SATMD_HAVE_LCM AND TARGET satmd_lcmtypes_cpp)
   target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_LCM=1)
 endif()
+
+# SocketCAN transport (issue 4): rig-emu run --can IFACE / --transport can-inproc.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  target_sources(satmd_emu PRIVATE src/transport_can.cpp ${PROJECT_SOURCE_DIR}/firmware/port/linux/can_socket.c)
+  target_include_directories(satmd_emu PRIVATE ${PROJECT_SOURCE_DIR}/firmware/port/linux)
+  target_link_libraries(satmd_emu PRIVATE CLI11::CLI11)
+  target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_CAN=1)
+endif()

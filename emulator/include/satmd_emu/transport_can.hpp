@@ -1,0 +1,63 @@
+// satmd emulator: the rig on SocketCAN (rig-emu run --can IFACE), and the
+// wire's quantisation in process (--transport can-inproc).
+//
+// Frames are those of msgs/satmd.dbc through the one C codec
+// (firmware/core/src/can_codec.c): per controller sample RIG_ACCEL,
+// RIG_LVDT, RIG_EXC then RIG_SYNC (seq, lockstep/last flags), RIG_TIME every
+// 50th sample; back CTRL_CMD (voltage, the seq it answers, mode, flags),
+// CTRL_STATUS and CTRL_COUNTERS (the controller's telemetry, copied into the
+// run's counters as can_ctrl_*).
+//
+// Lockstep (default): simulate() drives a link whose exchange() sends the
+// sample and waits for the CTRL_CMD answering its seq; a missing answer is a
+// counted timeout (previous command held), max_timeouts in a row abort the
+// run with a message. Real time (--can-realtime): the rig free-runs on the
+// wall clock at the integration rate, sends samples at the controller rate
+// without waiting, and applies each command at the first integration step
+// after it arrives.
+//
+// can-inproc: the in-process firmware, but every sample and command passes
+// through the codec (encode -> decode), so it sees exactly the quantised
+// values a CAN controller sees: the reference for "same command sequence
+// over vcan as in process".
+//
+// CAN carries the measured channels only: models with ideal sensing
+// (controller.sensing=ideal, the thesis reference models) are rejected.
+#ifndef SATMD_EMU_TRANSPORT_CAN_HPP
+#define SATMD_EMU_TRANSPORT_CAN_HPP
+
+#include <string>
+
+#include "satmd_emu/config.hpp"
+#include "satmd_emu/sim.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace satmd::emu {
+
+struct CanOptions {
+    std::string iface;        // --can IFACE ("" = not on CAN)
+    bool realtime = false;    // --can-realtime: free-run on the wall clock
+    double timeout_s = 1.0;   // lockstep: wait for each answer [s]
+    int max_timeouts = 5;     // lockstep: consecutive timeouts before aborting
+    double wait_ctrl_s = 10.0; // wait for the controller's first CTRL_STATUS [s]
+    std::string log_path;     // --can-log FILE.csv: every sample as sent + the command applied
+    int progress = -1;        // -1 auto (tty), 0 off, 1 on
+};
+
+// --can, --can-realtime, --can-timeout, --can-max-timeouts, --can-wait, --can-log.
+void add_can_options(CLI::App *cmd, CanOptions &o);
+
+// Is this run for the CAN transport (--can given or --transport can-inproc)?
+bool can_selected(const CanOptions &o, const std::string &transport);
+
+// One run. Throws ConfigError (bad options, ideal sensing) or
+// std::runtime_error (no CAN in the kernel, interface missing, controller silent).
+RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &transport,
+                  std::string &link_name);
+
+} // namespace satmd::emu
+
+#endif
