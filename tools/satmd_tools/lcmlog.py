@@ -27,6 +27,7 @@ from . import rundata, runner
 from .rundata import RunDataError
 
 MAX_GAP_FRACTION = 0.01
+_NEEDED = ("rig_truth", "run_info", "ctrl_status")
 TRUTH_COLUMNS = rundata.COLUMNS + ("f_exc_hz",)
 
 
@@ -73,7 +74,8 @@ def load(path: str, analysis_rate_hz=None) -> RunData:  # noqa: ARG001 (rate cho
     except (IOError, OSError, ValueError) as e:
         raise RunDataError(f"cannot read '{path}' as an LCM log: {e}") from None
 
-    counts = {"events": 0, "unknown_type": 0, "decode_errors": 0, "by_channel": {}}
+    counts = {"events": 0, "unknown_type": 0, "decode_errors": 0, "by_channel": {},
+              "by_type": {}}
     truth = {}
     duplicates = 0
     info_final, info_last, status_last = None, None, None
@@ -86,12 +88,15 @@ def load(path: str, analysis_rate_hz=None) -> RunData:  # noqa: ARG001 (rate cho
             if cls is None:
                 counts["unknown_type"] += 1
                 continue
+            kind = cls.__name__
+            counts["by_type"][kind] = counts["by_type"].get(kind, 0) + 1
+            if kind not in _NEEDED:
+                continue  # frames, commands, params: counted, not decoded (speed)
             try:
                 msg = cls.decode(ev.data)
-            except (ValueError, Exception):  # generated decode raises ValueError / struct.error
+            except Exception:  # generated decode raises ValueError / struct.error
                 counts["decode_errors"] += 1
                 continue
-            kind = cls.__name__
             if kind == "rig_truth":
                 if msg.first_index in truth:
                     duplicates += 1
