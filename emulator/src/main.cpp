@@ -25,9 +25,6 @@
 #ifdef SATMD_HAVE_CAN
 #include "satmd_emu/transport_can.hpp"
 #endif
-#ifdef SATMD_HAVE_CAN
-#include "satmd_emu/transport_can.hpp"
-#endif
 
 using namespace satmd::emu;
 using nlohmann::json;
@@ -120,9 +117,6 @@ LcmOptions g_lcm; // --transport lcm / --lcm-log options (transport_lcm.hpp)
 #ifdef SATMD_HAVE_CAN
 CanOptions g_can; // --can IFACE / --transport can-inproc options (transport_can.hpp)
 #endif
-#ifdef SATMD_HAVE_CAN
-CanOptions g_can; // --can IFACE / --transport can-inproc options (transport_can.hpp)
-#endif
 
 // The firmware configuration of a model as satmd-ctrl keys (KEY=VALUE lines),
 // so an external controller runs exactly what the in-process link runs.
@@ -160,11 +154,6 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     const RigConfig rc = resolve(model, ps);
     RunResult r;
     std::string link_name;
-#ifdef SATMD_HAVE_CAN
-    if (can_selected(g_can, transport)) { // SocketCAN transport (issue 4)
-        r = run_can(rc, g_can, transport, link_name);
-    } else
-#endif
 #ifdef SATMD_HAVE_CAN
     if (can_selected(g_can, transport)) { // SocketCAN transport (issue 4)
         r = run_can(rc, g_can, transport, link_name);
@@ -248,9 +237,6 @@ int main(int argc, char **argv) {
     p_run->add_flag("--quiet", quiet, "only the JSON line on stdout");
 #ifdef SATMD_HAVE_LCM
     add_lcm_options(p_run, g_lcm);
-#endif
-#ifdef SATMD_HAVE_CAN
-    add_can_options(p_run, g_can);
 #endif
 #ifdef SATMD_HAVE_CAN
     add_can_options(p_run, g_can);
