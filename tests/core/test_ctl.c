@@ -411,6 +411,35 @@ static void test_accel_relative_velocity(void **state)
     assert_true(err < 0.01 * R);
 }
 
+/* Accelerometer chain wiring through ctl_step: a table moving as
+ * x = X sin(wt) (a = -w^2 x) must give disp_est ~ x and vel_est ~ x', each
+ * advanced by the HP_3 phase lead (7.48 deg at 23 Hz), amplitude within 1 %. */
+static void test_accel_chain_tracks_motion(void **state)
+{
+    (void)state;
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    ctl_t ctl;
+    assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
+    const double pi = 3.14159265358979, w = 2.0 * pi * 23.0, X = 3e-5;
+    const double lead = 7.48 * pi / 180.0;
+    double ed = 0.0, ev = 0.0;
+    ctl_out_t out;
+    for (int i = 0; i < 10000; ++i) {
+        const double t = i * 0.002;
+        ctl_in_t in = accel_in((float)(-w * w * X * sin(w * t)), 0.0f);
+        assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
+        if (t > 10.0) {
+            ed = fmax(ed, fabs(out.disp_est_m - X * sin(w * t + lead)));
+            ev = fmax(ev, fabs(out.vel_est_mps - X * w * cos(w * t + lead)));
+        }
+    }
+    print_message("23 Hz, %.0f um: max disp error %.2e m (%.2f %%), vel error %.2e m/s (%.2f %%)\n", X * 1e6,
+                  ed, 100.0 * ed / X, ev, 100.0 * ev / (X * w));
+    assert_true(ed < 0.01 * X);
+    assert_true(ev < 0.01 * X * w);
+}
+
 /* Two controllers fed the same data give the same bits; ctl_reset returns
  * a controller to its freshly initialised behaviour. */
 static void test_determinism_and_reset(void **state)
@@ -453,6 +482,7 @@ int main(void)
         cmocka_unit_test(test_period_faults),
         cmocka_unit_test(test_lvdt_relative_velocity),
         cmocka_unit_test(test_accel_relative_velocity),
+        cmocka_unit_test(test_accel_chain_tracks_motion),
         cmocka_unit_test(test_determinism_and_reset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
