@@ -47,6 +47,8 @@ static float adc_to_unit(const chan_scale_t *sc, uint16_t count)
     return ((float)count - sc->mid_count) * sc->per_count;
 }
 
+static uint32_t dac_code(float cmd_V);
+
 /* ---- tick latch (written by the ADC interrupt) -------------------------------- */
 
 typedef struct {
@@ -214,8 +216,7 @@ void port_param_result(ctl_param_t id, float value, ctl_status_t status)
 void port_write_command(const ctl_out_t *out)
 {
     /* 0..10 V -> 0..4095 (0..3.3 V before the x3.03 stage), rounded */
-    const float code = out->cmd_V * ((float)BOARD_DAC_FULL_SCALE / 10.0f) + 0.5f;
-    board_dac_write((code > 0.0f) ? (uint32_t)code : 0u);
+    board_dac_write(dac_code(out->cmd_V));
 
     canc_msg_data_t m;
     memset(&m, 0, sizeof m);
@@ -286,6 +287,28 @@ void port_watchdog_kick(void)
     }
 }
 
+/* ---- faults --------------------------------------------------------------------------- */
+
+/* DAC code of the configured fail-safe command, set before the loop starts */
+static uint32_t failsafe_dac_code = 2048u;
+
+static uint32_t dac_code(float cmd_V)
+{
+    const float code = cmd_V * ((float)BOARD_DAC_FULL_SCALE / 10.0f) + 0.5f;
+    return (code > 0.0f) ? (uint32_t)code : 0u;
+}
+
+/* Any unexpected exception or interrupt (overrides startup.c's weak one):
+ * put the damper at its fail-safe level, then stop feeding the watchdog,
+ * which resets the part about 10 ms later. */
+void cm4_default_handler(void)
+{
+    cm4_irq_disable();
+    board_dac_write(failsafe_dac_code);
+    for (;;) {
+    }
+}
+
 /* ---- main ------------------------------------------------------------------------------ */
 
 static ctl_app_t app;
@@ -301,11 +324,12 @@ int main(void)
     if (ctl_app_init(&app, &cfg) != CTL_OK) {
         /* unreachable with the built-in defaults; no watchdog armed yet,
          * so park with the damper at the fail-safe level */
-        board_dac_write((uint32_t)(cfg.cmd_failsafe_V * 409.5f));
+        board_dac_write(dac_code(cfg.cmd_failsafe_V));
         for (;;) {
             cm4_wfi();
         }
     }
+    failsafe_dac_code = dac_code(cfg.cmd_failsafe_V);
     canc_rx_init(&port.can_rx, 3u);
     port.can_up = board_can_init(CANC_ID_OP_PARAM);
 
