@@ -19,7 +19,8 @@ double Excitation::inst_freq_hz(double t) const {
     return c_.f_start_hz + (c_.f_stop_hz - c_.f_start_hz) * t / c_.duration_s;
 }
 
-ExcitationGrid::ExcitationGrid(const ExcitationConfig &c, double dt_s) : exc_(c), dt_(dt_s) {
+ExcitationGrid::ExcitationGrid(const ExcitationConfig &c, double dt_s)
+    : exc_(c), dt_(dt_s), amp_N_(c.amplitude_N) {
     // growth of the phase increment per point: 2 pi sweep dt^2 (0 for a sine)
     const double sweep = c.kind == ExcitationKind::Sine ? 0.0 : (c.f_stop_hz - c.f_start_hz) / c.duration_s;
     r_ = std::polar(1.0, kTwoPi * sweep * dt_ * dt_);
@@ -29,24 +30,14 @@ ExcitationGrid::ExcitationGrid(const ExcitationConfig &c, double dt_s) : exc_(c)
 void ExcitationGrid::anchor() {
     const double t = static_cast<double>(j_) * dt_;
     const double ph = exc_.phase_rad(t);
-    const double dph = exc_.phase_rad(t + dt_) - ph;
+    // phi(t + dt) - phi(t) in closed form (the difference of two large
+    // phases would lose digits late in a long sweep)
+    const ExcitationConfig &c = exc_.config();
+    const double sweep = c.kind == ExcitationKind::Sine ? 0.0 : (c.f_stop_hz - c.f_start_hz) / c.duration_s;
+    const double f_lin = c.kind == ExcitationKind::Sine ? c.freq_hz : c.f_start_hz;
+    const double dph = kTwoPi * (f_lin * dt_ + sweep * (t * dt_ + 0.5 * dt_ * dt_));
     p_ = std::polar(1.0, ph);
     q_ = std::polar(1.0, dph);
-}
-
-double ExcitationGrid::next() {
-    if (j_ % kResync == 0) anchor();
-    const double t = static_cast<double>(j_) * dt_;
-    const double f = exc_.config().amplitude_N * exc_.ramp(t) * p_.imag();
-    // complex products written out: std::complex operator* checks for NaN/Inf
-    const double pr = p_.real() * q_.real() - p_.imag() * q_.imag();
-    const double pi = p_.real() * q_.imag() + p_.imag() * q_.real();
-    const double qr = q_.real() * r_.real() - q_.imag() * r_.imag();
-    const double qi = q_.real() * r_.imag() + q_.imag() * r_.real();
-    p_ = {pr, pi};
-    q_ = {qr, qi};
-    ++j_;
-    return f;
 }
 
 Structure::Structure(const PlantConfig &p) {

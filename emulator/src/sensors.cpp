@@ -65,22 +65,4 @@ SensorFrame SensorModel::sample(const RigState &s, double t_s, int64_t seq, doub
     return f;
 }
 
-SensorFrame ideal_frame(const RigState &s, double acc_table_mps2, double acc_aux_mps2, double force_N,
-                        double armature_mass_kg, double t_s, int64_t seq, double period_s) {
-    SensorFrame f;
-    f.seq = seq;
-    f.t_s = t_s;
-    f.period_s = static_cast<float>(period_s);
-    f.accel_primary_mps2 = static_cast<float>(acc_table_mps2);
-    f.accel_aux_mps2 = static_cast<float>(acc_aux_mps2);
-    f.accel_shaker_mps2 = static_cast<float>(force_N / armature_mass_kg);
-    f.force_N = static_cast<float>(force_N);
-    f.lvdt_primary_m = static_cast<float>(s.q[0]);
-    f.lvdt_rel_m = static_cast<float>(s.q[2] - s.q[0]);
-    f.disp_m = static_cast<float>(s.q[0]);
-    f.vel_mps = static_cast<float>(s.q[1]);
-    f.relvel_mps = static_cast<float>(s.q[1] - s.q[3]);
-    return f;
-}
-
 } // namespace satmd::emu

@@ -59,20 +59,37 @@ RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
         cmd_V = v;
     };
 
+    // countdowns instead of n % spa, n % sps (a 64-bit division per step)
+    uint64_t to_row = 0, to_sample = 0;
     const auto t_begin = std::chrono::steady_clock::now();
     for (uint64_t n = 0; n < n_steps; ++n) {
         const double t = static_cast<double>(n) * h;
         if (!sampled) {
-            const SensorFrame f = ideal_frame(s, info.xdd_mps2, info.xadd_mps2, f0, arm_kg, t,
+            // The thesis's controller switches in continuous time. Holding a
+            // decision taken at t_n over [t_n, t_n + h] would delay every
+            // switch by h/2 on average (a first-order error); the law
+            // therefore sees the state predicted for the step's midpoint,
+            // which makes the held decision centred (second order).
+            info = st.begin(s, cmd_V, f0);
+            RigState mid = s;
+            mid.q[0] += 0.5 * h * s.q[1];
+            mid.q[1] += 0.5 * h * info.xdd_mps2;
+            mid.q[2] += 0.5 * h * s.q[3];
+            mid.q[3] += 0.5 * h * info.xadd_mps2;
+            const SensorFrame f = ideal_frame(mid, info.xdd_mps2, info.xadd_mps2, f0, arm_kg, t + 0.5 * h,
                                               static_cast<int64_t>(n), period_s);
             double v = cmd_V;
             take(link.exchange(f), f, v);
-            apply(v);
-            info = st.begin(s, cmd_V, f0);
-        } else if (n % sps != 0) {
+            if (v != cmd_V) {
+                apply(v);
+                info = st.begin(s, cmd_V, f0);
+            }
+        } else if (to_sample != 0) {
+            --to_sample;
             info = st.begin(s, cmd_V, f0);
             sensors.update(info.xdd_mps2, info.xadd_mps2, f0 / arm_kg);
         } else {
+            to_sample = sps - 1;
             const uint64_t k = n / sps;
             const size_t slots = pending.size();
             if (delay > 0) apply(pending[k % slots]);
@@ -92,10 +109,16 @@ RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
         const double v_rel = s.q[1] - s.q[3];
         power_sum += info.damper_force_N * v_rel;
         on_steps += cmd_V > mid_V;
-        if (n % spa == 0) {
+        if (to_row == 0) {
+            to_row = spa;
             if (!std::isfinite(s.q.sum() + s.z_m + s.y_N))
                 throw std::runtime_error("simulation diverged at t = " + std::to_string(t) +
                                          " s (state not finite); try a higher sim.rate_hz");
+            {
+                // every analysis row to the link too (LCM: rig_truth), issue 3
+                const double r[kTraceCols] = {t, f0, s.q[0], s.q[1], s.q[2], s.q[3], info.damper_force_N, cmd_V};
+                link.on_row(r);
+            }
             if (keep_trace) {
                 row[0] = t;
                 row[1] = f0;
@@ -108,6 +131,7 @@ RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
                 row += kTraceCols;
             }
         }
+        --to_row;
         const double fh = grid.next();
         const double f1 = grid.next();
         st.finish(s, fh, f1);

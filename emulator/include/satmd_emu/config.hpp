@@ -56,6 +56,9 @@ struct DamperConfig {
     // Voltage -> requested friction level, piecewise linear, clamped.
     std::vector<CurvePoint> curve;
     double request_N(double cmd_V) const;
+    // Friction level F_S from the actuator output: the residual friction is
+    // a floor applied after the low-pass.
+    double friction_level_N(double actuator_N) const { return actuator_N > f_min_N ? actuator_N : f_min_N; }
 };
 
 struct ControllerConfig {

@@ -54,14 +54,28 @@ private:
 class ExcitationGrid {
 public:
     ExcitationGrid(const ExcitationConfig &c, double dt_s);
-    double next(); // force at t_j, then j++
+    // force at t_j, then j++
+    double next() {
+        if (j_ % kResync == 0) anchor();
+        const double t = static_cast<double>(j_) * dt_;
+        const double f = amp_N_ * exc_.ramp(t) * p_.imag();
+        // complex products written out: std::complex operator* checks for NaN/Inf
+        const double pr = p_.real() * q_.real() - p_.imag() * q_.imag();
+        const double pi = p_.real() * q_.imag() + p_.imag() * q_.real();
+        const double qr = q_.real() * r_.real() - q_.imag() * r_.imag();
+        const double qi = q_.real() * r_.imag() + q_.imag() * r_.real();
+        p_ = {pr, pi};
+        q_ = {qr, qi};
+        ++j_;
+        return f;
+    }
     uint64_t index() const { return j_; }
 
 private:
     void anchor();
     static constexpr uint64_t kResync = 4096;
     Excitation exc_;
-    double dt_;
+    double dt_, amp_N_;
     uint64_t j_ = 0;
     std::complex<double> p_, q_, r_; // e^{i phi_j}, e^{i (phi_{j+1} - phi_j)}, growth of q
 };
@@ -117,6 +131,8 @@ private:
     // per-step frozen quantities
     double cmd_V_ = -1, req_N_ = 0, c_Nspm_ = 0;
     double a_ = 0, zh_ = 0, z1_ = 0;
+    double v_prev_ = 0;
+    bool have_prev_ = false;
     Deriv k1_{};
     RigState s0_{};
     double wn2_, two_zeta_wn_, inv_vs_;
@@ -142,8 +158,11 @@ inline typename Stepper<D>::Deriv Stepper<D>::deriv(const Vec4 &q, double y, dou
     } else if constexpr (D == DamperType::Ideal) {
         fd = c_Nspm_ * v;
     }
-    r.q.noalias() = st_.A * q;
-    r.q += st_.b_ex * f_ex + st_.b_d * fd;
+    // q' = A q + b_ex f_ex + b_d F_d. Rows 0 and 2 of A are the kinematic
+    // identities x' = x', xa' = xa', so only rows 1 and 3 are multiplied out.
+    const double acc_p = st_.A.row(1).dot(q) + st_.b_ex[1] * f_ex + st_.b_d[1] * fd;
+    const double acc_a = st_.A.row(3).dot(q) + st_.b_d[3] * fd;
+    r.q << q[1], acc_p, q[3], acc_a;
     if constexpr (D == DamperType::LuGre) {
         r.y = yd;
         r.yd = wn2_ * (req_N_ - y) - two_zeta_wn_ * yd;
@@ -163,8 +182,12 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
         c_Nspm_ = 0.1 * cmd_V * d_.c_on_Nspm;
     }
     if constexpr (D == DamperType::LuGre) {
-        const double v = s.q[1] - s.q[3];
-        const double fs = s.y_N > d_.f_min_N ? s.y_N : d_.f_min_N; // floor after the low-pass
+        // a and v frozen at their values predicted for the step's midpoint
+        // (v extrapolated from the previous step, the actuator level from its
+        // rate): the ZOH solution is then a midpoint rule, second order in h
+        const double v0 = s.q[1] - s.q[3];
+        const double v = have_prev_ ? 1.5 * v0 - 0.5 * v_prev_ : v0;
+        const double fs = d_.friction_level_N(s.y_N + 0.5 * h_ * s.yd_Nps); // floor after the low-pass
         const double fc = d_.fc_ratio * fs;
         const double u = v * inv_vs_;
         // exp(-u^2) < 2.4e-16 for |u| > 6: skip it
@@ -172,10 +195,14 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
         a_ = -d_.sigma0_Npm * std::fabs(v) / g;
         const double x = a_ * (0.5 * h_); // <= 0
         double e_half, phi_half;          // e^{a h/2}, (e^{a h/2} - 1)/a
-        if (x > -1e-4) {
-            // series: avoids the cancellation of (e^x - 1)/a as a -> 0
-            phi_half = 0.5 * h_ * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
-            e_half = 1.0 + a_ * phi_half;
+        if (x > -0.125) {
+            // (e^x - 1)/x by its Taylor series (error < 3e-17 for |x| < 1/8):
+            // no exp() call and no cancellation as a -> 0
+            const double p =
+                1.0 + x * (1.0 / 2 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120 + x * (1.0 / 720 + x * (1.0 / 5040 +
+                      x * (1.0 / 40320 + x * (1.0 / 362880 + x * (1.0 / 3628800)))))))));
+            phi_half = 0.5 * h_ * p;
+            e_half = 1.0 + x * p;
         } else {
             e_half = std::exp(x);
             phi_half = (e_half - 1.0) / a_;
@@ -213,6 +240,8 @@ inline void Stepper<D>::finish(RigState &s, double f_exh_N, double f_ex1_N) {
         s.y_N = s0.y_N + h6 * (k1_.y + 2.0 * (k2.y + k3.y) + k4.y);
         s.yd_Nps = s0.yd_Nps + h6 * (k1_.yd + 2.0 * (k2.yd + k3.yd) + k4.yd);
         s.z_m = z1_;
+        v_prev_ = s0.q[1] - s0.q[3]; // for the next step's midpoint prediction
+        have_prev_ = true;
     }
 }
 

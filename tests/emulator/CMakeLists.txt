@@ -1,0 +1,18 @@
+# Emulator tests (GoogleTest): physics, parameters, sensors, CLI.
+if(NOT TARGET satmd_emu)
+  return()
+endif()
+find_package(GTest REQUIRED)
+
+add_executable(emu_tests
+  test_params.cpp
+  test_physics.cpp
+  test_sensors.cpp
+  test_sim.cpp)
+target_link_libraries(emu_tests PRIVATE satmd_emu GTest::gtest_main)
+target_compile_options(emu_tests PRIVATE -Wall -Wextra)
+include(GoogleTest)
+gtest_discover_tests(emu_tests PROPERTIES LABELS emulator)
+
+add_test(NAME emu_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:rig-emu>)
+set_tests_properties(emu_cli PROPERTIES LABELS emulator)

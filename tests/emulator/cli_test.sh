@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# rig-emu command line: outputs and the exit-2 configuration errors.
+set -u
+emu=$1
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+fail=0
+expect_error() { # expected-stderr args...
+    local want=$1; shift
+    "$emu" "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
+    if [ $rc -ne 2 ] || [ "$(cat "$tmp/err")" != "$want" ]; then
+        echo "FAIL: rig-emu $*: rc=$rc stderr='$(cat "$tmp/err")' want rc=2 '$want'"; fail=1
+    fi
+}
+expect_error "rig-emu: error: --set tmd.beta=3: out of range [0.5, 1.5]" run --model ref-dbg --set tmd.beta=3 --out "$tmp/x"
+expect_error "rig-emu: error: --set tmd.nope=1: unknown key 'tmd.nope' (rig-emu params lists them)" run --model ref-dbg --set tmd.nope=1 --out "$tmp/x"
+expect_error "rig-emu: error: --set controller.w=fast: 'fast' is not a number (controller.w in [0, 1000000] 1/s)" run --model davbg --set controller.w=fast --out "$tmp/x"
+expect_error "rig-emu: error: --model nope: unknown model (one of ref-op|ref-isa|ref-dbg|ref-vbg|davbg|bare|fw-davbg|fw-dbg|fw-vbg|fw-passive)" run --model nope --out "$tmp/x"
+expect_error "rig-emu: error: --transport lcm: not available in this build (one of inproc)" run --model ref-dbg --transport lcm --out "$tmp/x"
+"$emu" run --model ref-dbg --config /nonexistent.toml --out "$tmp/x" 2>"$tmp/err"; rc=$?
+grep -q "^rig-emu: error: --config /nonexistent.toml: " "$tmp/err" && [ $rc -eq 2 ] || { echo "FAIL: unreadable config: rc=$rc $(cat "$tmp/err")"; fail=1; }
+printf '[tmd]\nbeta = 0.9\n[excitation]\nduration_s = 2\n' > "$tmp/c.toml"
+"$emu" run --model ref-dbg --config "$tmp/c.toml" --set excitation.duration_s=1 --out "$tmp/run" --quiet >"$tmp/out" || { echo "FAIL: run"; fail=1; }
+[ "$(wc -l < "$tmp/out")" -eq 1 ] || { echo "FAIL: --quiet prints more than the JSON line"; fail=1; }
+python3 - "$tmp" <<'PY' || fail=1
+import json, struct, sys
+d = sys.argv[1]
+j = json.loads(open(d + "/out").read().splitlines()[-1])
+assert j == json.load(open(d + "/run.json")), "stdout JSON != PREFIX.json"
+assert j["params"]["tmd.beta"] == 0.9 and j["params"]["excitation.duration_s"] == 1, j["params"]
+assert j["rows"] == 2000 and j["analysis_rate_hz"] == 2000 and j["sim_rate_hz"] == 20000
+assert abs(j["k_Npm"] - 950 * (2 * 3.141592653589793 * 23) ** 2) < 1e-3
+assert j["counters"]["controller"]["steps"] == 20000
+raw = open(d + "/run.npy", "rb").read()
+assert raw[:6] == b"\x93NUMPY"
+hl = struct.unpack("<H", raw[8:10])[0]
+hdr = raw[10:10 + hl].decode()
+assert "'<f8'" in hdr and "(2000, 8)" in hdr and (10 + hl) % 64 == 0, hdr
+assert len(raw) == 10 + hl + 2000 * 8 * 8
+t = struct.unpack("<8d", raw[10 + hl + 8 * 8 * 5:10 + hl + 8 * 8 * 6])
+assert abs(t[0] - 5 / 2000) < 1e-12, t
+PY
+"$emu" params --json | python3 -c "import json,sys; d=json.load(sys.stdin); k={p['key'] for p in d}; assert 'tmd.beta' in k and len(d)==len(k)" || { echo "FAIL: params --json"; fail=1; }
+"$emu" models --json | python3 -c "import json,sys; d=json.load(sys.stdin); n=[m['name'] for m in d]; assert {'ref-op','ref-isa','ref-dbg','ref-vbg','davbg','bare','fw-davbg'} <= set(n), n" || { echo "FAIL: models --json"; fail=1; }
+[ $fail -eq 0 ] && echo "cli: all checks passed"
+exit $fail
