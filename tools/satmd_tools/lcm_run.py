@@ -1,10 +1,11 @@
-"""One closed loop over LCM: lcm-logger, satmd-ctrl and rig-emu as three processes.
+"""One closed loop over LCM: a logger, satmd-ctrl and rig-emu as three processes.
 
 Run inside a private network namespace (satmd_tools.lcm_netns); `run_loop()` re-enters
 one by itself when called outside. The controller is configured from the model exactly
 as the emulator's in-process link configures the core (`rig-emu ctl-config`), the log of
-everything on the bus is written by lcm-logger to OUT/<model>.lcm beside rig-emu's
-OUT/<model>.npy/.json.
+everything on the bus is written in lcm-logger's format by satmd-logger (lcm-logger itself
+drops messages under load: its dispatch queue holds 30) to OUT/<model>.lcm beside
+rig-emu's OUT/<model>.npy/.json.
 
     python -m satmd_tools.lcm_run --model fw-davbg --out out [--set K=V]... [--realtime]
            [--ctrl-arg ARG]... [--rig-arg ARG]... [--at-set SECONDS KEY=VALUE[,KEY=VALUE]]
@@ -36,6 +37,10 @@ def lcm_bin(name: str) -> str:
     return os.path.join(os.path.dirname(os.path.dirname(lcm.__file__)), "bin", name)
 
 
+def logger_path() -> str:
+    return os.path.join(runner.build_dir(), "bin", "satmd-logger")
+
+
 def satmd_ctrl_path() -> str:
     return os.environ.get("SATMD_CTRL", os.path.join(runner.build_dir(), "bin", "satmd-ctrl"))
 
@@ -51,6 +56,20 @@ def ctl_config(model, sets=(), config=None):
         elif ln and not ln.startswith("#"):
             args += ["--set", ln]
     return mode, args
+
+
+_rt = None
+
+
+def rt_prefix(prio: int) -> list:
+    """['chrt', '-f', prio] when SCHED_FIFO is permitted here, else [] (then noted)."""
+    global _rt
+    if _rt is None:
+        try:
+            _rt = subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode == 0
+        except OSError:
+            _rt = False
+    return ["chrt", "-f", str(prio)] if _rt else []
 
 
 def _stop(p, sig, timeout_s=5.0):
@@ -77,19 +96,21 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
     rig = [runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
            prefix, "--transport", "lcm", "--quiet", *(["--realtime"] if realtime else []),
            *rig_args]
-    for exe in (ctrl[0], rig[0]):
+    for exe in (ctrl[0], rig[0], logger_path()):
         if not os.access(exe, os.X_OK):
             raise LoopError(f"'{exe}' not found (run `make build`)")
     logger = ctrl_p = rig_p = None
     actions = []
     try:
-        logger = subprocess.Popen([lcm_bin("lcm-logger"), "-q", "-f", log],
+        # satmd-logger, not lcm-logger: same file format, but lcm-logger dispatches from
+        # LCM's default 30-message queue and drops messages on a loaded machine
+        logger = subprocess.Popen([*rt_prefix(60), logger_path(), log],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         ctrl_p = subprocess.Popen(ctrl, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                   text=True)
         time.sleep(0.3)  # logger subscribed; rig-emu itself waits for the controller
         if logger.poll() is not None:
-            raise LoopError(f"lcm-logger exited: {logger.stderr.read().strip()}")
+            raise LoopError(f"satmd-logger exited: {logger.stderr.read().strip()}")
         if ctrl_p.poll() is not None:
             raise LoopError(f"satmd-ctrl exited: {ctrl_p.stderr.read().strip()}")
         t0 = time.monotonic()

@@ -1,0 +1,94 @@
+"""Drive satmd-ctrl (lockstep) with good and bad input over LCM; print what it reported.
+
+Run inside a private network namespace (python -m satmd_tools.lcm_netns -- python THIS
+SATMD_CTRL). Prints one JSON object: the last ctrl_status fields, the commands answered,
+the controller's exit status and its last stderr line.
+"""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import lcm
+
+from satmd_tools import lcmlog
+
+lcmlog.load_types()
+from satmd.ctrl_params import ctrl_params  # noqa: E402
+from satmd.ctrl_status import ctrl_status  # noqa: E402
+from satmd.damper_cmd import damper_cmd  # noqa: E402
+from satmd.sensor_frame import sensor_frame  # noqa: E402
+
+ctrl = subprocess.Popen([sys.argv[1], "--mode", "lockstep", "--status-hz", "500"],
+                        stderr=subprocess.PIPE, text=True)
+lc = lcm.LCM(os.environ["LCM_DEFAULT_URL"])
+status, cmds = [], []
+lc.subscribe("SATMD_STATUS", lambda c, d: status.append(ctrl_status.decode(d)))
+lc.subscribe("SATMD_CMD", lambda c, d: cmds.append(damper_cmd.decode(d)))
+
+
+def pump(s):
+    end = time.monotonic() + s
+    while time.monotonic() < end:
+        lc.handle_timeout(10)
+
+
+t0 = time.monotonic()
+while not status and time.monotonic() - t0 < 5:
+    lc.handle_timeout(50)
+
+
+def frame(seq, **kw):
+    f = sensor_frame()
+    f.utime, f.seq, f.t_s = int(time.time() * 1e6), seq, seq / 500.0
+    f.accel_primary_mps2, f.lvdt_rel_m = 0.2, 1e-4
+    for k, v in kw.items():
+        setattr(f, k, v)
+    return f.encode()
+
+
+def params(rid, **kw):
+    p = ctrl_params()
+    p.request_id, p.mask = rid, 0
+    for k, v in kw.items():
+        bit, field = {"w": (ctrl_params.SET_W, "w_per_s"), "law": (ctrl_params.SET_LAW, "law"),
+                      "cmd_on": (ctrl_params.SET_CMD_ON, "cmd_on_V")}[k]
+        p.mask |= bit
+        setattr(p, field, v)
+    return p.encode()
+
+
+lc.publish("SATMD_SENSOR", b"\x00\x01garbage-not-a-frame")        # undecodable
+lc.publish("SATMD_SENSOR", frame(0))
+pump(0.05)
+lc.publish("SATMD_SENSOR", frame(1, accel_primary_mps2=math.nan))  # NaN: core rejects
+pump(0.05)
+lc.publish("SATMD_SENSOR", frame(2, accel_primary_mps2=1e4))       # beyond range
+pump(0.05)
+lc.publish("SATMD_SENSOR", frame(5))                                # 3, 4 lost
+pump(0.05)
+lc.publish("SATMD_SENSOR", frame(4))                                # out of order: ignored
+pump(0.05)
+lc.publish("SATMD_PARAMS", params(11, w=-5.0))                      # rejected: range
+lc.publish("SATMD_PARAMS", params(12, law=7))                       # rejected: unknown law
+lc.publish("SATMD_PARAMS", params(13, w=200.0, cmd_on=8.0))         # accepted
+pump(0.05)
+lc.publish("SATMD_SENSOR", frame(6))
+pump(0.2)
+s = status[-1]
+ctrl.send_signal(signal.SIGTERM)
+try:
+    _, err = ctrl.communicate(timeout=5)
+    rc = ctrl.returncode
+except subprocess.TimeoutExpired:
+    ctrl.kill()
+    _, err = ctrl.communicate()
+    rc = "hung"
+out = {k: getattr(s, k) for k in s.__slots__}
+out.update(cmd_seqs=[c.seq for c in cmds], cmd_V=[c.cmd_V for c in cmds], exit=rc,
+           last_line=(err.strip().splitlines() or [""])[-1])
+print(json.dumps(out))
