@@ -65,6 +65,7 @@ def test_log_with_loss_duplicates_and_foreign_events(tmp_path, sdof_run, types_o
     c = run.meta["log"]
     assert c["truth_duplicates_dropped"] == 2
     assert c["samples_interpolated"] == 3 * 4
+    assert c["gaps"] == 2 and c["longest_gap_samples"] == 8 and c["gaps_long"] == 0
     assert c["unknown_type"] == 1 and c["by_channel"]["OTHER"] == 1
     clean = frm.analyse(sdof_run["force_N"], sdof_run["x_m"], 2000.0, sdof_run.k_Npm, FN_HZ)
     lossy = frm.analyse(run["force_N"], run["x_m"], 2000.0, run.k_Npm, FN_HZ)
@@ -77,7 +78,12 @@ def test_log_too_lossy_or_empty_is_a_clear_error(tmp_path, sdof_run, types_ok):
     lcmlog.write_run(log, sdof_run, drop_batches=set(range(1000, 1600)))
     p = run_satmd("analyze", log)
     assert p.returncode == 2
-    assert "2400 of 80000 samples missing" in p.stderr and len(p.stderr.splitlines()) == 1
+    assert len(p.stderr.splitlines()) == 1, p.stderr
+    assert "2400 of 80000 samples missing in 1 gaps" in p.stderr
+    assert "the longest 2400 samples (1.2 s after t = 2.00 s)" in p.stderr
+    p = run_satmd("analyze", log, "--allow-gaps", "--json", "--plot", "none")
+    assert p.returncode == 0, p.stderr
+    assert "not reliable" in p.stderr and last_json(p.stdout)["warnings"]
     empty = str(tmp_path / "empty.lcm")
     w = lcm.EventLog(empty, "w", overwrite=True)
     w.write_event(1, "OTHER", b"\x00" * 8)

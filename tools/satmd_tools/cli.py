@@ -101,7 +101,8 @@ def _result(run: rundata.RunData, band, analysis_rate_hz, total_wall_s=None,
     if "counters" in m:
         d["counters"] = m["counters"]
     d["source"] = run.source
-    d["warnings"] = _warnings(d["params"], run.f_primary_hz, band, a.analysis_rate_hz)
+    d["warnings"] = (list(m.get("warnings", ())) +
+                     _warnings(d["params"], run.f_primary_hz, band, a.analysis_rate_hz))
     d["_curve"] = (a.r, a.H)  # removed before printing
     return d
 
@@ -263,7 +264,7 @@ def _load_runs(paths, args):
         if not os.path.exists(p) and not os.path.exists(p + ".npy"):
             raise UsageError(f"{PROG}: error: cannot read '{p}': no such file")
         try:
-            out.append(rundata.load(p))
+            out.append(rundata.load(p, allow_gaps=True) if args.allow_gaps else rundata.load(p))
         except rundata.RunDataError as e:
             raise UsageError(f"{PROG}: error: {e}") from None
     return out
@@ -300,6 +301,7 @@ def cmd_plot(args) -> int:
     args.plot = args.out
     args.json = False
     args.brief = False
+    args.allow_gaps = False
     return cmd_analyze(args)
 
 
@@ -354,6 +356,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", default=None,
                    help="plot file (default LOG.frm.png; 'none' for no plot)")
     p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    p.add_argument("--allow-gaps", action="store_true",
+                   help="LCM log: interpolate across gaps too long to reconstruct (warns)")
     _add_common(p, sweep=False)
     p.set_defaults(fn=cmd_analyze)
 

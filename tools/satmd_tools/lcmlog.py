@@ -10,8 +10,9 @@ What a log must hold (msgs/rig_truth.lcm, msgs/run_info.lcm):
 ctrl_status, if present, gives the controller's own counters (the newest message).
 
 Batches are put in sample order; repeated batches are dropped and gaps in the sample
-index are filled by linear interpolation, each counted in meta["log"]. A log missing more
-than MAX_GAP_FRACTION of its samples is refused.
+index are filled by linear interpolation, each counted in meta["log"]. Gaps longer than
+MAX_INTERP_GAP_SAMPLES cannot be reconstructed (a sweep's frequency passes by during them):
+such a log is refused unless allow_gaps, and then the result carries a warning.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 from . import rundata, runner
 from .rundata import RunDataError
 
-MAX_GAP_FRACTION = 0.01
+MAX_INTERP_GAP_SAMPLES = 16   # 8 ms at 2 kHz: linear interpolation is exact to < 0.01 %
 _NEEDED = ("rig_truth", "run_info", "ctrl_status")
 TRUTH_COLUMNS = rundata.COLUMNS + ("f_exc_hz",)
 
@@ -63,7 +64,15 @@ def _status_dict(msg) -> dict:
     return {k: getattr(msg, k) for k in msg.__slots__}
 
 
-def load(path: str, analysis_rate_hz=None) -> RunData:  # noqa: ARG001 (rate chosen by caller)
+def _gaps(have: np.ndarray) -> list:
+    """[(first missing index, length)] of each run of missing samples."""
+    edges = np.diff(np.concatenate(([0], (~have).astype(np.int8), [0])))
+    first = np.flatnonzero(edges == 1)
+    end = np.flatnonzero(edges == -1)
+    return [(int(a), int(b - a)) for a, b in zip(first, end)]
+
+
+def load(path: str, allow_gaps: bool = False) -> RunData:
     import lcm
 
     if not os.path.isfile(path):
@@ -142,10 +151,19 @@ def load(path: str, analysis_rate_hz=None) -> RunData:  # noqa: ARG001 (rate cho
     have = np.zeros(n_total, dtype=bool)
     have[pos] = True
     missing = int((~have).sum())
-    if missing > MAX_GAP_FRACTION * n_total:
-        raise RunDataError(f"'{path}': {missing} of {n_total} samples missing "
-                           f"({100.0 * missing / n_total:.1f} %, at most "
-                           f"{100 * MAX_GAP_FRACTION:g} % can be interpolated)")
+    gaps = _gaps(have)
+    longest = max(gaps, key=lambda g: g[1]) if gaps else (0, 0)
+    rate0 = float(info.analysis_rate_hz or truth[starts[0]].analysis_rate_hz or 1.0)
+    long_gaps = [g for g in gaps if g[1] > MAX_INTERP_GAP_SAMPLES]
+    if long_gaps and not allow_gaps:
+        i0, n = longest
+        t0 = cols["t_s"][i0 - 1] if i0 > 0 else float("nan")
+        raise RunDataError(
+            f"'{path}': {missing} of {n_total} samples missing in {len(gaps)} gaps; "
+            f"{len(long_gaps)} longer than {MAX_INTERP_GAP_SAMPLES} samples, the longest "
+            f"{n} samples ({n / rate0:.3g} s after t = {t0:.2f} s): a sweep cannot be "
+            f"reconstructed across them (the logger dropped messages; --allow-gaps "
+            f"interpolates anyway)")
     if missing:
         idx = np.arange(n_total)
         for c in TRUTH_COLUMNS:
@@ -166,7 +184,8 @@ def load(path: str, analysis_rate_hz=None) -> RunData:  # noqa: ARG001 (rate cho
         raise RunDataError(f"'{path}': run_info.params_json has no 'primary.freq_hz'")
 
     counts.update(truth_batches=len(truth), truth_duplicates_dropped=duplicates,
-                  samples=n_total, samples_interpolated=missing,
+                  samples=n_total, samples_interpolated=missing, gaps=len(gaps),
+                  gaps_long=len(long_gaps), longest_gap_samples=int(longest[1]),
                   first_index=starts[0], final_run_info=info_final is not None)
     meta = {"model": info.model, "transport": info.transport, "params": params,
             "k_Npm": info.k_Npm, "analysis_rate_hz": rate, "sim_rate_hz": info.sim_rate_hz,
@@ -174,6 +193,10 @@ def load(path: str, analysis_rate_hz=None) -> RunData:  # noqa: ARG001 (rate cho
             "counters": rig_counters, "log": counts}
     if status_last is not None:
         meta["ctrl_status"] = _status_dict(status_last)
+    if long_gaps:
+        meta["warnings"] = [f"{len(long_gaps)} gaps longer than {MAX_INTERP_GAP_SAMPLES} "
+                            f"samples (longest {longest[1]}) interpolated: the indices are "
+                            f"not reliable"]
     return rundata.RunData(model=info.model or os.path.basename(path), columns=cols,
                            rate_hz=rate, k_Npm=float(info.k_Npm),
                            f_primary_hz=float(params["primary.freq_hz"]), meta=meta,
