@@ -1,0 +1,25 @@
+# LCM (issue 3): the loop over LCM, its monitoring and its tests.
+#
+#   make spy        lcm-spy with build/satmd-lcmtypes.jar (every SATMD_* channel decodes),
+#                   watching a live real-time fw-davbg loop, all inside a private network
+#                   namespace; SPY_DEMO=0 for the spy alone, SPY_MODEL=... for another model
+#   make test-lcm   tests/lcm: lockstep bit-identity and indices, online tuning in real
+#                   time, Java decode of a log, bad input / silent controller (part of make test)
+#   make bench-lcm  only the LCM benchmarks (make bench runs them too: satmd_tools/bench_lcm.py
+#                   is discovered by satmd_tools.bench)
+LCM_JAR   := $(BUILD)/satmd-lcmtypes.jar
+SPY_DEMO  ?= 1
+SPY_MODEL ?= fw-davbg
+
+.PHONY: spy test-lcm bench-lcm
+spy: build
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m satmd_tools.lcm_spy --jar $(LCM_JAR) \
+	  $(if $(filter 0,$(SPY_DEMO)),--no-demo,--demo $(SPY_MODEL))
+
+test-lcm: build
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q tests/lcm
+
+bench-lcm: build
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m satmd_tools.bench --only lcm
+
+TEST_TARGETS += test-lcm
