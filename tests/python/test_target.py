@@ -112,12 +112,13 @@ def test_budgets_within_limits(built):
     lim = fig["limits"]
     assert fig["stack_problems"] == []
     for key in ("flash_bytes", "ram_static_bytes", "ram_bytes", "stack_bytes",
-                "insn_per_step_davbg"):
+                "insn_per_step_davbg", "insn_worst_step"):
         assert fig[key] is not None, key
         assert fig[key] <= lim[key], f"{key} = {fig[key]} over its limit {lim[key]}"
     # the target, independent of the limits file
     assert fig["insn_per_step_davbg"] < 400
     assert fig["insn_per_step"]["davbg_accel_lvdt"]["steps"] >= 1000
+    assert len(fig["insn_per_vector"]) == 14  # every golden vector was metered
     # sanity of the figures themselves: a linked image with the core in it
     assert fig["flash_bytes"] > 4000 and fig["stack_bytes"] > 200
 

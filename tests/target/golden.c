@@ -384,6 +384,10 @@ static const vec_t vectors[] = {
 #define N_VECTORS (sizeof vectors / sizeof vectors[0])
 #define ROW_EVERY 250u
 
+static const golden_meter_t *step_meter = NULL;
+
+void golden_set_meter(const golden_meter_t *meter) { step_meter = meter; }
+
 static void emit_sos(golden_write_fn write, const char *vec, const char *which,
                      const ctl_sos_t *f)
 {
@@ -437,6 +441,8 @@ static bool run_vector(const vec_t *v, golden_write_fn write)
     bool failsafe_seen = false;
     ctl_out_t out;
     memset(&out, 0, sizeof out);
+    uint32_t insn_max = 0u;
+    uint32_t insn_sum = 0u;
 
     for (uint32_t k = 0u; k < v->steps; ++k) {
         ctl_in_t in;
@@ -448,7 +454,16 @@ static bool run_vector(const vec_t *v, golden_write_fn write)
         if (v->perturb != NULL) {
             v->perturb(k, &ctl, &in, &log);
         }
-        const ctl_status_t st = ctl_step(&ctl, &in, &out);
+        ctl_status_t st;
+        if (step_meter != NULL) {
+            const uint32_t t0 = step_meter->start();
+            st = ctl_step(&ctl, &in, &out);
+            const uint32_t n = step_meter->insns_since(t0);
+            insn_max = (n > insn_max) ? n : insn_max;
+            insn_sum += n;
+        } else {
+            st = ctl_step(&ctl, &in, &out);
+        }
         h = fnv_u32(h, (uint32_t)st);
         h = fnv_f32(h, out.cmd_V);
         h = fnv_u32(h, out.flags);
@@ -530,6 +545,14 @@ static bool run_vector(const vec_t *v, golden_write_fn write)
     }
     ln_str(&l, ok ? " ok" : " FAIL");
     ln_emit(&l, write);
+    if (step_meter != NULL) {
+        ln_str(&l, "#insn ");
+        ln_str(&l, v->name);
+        ln_ku(&l, "steps", v->steps);
+        ln_ku(&l, "mean", (insn_sum + v->steps / 2u) / v->steps);
+        ln_ku(&l, "max", insn_max);
+        ln_emit(&l, write);
+    }
     return ok;
 }
 

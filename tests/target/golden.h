@@ -26,6 +26,16 @@ typedef void (*golden_write_fn)(const char *buf, size_t len);
  * Bit identity is judged by the caller comparing host and target text. */
 int golden_run_all(golden_write_fn write);
 
+/* Optional instruction meter around every ctl_step of the vectors (the
+ * Cortex-M4F image sets one; the host does not). With a meter, each vector
+ * line is followed by "#insn <vector> mean=.. max=.." (target-only lines,
+ * left out of the comparison). */
+typedef struct {
+    uint32_t (*start)(void);            /* opaque reading */
+    uint32_t (*insns_since)(uint32_t);  /* instructions since that reading */
+} golden_meter_t;
+void golden_set_meter(const golden_meter_t *meter);
+
 /* The loop body (ctl_app) over a scripted port (golden_app.c): one line. */
 bool golden_run_app(golden_write_fn write);
 

@@ -116,20 +116,42 @@ static void measure(const counter_t *cnt, const char *name, const ctl_config_t *
     write_str("\n");
 }
 
+/* meter for every ctl_step of the golden vectors (golden_set_meter) */
+static counter_t meter_cnt;
+static uint32_t meter_overhead; /* instructions of an empty start/insns_since pair */
+
+static uint32_t meter_start(void) { return systick_now(); }
+
+static uint32_t meter_insns_since(uint32_t t0)
+{
+    const uint32_t n = counter_insns(&meter_cnt, ticks_between(t0, systick_now()));
+    return (n > meter_overhead) ? (n - meter_overhead) : 0u;
+}
+
+static const golden_meter_t meter = {meter_start, meter_insns_since};
+
 int main(void)
 {
     CM4_SYST_RVR = CM4_SYST_MASK;
     CM4_SYST_CVR = 0u;
     CM4_SYST_CSR = CM4_SYST_CSR_ENABLE | CM4_SYST_CSR_CLKSOURCE;
 
-    const int failures = golden_run_all(semihost_write);
-
     counter_t cnt;
     counter_calibrate(&cnt);
+    meter_cnt = cnt;
+    meter_overhead = 0u;
+    if (cnt.cal_ticks >= 2000u) {
+        meter_overhead = meter_insns_since(meter_start());
+        golden_set_meter(&meter);
+    }
+    const int failures = golden_run_all(semihost_write);
+
     write_str("#calibration ticks_per_2000_insn=");
     write_u32(cnt.cal_ticks);
     write_str(" overhead_ticks=");
     write_u32(cnt.overhead_ticks);
+    write_str(" meter_overhead_insns=");
+    write_u32(meter_overhead);
     write_str("\n");
     if (cnt.cal_ticks < 2000u) {
         /* below one tick per instruction: run QEMU with -icount shift=7 */

@@ -193,15 +193,23 @@ def stack_figures(elf, ci_files, roots, isrs):
 INSN_RE = re.compile(r"^#insn_per_step config=(\S+) steps=(\d+) mean=(\d+) min=(\d+) max=(\d+)")
 
 
+VEC_INSN_RE = re.compile(r"^#insn (\S+) steps=(\d+) mean=(\d+) max=(\d+)")
+
+
 def insn_figures(golden_txt):
-    res = {}
+    """(per-configuration steady figures, per-golden-vector figures)"""
+    res, vecs = {}, {}
     text = pathlib.Path(golden_txt).read_text() if pathlib.Path(golden_txt).exists() else ""
     for line in text.splitlines():
         m = INSN_RE.match(line)
         if m:
             res[m.group(1)] = {"steps": int(m.group(2)), "mean": int(m.group(3)),
                                "min": int(m.group(4)), "max": int(m.group(5))}
-    return res
+        m = VEC_INSN_RE.match(line)
+        if m:
+            vecs[m.group(1)] = {"steps": int(m.group(2)), "mean": int(m.group(3)),
+                                "max": int(m.group(4))}
+    return res, vecs
 
 
 def main():
@@ -224,10 +232,14 @@ def main():
     fig = {"elf": str(a.elf)}
     fig.update(memory_figures(a.elf))
     fig.update(stack_figures(a.elf, ci_files, a.roots.split(","), a.isrs.split(",")))
-    insn = insn_figures(a.golden)
+    insn, vec_insn = insn_figures(a.golden)
     fig["insn_per_step"] = insn
+    fig["insn_per_vector"] = vec_insn
     davbg = insn.get("davbg_accel_lvdt", {})
     fig["insn_per_step_davbg"] = davbg.get("max")
+    worst = max(vec_insn.items(), key=lambda kv: kv[1]["max"], default=(None, {}))
+    fig["insn_worst_step"] = worst[1].get("max")
+    fig["insn_worst_step_vector"] = worst[0]
     fig["limits"] = limits
 
     rows = [
@@ -237,6 +249,8 @@ def main():
         ("worst-case stack (main + ISRs)", fig["stack_bytes"], "stack_bytes", "B"),
         ("ctl_step insns, DaVBG accel chain (max)", fig["insn_per_step_davbg"],
          "insn_per_step_davbg", ""),
+        ("ctl_step insns, worst step of all vectors", fig["insn_worst_step"],
+         "insn_worst_step", ""),
     ]
     failed = []
     print("Cortex-M4F budgets (%s)" % a.elf)
@@ -257,6 +271,9 @@ def main():
         pct = 100.0 * s["max"] * 500 / 168e6
         print(f"  insns/step {cfg:29s} mean {s['mean']:4d} max {s['max']:4d}"
               f"  ({pct:.3f} % of 168 MHz at 500 Hz, 1 cycle/insn)")
+    if fig["insn_worst_step_vector"]:
+        print(f"  worst step in golden vector {fig['insn_worst_step_vector']}"
+              f" ({fig['insn_worst_step'] * 1e6 / 168e6:.1f} us at 168 MHz, 1 cycle/insn)")
     print(f"  stack path: {fig['stack_main_path']}")
     for isr, d in fig["stack_isr_bytes"].items():
         print(f"  + {isr}: {d} B + {EXC_FRAME_FP} B exception frame (FP context)")
