@@ -54,6 +54,8 @@ export SATMD_BUILD := $(abspath $(BUILD))
 
 .PHONY: firmware-arm test-target golden-host
 firmware-arm: bootstrap $(ARM_STM32_ELF) $(ARM_MPS2_ELF)
+	@echo "STM32F407 image: $(ARM_STM32_ELF) (.hex .bin), map $(ARM_STM32_ELF:.elf=.map)"
+	@echo "golden-vector image (qemu -M mps2-an386): $(ARM_MPS2_ELF)"
 	@$(ARM_SIZE) -B $(ARM_STM32_ELF) $(ARM_MPS2_ELF) | tee $(ARM_DIR)/size.txt
 	@timeout 60 $(ARM_QEMU_CMD) </dev/null >$(ARM_DIR)/golden-target.txt; \
 	  echo "golden image under QEMU: exit status $$? ($(ARM_DIR)/golden-target.txt)"
