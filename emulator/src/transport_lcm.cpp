@@ -319,7 +319,8 @@ void add_status_counters(std::vector<std::pair<std::string, double>> &c, const B
 class LockstepLink final : public ControllerLink {
 public:
     LockstepLink(const RigConfig &rc, const LcmOptions &o, Bus &bus, Recorder &rec)
-        : o_(o), bus_(bus), rec_(rec) {
+        : o_(o), bus_(bus), rec_(rec), spin_(o.spin_us > 0),
+          spin_dur_(std::chrono::duration_cast<Clock::duration>(std::chrono::microseconds(o.spin_us))) {
         const bool sampled = rc.ctl.mode == ControlMode::Sampled;
         const double n_steps = std::llround(rc.exc.duration_s * rc.sim_rate_hz);
         n_frames_ = sampled ? static_cast<int64_t>(std::ceil(n_steps / rc.steps_per_sample))
@@ -354,7 +355,12 @@ public:
                              static_cast<long long>(f.seq), o_.timeout_s);
                 return Command{f.seq, 0.0f, 0u, false};
             }
-            bus_.serve_until(deadline);
+            // spin briefly before blocking: on a VM a blocked thread's wake-up costs
+            // tens of microseconds, a large part of a lockstep round trip
+            if (spin_ && Clock::now() - t_send < spin_dur_)
+                bus_.serve_until(Clock::now());
+            else
+                bus_.serve_until(deadline);
         }
         timeouts_in_row_ = 0;
         rtt_.add(secs(t_send, bus_.cmd_rx) * 1e6);
@@ -383,6 +389,8 @@ private:
     Recorder &rec_;
     int64_t n_frames_ = 0, frames_ = 0, timeouts_ = 0, stale_ = 0;
     int timeouts_in_row_ = 0;
+    bool spin_;
+    Clock::duration spin_dur_;
     Latency rtt_;
     std::unique_ptr<Progress> progress_;
 };
@@ -530,6 +538,8 @@ void add_lcm_options(CLI::App *cmd, LcmOptions &o) {
         ->check(CLI::Range(1, 1000000));
     cmd->add_option("--lcm-wait", o.wait_ctrl_s, "lcm: wait for the controller's first status [s]")->check(CLI::Range(0.0, 600.0));
     cmd->add_option("--lcm-log", o.log_path, "also write the run as an LCM log (run_info + rig_truth) to this file");
+    cmd->add_option("--lcm-spin-us", o.spin_us, "lcm lockstep: busy-poll this long for each answer before blocking [us]")
+        ->check(CLI::Range(0, 100000));
     cmd->add_option("--truth-frames", o.truth_frames, "frames per rig_truth batch (default 1: one batch per frame)")
         ->check(CLI::Range(1, 10000));
     cmd->add_flag("--progress,!--no-progress", o.progress, "one-line progress on stderr (default: when a tty)");

@@ -91,12 +91,15 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
     if mode != "sampled":
         raise LoopError(f"model '{model}' has a continuous controller (evaluated at the "
                         f"integration rate): it cannot run as a separate process")
-    ctrl = [satmd_ctrl_path(), "--mode", "fixed" if realtime else "lockstep", *ctl_sets,
-            *ctrl_args]
-    rig = [runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
+    # SCHED_FIFO where permitted (else silently normal, noted in ctrl_status.rt_note): on a
+    # loaded 2-core machine it decides whether the loop keeps its rate; logger above
+    # controller above rig, so nothing that must keep up waits for the integrator
+    ctrl = [satmd_ctrl_path(), "--mode", "fixed" if realtime else "lockstep", "--rt", "on",
+            "--prio", "55", *ctl_sets, *ctrl_args]
+    rig = [*rt_prefix(50), runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
            prefix, "--transport", "lcm", "--quiet", *(["--realtime"] if realtime else []),
            *rig_args]
-    for exe in (ctrl[0], rig[0], logger_path()):
+    for exe in (ctrl[0], runner.rig_emu_path(), logger_path()):
         if not os.access(exe, os.X_OK):
             raise LoopError(f"'{exe}' not found (run `make build`)")
     logger = ctrl_p = rig_p = None

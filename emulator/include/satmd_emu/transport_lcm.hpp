@@ -39,6 +39,7 @@ struct LcmOptions {
     int max_timeouts = 5;     // lockstep: consecutive timeouts before the run is aborted
     double wait_ctrl_s = 5.0; // wait this long for the controller's first ctrl_status [s]
     std::string log_path;     // write the run's LCM log (run_info + rig_truth) to this file
+    int spin_us = 0;          // lockstep: busy-poll for the answer this long before blocking [us]
     int truth_frames = 1;     // sensor frames per rig_truth batch (1: one batch with every frame)
     int progress = -1;        // one-line progress on stderr: -1 auto (tty), 0 off, 1 on
 };
