@@ -28,7 +28,7 @@ build: bootstrap $(BUILD)/build.ninja
 	@cmake --build $(BUILD) -j $(JOBS)
 
 run: build
-	./satmd run-all --out $(OUT)
+	./satmd run-all --out $(OUT) --transport lcm
 
 test-unit: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
