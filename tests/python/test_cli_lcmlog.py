@@ -94,3 +94,31 @@ def test_log_too_lossy_or_empty_is_a_clear_error(tmp_path, sdof_run, types_ok):
     notlog.write_bytes(b"this is not a log at all" * 10)
     p = run_satmd("analyze", str(notlog))
     assert p.returncode == 2 and "garbage.lcm" in p.stderr, p.stderr
+
+
+def test_log_rms_per_controller_setting(tmp_path, types_ok):
+    # A fixed-frequency run whose controller setting changes at t = 20 s (ctrl_status
+    # in the log names the frame): the RMS is reported per setting, after settling.
+    rate, n = 2000.0, 80000
+    t = np.arange(n) / rate
+    amp = np.where(t < 20.0, 8e-3, 3.7e-3) * np.sqrt(2)          # RMS 8 -> 3.7 mm/s
+    xd = amp * np.sin(2 * np.pi * 24.8 * t)
+    cols = {c: np.zeros(n) for c in lcmlog.TRUTH_COLUMNS}
+    cols.update(t_s=t, xd_mps=xd, x_m=-amp / (2 * np.pi * 24.8) * np.cos(2 * np.pi * 24.8 * t),
+                force_N=160 * np.sin(2 * np.pi * 24.8 * t))
+    params = {"primary.mass": M_KG, "primary.freq_hz": FN_HZ, "excitation.kind": "sine",
+              "excitation.freq_hz": 24.8}
+    run = rundata.RunData("live-w", cols, rate, 2e7, FN_HZ, {"params": params}, "synthetic")
+    log = str(tmp_path / "live.lcm")
+    # status every 100 frames; w goes 5000 -> 115 with the frame ending at t = 20 s
+    status = {b: (3, 5000.0 if b < 10000 else 115.0) for b in range(99, n // 4, 100)}
+    lcmlog.write_run(log, run, status=status)
+    p = run_satmd("analyze", log, "--json", "--plot", "none")
+    assert p.returncode == 0, p.stderr
+    spans = last_json(p.stdout)["rms"]["spans"]
+    assert [(s["law"], s["w_per_s"]) for s in spans] == [("davbg", 5000.0), ("davbg", 115.0)]
+    assert spans[1]["t_from_s"] == pytest.approx(20.0, abs=0.06)     # status every 50 ms
+    assert spans[0]["xd_rms_mps"] == pytest.approx(8e-3, rel=1e-3)
+    assert spans[1]["xd_rms_mps"] == pytest.approx(3.7e-3, rel=1e-2)
+    p = run_satmd("analyze", log, "--plot", "none")
+    assert "5000" in p.stdout and "115" in p.stdout and "3.700" in p.stdout

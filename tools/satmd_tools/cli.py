@@ -270,10 +270,42 @@ def _load_runs(paths, args):
     return out
 
 
+def _rms_block(run: rundata.RunData, settle_s: float) -> dict:
+    """Steady-state RMS of the primary's velocity and displacement: over the whole run
+    after settling, and per controller setting when the log records changes (ctrl_status:
+    e.g. a live change of w at a fixed excitation frequency)."""
+    t = run["t_s"]
+    epochs = run.meta.get("ctrl_epochs") or []
+    edges = [t[0]] + [e["t_from_s"] for e in epochs[1:]] + [t[-1] + 1e-9]
+    xd = frm.segment_rms(t, run["xd_mps"], edges, settle_s)
+    x = frm.segment_rms(t, run["x_m"], edges, settle_s)
+    spans = []
+    for i, ((a, b, v), (_, _, d)) in enumerate(zip(xd, x)):
+        e = epochs[i] if i < len(epochs) else {}
+        spans.append({"t_from_s": float(a), "t_to_s": float(min(b, t[-1])),
+                      "law": e.get("law"), "w_per_s": e.get("w_per_s"),
+                      "xd_rms_mps": v, "x_rms_m": d})
+    return {"settle_s": settle_s, "spans": spans}
+
+
+def _print_rms(rb: dict):
+    print(f"  steady-state RMS (each span after {rb['settle_s']:g} s settling):")
+    print(f"    {'from_s':>8}{'to_s':>8}  {'law':<8}{'w_1/s':>9}{'xd mm/s':>10}{'x mm':>9}")
+    for sp in rb["spans"]:
+        v = "-" if sp["xd_rms_mps"] is None else f"{1e3 * sp['xd_rms_mps']:.3f}"
+        d = "-" if sp["x_rms_m"] is None else f"{1e3 * sp['x_rms_m']:.4f}"
+        w = "-" if sp["w_per_s"] is None else f"{sp['w_per_s']:g}"
+        print(f"    {sp['t_from_s']:>8.2f}{sp['t_to_s']:>8.2f}  {str(sp['law'] or '-'):<8}"
+              f"{w:>9}{v:>10}{d:>9}")
+
+
 def cmd_analyze(args) -> int:
     band = _band(args.band)
     runs = _load_runs(args.logs, args)
     results = [_result(r, band, args.analysis_rate, transport="log") for r in runs]
+    for run, d in zip(runs, results):
+        if args.rms or d["params"].get("excitation.kind") == "sine":
+            d["rms"] = _rms_block(run, args.settle)
     for d in results:
         _warn(d)
     if args.plot != "none":
@@ -292,6 +324,8 @@ def cmd_analyze(args) -> int:
     else:
         for d in results:
             _print_one(d)
+            if "rms" in d:
+                _print_rms(d["rms"])
         if args.plot != "none":
             print(f"wrote {png}")
     return 0
@@ -302,6 +336,8 @@ def cmd_plot(args) -> int:
     args.json = False
     args.brief = False
     args.allow_gaps = False
+    args.rms = False
+    args.settle = 3.0
     return cmd_analyze(args)
 
 
@@ -356,6 +392,11 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", default=None,
                    help="plot file (default LOG.frm.png; 'none' for no plot)")
     p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    p.add_argument("--rms", action="store_true",
+                   help="also steady-state RMS of x and x' per controller setting "
+                        "(automatic for excitation.kind=sine)")
+    p.add_argument("--settle", type=float, default=3.0, metavar="S",
+                   help="RMS: seconds skipped after the start and each setting change")
     p.add_argument("--allow-gaps", action="store_true",
                    help="LCM log: interpolate across gaps too long to reconstruct (warns)")
     _add_common(p, sweep=False)

@@ -286,3 +286,17 @@ def windowed_rms(t_s, y, window_s: float, remove_mean: bool = True):
             centres.append(0.5 * (t[i0] + t[i1 - 1]))
             values.append(float(np.sqrt(np.mean(seg * seg))))
     return np.array(centres), np.array(values)
+
+
+def segment_rms(t_s, y, t_edges_s, settle_s: float = 3.0, remove_mean: bool = True) -> list:
+    """Steady RMS of y in each span between consecutive edges, skipping settle_s after each
+    edge (the transient of a parameter change). Returns [(t_from, t_to, rms or None)];
+    None where a span is shorter than its settling time."""
+    t = _check_series("t_s", t_s)
+    edges = list(t_edges_s)
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        lo = a + settle_s
+        sel = (t >= lo) & (t < b)
+        out.append((a, b, rms(np.asarray(y)[sel], remove_mean) if sel.sum() >= 2 else None))
+    return out

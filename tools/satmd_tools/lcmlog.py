@@ -64,6 +64,34 @@ def _status_dict(msg) -> dict:
     return {k: getattr(msg, k) for k in msg.__slots__}
 
 
+LAWS = {0: "passive", 1: "dbg", 2: "vbg", 3: "davbg"}
+
+
+def _epochs(settings, truth_msgs) -> list:
+    """Spans of rig time over which the controller's (law, w) stayed the same, from the
+    ctrl_status stream: [{"t_from_s", "law", "w_per_s"}], times of the frames they name."""
+    seq = np.array([m.seq for m in truth_msgs], dtype=float)
+    t_end = np.array([m.t_s[-1] if m.n else np.nan for m in truth_msgs])
+    ok = np.isfinite(t_end)
+    order = np.argsort(seq[ok])
+    seq, t_end = seq[ok][order], t_end[ok][order]
+    out = []
+    prev_seq = None
+    for last_seq, law, w in sorted(settings):
+        if last_seq < 0 or seq.size == 0:
+            continue
+        name = LAWS.get(law, law)
+        if out and (out[-1]["law"], round(out[-1]["w_per_s"], 6)) == (name, round(w, 6)):
+            prev_seq = last_seq
+            continue
+        # the change happened after the previous status and by this one: the span starts
+        # at the earlier bound (the settling time skipped after it covers the rest)
+        at = prev_seq if (out and prev_seq is not None) else last_seq
+        out.append({"t_from_s": float(np.interp(at, seq, t_end)), "law": name, "w_per_s": w})
+        prev_seq = last_seq
+    return out
+
+
 def _gaps(have: np.ndarray) -> list:
     """[(first missing index, length)] of each run of missing samples."""
     edges = np.diff(np.concatenate(([0], (~have).astype(np.int8), [0])))
@@ -88,6 +116,7 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
     truth = {}
     duplicates = 0
     info_final, info_last, status_last = None, None, None
+    settings = []   # (last_seq, law, w_per_s) of each ctrl_status: the controller's settings
     try:
         for ev in log:
             counts["events"] += 1
@@ -117,6 +146,7 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
                     info_final = msg
             elif kind == "ctrl_status":
                 status_last = msg
+                settings.append((msg.last_seq, int(msg.law), float(msg.w_per_s)))
     except (IOError, OSError, ValueError) as e:
         # A truncated last record (logger killed mid-write) ends the log; keep what came before.
         counts["truncated"] = str(e)
@@ -193,6 +223,8 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
             "counters": rig_counters, "log": counts}
     if status_last is not None:
         meta["ctrl_status"] = _status_dict(status_last)
+    if settings:
+        meta["ctrl_epochs"] = _epochs(settings, msgs)
     if long_gaps:
         meta["warnings"] = [f"{len(long_gaps)} gaps longer than {MAX_INTERP_GAP_SAMPLES} "
                             f"samples (longest {longest[1]}) interpolated: the indices are "
@@ -204,11 +236,12 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
 
 
 def write_run(path: str, run: rundata.RunData, batch: int = 4, channel_prefix="SATMD_",
-              drop_batches=(), repeat_batches=()) -> None:
+              drop_batches=(), repeat_batches=(), status=None) -> None:
     """Write a RunData as an lcm-logger-format log (run_info + rig_truth batches).
 
     For tests and for converting rig-emu .npy runs into logs; drop_batches / repeat_batches
-    (batch numbers) simulate loss and duplication on the wire.
+    (batch numbers) simulate loss and duplication on the wire. status: {batch number:
+    (law, w_per_s)} writes a ctrl_status naming that batch's frame after it.
     """
     import lcm
 
@@ -243,6 +276,12 @@ def write_run(path: str, run: rundata.RunData, batch: int = 4, channel_prefix="S
         ev.write_event(m.utime, channel_prefix + "TRUTH", data)
         if b in repeat_batches:
             ev.write_event(m.utime, channel_prefix + "TRUTH", data)
+        if status and b in status:
+            st = types["ctrl_status"]()
+            st.utime, st.last_seq, st.step = m.utime, b, b
+            st.law, st.w_per_s = status[b]
+            st.rt_note = st.last_reject = ""
+            ev.write_event(m.utime, channel_prefix + "STATUS", st.encode())
     info.is_final = True
     info.sim_s = float(run["t_s"][-1])
     info.wall_s = float(run.meta.get("wall_s", 0.0))
