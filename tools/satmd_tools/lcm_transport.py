@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 from . import lcm_netns, lcm_run, rundata, runner
 
@@ -40,6 +41,7 @@ def run_lcm(model: str, sets=(), config=None, out_dir: str = ".") -> rundata.Run
             log = doc["log"]
         else:
             fallback = f"no private network namespace ({why}): ran in process"
+            print(f"satmd: note: {model}: {fallback}", file=sys.stderr)
             log = _logged_inproc(model, sets, config, out_dir)
     else:
         log = _logged_inproc(model, sets, config, out_dir)
