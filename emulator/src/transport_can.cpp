@@ -400,7 +400,7 @@ private:
 
 // ---- real time over CAN ----------------------------------------------------------------
 struct RtStats {
-    uint64_t frames = 0, cmds_applied = 0, cmds_unmatched = 0, late_steps = 0, cmds_invalid = 0;
+    uint64_t frames = 0, cmds_applied = 0, cmds_unmatched = 0, late_steps = 0, cmds_invalid = 0, syncs = 0;
     double max_lag_s = 0;
     Samples rtt;
 };
@@ -432,15 +432,23 @@ RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, S
     std::vector<Clock::time_point> sent(8192);
     Progress progress(o.progress, "rig-emu: " + rc.model + " can real time", rc.exc.duration_s);
 
+    // the wall clock is met every sync_steps integration steps (a command that arrived
+    // meanwhile is applied there): 1 = every step; coarser where wake-ups are expensive
+    const uint64_t sync_steps = static_cast<uint64_t>(
+        std::max(1.0, std::round(o.rt_sync_us * 1e-6 * rc.sim_rate_hz)));
+    const double sync_s = static_cast<double>(sync_steps) * h;
     prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0); // 1 us: wake-ups on time
     const auto t0 = Clock::now();
     for (uint64_t n = 0; n < n_steps; ++n) {
         const double t = static_cast<double>(n) * h;
-        const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
-        bus.serve_until(due);
-        const double lag = secs(due, Clock::now());
-        if (lag > h) ++rt.late_steps;
-        rt.max_lag_s = std::max(rt.max_lag_s, lag);
+        if (n % sync_steps == 0) {
+            const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
+            bus.serve_until(due);
+            const double lag = secs(due, Clock::now());
+            if (lag > sync_s) ++rt.late_steps;
+            rt.max_lag_s = std::max(rt.max_lag_s, lag);
+            ++rt.syncs;
+        }
         if (bus.have_cmd) {
             bus.have_cmd = false;
             const canc_cmd_t &c = bus.cmd;
@@ -517,6 +525,8 @@ void add_can_options(CLI::App *cmd, CanOptions &o) {
         ->check(CLI::Range(1, 1000000));
     cmd->add_option("--can-wait", o.wait_ctrl_s, "can: wait for the controller's first CTRL_STATUS [s]")
         ->check(CLI::Range(0.0, 600.0));
+    cmd->add_option("--can-sync-us", o.rt_sync_us, "can real time: meet the wall clock every this many us of rig time")
+        ->check(CLI::Range(1.0, 100000.0));
     cmd->add_option("--can-log", o.log_path, "can: write every sample as sent (quantised) and its command to this CSV");
 }
 
@@ -570,7 +580,9 @@ RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &t
                            {"commands_applied", static_cast<double>(rt.cmds_applied)},
                            {"commands_unmatched", static_cast<double>(rt.cmds_unmatched)},
                            {"commands_invalid", static_cast<double>(rt.cmds_invalid)},
-                           {"late_steps", static_cast<double>(rt.late_steps)},
+                           {"wall_syncs", static_cast<double>(rt.syncs)},
+                           {"late_syncs", static_cast<double>(rt.late_steps)},
+                           {"sync_us", o.rt_sync_us},
                            {"max_lag_us", rt.max_lag_s * 1e6},
                            {"rtt_median_us", rt.rtt.q(0.5)},
                            {"rtt_p99_us", rt.rtt.q(0.99)},

@@ -168,7 +168,7 @@ cmd_run() {
     -accel tcg,thread=multi -smp "$smp" -m "$mem" -nographic -no-reboot -nodefaults \
     -serial stdio -net none \
     -kernel "$KDIR/boot/vmlinuz-$KVER" -initrd "$image" \
-    -append "console=ttyS0 quiet loglevel=4 panic=-1 satmd.script=$sname" \
+    -append "console=ttyS0 quiet loglevel=4 panic=-1 tsc=reliable clocksource=tsc satmd.script=$sname" \
     -virtfs "local,path=$share,mount_tag=share,security_model=none,id=share" \
     < /dev/null | tee "$share/console.log" || rc=$?
   local wall=$((SECONDS - t0))

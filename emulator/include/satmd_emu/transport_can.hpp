@@ -13,8 +13,9 @@
 // counted timeout (previous command held), max_timeouts in a row abort the
 // run with a message. Real time (--can-realtime): the rig free-runs on the
 // wall clock at the integration rate, sends samples at the controller rate
-// without waiting, and applies each command at the first integration step
-// after it arrives.
+// without waiting, and applies each command at the first wall-clock sync
+// point after it arrives (every --can-sync-us of rig time, default 100 us:
+// two integration steps at 20 kHz).
 //
 // can-inproc: the in-process firmware, but every sample and command passes
 // through the codec (encode -> decode), so it sees exactly the quantised
@@ -43,6 +44,7 @@ struct CanOptions {
     double timeout_s = 1.0;   // lockstep: wait for each answer [s]
     int max_timeouts = 5;     // lockstep: consecutive timeouts before aborting
     double wait_ctrl_s = 10.0; // wait for the controller's first CTRL_STATUS [s]
+    double rt_sync_us = 100;  // real time: meet the wall clock every this much rig time [us]
     std::string log_path;     // --can-log FILE.csv: every sample as sent + the command applied
     int progress = -1;        // -1 auto (tty), 0 off, 1 on
 };

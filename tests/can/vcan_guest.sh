@@ -1,0 +1,53 @@
+#!/bin/sh
+# Runs inside the test VM (scripts/vm/vm.sh run), cwd /share, vcan0 up.
+# Inputs in /share: env.sh (paths, controller keys, durations), inject.sh (cansend lines).
+# Every step leaves its files in /share and a line "<step> <exit status>" in steps.txt.
+. /share/env.sh
+: > /share/steps.txt
+step() { echo "$1 $2" >> /share/steps.txt; echo "vcan_guest: $1 exit $2 (uptime $(cut -d' ' -f1 /proc/uptime) s)"; }
+
+# 1. the reference: the same model in process, through the codec (same CPU as below)
+$EMU run --model "$MODEL" $EMU_SETS --transport can-inproc --can-log /share/inproc.csv \
+    --out /share/inproc --quiet > /share/inproc.out 2> /share/inproc.err
+step inproc $?
+
+# 2. lockstep over vcan0, recorded with candump -L (into tmpfs, copied at the end)
+candump -L vcan0 > /tmp/lockstep.candump &
+dump=$!
+$CTRL --can vcan0 --mode lockstep --exit-on-last $CTRL_SETS > /share/lockstep_ctrl.json 2> /share/lockstep_ctrl.err &
+ctrl=$!
+$EMU run --model "$MODEL" $EMU_SETS --can vcan0 --can-log /share/lockstep.csv \
+    --out /share/lockstep --quiet > /share/lockstep.out 2> /share/lockstep.err
+step lockstep_emu $?
+wait $ctrl
+step lockstep_ctrl $?
+sleep 0.2
+kill $dump; wait $dump 2>/dev/null
+cp /tmp/lockstep.candump /share/lockstep.candump; rm -f /tmp/lockstep.candump
+
+# 3. real time over vcan0: controller on its 500 Hz timerfd (SCHED_FIFO), rig on the wall clock
+$CTRL --can vcan0 --mode fixed --exit-on-last $CTRL_SETS > /share/realtime_ctrl.json 2> /share/realtime_ctrl.err &
+ctrl=$!
+$EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --can-realtime --can-sync-us "$RT_SYNC_US" \
+    --can-log /share/realtime.csv --out /share/realtime --quiet > /share/realtime.out 2> /share/realtime.err
+step realtime_emu $?
+wait $ctrl
+step realtime_ctrl $?
+
+# 4. injected faults: a lockstep controller alone, fed by cansend
+candump -L vcan0 > /share/inject.candump &
+dump=$!
+$CTRL --can vcan0 --mode lockstep $CTRL_SETS > /share/inject_ctrl.json 2> /share/inject_ctrl.err &
+ctrl=$!
+sleep 1
+. /share/inject.sh
+sleep 0.5
+kill -TERM $ctrl
+wait $ctrl
+step inject_ctrl $?
+sleep 0.2
+kill $dump; wait $dump 2>/dev/null
+
+ip -s link show vcan0 > /share/vcan0_stats.txt 2>&1
+/usr/bin/ip -s -d link show vcan0 > /share/vcan0_stats.txt 2>&1
+exit 0

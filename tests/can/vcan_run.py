@@ -1,0 +1,153 @@
+#!/usr/bin/env python3
+"""Run the SocketCAN tests' VM once and leave its results in a directory.
+
+    vcan_run.py [--build build] [--out build/vcan] [--duration 60] [--rt-duration 60]
+
+Host side of `make test-vcan`: writes the guest's inputs (controller keys from
+`rig-emu ctl-config`, fault frames made with cantools from msgs/satmd.dbc),
+builds the initramfs with our two binaries (scripts/vm/vm.sh image: cached,
+rebuilt when a binary changes), boots it (scripts/vm/vm.sh run) and returns
+the guest script's exit status. tests/can/test_vcan.py reads the results.
+
+Why shorter sweeps than the 200 s reference: under TCG the whole guest runs
+~10-30x slower than this machine. A lockstep round trip costs ~1 ms there, so a
+200 s sweep at 500 Hz (100 000 samples) would take minutes; the real-time run
+takes its sweep length in wall time by definition. Both use the same sweep
+(--duration, default 60 s: 11 -> 35 Hz, 0.4 Hz/s), and every comparison is
+between runs of that same configuration.
+"""
+
+import argparse
+import json
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DBC = os.path.join(ROOT, "msgs", "satmd.dbc")
+VM = os.path.join(ROOT, "scripts", "vm", "vm.sh")
+GUEST = os.path.join(ROOT, "tests", "can", "vcan_guest.sh")
+MODEL = "fw-davbg"
+
+
+def inject_lines(db):
+    """cansend lines of the fault-injection step and what the controller must count."""
+    from cantools.autosar import end_to_end as e2e
+
+    def frame(name, counter, strict=True, **sig):
+        m = db.get_message_by_name(name)
+        vals = {s.name: 0 for s in m.signals if s.multiplexer_ids is None}
+        vals.update(sig, CRC=0, Counter=counter)
+        base = m.dbc.attributes["E2EDataIDBase"].value
+        data = e2e.apply_profile2_crc(m.encode(vals, strict=strict), (base + counter) & 0xFF)
+        return m.frame_id, bytes(data)
+
+    def send(fid, data):
+        return f"cansend vcan0 {fid:03X}#{data.hex().upper()}"
+
+    def sample(seq, **over):
+        c = seq & 15
+        acc = dict(accel_primary_mps2=0.01 * seq, accel_aux_mps2=-0.02 * seq)
+        acc.update({k: v for k, v in over.items() if k in acc})
+        return [send(*frame("RIG_ACCEL", c, **acc)),
+                send(*frame("RIG_LVDT", c, lvdt_primary_m=1e-5 * seq, lvdt_rel_m=-2e-5 * seq)),
+                send(*frame("RIG_EXC", c, accel_shaker_mps2=1.0, force_N=2.943)),
+                send(*frame("RIG_SYNC", c, seq=seq, sync_flags=1))]
+
+    lines = ["# valid samples 0, 1, 2"]
+    for k in range(3):
+        lines += sample(k)
+    fid, sync2 = frame("RIG_SYNC", 2, seq=2, sync_flags=1)
+    lines += ["# stale counter: RIG_SYNC of sample 2 once more (valid CRC, counter 2 again)", send(fid, sync2)]
+    fid, sync3 = frame("RIG_SYNC", 3, seq=3, sync_flags=1)
+    bad = bytes([sync3[0] ^ 0x5A]) + sync3[1:]
+    lines += ["# corrupted CRC: RIG_SYNC of sample 3 with byte 0 flipped", send(fid, bad)]
+    fid, acc3 = frame("RIG_ACCEL", 3, accel_primary_mps2=0.03, accel_aux_mps2=-0.06)
+    lines += ["# short frame: RIG_ACCEL with DLC 4", send(fid, acc3[:4])]
+    lines += ["# unknown identifier inside the rig block", "cansend vcan0 1AB#0011223344556677"]
+    lines += ["# valid sample 3"] + sample(3)
+    lines += ["# parameters: w = 5000 (accepted), w = -5 (out of range), param 9 (unknown)",
+              send(*frame("OP_PARAM", 0, param=1, value=5000.0)),
+              send(*frame("OP_PARAM", 1, param=1, value=-5.0)),
+              send(*frame("OP_PARAM", 2, strict=False, param=9, value=1.0))]  # outside the DBC range
+    lines += ["# sample 4 with the primary accelerometer INVALID (NaN for the core)"]
+    lines += sample(4, accel_primary_mps2="INVALID")
+    expect = {"steps": 5, "rx_crc": 1, "rx_repeated": 1, "rx_dlc": 1, "rx_unknown_id": 1,
+              "rx_invalid": 1, "core_rejected": 1, "params_accepted": 1, "params_rejected": 2,
+              "rx_ok": 5 * 4 + 3, "rx_sequence": 0, "samples_incomplete": 0}
+    return lines, expect
+
+
+def ctl_sets(emu, emu_sets):
+    out = subprocess.run([emu, "ctl-config", "--model", MODEL, *emu_sets], check=True,
+                         capture_output=True, text=True).stdout
+    sets = []
+    for ln in out.splitlines():
+        ln = ln.strip()
+        if ln and not ln.startswith("#"):
+            sets += ["--set", ln]
+    return sets
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--build", default=os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")))
+    ap.add_argument("--out", default=None, help="results directory (default BUILD/vcan)")
+    ap.add_argument("--duration", type=float, default=60.0, help="sweep length of every VM run [s]")
+    ap.add_argument("--rt-sync-us", type=float, default=500.0,
+                    help="real time: rig meets the wall clock every this much rig time [us]")
+    ap.add_argument("--timeout", type=float, default=420.0, help="hard limit for the VM [s]")
+    a = ap.parse_args(argv)
+    import cantools
+
+    build = os.path.abspath(a.build)
+    out = os.path.abspath(a.out or os.path.join(build, "vcan"))
+    ctrl = os.path.join(build, "bin", "satmd-ctrl")
+    emu = os.path.join(build, "bin", "rig-emu")
+    for b in (ctrl, emu):
+        if not os.access(b, os.X_OK):
+            print(f"vcan_run: error: {b} not built (make build)", file=sys.stderr)
+            return 2
+    if os.path.isdir(out):
+        shutil.rmtree(out)
+    os.makedirs(out)
+
+    emu_sets = ["--set", f"excitation.duration_s={a.duration:g}"]
+    lines, expect = inject_lines(cantools.database.load_file(DBC))
+    with open(os.path.join(out, "inject.sh"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    with open(os.path.join(out, "inject_expect.json"), "w") as f:
+        json.dump(expect, f)
+    env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL,
+           "EMU_SETS": " ".join(shlex.quote(x) for x in emu_sets),
+           "CTRL_SETS": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets)),
+           "RT_SETS": "", "RT_SYNC_US": f"{a.rt_sync_us:g}"}
+    with open(os.path.join(out, "env.sh"), "w") as f:
+        for k, v in env.items():
+            f.write(f"{k}={shlex.quote(v)}\n")
+    with open(os.path.join(out, "run.json"), "w") as f:
+        json.dump({"duration_s": a.duration, "model": MODEL, "rt_sync_us": a.rt_sync_us,
+                   "emu_sets": emu_sets}, f)
+    shutil.copy(GUEST, os.path.join(out, "vcan_guest.sh"))
+
+    t0 = time.monotonic()
+    img = subprocess.run([VM, "image", ctrl, emu], capture_output=True, text=True)
+    if img.returncode != 0:
+        print(img.stderr, file=sys.stderr)
+        return img.returncode
+    t_img = time.monotonic() - t0
+    with open(os.path.join(out, "vm.log"), "w") as log:
+        rc = subprocess.run([VM, "run", "--smp", "1", "--share", out, "--timeout", f"{a.timeout:g}",
+                             os.path.join(out, "vcan_guest.sh")], stdout=log, stderr=subprocess.STDOUT).returncode
+    wall = time.monotonic() - t0
+    with open(os.path.join(out, "timing.json"), "w") as f:
+        json.dump({"image_s": t_img, "total_s": wall, "vm_rc": rc}, f)
+    print(f"vcan_run: VM finished with status {rc} after {wall:.0f} s (image {t_img:.1f} s); results in {out}")
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())
