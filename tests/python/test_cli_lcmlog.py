@@ -120,5 +120,7 @@ def test_log_rms_per_controller_setting(tmp_path, types_ok):
     assert spans[1]["t_from_s"] == pytest.approx(20.0, abs=0.06)     # status every 50 ms
     assert spans[0]["xd_rms_mps"] == pytest.approx(8e-3, rel=1e-3)
     assert spans[1]["xd_rms_mps"] == pytest.approx(3.7e-3, rel=1e-2)
-    p = run_satmd("analyze", log, "--plot", "none")
+    p = run_satmd("analyze", log)
     assert "5000" in p.stdout and "115" in p.stdout and "3.700" in p.stdout
+    png = tmp_path / "live.rms.png"          # a fixed-frequency run plots RMS against time
+    assert png.stat().st_size > 10_000

@@ -310,9 +310,18 @@ def cmd_analyze(args) -> int:
         _warn(d)
     if args.plot != "none":
         from . import plot
-        png = args.plot or (os.path.splitext(args.logs[0])[0] + ".frm.png")
-        plot.frm_plot([(d["model"], *d["_curve"], d["I1"], d["I2"]) for d in results], png,
-                      band=band, rate_hz=results[0]["analysis_rate_hz"], yscale=args.yscale)
+        sine = all(d["params"].get("excitation.kind") == "sine" for d in results)
+        png = args.plot or (os.path.splitext(args.logs[0])[0] +
+                            (".rms.png" if sine else ".frm.png"))
+        if sine:  # the FRM of a fixed-frequency run means nothing: RMS against time
+            f_hz = results[0]["params"].get("excitation.freq_hz")
+            plot.rms_plot([(d["model"], r["t_s"], r["xd_mps"], d["rms"]["spans"])
+                           for r, d in zip(runs, results)], png,
+                          title=f"Primary velocity RMS, sine {f_hz:g} Hz" if f_hz else None)
+        else:
+            plot.frm_plot([(d["model"], *d["_curve"], d["I1"], d["I2"]) for d in results], png,
+                          band=band, rate_hz=results[0]["analysis_rate_hz"],
+                          yscale=args.yscale)
     if args.json:
         pub = [_public(d) for d in results]
         for d in pub:

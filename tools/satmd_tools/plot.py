@@ -65,3 +65,39 @@ def frm_plot(curves, path: str, title: str | None = None, yscale: str = "auto",
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def rms_plot(series, path: str, window_s: float = 0.5, title: str | None = None) -> str:
+    """series: list of (label, t_s, xd_mps, spans) — windowed RMS of the primary velocity
+    against time, with each controller-setting span's steady RMS drawn over it."""
+    from . import frm
+    fig, ax = plt.subplots(figsize=(8.0, 4.5), dpi=120)
+    for i, (label, t, xd, spans) in enumerate(series):
+        tc, v = frm.windowed_rms(t, xd, window_s)
+        colour = f"C{i % 10}"
+        ax.plot(tc, 1e3 * v, color=colour, lw=1.0, alpha=0.7,
+                label=f"{label}: RMS over {window_s:g} s windows")
+        for sp in spans:
+            if sp.get("xd_rms_mps") is None:
+                continue
+            setting = f"{sp['law']}, w {sp['w_per_s']:g}" if sp.get("law") else "steady"
+            ax.hlines(1e3 * sp["xd_rms_mps"], sp["t_from_s"], sp["t_to_s"], colors=colour,
+                      linestyles="--", lw=1.6)
+            ax.annotate(f"{setting}: {1e3 * sp['xd_rms_mps']:.2f} mm/s",
+                        (0.5 * (sp["t_from_s"] + sp["t_to_s"]), 1e3 * sp["xd_rms_mps"]),
+                        textcoords="offset points", xytext=(0, 6), ha="center", fontsize=8)
+            if sp["t_from_s"] > t[0]:
+                ax.axvline(sp["t_from_s"], color="k", lw=0.8, alpha=0.5)
+    ax.set_xlabel("rig time t [s]")
+    ax.set_ylabel("primary velocity RMS [mm/s]")
+    top = max((float(np.max(frm.windowed_rms(t, xd, window_s)[1])) for _, t, xd, _ in series),
+              default=1e-3)
+    ax.set_ylim(0.0, 1.25e3 * top)
+    ax.set_title(title or "Primary velocity RMS at fixed excitation frequency", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
