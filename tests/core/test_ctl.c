@@ -440,6 +440,74 @@ static void test_accel_chain_tracks_motion(void **state)
     assert_true(ev < 0.01 * X * w);
 }
 
+/* Lost samples in the accelerometer chain: the integrators are stepped
+ * through the gap with interpolated values at recovery (CTL_GAP_FILL_MAX).
+ * Worst case over the cycle, 23 Hz, errors in % of the amplitude:
+ *   lost samples          1      2      3      4
+ *   no filling (before)  140    278    408    535   disp   (29/56/84/108 vel)
+ *   linear               6.0   22.8   55.6  110
+ *   quadratic (now)      1.6    5.9   16.4   37.3   (vel 0.5/1.3/3.4/7.4) */
+static void gap_errors_at(int gap, int use_nan, int start, double *ed_pct, double *ev_pct)
+{
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    ctl_t ctl;
+    assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
+    const double pi = 3.14159265358979, w = 2.0 * pi * 23.0, X = 3e-5;
+    const double lead = 7.48 * pi / 180.0;
+    double ed = 0.0, ev = 0.0;
+    for (int i = 0; i < 10000; ++i) {
+        const double t = i * 0.002;
+        ctl_in_t in = accel_in((float)(-w * w * X * sin(w * t)), (float)(1e-4 * sin(w * t - 1.2)));
+        const int lost = i >= start && i < start + gap;
+        if (lost) {
+            if (use_nan) {
+                in.accel_primary_mps2 = NAN;
+            } else {
+                in.valid = false;
+            }
+        }
+        ctl_out_t out;
+        const ctl_status_t st = ctl_step(&ctl, &in, &out);
+        assert_int_equal(st, lost ? (use_nan ? CTL_E_INPUT : CTL_E_MISSING) : CTL_OK);
+        if (i >= start + gap) {
+            ed = fmax(ed, fabs(out.disp_est_m - X * sin(w * t + lead)));
+            ev = fmax(ev, fabs(out.vel_est_mps - X * w * cos(w * t + lead)));
+        }
+    }
+    *ed_pct = 100.0 * ed / X;
+    *ev_pct = 100.0 * ev / (X * w);
+}
+
+/* worst case over where in the vibration cycle the gap falls */
+static void gap_errors(int gap, int use_nan, double *ed_pct, double *ev_pct)
+{
+    *ed_pct = 0.0;
+    *ev_pct = 0.0;
+    for (int start = 6000; start < 6022; start += 2) { /* 22 samples ~ one 23 Hz cycle */
+        double ed, ev;
+        gap_errors_at(gap, use_nan, start, &ed, &ev);
+        *ed_pct = fmax(*ed_pct, ed);
+        *ev_pct = fmax(*ev_pct, ev);
+    }
+}
+
+static void test_lost_samples_are_bridged(void **state)
+{
+    (void)state;
+    const double max_disp_pct[5] = {1.0, 3.0, 10.0, 25.0, 50.0};
+    for (int gap = 0; gap <= 4; ++gap) {
+        for (int use_nan = 0; use_nan <= 1; ++use_nan) {
+            double ed, ev;
+            gap_errors(gap, use_nan, &ed, &ev);
+            print_message("%d %s sample(s) at 23 Hz: max error after recovery disp %.1f %%, vel %.1f %%\n", gap,
+                          use_nan ? "NaN" : "missing", ed, ev);
+            assert_true(ed < max_disp_pct[gap]);
+            assert_true(ev < max_disp_pct[gap]);
+        }
+    }
+}
+
 /* Two controllers fed the same data give the same bits; ctl_reset returns
  * a controller to its freshly initialised behaviour. */
 static void test_determinism_and_reset(void **state)
@@ -483,6 +551,7 @@ int main(void)
         cmocka_unit_test(test_lvdt_relative_velocity),
         cmocka_unit_test(test_accel_relative_velocity),
         cmocka_unit_test(test_accel_chain_tracks_motion),
+        cmocka_unit_test(test_lost_samples_are_bridged),
         cmocka_unit_test(test_determinism_and_reset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -194,6 +194,11 @@ void ctl_reset(ctl_t *ctl)
     ctl_sos_reset(&ctl->disp_filt);
     ctl_sos_reset(&ctl->relvel_filt);
     ctl->lvdt_prev_m = 0.0f;
+    ctl->accel_prev_mps2 = 0.0f;
+    ctl->accel_aux_prev_mps2 = 0.0f;
+    ctl->accel_prev2_mps2 = 0.0f;
+    ctl->accel_aux_prev2_mps2 = 0.0f;
+    ctl->have_prev2 = false;
     ctl->have_prev = false;
     ctl->on = false;
     ctl->bad_run = 0u;
@@ -335,10 +340,41 @@ ctl_status_t ctl_step(ctl_t *ctl, const ctl_in_t *in, ctl_out_t *out)
         relvel = in->relvel_mps;
     } else {
         const float a = in->accel_primary_mps2;
+        const float a_aux = in->accel_aux_mps2;
+        /* fill a short gap (see CTL_GAP_FILL_MAX) by linear interpolation */
+        const uint32_t fill = (ctl->have_prev && gap > 1u && gap - 1u <= CTL_GAP_FILL_MAX) ? gap - 1u : 0u;
+        const float g = (float)gap;
+        for (uint32_t k = 1u; k <= fill; ++k) {
+            /* Lagrange weights at t = k on the nodes t = -1, 0, g */
+            const float kf = (float)k;
+            float w2 = 0.0f, w0, wg;
+            if (ctl->have_prev2) {
+                w2 = (kf * (kf - g)) / (1.0f + g);
+                w0 = -((kf + 1.0f) * (kf - g)) / g;
+                wg = ((kf + 1.0f) * kf) / ((g + 1.0f) * g);
+            } else {
+                w0 = 1.0f - kf / g;
+                wg = kf / g;
+            }
+            const float ak = (w2 * ctl->accel_prev2_mps2 + w0 * ctl->accel_prev_mps2) + wg * a;
+            (void)ctl_sos_step(&ctl->vel_filt, ak);
+            (void)ctl_sos_step(&ctl->disp_filt, ak);
+            if (c->relvel_src == CTL_RELVEL_ACCEL) {
+                const float auxk =
+                    (w2 * ctl->accel_aux_prev2_mps2 + w0 * ctl->accel_aux_prev_mps2) + wg * a_aux;
+                (void)ctl_sos_step(&ctl->relvel_filt, ak - auxk);
+            }
+        }
+        ctl->have_prev2 = ctl->have_prev && gap == 1u;
+        ctl->accel_prev2_mps2 = ctl->accel_prev_mps2;
+        ctl->accel_aux_prev2_mps2 = ctl->accel_aux_prev_mps2;
+        ctl->accel_prev_mps2 = a;
+        ctl->accel_aux_prev_mps2 = a_aux;
         vel = ctl_sos_step(&ctl->vel_filt, a);
         disp = ctl_sos_step(&ctl->disp_filt, a);
         if (c->relvel_src == CTL_RELVEL_ACCEL) {
-            relvel = ctl_sos_step(&ctl->relvel_filt, a - in->accel_aux_mps2);
+            relvel = ctl_sos_step(&ctl->relvel_filt, a - a_aux);
+            ctl->have_prev = true;
         } else {
             /* lvdt = xa - x, so x' - xa' = -d/dt lvdt (backward difference
              * over the time since the last good sample) */
@@ -348,8 +384,16 @@ ctl_status_t ctl_step(ctl_t *ctl, const ctl_in_t *in, ctl_out_t *out)
                 d = -(in->lvdt_rel_m - ctl->lvdt_prev_m) / dt;
             }
             ctl->lvdt_prev_m = in->lvdt_rel_m;
+            /* the LP sees the gap's average velocity at each missing instant */
+            if (ctl->relvel_filt.n > 0u) {
+                for (uint32_t k = 0u; k < fill; ++k) {
+                    (void)ctl_sos_step(&ctl->relvel_filt, d);
+                }
+                relvel = ctl_sos_step(&ctl->relvel_filt, d);
+            } else {
+                relvel = d;
+            }
             ctl->have_prev = true;
-            relvel = (ctl->relvel_filt.n > 0u) ? ctl_sos_step(&ctl->relvel_filt, d) : d;
         }
     }
 

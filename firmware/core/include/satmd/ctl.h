@@ -64,6 +64,15 @@ typedef enum {
     CTL_RELVEL_COUNT = 2
 } ctl_relvel_src_t;
 
+/* Gap filling (CTL_SENSE_ACCEL): bad or missing samples are never fed to the
+ * filters; when the next good sample arrives after g - 1 bad ones, the
+ * integrators are first stepped through the g - 1 missing instants with
+ * values interpolated between the last good samples and this one (quadratic
+ * through the two good samples before the gap and this one; linear if only
+ * one is known), if g - 1 <= CTL_GAP_FILL_MAX (so a lost frame does not leave a lasting
+ * integration error). Longer gaps resume without filling. */
+#define CTL_GAP_FILL_MAX 8u
+
 /* output flags (ctl_out_t.flags, also telemetry) */
 #define CTL_F_ON 0x01u             /* damper requested ON */
 #define CTL_F_INPUT_REJECTED 0x02u /* this step's sample was rejected */
@@ -175,6 +184,11 @@ typedef struct {
     uint32_t bad_run;       /* consecutive bad/missing samples */
     ctl_out_t last;         /* last output (held on bad input) */
     ctl_counters_t counters;
+    float accel_prev_mps2;  /* last good accel_primary (gap filling) */
+    float accel_aux_prev_mps2; /* last good accel_aux (gap filling) */
+    float accel_prev2_mps2; /* good accel_primary one period before accel_prev */
+    float accel_aux_prev2_mps2;
+    bool have_prev2;        /* accel_prev2 valid (no gap between it and accel_prev) */
     /* bookkeeping (added) */
     float period_nom_s;     /* 1 / rate_hz */
     bool param_rejected_flag; /* a ctl_set_param() refusal not yet reported */
