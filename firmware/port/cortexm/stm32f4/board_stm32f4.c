@@ -72,9 +72,9 @@ const cm4_vector_t stm32_vectors[16u + STM32F407_IRQS] = {
 static uint32_t pllcfgr(uint32_t m, bool hse)
 {
     const uint32_t n = 336u;
-    const uint32_t p_div2 = 0u;
     const uint32_t q = 7u;
-    return m | (n << 6) | (p_div2 << 16) | (hse ? RCC_PLLCFGR_SRC_HSE : 0u) | (q << 24);
+    /* PLLP (bits 17:16) = 0 selects / 2 */
+    return m | (n << 6) | (hse ? RCC_PLLCFGR_SRC_HSE : 0u) | (q << 24);
 }
 
 bool board_clock_init(void)

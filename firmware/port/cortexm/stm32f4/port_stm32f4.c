@@ -242,6 +242,7 @@ static uint32_t counter_value(const ctl_t *ctl, const ctl_loop_stats_t *stats, u
     case CANC_CNT_RX_INVALID: return rc->rx_invalid;
     case CANC_CNT_RX_KERNEL_DROPS: return port.rx_fifo_overruns;
     case CANC_CNT_TX_DROPPED: return port.tx_dropped;
+    case CANC_CNT_SAMPLES_INCOMPLETE: return adc_overruns; /* ADC data overwritten */
     case CANC_CNT_STEPS: return ctl->counters.steps;
     case CANC_CNT_STEPS_MISSING: return ctl->counters.missing + tick_overruns;
     case CANC_CNT_CORE_REJECTED:
