@@ -194,3 +194,24 @@ def test_rig_reports_a_silent_controller(built, tmp_path):
     assert p.returncode == 1, p.stderr
     assert "no command answered 3 frames in a row" in p.stderr, p.stderr
     assert p.stderr.count("warning: lcm lockstep: no command for frame") == 2
+
+
+def test_fixed_rate_controller_keeps_its_500_hz(built, tmp_path):
+    """satmd-ctrl on its own timerfd against the free-running rig: it steps at its rate
+    whatever the frames do, uses the newest frame, and reports its timing."""
+    doc = lcm_run.run_loop("fw-davbg", ["excitation.duration_s=4"], None, str(tmp_path),
+                           realtime=True)
+    assert doc["transport"] == "lcm-realtime"
+    st = _messages(doc["log"], "ctrl_status")
+    first = next(s for s in st if s.step > 0)
+    last = st[-1]
+    wall_s = (last.utime - first.utime) * 1e-6
+    rate = (last.step - first.step) / wall_s
+    assert 0.97 * 500 < rate < 1.03 * 500, rate          # its own clock, not the frames'
+    assert last.mode == 0 and last.rate_hz == 500.0
+    assert last.rt_note  # SCHED_FIFO/mlockall outcome, either way
+    assert 0 < last.jitter_p99_us < 2000.0               # measured, below one period
+    used = last.frames_received - last.frames_skipped - last.frames_out_of_order
+    assert used > 0.9 * doc["counters"]["frames"]
+    c = doc["counters"]["controller"]
+    assert c["commands_applied"] > 0.9 * last.step
