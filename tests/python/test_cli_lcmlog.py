@@ -124,3 +124,17 @@ def test_log_rms_per_controller_setting(tmp_path, types_ok):
     assert "5000" in p.stdout and "115" in p.stdout and "3.700" in p.stdout
     png = tmp_path / "live.rms.png"          # a fixed-frequency run plots RMS against time
     assert png.stat().st_size > 10_000
+
+
+def test_vectorised_decode_equals_generated_decoder(tmp_path, sdof_run, types_ok):
+    # The reader views rig_truth payloads as numpy records (layout from the generated
+    # class's metadata); it must agree with the generated decode() field by field.
+    log = str(tmp_path / "v.lcm")
+    lcmlog.write_run(log, sdof_run, batch=5)
+    payloads = [ev.data for ev in lcm.EventLog(log, "r") if ev.channel == "SATMD_TRUTH"]
+    cls = lcmlog.by_name(lcmlog.load_types(), "rig_truth")
+    fast = lcmlog._decode_group_fast(cls, len(payloads[0]), payloads[:-1])
+    (slow,) = lcmlog._decode_group_slow(cls, payloads[:-1], {"decode_errors": 0})
+    for name in cls.__slots__:
+        np.testing.assert_array_equal(fast[name], slow[name])
+    assert fast["t_s"].shape == (len(payloads) - 1, 5)

@@ -17,7 +17,6 @@ such a log is refused unless allow_gaps, and then the result carries a warning.
 
 from __future__ import annotations
 
-import itertools
 import json
 import os
 import sys
@@ -60,6 +59,13 @@ def load_types():
     return out
 
 
+def by_name(by_fp: dict, name: str):
+    for cls in by_fp.values():
+        if cls.__name__ == name:
+            return cls
+    raise RunDataError(f"no generated LCM type '{name}'")
+
+
 def _status_dict(msg) -> dict:
     return {k: getattr(msg, k) for k in msg.__slots__}
 
@@ -67,11 +73,12 @@ def _status_dict(msg) -> dict:
 LAWS = {0: "passive", 1: "dbg", 2: "vbg", 3: "davbg"}
 
 
-def _epochs(settings, truth_msgs) -> list:
+def _epochs(settings, seq, t_end) -> list:
     """Spans of rig time over which the controller's (law, w) stayed the same, from the
-    ctrl_status stream: [{"t_from_s", "law", "w_per_s"}], times of the frames they name."""
-    seq = np.array([m.seq for m in truth_msgs], dtype=float)
-    t_end = np.array([m.t_s[-1] if m.n else np.nan for m in truth_msgs])
+    ctrl_status stream: [{"t_from_s", "law", "w_per_s"}], times of the frames they name
+    (seq, t_end: each truth batch's frame sequence number and last sample time)."""
+    seq = np.asarray(seq, dtype=float)
+    t_end = np.asarray(t_end, dtype=float)
     ok = np.isfinite(t_end)
     order = np.argsort(seq[ok])
     seq, t_end = seq[ok][order], t_end[ok][order]
@@ -90,6 +97,71 @@ def _epochs(settings, truth_msgs) -> list:
         out.append({"t_from_s": float(np.interp(at, seq, t_end)), "law": name, "w_per_s": w})
         prev_seq = last_seq
     return out
+
+
+_NP_TYPES = {"int8_t": ">i1", "int16_t": ">i2", "int32_t": ">i4", "int64_t": ">i8",
+             "float": ">f4", "double": ">f8", "boolean": ">i1", "byte": ">u1"}
+
+
+def _decode_many(cls, payloads, counts) -> list:
+    """Decode many messages of one generated LCM type: [{field: array}] per payload size,
+    scalars shape (k,), 1-D array fields shape (k, n).
+
+    Fast path: the record layout is derived from the generated class's own metadata
+    (__slots__, __typenames__, __dimensions__; nothing typed by hand), the payloads of one
+    size are viewed as one numpy record array, and the first of each size is checked
+    field by field against cls.decode. A type that is not flat (strings, nested, 2-D) or
+    any mismatch falls back to cls.decode per message."""
+    groups = {}
+    for pl in payloads:
+        groups.setdefault(len(pl), []).append(pl)
+    out = []
+    for size, pls in groups.items():
+        try:
+            out.append(_decode_group_fast(cls, size, pls))
+        except Exception:  # not flat, mismatch, or a corrupt first payload: one by one
+            out.extend(_decode_group_slow(cls, pls, counts))
+    return out
+
+
+def _decode_group_fast(cls, size, pls) -> dict:
+    first = cls.decode(pls[0])
+    fields = [("_fingerprint", ">u8")]
+    for name, tn, dim in zip(cls.__slots__, cls.__typenames__, cls.__dimensions__):
+        t = _NP_TYPES[tn]                      # KeyError: not a flat type
+        if dim is None:
+            fields.append((name, t))
+        elif len(dim) == 1:
+            d = dim[0]
+            count = int(getattr(first, d)) if isinstance(d, str) else int(d)
+            fields.append((name, t, (count,)))
+        else:
+            raise ValueError("multi-dimensional array")
+    dt = np.dtype(fields)
+    if dt.itemsize != size:
+        raise ValueError("size mismatch")
+    rec = np.frombuffer(b"".join(pls), dtype=dt)
+    for name, _, dim in zip(cls.__slots__, cls.__typenames__, cls.__dimensions__):
+        if not np.array_equal(np.asarray(getattr(first, name), dtype=float),
+                              rec[name][0].astype(float), equal_nan=True):
+            raise ValueError(f"field {name} differs from the generated decoder")
+        if dim is not None and isinstance(dim[0], str):
+            if np.any(rec[dim[0]] != rec[dim[0]][0]):
+                raise ValueError("array lengths differ within one payload size")
+    return {name: rec[name] for name in cls.__slots__}
+
+
+def _decode_group_slow(cls, pls, counts) -> list:
+    by_n = {}
+    for pl in pls:
+        try:
+            m = cls.decode(pl)
+        except Exception:  # generated decode raises ValueError / struct.error
+            counts["decode_errors"] += 1
+            continue
+        by_n.setdefault(m.n, []).append(m)
+    return [{name: np.array([getattr(m, name) for m in ms]) for name in cls.__slots__}
+            for ms in by_n.values()]
 
 
 def _gaps(have: np.ndarray) -> list:
@@ -113,34 +185,32 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
 
     counts = {"events": 0, "unknown_type": 0, "decode_errors": 0, "by_channel": {},
               "by_type": {}}
-    truth = {}
-    duplicates = 0
+    truth_payloads = []
+    truth_cls = by_name(by_fp, "rig_truth")
+    wanted = {fp: c for fp, c in by_fp.items() if c.__name__ in _NEEDED}
     info_final, info_last, status_last = None, None, None
     settings = []   # (last_seq, law, w_per_s) of each ctrl_status: the controller's settings
+    # The loop runs once per event (300k for a 200 s closed loop): kept lean. Events are
+    # tallied per (channel, fingerprint) and only the types needed here are looked at.
+    tally = {}
     try:
         for ev in log:
-            counts["events"] += 1
-            ch = counts["by_channel"].setdefault(ev.channel, 0)
-            counts["by_channel"][ev.channel] = ch + 1
-            cls = by_fp.get(ev.data[:8])
+            data = ev.data
+            key = (ev.channel, data[:8])
+            tally[key] = tally.get(key, 0) + 1
+            cls = wanted.get(key[1])
             if cls is None:
-                counts["unknown_type"] += 1
                 continue
-            kind = cls.__name__
-            counts["by_type"][kind] = counts["by_type"].get(kind, 0) + 1
-            if kind not in _NEEDED:
-                continue  # frames, commands, params: counted, not decoded (speed)
+            if cls is truth_cls:
+                truth_payloads.append(data)  # decoded all at once below
+                continue
             try:
-                msg = cls.decode(ev.data)
+                msg = cls.decode(data)
             except Exception:  # generated decode raises ValueError / struct.error
                 counts["decode_errors"] += 1
                 continue
-            if kind == "rig_truth":
-                if msg.first_index in truth:
-                    duplicates += 1
-                    continue
-                truth[msg.first_index] = msg
-            elif kind == "run_info":
+            kind = cls.__name__
+            if kind == "run_info":
                 info_last = msg
                 if msg.is_final:
                     info_final = msg
@@ -152,38 +222,54 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
         counts["truncated"] = str(e)
     finally:
         log.close()
+    for (channel, fp), k in tally.items():
+        counts["events"] += k
+        counts["by_channel"][channel] = counts["by_channel"].get(channel, 0) + k
+        cls = by_fp.get(fp)
+        if cls is None:
+            counts["unknown_type"] += k
+        else:
+            counts["by_type"][cls.__name__] = counts["by_type"].get(cls.__name__, 0) + k
 
     info = info_final or info_last
     if info is None:
         raise RunDataError(f"'{path}': no run_info message ({counts['events']} events): "
                            f"cannot tell the model or the primary stiffness k_Npm")
-    if not truth:
+    groups = [g for g in _decode_many(truth_cls, truth_payloads, counts)
+              if len(g["n"]) and g["t_s"].shape[1] > 0]
+    if not groups:
         raise RunDataError(f"'{path}': no rig_truth samples ({counts['events']} events, "
                            f"channels {', '.join(counts['by_channel']) or 'none'})")
 
-    # Assemble the series in sample order; fill gaps by interpolation (counted).
-    starts = sorted(truth)
-    msgs = [truth[s] for s in starts]
-    lens = np.array([m.n for m in msgs], dtype=np.int64)
-    first = np.array(starts, dtype=np.int64) - starts[0]
-    n_total = int(np.max(first + lens))
-    n_got = int(lens.sum())
-    # position of every received sample: its batch's first index + its offset in the batch
-    offs = np.arange(n_got) - np.repeat(np.cumsum(lens) - lens, lens)
-    pos = np.repeat(first, lens) + offs
-    cols = {}
-    for c in TRUTH_COLUMNS:
-        flat = np.fromiter(itertools.chain.from_iterable(getattr(m, c) for m in msgs),
-                           dtype=float, count=n_got)
-        col = np.full(n_total, np.nan)
-        col[pos] = flat
-        cols[c] = col
+    # Batches in sample order: repeated ones (same first_index) dropped, counted.
+    first_all = np.concatenate([g["first_index"] for g in groups]).astype(np.int64)
+    _, keep_idx = np.unique(first_all, return_index=True)
+    keep = np.zeros(first_all.size, dtype=bool)
+    keep[keep_idx] = True
+    duplicates = int(first_all.size - keep_idx.size)
+    base = int(first_all.min())
+    n_total = int(max(int(np.max(g["first_index"])) + g["t_s"].shape[1] for g in groups) - base)
+    cols = {c: np.full(n_total, np.nan) for c in TRUTH_COLUMNS}
     have = np.zeros(n_total, dtype=bool)
-    have[pos] = True
+    seq_b, tend_b = [], []
+    at = 0
+    for g in groups:
+        k, n = g["t_s"].shape
+        sel = keep[at:at + k]
+        at += k
+        pos = ((g["first_index"][sel].astype(np.int64) - base)[:, None] + np.arange(n)).ravel()
+        for c in TRUTH_COLUMNS:
+            cols[c][pos] = g[c][sel].ravel()
+        have[pos] = True
+        seq_b.append(g["seq"][sel])
+        tend_b.append(g["t_s"][sel][:, -1])
+    n_batches = int(keep_idx.size)
+    starts = [base]
+    rate_batch = float(groups[0]["analysis_rate_hz"][0])
     missing = int((~have).sum())
     gaps = _gaps(have)
     longest = max(gaps, key=lambda g: g[1]) if gaps else (0, 0)
-    rate0 = float(info.analysis_rate_hz or truth[starts[0]].analysis_rate_hz or 1.0)
+    rate0 = float(info.analysis_rate_hz or rate_batch or 1.0)
     long_gaps = [g for g in gaps if g[1] > MAX_INTERP_GAP_SAMPLES]
     if long_gaps and not allow_gaps:
         i0, n = longest
@@ -207,13 +293,13 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
         rig_counters = json.loads(info.counters_json) if info.counters_json else {}
     except json.JSONDecodeError:
         rig_counters = {"unparsed": info.counters_json}
-    rate = float(info.analysis_rate_hz or truth[starts[0]].analysis_rate_hz)
+    rate = float(info.analysis_rate_hz or rate_batch)
     if not rate > 0:
         raise RunDataError(f"'{path}': analysis rate {rate} Hz in the log; must be > 0")
     if "primary.freq_hz" not in params:
         raise RunDataError(f"'{path}': run_info.params_json has no 'primary.freq_hz'")
 
-    counts.update(truth_batches=len(truth), truth_duplicates_dropped=duplicates,
+    counts.update(truth_batches=n_batches, truth_duplicates_dropped=duplicates,
                   samples=n_total, samples_interpolated=missing, gaps=len(gaps),
                   gaps_long=len(long_gaps), longest_gap_samples=int(longest[1]),
                   first_index=starts[0], final_run_info=info_final is not None)
@@ -224,7 +310,7 @@ def load(path: str, allow_gaps: bool = False) -> RunData:
     if status_last is not None:
         meta["ctrl_status"] = _status_dict(status_last)
     if settings:
-        meta["ctrl_epochs"] = _epochs(settings, msgs)
+        meta["ctrl_epochs"] = _epochs(settings, np.concatenate(seq_b), np.concatenate(tend_b))
     if long_gaps:
         meta["warnings"] = [f"{len(long_gaps)} gaps longer than {MAX_INTERP_GAP_SAMPLES} "
                             f"samples (longest {longest[1]}) interpolated: the indices are "
