@@ -124,6 +124,10 @@ static void test_param_info(void **state)
         assert_string_equal(p->unit, "V");
         assert_true(p->min == 0.0f && p->max == 10.0f);
     }
+    assert_string_equal(ctl_status_name(CTL_OK), "ok");
+    assert_string_equal(ctl_status_name(CTL_E_STALE), "stale");
+    assert_string_equal(ctl_status_name(CTL_E_RANGE), "range");
+    assert_string_equal(ctl_status_name((ctl_status_t)42), "?");
     assert_null(ctl_param_info(CTL_P_COUNT));
     assert_null(ctl_param_info((ctl_param_t)99));
 }

@@ -13,6 +13,20 @@
 #define CMD_MIN_V 0.0f
 #define CMD_MAX_V 10.0f
 
+const char *ctl_status_name(ctl_status_t st)
+{
+    switch (st) {
+    case CTL_OK: return "ok";
+    case CTL_E_CONFIG: return "config";
+    case CTL_E_RANGE: return "range";
+    case CTL_E_UNKNOWN: return "unknown";
+    case CTL_E_INPUT: return "input";
+    case CTL_E_MISSING: return "missing";
+    case CTL_E_STALE: return "stale";
+    default: return "?";
+    }
+}
+
 /* ---- configuration ------------------------------------------------------ */
 
 void ctl_config_default(ctl_config_t *cfg)

@@ -39,6 +39,10 @@ typedef enum {
     CTL_E_STALE = 6    /* too many consecutive bad/missing samples: fail-safe */
 } ctl_status_t;
 
+/* Short stable name of a status ("ok", "config", "range", "unknown",
+ * "input", "missing", "stale"; "?" for anything else), for logs/telemetry. */
+const char *ctl_status_name(ctl_status_t st);
+
 /* ---- enumerations ------------------------------------------------------- */
 typedef enum {
     CTL_LAW_PASSIVE = 0, /* constant command cmd_passive_V */
