@@ -65,6 +65,23 @@ def bench_sweep_fw_davbg():
     yield from _sweep("fw-davbg")
 
 
+def bench_log_read():
+    """Reading a 200 s run's LCM log (rig-emu --lcm-log: run_info + 100k rig_truth batches)."""
+    import os
+    from . import lcmlog, runner
+    with tempfile.TemporaryDirectory(prefix="satmd-bench-") as tmp:
+        prefix = os.path.join(tmp, "ref-dbg")
+        runner.rig_emu(["run", "--model", "ref-dbg", "--out", prefix, "--quiet",
+                        "--lcm-log", prefix + ".lcm"])
+        size = os.path.getsize(prefix + ".lcm")
+        t0 = time.perf_counter()
+        run = lcmlog.load(prefix + ".lcm")
+        dt = time.perf_counter() - t0
+    ev = run.meta["log"]["events"]
+    yield Figure("log read: 200 s ref-dbg log", dt, "s", f"{size / 1e6:.0f} MB, {ev} events")
+    yield Figure("log read: events per second", ev / dt, "1/s")
+
+
 def bench_analysis_only():
     """The FRM analysis of a 200 s, 2 kHz series alone."""
     import numpy as np
