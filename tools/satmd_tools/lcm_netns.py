@@ -56,7 +56,8 @@ def setup_lo() -> None:
 
 def command(argv) -> list:
     """The argv that runs `argv` inside a fresh namespace."""
-    return ["unshare", "-n", sys.executable, "-m", "satmd_tools.lcm_netns", "--", *argv]
+    return ["unshare", "-n", sys.executable, "-m", "satmd_tools.lcm_netns", "--fresh-netns",
+            "--", *argv]
 
 
 def env() -> dict:
@@ -73,11 +74,17 @@ def run(argv, **kw) -> subprocess.CompletedProcess:
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    fresh = bool(argv) and argv[0] == "--fresh-netns"
+    if fresh:
+        argv = argv[1:]
     if argv and argv[0] == "--":
         argv = argv[1:]
     if not argv:
         print("usage: python -m satmd_tools.lcm_netns -- CMD [ARG...]", file=sys.stderr)
         return 2
+    if not fresh:
+        # never touch the network of the namespace we were started in: make a new one
+        os.execvp("unshare", command(argv))
     try:
         setup_lo()
     except subprocess.CalledProcessError as e:
