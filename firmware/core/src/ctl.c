@@ -355,7 +355,8 @@ ctl_status_t ctl_step(ctl_t *ctl, const ctl_in_t *in, ctl_out_t *out)
     } else {
         const float a = in->accel_primary_mps2;
         const float a_aux = in->accel_aux_mps2;
-        /* fill a short gap (see CTL_GAP_FILL_MAX) by linear interpolation */
+        /* fill a short gap (see CTL_GAP_FILL_MAX): quadratic through the two good
+         * samples before it and this one, linear if only one is known */
         const uint32_t fill = (ctl->have_prev && gap > 1u && gap - 1u <= CTL_GAP_FILL_MAX) ? gap - 1u : 0u;
         const float g = (float)gap;
         for (uint32_t k = 1u; k <= fill; ++k) {
