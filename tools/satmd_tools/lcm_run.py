@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -72,6 +73,19 @@ def rt_prefix(prio: int) -> list:
     return ["chrt", "-f", str(prio)] if _rt else []
 
 
+def pin(role: str) -> list:
+    """CPU placement: rig and controller share one CPU, the logger gets another.
+
+    A lockstep round trip is four thread wake-ups (liblcm hands each datagram from its
+    receive thread to the caller through a pipe); on this VM a wake-up on the same CPU
+    is a context switch, across CPUs an inter-processor interrupt, measured 62 vs 114 us
+    per round trip. SATMD_LCM_PIN=0 turns placement off."""
+    n = os.cpu_count() or 1
+    if n < 2 or os.environ.get("SATMD_LCM_PIN", "1") == "0" or shutil.which("taskset") is None:
+        return []
+    return ["taskset", "-c", str(n - 1 if role == "loop" else 0)]
+
+
 def _stop(p, sig, timeout_s=5.0):
     if p is None or p.poll() is not None:
         return
@@ -94,12 +108,16 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
     # SCHED_FIFO where permitted (else silently normal, noted in ctrl_status.rt_note): on a
     # loaded 2-core machine it decides whether the loop keeps its rate; logger above
     # controller above rig, so nothing that must keep up waits for the integrator
-    ctrl = [satmd_ctrl_path(), "--mode", "fixed" if realtime else "lockstep", "--rt", "on",
+    ctrl = [*pin("loop"), satmd_ctrl_path(), "--mode", "fixed" if realtime else "lockstep", "--rt", "on",
             "--prio", "55", *ctl_sets, *ctrl_args]
-    rig = [*rt_prefix(50), runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
-           prefix, "--transport", "lcm", "--quiet", *(["--realtime"] if realtime else []),
+    rig = [*pin("loop"), *rt_prefix(50), runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
+           prefix, "--transport", "lcm", "--quiet",
+           # lockstep: rig_truth in batches of 10 frames (40 samples, 50 Hz): fewer wake-ups
+           # of every process per frame (measured 23x -> 30x real time); real time keeps
+           # one batch per frame for live views
+           *(["--realtime"] if realtime else ["--truth-frames", "10"]),
            *rig_args]
-    for exe in (ctrl[0], runner.rig_emu_path(), logger_path()):
+    for exe in (satmd_ctrl_path(), runner.rig_emu_path(), logger_path()):
         if not os.access(exe, os.X_OK):
             raise LoopError(f"'{exe}' not found (run `make build`)")
     logger = ctrl_p = rig_p = None
@@ -107,7 +125,7 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
     try:
         # satmd-logger, not lcm-logger: same file format, but lcm-logger dispatches from
         # LCM's default 30-message queue and drops messages on a loaded machine
-        logger = subprocess.Popen([*rt_prefix(60), logger_path(), log],
+        logger = subprocess.Popen([*pin("logger"), *rt_prefix(60), logger_path(), log],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         ctrl_p = subprocess.Popen(ctrl, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                   text=True)
