@@ -100,12 +100,12 @@ def test_lockstep_log_analyses_to_eval_indices(lockstep):
 
 @pytest.fixture(scope="module")
 def tuning(built, tmp_path_factory):
-    """Real time: rig free-running on the wall clock, the controller stepping on each
-    frame as it arrives (sampled and answered in the same cycle, like the rig's 500 Hz
-    loop), w changed live from 5000 to the best value by `./satmd set` after 5 s."""
+    """Real time: rig free-running on the wall clock, satmd-ctrl on its 500 Hz timerfd
+    (ticks phase-locked 150 us after the rig's samples, as a lab loop samples and answers
+    in one cycle), w changed live from 5000 to the best value by `./satmd set` after 5 s."""
     d = str(tmp_path_factory.mktemp("tuning"))
     doc = lcm_run.run_loop("fw-davbg", TUNE, None, d, realtime=True,
-                           ctrl_args=["--mode=lockstep"], at_set=[(T_SET_S, f"w={W_BEST:g}")])
+                           at_set=[(T_SET_S, f"w={W_BEST:g}")])
     return doc
 
 
@@ -156,7 +156,7 @@ def test_java_decodes_each_type_by_fingerprint(tuning, tmp_path):
     assert float(got["ctrl_params"]["w_per_s"]) == W_BEST and got["ctrl_params"]["mask"] == "2"
     assert got["run_info"]["model"] == "fw-davbg" and got["run_info"]["is_final"] == "true"
     assert float(got["ctrl_status"]["w_per_s"]) == W_BEST
-    assert float(got["ctrl_status"]["rate_hz"]) == 500.0
+    assert float(got["ctrl_status"]["rate_hz"]) == 500.0 and got["ctrl_status"]["mode"] == "0"
     assert got["rig_truth"]["n"] == "4" and float(got["rig_truth"]["f_exc_hz"]) == 24.8
 
 

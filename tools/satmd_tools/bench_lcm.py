@@ -5,9 +5,10 @@
   frame -> command round trip as the rig measures it;
 * real time, sample-triggered controller (satmd-ctrl --mode lockstep against the
   free-running rig): frame -> command round trip median / p99 (target p99 < 1 ms);
-* real time, fixed-rate controller (timerfd 500 Hz): the controller's period jitter p99 /
-  max and overruns, as it reports them in ctrl_status, and the frame -> command latency
-  (which includes the wait for the controller's next tick: the two clocks are not aligned).
+* real time, fixed-rate controller (timerfd 500 Hz, ticks phase-locked 150 us after the
+  rig's frames): the controller's period jitter p99 / max and overruns, as it reports them
+  in ctrl_status, and the frame -> command latency (150 us of it is the chosen phase);
+  and once unaligned (free-running timer: the frame waits 0..2 ms for the next tick).
 Figures only; the machine's load is printed beside them because it moves them a lot.
 """
 
@@ -70,5 +71,11 @@ def bench_lcm_fixed_rate_jitter():
     yield Figure("lcm fixed-rate ctrl: overruns", c["ctrl_overruns"], "",
                  "late ticks + missed timer expirations")
     yield Figure("lcm fixed-rate ctrl: frame->command median", c["rtt_median_us"], "us",
-                 "includes the wait for the next tick (0..2 ms)")
+                 "includes the 150 us tick phase")
     yield Figure("lcm fixed-rate ctrl: frame->command p99", c["rtt_p99_us"], "us")
+    doc = _run(sets=["excitation.duration_s=5"], realtime=True, ctrl_args=["--align-us=0"])
+    c = doc["counters"]["controller"]
+    yield Figure("lcm fixed-rate ctrl, timer unaligned: frame->command median",
+                 c["rtt_median_us"], "us", "the frame waits for the next tick (0..2 ms)")
+    yield Figure("lcm fixed-rate ctrl, timer unaligned: period jitter p99",
+                 c["ctrl_jitter_p99_us"], "us")

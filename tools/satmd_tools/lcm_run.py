@@ -109,7 +109,10 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
     # loaded 2-core machine it decides whether the loop keeps its rate; logger above
     # controller above rig, so nothing that must keep up waits for the integrator
     ctrl = [*pin("loop"), satmd_ctrl_path(), "--mode", "fixed" if realtime else "lockstep", "--rt", "on",
-            "--prio", "55", *ctl_sets, *ctrl_args]
+            "--prio", "55", *ctl_sets,
+            # real time: the rig's clock plays the ADC's, so the controller's ticks are
+            # phase-locked 150 us after its frames (each tick takes a fresh sample)
+            *(["--align-us", "150"] if realtime else []), *ctrl_args]
     rig = [*pin("loop"), *rt_prefix(50), runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
            prefix, "--transport", "lcm", "--quiet",
            # lockstep: rig_truth in batches of 10 frames (40 samples, 50 Hz): fewer wake-ups

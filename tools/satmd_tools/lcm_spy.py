@@ -6,7 +6,7 @@
 Inside a fresh private network namespace: lcm-spy (java, -Djava.net.preferIPv4Stack=true,
 our jar beside lcm.jar on the classpath, so every SATMD_* channel decodes with named
 fields) and, unless --no-demo, a real-time loop of MODEL (rig-emu --realtime against
-satmd-ctrl at 500 Hz) to watch. Closing the spy window ends the demo. --screenshot grabs
+satmd-ctrl's 500 Hz timerfd loop) to watch. Closing the spy window ends the demo. --screenshot grabs
 the X display after S seconds (used under Xvfb to check the spy once) and exits.
 """
 
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
         def loop():
             try:
                 lcm_run.run_loop(a.demo, [f"excitation.duration_s={a.duration:g}"], None, out,
-                                 realtime=True, ctrl_args=["--mode=lockstep"], quiet=False)
+                                 realtime=True, quiet=False)
             except Exception as e:  # the spy stays up; say why the demo ended
                 print(f"satmd spy: demo loop ended: {e}", file=sys.stderr)
         demo = threading.Thread(target=loop, daemon=True)

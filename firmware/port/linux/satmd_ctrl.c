@@ -85,6 +85,8 @@ typedef struct {
     bool stop_after_tick; /* FLAG_LAST seen (with --exit-on-last) */
     bool ended;
     int64_t timer_missed;
+    double align_us;      /* fixed mode: >0 = start the timer this long after the first frame */
+    bool aligned;
 
     /* sensor frames */
     satmd_sensor_frame fifo[FRAME_QUEUE]; /* lockstep: in order; fixed: slot 0 = newest */
@@ -149,6 +151,27 @@ static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     g.last_rx_seq = f.seq;
 
     if (g.mode == MODE_FIXED) {
+        if (g.align_us > 0.0 && !g.aligned) {
+            /* phase-lock the loop to the rig's sampling once: the first tick comes
+             * align_us after this frame, then every period (both on CLOCK_MONOTONIC) */
+            struct timespec now;
+            clock_gettime(CLOCK_MONOTONIC, &now);
+            long period_ns = lround(1e9 / (double)g.rate_hz);
+            long long first_ns = (long long)now.tv_sec * 1000000000LL + now.tv_nsec +
+                                 (long long)llround(g.align_us * 1e3);
+            struct itimerspec its;
+            memset(&its, 0, sizeof its);
+            its.it_interval.tv_sec = period_ns / 1000000000L;
+            its.it_interval.tv_nsec = period_ns % 1000000000L;
+            its.it_value.tv_sec = (time_t)(first_ns / 1000000000LL);
+            its.it_value.tv_nsec = (long)(first_ns % 1000000000LL);
+            if (timerfd_settime(g.tfd, TFD_TIMER_ABSTIME, &its, NULL) == 0) {
+                g.aligned = true;
+                size_t len = strlen(g.rt_note);
+                snprintf(g.rt_note + len, sizeof g.rt_note - len, "; ticks %.0f us after frames",
+                         g.align_us);
+            }
+        }
         if (g.fifo_n > 0)
             g.frames_skipped++; /* superseded before a step used it */
         g.fifo[0] = f;
@@ -248,7 +271,7 @@ bool port_wait_tick(uint64_t *t_us)
         struct pollfd pf[3] = {{g.sfd, POLLIN, 0}, {g.lcm_fd, POLLIN, 0}, {g.tfd, POLLIN, 0}};
         int npf = g.tfd >= 0 ? 3 : 2;
         int r = poll(pf, (nfds_t)npf, 100);
-        if (r == 0 && g.mode == MODE_LOCKSTEP)
+        if (r == 0 && (g.mode == MODE_LOCKSTEP || (g.align_us > 0.0 && !g.aligned)))
             /* idle heartbeat: a rig starting later sees the controller is up */
             publish_status(&g_app.ctl, &g_app.out, &g_app.stats);
         if (r < 0 && errno != EINTR) {
@@ -494,6 +517,8 @@ static void usage(FILE *f)
             "  --prio N                SCHED_FIFO priority 1..99 (default 80)\n"
             "  --duration S            stop after S seconds of wall time (0 = until signalled)\n"
             "  --exit-on-last          stop after the frame flagged FLAG_LAST\n"
+            "  --align-us US           fixed mode: start the timer US after the first frame, so\n"
+            "                          each tick samples a fresh frame (the rig's clock is the ADC's)\n"
             "  --quiet                 no messages on stderr except errors\n"
             "  --can IFACE             SocketCAN transport on IFACE (e.g. vcan0) instead of LCM;\n"
             "                          frames of msgs/satmd.dbc (firmware/port/linux/can_port.h)\n");
@@ -536,7 +561,7 @@ int main(int argc, char **argv)
     char err[768];
 
     enum { O_MODE = 1, O_RATE, O_LAW, O_W, O_SET, O_PRINT, O_URL, O_STATUS, O_RT, O_PRIO,
-           O_DUR, O_LAST, O_QUIET, O_HELP, O_CAN };
+           O_DUR, O_LAST, O_QUIET, O_HELP, O_CAN, O_ALIGN };
     static const struct option opts[] = {
         {"mode", required_argument, 0, O_MODE},     {"rate", required_argument, 0, O_RATE},
         {"law", required_argument, 0, O_LAW},       {"w", required_argument, 0, O_W},
@@ -545,6 +570,7 @@ int main(int argc, char **argv)
         {"rt", required_argument, 0, O_RT},         {"prio", required_argument, 0, O_PRIO},
         {"duration", required_argument, 0, O_DUR},  {"exit-on-last", no_argument, 0, O_LAST},
         {"quiet", no_argument, 0, O_QUIET},         {"help", no_argument, 0, O_HELP},
+        {"align-us", required_argument, 0, O_ALIGN},
         {"can", required_argument, 0, O_CAN},
         {0, 0, 0, 0}};
     int o;
@@ -607,6 +633,10 @@ int main(int argc, char **argv)
             break;
         case O_LAST:
             g.exit_on_last = true;
+            break;
+        case O_ALIGN:
+            if (parse_double("--align-us", optarg, 0.0, 1e6, &g.align_us))
+                return 2;
             break;
         case O_QUIET:
             g.quiet = true;
@@ -680,6 +710,8 @@ int main(int argc, char **argv)
         its.it_interval.tv_sec = period_ns / 1000000000L;
         its.it_interval.tv_nsec = period_ns % 1000000000L;
         its.it_value = its.it_interval;
+        if (g.align_us > 0.0)
+            memset(&its, 0, sizeof its); /* armed by the first frame (on_sensor) */
         if (g.tfd < 0 || timerfd_settime(g.tfd, 0, &its, NULL) != 0) {
             fprintf(stderr, "satmd-ctrl: error: timerfd: %s\n", strerror(errno));
             return 1;
