@@ -181,17 +181,18 @@ typedef struct {
     ctl_sos_t vel_filt;     /* accel -> velocity */
     ctl_sos_t disp_filt;    /* accel -> displacement */
     ctl_sos_t relvel_filt;  /* lvdt -> relative velocity, or rel accel -> rel velocity */
-    float lvdt_prev_m;
-    bool have_prev;
+    float lvdt_prev_m;      /* last good lvdt_rel_m [m] */
+    bool have_prev;         /* a good ACCEL-mode sample has been seen (lvdt_prev, accel_prev) */
     /* law */
     bool on;
     uint32_t bad_run;       /* consecutive bad/missing samples */
     ctl_out_t last;         /* last output (held on bad input) */
     ctl_counters_t counters;
-    float accel_prev_mps2;  /* last good accel_primary (gap filling) */
-    float accel_aux_prev_mps2; /* last good accel_aux (gap filling) */
-    float accel_prev2_mps2; /* good accel_primary one period before accel_prev */
-    float accel_aux_prev2_mps2;
+    /* gap filling (CTL_GAP_FILL_MAX; added) */
+    float accel_prev_mps2;  /* last good accel_primary [m/s^2] */
+    float accel_aux_prev_mps2; /* last good accel_aux [m/s^2] */
+    float accel_prev2_mps2; /* good accel_primary one period before accel_prev [m/s^2] */
+    float accel_aux_prev2_mps2; /* same for accel_aux [m/s^2] */
     bool have_prev2;        /* accel_prev2 valid (no gap between it and accel_prev) */
     /* bookkeeping (added) */
     float period_nom_s;     /* 1 / rate_hz */
