@@ -512,6 +512,75 @@ static void test_lost_samples_are_bridged(void **state)
     }
 }
 
+/* Garbage in (random bit patterns: NaN, Inf, denormals, huge values, random
+ * valid flags and periods) never crashes and never gives a command outside
+ * [0, 10] V; every step is counted exactly once. */
+static uint32_t rng_next(uint32_t *x)
+{
+    *x ^= *x << 13;
+    *x ^= *x >> 17;
+    *x ^= *x << 5;
+    return *x;
+}
+
+static float rng_float(uint32_t *x)
+{
+    const uint32_t r = rng_next(x);
+    if ((r & 3u) == 0u) { /* a quarter plausible values */
+        return (float)((int32_t)(rng_next(x) % 2001u) - 1000) * 1e-5f;
+    }
+    float f;
+    const uint32_t b = rng_next(x);
+    memcpy(&f, &b, sizeof f);
+    return f;
+}
+
+static void test_fuzz_never_out_of_range(void **state)
+{
+    (void)state;
+    uint32_t seed = 12345u;
+    for (int mode = 0; mode < 3; ++mode) {
+        ctl_config_t cfg;
+        ctl_config_default(&cfg);
+        if (mode == 1) {
+            cfg.sense = CTL_SENSE_IDEAL;
+        } else if (mode == 2) {
+            cfg.relvel_src = CTL_RELVEL_ACCEL;
+        }
+        ctl_t ctl;
+        assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
+        const int n = 100000;
+        for (int i = 0; i < n; ++i) {
+            ctl_in_t in;
+            in.period_s = (rng_next(&seed) & 1u) ? T_S : rng_float(&seed);
+            in.seq = (uint32_t)i;
+            in.valid = (rng_next(&seed) & 7u) != 0u;
+            in.accel_primary_mps2 = rng_float(&seed);
+            in.accel_aux_mps2 = rng_float(&seed);
+            in.lvdt_rel_m = rng_float(&seed);
+            in.disp_m = rng_float(&seed);
+            in.vel_mps = rng_float(&seed);
+            in.relvel_mps = rng_float(&seed);
+            if ((i % 97) == 0) {
+                (void)ctl_set_param(&ctl, (ctl_param_t)(rng_next(&seed) % 8u), rng_float(&seed));
+            }
+            ctl_out_t out;
+            (void)ctl_step(&ctl, &in, &out);
+            assert_true(isfinite(out.cmd_V) && out.cmd_V >= 0.0f && out.cmd_V <= 10.0f);
+            assert_true(isfinite(out.disp_est_m) && isfinite(out.vel_est_mps) && isfinite(out.relvel_est_mps));
+        }
+        const ctl_counters_t *c = &ctl.counters;
+        assert_int_equal(c->steps, (uint32_t)n);
+        print_message("mode %d: %d garbage steps: %u NaN/Inf, %u range, %u missing, %u fail-safe, "
+                      "%u period faults, %u/%u params accepted/rejected\n",
+                      mode, n, (unsigned)c->rejected_nan, (unsigned)c->rejected_range, (unsigned)c->missing,
+                      (unsigned)c->failsafe_steps, (unsigned)c->period_faults, (unsigned)c->param_accepted,
+                      (unsigned)c->param_rejected);
+        /* every step is either good or rejected/missing exactly once */
+        assert_true(c->rejected_nan + c->rejected_range + c->missing <= c->steps);
+    }
+}
+
 /* Two controllers fed the same data give the same bits; ctl_reset returns
  * a controller to its freshly initialised behaviour. */
 static void test_determinism_and_reset(void **state)
@@ -556,6 +625,7 @@ int main(void)
         cmocka_unit_test(test_accel_relative_velocity),
         cmocka_unit_test(test_accel_chain_tracks_motion),
         cmocka_unit_test(test_lost_samples_are_bridged),
+        cmocka_unit_test(test_fuzz_never_out_of_range),
         cmocka_unit_test(test_determinism_and_reset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

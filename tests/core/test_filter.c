@@ -52,14 +52,14 @@ static double complex lp_analytic(int n, double fc, double f)
 
 /* Run a unit sine of frequency f through the filter for settle_s + fit_s and
  * return the complex gain fitted over fit_s (whole cycles). */
-static double complex measure(ctl_sos_t *flt, double f, double amp)
+static double complex measure_at(ctl_sos_t *flt, double f, double amp, double fs)
 {
     ctl_sos_reset(flt);
-    const int n_settle = (int)(20.0 * FS_HZ);
-    const int n_fit = (int)(10.0 * FS_HZ); /* 10 s: whole cycles at 11/23/35 Hz */
+    const int n_settle = (int)(20.0 * fs);
+    const int n_fit = (int)(10.0 * fs); /* 10 s: whole cycles at 11/23/35 Hz */
     double cs = 0.0, sn = 0.0;
     for (int i = 0; i < n_settle + n_fit; ++i) {
-        const double ph = 2.0 * PI_D * f * i / FS_HZ;
+        const double ph = 2.0 * PI_D * f * i / fs;
         const float y = ctl_sos_step(flt, (float)(amp * sin(ph)));
         if (i >= n_settle) {
             cs += y * cos(ph);
@@ -70,25 +70,44 @@ static double complex measure(ctl_sos_t *flt, double f, double amp)
     return (2.0 / n_fit) * (sn + I * cs) / amp;
 }
 
+static double complex measure(ctl_sos_t *flt, double f, double amp)
+{
+    return measure_at(flt, f, amp, FS_HZ);
+}
+
 static const double k_freqs[3] = {11.0, 23.0, 35.0};
 
-static void check_hp_integrator(int order, int k, double fc)
+static void check_hp_integrator_at(int order, int k, double fc, double fs)
 {
     ctl_sos_t flt;
-    assert_true(ctl_design_hp_integrator(&flt, (uint8_t)order, (uint8_t)k, (float)fc, (float)FS_HZ));
+    assert_true(ctl_design_hp_integrator(&flt, (uint8_t)order, (uint8_t)k, (float)fc, (float)fs));
     for (int j = 0; j < 3; ++j) {
         const double f = k_freqs[j];
-        const double complex hd = measure(&flt, f, 1.0);
+        const double complex hd = measure_at(&flt, f, 1.0, fs);
         const double complex ha = hp_int_analytic(order, k, fc, f);
         const double gain_err = cabs(hd) / cabs(ha) - 1.0;
         const double ph_err_deg = carg(hd / ha) * 180.0 / PI_D;
-        print_message("HP%d/s^%d fc %.2f Hz @ %4.1f Hz: gain %.4e (analytic %.4e, err %+.3f %%), "
+        print_message("fs %4.0f HP%d/s^%d fc %.2f Hz @ %4.1f Hz: gain %.4e (analytic %.4e, err %+.3f %%), "
                       "phase %+7.2f deg (analytic %+7.2f, err %+.3f deg)\n",
-                      order, k, fc, f, cabs(hd), cabs(ha), 100.0 * gain_err,
+                      fs, order, k, fc, f, cabs(hd), cabs(ha), 100.0 * gain_err,
                       carg(hd) * 180.0 / PI_D, carg(ha) * 180.0 / PI_D, ph_err_deg);
         assert_true(fabs(gain_err) < 0.01);
         assert_true(fabs(ph_err_deg) < 1.0);
     }
+}
+
+static void check_hp_integrator(int order, int k, double fc)
+{
+    check_hp_integrator_at(order, k, fc, FS_HZ);
+}
+
+/* the loop rate is a deployment choice: faster loops only get closer */
+static void test_other_loop_rates(void **state)
+{
+    (void)state;
+    check_hp_integrator_at(3, 1, 1.5, 1000.0);
+    check_hp_integrator_at(3, 2, 1.5, 1000.0);
+    check_hp_integrator_at(3, 2, 1.5, 2000.0);
 }
 
 static void test_velocity_filter_matches_analytic(void **state)
@@ -228,6 +247,7 @@ int main(void)
         cmocka_unit_test(test_velocity_filter_matches_analytic),
         cmocka_unit_test(test_displacement_filter_matches_analytic),
         cmocka_unit_test(test_pure_highpass_and_lowpass),
+        cmocka_unit_test(test_other_loop_rates),
         cmocka_unit_test(test_design_rejects_bad_arguments),
         cmocka_unit_test(test_bias_drift_default_chain),
         cmocka_unit_test(test_bias_drift_second_order_bounded),
