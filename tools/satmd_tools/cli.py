@@ -264,7 +264,7 @@ def _load_runs(paths, args):
         if not os.path.exists(p) and not os.path.exists(p + ".npy"):
             raise UsageError(f"{PROG}: error: cannot read '{p}': no such file")
         try:
-            out.append(rundata.load(p, allow_gaps=True) if args.allow_gaps else rundata.load(p))
+            out.append(rundata.load(p, allow_gaps=args.allow_gaps))
         except rundata.RunDataError as e:
             raise UsageError(f"{PROG}: error: {e}") from None
     return out

@@ -100,11 +100,13 @@ def load_npy_pair(path: str) -> RunData:
                    f_primary_hz=_primary_freq(params, js), meta=meta, source=npy)
 
 
-def load(path: str, **kw) -> RunData:
-    """Load a run from any supported file (dispatch on extension)."""
+def load(path: str, allow_gaps: bool = False) -> RunData:
+    """Load a run from any supported file (dispatch on extension / content).
+
+    allow_gaps: LCM logs only (see lcmlog.load); the .npy pair has no gaps."""
     if path.endswith(".lcm") or (os.path.isfile(path) and _looks_like_lcm_log(path)):
         from . import lcmlog  # imports the generated LCM types; only needed for logs
-        return lcmlog.load(path, **kw)
+        return lcmlog.load(path, allow_gaps=allow_gaps)
     return load_npy_pair(path)
 
 

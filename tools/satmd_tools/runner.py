@@ -15,8 +15,6 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-from concurrent.futures import ThreadPoolExecutor
-
 from . import rundata
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -113,14 +111,3 @@ def get_runner(name: str):
     except KeyError:
         raise EmuError(f"unknown transport '{name}'; allowed: {', '.join(sorted(RUNNERS))}",
                        2) from None
-
-
-def run_many(runner, models, sets=(), config=None, out_dir=".", jobs: int = 2):
-    """Run several models, `jobs` at a time. Returns {model: RunData or EmuError}."""
-    def one(m):
-        try:
-            return m, runner(m, sets, config, out_dir)
-        except EmuError as e:
-            return m, e
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as ex:
-        return dict(ex.map(one, models))
