@@ -173,3 +173,18 @@ def test_run_all_short(rig_emu, tmp_path):
 def test_run_all_bad_transport():
     one_error_line(run_satmd("run-all", "--out", "/tmp/x", "--transport", "carrier-pigeon"),
                    "carrier-pigeon")
+
+
+def test_analyze_and_plot_several_runs(tmp_path):
+    a = _synthetic_pair(tmp_path)
+    sub = tmp_path / "b"
+    sub.mkdir()
+    b = _synthetic_pair(sub, zeta=0.1)
+    p = run_satmd("analyze", a, b + ".json", "--json", "--plot", str(tmp_path / "ab.png"))
+    assert p.returncode == 0, p.stderr
+    runs = last_json(p.stdout)["runs"]
+    assert [round(d["I1"]) for d in runs] == [10, 5]       # 1/(2 zeta): 10 and 5
+    assert (tmp_path / "ab.png").stat().st_size > 10_000
+    p = run_satmd("plot", a, b, "--out", str(tmp_path / "p.png"))
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "p.png").stat().st_size > 10_000
