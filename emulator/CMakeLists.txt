@@ -42,3 +42,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_link_libraries(satmd_emu PRIVATE CLI11::CLI11)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_CAN=1)
 endif()
+
+# make bench: wall time of reference sweeps (prints, asserts nothing)
+add_executable(emu-bench bench/emu_bench.cpp)
+target_link_libraries(emu-bench PRIVATE satmd_emu)

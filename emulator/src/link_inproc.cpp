@@ -83,7 +83,16 @@ private:
 
 } // namespace
 
-std::vector<std::string> transport_names() { return {"inproc"}; }
+std::vector<std::string> transport_names() {
+    std::vector<std::string> names = {"inproc"};
+#ifdef SATMD_HAVE_LCM
+    names.push_back("lcm"); // emulator/src/transport_lcm.cpp, selected in main.cpp
+#endif
+#ifdef SATMD_HAVE_CAN
+    names.push_back("can-inproc"); // emulator/src/transport_can.cpp, selected in main.cpp
+#endif
+    return names;
+}
 
 std::unique_ptr<ControllerLink> make_link(const std::string &transport, const RigConfig &rc) {
     if (transport == "inproc") return std::make_unique<InprocLink>(rc);
