@@ -256,6 +256,55 @@ def cmd_run_all(args) -> int:
     return 1 if failed else 0
 
 
+# ---------------------------------------------------------------------- sweep
+
+def cmd_sweep(args) -> int:
+    """One model, one key, several values: I1/I2 for each (e.g. tuning controller.w)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    sets = _check_sets(args.set)
+    config = _check_config(args.config)
+    band = _band(args.band)
+    run_fn = runner.get_runner(args.transport)
+    if "=" in args.key:
+        raise UsageError(f"{PROG}: error: sweep KEY: '{args.key}' must be a key, e.g. "
+                         f"controller.w (values follow it)")
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="satmd-sweep-") as tmp:
+        def one(i_v):
+            i, v = i_v
+            d = os.path.join(tmp, str(i))
+            os.makedirs(d)
+            return _run_and_analyse(run_fn, args.model, sets + [f"{args.key}={v}"], config,
+                                    d, band, args.analysis_rate)
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+            results = list(ex.map(one, enumerate(args.values)))
+    bad = [d for d in results if "error" in d]
+    if bad and all("error" in d for d in results):
+        raise runner.EmuError(bad[0]["error"], 2)
+    rows = []
+    print(f"satmd sweep: {args.model}, {args.key} over {len(args.values)} values "
+          f"(analysis rate {_fmt(next((d['analysis_rate_hz'] for d in results if 'I1' in d), None), 0)} Hz)")
+    print(f"{args.key:>16}{'I1':>9}{'I2':>9}")
+    for v, d in zip(args.values, results):
+        if "error" in d:
+            print(f"{v:>16}  FAILED: {d['error']}")
+            continue
+        rows.append({"value": v, "I1": d["I1"], "I2": d["I2"], "r_peak": d["r_peak"]})
+        print(f"{v:>16}{d['I1']:>9.3f}{d['I2']:>9.3f}")
+    doc = {"model": args.model, "key": args.key, "rows": rows,
+           "total_wall_s": time.perf_counter() - t0}
+    if rows:
+        b1 = min(rows, key=lambda r: r["I1"])
+        b2 = min(rows, key=lambda r: r["I2"])
+        doc.update(best_I1=b1, best_I2=b2)
+        print(f"best I1: {args.key}={b1['value']} (I1 {b1['I1']:.3f}, I2 {b1['I2']:.3f}); "
+              f"best I2: {args.key}={b2['value']} (I1 {b2['I1']:.3f}, I2 {b2['I2']:.3f})")
+    if args.json:
+        print(json.dumps(doc))
+    return 1 if bad else 0
+
+
 # ---------------------------------------------------------------------- analyze / plot
 
 def _load_runs(paths, args):
@@ -393,6 +442,15 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
     _add_common(p)
     p.set_defaults(fn=cmd_run_all)
+
+    p = sub.add_parser("sweep", help="one key over several values: I1/I2 each (tuning)")
+    p.add_argument("key", metavar="KEY", help="parameter key, e.g. controller.w")
+    p.add_argument("values", nargs="+", metavar="VALUE")
+    p.add_argument("--model", default=DEFAULT_MODEL, help=f"model name (default {DEFAULT_MODEL})")
+    p.add_argument("--jobs", type=int, default=2, help="sweeps in parallel (default 2)")
+    p.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
+    _add_common(p)
+    p.set_defaults(fn=cmd_sweep)
 
     p = sub.add_parser("analyze", help="indices and plot from a run's data (.npy+.json or .lcm)")
     p.add_argument("logs", nargs="+", metavar="LOG")
