@@ -188,3 +188,13 @@ def test_analyze_and_plot_several_runs(tmp_path):
     p = run_satmd("plot", a, b, "--out", str(tmp_path / "p.png"))
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "p.png").stat().st_size > 10_000
+
+
+def test_sweep_values_and_errors(rig_emu):
+    p = run_satmd("sweep", "controller.w", "0", "115", "--model", "fw-davbg", *SHORT, "--json")
+    assert p.returncode == 0, p.stderr
+    d = last_json(p.stdout)
+    assert [r["value"] for r in d["rows"]] == ["0", "115"]
+    assert d["best_I1"]["I1"] == min(r["I1"] for r in d["rows"])
+    one_error_line(run_satmd("sweep", "controller.wx", "1", "2", *SHORT), "controller.wx")
+    one_error_line(run_satmd("sweep", "controller.w=3", "1"), "must be a key")
