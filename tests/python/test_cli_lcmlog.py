@@ -138,3 +138,18 @@ def test_vectorised_decode_equals_generated_decoder(tmp_path, sdof_run, types_ok
     for name in cls.__slots__:
         np.testing.assert_array_equal(fast[name], slow[name])
     assert fast["t_s"].shape == (len(payloads) - 1, 5)
+
+
+def test_rig_emu_log_gives_the_same_indices_as_its_npy(rig_emu, tmp_path, types_ok):
+    # A log written by the emulator itself (rig-emu run --lcm-log) analyses exactly
+    # like the .npy pair of the same run.
+    import subprocess
+    prefix = str(tmp_path / "fw")
+    subprocess.run([rig_emu, "run", "--model", "fw-davbg", "--set", "excitation.duration_s=30",
+                    "--out", prefix, "--lcm-log", prefix + ".lcm", "--quiet"], check=True,
+                   capture_output=True)
+    a = last_json(run_satmd("analyze", prefix + ".lcm", "--json", "--plot", "none").stdout)
+    b = last_json(run_satmd("analyze", prefix + ".npy", "--json", "--plot", "none").stdout)
+    assert a["model"] == b["model"] == "fw-davbg"
+    assert a["I1"] == b["I1"] and a["I2"] == b["I2"]
+    assert a["params"] == b["params"] and a["k_Npm"] == b["k_Npm"]
