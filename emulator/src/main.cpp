@@ -160,6 +160,8 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     } else
 #endif
 #ifdef SATMD_HAVE_LCM
+    if (g_lcm.realtime && transport != "lcm")
+        throw ConfigError("--realtime: only with --transport lcm (got --transport " + transport + ")");
     if (transport == "lcm" || !g_lcm.log_path.empty()) { // LCM transport / LCM log (issue 3)
         r = run_lcm(rc, RunDescription{model, params_json(ps).dump()}, g_lcm, transport, link_name);
     } else
