@@ -142,6 +142,8 @@ static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *use
         return;
     }
     g.frames_received++;
+    if (f.seq == 0 && g.last_rx_seq > 0)
+        g.last_rx_seq = -1; /* the rig started a new run: its sequence restarts */
     if (g.last_rx_seq >= 0 && f.seq <= g.last_rx_seq) {
         g.frames_out_of_order++; /* older than, or a repeat of, one already seen */
         return;
