@@ -424,8 +424,9 @@ def _add_common(p, sweep=True):
 
 
 def make_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog=PROG, description="satmd analysis tools (see shared/spec/interfaces.md)")
-    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    ap = _Parser(prog=PROG, description="satmd: evaluate the semi-active TMD against the "
+                                        "thesis's indices I1/I2 (see tools/README.md)")
+    sub = ap.add_subparsers(dest="cmd", metavar="COMMAND", required=True, parser_class=_Parser)
 
     p = sub.add_parser("eval", help="run one closed-loop sweep and print I1, I2")
     p.add_argument("--model", default=DEFAULT_MODEL, help=f"model name (default {DEFAULT_MODEL})")
