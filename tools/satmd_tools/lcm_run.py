@@ -86,6 +86,16 @@ def pin(role: str) -> list:
     return ["taskset", "-c", str(n - 1 if role == "loop" else 0)]
 
 
+def _die_with_parent():
+    """preexec_fn: SIGTERM the child when this launcher dies, so no loop process outlives
+    an interrupted run (Linux PR_SET_PDEATHSIG)."""
+    import ctypes
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
 def _stop(p, sig, timeout_s=5.0):
     if p is None or p.poll() is not None:
         return
@@ -129,16 +139,18 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
         # satmd-logger, not lcm-logger: same file format, but lcm-logger dispatches from
         # LCM's default 30-message queue and drops messages on a loaded machine
         logger = subprocess.Popen([*pin("logger"), *rt_prefix(60), logger_path(), log],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                  preexec_fn=_die_with_parent)
         ctrl_p = subprocess.Popen(ctrl, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                  text=True)
+                                  text=True, preexec_fn=_die_with_parent)
         time.sleep(0.3)  # logger subscribed; rig-emu itself waits for the controller
         if logger.poll() is not None:
             raise LoopError(f"satmd-logger exited: {logger.stderr.read().strip()}")
         if ctrl_p.poll() is not None:
             raise LoopError(f"satmd-ctrl exited: {ctrl_p.stderr.read().strip()}")
         t0 = time.monotonic()
-        rig_p = subprocess.Popen(rig, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        rig_p = subprocess.Popen(rig, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 preexec_fn=_die_with_parent)
         timers = []
         for at_s, what in at_set:
             def fire(what=what, at_s=at_s):
