@@ -27,17 +27,18 @@ int main(int argc, char **argv) {
     for (const auto &m : models) {
         try {
             const RigConfig rc = resolve(m, build_params(m, "", {}));
-            double best = 1e9, worst = 0;
+            double best = 1e9, worst = 0, cpu = 1e9;
             uint64_t steps = 0;
             for (int r = 0; r < reps; ++r) {
                 auto link = make_link("inproc", rc);
                 const RunResult res = simulate(rc, *link, true);
                 best = std::min(best, res.wall_s);
                 worst = std::max(worst, res.wall_s);
+                cpu = std::min(cpu, res.cpu_s);
                 steps = res.counters.steps;
             }
-            std::printf("  %-10s wall %.3f s (worst %.3f)  %.2f M steps/s  ratio to target %.2f\n", m.c_str(), best,
-                        worst, static_cast<double>(steps) / best / 1e6, best / target_s);
+            std::printf("  %-10s wall %.3f s (worst %.3f)  cpu %.3f s  %.2f M steps/s (cpu)  ratio to target %.2f (wall) %.2f (cpu)\n",
+                        m.c_str(), best, worst, cpu, static_cast<double>(steps) / cpu / 1e6, best / target_s, cpu / target_s);
         } catch (const std::exception &e) {
             std::printf("  %-10s FAILED: %s\n", m.c_str(), e.what());
         }

@@ -65,9 +65,9 @@ std::vector<ModelPreset> build_models() {
          nullptr},
         // Product configuration. w and beta found by a search over the
         // sampled, accel-sensed loop (see emulator/README.md, "fw-davbg tuning").
-        {"fw-davbg", "firmware at 500 Hz, accel sensing, DaVBG with the best w for that loop",
-         join(kFirmware, {{"tmd.beta", "0.852"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                          {"controller.algorithm", "davbg"}, {"controller.w", "115"}}),
+        {"fw-davbg", "firmware at 500 Hz, accel sensing, DaVBG with the best w for that loop (w 20, beta 0.89)",
+         join(kFirmware, {{"tmd.beta", "0.89"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                          {"controller.algorithm", "davbg"}, {"controller.w", "20"}}),
          nullptr},
         {"fw-dbg", "firmware at 500 Hz, accel sensing, DBG (REF-DBG tuning)",
          join(kFirmware, {{"tmd.beta", "0.965"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},

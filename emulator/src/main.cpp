@@ -192,6 +192,7 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
         {"npy", out + ".npy"},
         {"rows", r.rows},
         {"wall_s", r.wall_s},
+        {"cpu_s", r.cpu_s},
         {"sim_s", r.sim_s},
         {"steps_per_s", r.wall_s > 0 ? static_cast<double>(c.steps) / r.wall_s : 0.0},
         {"counters",

@@ -2,6 +2,7 @@
 #include "satmd_emu/sim.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <stdexcept>
 
@@ -11,6 +12,13 @@
 namespace satmd::emu {
 
 namespace {
+
+// CPU time of this thread: the loop's own cost, unaffected by other load.
+double thread_cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 template <DamperType D>
 RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
@@ -61,6 +69,7 @@ RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
 
     // countdowns instead of n % spa, n % sps (a 64-bit division per step)
     uint64_t to_row = 0, to_sample = 0;
+    const double cpu_begin = thread_cpu_s();
     const auto t_begin = std::chrono::steady_clock::now();
     for (uint64_t n = 0; n < n_steps; ++n) {
         const double t = static_cast<double>(n) * h;
@@ -139,6 +148,7 @@ RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
     }
     const auto t_end = std::chrono::steady_clock::now();
     res.wall_s = std::chrono::duration<double>(t_end - t_begin).count();
+    res.cpu_s = thread_cpu_s() - cpu_begin;
     res.sim_s = static_cast<double>(n_steps) * h;
     cnt.steps = n_steps;
     cnt.adc_clipped = sensors.counters().clipped;

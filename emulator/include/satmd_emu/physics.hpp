@@ -191,16 +191,24 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
         const double fc = d_.fc_ratio * fs;
         const double u = v * inv_vs_;
         // exp(-u^2) < 2.4e-16 for |u| > 6: skip it
-        const double g = (u > -6.0 && u < 6.0) ? fc + (fs - fc) * std::exp(-u * u) : fc;
+        double g = (u > -6.0 && u < 6.0) ? fc + (fs - fc) * std::exp(-u * u) : fc;
+        // a zero friction level (f_min_rel = 0, actuator at 0) is the limit
+        // g -> 0 of z: the bristle relaxes at once (e^{ah} -> 0); a tiny
+        // floor keeps a finite
+        if (g < 1e-9) g = 1e-9;
         a_ = -d_.sigma0_Npm * std::fabs(v) / g;
         const double x = a_ * (0.5 * h_); // <= 0
         double e_half, phi_half;          // e^{a h/2}, (e^{a h/2} - 1)/a
         if (x > -0.125) {
             // (e^x - 1)/x by its Taylor series (error < 3e-17 for |x| < 1/8):
             // no exp() call and no cancellation as a -> 0
-            const double p =
-                1.0 + x * (1.0 / 2 + x * (1.0 / 6 + x * (1.0 / 24 + x * (1.0 / 120 + x * (1.0 / 720 + x * (1.0 / 5040 +
-                      x * (1.0 / 40320 + x * (1.0 / 362880 + x * (1.0 / 3628800)))))))));
+            // Estrin's scheme: four short dependency chains instead of one
+            // Horner chain of ten (the step is latency bound)
+            const double x2 = x * x, x4 = x2 * x2;
+            const double p01 = 1.0 + x * (1.0 / 2), p23 = 1.0 / 6 + x * (1.0 / 24);
+            const double p45 = 1.0 / 120 + x * (1.0 / 720), p67 = 1.0 / 5040 + x * (1.0 / 40320);
+            const double p89 = 1.0 / 362880 + x * (1.0 / 3628800);
+            const double p = (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p89);
             phi_half = 0.5 * h_ * p;
             e_half = 1.0 + x * p;
         } else {

@@ -41,6 +41,7 @@ struct RunResult {
     std::vector<double> trace; // row-major, rows x kTraceCols
     size_t rows = 0;
     double wall_s = 0; // wall time of the simulation loop
+    double cpu_s = 0;  // CPU time of the loop's thread (excludes time other processes took)
     double sim_s = 0;  // simulated time
     RunCounters counters;
     std::vector<std::pair<std::string, double>> link_counters;
