@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <deque>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -194,7 +195,12 @@ public:
             if (canc_rx_accept(&rx_, &f, &m) != CANC_OK) continue;
             switch (m.msg) {
             case CANC_MSG_CTRL_CMD:
-                if (have_cmd) ++cmds_superseded;
+                if (have_cmd) {
+                    if (keep_all_cmds)
+                        cmd_queue.emplace_back(cmd, cmd_rx);
+                    else
+                        ++cmds_superseded;
+                }
                 cmd = m.u.cmd;
                 cmd_rx = Clock::now();
                 have_cmd = true;
@@ -217,17 +223,21 @@ public:
         }
     }
 
-    // Serve the socket until `due` (or the first command when stop_on_cmd).
+    // Serve the socket until `due` (or the first command when stop_on_cmd). One
+    // ppoll per wait when nothing arrives: syscalls are what a TCG guest pays for.
     void serve_until(Clock::time_point due, bool stop_on_cmd = false) {
         for (;;) {
-            drain();
-            if (stop_on_cmd && have_cmd) return;
             const auto now = Clock::now();
-            if (now >= due) return;
+            if (now >= due) {
+                drain(); // late: take what is there, do not wait
+                return;
+            }
             const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(due - now).count();
             timespec ts{static_cast<time_t>(left / 1000000000LL), static_cast<long>(left % 1000000000LL)};
             pollfd pf{sock_.fd, POLLIN, 0};
-            ppoll(&pf, 1, &ts, nullptr);
+            if (ppoll(&pf, 1, &ts, nullptr) <= 0) return; // due (or a signal)
+            drain();
+            if (stop_on_cmd && have_cmd) return;
         }
     }
 
@@ -266,6 +276,8 @@ public:
     canc_cmd_t cmd{};
     Clock::time_point cmd_rx{};
     bool have_cmd = false;
+    bool keep_all_cmds = false; // real time: queue every command (oldest first), newest in cmd
+    std::deque<std::pair<canc_cmd_t, Clock::time_point>> cmd_queue;
     canc_status_msg_t status{};
     bool have_status = false, have_counters = false;
     uint64_t cmds_received = 0, cmds_superseded = 0, rx_ignored = 0, encode_warnings = 0;
@@ -401,6 +413,7 @@ private:
 // ---- real time over CAN ----------------------------------------------------------------
 struct RtStats {
     uint64_t frames = 0, cmds_applied = 0, cmds_unmatched = 0, late_steps = 0, cmds_invalid = 0, syncs = 0;
+    uint64_t cmds_late = 0, cmds_stale = 0, instants_missed = 0;
     double max_lag_s = 0;
     Samples rtt;
 };
@@ -423,10 +436,26 @@ RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, S
     RigState s;
     double f0 = grid.next();
     double cmd_V = rc.ctl.cmd_off_V;
-    int64_t cmd_seq = -1;
+    int64_t cmd_seq = -1; // seq answered by the applied command
+    // controller.delay_samples = D >= 1 (`delay`): the command answering sample j is
+    // due at sample instant j + D, as in lockstep (sample-synchronous output, CANopen
+    // SYNC style); it waits in `held` until then, or is applied on arrival when
+    // it comes late (counted). D = 0: every command is applied when it arrives.
+    const int64_t delay = rc.ctl.delay_samples;
+    struct Held {
+        int64_t seq;
+        double v;
+    };
+    std::vector<Held> held;
     StepInfo info{0.0, 0.0, 0.0};
     RunCounters &cnt = res.counters;
     uint64_t on_steps = 0, warn = 0;
+    auto apply = [&](double v, int64_t seq) {
+        if (v != cmd_V) ++cnt.cmd_changes;
+        cmd_V = v;
+        cmd_seq = seq;
+        ++rt.cmds_applied;
+    };
     double power_sum = 0.0;
     // send time of each sample still expected to be answered, by seq mod 2^24
     std::vector<Clock::time_point> sent(8192);
@@ -449,26 +478,59 @@ RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, S
             rt.max_lag_s = std::max(rt.max_lag_s, lag);
             ++rt.syncs;
         }
-        if (bus.have_cmd) {
-            bus.have_cmd = false;
-            const canc_cmd_t &c = bus.cmd;
-            const uint64_t k_sent = rt.frames;
-            const uint64_t seq = c.seq;
-            // the newest sample sent has seq k_sent-1; an answer lies at most sent.size() behind
-            const uint64_t back = ((k_sent - 1) - seq) & 0xFFFFFFu;
-            if (k_sent > 0 && back < sent.size() && back < k_sent)
-                rt.rtt.add(secs(sent[(k_sent - 1 - back) % sent.size()], bus.cmd_rx) * 1e6);
-            else
-                ++rt.cmds_unmatched;
-            if (std::isfinite(c.cmd_V)) {
-                const double v = std::clamp(static_cast<double>(c.cmd_V), 0.0, 10.0);
-                if (v != cmd_V) ++cnt.cmd_changes;
-                cmd_V = v;
-                cmd_seq = static_cast<int64_t>(k_sent - 1 - std::min<uint64_t>(back, k_sent - 1));
-                ++rt.cmds_applied;
+        const bool instant = n % sps == 0; // a sample instant
+        const int64_t k_now = static_cast<int64_t>(n / sps);
+        while (bus.have_cmd || !bus.cmd_queue.empty()) {
+            canc_cmd_t c;
+            Clock::time_point c_rx;
+            if (!bus.cmd_queue.empty()) { // older ones first, the newest is bus.cmd
+                c = bus.cmd_queue.front().first;
+                c_rx = bus.cmd_queue.front().second;
+                bus.cmd_queue.pop_front();
             } else {
-                ++rt.cmds_invalid;
+                c = bus.cmd;
+                c_rx = bus.cmd_rx;
+                bus.have_cmd = false;
             }
+            const int64_t k_sent = static_cast<int64_t>(rt.frames);
+            // the newest sample sent is k_sent - 1; seq travels mod 2^24
+            const int64_t back = static_cast<int64_t>((static_cast<uint64_t>(k_sent - 1) - c.seq) & 0xFFFFFFu);
+            if (k_sent == 0 || back >= static_cast<int64_t>(sent.size()) || back >= k_sent) {
+                ++rt.cmds_unmatched;
+                continue;
+            }
+            const int64_t seq = k_sent - 1 - back;
+            rt.rtt.add(secs(sent[static_cast<size_t>(seq) % sent.size()], c_rx) * 1e6);
+            if (!std::isfinite(c.cmd_V)) {
+                ++rt.cmds_invalid;
+                continue;
+            }
+            const double v = std::clamp(static_cast<double>(c.cmd_V), 0.0, 10.0);
+            if (seq <= cmd_seq) {
+                ++rt.cmds_stale; // older than the one applied (fixed-rate controller repeating)
+                continue;
+            }
+            if (delay == 0) {
+                apply(v, seq);
+            } else if (seq + delay > k_now || (seq + delay == k_now && instant)) {
+                held.push_back({seq, v}); // on time: wait for its instant
+            } else {
+                ++rt.cmds_late; // its instant has passed: apply now
+                apply(v, seq);
+            }
+        }
+        if (instant && delay > 0) {
+            // the commands due at this instant (the newest of them wins)
+            size_t keep = 0;
+            for (const Held &hd : held) {
+                if (hd.seq + delay <= k_now) {
+                    if (hd.seq > cmd_seq) apply(hd.v, hd.seq);
+                } else {
+                    held[keep++] = hd;
+                }
+            }
+            held.resize(keep);
+            if (k_now >= delay && cmd_seq < k_now - delay) ++rt.instants_missed; // nothing new for this instant
         }
         info = st.begin(s, cmd_V, f0);
         sensors.update(info.xdd_mps2, info.xadd_mps2, f0 / arm_kg);
@@ -546,19 +608,14 @@ RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &t
     }
     if (transport != "inproc" && transport != "can")
         throw ConfigError("--can " + o.iface + " with --transport " + transport + ": the CAN transport replaces it");
-    if (rc.ctl.delay_samples != 0 && o.realtime)
-        std::fprintf(stderr, "rig-emu: note: real time applies each command when it arrives; "
-                             "controller.delay_samples=%d is not used\n",
-                     rc.ctl.delay_samples);
     CanBus bus(o.iface);
     if (!bus.wait_controller(o.wait_ctrl_s))
         throw std::runtime_error("can: no CTRL_STATUS from a controller on " + o.iface + " within " + num(o.wait_ctrl_s) +
                                  " s: start satmd-ctrl --can " + o.iface + " first");
-    if ((bus.status.mode == CANC_MODE_LOCKSTEP) == o.realtime)
-        throw std::runtime_error(std::string("can: the controller on ") + o.iface + " runs in " +
-                                 (bus.status.mode == CANC_MODE_LOCKSTEP ? "lockstep" : "fixed-rate") +
-                                 " mode but this run is " + (o.realtime ? "real time" : "lockstep") +
-                                 " (satmd-ctrl --mode " + (o.realtime ? "fixed" : "lockstep") + ")");
+    if (!o.realtime && bus.status.mode != CANC_MODE_LOCKSTEP)
+        throw std::runtime_error(std::string("can: the controller on ") + o.iface +
+                                 " runs in fixed-rate mode, a lockstep rig needs satmd-ctrl --mode lockstep "
+                                 "(or run this rig with --can-realtime)");
     RunResult r;
     if (!o.realtime) {
         CanLockstepLink link(rc, o, bus, log);
@@ -569,6 +626,7 @@ RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &t
         r.link_counters = link.counters();
     } else {
         link_name = "can-realtime";
+        bus.keep_all_cmds = true;
         RtStats rt;
         switch (rc.damper.type) {
         case DamperType::LuGre: r = realtime_loop<DamperType::LuGre>(rc, o, bus, log, rt); break;
@@ -580,6 +638,10 @@ RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &t
                            {"commands_applied", static_cast<double>(rt.cmds_applied)},
                            {"commands_unmatched", static_cast<double>(rt.cmds_unmatched)},
                            {"commands_invalid", static_cast<double>(rt.cmds_invalid)},
+                           {"commands_late", static_cast<double>(rt.cmds_late)},
+                           {"commands_stale", static_cast<double>(rt.cmds_stale)},
+                           {"instants_without_new_command", static_cast<double>(rt.instants_missed)},
+                           {"delay_samples", static_cast<double>(rc.ctl.delay_samples)},
                            {"wall_syncs", static_cast<double>(rt.syncs)},
                            {"late_syncs", static_cast<double>(rt.late_steps)},
                            {"sync_us", o.rt_sync_us},

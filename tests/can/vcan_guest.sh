@@ -25,14 +25,30 @@ sleep 0.2
 kill $dump; wait $dump 2>/dev/null
 cp /tmp/lockstep.candump /share/lockstep.candump; rm -f /tmp/lockstep.candump
 
-# 3. real time over vcan0: controller on its 500 Hz timerfd (SCHED_FIFO), rig on the wall clock
-$CTRL --can vcan0 --mode fixed --exit-on-last $CTRL_SETS > /share/realtime_ctrl.json 2> /share/realtime_ctrl.err &
+# 3. real time over vcan0 at the RT_SETS rate: first its lockstep reference, then the rig on the
+#    wall clock (commands due one sample after the one they answer, as in lockstep) with the
+#    controller stepping on each RIG_SYNC (SCHED_FIFO), then with the controller on its timerfd
+$CTRL --can vcan0 --mode lockstep --exit-on-last $CTRL_SETS_RT > /share/rtref_ctrl.json 2> /share/rtref_ctrl.err &
+ctrl=$!
+$EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --out /share/rtref --quiet > /share/rtref.out 2> /share/rtref.err
+step rtref_emu $?
+wait $ctrl
+step rtref_ctrl $?
+$CTRL --can vcan0 --mode lockstep --rt on --exit-on-last $CTRL_SETS_RT > /share/realtime_ctrl.json 2> /share/realtime_ctrl.err &
 ctrl=$!
 $EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --can-realtime --can-sync-us "$RT_SYNC_US" \
     --can-log /share/realtime.csv --out /share/realtime --quiet > /share/realtime.out 2> /share/realtime.err
 step realtime_emu $?
 wait $ctrl
 step realtime_ctrl $?
+# ... and with the controller on its own timerfd clock (fixed-rate mode, newest sample)
+$CTRL --can vcan0 --mode fixed --exit-on-last $CTRL_SETS_RT > /share/rtfixed_ctrl.json 2> /share/rtfixed_ctrl.err &
+ctrl=$!
+$EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --can-realtime --can-sync-us "$RT_SYNC_US" \
+    --out /share/rtfixed --quiet > /share/rtfixed.out 2> /share/rtfixed.err
+step rtfixed_emu $?
+wait $ctrl
+step rtfixed_ctrl $?
 
 # 4. injected faults: a lockstep controller alone, fed by cansend
 candump -L vcan0 > /share/inject.candump &
@@ -48,6 +64,5 @@ step inject_ctrl $?
 sleep 0.2
 kill $dump; wait $dump 2>/dev/null
 
-ip -s link show vcan0 > /share/vcan0_stats.txt 2>&1
 /usr/bin/ip -s -d link show vcan0 > /share/vcan0_stats.txt 2>&1
 exit 0

@@ -14,7 +14,12 @@ Why shorter sweeps than the 200 s reference: under TCG the whole guest runs
 200 s sweep at 500 Hz (100 000 samples) would take minutes; the real-time run
 takes its sweep length in wall time by definition. Both use the same sweep
 (--duration, default 60 s: 11 -> 35 Hz, 0.4 Hz/s), and every comparison is
-between runs of that same configuration.
+between runs of that same configuration. The real-time pair (its lockstep
+reference and the wall-clock run) uses a 250 Hz loop (--rt-rate): at 500 Hz the
+five CAN frames per period, each a syscall at both ends costing tens of us
+under TCG, plus the 20 kHz physics, do not keep up with the wall clock when the
+host's two cores are shared; at 250 Hz they do. The lockstep-vs-in-process and
+candump checks use the product configuration at 500 Hz.
 """
 
 import argparse
@@ -97,7 +102,9 @@ def main(argv=None):
     ap.add_argument("--build", default=os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")))
     ap.add_argument("--out", default=None, help="results directory (default BUILD/vcan)")
     ap.add_argument("--duration", type=float, default=60.0, help="sweep length of every VM run [s]")
-    ap.add_argument("--rt-sync-us", type=float, default=500.0,
+    ap.add_argument("--rt-rate", type=float, default=250.0, help="controller rate of the real-time run [Hz]")
+    ap.add_argument("--status-hz", type=float, default=5.0, help="controller telemetry rate in the VM [Hz]")
+    ap.add_argument("--rt-sync-us", type=float, default=1000.0,
                     help="real time: rig meets the wall clock every this much rig time [us]")
     ap.add_argument("--timeout", type=float, default=420.0, help="hard limit for the VM [s]")
     a = ap.parse_args(argv)
@@ -116,6 +123,8 @@ def main(argv=None):
     os.makedirs(out)
 
     emu_sets = ["--set", f"excitation.duration_s={a.duration:g}"]
+    rt_sets = ["--set", f"controller.rate_hz={a.rt_rate:g}"]
+    status = ["--status-hz", f"{a.status_hz:g}"]
     lines, expect = inject_lines(cantools.database.load_file(DBC))
     with open(os.path.join(out, "inject.sh"), "w") as f:
         f.write("\n".join(lines) + "\n")
@@ -123,14 +132,17 @@ def main(argv=None):
         json.dump(expect, f)
     env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL,
            "EMU_SETS": " ".join(shlex.quote(x) for x in emu_sets),
-           "CTRL_SETS": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets)),
-           "RT_SETS": "", "RT_SYNC_US": f"{a.rt_sync_us:g}"}
+           "CTRL_SETS": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets) + status),
+           "RT_SETS": " ".join(shlex.quote(x) for x in rt_sets),
+           "CTRL_SETS_RT": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets + rt_sets) + status),
+           "RT_SYNC_US": f"{a.rt_sync_us:g}"}
     with open(os.path.join(out, "env.sh"), "w") as f:
         for k, v in env.items():
             f.write(f"{k}={shlex.quote(v)}\n")
     with open(os.path.join(out, "run.json"), "w") as f:
         json.dump({"duration_s": a.duration, "model": MODEL, "rt_sync_us": a.rt_sync_us,
-                   "emu_sets": emu_sets}, f)
+                   "rt_rate_hz": a.rt_rate, "status_hz": a.status_hz, "emu_sets": emu_sets,
+                   "rt_sets": rt_sets}, f)
     shutil.copy(GUEST, os.path.join(out, "vcan_guest.sh"))
 
     t0 = time.monotonic()

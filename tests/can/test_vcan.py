@@ -1,0 +1,257 @@
+"""The closed loop over SocketCAN in a real Linux kernel (make test-vcan).
+
+One VM run (tests/can/vcan_run.py: Debian's kernel with can/can-raw/vcan under
+qemu TCG) leaves its results in a directory; these tests read them:
+
+* lockstep over vcan0 gives the same command sequence and the same I1/I2 as
+  the in-process run of the same configuration (through the same codec, on the
+  same CPU);
+* real time over vcan0 (rig on the wall clock, controller stepping on each
+  RIG_SYNC) completes the sweep with I1/I2 within 5 % of its lockstep
+  reference, and counts frame drops (zero expected); the same with the
+  controller on its own 250 Hz timer is reported;
+* the candump -L recording decodes with cantools against msgs/satmd.dbc into
+  the values the emulator logged, every frame passing the E2E Profile 2 check;
+* a corrupted CRC, a stale counter, a short frame, an unknown identifier, an
+  INVALID sensor value and bad parameters sent with cansend are rejected and
+  counted by the controller, in its exit report and in its CTRL_COUNTERS frames.
+
+SATMD_VCAN_RESULTS=DIR reuses the results of an earlier run instead of booting.
+"""
+
+import csv
+import json
+import os
+import re
+import struct
+import sys
+
+import numpy as np
+import pytest
+
+cantools = pytest.importorskip("cantools")
+from cantools.autosar import end_to_end as e2e  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+sys.path.insert(0, HERE)
+DBC = os.path.join(ROOT, "msgs", "satmd.dbc")
+BUILD = os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build"))
+
+from satmd_tools import frm  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def res():
+    d = os.environ.get("SATMD_VCAN_RESULTS")
+    if not d:
+        import vcan_run
+        d = os.path.join(BUILD, "vcan")
+        rc = vcan_run.main(["--build", BUILD, "--out", d])
+        assert rc == 0, f"the VM run failed (status {rc}); see {d}/vm.log and {d}/console.log"
+    return d
+
+
+@pytest.fixture(scope="session")
+def db():
+    return cantools.database.load_file(DBC)
+
+
+def load_run(res, name):
+    with open(os.path.join(res, name + ".json")) as f:
+        meta = json.load(f)
+    return np.load(os.path.join(res, name + ".npy")), meta
+
+
+def indices(trace, meta):
+    a = frm.analyse(trace[:, 1], trace[:, 2], meta["analysis_rate_hz"], meta["k_Npm"], meta["f_primary_hz"])
+    return a.indices.I1, a.indices.I2
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def ctrl_report(res, name):
+    with open(os.path.join(res, name + "_ctrl.json")) as f:
+        lines = [ln for ln in f.read().splitlines() if ln.startswith("{")]
+    assert lines, f"{name}: no JSON report from satmd-ctrl (see {name}_ctrl.err)"
+    return json.loads(lines[-1])["can"]
+
+
+def f32(x):
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+CANDUMP = re.compile(r"^\((\d+\.\d+)\)\s+(\S+)\s+([0-9A-Fa-f]{3})#([0-9A-Fa-f]*)$")
+
+
+def read_candump(path):
+    out = []
+    with open(path) as f:
+        for ln in f:
+            m = CANDUMP.match(ln.strip())
+            if m:
+                out.append((float(m.group(1)), int(m.group(3), 16), bytes.fromhex(m.group(4))))
+    return out
+
+
+def test_every_vm_step_succeeded(res):
+    with open(os.path.join(res, "steps.txt")) as f:
+        steps = dict(ln.split() for ln in f if ln.strip())
+    want = ["inproc", "lockstep_emu", "lockstep_ctrl", "rtref_emu", "rtref_ctrl", "realtime_emu",
+            "realtime_ctrl", "rtfixed_emu", "rtfixed_ctrl", "inject_ctrl"]
+    assert [k for k in want if steps.get(k) != "0"] == [], steps
+    with open(os.path.join(res, "timing.json")) as f:
+        t = json.load(f)
+    print(f"\nvcan: VM total {t['total_s']:.0f} s (image {t['image_s']:.1f} s)")
+
+
+def test_lockstep_over_vcan_equals_in_process(res):
+    ref, ref_meta = load_run(res, "inproc")
+    ls, ls_meta = load_run(res, "lockstep")
+    assert ref_meta["transport"] == "can-inproc" and ls_meta["transport"] == "can-lockstep"
+    assert ls.shape == ref.shape
+    # the command sequence, sample by sample, bit for bit
+    ref_rows, ls_rows = read_csv(os.path.join(res, "inproc.csv")), read_csv(os.path.join(res, "lockstep.csv"))
+    assert len(ls_rows) == len(ref_rows) > 1000
+    diff = [r["seq"] for r, q in zip(ref_rows, ls_rows) if r["cmd_V"] != q["cmd_V"] or r["seq"] != q["seq"]]
+    assert diff == [], f"{len(diff)} samples with another command, first seq {diff[:5]}"
+    # hence the same trajectory and the same indices
+    assert np.array_equal(ls[:, 7], ref[:, 7])
+    assert np.array_equal(ls, ref)
+    i_ref, i_ls = indices(ref, ref_meta), indices(ls, ls_meta)
+    assert i_ls == i_ref
+    c = ls_meta["counters"]["controller"]
+    assert c["timeouts"] == 0 and c["stale_answers"] == 0 and c["invalid_answers"] == 0
+    n_on = int((np.diff((ref[:, 7] > 5).astype(int)) == 1).sum())
+    print(f"\nvcan lockstep: {len(ls_rows)} samples, {n_on} OFF->ON switches identical to in process; "
+          f"I1 {i_ls[0]:.4f} I2 {i_ls[1]:.4f} (in process {i_ref[0]:.4f} / {i_ref[1]:.4f}); "
+          f"round trip median {c['rtt_median_us']:.0f} us, p99 {c['rtt_p99_us']:.0f} us (TCG); "
+          f"{ls_meta['sim_s']:.0f} s simulated in {ls_meta['wall_s']:.1f} s")
+
+
+def test_realtime_within_5_percent_of_lockstep_and_drops_counted(res):
+    ref, ref_meta = load_run(res, "rtref")
+    rt, rt_meta = load_run(res, "realtime")
+    assert rt_meta["transport"] == "can-realtime"
+    assert rt_meta["sim_s"] == pytest.approx(ref_meta["sim_s"])  # the sweep completed
+    i_ref, i_rt = indices(ref, ref_meta), indices(rt, rt_meta)
+    dev = [abs(a / b - 1) for a, b in zip(i_rt, i_ref)]
+    c = rt_meta["counters"]["controller"]
+    k = ctrl_report(res, "realtime")
+    drops = {"ctrl_kernel_drops": k["rx_kernel_drops"], "ctrl_lost": k["rx_lost"],
+             "ctrl_rejected": k["rx_crc"] + k["rx_repeated"] + k["rx_sequence"] + k["rx_dlc"] + k["rx_unknown_id"],
+             "ctrl_incomplete": k["samples_incomplete"], "rig_kernel_drops": c["rig_rx_kernel_drops"],
+             "rig_lost": c["rig_rx_lost"], "rig_tx_dropped": c["rig_tx_dropped"], "ctrl_tx_dropped": k["tx_dropped"]}
+    print(f"\nvcan real time at {rt_meta['controller_rate_hz']:.0f} Hz: "
+          f"I1 {i_rt[0]:.4f} I2 {i_rt[1]:.4f} vs lockstep {i_ref[0]:.4f} / {i_ref[1]:.4f} "
+          f"(deviation {100 * dev[0]:.2f} % / {100 * dev[1]:.2f} %); drops {drops}; "
+          f"controller steps {k['steps']}, without a new sample {k['steps_missing']}, timer missed "
+          f"{k['timer_missed']}, rt '{k['rt']}'; rig late syncs {c['late_syncs']:.0f} of {c['wall_syncs']:.0f}, "
+          f"max lag {c['max_lag_us'] / 1e3:.1f} ms; commands late {c['commands_late']:.0f} of "
+          f"{c['commands_applied']:.0f}; round trip median {c['rtt_median_us']:.0f} us "
+          f"p99 {c['rtt_p99_us']:.0f} us; wall {rt_meta['wall_s']:.1f} s for {rt_meta['sim_s']:.0f} s")
+    assert dev[0] < 0.05 and dev[1] < 0.05, (i_rt, i_ref)
+    assert c["commands_applied"] > 0.5 * c["frames_sent"]
+    # every counter is there, and on vcan nothing may be dropped or rejected
+    assert all(v == 0 for v in drops.values()), drops
+
+
+def test_realtime_with_the_controller_on_its_own_timer(res):
+    """The fixed-rate controller (timerfd, newest sample) against the wall-clock rig: the
+    sweep completes and nothing is dropped. Its indices are reported, not bounded: which
+    sample a timer tick sees depends on the timer's phase against the rig's clock, i.e.
+    on start-up timing, and this model's I1 moves by half between zero and one period of
+    loop delay (see the README's vcan section)."""
+    ref, ref_meta = load_run(res, "rtref")
+    rt, rt_meta = load_run(res, "rtfixed")
+    assert rt_meta["sim_s"] == pytest.approx(ref_meta["sim_s"])
+    i_ref, i_rt = indices(ref, ref_meta), indices(rt, rt_meta)
+    c = rt_meta["counters"]["controller"]
+    k = ctrl_report(res, "rtfixed")
+    drops = {"ctrl_kernel_drops": k["rx_kernel_drops"], "ctrl_lost": k["rx_lost"],
+             "ctrl_rejected": k["rx_crc"] + k["rx_repeated"] + k["rx_sequence"] + k["rx_dlc"] + k["rx_unknown_id"],
+             "rig_kernel_drops": c["rig_rx_kernel_drops"], "rig_lost": c["rig_rx_lost"]}
+    print(f"\nvcan real time, fixed-rate controller: I1 {i_rt[0]:.4f} I2 {i_rt[1]:.4f} vs lockstep "
+          f"{i_ref[0]:.4f} / {i_ref[1]:.4f} ({100 * (i_rt[0] / i_ref[0] - 1):+.1f} % / "
+          f"{100 * (i_rt[1] / i_ref[1] - 1):+.1f} %); drops {drops}; steps {k['steps']}, without a new "
+          f"sample {k['steps_missing']}, samples superseded {k['samples_skipped']}, timer missed "
+          f"{k['timer_missed']}; commands late {c['commands_late']:.0f}, instants without a new command "
+          f"{c['instants_without_new_command']:.0f}; round trip median {c['rtt_median_us']:.0f} us")
+    assert k["steps"] > 0.5 * rt_meta["sim_s"] * rt_meta["controller_rate_hz"]
+    assert all(v == 0 for v in drops.values()), drops
+
+
+def test_candump_decodes_with_cantools_into_the_logged_values(res, db):
+    frames = read_candump(os.path.join(res, "lockstep.candump"))
+    rows = read_csv(os.path.join(res, "lockstep.csv"))
+    assert len(frames) > 4 * len(rows)
+    by_id = {m.frame_id: m for m in db.messages}
+    samples = {}
+    part = {}
+    cmds = {}
+    n_checked = 0
+    for _, fid, data in frames:
+        m = by_id.get(fid)
+        assert m is not None, f"frame {fid:03X} not in the DBC"
+        assert len(data) == 8
+        counter = data[1] & 0xF
+        base = m.dbc.attributes["E2EDataIDBase"].value
+        assert e2e.check_profile2_crc(data, (base + counter) & 0xFF), f"{m.name} {data.hex()}"
+        n_checked += 1
+        d = m.decode(data, decode_choices=False)
+        if m.name in ("RIG_ACCEL", "RIG_LVDT", "RIG_EXC"):
+            part[m.name] = (counter, d)
+        elif m.name == "RIG_SYNC":
+            assert all(part[n][0] == counter for n in ("RIG_ACCEL", "RIG_LVDT", "RIG_EXC"))
+            assert counter == d["seq"] & 0xF
+            merged = {}
+            for n in ("RIG_ACCEL", "RIG_LVDT", "RIG_EXC"):
+                merged.update(part[n][1])
+            samples[d["seq"]] = merged
+        elif m.name == "CTRL_CMD":
+            cmds[d["seq"]] = d["cmd_V"]
+    assert len(samples) == len(rows)
+    sig = ["accel_primary_mps2", "accel_aux_mps2", "lvdt_primary_m", "lvdt_rel_m", "accel_shaker_mps2", "force_N"]
+    bad = []
+    for r in rows:
+        s = samples[int(r["seq"])]
+        for k in sig:
+            if f32(s[k]) != f32(float(r[k])):
+                bad.append((r["seq"], k, s[k], r[k]))
+        if f32(cmds[int(r["seq"]) & 0xFFFFFF]) != f32(float(r["cmd_V"])):
+            bad.append((r["seq"], "cmd_V", cmds[int(r["seq"])], r["cmd_V"]))
+    assert bad == [], bad[:5]
+    print(f"\nvcan candump: {n_checked} frames decoded by cantools, E2E P2 CRC checked on each; "
+          f"{len(rows)} samples x 6 channels and {len(cmds)} commands equal to the emulator's log")
+
+
+def test_injected_faults_are_rejected_and_counted(res, db):
+    with open(os.path.join(res, "inject_expect.json")) as f:
+        expect = json.load(f)
+    k = ctrl_report(res, "inject")
+    got = {name: k[name] for name in expect}
+    assert got == expect
+    # ... and in the controller's telemetry on the wire: the newest CTRL_COUNTERS of each index
+    frames = read_candump(os.path.join(res, "inject.candump"))
+    cnt_msg = db.get_message_by_name("CTRL_COUNTERS")
+    cmd_msg = db.get_message_by_name("CTRL_CMD")
+    ack_msg = db.get_message_by_name("CTRL_PARAM_ACK")
+    wire, answered, acks = {}, [], []
+    for _, fid, data in frames:
+        if fid == cnt_msg.frame_id:
+            d = cnt_msg.decode(data, decode_choices=False)
+            wire.update({n: v for n, v in d.items() if n not in ("CRC", "Counter", "index")})
+        elif fid == cmd_msg.frame_id:
+            answered.append(cmd_msg.decode(data)["seq"])
+        elif fid == ack_msg.frame_id:
+            d = ack_msg.decode(data, decode_choices=False)
+            acks.append((d["param"], d["result"]))
+    assert {n: wire[n] for n in expect} == expect
+    assert answered == [0, 1, 2, 3, 4]
+    assert acks == [(1, 0), (1, 2), (9, 3)]
+    print(f"\nvcan injection: controller counted {got}; the same in its CTRL_COUNTERS frames; "
+          f"answers to seq {answered}; parameter acks {acks}")
