@@ -12,10 +12,15 @@
 // sample and waits for the CTRL_CMD answering its seq; a missing answer is a
 // counted timeout (previous command held), max_timeouts in a row abort the
 // run with a message. Real time (--can-realtime): the rig free-runs on the
-// wall clock at the integration rate, sends samples at the controller rate
-// without waiting, and applies each command at the first wall-clock sync
-// point after it arrives (every --can-sync-us of rig time, default 100 us:
-// two integration steps at 20 kHz).
+// wall clock at the integration rate (meeting it every --can-sync-us of rig
+// time) and sends samples at the controller rate without waiting. Commands
+// are applied as the lockstep model does: with controller.delay_samples = D
+// >= 1 the command answering sample j is due at sample instant j + D
+// (sample-synchronous output, as CANopen actuators apply at the next SYNC); one
+// that arrives after its instant is applied on arrival and counted late. With
+// D = 0 every command is applied when it arrives. The controller may step on
+// each RIG_SYNC (satmd-ctrl --mode lockstep: then a real-time run equals its
+// lockstep run whenever no command is late) or on its own timer (--mode fixed).
 //
 // can-inproc: the in-process firmware, but every sample and command passes
 // through the codec (encode -> decode), so it sees exactly the quantised
