@@ -44,6 +44,10 @@ def main(argv=None) -> int:
     if not os.path.isfile(a.jar):
         print(f"satmd spy: error: '{a.jar}' not built (make build)", file=sys.stderr)
         return 2
+    if not os.environ.get("DISPLAY"):
+        print("satmd spy: error: no X display (DISPLAY is not set); lcm-spy is a GUI "
+              "(e.g. `Xvfb :99 & DISPLAY=:99 make spy`)", file=sys.stderr)
+        return 2
     if not lcm_netns.inside():
         ok, why = lcm_netns.available()
         if not ok:
