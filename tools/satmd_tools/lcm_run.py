@@ -63,8 +63,10 @@ _rt = None
 
 
 def rt_prefix(prio: int) -> list:
-    """['chrt', '-f', prio] when SCHED_FIFO is permitted here, else [] (then noted)."""
+    """["chrt", "-f", prio] when SCHED_FIFO is permitted here (SATMD_LCM_RT=0: never), else []."""
     global _rt
+    if os.environ.get("SATMD_LCM_RT", "1") == "0":
+        return []
     if _rt is None:
         try:
             _rt = subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode == 0
