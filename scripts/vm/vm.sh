@@ -13,7 +13,9 @@
 #        --share DIR    host directory mounted read-write at /share in the guest (9p);
 #                       SCRIPT is copied there, results are left there
 #        --timeout S    hard wall-clock limit for the whole boot+run (default 300)
-#        --smp N        guest CPUs (default 2: controller and emulator each get one)
+#        --smp N        guest CPUs (default 1: under TCG a second vCPU makes every wake-up
+#                       of the other process a cross-CPU kick; measured lockstep round trip
+#                       1.2 ms median at 1 vCPU vs 7.8 ms at 2 on this loaded 2-core host)
 #        --mem MB       guest memory (default 768)
 #
 # In the guest, /init loads the modules, mounts /proc /sys /dev /share, creates
@@ -23,7 +25,9 @@
 # and the script's stdout/stderr) goes to stdout and to /share/console.log.
 #
 # No network device is given to the guest: nothing can leave this machine.
-# KVM is not used on purpose (it hangs on this host); TCG is deterministic enough.
+# KVM is not used on purpose (it hangs on this host). The guest kernel is told to trust
+# the TSC (tsc=reliable): with the default HPET clocksource every clock_gettime() is an
+# emulated MMIO access, which the real-time loops do thousands of times a second.
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
@@ -102,6 +106,7 @@ cmd_image() {
   fi
   log "building $out (${#bins[@]} executables)"
   local r; r=$(mktemp -d "$VM_CACHE/rootfs.XXXXXX")
+  trap 'rm -rf "$r"' EXIT
   mkdir -p "$r"/{bin,sbin,proc,sys,dev,tmp,share,etc,lib/modules,usr/bin}
   cp /bin/busybox "$r/bin/busybox"
   # each at its own absolute path (so rpaths keep working), first on PATH
@@ -146,7 +151,7 @@ EOF
 }
 
 cmd_run() {
-  local image="$VM_CACHE/initramfs.cpio.gz" share="" timeout_s=300 smp=2 mem=768
+  local image="$VM_CACHE/initramfs.cpio.gz" share="" timeout_s=300 smp=1 mem=768
   while [ $# -gt 1 ]; do
     case $1 in
       --image) image=$2; shift 2;; --share) share=$2; shift 2;;
