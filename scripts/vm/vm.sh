@@ -106,7 +106,8 @@ cmd_image() {
   fi
   log "building $out (${#bins[@]} executables)"
   local r; r=$(mktemp -d "$VM_CACHE/rootfs.XXXXXX")
-  trap 'rm -rf "$r"' EXIT
+  ROOTFS_TMP=$r
+  trap 'rm -rf "${ROOTFS_TMP:-}"' EXIT
   mkdir -p "$r"/{bin,sbin,proc,sys,dev,tmp,share,etc,lib/modules,usr/bin}
   cp /bin/busybox "$r/bin/busybox"
   # each at its own absolute path (so rpaths keep working), first on PATH
