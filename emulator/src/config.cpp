@@ -65,9 +65,12 @@ std::vector<ModelPreset> build_models() {
          nullptr},
         // Product configuration. w and beta found by a search over the
         // sampled, accel-sensed loop (see emulator/README.md, "fw-davbg tuning").
-        {"fw-davbg", "firmware at 500 Hz, accel sensing, DaVBG with the best w for that loop (w 20, beta 0.89)",
-         join(kFirmware, {{"tmd.beta", "0.89"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                          {"controller.algorithm", "davbg"}, {"controller.w", "20"}}),
+        // Relative velocity from the accelerometers too (no LVDT needed): 5 %
+        // better than the LVDT derivative on I1 in this loop.
+        {"fw-davbg", "firmware at 500 Hz, accelerometers only, DaVBG with the best w for that loop (w 15, beta 0.87)",
+         join(kFirmware, {{"tmd.beta", "0.87"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
+                          {"controller.relvel", "accel"}, {"controller.algorithm", "davbg"},
+                          {"controller.w", "15"}}),
          nullptr},
         {"fw-dbg", "firmware at 500 Hz, accel sensing, DBG (REF-DBG tuning)",
          join(kFirmware, {{"tmd.beta", "0.965"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
