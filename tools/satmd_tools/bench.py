@@ -49,6 +49,10 @@ def _sweep(model: str):
     yield Figure(f"{model}: emulator wall_s (reported)", wall, "s",
                  f"ratio to {TARGET_SWEEP_WALL_S} s target: {wall / TARGET_SWEEP_WALL_S:.2f}")
     yield Figure(f"{model}: simulated s per wall s", sim / wall, "s/s")
+    if "cpu_s" in run.meta:  # CPU time of the loop: less sensitive to a busy machine
+        cpu = float(run.meta["cpu_s"])
+        yield Figure(f"{model}: emulator cpu_s (reported)", cpu, "s",
+                     f"ratio to {TARGET_SWEEP_WALL_S} s target: {cpu / TARGET_SWEEP_WALL_S:.2f}")
     yield Figure(f"{model}: rig-emu process incl. start + I/O", t_run, "s")
     yield Figure(f"{model}: total incl. analysis", t_total, "s",
                  f"ratio to target: {t_total / TARGET_SWEEP_WALL_S:.2f}; "
