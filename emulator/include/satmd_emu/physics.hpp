@@ -23,6 +23,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdint>
+#include <cstring>
 
 #include "satmd_emu/config.hpp"
 
@@ -103,6 +104,32 @@ struct StepInfo {
     double xadd_mps2;      // xa'' at t_n
 };
 
+// e^x for x <= 0 on the hot path: x = k ln2 + r with |r| <= ln2/2, e^r by
+// its Taylor polynomial of degree 13 (Estrin's scheme: short dependency
+// chains), times 2^k built in the exponent bits. Relative error < 5e-16 over
+// [-708, 0] (tested against std::exp); 0 below -708. Inline, so the
+// compiler overlaps it with the rest of the step, unlike a libm call.
+inline double exp_nonpos(double x) {
+    if (x < -708.0) return 0.0;
+    constexpr double kLog2e = 1.4426950408889634074;
+    constexpr double kLn2Hi = 6.93147180369123816490e-01; // ln 2, upper bits (exact k * hi)
+    constexpr double kLn2Lo = 1.90821492927058770002e-10; // ln 2 - kLn2Hi
+    const double kd = std::nearbyint(x * kLog2e);
+    const double r = (x - kd * kLn2Hi) - kd * kLn2Lo;
+    const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+    const double c01 = 1.0 + r, c23 = 1.0 / 2 + r * (1.0 / 6), c45 = 1.0 / 24 + r * (1.0 / 120);
+    const double c67 = 1.0 / 720 + r * (1.0 / 5040), c89 = 1.0 / 40320 + r * (1.0 / 362880);
+    const double c1011 = 1.0 / 3628800 + r * (1.0 / 39916800), c1213 = 1.0 / 479001600 + r * (1.0 / 6227020800.0);
+    const double p = (c01 + r2 * c23) + r4 * (c45 + r2 * c67) + r8 * ((c89 + r2 * c1011) + r4 * c1213);
+    const int64_t k = static_cast<int64_t>(kd);
+    // 2^k as a double; k in [-1022, 0] here except the last ulps near -708
+    if (k < -1022) return p * std::ldexp(1.0, static_cast<int>(k));
+    uint64_t bits = static_cast<uint64_t>(k + 1023) << 52;
+    double scale;
+    std::memcpy(&scale, &bits, sizeof scale);
+    return p * scale;
+}
+
 // One integration step of the rig, specialised per damper type.
 template <DamperType D>
 class Stepper {
@@ -110,9 +137,10 @@ public:
     Stepper(const RigConfig &rc);
 
     // Phase 1: fix the command over [t_n, t_n + h], evaluate stage 1.
-    StepInfo begin(const RigState &s, double cmd_V, double f_ex0_N);
-    // Phase 2: the remaining stages; f at t_n + h/2 and t_n + h.
-    void finish(RigState &s, double f_exh_N, double f_ex1_N);
+    [[gnu::always_inline]] StepInfo begin(const RigState &s, double cmd_V, double f_ex0_N);
+    // Phase 2: the remaining stages; f at t_n + h/2 and t_n + h. s must be
+    // the state passed to begin(), unchanged.
+    [[gnu::always_inline]] void finish(RigState &s, double f_exh_N, double f_ex1_N);
 
     double h() const { return h_; }
     // Damper force of a state with a given command (off the hot path).
@@ -134,7 +162,6 @@ private:
     double v_prev_ = 0;
     bool have_prev_ = false;
     Deriv k1_{};
-    RigState s0_{};
     double wn2_, two_zeta_wn_, inv_vs_;
 };
 
@@ -175,7 +202,6 @@ inline typename Stepper<D>::Deriv Stepper<D>::deriv(const Vec4 &q, double y, dou
 
 template <DamperType D>
 inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_N) {
-    s0_ = s;
     if (cmd_V != cmd_V_) { // the command changes rarely compared with the step
         cmd_V_ = cmd_V;
         req_N_ = d_.request_N(cmd_V);
@@ -191,7 +217,7 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
         const double fc = d_.fc_ratio * fs;
         const double u = v * inv_vs_;
         // exp(-u^2) < 2.4e-16 for |u| > 6: skip it
-        double g = (u > -6.0 && u < 6.0) ? fc + (fs - fc) * std::exp(-u * u) : fc;
+        double g = (u > -6.0 && u < 6.0) ? fc + (fs - fc) * exp_nonpos(-u * u) : fc;
         // a zero friction level (f_min_rel = 0, actuator at 0) is the limit
         // g -> 0 of z: the bristle relaxes at once (e^{ah} -> 0); a tiny
         // floor keeps a finite
@@ -200,10 +226,10 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
         const double x = a_ * (0.5 * h_); // <= 0
         double e_half, phi_half;          // e^{a h/2}, (e^{a h/2} - 1)/a
         if (x > -0.125) {
-            // (e^x - 1)/x by its Taylor series (error < 3e-17 for |x| < 1/8):
-            // no exp() call and no cancellation as a -> 0
-            // Estrin's scheme: four short dependency chains instead of one
-            // Horner chain of ten (the step is latency bound)
+            // (e^x - 1)/x = sum x^n/(n+1)!, n = 0..9 (error < 3e-17 for
+            // |x| < 1/8): no exp() call, no division and no cancellation as
+            // a -> 0. Estrin's scheme: short dependency chains (the step is
+            // latency bound). (A 15-term series to |x| < 1/2 measured slower.)
             const double x2 = x * x, x4 = x2 * x2;
             const double p01 = 1.0 + x * (1.0 / 2), p23 = 1.0 / 6 + x * (1.0 / 24);
             const double p45 = 1.0 / 120 + x * (1.0 / 720), p67 = 1.0 / 5040 + x * (1.0 / 40320);
@@ -212,7 +238,7 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
             phi_half = 0.5 * h_ * p;
             e_half = 1.0 + x * p;
         } else {
-            e_half = std::exp(x);
+            e_half = exp_nonpos(x);
             phi_half = (e_half - 1.0) / a_;
         }
         // e^{a h} = (e^{a h/2})^2, (e^{ah}-1)/a = phi_half (1 + e^{a h/2})
@@ -237,20 +263,21 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
 
 template <DamperType D>
 inline void Stepper<D>::finish(RigState &s, double f_exh_N, double f_ex1_N) {
+    // s still holds the state begin() saw (no copy of it is kept: reloading
+    // a just-written copy costs a store-forwarding stall every step)
     const double hh = 0.5 * h_;
-    const RigState &s0 = s0_;
-    const Deriv k2 = deriv(s0.q + hh * k1_.q, s0.y_N + hh * k1_.y, s0.yd_Nps + hh * k1_.yd, zh_, f_exh_N);
-    const Deriv k3 = deriv(s0.q + hh * k2.q, s0.y_N + hh * k2.y, s0.yd_Nps + hh * k2.yd, zh_, f_exh_N);
-    const Deriv k4 = deriv(s0.q + h_ * k3.q, s0.y_N + h_ * k3.y, s0.yd_Nps + h_ * k3.yd, z1_, f_ex1_N);
+    const Deriv k2 = deriv(s.q + hh * k1_.q, s.y_N + hh * k1_.y, s.yd_Nps + hh * k1_.yd, zh_, f_exh_N);
+    const Deriv k3 = deriv(s.q + hh * k2.q, s.y_N + hh * k2.y, s.yd_Nps + hh * k2.yd, zh_, f_exh_N);
+    const Deriv k4 = deriv(s.q + h_ * k3.q, s.y_N + h_ * k3.y, s.yd_Nps + h_ * k3.yd, z1_, f_ex1_N);
     const double h6 = h_ / 6.0;
-    s.q = s0.q + h6 * (k1_.q + 2.0 * (k2.q + k3.q) + k4.q);
     if constexpr (D == DamperType::LuGre) {
-        s.y_N = s0.y_N + h6 * (k1_.y + 2.0 * (k2.y + k3.y) + k4.y);
-        s.yd_Nps = s0.yd_Nps + h6 * (k1_.yd + 2.0 * (k2.yd + k3.yd) + k4.yd);
-        s.z_m = z1_;
-        v_prev_ = s0.q[1] - s0.q[3]; // for the next step's midpoint prediction
+        v_prev_ = s.q[1] - s.q[3]; // for the next step's midpoint prediction
         have_prev_ = true;
+        s.y_N += h6 * (k1_.y + 2.0 * (k2.y + k3.y) + k4.y);
+        s.yd_Nps += h6 * (k1_.yd + 2.0 * (k2.yd + k3.yd) + k4.yd);
+        s.z_m = z1_;
     }
+    s.q += h6 * (k1_.q + 2.0 * (k2.q + k3.q) + k4.q);
 }
 
 template <DamperType D>
