@@ -154,14 +154,17 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     const RigConfig rc = resolve(model, ps);
     RunResult r;
     std::string link_name;
+#ifdef SATMD_HAVE_LCM
+    if (g_lcm.realtime && transport != "lcm")
+        throw ConfigError("--realtime: only with --transport lcm (got --transport " + transport + ")");
+#endif
+    // one if / else-if chain: each transport's branch is the statement after the previous `else`
 #ifdef SATMD_HAVE_CAN
     if (can_selected(g_can, transport)) { // SocketCAN transport (issue 4)
         r = run_can(rc, g_can, transport, link_name);
     } else
 #endif
 #ifdef SATMD_HAVE_LCM
-    if (g_lcm.realtime && transport != "lcm")
-        throw ConfigError("--realtime: only with --transport lcm (got --transport " + transport + ")");
     if (transport == "lcm" || !g_lcm.log_path.empty()) { // LCM transport / LCM log (issue 3)
         r = run_lcm(rc, RunDescription{model, params_json(ps).dump()}, g_lcm, transport, link_name);
     } else
