@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run the SocketCAN tests' VM once and leave its results in a directory.
 
-    vcan_run.py [--build build] [--out build/vcan] [--duration 60] [--rt-duration 60]
+    vcan_run.py [--build build] [--out build/vcan] [--duration 30] [--rt-rate 250]
 
 Host side of `make test-vcan`: writes the guest's inputs (controller keys from
 `rig-emu ctl-config`, fault frames made with cantools from msgs/satmd.dbc),
@@ -13,7 +13,7 @@ Why shorter sweeps than the 200 s reference: under TCG the whole guest runs
 ~10-30x slower than this machine. A lockstep round trip costs ~1 ms there, so a
 200 s sweep at 500 Hz (100 000 samples) would take minutes; the real-time run
 takes its sweep length in wall time by definition. Both use the same sweep
-(--duration, default 60 s: 11 -> 35 Hz, 0.4 Hz/s), and every comparison is
+(--duration, default 30 s: 11 -> 35 Hz, 0.8 Hz/s), and every comparison is
 between runs of that same configuration. The real-time pair (its lockstep
 reference and the wall-clock run) uses a 250 Hz loop (--rt-rate): at 500 Hz the
 five CAN frames per period, each a syscall at both ends costing tens of us
@@ -101,7 +101,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")))
     ap.add_argument("--out", default=None, help="results directory (default BUILD/vcan)")
-    ap.add_argument("--duration", type=float, default=60.0, help="sweep length of every VM run [s]")
+    ap.add_argument("--duration", type=float, default=30.0, help="sweep length of every VM run [s]")
     ap.add_argument("--rt-rate", type=float, default=250.0, help="controller rate of the real-time run [Hz]")
     ap.add_argument("--status-hz", type=float, default=5.0, help="controller telemetry rate in the VM [Hz]")
     ap.add_argument("--rt-sync-us", type=float, default=1000.0,
@@ -146,13 +146,16 @@ def main(argv=None):
     shutil.copy(GUEST, os.path.join(out, "vcan_guest.sh"))
 
     t0 = time.monotonic()
-    img = subprocess.run([VM, "image", ctrl, emu], capture_output=True, text=True)
+    # one cached image per build directory (the binaries sit at their absolute paths in it)
+    image = os.path.join(ROOT, ".cache", "vm", f"initramfs-{os.path.basename(build)}.cpio.gz")
+    os.makedirs(os.path.dirname(image), exist_ok=True)
+    img = subprocess.run([VM, "image", "-o", image, ctrl, emu], capture_output=True, text=True)
     if img.returncode != 0:
         print(img.stderr, file=sys.stderr)
         return img.returncode
     t_img = time.monotonic() - t0
     with open(os.path.join(out, "vm.log"), "w") as log:
-        rc = subprocess.run([VM, "run", "--smp", "1", "--share", out, "--timeout", f"{a.timeout:g}",
+        rc = subprocess.run([VM, "run", "--image", image, "--smp", "1", "--share", out, "--timeout", f"{a.timeout:g}",
                              os.path.join(out, "vcan_guest.sh")], stdout=log, stderr=subprocess.STDOUT).returncode
     wall = time.monotonic() - t0
     with open(os.path.join(out, "timing.json"), "w") as f:
