@@ -154,14 +154,3 @@ TEST(Physics, ChirpFollowsItsFrequencyLaw) {
     EXPECT_EQ(crossings_near_100s, 23u);
 }
 
-TEST(Physics, OwnExpMatchesLibm) {
-    double worst = 0;
-    for (int i = 0; i <= 2000000; ++i) {
-        const double x = -707.0 * i / 2000000.0 - 1e-7 * (i % 7);
-        const double want = std::exp(x);
-        worst = std::max(worst, std::fabs(exp_nonpos(x) - want) / want);
-    }
-    EXPECT_LT(worst, 5e-16);
-    EXPECT_EQ(exp_nonpos(0.0), 1.0);
-    EXPECT_EQ(exp_nonpos(-800.0), 0.0);
-}

@@ -23,7 +23,6 @@
 #include <cmath>
 #include <complex>
 #include <cstdint>
-#include <cstring>
 
 #include "satmd_emu/config.hpp"
 
@@ -104,31 +103,9 @@ struct StepInfo {
     double xadd_mps2;      // xa'' at t_n
 };
 
-// e^x for x <= 0 on the hot path: x = k ln2 + r with |r| <= ln2/2, e^r by
-// its Taylor polynomial of degree 13 (Estrin's scheme: short dependency
-// chains), times 2^k built in the exponent bits. Relative error < 5e-16 over
-// [-708, 0] (tested against std::exp); 0 below -708. Inline, so the
-// compiler overlaps it with the rest of the step, unlike a libm call.
-inline double exp_nonpos(double x) {
-    if (x < -708.0) return 0.0;
-    constexpr double kLog2e = 1.4426950408889634074;
-    constexpr double kLn2Hi = 6.93147180369123816490e-01; // ln 2, upper bits (exact k * hi)
-    constexpr double kLn2Lo = 1.90821492927058770002e-10; // ln 2 - kLn2Hi
-    const double kd = std::nearbyint(x * kLog2e);
-    const double r = (x - kd * kLn2Hi) - kd * kLn2Lo;
-    const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
-    const double c01 = 1.0 + r, c23 = 1.0 / 2 + r * (1.0 / 6), c45 = 1.0 / 24 + r * (1.0 / 120);
-    const double c67 = 1.0 / 720 + r * (1.0 / 5040), c89 = 1.0 / 40320 + r * (1.0 / 362880);
-    const double c1011 = 1.0 / 3628800 + r * (1.0 / 39916800), c1213 = 1.0 / 479001600 + r * (1.0 / 6227020800.0);
-    const double p = (c01 + r2 * c23) + r4 * (c45 + r2 * c67) + r8 * ((c89 + r2 * c1011) + r4 * c1213);
-    const int64_t k = static_cast<int64_t>(kd);
-    // 2^k as a double; k in [-1022, 0] here except the last ulps near -708
-    if (k < -1022) return p * std::ldexp(1.0, static_cast<int>(k));
-    uint64_t bits = static_cast<uint64_t>(k + 1023) << 52;
-    double scale;
-    std::memcpy(&scale, &bits, sizeof scale);
-    return p * scale;
-}
+// Note on exp: an inline exp (range reduction + degree-13 polynomial,
+// 5e-16) was tried on the hot path and measured slower than glibc's
+// (ref-dbg sweep 0.521 s vs 0.511 s of CPU), so std::exp is used.
 
 // One integration step of the rig, specialised per damper type.
 template <DamperType D>
@@ -217,7 +194,7 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
         const double fc = d_.fc_ratio * fs;
         const double u = v * inv_vs_;
         // exp(-u^2) < 2.4e-16 for |u| > 6: skip it
-        double g = (u > -6.0 && u < 6.0) ? fc + (fs - fc) * exp_nonpos(-u * u) : fc;
+        double g = (u > -6.0 && u < 6.0) ? fc + (fs - fc) * std::exp(-u * u) : fc;
         // a zero friction level (f_min_rel = 0, actuator at 0) is the limit
         // g -> 0 of z: the bristle relaxes at once (e^{ah} -> 0); a tiny
         // floor keeps a finite
@@ -238,7 +215,7 @@ inline StepInfo Stepper<D>::begin(const RigState &s, double cmd_V, double f_ex0_
             phi_half = 0.5 * h_ * p;
             e_half = 1.0 + x * p;
         } else {
-            e_half = exp_nonpos(x);
+            e_half = std::exp(x);
             phi_half = (e_half - 1.0) / a_;
         }
         // e^{a h} = (e^{a h/2})^2, (e^{ah}-1)/a = phi_half (1 + e^{a h/2})
