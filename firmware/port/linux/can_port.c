@@ -55,6 +55,7 @@ typedef struct {
     uint64_t rx_ignored;       /* valid frames of the database this node does not use */
     uint64_t rig_time_us;
     bool have_rig_time;
+    bool aligned; /* fixed mode: timer phase-locked to the samples (align_us) */
 
     struct {
         ctl_param_t id;
@@ -91,11 +92,35 @@ static uint64_t real_ns(void)
 bool can_port_active(void) { return s.active; }
 
 /* ---- receive ------------------------------------------------------------ */
+/* fixed mode with align_us: the first tick align_us after the first complete sample,
+ * then every period (both on CLOCK_MONOTONIC), once per run */
+static void align_timer(void)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    long period_ns = lround(1e9 / (double)s.rate_hz);
+    long long first_ns = (long long)now.tv_sec * 1000000000LL + now.tv_nsec +
+                         (long long)llround(s.o.align_us * 1e3);
+    struct itimerspec its;
+    memset(&its, 0, sizeof its);
+    its.it_interval.tv_sec = period_ns / 1000000000L;
+    its.it_interval.tv_nsec = period_ns % 1000000000L;
+    its.it_value.tv_sec = (time_t)(first_ns / 1000000000LL);
+    its.it_value.tv_nsec = (long)(first_ns % 1000000000LL);
+    if (timerfd_settime(s.tfd, TFD_TIMER_ABSTIME, &its, NULL) == 0) {
+        s.aligned = true;
+        size_t len = strlen(s.rt_note);
+        snprintf(s.rt_note + len, sizeof s.rt_note - len, "; ticks %.0f us after samples", s.o.align_us);
+    }
+}
+
 static void enqueue_sample(const canc_sample_t *smp, uint64_t rx_ns)
 {
     if ((smp->sync_flags & CANC_SYNC_LAST) && s.o.exit_on_last && !s.o.lockstep)
         s.stop_after_tick = true;
     if (!s.o.lockstep) {
+        if (s.o.align_us > 0.0 && !s.aligned)
+            align_timer();
         if (s.q_n > 0)
             s.samples_skipped++;
         s.q[0] = *smp;
@@ -259,7 +284,7 @@ bool can_port_wait_tick(uint64_t *t_us)
             s.ended = true;
             break;
         }
-        if (r == 0 && s.o.lockstep)
+        if (r == 0 && (s.o.lockstep || (s.o.align_us > 0.0 && !s.aligned)))
             /* idle heartbeat: a rig starting later sees the controller is up */
             send_telemetry(&s.app->ctl, &s.app->out);
         if (r > 0 && (pf[1].revents & POLLIN)) {
@@ -463,6 +488,8 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
         its.it_interval.tv_sec = period_ns / 1000000000L;
         its.it_interval.tv_nsec = period_ns % 1000000000L;
         its.it_value = its.it_interval;
+        if (o->align_us > 0.0)
+            memset(&its, 0, sizeof its); /* armed by the first sample (align_timer) */
         if (s.tfd < 0 || timerfd_settime(s.tfd, 0, &its, NULL) != 0) {
             fprintf(stderr, "satmd-ctrl: error: timerfd: %s\n", strerror(errno));
             return 1;

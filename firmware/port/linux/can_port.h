@@ -42,6 +42,8 @@ typedef struct {
     int rt;             /* -1 auto (fixed mode), 0 off, 1 on: SCHED_FIFO + mlockall */
     int prio;           /* SCHED_FIFO priority */
     uint8_t max_delta;  /* E2E Profile 2 MaxDeltaCounter, 1 .. 15 */
+    double align_us;    /* fixed mode: > 0 = start the timer this long after the first
+                           complete sample (phase-lock to the rig's sampling, as over LCM) */
 } can_port_opts_t;
 
 /* Run the controller on CAN until the end; returns the process exit code. */

@@ -676,7 +676,7 @@ int main(int argc, char **argv)
     loop_stats_init(&g.hist, 1e6 / (double)cfg.rate_hz);
     if (can_iface != NULL) {
         can_port_opts_t co = {can_iface, g.mode == MODE_LOCKSTEP, g.status_hz, g.duration_s,
-                              g.exit_on_last, g.quiet, g.rt, g.prio, 3};
+                              g.exit_on_last, g.quiet, g.rt, g.prio, 3, g.align_us};
         return can_port_run(&g_app, &cfg, &co);
     }
 
