@@ -6,7 +6,9 @@
 //               [--transport inproc] [--quiet]
 //
 // Configuration errors: one line "rig-emu: error: ..." on stderr, exit 2.
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -152,6 +154,13 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     // everything is validated before anything is simulated
     const ParamSet ps = build_params(model, config, sets);
     const RigConfig rc = resolve(model, ps);
+    {
+        // the outputs must be writable before the run, not after it
+        const std::string probe = out + ".json";
+        std::FILE *pf = std::fopen(probe.c_str(), "w");
+        if (!pf) throw ConfigError("--out " + out + ": cannot write " + probe + ": " + std::strerror(errno));
+        std::fclose(pf);
+    }
     RunResult r;
     std::string link_name;
 #ifdef SATMD_HAVE_LCM

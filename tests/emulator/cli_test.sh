@@ -17,6 +17,7 @@ expect_error "rig-emu: error: --set controller.w=fast: 'fast' is not a number (c
 expect_error "rig-emu: error: --model nope: unknown model (one of ref-op|ref-isa|ref-dbg|ref-vbg|davbg|bare|fw-davbg|fw-dbg|fw-vbg|fw-passive)" run --model nope --out "$tmp/x"
 "$emu" run --model ref-dbg --transport pigeon --out "$tmp/x" 2>"$tmp/err"; rc=$?
 grep -q "^rig-emu: error: --transport pigeon: not available in this build (one of inproc" "$tmp/err" && [ $rc -eq 2 ] || { echo "FAIL: unknown transport: rc=$rc $(cat "$tmp/err")"; fail=1; }
+expect_error "rig-emu: error: --out /nonexistent/dir/x: cannot write /nonexistent/dir/x.json: No such file or directory" run --model ref-dbg --out /nonexistent/dir/x
 "$emu" run --model ref-dbg --config /nonexistent.toml --out "$tmp/x" 2>"$tmp/err"; rc=$?
 grep -q "^rig-emu: error: --config /nonexistent.toml: " "$tmp/err" && [ $rc -eq 2 ] || { echo "FAIL: unreadable config: rc=$rc $(cat "$tmp/err")"; fail=1; }
 printf '[tmd]\nbeta = 0.9\n[excitation]\nduration_s = 2\n' > "$tmp/c.toml"
