@@ -9,7 +9,7 @@ qemu TCG) leaves its results in a directory; these tests read them:
 * real time over vcan0 (rig on the wall clock, controller stepping on each
   RIG_SYNC) completes the sweep with I1/I2 within 5 % of its lockstep
   reference, and counts frame drops (zero expected); the same with the
-  controller on its own 250 Hz timer is reported;
+  controller on its own timer (phase-locked to the samples) is reported;
 * the candump -L recording decodes with cantools against msgs/satmd.dbc into
   the values the emulator logged, every frame passing the E2E Profile 2 check;
 * a corrupted CRC, a stale counter, a short frame, an unknown identifier, an
@@ -69,6 +69,12 @@ def indices(trace, meta):
     return a.indices.I1, a.indices.I2
 
 
+def rt_ref(res):
+    """The lockstep run of the real-time runs' configuration."""
+    with open(os.path.join(res, "run.json")) as f:
+        return json.load(f).get("rt_ref", "rtref")
+
+
 def read_csv(path):
     with open(path) as f:
         return list(csv.DictReader(f))
@@ -101,8 +107,8 @@ def read_candump(path):
 def test_every_vm_step_succeeded(res):
     with open(os.path.join(res, "steps.txt")) as f:
         steps = dict(ln.split() for ln in f if ln.strip())
-    want = ["inproc", "lockstep_emu", "lockstep_ctrl", "rtref_emu", "rtref_ctrl", "realtime_emu",
-            "realtime_ctrl", "rtfixed_emu", "rtfixed_ctrl", "inject_ctrl"]
+    want = ["inproc", "lockstep_emu", "lockstep_ctrl", "realtime_emu", "realtime_ctrl", "rtfixed_emu",
+            "rtfixed_ctrl", "inject_ctrl"] + (["rtref_emu", "rtref_ctrl"] if rt_ref(res) == "rtref" else [])
     assert [k for k in want if steps.get(k) != "0"] == [], steps
     with open(os.path.join(res, "timing.json")) as f:
         t = json.load(f)
@@ -134,7 +140,7 @@ def test_lockstep_over_vcan_equals_in_process(res):
 
 
 def test_realtime_within_5_percent_of_lockstep_and_drops_counted(res):
-    ref, ref_meta = load_run(res, "rtref")
+    ref, ref_meta = load_run(res, rt_ref(res))
     rt, rt_meta = load_run(res, "realtime")
     assert rt_meta["transport"] == "can-realtime"
     assert rt_meta["sim_s"] == pytest.approx(ref_meta["sim_s"])  # the sweep completed
@@ -166,7 +172,7 @@ def test_realtime_with_the_controller_on_its_own_timer(res):
     sample a timer tick sees depends on the timer's phase against the rig's clock, i.e.
     on start-up timing, and this model's I1 moves by half between zero and one period of
     loop delay (see the README's vcan section)."""
-    ref, ref_meta = load_run(res, "rtref")
+    ref, ref_meta = load_run(res, rt_ref(res))
     rt, rt_meta = load_run(res, "rtfixed")
     assert rt_meta["sim_s"] == pytest.approx(ref_meta["sim_s"])
     i_ref, i_rt = indices(ref, ref_meta), indices(rt, rt_meta)

@@ -28,12 +28,14 @@ cp /tmp/lockstep.candump /share/lockstep.candump; rm -f /tmp/lockstep.candump
 # 3. real time over vcan0 at the RT_SETS rate: first its lockstep reference, then the rig on the
 #    wall clock (commands due one sample after the one they answer, as in lockstep) with the
 #    controller stepping on each RIG_SYNC (SCHED_FIFO), then with the controller on its timerfd
-$CTRL --can vcan0 --mode lockstep --exit-on-last $CTRL_SETS_RT > /share/rtref_ctrl.json 2> /share/rtref_ctrl.err &
-ctrl=$!
-$EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --out /share/rtref --quiet > /share/rtref.out 2> /share/rtref.err
-step rtref_emu $?
-wait $ctrl
-step rtref_ctrl $?
+if [ -n "$RT_SETS" ]; then  # another rate than step 2: its own lockstep reference
+  $CTRL --can vcan0 --mode lockstep --exit-on-last $CTRL_SETS_RT > /share/rtref_ctrl.json 2> /share/rtref_ctrl.err &
+  ctrl=$!
+  $EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --out /share/rtref --quiet > /share/rtref.out 2> /share/rtref.err
+  step rtref_emu $?
+  wait $ctrl
+  step rtref_ctrl $?
+fi
 $CTRL --can vcan0 --mode lockstep --rt on --exit-on-last $CTRL_SETS_RT > /share/realtime_ctrl.json 2> /share/realtime_ctrl.err &
 ctrl=$!
 $EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --can-realtime --can-sync-us "$RT_SYNC_US" \
@@ -41,8 +43,9 @@ $EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --can-realtime --can-sy
 step realtime_emu $?
 wait $ctrl
 step realtime_ctrl $?
-# ... and with the controller on its own timerfd clock (fixed-rate mode, newest sample)
-$CTRL --can vcan0 --mode fixed --exit-on-last $CTRL_SETS_RT > /share/rtfixed_ctrl.json 2> /share/rtfixed_ctrl.err &
+# ... and with the controller on its own timerfd clock (fixed-rate mode, newest sample), its
+#     ticks phase-locked RT_ALIGN_US after the first sample
+$CTRL --can vcan0 --mode fixed --align-us "$RT_ALIGN_US" --exit-on-last $CTRL_SETS_RT > /share/rtfixed_ctrl.json 2> /share/rtfixed_ctrl.err &
 ctrl=$!
 $EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --can-realtime --can-sync-us "$RT_SYNC_US" \
     --out /share/rtfixed --quiet > /share/rtfixed.out 2> /share/rtfixed.err

@@ -14,12 +14,9 @@ Why shorter sweeps than the 200 s reference: under TCG the whole guest runs
 200 s sweep at 500 Hz (100 000 samples) would take minutes; the real-time run
 takes its sweep length in wall time by definition. Both use the same sweep
 (--duration, default 30 s: 11 -> 35 Hz, 0.8 Hz/s), and every comparison is
-between runs of that same configuration. The real-time pair (its lockstep
-reference and the wall-clock run) uses a 250 Hz loop (--rt-rate): at 500 Hz the
-five CAN frames per period, each a syscall at both ends costing tens of us
-under TCG, plus the 20 kHz physics, do not keep up with the wall clock when the
-host's two cores are shared; at 250 Hz they do. The lockstep-vs-in-process and
-candump checks use the product configuration at 500 Hz.
+between runs of that same configuration. The real-time runs use the product's
+500 Hz loop; --rt-rate 250 (with its own lockstep reference run) is the fallback
+measured to keep up when the host's two cores are shared with other work.
 """
 
 import argparse
@@ -102,8 +99,11 @@ def main(argv=None):
     ap.add_argument("--build", default=os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")))
     ap.add_argument("--out", default=None, help="results directory (default BUILD/vcan)")
     ap.add_argument("--duration", type=float, default=30.0, help="sweep length of every VM run [s]")
-    ap.add_argument("--rt-rate", type=float, default=250.0, help="controller rate of the real-time run [Hz]")
+    ap.add_argument("--rt-rate", type=float, default=500.0,
+                    help="controller rate of the real-time runs [Hz]; other than 500 adds a lockstep reference run")
     ap.add_argument("--status-hz", type=float, default=5.0, help="controller telemetry rate in the VM [Hz]")
+    ap.add_argument("--rt-align-us", type=float, default=300.0,
+                    help="fixed-rate real-time run: controller ticks this long after the samples [us]")
     ap.add_argument("--rt-sync-us", type=float, default=1000.0,
                     help="real time: rig meets the wall clock every this much rig time [us]")
     ap.add_argument("--timeout", type=float, default=420.0, help="hard limit for the VM [s]")
@@ -123,7 +123,7 @@ def main(argv=None):
     os.makedirs(out)
 
     emu_sets = ["--set", f"excitation.duration_s={a.duration:g}"]
-    rt_sets = ["--set", f"controller.rate_hz={a.rt_rate:g}"]
+    rt_sets = [] if a.rt_rate == 500.0 else ["--set", f"controller.rate_hz={a.rt_rate:g}"]
     status = ["--status-hz", f"{a.status_hz:g}"]
     lines, expect = inject_lines(cantools.database.load_file(DBC))
     with open(os.path.join(out, "inject.sh"), "w") as f:
@@ -135,13 +135,14 @@ def main(argv=None):
            "CTRL_SETS": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets) + status),
            "RT_SETS": " ".join(shlex.quote(x) for x in rt_sets),
            "CTRL_SETS_RT": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets + rt_sets) + status),
-           "RT_SYNC_US": f"{a.rt_sync_us:g}"}
+           "RT_SYNC_US": f"{a.rt_sync_us:g}", "RT_ALIGN_US": f"{a.rt_align_us:g}"}
     with open(os.path.join(out, "env.sh"), "w") as f:
         for k, v in env.items():
             f.write(f"{k}={shlex.quote(v)}\n")
     with open(os.path.join(out, "run.json"), "w") as f:
         json.dump({"duration_s": a.duration, "model": MODEL, "rt_sync_us": a.rt_sync_us,
-                   "rt_rate_hz": a.rt_rate, "status_hz": a.status_hz, "emu_sets": emu_sets,
+                   "rt_rate_hz": a.rt_rate, "rt_align_us": a.rt_align_us,
+                   "rt_ref": "rtref" if rt_sets else "lockstep", "status_hz": a.status_hz, "emu_sets": emu_sets,
                    "rt_sets": rt_sets}, f)
     shutil.copy(GUEST, os.path.join(out, "vcan_guest.sh"))
 
