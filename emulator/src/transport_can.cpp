@@ -343,6 +343,7 @@ public:
                 ++invalid_; // INVALID command: hold the previous one
                 break;
             }
+            if (bus_.cmd.cmd_V > 10.0f) ++out_of_range_; // raw above 10000 (10 V): clamped, counted
             c.cmd_V = std::clamp(bus_.cmd.cmd_V, 0.0f, 10.0f);
             c.flags = bus_.cmd.flags;
             c.valid = true;
@@ -366,7 +367,8 @@ public:
     std::vector<std::pair<std::string, double>> counters() const override {
         std::vector<std::pair<std::string, double>> v = {
             {"timeouts", static_cast<double>(timeouts_)},     {"stale_answers", static_cast<double>(stale_)},
-            {"invalid_answers", static_cast<double>(invalid_)}, {"rtt_median_us", rtt_.q(0.5)},
+            {"invalid_answers", static_cast<double>(invalid_)}, {"answers_above_10V", static_cast<double>(out_of_range_)},
+            {"rtt_median_us", rtt_.q(0.5)},
             {"rtt_p99_us", rtt_.q(0.99)},                       {"rtt_max_us", rtt_.max()},
             {"rtt_samples", static_cast<double>(rtt_.v.size())}};
         bus_.add_counters(v);
@@ -380,7 +382,7 @@ private:
     CanBus &bus_;
     SampleLog &log_;
     int64_t n_frames_;
-    uint64_t timeouts_ = 0, stale_ = 0, invalid_ = 0;
+    uint64_t timeouts_ = 0, stale_ = 0, invalid_ = 0, out_of_range_ = 0;
     int timeouts_in_row_ = 0;
     Samples rtt_;
     Progress progress_;
@@ -413,7 +415,7 @@ private:
 // ---- real time over CAN ----------------------------------------------------------------
 struct RtStats {
     uint64_t frames = 0, cmds_applied = 0, cmds_unmatched = 0, late_steps = 0, cmds_invalid = 0, syncs = 0;
-    uint64_t cmds_late = 0, cmds_stale = 0, instants_missed = 0;
+    uint64_t cmds_late = 0, cmds_stale = 0, instants_missed = 0, cmds_above_10V = 0;
     double max_lag_s = 0;
     Samples rtt;
 };
@@ -505,6 +507,7 @@ RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, S
                 ++rt.cmds_invalid;
                 continue;
             }
+            if (c.cmd_V > 10.0f) ++rt.cmds_above_10V; // clamped, counted
             const double v = std::clamp(static_cast<double>(c.cmd_V), 0.0, 10.0);
             if (seq <= cmd_seq) {
                 ++rt.cmds_stale; // older than the one applied (fixed-rate controller repeating)
@@ -639,6 +642,7 @@ RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &t
                            {"commands_unmatched", static_cast<double>(rt.cmds_unmatched)},
                            {"commands_invalid", static_cast<double>(rt.cmds_invalid)},
                            {"commands_late", static_cast<double>(rt.cmds_late)},
+                           {"commands_above_10V", static_cast<double>(rt.cmds_above_10V)},
                            {"commands_stale", static_cast<double>(rt.cmds_stale)},
                            {"instants_without_new_command", static_cast<double>(rt.instants_missed)},
                            {"delay_samples", static_cast<double>(rc.ctl.delay_samples)},
