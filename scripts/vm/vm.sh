@@ -125,7 +125,7 @@ cmd_image() {
 /bin/busybox --install -s /bin
 export PATH=/usr/local/bin:/usr/bin:/usr/sbin:/sbin:/bin
 mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev 2>/dev/null
-mount -t tmpfs tmp /tmp
+# (no tmpfs over /tmp: the initramfs is RAM already, and binaries may live under /tmp)
 for m in \$(cat /etc/modules); do insmod /lib/modules/\$m || echo "init: insmod \$m failed"; done
 mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144 share /share || echo "init: 9p mount failed"
 IP=/usr/bin/ip   # iproute2: busybox sh prefers its own applets over PATH
