@@ -1,15 +1,20 @@
 // satmd emulator: the rig on LCM. See satmd_emu/transport_lcm.hpp.
 #include "satmd_emu/transport_lcm.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <poll.h>
+#include <sys/socket.h>
 #include <sys/prctl.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <stdexcept>
 #include <vector>
@@ -211,6 +216,63 @@ std::string fmt(double v) {
     return b;
 }
 
+// liblcm's udpm provider receives on a thread of its own and hands each message to
+// the caller through a pipe: two thread wake-ups per message, and one of the receive
+// thread for every datagram of the group the process does not take (its own frames,
+// rig_truth fragments and run_info included). A lockstep round trip shares one CPU
+// with the controller, so each wake-up is a context switch on the loop's path. With
+// a udpm URL the rig therefore reads the group's socket itself (the udpm wire format:
+// "LC02", sequence number, channel, NUL, payload) and skips other channels in place;
+// it publishes through liblcm, whose instance then never creates its receive side.
+// Only short (unfragmented) messages are taken: damper_cmd and ctrl_status always are.
+// SATMD_LCM_DIRECT=0 keeps liblcm's receive path.
+class DirectRx {
+public:
+    // -1: not a udpm URL (liblcm receives) or the socket could not be set up
+    static int open(const std::string &url) {
+        const char *e = std::getenv("SATMD_LCM_DIRECT");
+        if (e && std::strcmp(e, "0") == 0) return -1;
+        std::string addr = "239.255.76.67";
+        unsigned long port = 7667;
+        long rcvbuf = 0;
+        if (!url.empty()) {
+            if (url.rfind("udpm://", 0) != 0) return -1;
+            const std::string rest = url.substr(7);
+            const size_t q = rest.find('?');
+            const std::string hp = rest.substr(0, q);
+            const size_t colon = hp.find(':');
+            if (colon != 0 && !hp.empty()) addr = hp.substr(0, colon);
+            if (colon != std::string::npos) port = std::strtoul(hp.c_str() + colon + 1, nullptr, 10);
+            for (size_t o = q; o != std::string::npos; o = rest.find('&', o + 1))
+                if (rest.compare(o + 1, 14, "recv_buf_size=") == 0) rcvbuf = std::strtol(rest.c_str() + o + 15, nullptr, 10);
+        }
+        in_addr group{};
+        if (port == 0 || port > 65535 || inet_aton(addr.c_str(), &group) == 0) return -1;
+        const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+        if (fd < 0) return -1;
+        int one = 1, zero = 0;
+        sockaddr_in sa{};
+        sa.sin_family = AF_INET;
+        sa.sin_addr.s_addr = htonl(INADDR_ANY);
+        sa.sin_port = htons(static_cast<uint16_t>(port));
+        ip_mreq mr{};
+        mr.imr_multiaddr = group;
+        mr.imr_interface.s_addr = htonl(INADDR_ANY);
+        if (setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
+            bind(fd, reinterpret_cast<sockaddr *>(&sa), sizeof sa) != 0 ||
+            setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mr, sizeof mr) != 0) {
+            ::close(fd);
+            return -1;
+        }
+        (void)setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero); // this group only
+        if (rcvbuf > 0) {
+            const int v = static_cast<int>(rcvbuf);
+            (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &v, sizeof v);
+        }
+        return fd;
+    }
+};
+
 // The LCM side shared by lockstep and real time.
 class Bus {
 public:
@@ -219,38 +281,41 @@ public:
         if (!lcm_.good())
             throw std::runtime_error("cannot open LCM on '" + (url_.empty() ? std::string("(default)") : url_) +
                                      "' (a udpm:// URL needs multicast on lo: see tools/satmd_tools/lcm_netns.py)");
-        lcm_.subscribe(kChCmd, &Bus::on_cmd, this);
-        lcm_.subscribe(kChStatus, &Bus::on_status, this);
+        rx_fd_ = DirectRx::open(url_);
+        if (rx_fd_ < 0) {
+            lcm_.subscribe(kChCmd, &Bus::on_cmd, this);
+            lcm_.subscribe(kChStatus, &Bus::on_status, this);
+        } else {
+            rx_buf_.resize(65536);
+        }
     }
+    ~Bus() {
+        if (rx_fd_ >= 0) ::close(rx_fd_);
+    }
+    Bus(const Bus &) = delete;
+    Bus &operator=(const Bus &) = delete;
     lcm::LCM &lcm() { return lcm_; }
     const std::string &url() const { return url_; }
 
     // Wait for a first ctrl_status (the controller is up and subscribed).
     bool wait_controller(double wait_s) {
-        const auto t0 = Clock::now();
-        while (!have_status_) {
-            const double left = wait_s - secs(t0, Clock::now());
-            if (left <= 0) return false;
-            lcm_.handleTimeout(std::max(1, static_cast<int>(left * 1000)));
-        }
+        const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(wait_s));
+        while (!have_status_)
+            if (!serve_until(deadline) && Clock::now() >= deadline) return false;
         return true;
     }
     // Serve LCM until `deadline` or until a message arrived (returns true).
     bool serve_until(Clock::time_point deadline) {
-        const auto now = Clock::now();
-        timespec ts{0, 0};
-        if (deadline > now) {
-            const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now).count();
-            ts.tv_sec = static_cast<time_t>(ns / 1000000000);
-            ts.tv_nsec = static_cast<long>(ns % 1000000000);
+        if (rx_fd_ >= 0) {
+            for (;;) {
+                if (take_one()) return true;
+                if (errno_ != EAGAIN && errno_ != EWOULDBLOCK && errno_ != 0) return false;
+                if (!wait_fd(rx_fd_, deadline)) return false;
+            }
         }
-        pollfd pf{lcm_.getFileno(), POLLIN, 0};
-        const int r = ppoll(&pf, 1, &ts, nullptr);
-        if (r > 0 && (pf.revents & POLLIN)) {
-            lcm_.handle();
-            return true;
-        }
-        return false;
+        if (!wait_fd(lcm_.getFileno(), deadline)) return false;
+        lcm_.handle();
+        return true;
     }
 
     // newest command received
@@ -260,8 +325,70 @@ public:
     uint64_t cmds_rx = 0;
     satmd::ctrl_status status;
     bool have_status_ = false;
+    // direct receive: datagrams skipped (other channels / not LCM short messages / undecodable)
+    uint64_t rx_foreign = 0, rx_bad = 0;
 
 private:
+    static bool wait_fd(int fd, Clock::time_point deadline) {
+        const auto now = Clock::now();
+        timespec ts{0, 0};
+        if (deadline > now) {
+            const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now).count();
+            ts.tv_sec = static_cast<time_t>(ns / 1000000000);
+            ts.tv_nsec = static_cast<long>(ns % 1000000000);
+        }
+        pollfd pf{fd, POLLIN, 0};
+        const int r = ppoll(&pf, 1, &ts, nullptr);
+        return r > 0 && (pf.revents & POLLIN);
+    }
+    // Read queued datagrams until one for us was handled (true) or none is left
+    // (false, errno_ = EAGAIN).
+    bool take_one() {
+        static constexpr uint32_t kMagicShort = 0x4c433032u, kMagicLong = 0x4c433033u;
+        for (;;) {
+            const ssize_t n = recv(rx_fd_, rx_buf_.data(), rx_buf_.size() - 1, 0);
+            if (n < 0) {
+                errno_ = errno;
+                return false;
+            }
+            errno_ = 0;
+            uint32_t magic = 0;
+            if (n >= 4) std::memcpy(&magic, rx_buf_.data(), 4);
+            magic = ntohl(magic);
+            if (n < 9 || magic != kMagicShort) {
+                ++(n >= 9 && magic == kMagicLong ? rx_foreign : rx_bad); // LC03: a fragment, never ours
+                continue;
+            }
+            rx_buf_[static_cast<size_t>(n)] = 0;
+            const char *ch = reinterpret_cast<const char *>(rx_buf_.data()) + 8;
+            const size_t chlen = std::strlen(ch);
+            if (8 + chlen + 1 > static_cast<size_t>(n)) {
+                ++rx_bad;
+                continue;
+            }
+            const unsigned char *data = rx_buf_.data() + 8 + chlen + 1;
+            const int len = static_cast<int>(static_cast<size_t>(n) - 8 - chlen - 1);
+            if (std::strcmp(ch, kChCmd) == 0) {
+                satmd::damper_cmd m;
+                if (m.decode(data, 0, len) < 0) {
+                    ++rx_bad;
+                    continue;
+                }
+                on_cmd(nullptr, ch, &m);
+                return true;
+            }
+            if (std::strcmp(ch, kChStatus) == 0) {
+                satmd::ctrl_status m;
+                if (m.decode(data, 0, len) < 0) {
+                    ++rx_bad;
+                    continue;
+                }
+                on_status(nullptr, ch, &m);
+                return true;
+            }
+            ++rx_foreign;
+        }
+    }
     void on_cmd(const lcm::ReceiveBuffer *, const std::string &, const satmd::damper_cmd *m) {
         cmd = *m;
         cmd_rx = Clock::now();
@@ -274,6 +401,8 @@ private:
     }
     std::string url_;
     lcm::LCM lcm_;
+    int rx_fd_ = -1, errno_ = 0;
+    std::vector<unsigned char> rx_buf_;
 };
 
 satmd::sensor_frame to_msg(const SensorFrame &f, int32_t flags) {

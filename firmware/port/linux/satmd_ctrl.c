@@ -33,7 +33,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/mman.h>
+#include <sys/socket.h>
 #include <sys/signalfd.h>
 #include <sys/timerfd.h>
 #include <time.h>
@@ -80,6 +83,9 @@ typedef struct {
     /* LCM and loop plumbing */
     lcm_t *lcm;
     int sfd, tfd, lcm_fd;
+    int rx_fd;            /* lockstep on udpm: our own receive socket (-1: liblcm's) */
+    int64_t rx_foreign;   /* datagrams on it for channels this process does not take */
+    int64_t rx_bad;       /* datagrams on it that are not LCM short messages */
     double t_start_us;
     int signal;
     bool stop_after_tick; /* FLAG_LAST seen (with --exit-on-last) */
@@ -129,6 +135,119 @@ static int64_t wall_utime(void)
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* ---- lockstep receive on udpm without liblcm's receive thread ------------------
+ * liblcm's udpm provider receives on a thread of its own and hands each message to
+ * the caller through a pipe: two thread wake-ups per message, plus one of the
+ * receive thread for every datagram of the group this process does not take (its
+ * own commands and status included). In lockstep that was 4 of the 6 context
+ * switches of a frame's round trip on the loop's CPU. Here the loop itself reads
+ * the group's socket (the udpm wire format: "LC02", sequence number, channel name,
+ * NUL, payload) and skips other channels in place; publishing stays on liblcm,
+ * whose instance then never creates its receive side. Only short (unfragmented)
+ * messages are taken: sensor_frame and ctrl_params always are.
+ * SATMD_LCM_DIRECT=0 keeps liblcm's receive path. */
+#define LCM_MAGIC_SHORT 0x4c433032u
+
+/* "udpm://ADDR:PORT?opts" (NULL: liblcm's default) -> socket joined to the group;
+ * -1 when the URL is not udpm (then liblcm receives) or on error (errno set). */
+static int direct_rx_open(const char *url)
+{
+    const char *e = getenv("SATMD_LCM_DIRECT");
+    if (e != NULL && strcmp(e, "0") == 0)
+        return -1;
+    char addr[64] = "239.255.76.67";
+    unsigned port = 7667;
+    long rcvbuf = 0;
+    if (url != NULL && *url != '\0') {
+        if (strncmp(url, "udpm://", 7) != 0)
+            return -1;
+        const char *h = url + 7, *colon = strchr(h, ':'), *q = strchr(h, '?');
+        const char *hend = colon ? colon : q ? q : h + strlen(h);
+        if (hend > h) {
+            if ((size_t)(hend - h) >= sizeof addr)
+                return -1;
+            memcpy(addr, h, (size_t)(hend - h));
+            addr[hend - h] = '\0';
+        }
+        if (colon != NULL && (q == NULL || colon < q))
+            port = (unsigned)strtoul(colon + 1, NULL, 10);
+        for (const char *o = q; o != NULL; o = strchr(o + 1, '&'))
+            if (strncmp(o + 1, "recv_buf_size=", 14) == 0)
+                rcvbuf = strtol(o + 15, NULL, 10);
+    }
+    struct in_addr group;
+    if (port == 0 || port > 65535 || inet_aton(addr, &group) == 0)
+        return -1;
+    int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    if (fd < 0)
+        return -1;
+    int one = 1, zero = 0;
+    struct sockaddr_in sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sin_family = AF_INET;
+    sa.sin_addr.s_addr = htonl(INADDR_ANY);
+    sa.sin_port = htons((uint16_t)port);
+    struct ip_mreq mr;
+    mr.imr_multiaddr = group;
+    mr.imr_interface.s_addr = htonl(INADDR_ANY);
+    if (setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
+        bind(fd, (struct sockaddr *)&sa, sizeof sa) != 0 ||
+        setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mr, sizeof mr) != 0) {
+        close(fd);
+        return -1;
+    }
+    (void)setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero); /* this group only */
+    if (rcvbuf > 0) {
+        int v = (int)rcvbuf;
+        (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &v, sizeof v);
+    }
+    return fd;
+}
+
+static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+
+/* Take every datagram queued on the socket; sensor frames and parameters go to the
+ * same handlers liblcm would call. */
+static void direct_rx_drain(void)
+{
+    static uint8_t buf[65536];
+    for (;;) {
+        ssize_t n = recv(g.rx_fd, buf, sizeof buf - 1, 0);
+        if (n < 0)
+            return; /* EAGAIN: drained (other errors: poll reports them again) */
+        uint32_t magic;
+        memcpy(&magic, buf, sizeof magic);
+        if (n < 9 || ntohl(magic) != LCM_MAGIC_SHORT) {
+            /* "LC03": a fragment of a large message, never one of ours */
+            if (n >= 9 && ntohl(magic) == LCM_MAGIC_SHORT + 1u)
+                g.rx_foreign++;
+            else
+                g.rx_bad++;
+            continue;
+        }
+        buf[n] = 0;
+        const char *ch = (const char *)buf + 8;
+        size_t chlen = strlen(ch);
+        if (8 + chlen + 1 > (size_t)n) {
+            g.rx_bad++;
+            continue;
+        }
+        lcm_recv_buf_t rb;
+        memset(&rb, 0, sizeof rb);
+        rb.data = buf + 8 + chlen + 1;
+        rb.data_size = (uint32_t)((size_t)n - 8 - chlen - 1);
+        rb.recv_utime = wall_utime();
+        rb.lcm = g.lcm;
+        if (strcmp(ch, CH_SENSOR) == 0)
+            on_sensor(&rb, ch, NULL);
+        else if (strcmp(ch, CH_PARAMS) == 0)
+            on_params(&rb, ch, NULL);
+        else
+            g.rx_foreign++;
+    }
 }
 
 /* ---- LCM handlers (run inside port_wait_tick only) ---------------------------- */
@@ -270,7 +389,8 @@ bool port_wait_tick(uint64_t *t_us)
             *t_us = (uint64_t)llround(g.cur.t_s * 1e6);
             return true;
         }
-        struct pollfd pf[3] = {{g.sfd, POLLIN, 0}, {g.lcm_fd, POLLIN, 0}, {g.tfd, POLLIN, 0}};
+        struct pollfd pf[3] = {{g.sfd, POLLIN, 0}, {g.rx_fd >= 0 ? g.rx_fd : g.lcm_fd, POLLIN, 0},
+                               {g.tfd, POLLIN, 0}};
         int npf = g.tfd >= 0 ? 3 : 2;
         int r = poll(pf, (nfds_t)npf, 100);
         if (r == 0 && (g.mode == MODE_LOCKSTEP || (g.align_us > 0.0 && !g.aligned)))
@@ -288,8 +408,12 @@ bool port_wait_tick(uint64_t *t_us)
             g.ended = true;
             break;
         }
-        if (r > 0 && (pf[1].revents & POLLIN))
-            lcm_handle(g.lcm);
+        if (r > 0 && (pf[1].revents & POLLIN)) {
+            if (g.rx_fd >= 0)
+                direct_rx_drain();
+            else
+                lcm_handle(g.lcm);
+        }
         if (g.duration_s > 0.0 && mono_us() - g.t_start_us > g.duration_s * 1e6) {
             g.ended = true;
             break;
@@ -558,6 +682,7 @@ int main(int argc, char **argv)
     g.last_rx_seq = -1;
     g.last_used_seq = -1;
     g.tfd = -1;
+    g.rx_fd = -1;
     bool print_config = false;
     const char *can_iface = NULL; /* --can IFACE: SocketCAN instead of LCM */
     char err[768];
@@ -699,10 +824,15 @@ int main(int argc, char **argv)
                 g.url ? g.url : "(default)");
         return 1;
     }
-    g.lcm_fd = lcm_get_fileno(g.lcm);
-    lcm_subscription_t *s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
-    lcm_subscription_t *p_sub = lcm_subscribe(g.lcm, CH_PARAMS, on_params, NULL);
-    lcm_subscription_set_queue_capacity(s_sub, 1000);
+    lcm_subscription_t *s_sub = NULL, *p_sub = NULL;
+    if (g.mode == MODE_LOCKSTEP)
+        g.rx_fd = direct_rx_open(g.url);
+    if (g.rx_fd < 0) {
+        g.lcm_fd = lcm_get_fileno(g.lcm);
+        s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
+        p_sub = lcm_subscribe(g.lcm, CH_PARAMS, on_params, NULL);
+        lcm_subscription_set_queue_capacity(s_sub, 1000);
+    }
 
     if (g.mode == MODE_FIXED) {
         g.tfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
@@ -724,6 +854,9 @@ int main(int argc, char **argv)
                 g.mode == MODE_FIXED ? "fixed-rate" : "lockstep", (double)cfg.rate_hz,
                 ctrl_law_name(cfg.law), (double)cfg.w_per_s, g.rt_note,
                 g.url ? g.url : "(default)");
+    if (!g.quiet && g.rx_fd >= 0)
+        fprintf(stderr, "satmd-ctrl: lockstep frames read from the udpm socket directly "
+                        "(SATMD_LCM_DIRECT=0: through liblcm's receive thread)\n");
 
     g.t_start_us = mono_us();
     /* hello: the rig waits for a first status before it sends frame 0 */
@@ -734,6 +867,9 @@ int main(int argc, char **argv)
     publish_status(&g_app.ctl, &g_app.out, &g_app.stats);
     const ctl_counters_t *k = &g_app.ctl.counters;
     const ctl_loop_stats_t *st = &g_app.stats;
+    if (!g.quiet && g.rx_fd >= 0)
+        fprintf(stderr, "satmd-ctrl: udpm socket: %" PRId64 " datagrams of other channels skipped, %" PRId64
+                        " not LCM short messages\n", g.rx_foreign, g.rx_bad);
     if (!g.quiet)
         fprintf(stderr,
                 "satmd-ctrl: stopped (%s): %" PRIu32 " steps; frames %" PRId64 " received, %" PRId64
@@ -748,8 +884,12 @@ int main(int argc, char **argv)
                 k->missing, g.params_accepted, g.params_rejected,
                 (int64_t)st->overruns + g.timer_missed, loop_stats_jitter_q(&g.hist, 0.99),
                 st->jitter_max_us);
-    lcm_unsubscribe(g.lcm, s_sub);
-    lcm_unsubscribe(g.lcm, p_sub);
+    if (s_sub != NULL)
+        lcm_unsubscribe(g.lcm, s_sub);
+    if (p_sub != NULL)
+        lcm_unsubscribe(g.lcm, p_sub);
+    if (g.rx_fd >= 0)
+        close(g.rx_fd);
     lcm_destroy(g.lcm);
     if (g.tfd >= 0)
         close(g.tfd);
