@@ -8,17 +8,32 @@
  * 20000 small messages). Here the queue is unbounded and events are written
  * from the handler; the file is flushed every --flush-ms and on exit.
  *
- *   satmd-logger [--lcm-url URL] [--flush-ms MS] FILE      (SIGINT/SIGTERM: stop)
+ * On a udpm URL the logger reads the group's socket itself, every --pace-ms, and
+ * never sleeps on it: a receiver blocked on the socket is woken by every datagram,
+ * and in a lockstep run those wake-ups were inter-processor interrupts raised on
+ * the rig's and controller's CPU, about 7 us of each 30 us frame (measured: 65x
+ * real time with the logger listening, 80-88x with it on another port). The
+ * kernel keeps the datagrams meanwhile (recv_buf_size of the URL) and stamps
+ * each on arrival (SO_TIMESTAMP), so the log's times are the receive times as
+ * before. Fragmented messages (udpm "LC03") are reassembled here.
+ * SATMD_LCM_DIRECT=0, or a URL that is not udpm: liblcm's receive path.
+ *
+ *   satmd-logger [--lcm-url URL] [--flush-ms MS] [--pace-ms MS] FILE   (SIGINT/SIGTERM: stop)
  */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <inttypes.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
+#include <stdbool.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/signalfd.h>
+#include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -28,29 +43,317 @@ typedef struct {
     lcm_eventlog_t *log;
     int64_t events;
     int64_t write_errors;
+    int64_t bad;        /* direct: datagrams that are not udpm LCM packets */
+    int64_t incomplete; /* direct: fragmented messages given up before complete */
 } logger_t;
 
-static void on_any(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+static void write_event(logger_t *l, int64_t utime, const char *channel, void *data, uint32_t size)
 {
-    logger_t *l = user;
     lcm_eventlog_event_t ev;
     ev.eventnum = l->events;
-    ev.timestamp = rbuf->recv_utime;
+    ev.timestamp = utime;
     ev.channellen = (int32_t)strlen(channel);
-    ev.datalen = (int32_t)rbuf->data_size;
+    ev.datalen = (int32_t)size;
     ev.channel = (char *)channel;
-    ev.data = rbuf->data;
+    ev.data = data;
     if (lcm_eventlog_write_event(l->log, &ev) != 0)
         l->write_errors++;
     else
         l->events++;
 }
 
+/* ---- direct receive on udpm ----------------------------------------------------- */
+#define MAGIC_SHORT 0x4c433032u /* "LC02": a whole message */
+#define MAGIC_LONG 0x4c433033u  /* "LC03": one fragment of a message */
+#define CHANNEL_MAX 63          /* liblcm's LCM_MAX_CHANNEL_NAME_LENGTH */
+#define FRAG_SLOTS 16           /* fragmented messages being put together at once */
+#define MSG_MAX (64u << 20)     /* largest fragmented message taken [bytes] */
+
+typedef struct {
+    bool used;
+    struct sockaddr_in from;
+    uint32_t seqno, size, remaining;
+    uint64_t age;
+    int64_t utime;
+    char channel[CHANNEL_MAX + 1];
+    uint8_t *data;
+} frag_slot_t;
+
+static frag_slot_t g_frag[FRAG_SLOTS];
+static uint64_t g_frag_clock;
+
+/* socket joined to the URL's group; -1: not udpm / SATMD_LCM_DIRECT=0 / failure */
+static int direct_open(const char *url)
+{
+    const char *e = getenv("SATMD_LCM_DIRECT");
+    if (e != NULL && strcmp(e, "0") == 0)
+        return -1;
+    char addr[64] = "239.255.76.67";
+    unsigned port = 7667;
+    long rcvbuf = 0;
+    if (url != NULL && *url != '\0') {
+        if (strncmp(url, "udpm://", 7) != 0)
+            return -1;
+        const char *h = url + 7, *colon = strchr(h, ':'), *q = strchr(h, '?');
+        if (colon != NULL && q != NULL && colon > q)
+            colon = NULL;
+        const char *hend = colon ? colon : q ? q : h + strlen(h);
+        if (hend > h) {
+            if ((size_t)(hend - h) >= sizeof addr)
+                return -1;
+            memcpy(addr, h, (size_t)(hend - h));
+            addr[hend - h] = '\0';
+        }
+        if (colon != NULL)
+            port = (unsigned)strtoul(colon + 1, NULL, 10);
+        for (const char *o = q; o != NULL; o = strchr(o + 1, '&'))
+            if (strncmp(o + 1, "recv_buf_size=", 14) == 0)
+                rcvbuf = strtol(o + 15, NULL, 10);
+    }
+    struct in_addr group;
+    if (port == 0 || port > 65535 || inet_aton(addr, &group) == 0)
+        return -1;
+    int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    if (fd < 0)
+        return -1;
+    int one = 1, zero = 0;
+    struct sockaddr_in sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sin_family = AF_INET;
+    sa.sin_addr.s_addr = htonl(INADDR_ANY);
+    sa.sin_port = htons((uint16_t)port);
+    struct ip_mreq mr;
+    mr.imr_multiaddr = group;
+    mr.imr_interface.s_addr = htonl(INADDR_ANY);
+    if (setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
+        bind(fd, (struct sockaddr *)&sa, sizeof sa) != 0 ||
+        setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mr, sizeof mr) != 0) {
+        close(fd);
+        return -1;
+    }
+    (void)setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero);
+    (void)setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof one);
+    if (rcvbuf > 0) {
+        int v = (int)rcvbuf;
+        if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &v, sizeof v) != 0)
+            (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &v, sizeof v);
+    }
+    return fd;
+}
+
+static uint32_t be32(const uint8_t *p)
+{
+    uint32_t v;
+    memcpy(&v, p, 4);
+    return ntohl(v);
+}
+
+static uint16_t be16(const uint8_t *p)
+{
+    uint16_t v;
+    memcpy(&v, p, 2);
+    return ntohs(v);
+}
+
+static void frag_free(frag_slot_t *s)
+{
+    free(s->data);
+    memset(s, 0, sizeof *s);
+}
+
+/* one LC03 fragment: [magic seqno size offset no(16) count(16)] (channel NUL) data */
+static void take_fragment(logger_t *l, const uint8_t *p, size_t n, const struct sockaddr_in *from,
+                          int64_t utime)
+{
+    if (n < 20) {
+        l->bad++;
+        return;
+    }
+    uint32_t seqno = be32(p + 4), size = be32(p + 8), off = be32(p + 12);
+    uint16_t no = be16(p + 16), count = be16(p + 18);
+    const uint8_t *data = p + 20;
+    size_t len = n - 20;
+    const char *channel = NULL;
+    if (no == 0) {
+        channel = (const char *)data;
+        size_t cl = strnlen(channel, len);
+        if (cl == len || cl > CHANNEL_MAX) {
+            l->bad++;
+            return;
+        }
+        data += cl + 1;
+        len -= cl + 1;
+    }
+    if (count == 0 || no >= count || size > MSG_MAX || (uint64_t)off + len > size) {
+        l->bad++;
+        return;
+    }
+    frag_slot_t *s = NULL, *oldest = &g_frag[0];
+    for (int i = 0; i < FRAG_SLOTS && s == NULL; i++) {
+        frag_slot_t *c = &g_frag[i];
+        if (c->used && c->seqno == seqno && c->from.sin_addr.s_addr == from->sin_addr.s_addr &&
+            c->from.sin_port == from->sin_port)
+            s = c;
+        else if (!c->used || (oldest->used && c->age < oldest->age))
+            oldest = c;
+    }
+    if (s == NULL) {
+        if (oldest->used) {
+            l->incomplete++;
+            frag_free(oldest);
+        }
+        s = oldest;
+        s->data = malloc(size ? size : 1);
+        if (s->data == NULL) {
+            l->incomplete++;
+            return;
+        }
+        s->used = true;
+        s->from = *from;
+        s->seqno = seqno;
+        s->size = size;
+        s->remaining = count;
+    } else if (s->size != size) {
+        l->bad++;
+        return;
+    }
+    s->age = ++g_frag_clock;
+    if (channel != NULL)
+        memcpy(s->channel, channel, strlen(channel) + 1); /* checked <= CHANNEL_MAX above */
+    memcpy(s->data + off, data, len);
+    s->utime = utime;
+    if (--s->remaining == 0) {
+        write_event(l, s->utime, s->channel, s->data, s->size);
+        frag_free(s);
+    }
+}
+
+/* Take every datagram queued on the socket; returns how many. */
+static int direct_drain(logger_t *l, int fd)
+{
+    static uint8_t buf[65536];
+    int got = 0;
+    for (;;) {
+        struct sockaddr_in from;
+        struct iovec iov = {buf, sizeof buf - 1};
+        char ctrl[64];
+        struct msghdr msg;
+        memset(&msg, 0, sizeof msg);
+        msg.msg_name = &from;
+        msg.msg_namelen = sizeof from;
+        msg.msg_iov = &iov;
+        msg.msg_iovlen = 1;
+        msg.msg_control = ctrl;
+        msg.msg_controllen = sizeof ctrl;
+        ssize_t n = recvmsg(fd, &msg, 0);
+        if (n < 0)
+            return got;
+        got++;
+        int64_t utime = 0;
+        for (struct cmsghdr *c = CMSG_FIRSTHDR(&msg); c != NULL; c = CMSG_NXTHDR(&msg, c))
+            if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMP) {
+                struct timeval tv;
+                memcpy(&tv, CMSG_DATA(c), sizeof tv);
+                utime = (int64_t)tv.tv_sec * 1000000 + tv.tv_usec;
+            }
+        if (utime == 0) {
+            struct timespec ts;
+            clock_gettime(CLOCK_REALTIME, &ts);
+            utime = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+        }
+        if (n < 8) {
+            l->bad++;
+            continue;
+        }
+        uint32_t magic = be32(buf);
+        if (magic == MAGIC_LONG) {
+            take_fragment(l, buf, (size_t)n, &from, utime);
+            continue;
+        }
+        if (magic != MAGIC_SHORT) {
+            l->bad++;
+            continue;
+        }
+        const char *channel = (const char *)buf + 8;
+        size_t cl = strnlen(channel, (size_t)n - 8);
+        if (cl == (size_t)n - 8 || cl > CHANNEL_MAX) {
+            l->bad++;
+            continue;
+        }
+        write_event(l, utime, channel, buf + 8 + cl + 1, (uint32_t)((size_t)n - 8 - cl - 1));
+    }
+}
+
+static double mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+static void on_any(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    write_event(user, rbuf->recv_utime, channel, rbuf->data, rbuf->data_size);
+}
+
+/* the liblcm receive path: a subscription to every channel, queue unbounded */
+static void run_liblcm(logger_t *l, lcm_t *lcm, int sfd, long flush_ms)
+{
+    lcm_subscription_t *sub = lcm_subscribe(lcm, ".*", on_any, l);
+    lcm_subscription_set_queue_capacity(sub, 0); /* unbounded: never drop */
+    struct pollfd pf[2] = {{sfd, POLLIN, 0}, {lcm_get_fileno(lcm), POLLIN, 0}};
+    for (;;) {
+        int r = poll(pf, 2, (int)flush_ms);
+        if (r < 0 && errno != EINTR)
+            break;
+        if (r > 0 && (pf[0].revents & POLLIN))
+            break;
+        if (r > 0 && (pf[1].revents & POLLIN))
+            lcm_handle(lcm);
+        else
+            fflush(l->log->f);
+    }
+    /* take what is still queued, then close */
+    while (lcm_handle_timeout(lcm, 50) > 0) {
+    }
+    lcm_unsubscribe(lcm, sub);
+}
+
+/* the direct path: wake every pace_ms (never on the socket), take what is queued */
+static void run_direct(logger_t *l, int fd, int sfd, long flush_ms, long pace_ms)
+{
+    struct pollfd ps = {sfd, POLLIN, 0};
+    double next_flush = mono_ms() + (double)flush_ms;
+    for (;;) {
+        int r = poll(&ps, 1, (int)pace_ms);
+        if (r < 0 && errno != EINTR)
+            break;
+        if (r > 0 && (ps.revents & POLLIN))
+            break;
+        direct_drain(l, fd);
+        if (mono_ms() >= next_flush) {
+            fflush(l->log->f);
+            next_flush = mono_ms() + (double)flush_ms;
+        }
+    }
+    /* take what is still queued and what comes within 50 ms, then close */
+    struct pollfd pd = {fd, POLLIN, 0};
+    do
+        direct_drain(l, fd);
+    while (poll(&pd, 1, 50) > 0);
+    for (int i = 0; i < FRAG_SLOTS; i++)
+        if (g_frag[i].used) {
+            l->incomplete++;
+            frag_free(&g_frag[i]);
+        }
+}
+
 int main(int argc, char **argv)
 {
     const char *url = getenv("LCM_DEFAULT_URL");
     const char *path = NULL;
-    long flush_ms = 100;
+    long flush_ms = 100, pace_ms = 1;
+    const char *use = "usage: satmd-logger [--lcm-url URL] [--flush-ms MS >= 1] [--pace-ms 1..1000] FILE\n";
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--lcm-url") == 0 && i + 1 < argc)
             url = argv[++i];
@@ -58,15 +361,16 @@ int main(int argc, char **argv)
             url = argv[i] + 10;
         else if (strcmp(argv[i], "--flush-ms") == 0 && i + 1 < argc)
             flush_ms = strtol(argv[++i], NULL, 10);
+        else if (strcmp(argv[i], "--pace-ms") == 0 && i + 1 < argc)
+            pace_ms = strtol(argv[++i], NULL, 10);
         else if (argv[i][0] == '-') {
-            fprintf(stderr, "satmd-logger: error: unknown option '%s'\n"
-                            "usage: satmd-logger [--lcm-url URL] [--flush-ms MS] FILE\n", argv[i]);
+            fprintf(stderr, "satmd-logger: error: unknown option '%s'\n%s", argv[i], use);
             return 2;
         } else
             path = argv[i];
     }
-    if (path == NULL || flush_ms < 1) {
-        fprintf(stderr, "usage: satmd-logger [--lcm-url URL] [--flush-ms MS >= 1] FILE\n");
+    if (path == NULL || flush_ms < 1 || pace_ms < 1 || pace_ms > 1000) {
+        fprintf(stderr, "%s", use);
         return 2;
     }
     sigset_t sigs;
@@ -82,33 +386,25 @@ int main(int argc, char **argv)
         fprintf(stderr, "satmd-logger: error: cannot write '%s': %s\n", path, strerror(errno));
         return 1;
     }
-    lcm_t *lcm = lcm_create(url);
-    if (lcm == NULL) {
-        fprintf(stderr, "satmd-logger: error: cannot create LCM on '%s'\n", url ? url : "(default)");
-        return 1;
+    int fd = direct_open(url);
+    if (fd >= 0) {
+        run_direct(&l, fd, sfd, flush_ms, pace_ms);
+        close(fd);
+    } else {
+        lcm_t *lcm = lcm_create(url);
+        if (lcm == NULL) {
+            fprintf(stderr, "satmd-logger: error: cannot create LCM on '%s'\n", url ? url : "(default)");
+            return 1;
+        }
+        run_liblcm(&l, lcm, sfd, flush_ms);
+        lcm_destroy(lcm);
     }
-    lcm_subscription_t *sub = lcm_subscribe(lcm, ".*", on_any, &l);
-    lcm_subscription_set_queue_capacity(sub, 0); /* unbounded: never drop */
-
-    struct pollfd pf[2] = {{sfd, POLLIN, 0}, {lcm_get_fileno(lcm), POLLIN, 0}};
-    for (;;) {
-        int r = poll(pf, 2, (int)flush_ms);
-        if (r < 0 && errno != EINTR)
-            break;
-        if (r > 0 && (pf[0].revents & POLLIN))
-            break;
-        if (r > 0 && (pf[1].revents & POLLIN))
-            lcm_handle(lcm);
-        else
-            fflush(l.log->f);
-    }
-    /* take what is still queued, then close */
-    while (lcm_handle_timeout(lcm, 50) > 0) {
-    }
-    lcm_unsubscribe(lcm, sub);
-    lcm_destroy(lcm);
     lcm_eventlog_destroy(l.log);
-    fprintf(stderr, "satmd-logger: %" PRId64 " events written to %s, %" PRId64 " write errors\n",
+    fprintf(stderr, "satmd-logger: %" PRId64 " events written to %s, %" PRId64 " write errors",
             l.events, path, l.write_errors);
+    if (fd >= 0)
+        fprintf(stderr, "; read from the udpm socket every %ld ms: %" PRId64 " datagrams not LCM, %" PRId64
+                        " fragmented messages incomplete", pace_ms, l.bad, l.incomplete);
+    fprintf(stderr, "\n");
     return l.write_errors ? 1 : 0;
 }
