@@ -78,10 +78,12 @@ def rt_prefix(prio: int) -> list:
 def pin(role: str) -> list:
     """CPU placement: rig and controller share one CPU, the logger gets another.
 
-    A lockstep round trip is four thread wake-ups (liblcm hands each datagram from its
-    receive thread to the caller through a pipe); on this VM a wake-up on the same CPU
-    is a context switch, across CPUs an inter-processor interrupt, measured 62 vs 114 us
-    per round trip. SATMD_LCM_PIN=0 turns placement off."""
+    A lockstep round trip is two wake-ups (rig and controller read the udpm socket
+    themselves, not through liblcm's receive thread and pipe); on this VM a wake-up on
+    the same CPU is a context switch, across CPUs an inter-processor interrupt: measured
+    78x vs 54x real time (round trip 17 vs 30 us; with liblcm's receive path 62 vs
+    114 us). The logger never sleeps on the socket (it drains it every millisecond), so
+    the loop's sends raise no interrupt on its CPU. SATMD_LCM_PIN=0 turns placement off."""
     n = os.cpu_count() or 1
     if n < 2 or os.environ.get("SATMD_LCM_PIN", "1") == "0" or shutil.which("taskset") is None:
         return []
@@ -127,9 +129,9 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
             *(["--align-us", "150"] if realtime else []), *ctrl_args]
     rig = [*pin("loop"), *rt_prefix(50), runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
            prefix, "--transport", "lcm", "--quiet",
-           # lockstep: rig_truth in batches of 10 frames (40 samples, 50 Hz): fewer wake-ups
-           # of every process per frame (measured 23x -> 30x real time); real time keeps
-           # one batch per frame for live views
+           # lockstep: rig_truth in batches of 10 frames (40 samples, 50 Hz): fewer
+           # datagrams per frame (measured 23x -> 30x real time on liblcm's receive path);
+           # real time keeps one batch per frame for live views
            *(["--realtime"] if realtime else ["--truth-frames", "10"]),
            *rig_args]
     for exe in (satmd_ctrl_path(), runner.rig_emu_path(), logger_path()):
