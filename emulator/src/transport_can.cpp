@@ -22,6 +22,7 @@
 #include "satmd_emu/link.hpp"
 #include "satmd_emu/params.hpp"
 #include "satmd_emu/physics.hpp"
+#include "satmd_emu/rig_loop.hpp"
 #include "satmd_emu/sensors.hpp"
 
 extern "C" {
@@ -423,21 +424,12 @@ struct RtStats {
 template <DamperType D>
 RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, SampleLog &log, RtStats &rt) {
     RunResult res;
-    Stepper<D> st(rc);
-    const double h = st.h();
-    const uint64_t n_steps = static_cast<uint64_t>(std::llround(rc.exc.duration_s * rc.sim_rate_hz));
-    const uint64_t spa = static_cast<uint64_t>(rc.steps_per_analysis);
-    const uint64_t sps = static_cast<uint64_t>(rc.steps_per_sample);
+    RigLoop<D> rig(rc, res);
+    const double h = rig.h();
+    const uint64_t n_steps = rig.n_steps();
+    const uint64_t sps = rig.steps_per_sample();
     const uint64_t n_frames = n_steps / sps;
-    const double mid_V = 0.5 * (rc.ctl.cmd_on_V + rc.ctl.cmd_off_V);
-    const double arm_kg = rc.sensors.armature_mass_kg;
-    const double period_s = 1.0 / rc.ctl.rate_hz;
 
-    ExcitationGrid grid(rc.exc, 0.5 * h);
-    SensorModel sensors(rc.sensors, rc.sim_rate_hz, rc.seed);
-    RigState s;
-    double f0 = grid.next();
-    double cmd_V = rc.ctl.cmd_off_V;
     int64_t cmd_seq = -1; // seq answered by the applied command
     // controller.delay_samples = D >= 1 (`delay`): the command answering sample j is
     // due at sample instant j + D, as in lockstep (sample-synchronous output, CANopen
@@ -449,16 +441,12 @@ RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, S
         double v;
     };
     std::vector<Held> held;
-    StepInfo info{0.0, 0.0, 0.0};
-    RunCounters &cnt = res.counters;
-    uint64_t on_steps = 0, warn = 0;
+    uint64_t warn = 0;
     auto apply = [&](double v, int64_t seq) {
-        if (v != cmd_V) ++cnt.cmd_changes;
-        cmd_V = v;
+        rig.set_cmd(v);
         cmd_seq = seq;
         ++rt.cmds_applied;
     };
-    double power_sum = 0.0;
     // send time of each sample still expected to be answered, by seq mod 2^24
     std::vector<Clock::time_point> sent(8192);
     Progress progress(o.progress, "rig-emu: " + rc.model + " can real time", rc.exc.duration_s);
@@ -469,9 +457,9 @@ RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, S
         std::max(1.0, std::round(o.rt_sync_us * 1e-6 * rc.sim_rate_hz)));
     const double sync_s = static_cast<double>(sync_steps) * h;
     prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0); // 1 us: wake-ups on time
-    const auto t0 = Clock::now();
+    const auto t0 = rig.start();
     for (uint64_t n = 0; n < n_steps; ++n) {
-        const double t = static_cast<double>(n) * h;
+        const double t = rig.t(n);
         if (n % sync_steps == 0) {
             const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
             bus.serve_until(due);
@@ -535,40 +523,22 @@ RunResult realtime_loop(const RigConfig &rc, const CanOptions &o, CanBus &bus, S
             held.resize(keep);
             if (k_now >= delay && cmd_seq < k_now - delay) ++rt.instants_missed; // nothing new for this instant
         }
-        info = st.begin(s, cmd_V, f0);
-        sensors.update(info.xdd_mps2, info.xadd_mps2, f0 / arm_kg);
-        if (n % sps == 0) {
+        rig.begin_step();
+        rig.sense();
+        if (instant) {
             const uint64_t k = n / sps;
-            const SensorFrame f = sensors.sample(s, t, static_cast<int64_t>(k), period_s);
+            const SensorFrame f = rig.sample(t, static_cast<int64_t>(k));
             sent[k % sent.size()] = Clock::now();
             bus.send_sample(f, k + 1 >= n_frames ? CANC_SYNC_LAST : 0u, t);
-            log.row(quantise(f, warn), cmd_V, cmd_seq);
+            log.row(quantise(f, warn), rig.cmd_V(), cmd_seq);
             ++rt.frames;
-            ++cnt.frames;
+            ++res.counters.frames;
             progress.update(t);
         }
-        const double v_rel = s.q[1] - s.q[3];
-        power_sum += info.damper_force_N * v_rel;
-        on_steps += cmd_V > mid_V;
-        if (n % spa == 0) {
-            if (!std::isfinite(s.q.sum() + s.z_m + s.y_N))
-                throw std::runtime_error("simulation diverged at t = " + std::to_string(t) + " s (state not finite)");
-            const double row[kTraceCols] = {t, f0, s.q[0], s.q[1], s.q[2], s.q[3], info.damper_force_N, cmd_V};
-            res.trace.insert(res.trace.end(), row, row + kTraceCols);
-        }
-        const double fh = grid.next();
-        const double f1 = grid.next();
-        st.finish(s, fh, f1);
-        f0 = f1;
+        rig.end_step(t);
     }
     progress.done();
-    res.rows = res.trace.size() / kTraceCols;
-    res.wall_s = secs(t0, Clock::now());
-    res.sim_s = static_cast<double>(n_steps) * h;
-    cnt.steps = n_steps;
-    cnt.adc_clipped = sensors.counters().clipped;
-    cnt.on_fraction = n_steps ? static_cast<double>(on_steps) / static_cast<double>(n_steps) : 0.0;
-    cnt.damper_power_W = n_steps ? power_sum / static_cast<double>(n_steps) : 0.0;
+    rig.finish();
     return res;
 }
 
