@@ -76,7 +76,7 @@ const char *canc_counter_name(canc_counter_idx_t idx)
 /* ---- E2E Profile 2 ----------------------------------------------------------- */
 static uint8_t crc8_autosar_byte(uint8_t crc, uint8_t b)
 {
-    unsigned c = (unsigned)(crc ^ b);
+    unsigned c = (unsigned)crc ^ (unsigned)b;
     unsigned i;
     for (i = 0u; i < 8u; ++i) {
         c = (c & 0x80u) ? ((c << 1) ^ 0x2Fu) : (c << 1);
@@ -100,7 +100,8 @@ static void put_u(uint8_t *d, unsigned at, unsigned nbytes, uint64_t v)
 {
     unsigned i;
     for (i = 0u; i < nbytes; ++i) {
-        d[at + i] = (uint8_t)((v >> (8u * i)) & 0xFFu);
+        const unsigned shift = 8u * i;
+        d[at + i] = (uint8_t)((v >> shift) & 0xFFu);
     }
 }
 
@@ -109,7 +110,8 @@ static uint64_t get_u(const uint8_t *d, unsigned at, unsigned nbytes)
     uint64_t v = 0u;
     unsigned i;
     for (i = 0u; i < nbytes; ++i) {
-        v |= (uint64_t)d[at + i] << (8u * i);
+        const unsigned shift = 8u * i;
+        v |= (uint64_t)d[at + i] << shift;
     }
     return v;
 }
@@ -399,7 +401,6 @@ void canc_rx_init(canc_rx_t *rx, uint8_t max_delta)
 canc_status_t canc_rx_accept(canc_rx_t *rx, const canc_frame_t *f, canc_msg_data_t *m)
 {
     canc_status_t st = canc_decode(f, m);
-    uint8_t delta;
     switch (st) {
     case CANC_E_UNKNOWN_ID: rx->counters.rx_unknown_id++; return st;
     case CANC_E_DLC: rx->counters.rx_dlc++; return st;
@@ -407,7 +408,7 @@ canc_status_t canc_rx_accept(canc_rx_t *rx, const canc_frame_t *f, canc_msg_data
     default: break;
     }
     if (rx->have_last[m->msg]) {
-        delta = (uint8_t)((m->counter - rx->last_counter[m->msg]) & 0x0Fu);
+        const uint8_t delta = (uint8_t)((m->counter - rx->last_counter[m->msg]) & 0x0Fu);
         if (delta == 0u) {
             rx->counters.rx_repeated++;
             return CANC_E_REPEATED;
@@ -418,7 +419,7 @@ canc_status_t canc_rx_accept(canc_rx_t *rx, const canc_frame_t *f, canc_msg_data
             rx->counters.rx_sequence++;
             return CANC_E_SEQUENCE;
         }
-        rx->counters.rx_lost += (uint32_t)(delta - 1u);
+        rx->counters.rx_lost += (uint32_t)delta - 1u; /* delta >= 1 here */
     }
     rx->have_last[m->msg] = true;
     rx->last_counter[m->msg] = m->counter;

@@ -100,6 +100,8 @@ ctl_status_t ctl_config_check(const ctl_config_t *cfg, const char **field)
         bad = "disp_max_m";
     } else if (!(isfinite(cfg->vel_max_mps) && cfg->vel_max_mps > 0.0f)) {
         bad = "vel_max_mps";
+    } else {
+        /* every field in range: bad stays NULL */
     }
     if (field != NULL) {
         *field = bad;
@@ -136,6 +138,8 @@ ctl_status_t ctl_set_param(ctl_t *ctl, ctl_param_t id, float value)
         st = CTL_E_RANGE; /* NaN and Inf fail in_range too */
     } else if (id == CTL_P_LAW && value != (float)(int32_t)value) {
         st = CTL_E_RANGE; /* the law is an integer 0..3 */
+    } else {
+        /* accepted: st stays CTL_OK */
     }
     if (st != CTL_OK) {
         ctl->counters.param_rejected++;
@@ -347,7 +351,9 @@ ctl_status_t ctl_step(ctl_t *ctl, const ctl_in_t *in, ctl_out_t *out)
     /* good sample: signal chain */
     const uint32_t gap = ctl->bad_run + 1u; /* nominal periods since the last good sample */
     ctl->bad_run = 0u;
-    float disp, vel, relvel;
+    float disp;
+    float vel;
+    float relvel;
     if (c->sense == CTL_SENSE_IDEAL) {
         disp = in->disp_m;
         vel = in->vel_mps;
@@ -362,7 +368,9 @@ ctl_status_t ctl_step(ctl_t *ctl, const ctl_in_t *in, ctl_out_t *out)
         for (uint32_t k = 1u; k <= fill; ++k) {
             /* Lagrange weights at t = k on the nodes t = -1, 0, g */
             const float kf = (float)k;
-            float w2 = 0.0f, w0, wg;
+            float w2 = 0.0f;
+            float w0;
+            float wg;
             if (ctl->have_prev2) {
                 w2 = (kf * (kf - g)) / (1.0f + g);
                 w0 = -((kf + 1.0f) * (kf - g)) / g;

@@ -23,7 +23,8 @@ ctl_status_t ctl_app_init(ctl_app_t *app, const ctl_config_t *cfg)
     app->out = app->ctl.last;
     app->status = CTL_OK;
     /* nominal period rounded to whole microseconds */
-    app->period_nom_us = (uint32_t)(1.0e6f / cfg->rate_hz + 0.5f);
+    const float period_us = (1.0e6f / cfg->rate_hz) + 0.5f;
+    app->period_nom_us = (uint32_t)period_us;
     app->have_tick = false;
     return CTL_OK;
 }

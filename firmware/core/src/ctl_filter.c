@@ -50,7 +50,9 @@ static void sos_clear(ctl_sos_t *f)
  * zeta = sin(pi (2m + 1) / (2n)). */
 static float bw_zeta(uint8_t n, uint8_t m)
 {
-    const float ang = CTL_PI_F * (float)(2u * m + 1u) / (float)(2u * n);
+    const unsigned num = (2u * (unsigned)m) + 1u;
+    const unsigned den = 2u * (unsigned)n;
+    const float ang = CTL_PI_F * (float)num / (float)den;
     return ctl_sinf(ang);
 }
 

@@ -82,21 +82,24 @@ void ctl_sincosf(float x, float *s, float *c)
 
 float ctl_sinf(float x)
 {
-    float s, c;
+    float s;
+    float c;
     ctl_sincosf(x, &s, &c);
     return s;
 }
 
 float ctl_cosf(float x)
 {
-    float s, c;
+    float s;
+    float c;
     ctl_sincosf(x, &s, &c);
     return c;
 }
 
 float ctl_tanf(float x)
 {
-    float s, c;
+    float s;
+    float c;
     ctl_sincosf(x, &s, &c);
     return s / c;
 }
@@ -135,6 +138,7 @@ float ctl_expf(float x)
     union { float f; uint32_t u; } two_k;
     while (k > 127) { scale *= 2.0f; k -= 1; }
     while (k < -126) { scale *= 0.5f; k += 1; }
-    two_k.u = (uint32_t)(k + 127) << 23;
+    const int32_t biased = k + 127; /* 1..254 after the loops above */
+    two_k.u = (uint32_t)biased << 23;
     return (er * two_k.f) * scale;
 }

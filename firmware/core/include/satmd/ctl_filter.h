@@ -17,13 +17,18 @@ extern "C" {
 
 /* Sections per cascade: a 6th-order design, or a 4th-order high-pass
  * integrator plus its gain-correction section (see ctl_filter.c). */
-#define CTL_SOS_MAX 4
+#define CTL_SOS_MAX 4u
 
 /* One second-order section, transposed direct form II:
  *   y = b0 x + s1;  s1 = b1 x - a1 y + s2;  s2 = b2 x - a2 y */
 typedef struct {
-    float b0, b1, b2, a1, a2;
-    float s1, s2;
+    float b0;
+    float b1;
+    float b2;
+    float a1;
+    float a2;
+    float s1;
+    float s2;
 } ctl_biquad_t;
 
 typedef struct {
