@@ -29,6 +29,7 @@
 #include "satmd/run_info.hpp"
 #include "satmd/sensor_frame.hpp"
 #include "satmd_emu/physics.hpp"
+#include "satmd_emu/rig_loop.hpp"
 #include "satmd_emu/sensors.hpp"
 
 namespace satmd::emu {
@@ -554,32 +555,19 @@ struct RtStats {
 template <DamperType D>
 RunResult realtime_loop(const RigConfig &rc, const LcmOptions &o, Bus &bus, Recorder &rec, RtStats &rt) {
     RunResult res;
-    Stepper<D> st(rc);
-    const double h = st.h();
-    const uint64_t n_steps = static_cast<uint64_t>(std::llround(rc.exc.duration_s * rc.sim_rate_hz));
-    const uint64_t spa = static_cast<uint64_t>(rc.steps_per_analysis);
-    const uint64_t sps = static_cast<uint64_t>(rc.steps_per_sample);
-    const double mid_V = 0.5 * (rc.ctl.cmd_on_V + rc.ctl.cmd_off_V);
-    const double arm_kg = rc.sensors.armature_mass_kg;
-    const double period_s = 1.0 / rc.ctl.rate_hz;
-
-    ExcitationGrid grid(rc.exc, 0.5 * h);
-    SensorModel sensors(rc.sensors, rc.sim_rate_hz, rc.seed);
-    RigState s;
-    double f0 = grid.next();
-    double cmd_V = rc.ctl.cmd_off_V;
-    StepInfo info{0.0, 0.0, 0.0};
-    RunCounters &cnt = res.counters;
-    uint64_t on_steps = 0;
-    double power_sum = 0.0;
+    RigLoop<D> rig(rc, res);
+    const double h = rig.h();
+    const uint64_t n_steps = rig.n_steps();
+    const uint64_t sps = rig.steps_per_sample();
     // send time of each frame still expected to be answered, by seq
     std::vector<Clock::time_point> sent(4096);
     Progress progress(o.progress, "rig-emu: " + rc.model + " lcm real time", rc.exc.duration_s);
+    auto on_row = [&](const double *row) { rec.row(row); };
 
     prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0); // 1 us: wake-ups on time
-    const auto t0 = Clock::now();
+    const auto t0 = rig.start();
     for (uint64_t n = 0; n < n_steps; ++n) {
-        const double t = static_cast<double>(n) * h;
+        const double t = rig.t(n);
         const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
         // wait for this step's wall time, taking commands as they come
         while (bus.serve_until(due)) {
@@ -587,54 +575,33 @@ RunResult realtime_loop(const RigConfig &rc, const LcmOptions &o, Bus &bus, Reco
         const double lag = secs(due, Clock::now());
         if (lag > h) ++rt.late_steps;
         rt.max_lag_s = std::max(rt.max_lag_s, lag);
-        if (bus.have_cmd) {
+        if (bus.have_cmd) { // applied on arrival
             bus.have_cmd = false;
             const satmd::damper_cmd &c = bus.cmd;
             if (c.seq >= 0 && static_cast<uint64_t>(c.seq) < rt.frames && rt.frames - static_cast<uint64_t>(c.seq) <= sent.size())
                 rt.rtt.add(secs(sent[static_cast<size_t>(c.seq) % sent.size()], bus.cmd_rx) * 1e6);
             else
                 ++rt.cmds_unmatched;
-            const double v = std::isfinite(c.cmd_V) ? std::clamp(static_cast<double>(c.cmd_V), 0.0, 10.0) : cmd_V;
-            if (v != cmd_V) ++cnt.cmd_changes;
-            cmd_V = v;
+            rig.set_cmd(std::isfinite(c.cmd_V) ? std::clamp(static_cast<double>(c.cmd_V), 0.0, 10.0) : rig.cmd_V());
             ++rt.cmds_applied;
         }
-        info = st.begin(s, cmd_V, f0);
-        sensors.update(info.xdd_mps2, info.xadd_mps2, f0 / arm_kg);
+        rig.begin_step();
+        rig.sense();
         if (n % sps == 0) {
             const uint64_t k = n / sps;
-            const SensorFrame f = sensors.sample(s, t, static_cast<int64_t>(k), period_s);
+            const SensorFrame f = rig.sample(t, static_cast<int64_t>(k));
             rec.set_seq(f.seq);
             const satmd::sensor_frame m = to_msg(f, 0);
             sent[k % sent.size()] = Clock::now();
             bus.lcm().publish(kChSensor, &m);
             ++rt.frames;
-            ++cnt.frames;
+            ++res.counters.frames;
             progress.update(t);
         }
-        const double v_rel = s.q[1] - s.q[3];
-        power_sum += info.damper_force_N * v_rel;
-        on_steps += cmd_V > mid_V;
-        if (n % spa == 0) {
-            if (!std::isfinite(s.q.sum() + s.z_m + s.y_N))
-                throw std::runtime_error("simulation diverged at t = " + std::to_string(t) + " s (state not finite)");
-            const double row[kTraceCols] = {t, f0, s.q[0], s.q[1], s.q[2], s.q[3], info.damper_force_N, cmd_V};
-            res.trace.insert(res.trace.end(), row, row + kTraceCols);
-            rec.row(row);
-        }
-        const double fh = grid.next();
-        const double f1 = grid.next();
-        st.finish(s, fh, f1);
-        f0 = f1;
+        rig.end_step(t, on_row);
     }
     progress.done();
-    res.rows = res.trace.size() / kTraceCols;
-    res.wall_s = secs(t0, Clock::now());
-    res.sim_s = static_cast<double>(n_steps) * h;
-    cnt.steps = n_steps;
-    cnt.adc_clipped = sensors.counters().clipped;
-    cnt.on_fraction = n_steps ? static_cast<double>(on_steps) / static_cast<double>(n_steps) : 0.0;
-    cnt.damper_power_W = n_steps ? power_sum / static_cast<double>(n_steps) : 0.0;
+    rig.finish();
     return res;
 }
 
