@@ -31,7 +31,7 @@ target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
 # LCM transport (issue 3): --transport lcm, --lcm-log, rig_truth/run_info publishing.
 if(SATMD_HAVE_LCM AND TARGET satmd_lcmtypes_cpp)
   target_sources(satmd_emu PRIVATE src/transport_lcm.cpp)
-  target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11)
+  target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11 satmd_udpm)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_LCM=1)
 endif()
 

@@ -31,6 +31,7 @@
 #include "satmd_emu/physics.hpp"
 #include "satmd_emu/rig_loop.hpp"
 #include "satmd_emu/sensors.hpp"
+#include "udpm_direct.h"
 
 namespace satmd::emu {
 
@@ -217,62 +218,11 @@ std::string fmt(double v) {
     return b;
 }
 
-// liblcm's udpm provider receives on a thread of its own and hands each message to
-// the caller through a pipe: two thread wake-ups per message, and one of the receive
-// thread for every datagram of the group the process does not take (its own frames,
-// rig_truth fragments and run_info included). A lockstep round trip shares one CPU
-// with the controller, so each wake-up is a context switch on the loop's path. With
-// a udpm URL the rig therefore reads the group's socket itself (the udpm wire format:
-// "LC02", sequence number, channel, NUL, payload) and skips other channels in place;
-// it publishes through liblcm, whose instance then never creates its receive side.
-// Only short (unfragmented) messages are taken: damper_cmd and ctrl_status always are.
-// SATMD_LCM_DIRECT=0 keeps liblcm's receive path.
-class DirectRx {
-public:
-    // -1: not a udpm URL (liblcm receives) or the socket could not be set up
-    static int open(const std::string &url) {
-        const char *e = std::getenv("SATMD_LCM_DIRECT");
-        if (e && std::strcmp(e, "0") == 0) return -1;
-        std::string addr = "239.255.76.67";
-        unsigned long port = 7667;
-        long rcvbuf = 0;
-        if (!url.empty()) {
-            if (url.rfind("udpm://", 0) != 0) return -1;
-            const std::string rest = url.substr(7);
-            const size_t q = rest.find('?');
-            const std::string hp = rest.substr(0, q);
-            const size_t colon = hp.find(':');
-            if (colon != 0 && !hp.empty()) addr = hp.substr(0, colon);
-            if (colon != std::string::npos) port = std::strtoul(hp.c_str() + colon + 1, nullptr, 10);
-            for (size_t o = q; o != std::string::npos; o = rest.find('&', o + 1))
-                if (rest.compare(o + 1, 14, "recv_buf_size=") == 0) rcvbuf = std::strtol(rest.c_str() + o + 15, nullptr, 10);
-        }
-        in_addr group{};
-        if (port == 0 || port > 65535 || inet_aton(addr.c_str(), &group) == 0) return -1;
-        const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-        if (fd < 0) return -1;
-        int one = 1, zero = 0;
-        sockaddr_in sa{};
-        sa.sin_family = AF_INET;
-        sa.sin_addr.s_addr = htonl(INADDR_ANY);
-        sa.sin_port = htons(static_cast<uint16_t>(port));
-        ip_mreq mr{};
-        mr.imr_multiaddr = group;
-        mr.imr_interface.s_addr = htonl(INADDR_ANY);
-        if (setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
-            bind(fd, reinterpret_cast<sockaddr *>(&sa), sizeof sa) != 0 ||
-            setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mr, sizeof mr) != 0) {
-            ::close(fd);
-            return -1;
-        }
-        (void)setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero); // this group only
-        if (rcvbuf > 0) {
-            const int v = static_cast<int>(rcvbuf);
-            (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &v, sizeof v);
-        }
-        return fd;
-    }
-};
+// With a udpm URL the rig reads the group's socket itself (udpm_direct.h, shared
+// with satmd-ctrl and satmd-logger) and skips other channels in place: liblcm's
+// receive thread and pipe cost a context switch on the lockstep loop's CPU per
+// datagram. Only short (unfragmented) messages are taken: damper_cmd and
+// ctrl_status always are. SATMD_LCM_DIRECT=0 keeps liblcm's receive path.
 
 // The LCM side shared by lockstep and real time.
 class Bus {
@@ -282,7 +232,7 @@ public:
         if (!lcm_.good())
             throw std::runtime_error("cannot open LCM on '" + (url_.empty() ? std::string("(default)") : url_) +
                                      "' (a udpm:// URL needs multicast on lo: see tools/satmd_tools/lcm_netns.py)");
-        rx_fd_ = DirectRx::open(url_);
+        rx_fd_ = udpm_direct_open(url_.c_str(), false);
         if (rx_fd_ < 0) {
             lcm_.subscribe(kChCmd, &Bus::on_cmd, this);
             lcm_.subscribe(kChStatus, &Bus::on_status, this);
@@ -345,7 +295,6 @@ private:
     // Read queued datagrams until one for us was handled (true) or none is left
     // (false, errno_ = EAGAIN).
     bool take_one() {
-        static constexpr uint32_t kMagicShort = 0x4c433032u, kMagicLong = 0x4c433033u;
         for (;;) {
             const ssize_t n = recv(rx_fd_, rx_buf_.data(), rx_buf_.size() - 1, 0);
             if (n < 0) {
@@ -353,22 +302,15 @@ private:
                 return false;
             }
             errno_ = 0;
-            uint32_t magic = 0;
-            if (n >= 4) std::memcpy(&magic, rx_buf_.data(), 4);
-            magic = ntohl(magic);
-            if (n < 9 || magic != kMagicShort) {
-                ++(n >= 9 && magic == kMagicLong ? rx_foreign : rx_bad); // LC03: a fragment, never ours
+            const char *ch = nullptr;
+            const uint8_t *data = nullptr;
+            uint32_t size = 0;
+            bool fragment = false;
+            if (!udpm_parse_short(rx_buf_.data(), static_cast<size_t>(n), &ch, &data, &size, &fragment)) {
+                ++(fragment ? rx_foreign : rx_bad); // LC03: a fragment, never ours
                 continue;
             }
-            rx_buf_[static_cast<size_t>(n)] = 0;
-            const char *ch = reinterpret_cast<const char *>(rx_buf_.data()) + 8;
-            const size_t chlen = std::strlen(ch);
-            if (8 + chlen + 1 > static_cast<size_t>(n)) {
-                ++rx_bad;
-                continue;
-            }
-            const unsigned char *data = rx_buf_.data() + 8 + chlen + 1;
-            const int len = static_cast<int>(static_cast<size_t>(n) - 8 - chlen - 1);
+            const int len = static_cast<int>(size);
             if (std::strcmp(ch, kChCmd) == 0) {
                 satmd::damper_cmd m;
                 if (m.decode(data, 0, len) < 0) {

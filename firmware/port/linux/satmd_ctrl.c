@@ -55,6 +55,7 @@
 #include "can_port.h"
 #include "ctrl_config.h"
 #include "loop_stats.h"
+#include "udpm_direct.h"
 
 #define CH_SENSOR "SATMD_SENSOR"
 #define CH_CMD "SATMD_CMD"
@@ -138,74 +139,10 @@ static int64_t wall_utime(void)
 }
 
 /* ---- lockstep receive on udpm without liblcm's receive thread ------------------
- * liblcm's udpm provider receives on a thread of its own and hands each message to
- * the caller through a pipe: two thread wake-ups per message, plus one of the
- * receive thread for every datagram of the group this process does not take (its
- * own commands and status included). In lockstep that was 4 of the 6 context
- * switches of a frame's round trip on the loop's CPU. Here the loop itself reads
- * the group's socket (the udpm wire format: "LC02", sequence number, channel name,
- * NUL, payload) and skips other channels in place; publishing stays on liblcm,
- * whose instance then never creates its receive side. Only short (unfragmented)
- * messages are taken: sensor_frame and ctrl_params always are.
- * SATMD_LCM_DIRECT=0 keeps liblcm's receive path. */
-#define LCM_MAGIC_SHORT 0x4c433032u
-
-/* "udpm://ADDR:PORT?opts" (NULL: liblcm's default) -> socket joined to the group;
- * -1 when the URL is not udpm (then liblcm receives) or on error (errno set). */
-static int direct_rx_open(const char *url)
-{
-    const char *e = getenv("SATMD_LCM_DIRECT");
-    if (e != NULL && strcmp(e, "0") == 0)
-        return -1;
-    char addr[64] = "239.255.76.67";
-    unsigned port = 7667;
-    long rcvbuf = 0;
-    if (url != NULL && *url != '\0') {
-        if (strncmp(url, "udpm://", 7) != 0)
-            return -1;
-        const char *h = url + 7, *colon = strchr(h, ':'), *q = strchr(h, '?');
-        const char *hend = colon ? colon : q ? q : h + strlen(h);
-        if (hend > h) {
-            if ((size_t)(hend - h) >= sizeof addr)
-                return -1;
-            memcpy(addr, h, (size_t)(hend - h));
-            addr[hend - h] = '\0';
-        }
-        if (colon != NULL && (q == NULL || colon < q))
-            port = (unsigned)strtoul(colon + 1, NULL, 10);
-        for (const char *o = q; o != NULL; o = strchr(o + 1, '&'))
-            if (strncmp(o + 1, "recv_buf_size=", 14) == 0)
-                rcvbuf = strtol(o + 15, NULL, 10);
-    }
-    struct in_addr group;
-    if (port == 0 || port > 65535 || inet_aton(addr, &group) == 0)
-        return -1;
-    int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-    if (fd < 0)
-        return -1;
-    int one = 1, zero = 0;
-    struct sockaddr_in sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sin_family = AF_INET;
-    sa.sin_addr.s_addr = htonl(INADDR_ANY);
-    sa.sin_port = htons((uint16_t)port);
-    struct ip_mreq mr;
-    mr.imr_multiaddr = group;
-    mr.imr_interface.s_addr = htonl(INADDR_ANY);
-    if (setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
-        bind(fd, (struct sockaddr *)&sa, sizeof sa) != 0 ||
-        setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mr, sizeof mr) != 0) {
-        close(fd);
-        return -1;
-    }
-    (void)setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero); /* this group only */
-    if (rcvbuf > 0) {
-        int v = (int)rcvbuf;
-        (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &v, sizeof v);
-    }
-    return fd;
-}
-
+ * (udpm_direct.h): the loop reads the group's socket itself and skips other channels
+ * in place; in lockstep that removed 4 of the 6 context switches of a frame's round
+ * trip on the loop's CPU. Only short (unfragmented) messages are taken: sensor_frame
+ * and ctrl_params always are. */
 static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
 static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
 
@@ -218,27 +155,22 @@ static void direct_rx_drain(void)
         ssize_t n = recv(g.rx_fd, buf, sizeof buf - 1, 0);
         if (n < 0)
             return; /* EAGAIN: drained (other errors: poll reports them again) */
-        uint32_t magic;
-        memcpy(&magic, buf, sizeof magic);
-        if (n < 9 || ntohl(magic) != LCM_MAGIC_SHORT) {
+        const char *ch;
+        const uint8_t *payload;
+        uint32_t size;
+        bool fragment;
+        if (!udpm_parse_short(buf, (size_t)n, &ch, &payload, &size, &fragment)) {
             /* "LC03": a fragment of a large message, never one of ours */
-            if (n >= 9 && ntohl(magic) == LCM_MAGIC_SHORT + 1u)
+            if (fragment)
                 g.rx_foreign++;
             else
                 g.rx_bad++;
             continue;
         }
-        buf[n] = 0;
-        const char *ch = (const char *)buf + 8;
-        size_t chlen = strlen(ch);
-        if (8 + chlen + 1 > (size_t)n) {
-            g.rx_bad++;
-            continue;
-        }
         lcm_recv_buf_t rb;
         memset(&rb, 0, sizeof rb);
-        rb.data = buf + 8 + chlen + 1;
-        rb.data_size = (uint32_t)((size_t)n - 8 - chlen - 1);
+        rb.data = (void *)payload;
+        rb.data_size = size;
         rb.recv_utime = wall_utime();
         rb.lcm = g.lcm;
         if (strcmp(ch, CH_SENSOR) == 0)
@@ -826,7 +758,7 @@ int main(int argc, char **argv)
     }
     lcm_subscription_t *s_sub = NULL, *p_sub = NULL;
     if (g.mode == MODE_LOCKSTEP)
-        g.rx_fd = direct_rx_open(g.url);
+        g.rx_fd = udpm_direct_open(g.url, false);
     if (g.rx_fd < 0) {
         g.lcm_fd = lcm_get_fileno(g.lcm);
         s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);

@@ -39,6 +39,8 @@
 
 #include <lcm/lcm.h>
 
+#include "udpm_direct.h"
+
 typedef struct {
     lcm_eventlog_t *log;
     int64_t events;
@@ -63,8 +65,6 @@ static void write_event(logger_t *l, int64_t utime, const char *channel, void *d
 }
 
 /* ---- direct receive on udpm ----------------------------------------------------- */
-#define MAGIC_SHORT 0x4c433032u /* "LC02": a whole message */
-#define MAGIC_LONG 0x4c433033u  /* "LC03": one fragment of a message */
 #define CHANNEL_MAX 63          /* liblcm's LCM_MAX_CHANNEL_NAME_LENGTH */
 #define FRAG_SLOTS 16           /* fragmented messages being put together at once */
 #define MSG_MAX (64u << 20)     /* largest fragmented message taken [bytes] */
@@ -81,65 +81,6 @@ typedef struct {
 
 static frag_slot_t g_frag[FRAG_SLOTS];
 static uint64_t g_frag_clock;
-
-/* socket joined to the URL's group; -1: not udpm / SATMD_LCM_DIRECT=0 / failure */
-static int direct_open(const char *url)
-{
-    const char *e = getenv("SATMD_LCM_DIRECT");
-    if (e != NULL && strcmp(e, "0") == 0)
-        return -1;
-    char addr[64] = "239.255.76.67";
-    unsigned port = 7667;
-    long rcvbuf = 0;
-    if (url != NULL && *url != '\0') {
-        if (strncmp(url, "udpm://", 7) != 0)
-            return -1;
-        const char *h = url + 7, *colon = strchr(h, ':'), *q = strchr(h, '?');
-        if (colon != NULL && q != NULL && colon > q)
-            colon = NULL;
-        const char *hend = colon ? colon : q ? q : h + strlen(h);
-        if (hend > h) {
-            if ((size_t)(hend - h) >= sizeof addr)
-                return -1;
-            memcpy(addr, h, (size_t)(hend - h));
-            addr[hend - h] = '\0';
-        }
-        if (colon != NULL)
-            port = (unsigned)strtoul(colon + 1, NULL, 10);
-        for (const char *o = q; o != NULL; o = strchr(o + 1, '&'))
-            if (strncmp(o + 1, "recv_buf_size=", 14) == 0)
-                rcvbuf = strtol(o + 15, NULL, 10);
-    }
-    struct in_addr group;
-    if (port == 0 || port > 65535 || inet_aton(addr, &group) == 0)
-        return -1;
-    int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-    if (fd < 0)
-        return -1;
-    int one = 1, zero = 0;
-    struct sockaddr_in sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sin_family = AF_INET;
-    sa.sin_addr.s_addr = htonl(INADDR_ANY);
-    sa.sin_port = htons((uint16_t)port);
-    struct ip_mreq mr;
-    mr.imr_multiaddr = group;
-    mr.imr_interface.s_addr = htonl(INADDR_ANY);
-    if (setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
-        bind(fd, (struct sockaddr *)&sa, sizeof sa) != 0 ||
-        setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mr, sizeof mr) != 0) {
-        close(fd);
-        return -1;
-    }
-    (void)setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &zero, sizeof zero);
-    (void)setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof one);
-    if (rcvbuf > 0) {
-        int v = (int)rcvbuf;
-        if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &v, sizeof v) != 0)
-            (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &v, sizeof v);
-    }
-    return fd;
-}
 
 static uint32_t be32(const uint8_t *p)
 {
@@ -261,26 +202,20 @@ static int direct_drain(logger_t *l, int fd)
             clock_gettime(CLOCK_REALTIME, &ts);
             utime = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
         }
-        if (n < 8) {
-            l->bad++;
-            continue;
-        }
-        uint32_t magic = be32(buf);
-        if (magic == MAGIC_LONG) {
+        const char *channel;
+        const uint8_t *payload;
+        uint32_t size;
+        bool fragment;
+        if (udpm_parse_short(buf, (size_t)n, &channel, &payload, &size, &fragment)) {
+            if (strlen(channel) > CHANNEL_MAX)
+                l->bad++;
+            else
+                write_event(l, utime, channel, (void *)payload, size);
+        } else if (fragment) {
             take_fragment(l, buf, (size_t)n, &from, utime);
-            continue;
-        }
-        if (magic != MAGIC_SHORT) {
+        } else {
             l->bad++;
-            continue;
         }
-        const char *channel = (const char *)buf + 8;
-        size_t cl = strnlen(channel, (size_t)n - 8);
-        if (cl == (size_t)n - 8 || cl > CHANNEL_MAX) {
-            l->bad++;
-            continue;
-        }
-        write_event(l, utime, channel, buf + 8 + cl + 1, (uint32_t)((size_t)n - 8 - cl - 1));
     }
 }
 
@@ -386,7 +321,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "satmd-logger: error: cannot write '%s': %s\n", path, strerror(errno));
         return 1;
     }
-    int fd = direct_open(url);
+    int fd = udpm_direct_open(url, true);
     if (fd >= 0) {
         run_direct(&l, fd, sfd, flush_ms, pace_ms);
         close(fd);
