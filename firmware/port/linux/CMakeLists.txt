@@ -14,7 +14,7 @@ if(NOT TARGET satmd_core)
   return()
 endif()
 
-add_executable(satmd-ctrl satmd_ctrl.c ctrl_config.c loop_stats.c can_port.c can_socket.c)
+add_executable(satmd-ctrl satmd_ctrl.c ctrl_config.c loop_stats.c rt_util.c can_port.c can_socket.c)
 target_compile_options(satmd-ctrl PRIVATE -Wall -Wextra -Werror)
 target_link_libraries(satmd-ctrl PRIVATE satmd_app satmd_core satmd_lcmtypes satmd_udpm m)
 

@@ -6,12 +6,10 @@
 #include <inttypes.h>
 #include <math.h>
 #include <poll.h>
-#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 #include <sys/signalfd.h>
 #include <sys/timerfd.h>
 #include <time.h>
@@ -19,6 +17,7 @@
 
 #include "satmd/can_codec.h"
 #include "can_socket.h"
+#include "rt_util.h"
 
 #define SAMPLE_QUEUE 64
 #define PARAM_QUEUE 64
@@ -75,19 +74,6 @@ typedef struct {
 
 static can_state_t s;
 
-static double mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec * 1e-3;
-}
-
-static uint64_t real_ns(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
-}
 
 bool can_port_active(void) { return s.active; }
 
@@ -271,7 +257,7 @@ bool can_port_wait_tick(uint64_t *t_us)
                 s.stop_after_tick = true;
             /* the rig owns time: the tick is the sample's time seq / rate */
             s.tick_t_us = (uint64_t)llround((double)s.cur.seq * s.period_us);
-            s.tick_mono_us = mono_us();
+            s.tick_mono_us = rt_mono_us();
             *t_us = s.tick_t_us;
             return true;
         }
@@ -294,7 +280,7 @@ bool can_port_wait_tick(uint64_t *t_us)
             s.ended = true;
             break;
         }
-        if (s.o.duration_s > 0.0 && mono_us() - s.t_start_us > s.o.duration_s * 1e6) {
+        if (s.o.duration_s > 0.0 && rt_mono_us() - s.t_start_us > s.o.duration_s * 1e6) {
             s.ended = true;
             break;
         }
@@ -310,7 +296,7 @@ bool can_port_wait_tick(uint64_t *t_us)
                     s.cur_rx_ns = s.q_rx_ns[0];
                     s.q_n = 0;
                 }
-                *t_us = (uint64_t)llround(mono_us());
+                *t_us = (uint64_t)llround(rt_mono_us());
                 return true;
             }
         }
@@ -387,7 +373,7 @@ void can_port_write_command(const ctl_out_t *out)
     m.u.cmd.flags = (uint8_t)(out->flags & 0xFFu);
     send_msg(&m);
     if (s.cur_taken && s.cur_rx_ns != 0) {
-        uint64_t now = real_ns();
+        uint64_t now = rt_real_ns();
         double lat_us = now > s.cur_rx_ns ? (double)(now - s.cur_rx_ns) * 1e-3 : 0.0;
         unsigned bin = lat_us >= LAT_BINS ? LAT_BINS : (unsigned)lat_us;
         s.lat_hist[bin]++;
@@ -407,7 +393,7 @@ void can_port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ct
 
 uint64_t can_port_time_us(void)
 {
-    double now = mono_us();
+    double now = rt_mono_us();
     if (s.o.lockstep)
         return s.tick_t_us + (uint64_t)llround(now - s.tick_mono_us);
     return (uint64_t)llround(now);
@@ -429,23 +415,7 @@ static double lat_quantile(double q)
 
 static void try_realtime(void)
 {
-    if (s.o.rt == 0 || (s.o.rt < 0 && s.o.lockstep)) {
-        snprintf(s.rt_note, sizeof s.rt_note, "real-time scheduling not requested");
-        return;
-    }
-    struct sched_param sp;
-    memset(&sp, 0, sizeof sp);
-    sp.sched_priority = s.o.prio;
-    char a[64], b[64];
-    if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0)
-        snprintf(a, sizeof a, "SCHED_FIFO %d", s.o.prio);
-    else
-        snprintf(a, sizeof a, "SCHED_FIFO skipped (%s)", strerror(errno));
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
-        snprintf(b, sizeof b, "mlockall");
-    else
-        snprintf(b, sizeof b, "mlockall skipped (%s)", strerror(errno));
-    snprintf(s.rt_note, sizeof s.rt_note, "%s, %s", a, b);
+    rt_try_realtime(!(s.o.rt == 0 || (s.o.rt < 0 && s.o.lockstep)), s.o.prio, s.rt_note, sizeof s.rt_note);
 }
 
 int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t *o)
@@ -500,7 +470,7 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
         fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %d, w %g 1/s; %s; CAN %s\n",
                 o->lockstep ? "lockstep" : "fixed-rate", (double)cfg->rate_hz, (int)cfg->law,
                 (double)cfg->w_per_s, s.rt_note, o->iface);
-    s.t_start_us = mono_us();
+    s.t_start_us = rt_mono_us();
     send_telemetry(&app->ctl, &app->out); /* "controller up" for a waiting rig */
 
     (void)ctl_app_run(app);

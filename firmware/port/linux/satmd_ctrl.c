@@ -26,7 +26,6 @@
 #include <inttypes.h>
 #include <math.h>
 #include <poll.h>
-#include <sched.h>
 #include <signal.h>
 #include <stdbool.h>
 #include <stdint.h>
@@ -35,7 +34,6 @@
 #include <string.h>
 #include <arpa/inet.h>
 #include <netinet/in.h>
-#include <sys/mman.h>
 #include <sys/socket.h>
 #include <sys/signalfd.h>
 #include <sys/timerfd.h>
@@ -55,6 +53,7 @@
 #include "can_port.h"
 #include "ctrl_config.h"
 #include "loop_stats.h"
+#include "rt_util.h"
 #include "udpm_direct.h"
 
 #define CH_SENSOR "SATMD_SENSOR"
@@ -123,21 +122,6 @@ typedef struct {
 static port_state_t g;
 static ctl_app_t g_app;
 
-/* ---- time ---------------------------------------------------------------- */
-static double mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec * 1e-3;
-}
-
-static int64_t wall_utime(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 /* ---- lockstep receive on udpm without liblcm's receive thread ------------------
  * (udpm_direct.h): the loop reads the group's socket itself and skips other channels
  * in place; in lockstep that removed 4 of the 6 context switches of a frame's round
@@ -171,7 +155,7 @@ static void direct_rx_drain(void)
         memset(&rb, 0, sizeof rb);
         rb.data = (void *)payload;
         rb.data_size = size;
-        rb.recv_utime = wall_utime();
+        rb.recv_utime = rt_wall_utime();
         rb.lcm = g.lcm;
         if (strcmp(ch, CH_SENSOR) == 0)
             on_sensor(&rb, ch, NULL);
@@ -314,7 +298,7 @@ bool port_wait_tick(uint64_t *t_us)
             g.fifo_head = (g.fifo_head + 1u) % FRAME_QUEUE;
             g.fifo_n--;
             g.cur_valid = true;
-            g.cur_arrival_us = mono_us();
+            g.cur_arrival_us = rt_mono_us();
             if ((g.cur.flags & SATMD_SENSOR_FRAME_FLAG_LAST) && g.exit_on_last)
                 g.stop_after_tick = true;
             /* the rig owns time: the tick is the frame's rig time */
@@ -346,14 +330,14 @@ bool port_wait_tick(uint64_t *t_us)
             else
                 lcm_handle(g.lcm);
         }
-        if (g.duration_s > 0.0 && mono_us() - g.t_start_us > g.duration_s * 1e6) {
+        if (g.duration_s > 0.0 && rt_mono_us() - g.t_start_us > g.duration_s * 1e6) {
             g.ended = true;
             break;
         }
         if (r > 0 && npf == 3 && (pf[2].revents & POLLIN)) {
             uint64_t expirations = 0;
             if (read(g.tfd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations) {
-                double now = mono_us();
+                double now = rt_mono_us();
                 if (expirations > 1)
                     g.timer_missed += (int64_t)(expirations - 1);
                 /* serve what is already queued so the step sees the newest frame */
@@ -445,7 +429,7 @@ void port_write_command(const ctl_out_t *out)
         return;
     }
     satmd_damper_cmd c;
-    c.utime = wall_utime();
+    c.utime = rt_wall_utime();
     c.seq = g.cur_valid ? g.cur.seq : -1;
     c.frame_utime = g.cur_valid ? g.cur.utime : 0;
     c.step = (int64_t)g_app.stats.ticks;
@@ -461,7 +445,7 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
     const ctl_counters_t *k = &ctl->counters;
     satmd_ctrl_status m;
     memset(&m, 0, sizeof m);
-    m.utime = wall_utime();
+    m.utime = rt_wall_utime();
     m.step = (int64_t)st->ticks;
     m.last_seq = g.last_used_seq;
     m.mode = (int8_t)g.mode;
@@ -527,7 +511,7 @@ uint64_t port_time_us(void)
 {
     if (can_port_active())
         return can_port_time_us();
-    double now = mono_us();
+    double now = rt_mono_us();
     if (g.mode == MODE_LOCKSTEP && g.cur_valid)
         /* same time base as the ticks: the frame's rig time plus the time spent on it */
         return (uint64_t)llround(g.cur.t_s * 1e6 + (now - g.cur_arrival_us));
@@ -537,23 +521,7 @@ uint64_t port_time_us(void)
 /* ---- real-time set-up ----------------------------------------------------------- */
 static void try_realtime(void)
 {
-    if (g.rt == 0 || (g.rt < 0 && g.mode != MODE_FIXED)) {
-        snprintf(g.rt_note, sizeof g.rt_note, "real-time scheduling not requested");
-        return;
-    }
-    struct sched_param sp;
-    memset(&sp, 0, sizeof sp);
-    sp.sched_priority = g.prio;
-    char fifo[80], lock[80];
-    if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0)
-        snprintf(fifo, sizeof fifo, "SCHED_FIFO %d", g.prio);
-    else
-        snprintf(fifo, sizeof fifo, "SCHED_FIFO skipped (%s)", strerror(errno));
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
-        snprintf(lock, sizeof lock, "mlockall");
-    else
-        snprintf(lock, sizeof lock, "mlockall skipped (%s)", strerror(errno));
-    snprintf(g.rt_note, sizeof g.rt_note, "%s, %s", fifo, lock);
+    rt_try_realtime(!(g.rt == 0 || (g.rt < 0 && g.mode != MODE_FIXED)), g.prio, g.rt_note, sizeof g.rt_note);
 }
 
 /* ---- command line -------------------------------------------------------------- */
@@ -790,7 +758,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "satmd-ctrl: lockstep frames read from the udpm socket directly "
                         "(SATMD_LCM_DIRECT=0: through liblcm's receive thread)\n");
 
-    g.t_start_us = mono_us();
+    g.t_start_us = rt_mono_us();
     /* hello: the rig waits for a first status before it sends frame 0 */
     publish_status(&g_app.ctl, &g_app.out, &g_app.stats);
     (void)ctl_app_run(&g_app);
