@@ -8,6 +8,7 @@ set(SATMD_CORE_C_FLAGS
 # The pure controller: laws, signal chain, filters, portable math. No I/O.
 add_library(satmd_core STATIC
   core/src/ctl.c
+  core/src/ctl_params.c
   core/src/ctl_filter.c
   core/src/ctl_math.c
   core/src/can_codec.c)
@@ -28,6 +29,9 @@ target_link_libraries(satmd_app PUBLIC satmd_core)
 target_compile_options(satmd_app PRIVATE ${SATMD_CORE_C_FLAGS})
 set_target_properties(satmd_app PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
   C_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+
+# Host-side text form of the parameter table (satmd-ctrl, emulator).
+add_subdirectory(host)
 
 foreach(port linux template)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/port/${port}/CMakeLists.txt)

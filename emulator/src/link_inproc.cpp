@@ -69,8 +69,8 @@ public:
                 {"rejected_range", c.rejected_range},
                 {"missing", c.missing},
                 {"failsafe_steps", c.failsafe_steps},
-                {"param_rejected", c.param_rejected},
-                {"param_accepted", c.param_accepted},
+                {"param_rejected", c.params_rejected},
+                {"param_accepted", c.params_accepted},
                 {"period_faults", c.period_faults},
                 {"switches", c.switches}};
     }

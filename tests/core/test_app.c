@@ -182,8 +182,8 @@ static void test_params_drained_bounded_and_applied_same_tick(void **state)
     P.q_len = 10;
     assert_true(ctl_app_step(&app));
     assert_int_equal(P.q_len, 2);
-    assert_int_equal(app.stats.params_applied, 7u);
-    assert_int_equal(app.stats.params_refused, 1u);
+    assert_int_equal(app.stats.params_accepted, 7u);
+    assert_int_equal(app.stats.params_rejected, 1u);
     assert_int_equal(P.results[3], CTL_E_RANGE);
     /* w = 10 applied in this very tick: s = 2e-4 - 1e-3 < 0, relvel > 0 -> OFF */
     assert_true(P.last_cmd_V == 0.0f);
@@ -192,7 +192,7 @@ static void test_params_drained_bounded_and_applied_same_tick(void **state)
     assert_int_equal(P.q_len, 0);
     assert_true(app.ctl.cfg.w_per_s == 115.0f);
     assert_true(P.last_cmd_V == 10.0f);
-    assert_int_equal(app.stats.params_applied, 9u);
+    assert_int_equal(app.stats.params_accepted, 9u);
 }
 
 static void test_stats_jitter_overrun_watchdog(void **state)

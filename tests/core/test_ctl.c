@@ -109,27 +109,13 @@ static void test_defaults_and_config_check(void **state)
     print_message("%d bad configurations rejected, each naming its field\n", n);
 }
 
-static void test_param_info(void **state)
+static void test_status_names(void **state)
 {
     (void)state;
-    const ctl_param_info_t *w = ctl_param_info(CTL_P_W);
-    assert_non_null(w);
-    assert_string_equal(w->name, "w");
-    assert_string_equal(w->unit, "1/s");
-    assert_true(w->min == 0.0f && w->max == 1e6f);
-    const ctl_param_info_t *law = ctl_param_info(CTL_P_LAW);
-    assert_true(law->min == 0.0f && law->max == 3.0f);
-    for (int id = CTL_P_CMD_ON; id <= CTL_P_CMD_FAILSAFE; ++id) {
-        const ctl_param_info_t *p = ctl_param_info((ctl_param_t)id);
-        assert_string_equal(p->unit, "V");
-        assert_true(p->min == 0.0f && p->max == 10.0f);
-    }
     assert_string_equal(ctl_status_name(CTL_OK), "ok");
     assert_string_equal(ctl_status_name(CTL_E_STALE), "stale");
     assert_string_equal(ctl_status_name(CTL_E_RANGE), "range");
     assert_string_equal(ctl_status_name((ctl_status_t)42), "?");
-    assert_null(ctl_param_info(CTL_P_COUNT));
-    assert_null(ctl_param_info((ctl_param_t)99));
 }
 
 /* DaVBG, ideal: x = 2e-5 m, x' = -1e-3 m/s, relvel = +1e-2 m/s.
@@ -148,7 +134,7 @@ static void test_online_w_change_next_step(void **state)
     assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 10.0f), CTL_OK);
     /* not before the next step: the active configuration is unchanged */
     assert_true(ctl.cfg.w_per_s == 115.0f);
-    assert_int_equal(ctl.counters.param_accepted, 1u);
+    assert_int_equal(ctl.counters.params_accepted, 1u);
 
     assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
     assert_true(ctl.cfg.w_per_s == 10.0f);
@@ -167,8 +153,8 @@ static void test_online_w_change_next_step(void **state)
     assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
     assert_int_equal(ctl.cfg.law, CTL_LAW_VBG);
     assert_true(out.cmd_V == 0.0f);
-    assert_int_equal(ctl.counters.param_accepted, 5u);
-    assert_int_equal(ctl.counters.param_rejected, 0u);
+    assert_int_equal(ctl.counters.params_accepted, 5u);
+    assert_int_equal(ctl.counters.params_rejected, 0u);
     assert_int_equal(out.flags & CTL_F_PARAM_REJECTED, 0u);
 }
 
@@ -189,8 +175,8 @@ static void test_param_rejection_counted_and_flagged(void **state)
     for (size_t i = 0; i < n; ++i) {
         assert_int_equal(ctl_set_param(&ctl, cases[i].id, cases[i].v), cases[i].st);
     }
-    assert_int_equal(ctl.counters.param_rejected, (uint32_t)n);
-    assert_int_equal(ctl.counters.param_accepted, 0u);
+    assert_int_equal(ctl.counters.params_rejected, (uint32_t)n);
+    assert_int_equal(ctl.counters.params_accepted, 0u);
     assert_false(ctl.pending_dirty);
     ctl_out_t out;
     const ctl_in_t in = ideal_in(2e-5f, -1e-3f, 1e-2f);
@@ -574,8 +560,8 @@ static void test_fuzz_never_out_of_range(void **state)
         print_message("mode %d: %d garbage steps: %u NaN/Inf, %u range, %u missing, %u fail-safe, "
                       "%u period faults, %u/%u params accepted/rejected\n",
                       mode, n, (unsigned)c->rejected_nan, (unsigned)c->rejected_range, (unsigned)c->missing,
-                      (unsigned)c->failsafe_steps, (unsigned)c->period_faults, (unsigned)c->param_accepted,
-                      (unsigned)c->param_rejected);
+                      (unsigned)c->failsafe_steps, (unsigned)c->period_faults, (unsigned)c->params_accepted,
+                      (unsigned)c->params_rejected);
         /* every step is either good or rejected/missing exactly once */
         assert_true(c->rejected_nan + c->rejected_range + c->missing <= c->steps);
     }
@@ -615,7 +601,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_and_config_check),
-        cmocka_unit_test(test_param_info),
+        cmocka_unit_test(test_status_names),
         cmocka_unit_test(test_online_w_change_next_step),
         cmocka_unit_test(test_param_rejection_counted_and_flagged),
         cmocka_unit_test(test_bad_inputs_rejected_output_held),

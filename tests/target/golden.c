@@ -515,8 +515,8 @@ static bool run_vector(const vec_t *v, golden_write_fn write)
     ln_ku(&l, "range", c->rejected_range);
     ln_ku(&l, "missing", c->missing);
     ln_ku(&l, "period", c->period_faults);
-    ln_ku(&l, "p_ok", c->param_accepted);
-    ln_ku(&l, "p_rej", c->param_rejected);
+    ln_ku(&l, "p_ok", c->params_accepted);
+    ln_ku(&l, "p_rej", c->params_rejected);
     ln_str(&l, " p_hash=");
     ln_hex(&l, log.hash_status);
     ln_kf(&l, "cmd_last", out.cmd_V);
@@ -537,8 +537,8 @@ static bool run_vector(const vec_t *v, golden_write_fn write)
         ok = ok && (c->rejected_nan > 0u) && (c->rejected_range > 0u) && (c->missing > 0u);
     }
     if ((v->expect & EXP_PARAM) != 0u) {
-        ok = ok && (c->param_accepted == log.n_accepted) &&
-             (c->param_rejected == log.n_rejected) && (log.n_accepted > 0u);
+        ok = ok && (c->params_accepted == log.n_accepted) &&
+             (c->params_rejected == log.n_rejected) && (log.n_accepted > 0u);
     }
     if ((v->expect & EXP_PERIOD) != 0u) {
         ok = ok && (c->period_faults > 0u);

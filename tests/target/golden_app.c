@@ -197,8 +197,8 @@ bool golden_run_app(golden_write_fn write)
     ln_num(buf, &n, "ticks", ran, false);
     ln_num(buf, &n, "kicks", gp.kicks, false);
     ln_num(buf, &n, "overruns", st->overruns, false);
-    ln_num(buf, &n, "applied", st->params_applied, false);
-    ln_num(buf, &n, "refused", st->params_refused, false);
+    ln_num(buf, &n, "applied", st->params_accepted, false);
+    ln_num(buf, &n, "refused", st->params_rejected, false);
     ln_num(buf, &n, "period_min_us", st->period_min_us, false);
     ln_num(buf, &n, "period_max_us", st->period_max_us, false);
     ln_num(buf, &n, "jitter_max_us", st->jitter_max_us, false);
@@ -206,8 +206,8 @@ bool golden_run_app(golden_write_fn write)
     ln_num(buf, &n, "failsafe", app.ctl.counters.failsafe_steps, false);
     ln_num(buf, &n, "hash", gp.h, true);
     const bool ok = init_ok && (ran == APP_TICKS) && (st->overruns == 1u) &&
-                    (gp.kicks == APP_TICKS - 1u) && (st->params_applied == 12u) &&
-                    (st->params_refused == 2u) && (gp.results == N_REQUESTS) &&
+                    (gp.kicks == APP_TICKS - 1u) && (st->params_accepted == 12u) &&
+                    (st->params_rejected == 2u) && (gp.results == N_REQUESTS) &&
                     (app.ctl.counters.failsafe_steps > 0u) && (st->period_max_us >= 4998u);
     ln_put(buf, &n, ok ? " ok\n" : " FAIL\n");
     write(buf, n);

@@ -1,6 +1,6 @@
 /*
- * satmd firmware core: configuration, online parameters, signal chain,
- * control laws and command shaping. See satmd/ctl.h for the contract.
+ * satmd firmware core: online parameters, signal chain, control laws and
+ * command shaping. See satmd/ctl.h for the contract.
  */
 #include <math.h>
 #include <stdbool.h>
@@ -9,6 +9,7 @@
 
 #include "satmd/ctl.h"
 #include "satmd/ctl_filter.h"
+#include "satmd/ctl_params.h"
 
 #define CMD_MIN_V 0.0f
 #define CMD_MAX_V 10.0f
@@ -27,146 +28,24 @@ const char *ctl_status_name(ctl_status_t st)
     }
 }
 
-/* ---- configuration ------------------------------------------------------ */
-
-void ctl_config_default(ctl_config_t *cfg)
-{
-    cfg->rate_hz = 500.0f;
-    cfg->sense = CTL_SENSE_ACCEL;
-    /* 3rd-order Butterworth at 1.5 Hz: HP_3/s^2 has a zero at DC, so a
-     * constant accelerometer bias leaves no steady-state displacement error;
-     * the phase lead it adds is ~2 fc/f rad (15.6 deg at 11 Hz, 7.5 deg at
-     * 23 Hz, 4.9 deg at 35 Hz), the same on x and x' so DaVBG's signal keeps
-     * its shape. See firmware/README.md for the trade-off. */
-    cfg->hp_corner_hz = 1.5f;
-    cfg->hp_order = 3u;
-    cfg->relvel_src = CTL_RELVEL_LVDT;
-    cfg->relvel_lp_hz = 100.0f;
-    cfg->law = CTL_LAW_DAVBG;
-    cfg->w_per_s = 115.0f;
-    cfg->cmd_on_V = 10.0f;
-    cfg->cmd_off_V = 0.0f;
-    cfg->cmd_passive_V = 5.0f;
-    cfg->cmd_failsafe_V = 5.0f;
-    cfg->stale_limit = 5u;
-    /* sensor classes of the rig (rig-model.md section 6) with margin:
-     * accelerometers +-50 m/s^2 (~5 g), LVDTs +-5 mm, velocities 1 m/s */
-    cfg->accel_max_mps2 = 50.0f;
-    cfg->disp_max_m = 0.005f;
-    cfg->vel_max_mps = 1.0f;
-}
-
-static bool in_range(float v, float lo, float hi)
-{
-    return isfinite(v) && v >= lo && v <= hi;
-}
-
-ctl_status_t ctl_config_check(const ctl_config_t *cfg, const char **field)
-{
-    const char *bad = NULL;
-    if (cfg == NULL) {
-        bad = "cfg";
-    } else if (!in_range(cfg->rate_hz, 10.0f, 50000.0f)) {
-        bad = "rate_hz";
-    } else if ((unsigned)cfg->sense >= (unsigned)CTL_SENSE_COUNT) {
-        bad = "sense";
-    } else if (!(isfinite(cfg->hp_corner_hz) && cfg->hp_corner_hz > 0.0f &&
-                 cfg->hp_corner_hz < 0.1f * cfg->rate_hz)) {
-        bad = "hp_corner_hz";
-    } else if (cfg->hp_order < 2u || cfg->hp_order > 4u) {
-        bad = "hp_order";
-    } else if ((unsigned)cfg->relvel_src >= (unsigned)CTL_RELVEL_COUNT) {
-        bad = "relvel_src";
-    } else if (!(isfinite(cfg->relvel_lp_hz) && cfg->relvel_lp_hz >= 0.0f &&
-                 cfg->relvel_lp_hz < 0.45f * cfg->rate_hz)) {
-        bad = "relvel_lp_hz";
-    } else if ((unsigned)cfg->law >= (unsigned)CTL_LAW_COUNT) {
-        bad = "law";
-    } else if (!in_range(cfg->w_per_s, 0.0f, 1.0e6f)) {
-        bad = "w_per_s";
-    } else if (!in_range(cfg->cmd_on_V, CMD_MIN_V, CMD_MAX_V)) {
-        bad = "cmd_on_V";
-    } else if (!in_range(cfg->cmd_off_V, CMD_MIN_V, CMD_MAX_V)) {
-        bad = "cmd_off_V";
-    } else if (!in_range(cfg->cmd_passive_V, CMD_MIN_V, CMD_MAX_V)) {
-        bad = "cmd_passive_V";
-    } else if (!in_range(cfg->cmd_failsafe_V, CMD_MIN_V, CMD_MAX_V)) {
-        bad = "cmd_failsafe_V";
-    } else if (cfg->stale_limit < 1u || cfg->stale_limit > 1000000u) {
-        bad = "stale_limit";
-    } else if (!(isfinite(cfg->accel_max_mps2) && cfg->accel_max_mps2 > 0.0f)) {
-        bad = "accel_max_mps2";
-    } else if (!(isfinite(cfg->disp_max_m) && cfg->disp_max_m > 0.0f)) {
-        bad = "disp_max_m";
-    } else if (!(isfinite(cfg->vel_max_mps) && cfg->vel_max_mps > 0.0f)) {
-        bad = "vel_max_mps";
-    } else {
-        /* every field in range: bad stays NULL */
-    }
-    if (field != NULL) {
-        *field = bad;
-    }
-    return (bad == NULL) ? CTL_OK : CTL_E_CONFIG;
-}
-
-/* ---- online parameters -------------------------------------------------- */
-
-static const ctl_param_info_t k_params[CTL_P_COUNT] = {
-    [CTL_P_LAW] = {"law", "", 0.0f, 3.0f},
-    [CTL_P_W] = {"w", "1/s", 0.0f, 1.0e6f},
-    [CTL_P_CMD_ON] = {"cmd_on", "V", CMD_MIN_V, CMD_MAX_V},
-    [CTL_P_CMD_OFF] = {"cmd_off", "V", CMD_MIN_V, CMD_MAX_V},
-    [CTL_P_CMD_PASSIVE] = {"cmd_passive", "V", CMD_MIN_V, CMD_MAX_V},
-    [CTL_P_CMD_FAILSAFE] = {"cmd_failsafe", "V", CMD_MIN_V, CMD_MAX_V},
-};
-
-const ctl_param_info_t *ctl_param_info(ctl_param_t id)
-{
-    if ((unsigned)id >= (unsigned)CTL_P_COUNT) {
-        return NULL;
-    }
-    return &k_params[id];
-}
+/* ---- online parameters (the checks live in the table, ctl_params.c) ------ */
 
 ctl_status_t ctl_set_param(ctl_t *ctl, ctl_param_t id, float value)
 {
-    const ctl_param_info_t *info = ctl_param_info(id);
-    ctl_status_t st = CTL_OK;
-    if (info == NULL) {
-        st = CTL_E_UNKNOWN;
-    } else if (!in_range(value, info->min, info->max)) {
-        st = CTL_E_RANGE; /* NaN and Inf fail in_range too */
-    } else if (id == CTL_P_LAW && value != (float)(int32_t)value) {
-        st = CTL_E_RANGE; /* the law is an integer 0..3 */
-    } else {
-        /* accepted: st stays CTL_OK */
-    }
+    const ctl_status_t st = ctl_params_request(&ctl->pending, id, value, ctl->cfg.rate_hz);
     if (st != CTL_OK) {
-        ctl->counters.param_rejected++;
+        ctl->counters.params_rejected++;
         ctl->param_rejected_flag = true;
         return st;
     }
-    switch (id) {
-    case CTL_P_LAW: ctl->pending.law = (ctl_law_t)(int32_t)value; break;
-    case CTL_P_W: ctl->pending.w_per_s = value; break;
-    case CTL_P_CMD_ON: ctl->pending.cmd_on_V = value; break;
-    case CTL_P_CMD_OFF: ctl->pending.cmd_off_V = value; break;
-    case CTL_P_CMD_PASSIVE: ctl->pending.cmd_passive_V = value; break;
-    default: ctl->pending.cmd_failsafe_V = value; break; /* CTL_P_CMD_FAILSAFE */
-    }
     ctl->pending_dirty = true;
-    ctl->counters.param_accepted++;
+    ctl->counters.params_accepted++;
     return CTL_OK;
 }
 
 static void apply_pending(ctl_t *ctl)
 {
-    ctl->cfg.law = ctl->pending.law;
-    ctl->cfg.w_per_s = ctl->pending.w_per_s;
-    ctl->cfg.cmd_on_V = ctl->pending.cmd_on_V;
-    ctl->cfg.cmd_off_V = ctl->pending.cmd_off_V;
-    ctl->cfg.cmd_passive_V = ctl->pending.cmd_passive_V;
-    ctl->cfg.cmd_failsafe_V = ctl->pending.cmd_failsafe_V;
+    ctl_params_apply_online(&ctl->cfg, &ctl->pending);
     ctl->pending_dirty = false;
 }
 

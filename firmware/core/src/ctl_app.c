@@ -65,9 +65,9 @@ bool ctl_app_step(ctl_app_t *app)
     for (uint32_t i = 0u; i < CTL_APP_MAX_PARAMS_PER_TICK && port_poll_param(&id, &value); ++i) {
         const ctl_status_t ps = ctl_set_param(&app->ctl, id, value);
         if (ps == CTL_OK) {
-            st->params_applied++;
+            st->params_accepted++;
         } else {
-            st->params_refused++;
+            st->params_rejected++;
         }
         port_param_result(id, value, ps);
     }

@@ -1,11 +1,11 @@
 /*
  * satmd-ctrl: the controller's configuration as text.
  *
- * Every field of ctl_config_t has a key (its C name) so that a launcher can
- * configure the Linux controller exactly like the emulator's in-process
- * runner configures the core: `--set key=value` parses and range checks one
- * field, `--print-config` writes all of them back in the same form with
- * enough digits that a float survives the round trip bit for bit.
+ * A thin wrapper over the host-side text form of the parameter table
+ * (satmd/param_text.h): `--set KEY=VALUE` parses and range checks one
+ * parameter (key or alias), `--print-config` writes all of them back as
+ * key=value lines with enough digits that a float survives the round trip
+ * bit for bit, `--print-config --json` writes the table and the values.
  */
 #ifndef SATMD_CTRL_CONFIG_H
 #define SATMD_CTRL_CONFIG_H
@@ -26,11 +26,13 @@ int ctrl_config_set(ctl_config_t *cfg, const char *key_eq_value, char *err, size
 /* Write every field as "key=value\n". */
 void ctrl_config_print(FILE *f, const ctl_config_t *cfg);
 
-/* "key=value outside its range (allowed: ...)" for the field named by
- * ctl_config_check(). */
+/* The parameter table with the values of cfg as one JSON object. */
+void ctrl_config_print_json(FILE *f, const ctl_config_t *cfg);
+
+/* "key=value outside RANGE" for the field named by ctl_config_check(). */
 int ctrl_config_describe(const ctl_config_t *cfg, const char *field, char *buf, size_t len);
 
-/* Names of the enumerations, for messages and telemetry. */
+/* Name of a law ("davbg"; "?" if unknown). */
 const char *ctrl_law_name(int law);
 
 /* Parse a law name or number ("davbg", "3"); -1 if unknown. */

@@ -125,14 +125,17 @@ typedef enum {
     CTL_P_COUNT = 6
 } ctl_param_t;
 
+/* Names, units, ranges and the online ids of every parameter are in the
+ * table of satmd/ctl_params.h (ctl_param_by_online_id). */
+
+/* Compatibility for callers not yet moved to satmd/ctl_params.h: name is the
+ * table key ("law", "w_per_s", "cmd_on_V", ...). NULL for an unknown id. */
 typedef struct {
-    const char *name; /* "law", "w", "cmd_on", ... */
-    const char *unit; /* "", "1/s", "V" */
+    const char *name;
+    const char *unit;
     float min;
     float max;
 } ctl_param_info_t;
-
-/* NULL for an unknown id. */
 const ctl_param_info_t *ctl_param_info(ctl_param_t id);
 
 /* ---- sample in, command out -------------------------------------------- */
@@ -166,8 +169,8 @@ typedef struct {
     uint32_t rejected_range;  /* samples outside accel_max/disp_max/vel_max */
     uint32_t missing;         /* steps with valid == false */
     uint32_t failsafe_steps;  /* steps spent in fail-safe */
-    uint32_t param_rejected;  /* ctl_set_param() refusals */
-    uint32_t param_accepted;  /* ctl_set_param() acceptances */
+    uint32_t params_rejected; /* ctl_set_param() refusals */
+    uint32_t params_accepted; /* ctl_set_param() acceptances */
     uint32_t period_faults;   /* period_s off nominal by > 50 % */
     uint32_t switches;        /* OFF->ON transitions */
 } ctl_counters_t;
@@ -188,13 +191,13 @@ typedef struct {
     uint32_t bad_run;       /* consecutive bad/missing samples */
     ctl_out_t last;         /* last output (held on bad input) */
     ctl_counters_t counters;
-    /* gap filling (CTL_GAP_FILL_MAX; added) */
+    /* gap filling (CTL_GAP_FILL_MAX) */
     float accel_prev_mps2;  /* last good accel_primary [m/s^2] */
     float accel_aux_prev_mps2; /* last good accel_aux [m/s^2] */
     float accel_prev2_mps2; /* good accel_primary one period before accel_prev [m/s^2] */
     float accel_aux_prev2_mps2; /* same for accel_aux [m/s^2] */
     bool have_prev2;        /* accel_prev2 valid (no gap between it and accel_prev) */
-    /* bookkeeping (added) */
+    /* bookkeeping */
     float period_nom_s;     /* 1 / rate_hz */
     bool param_rejected_flag; /* a ctl_set_param() refusal not yet reported */
     ctl_status_t last_status; /* status of the last ctl_step() (telemetry) */
@@ -211,7 +214,7 @@ ctl_status_t ctl_set_param(ctl_t *ctl, ctl_param_t id, float value);
 /* One loop period. Always writes a valid *out. */
 ctl_status_t ctl_step(ctl_t *ctl, const ctl_in_t *in, ctl_out_t *out);
 
-/* The switching rule of rig-model.md section 3, shared by every caller:
+/* The switching rule (docs/physics.md, control laws), shared by every caller:
  * characteristic signal s of the law and whether the damper is ON
  * (s * relvel > 0). Passive returns s = 0, false. */
 float ctl_law_signal(ctl_law_t law, float w_per_s, float disp_m, float vel_mps);

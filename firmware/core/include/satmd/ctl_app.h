@@ -34,8 +34,8 @@ typedef struct {
     uint32_t jitter_max_us;    /* maximum |period - nominal| [us] */
     uint32_t overruns;         /* ticks whose work exceeded the nominal period */
     uint32_t watchdog_kicks;   /* port_watchdog_kick() calls */
-    uint32_t params_applied;   /* parameter requests accepted */
-    uint32_t params_refused;   /* parameter requests refused (range / unknown) */
+    uint32_t params_accepted;   /* parameter requests accepted */
+    uint32_t params_rejected;   /* parameter requests refused (range / unknown) */
     uint64_t t_us;             /* time stamp of the last tick [us] */
 } ctl_loop_stats_t;
 

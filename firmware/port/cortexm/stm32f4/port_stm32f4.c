@@ -247,8 +247,8 @@ static uint32_t counter_value(const ctl_t *ctl, const ctl_loop_stats_t *stats, u
     case CANC_CNT_STEPS_MISSING: return ctl->counters.missing + tick_overruns;
     case CANC_CNT_CORE_REJECTED:
         return ctl->counters.rejected_nan + ctl->counters.rejected_range;
-    case CANC_CNT_PARAMS_ACCEPTED: return stats->params_applied;
-    case CANC_CNT_PARAMS_REJECTED: return stats->params_refused;
+    case CANC_CNT_PARAMS_ACCEPTED: return stats->params_accepted;
+    case CANC_CNT_PARAMS_REJECTED: return stats->params_rejected;
     default: return 0u;
     }
 }

@@ -1,0 +1,227 @@
+/*
+ * The parameter table (satmd/ctl_params.h): every entry's default passes the
+ * check, its range edges are accepted and values just outside rejected (by
+ * the value check, by ctl_config_check naming the entry, and online by
+ * ctl_set_param), keys and aliases are found, online ids are the wire's.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "satmd/ctl.h"
+#include "satmd/ctl_params.h"
+
+#define RATE 500.0f
+
+static bool is_int_type(const ctl_param_desc_t *d)
+{
+    return d->type != CTL_PTYPE_FLOAT;
+}
+
+/* the value just below (dir < 0) or above (dir > 0) v for this entry */
+static float next_to(const ctl_param_desc_t *d, float v, int dir)
+{
+    if (is_int_type(d)) {
+        return v + (float)dir;
+    }
+    return nextafterf(v, dir < 0 ? -INFINITY : INFINITY);
+}
+
+/* ctl_config_check on the defaults with one field set to v (corners low
+ * enough that every rate_hz in range keeps them valid) */
+static const char *config_with(const ctl_param_desc_t *d, float v)
+{
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    cfg.hp_corner_hz = 0.5f;
+    cfg.relvel_lp_hz = 0.0f;
+    ctl_param_put(&cfg, d, v);
+    const char *field = NULL;
+    (void)ctl_config_check(&cfg, &field);
+    return field;
+}
+
+static void expect_ok(const ctl_param_desc_t *d, float v)
+{
+    if (ctl_param_check(d, v, RATE) != CTL_OK) {
+        fail_msg("%s: %.9g should be accepted", d->key, (double)v);
+    }
+    assert_null(config_with(d, v));
+}
+
+static void expect_bad(const ctl_param_desc_t *d, float v, bool via_config)
+{
+    if (ctl_param_check(d, v, RATE) != CTL_E_RANGE) {
+        fail_msg("%s: %.9g should be rejected", d->key, (double)v);
+    }
+    if (via_config) {
+        const char *field = config_with(d, v);
+        assert_non_null(field);
+        assert_string_equal(field, d->key);
+    }
+}
+
+static void test_defaults_pass(void **state)
+{
+    (void)state;
+    const ctl_param_desc_t *t = ctl_params_table();
+    assert_int_equal(ctl_params_count(), 16u);
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    for (size_t i = 0u; i < ctl_params_count(); ++i) {
+        assert_int_equal(ctl_param_check(&t[i], t[i].def, RATE), CTL_OK);
+        assert_true(ctl_param_get(&cfg, &t[i]) == t[i].def);
+    }
+    const ctl_param_desc_t *bad = &t[0];
+    assert_int_equal(ctl_params_check_config(&cfg, &bad), CTL_OK);
+    assert_null(bad);
+    /* the defaults as documented in ctl.h */
+    assert_true(cfg.rate_hz == 500.0f && cfg.sense == CTL_SENSE_ACCEL && cfg.hp_corner_hz == 1.5f);
+    assert_true(cfg.hp_order == 3u && cfg.relvel_src == CTL_RELVEL_LVDT);
+    assert_true(cfg.relvel_lp_hz == 100.0f && cfg.law == CTL_LAW_DAVBG && cfg.w_per_s == 115.0f);
+    assert_true(cfg.cmd_on_V == 10.0f && cfg.cmd_off_V == 0.0f && cfg.cmd_passive_V == 5.0f);
+    assert_true(cfg.cmd_failsafe_V == 5.0f && cfg.stale_limit == 5u);
+    assert_true(cfg.accel_max_mps2 == 50.0f && cfg.disp_max_m == 0.005f && cfg.vel_max_mps == 1.0f);
+}
+
+static void test_range_edges(void **state)
+{
+    (void)state;
+    const ctl_param_desc_t *t = ctl_params_table();
+    for (size_t i = 0u; i < ctl_params_count(); ++i) {
+        const ctl_param_desc_t *d = &t[i];
+        /* below the minimum; unsigned fields cannot hold negative values */
+        const bool below_fits = !is_int_type(d) || d->min >= 1.0f;
+        if (d->min_exclusive) {
+            expect_bad(d, d->min, true);
+            expect_ok(d, next_to(d, d->min, +1));
+        } else {
+            expect_ok(d, d->min);
+            expect_bad(d, next_to(d, d->min, -1), below_fits);
+        }
+        if (isfinite(d->max)) {
+            expect_ok(d, d->max);
+            expect_bad(d, next_to(d, d->max, +1), true);
+        }
+        if (d->max_rate_frac > 0.0f) {
+            const float lim = d->max_rate_frac * RATE;
+            expect_bad(d, lim, true);
+            expect_ok(d, next_to(d, lim, -1));
+            /* without a rate the relative bound is left out */
+            assert_int_equal(ctl_param_check(d, lim, 0.0f), CTL_OK);
+        }
+        expect_bad(d, NAN, !is_int_type(d));
+        expect_bad(d, INFINITY, !is_int_type(d));
+        expect_bad(d, -INFINITY, false);
+        if (is_int_type(d)) {
+            expect_bad(d, d->min + 0.5f, false);
+        }
+        if (d->type == CTL_PTYPE_ENUM) {
+            assert_true(d->min == 0.0f && d->max == (float)(d->n_values - 1u));
+            assert_non_null(d->values);
+        } else {
+            assert_null(d->values);
+        }
+    }
+}
+
+static void test_lookup(void **state)
+{
+    (void)state;
+    const ctl_param_desc_t *t = ctl_params_table();
+    for (size_t i = 0u; i < ctl_params_count(); ++i) {
+        assert_ptr_equal(ctl_param_find(t[i].key), &t[i]);
+        if (t[i].alias != NULL) {
+            assert_ptr_equal(ctl_param_find(t[i].alias), &t[i]);
+        }
+        assert_non_null(t[i].unit);
+        assert_non_null(t[i].help);
+        if (i > 0u) {
+            assert_true(t[i].offset > t[i - 1u].offset); /* field order */
+        }
+    }
+    static const char *const aliases[][2] = {
+        {"w", "w_per_s"},          {"algorithm", "law"},         {"hp_hz", "hp_corner_hz"},
+        {"relvel", "relvel_src"},  {"sensing", "sense"},         {"cmd_on", "cmd_on_V"},
+        {"cmd_off", "cmd_off_V"},  {"cmd_passive", "cmd_passive_V"},
+        {"cmd_failsafe", "cmd_failsafe_V"},
+    };
+    for (size_t i = 0u; i < sizeof aliases / sizeof aliases[0]; ++i) {
+        const ctl_param_desc_t *d = ctl_param_find(aliases[i][0]);
+        assert_non_null(d);
+        assert_string_equal(d->key, aliases[i][1]);
+    }
+    assert_string_equal(ctl_param_find_n("w_per_s=3", 7u)->key, "w_per_s");
+    assert_string_equal(ctl_param_find_n("w=3", 1u)->key, "w_per_s");
+    assert_null(ctl_param_find_n("w_per_s", 5u));
+    assert_null(ctl_param_find("nope"));
+    assert_null(ctl_param_find(""));
+    assert_null(ctl_param_find(NULL));
+    assert_ptr_equal(ctl_param_find("disp_max_m")->unit, ctl_param_find("disp_max_m")->unit);
+    assert_string_equal(ctl_param_find("accel_max_mps2")->unit, "m/s^2");
+}
+
+static void test_online_ids(void **state)
+{
+    (void)state;
+    static const char *const keys[CTL_P_COUNT] = {
+        [CTL_P_LAW] = "law",          [CTL_P_W] = "w_per_s",
+        [CTL_P_CMD_ON] = "cmd_on_V",  [CTL_P_CMD_OFF] = "cmd_off_V",
+        [CTL_P_CMD_PASSIVE] = "cmd_passive_V", [CTL_P_CMD_FAILSAFE] = "cmd_failsafe_V",
+    };
+    assert_int_equal(CTL_P_LAW, 0);
+    assert_int_equal(CTL_P_CMD_FAILSAFE, 5);
+    size_t n_online = 0u;
+    const ctl_param_desc_t *t = ctl_params_table();
+    for (size_t i = 0u; i < ctl_params_count(); ++i) {
+        if (t[i].online) {
+            n_online++;
+            assert_true((unsigned)t[i].online_id < (unsigned)CTL_P_COUNT);
+            assert_string_equal(keys[t[i].online_id], t[i].key);
+            assert_int_equal(t[i].max_rate_frac == 0.0f, 1);
+        } else {
+            assert_int_equal(t[i].online_id, CTL_P_COUNT);
+        }
+    }
+    assert_int_equal(n_online, CTL_P_COUNT);
+    ctl_t ctl;
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
+    for (int id = 0; id < CTL_P_COUNT; ++id) {
+        const ctl_param_desc_t *d = ctl_param_by_online_id((ctl_param_t)id);
+        assert_non_null(d);
+        assert_string_equal(d->key, keys[id]);
+        assert_int_equal(ctl_set_param(&ctl, (ctl_param_t)id, d->max), CTL_OK);
+        assert_true(ctl_param_get(&ctl.pending, d) == d->max);
+        assert_int_equal(ctl_set_param(&ctl, (ctl_param_t)id, next_to(d, d->max, +1)), CTL_E_RANGE);
+        assert_int_equal(ctl_set_param(&ctl, (ctl_param_t)id, NAN), CTL_E_RANGE);
+        /* the compatibility view carries the same name and range */
+        const ctl_param_info_t *pi = ctl_param_info((ctl_param_t)id);
+        assert_string_equal(pi->name, d->key);
+        assert_string_equal(pi->unit, d->unit);
+        assert_true(pi->min == d->min && pi->max == d->max);
+    }
+    assert_null(ctl_param_by_online_id(CTL_P_COUNT));
+    assert_null(ctl_param_by_online_id((ctl_param_t)99));
+    assert_null(ctl_param_info(CTL_P_COUNT));
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_COUNT, 1.0f), CTL_E_UNKNOWN);
+    assert_int_equal(ctl.counters.params_accepted, (uint32_t)CTL_P_COUNT);
+    assert_int_equal(ctl.counters.params_rejected, 2u * (uint32_t)CTL_P_COUNT + 1u);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_defaults_pass),
+        cmocka_unit_test(test_range_edges),
+        cmocka_unit_test(test_lookup),
+        cmocka_unit_test(test_online_ids),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
