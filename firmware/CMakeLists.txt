@@ -9,6 +9,10 @@ set(SATMD_CORE_C_FLAGS
 add_library(satmd_core STATIC
   core/src/ctl.c
   core/src/ctl_params.c
+  core/src/ctl_input.c
+  core/src/ctl_chain.c
+  core/src/ctl_law.c
+  core/src/ctl_shape.c
   core/src/ctl_filter.c
   core/src/ctl_math.c
   core/src/can_codec.c)

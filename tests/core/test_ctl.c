@@ -197,10 +197,10 @@ static void test_param_rejection_counted_and_flagged(void **state)
 /* snapshot of the filter states: bad samples must not touch them */
 static int states_equal(const ctl_t *a, const ctl_t *b)
 {
-    return memcmp(&a->vel_filt, &b->vel_filt, sizeof a->vel_filt) == 0 &&
-           memcmp(&a->disp_filt, &b->disp_filt, sizeof a->disp_filt) == 0 &&
-           memcmp(&a->relvel_filt, &b->relvel_filt, sizeof a->relvel_filt) == 0 &&
-           a->lvdt_prev_m == b->lvdt_prev_m;
+    return memcmp(&a->chain.vel_filt, &b->chain.vel_filt, sizeof a->chain.vel_filt) == 0 &&
+           memcmp(&a->chain.disp_filt, &b->chain.disp_filt, sizeof a->chain.disp_filt) == 0 &&
+           memcmp(&a->chain.relvel_filt, &b->chain.relvel_filt, sizeof a->chain.relvel_filt) == 0 &&
+           a->chain.lvdt_prev_m == b->chain.lvdt_prev_m;
 }
 
 static void test_bad_inputs_rejected_output_held(void **state)
@@ -300,7 +300,7 @@ static void test_stale_failsafe_and_recovery(void **state)
     assert_int_equal(ctl_step(&ctl, &on_in, &out), CTL_OK);
     assert_true(out.cmd_V == 10.0f);
     assert_int_equal(out.flags & (CTL_F_FAILSAFE | CTL_F_MISSING | CTL_F_INPUT_REJECTED), 0u);
-    assert_int_equal(ctl.bad_run, 0u);
+    assert_int_equal(ctl.input.bad_run, 0u);
     /* and the count starts again from zero */
     for (int i = 0; i < 4; ++i) {
         assert_int_equal(ctl_step(&ctl, &missing, &out), CTL_E_MISSING);

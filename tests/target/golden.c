@@ -426,9 +426,9 @@ static bool run_vector(const vec_t *v, golden_write_fn write)
         ln_emit(&l, write);
         return false;
     }
-    emit_sos(write, v->name, "vel", &ctl.vel_filt);
-    emit_sos(write, v->name, "disp", &ctl.disp_filt);
-    emit_sos(write, v->name, "relvel", &ctl.relvel_filt);
+    emit_sos(write, v->name, "vel", &ctl.chain.vel_filt);
+    emit_sos(write, v->name, "disp", &ctl.chain.disp_filt);
+    emit_sos(write, v->name, "relvel", &ctl.chain.relvel_filt);
 
     golden_sig_t sig;
     golden_sig_init(&sig, cfg.rate_hz, v->f0_hz, v->f1_hz, v->steps, v->seed);

@@ -39,7 +39,7 @@ bool ctl_app_step(ctl_app_t *app)
     ctl_loop_stats_t *st = &app->stats;
 
     /* tick-to-tick period and jitter */
-    float period_s = app->ctl.period_nom_s;
+    float period_s = app->ctl.input_cfg.period_nom_s;
     if (app->have_tick) {
         const uint64_t dt = (t_tick >= st->t_us) ? (t_tick - st->t_us) : 0u;
         const uint32_t p = clamp_u32(dt);

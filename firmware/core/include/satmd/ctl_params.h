@@ -22,7 +22,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "satmd/ctl.h"
+#include "satmd/ctl_types.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,0 +1,179 @@
+/*
+ * satmd firmware core, data path step 1: the sample.
+ *
+ * Checks the period and the sample (NaN/Inf, out of range), counts bad and
+ * missing samples (stale after stale_limit in a row) and, in accel sensing,
+ * prepares the values that bridge a short gap: when a good sample arrives
+ * after g - 1 bad ones (g - 1 <= CTL_GAP_FILL_MAX), the accelerations at the
+ * g - 1 missing instants, interpolated quadratically through the two good
+ * samples before the gap and this one (linearly if only one is known).
+ */
+#ifndef SATMD_CTL_INPUT_H
+#define SATMD_CTL_INPUT_H
+
+#include <math.h>
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "satmd/ctl_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    ctl_sense_t sense;
+    ctl_relvel_src_t relvel_src;
+    float accel_max_mps2;  /* |accel| above this is rejected [m/s^2] */
+    float disp_max_m;      /* |lvdt|, |disp| above this is rejected [m] */
+    float vel_max_mps;     /* |vel|, |relvel| above this is rejected [m/s] */
+    float period_nom_s;    /* 1 / rate_hz [s] */
+    uint32_t stale_limit;  /* bad/missing samples in a row before CTL_E_STALE */
+} ctl_input_config_t;
+
+typedef struct {
+    uint32_t bad_run;            /* consecutive bad/missing samples */
+    bool have_prev;              /* a good accel-sensing sample has been seen */
+    bool have_prev2;             /* accel_prev2 valid (no gap between it and accel_prev) */
+    float accel_prev_mps2;       /* last good accel_primary [m/s^2] */
+    float accel_aux_prev_mps2;   /* last good accel_aux [m/s^2] */
+    float accel_prev2_mps2;      /* good accel_primary one period before accel_prev [m/s^2] */
+    float accel_aux_prev2_mps2;  /* same for accel_aux [m/s^2] */
+} ctl_input_state_t;
+
+/* What a good sample brings besides its values. */
+typedef struct {
+    uint32_t gap;   /* nominal periods since the last good sample (1: none missed) */
+    uint32_t fill;  /* missing instants to bridge first (0 .. CTL_GAP_FILL_MAX) */
+    bool have_prev; /* a good sample came before this one (accel sensing) */
+} ctl_gap_t;
+
+/* The values at the missing instants (the first ctl_gap_t.fill entries). */
+typedef struct {
+    float accel_mps2[CTL_GAP_FILL_MAX];     /* accel_primary */
+    float accel_aux_mps2[CTL_GAP_FILL_MAX]; /* accel_aux (relvel from accel only) */
+} ctl_fill_t;
+
+void ctl_input_configure(ctl_input_config_t *c, const ctl_config_t *cfg);
+void ctl_input_reset(ctl_input_state_t *s);
+
+/* The accelerations at the gap->fill missing instants before this sample
+ * (a, a_aux) into *fill, from the history in s (not updated here). */
+void ctl_input_interpolate(const ctl_input_config_t *c, const ctl_input_state_t *s, float a,
+                           float a_aux, const ctl_gap_t *gap, ctl_fill_t *fill);
+
+/* The per-sample functions are static inline so that ctl_step() compiles to
+ * one function (a few instructions per step count on the Cortex-M4). */
+
+typedef enum { CTL_SAMPLE_OK, CTL_SAMPLE_NAN, CTL_SAMPLE_RANGE } ctl_sample_check_t;
+
+static inline ctl_sample_check_t ctl_input_check_value(float v, float max,
+                                                       ctl_sample_check_t prev)
+{
+    if (prev == CTL_SAMPLE_NAN) {
+        return prev;
+    }
+    if (!isfinite(v)) {
+        return CTL_SAMPLE_NAN;
+    }
+    return (fabsf(v) > max) ? CTL_SAMPLE_RANGE : prev;
+}
+
+static inline ctl_sample_check_t ctl_input_check_sample(const ctl_input_config_t *c,
+                                                        const ctl_in_t *in)
+{
+    ctl_sample_check_t r = CTL_SAMPLE_OK;
+    if (c->sense == CTL_SENSE_IDEAL) {
+        r = ctl_input_check_value(in->disp_m, c->disp_max_m, r);
+        r = ctl_input_check_value(in->vel_mps, c->vel_max_mps, r);
+        r = ctl_input_check_value(in->relvel_mps, c->vel_max_mps, r);
+    } else {
+        r = ctl_input_check_value(in->accel_primary_mps2, c->accel_max_mps2, r);
+        if (c->relvel_src == CTL_RELVEL_ACCEL) {
+            r = ctl_input_check_value(in->accel_aux_mps2, c->accel_max_mps2, r);
+        } else {
+            r = ctl_input_check_value(in->lvdt_rel_m, c->disp_max_m, r);
+        }
+    }
+    return r;
+}
+
+/* CTL_OK, CTL_E_MISSING or CTL_E_INPUT for this sample alone; counts and
+ * flags as ctl_input_accept. */
+static inline ctl_status_t ctl_input_classify(const ctl_input_config_t *c, const ctl_in_t *in,
+                                              ctl_counters_t *k, uint32_t *flags)
+{
+    /* period check (NaN fails the comparison and counts as a fault) */
+    const float dev = fabsf(in->period_s - c->period_nom_s);
+    if (!(dev <= 0.5f * c->period_nom_s)) {
+        k->period_faults++;
+        *flags |= CTL_F_PERIOD;
+    }
+    if (!in->valid) {
+        k->missing++;
+        *flags |= CTL_F_MISSING;
+        return CTL_E_MISSING;
+    }
+    const ctl_sample_check_t chk = ctl_input_check_sample(c, in);
+    if (chk == CTL_SAMPLE_OK) {
+        return CTL_OK;
+    }
+    if (chk == CTL_SAMPLE_NAN) {
+        k->rejected_nan++;
+    } else {
+        k->rejected_range++;
+    }
+    *flags |= CTL_F_INPUT_REJECTED;
+    return CTL_E_INPUT;
+}
+
+/* Accel sensing, good sample: the gap to bridge, then this sample becomes
+ * the newest of the history. */
+static inline void ctl_input_track(const ctl_input_config_t *c, ctl_input_state_t *s,
+                                   const ctl_in_t *in, ctl_gap_t *gap, ctl_fill_t *fill)
+{
+    const float a = in->accel_primary_mps2;
+    const float a_aux = in->accel_aux_mps2;
+    const uint32_t n = gap->gap;
+    gap->fill = (s->have_prev && n > 1u && n - 1u <= CTL_GAP_FILL_MAX) ? n - 1u : 0u;
+    if (gap->fill > 0u) {
+        ctl_input_interpolate(c, s, a, a_aux, gap, fill);
+    }
+    s->have_prev2 = s->have_prev && n == 1u;
+    s->accel_prev2_mps2 = s->accel_prev_mps2;
+    s->accel_aux_prev2_mps2 = s->accel_aux_prev_mps2;
+    s->accel_prev_mps2 = a;
+    s->accel_aux_prev_mps2 = a_aux;
+    s->have_prev = true;
+}
+
+/* Check one sample. CTL_OK: good, *gap (and *fill) set. CTL_E_MISSING / CTL_E_INPUT:
+ * no usable sample; CTL_E_STALE: the same, stale_limit or more in a row.
+ * Counts into k (missing, rejected_nan, rejected_range, period_faults) and
+ * sets CTL_F_MISSING / CTL_F_INPUT_REJECTED / CTL_F_PERIOD in *flags. */
+static inline ctl_status_t ctl_input_accept(const ctl_input_config_t *c, ctl_input_state_t *s,
+                                            const ctl_in_t *in, ctl_counters_t *k,
+                                            uint32_t *flags, ctl_gap_t *gap, ctl_fill_t *fill)
+{
+    const ctl_status_t st = ctl_input_classify(c, in, k, flags);
+    if (st != CTL_OK) {
+        if (s->bad_run < UINT32_MAX) {
+            s->bad_run++;
+        }
+        return (s->bad_run >= c->stale_limit) ? CTL_E_STALE : st;
+    }
+    gap->gap = s->bad_run + 1u;
+    s->bad_run = 0u;
+    gap->fill = 0u;
+    gap->have_prev = s->have_prev;
+    if (c->sense != CTL_SENSE_IDEAL) {
+        ctl_input_track(c, s, in, gap, fill);
+    }
+    return CTL_OK;
+}
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SATMD_CTL_INPUT_H */

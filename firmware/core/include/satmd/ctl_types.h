@@ -1,0 +1,144 @@
+/*
+ * satmd firmware core: the types every part of the controller shares
+ * (status, enumerations, configuration, sample in, command out, counters).
+ * The contract is described in satmd/ctl.h.
+ */
+#ifndef SATMD_CTL_TYPES_H
+#define SATMD_CTL_TYPES_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- status ------------------------------------------------------------ */
+typedef enum {
+    CTL_OK = 0,
+    CTL_E_CONFIG = 1,  /* configuration rejected by ctl_config_check() */
+    CTL_E_RANGE = 2,   /* parameter value outside its range */
+    CTL_E_UNKNOWN = 3, /* unknown parameter id */
+    CTL_E_INPUT = 4,   /* sample rejected (NaN/Inf/out of range); output held */
+    CTL_E_MISSING = 5, /* caller reported no new sample this period */
+    CTL_E_STALE = 6    /* too many consecutive bad/missing samples: fail-safe */
+} ctl_status_t;
+
+/* ---- enumerations ------------------------------------------------------- */
+typedef enum {
+    CTL_LAW_PASSIVE = 0, /* constant command cmd_passive_V */
+    CTL_LAW_DBG = 1,     /* s = x */
+    CTL_LAW_VBG = 2,     /* s = x' */
+    CTL_LAW_DAVBG = 3,   /* s = w x + x' */
+    CTL_LAW_COUNT = 4
+} ctl_law_t;
+
+typedef enum {
+    /* caller supplies disp_m, vel_mps, relvel_mps directly (thesis reference
+     * models: ideal noiseless sensors) */
+    CTL_SENSE_IDEAL = 0,
+    /* primary displacement and velocity integrated from accel_primary_mps2
+     * through high-pass filters; relative velocity per relvel_src */
+    CTL_SENSE_ACCEL = 1,
+    CTL_SENSE_COUNT = 2
+} ctl_sense_t;
+
+typedef enum {
+    CTL_RELVEL_LVDT = 0,  /* -d/dt lvdt_rel_m, low-pass filtered */
+    CTL_RELVEL_ACCEL = 1, /* HP-integrated (accel_primary - accel_aux) */
+    CTL_RELVEL_COUNT = 2
+} ctl_relvel_src_t;
+
+/* Gap filling (CTL_SENSE_ACCEL): bad or missing samples are never fed to the
+ * filters; when the next good sample arrives after g - 1 bad ones, the
+ * integrators are first stepped through the g - 1 missing instants with
+ * values interpolated between the last good samples and this one (quadratic
+ * through the two good samples before the gap and this one; linear if only
+ * one is known), if g - 1 <= CTL_GAP_FILL_MAX (so a lost frame does not leave a lasting
+ * integration error). Longer gaps resume without filling. */
+#define CTL_GAP_FILL_MAX 8u
+
+/* output flags (ctl_out_t.flags, also telemetry) */
+#define CTL_F_ON 0x01u             /* damper requested ON */
+#define CTL_F_INPUT_REJECTED 0x02u /* this step's sample was rejected */
+#define CTL_F_MISSING 0x04u        /* this step had no new sample */
+#define CTL_F_FAILSAFE 0x08u       /* output is cmd_failsafe_V */
+#define CTL_F_PARAM_REJECTED 0x10u /* a parameter was rejected since last step */
+#define CTL_F_PERIOD 0x20u         /* period_s deviates > 50 % from nominal */
+
+/* ---- configuration (serialisable; names, defaults and ranges are the
+ * table of satmd/ctl_params.h) ------------------------------------------ */
+typedef struct {
+    float rate_hz;               /* loop rate [Hz], 10 .. 50000 */
+    ctl_sense_t sense;           /* input mode */
+    float hp_corner_hz;          /* integrator high-pass corner [Hz], > 0, < 0.1 rate */
+    uint8_t hp_order;            /* Butterworth high-pass order, 2 .. 4 */
+    ctl_relvel_src_t relvel_src; /* relative velocity source (CTL_SENSE_ACCEL) */
+    float relvel_lp_hz;          /* LP after LVDT derivative [Hz]; 0 = none; < 0.45 rate */
+    ctl_law_t law;               /* initial law (online: CTL_P_LAW) */
+    float w_per_s;               /* DaVBG displacement weight [1/s], 0 .. 1e6 */
+    float cmd_on_V;              /* command when ON [V], 0 .. 10 */
+    float cmd_off_V;             /* command when OFF [V], 0 .. 10 */
+    float cmd_passive_V;         /* command of the passive law [V], 0 .. 10 */
+    float cmd_failsafe_V;        /* command while inputs are stale [V], 0 .. 10 */
+    uint32_t stale_limit;        /* consecutive bad/missing samples before fail-safe, 1 .. 1e6 */
+    float accel_max_mps2;        /* |accel| above this is rejected [m/s^2], > 0 */
+    float disp_max_m;            /* |lvdt|, |disp| above this is rejected [m], > 0 */
+    float vel_max_mps;           /* |vel| above this is rejected (ideal mode) [m/s], > 0 */
+} ctl_config_t;
+
+/* ---- online parameters (ids of the table entries that may change online;
+ * the numbers are on the wire) --------------------------------------------- */
+typedef enum {
+    CTL_P_LAW = 0,          /* 0..3 (ctl_law_t) */
+    CTL_P_W = 1,            /* [1/s] */
+    CTL_P_CMD_ON = 2,       /* [V] */
+    CTL_P_CMD_OFF = 3,      /* [V] */
+    CTL_P_CMD_PASSIVE = 4,  /* [V] */
+    CTL_P_CMD_FAILSAFE = 5, /* [V] */
+    CTL_P_COUNT = 6
+} ctl_param_t;
+
+/* ---- sample in, command out -------------------------------------------- */
+typedef struct {
+    float period_s;           /* time since the previous step as seen by the port [s] */
+    uint32_t seq;             /* sample sequence number (echoed in telemetry) */
+    bool valid;               /* false: no new sample this period (counted, output held) */
+    /* CTL_SENSE_ACCEL */
+    float accel_primary_mps2; /* primary (table) acceleration [m/s^2] */
+    float accel_aux_mps2;     /* auxiliary mass acceleration [m/s^2] */
+    float lvdt_rel_m;         /* auxiliary relative to primary, xa - x [m] */
+    /* CTL_SENSE_IDEAL */
+    float disp_m;             /* primary displacement x [m] */
+    float vel_mps;            /* primary velocity x' [m/s] */
+    float relvel_mps;         /* damper sliding velocity x' - xa' [m/s] */
+} ctl_in_t;
+
+typedef struct {
+    float cmd_V;          /* damper voltage command, always within [0, 10] V */
+    uint32_t flags;       /* CTL_F_* */
+    float disp_est_m;     /* primary displacement estimate [m] */
+    float vel_est_mps;    /* primary velocity estimate [m/s] */
+    float relvel_est_mps; /* sliding velocity estimate [m/s] */
+    float s;              /* characteristic signal of the active law */
+} ctl_out_t;
+
+/* ---- counters (telemetry) ---------------------------------------------- */
+typedef struct {
+    uint32_t steps;           /* ctl_step calls */
+    uint32_t rejected_nan;    /* samples with NaN/Inf */
+    uint32_t rejected_range;  /* samples outside accel_max/disp_max/vel_max */
+    uint32_t missing;         /* steps with valid == false */
+    uint32_t failsafe_steps;  /* steps spent in fail-safe */
+    uint32_t params_rejected; /* ctl_set_param() refusals */
+    uint32_t params_accepted; /* ctl_set_param() acceptances */
+    uint32_t period_faults;   /* period_s off nominal by > 50 % */
+    uint32_t switches;        /* OFF->ON transitions */
+} ctl_counters_t;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SATMD_CTL_TYPES_H */

@@ -1,0 +1,46 @@
+/*
+ * satmd firmware core: the integrating signal chain. See satmd/ctl_chain.h.
+ */
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "satmd/ctl_chain.h"
+#include "satmd/ctl_filter.h"
+#include "satmd/ctl_input.h"
+#include "satmd/ctl_types.h"
+
+void ctl_chain_configure(ctl_chain_config_t *c, const ctl_config_t *cfg)
+{
+    c->sense = cfg->sense;
+    c->relvel_src = cfg->relvel_src;
+    c->hp_order = cfg->hp_order;
+    c->hp_corner_hz = cfg->hp_corner_hz;
+    c->relvel_lp_hz = cfg->relvel_lp_hz;
+    c->rate_hz = cfg->rate_hz;
+    c->period_nom_s = 1.0f / cfg->rate_hz;
+}
+
+bool ctl_chain_design(const ctl_chain_config_t *c, ctl_chain_state_t *s)
+{
+    bool ok = ctl_design_hp_integrator(&s->vel_filt, c->hp_order, 1u, c->hp_corner_hz, c->rate_hz) &&
+              ctl_design_hp_integrator(&s->disp_filt, c->hp_order, 2u, c->hp_corner_hz, c->rate_hz);
+    if (c->relvel_src == CTL_RELVEL_ACCEL) {
+        ok = ok && ctl_design_hp_integrator(&s->relvel_filt, c->hp_order, 1u, c->hp_corner_hz,
+                                            c->rate_hz);
+    } else if (c->relvel_lp_hz > 0.0f) {
+        /* first order: the least phase lag for the noise it removes */
+        ok = ok && ctl_design_lowpass(&s->relvel_filt, 1u, c->relvel_lp_hz, c->rate_hz);
+    } else {
+        s->relvel_filt.n = 0u; /* pass-through */
+        s->relvel_filt.gain = 1.0f;
+    }
+    return ok;
+}
+
+void ctl_chain_reset(ctl_chain_state_t *s)
+{
+    ctl_sos_reset(&s->vel_filt);
+    ctl_sos_reset(&s->disp_filt);
+    ctl_sos_reset(&s->relvel_filt);
+    s->lvdt_prev_m = 0.0f;
+}
