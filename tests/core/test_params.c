@@ -3,6 +3,8 @@
  * check, its range edges are accepted and values just outside rejected (by
  * the value check, by ctl_config_check naming the entry, and online by
  * ctl_set_param), keys and aliases are found, online ids are the wire's.
+ * Online changes take effect at the next step, not before; refusals are
+ * counted and flagged once.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -15,6 +17,7 @@
 
 #include "satmd/ctl.h"
 #include "satmd/ctl_params.h"
+#include "test_util.h"
 
 #define RATE 500.0f
 
@@ -215,10 +218,152 @@ static void test_online_ids(void **state)
     assert_int_equal(ctl.counters.params_rejected, 2u * (uint32_t)CTL_P_COUNT + 1u);
 }
 
+static void init_ideal(ctl_t *ctl)
+{
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    cfg.sense = CTL_SENSE_IDEAL;
+    assert_int_equal(ctl_init(ctl, &cfg), CTL_OK);
+}
+
+static void test_defaults_and_config_check(void **state)
+{
+    (void)state;
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    const char *field = "x";
+    assert_int_equal(ctl_config_check(&cfg, &field), CTL_OK);
+    assert_null(field);
+    assert_true(cfg.rate_hz == 500.0f && cfg.hp_order == 3u && cfg.hp_corner_hz == 1.5f);
+    assert_true(cfg.law == CTL_LAW_DAVBG && cfg.w_per_s == 115.0f && cfg.stale_limit == 5u);
+
+    /* one field at a time, each with the name it must report */
+    typedef struct { const char *name; ctl_config_t cfg; } bad_t;
+    bad_t b[24];
+    int n = 0;
+#define BAD(fld, val)             \
+    do {                          \
+        b[n].name = #fld;         \
+        b[n].cfg = cfg;           \
+        b[n].cfg.fld = val;       \
+        n++;                      \
+    } while (0)
+    BAD(rate_hz, 5.0f);
+    BAD(rate_hz, NAN);
+    BAD(rate_hz, 1e6f);
+    BAD(sense, (ctl_sense_t)7);
+    BAD(hp_corner_hz, 0.0f);
+    BAD(hp_corner_hz, 60.0f); /* >= 0.1 rate */
+    BAD(hp_order, 1u);
+    BAD(hp_order, 5u);
+    BAD(relvel_src, (ctl_relvel_src_t)2);
+    BAD(relvel_lp_hz, -1.0f);
+    BAD(relvel_lp_hz, 300.0f);
+    BAD(law, (ctl_law_t)4);
+    BAD(w_per_s, -1.0f);
+    BAD(w_per_s, INFINITY);
+    BAD(cmd_on_V, 10.5f);
+    BAD(cmd_off_V, -0.1f);
+    BAD(cmd_passive_V, NAN);
+    BAD(cmd_failsafe_V, 11.0f);
+    BAD(stale_limit, 0u);
+    BAD(accel_max_mps2, 0.0f);
+    BAD(disp_max_m, -1.0f);
+    BAD(vel_max_mps, NAN);
+    for (int i = 0; i < n; ++i) {
+        field = NULL;
+        assert_int_equal(ctl_config_check(&b[i].cfg, &field), CTL_E_CONFIG);
+        assert_non_null(field);
+        assert_string_equal(field, b[i].name);
+        ctl_t ctl;
+        assert_int_equal(ctl_init(&ctl, &b[i].cfg), CTL_E_CONFIG);
+    }
+    print_message("%d bad configurations rejected, each naming its field\n", n);
+}
+
+/* DaVBG, ideal: x = 2e-5 m, x' = -1e-3 m/s, relvel = +1e-2 m/s.
+ * w = 115: s = 2.3e-3 - 1e-3 > 0 -> ON; w = 10: s = 2e-4 - 1e-3 < 0 -> OFF. */
+static void test_online_w_change_next_step(void **state)
+{
+    (void)state;
+    ctl_t ctl;
+    init_ideal(&ctl);
+    ctl_out_t out;
+    const ctl_in_t in = ideal_in(2e-5f, -1e-3f, 1e-2f);
+    assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
+    assert_true(out.flags & CTL_F_ON);
+    assert_true(out.cmd_V == 10.0f);
+
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 10.0f), CTL_OK);
+    /* not before the next step: the active configuration is unchanged */
+    assert_true(ctl.cfg.w_per_s == 115.0f);
+    assert_int_equal(ctl.counters.params_accepted, 1u);
+
+    assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
+    assert_true(ctl.cfg.w_per_s == 10.0f);
+    assert_int_equal(out.flags & CTL_F_ON, 0u);
+    assert_true(out.cmd_V == 0.0f);
+    assert_true(fabsf(out.s - (10.0f * 2e-5f - 1e-3f)) < 1e-9f);
+
+    /* several requests before one step: the last value wins, all at once */
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 500.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 115.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_ON, 7.5f), CTL_OK);
+    assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
+    assert_true(out.cmd_V == 7.5f);
+    /* law change online: VBG s = x' < 0 with relvel > 0 -> OFF */
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_LAW, 2.0f), CTL_OK);
+    assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
+    assert_int_equal(ctl.cfg.law, CTL_LAW_VBG);
+    assert_true(out.cmd_V == 0.0f);
+    assert_int_equal(ctl.counters.params_accepted, 5u);
+    assert_int_equal(ctl.counters.params_rejected, 0u);
+    assert_int_equal(out.flags & CTL_F_PARAM_REJECTED, 0u);
+}
+
+static void test_param_rejection_counted_and_flagged(void **state)
+{
+    (void)state;
+    ctl_t ctl;
+    init_ideal(&ctl);
+    const struct { ctl_param_t id; float v; ctl_status_t st; } cases[] = {
+        {CTL_P_W, -1.0f, CTL_E_RANGE},       {CTL_P_W, 2e6f, CTL_E_RANGE},
+        {CTL_P_W, NAN, CTL_E_RANGE},         {CTL_P_W, INFINITY, CTL_E_RANGE},
+        {CTL_P_LAW, 4.0f, CTL_E_RANGE},      {CTL_P_LAW, 1.5f, CTL_E_RANGE},
+        {CTL_P_LAW, -1.0f, CTL_E_RANGE},     {CTL_P_CMD_ON, 10.5f, CTL_E_RANGE},
+        {CTL_P_CMD_OFF, -0.01f, CTL_E_RANGE}, {CTL_P_CMD_FAILSAFE, NAN, CTL_E_RANGE},
+        {(ctl_param_t)99, 1.0f, CTL_E_UNKNOWN}, {CTL_P_COUNT, 1.0f, CTL_E_UNKNOWN},
+    };
+    const size_t n = sizeof cases / sizeof cases[0];
+    for (size_t i = 0; i < n; ++i) {
+        assert_int_equal(ctl_set_param(&ctl, cases[i].id, cases[i].v), cases[i].st);
+    }
+    assert_int_equal(ctl.counters.params_rejected, (uint32_t)n);
+    assert_int_equal(ctl.counters.params_accepted, 0u);
+    assert_false(ctl.pending_dirty);
+    ctl_out_t out;
+    const ctl_in_t in = ideal_in(2e-5f, -1e-3f, 1e-2f);
+    assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
+    assert_true(out.flags & CTL_F_PARAM_REJECTED); /* reported once ... */
+    assert_true(ctl.cfg.w_per_s == 115.0f && ctl.cfg.law == CTL_LAW_DAVBG && ctl.cfg.cmd_on_V == 10.0f);
+    assert_true(out.cmd_V == 10.0f);
+    assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
+    assert_int_equal(out.flags & CTL_F_PARAM_REJECTED, 0u); /* ... then cleared */
+    /* boundaries are accepted */
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 0.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 1e6f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_ON, 10.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_LAW, 0.0f), CTL_OK);
+    print_message("%zu bad parameter requests refused and counted; boundaries accepted\n", n);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_pass),
+        cmocka_unit_test(test_defaults_and_config_check),
+        cmocka_unit_test(test_online_w_change_next_step),
+        cmocka_unit_test(test_param_rejection_counted_and_flagged),
         cmocka_unit_test(test_range_edges),
         cmocka_unit_test(test_lookup),
         cmocka_unit_test(test_online_ids),

@@ -1,7 +1,7 @@
 # Golden vectors, host side. The Cortex-M4F side is built by mk/arm.mk; `make
 # test-target` compares the two outputs byte for byte.
 if(TARGET satmd_core AND TARGET satmd_app)
-  add_executable(satmd-golden-host golden.c golden_app.c golden_host.c)
+  add_executable(satmd-golden-host golden.c golden_vectors.c golden_sig.c golden_can.c golden_app.c golden_host.c)
   target_link_libraries(satmd-golden-host PRIVATE satmd_app satmd_core)
   target_compile_options(satmd-golden-host PRIVATE
     -std=c99 -ffp-contract=off -Wall -Wextra -Wdouble-promotion -Wshadow -Werror)

@@ -39,8 +39,11 @@ void golden_set_meter(const golden_meter_t *meter);
 /* The loop body (ctl_app) over a scripted port (golden_app.c): one line. */
 bool golden_run_app(golden_write_fn write);
 
-/* Synthetic sensor source, exposed so the target can time ctl_step on the
- * same signals. */
+/* The CAN codec on the synthetic signals (golden_can.c): one line. */
+bool golden_run_can_codec(golden_write_fn write);
+
+/* Synthetic sensor source (golden_sig.c), exposed so the target can time
+ * ctl_step on the same signals. */
 typedef struct {
     float rate_hz;
     float f_hz;          /* current excitation frequency */

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "golden.h"
+#include "golden_text.h"
 #include "satmd/ctl_app.h"
 #include "satmd/port.h"
 
@@ -33,22 +34,9 @@ typedef struct {
 
 static app_port_t gp;
 
-#define FNV_PRIME_APP 16777619u
+static void hash_u32(uint32_t w) { gp.h = fnv_u32(gp.h, w); }
 
-static void hash_u32(uint32_t w)
-{
-    for (int i = 0; i < 4; ++i) {
-        gp.h ^= (w >> (8 * i)) & 0xFFu;
-        gp.h *= FNV_PRIME_APP;
-    }
-}
-
-static void hash_f32(float f)
-{
-    uint32_t u;
-    memcpy(&u, &f, sizeof u);
-    hash_u32(u);
-}
+static void hash_f32(float f) { gp.h = fnv_f32(gp.h, f); }
 
 bool port_wait_tick(uint64_t *t_us)
 {
@@ -150,40 +138,11 @@ void port_watchdog_kick(void) { gp.kicks++; }
 
 /* ---- the vector --------------------------------------------------------------- */
 
-static void ln_put(char *buf, size_t *n, const char *s)
-{
-    while ((*s != '\0') && (*n < 250u)) {
-        buf[*n] = *s;
-        (*n)++;
-        s++;
-    }
-}
-
-static void ln_num(char *buf, size_t *n, const char *key, uint32_t v, bool hex)
-{
-    char tmp[12];
-    size_t k = 0u;
-    const uint32_t base = hex ? 16u : 10u;
-    ln_put(buf, n, " ");
-    ln_put(buf, n, key);
-    ln_put(buf, n, "=");
-    do {
-        tmp[k] = "0123456789abcdef"[v % base];
-        k++;
-        v /= base;
-    } while ((v != 0u) && (k < sizeof tmp));
-    while ((k > 0u) && (*n < 250u)) {
-        k--;
-        buf[*n] = tmp[k];
-        (*n)++;
-    }
-}
-
 bool golden_run_app(golden_write_fn write)
 {
     static ctl_app_t app;
     memset(&gp, 0, sizeof gp);
-    gp.h = 2166136261u;
+    gp.h = FNV_OFFSET;
     ctl_config_t cfg;
     ctl_config_default(&cfg);
     golden_sig_init(&gp.sig, cfg.rate_hz, 18.0f, 28.0f, APP_TICKS, 51u);
@@ -191,25 +150,24 @@ bool golden_run_app(golden_write_fn write)
     const uint32_t ran = init_ok ? ctl_app_run(&app) : 0u;
     const ctl_loop_stats_t *st = &app.stats;
 
-    char buf[256];
-    size_t n = 0u;
-    ln_put(buf, &n, "app");
-    ln_num(buf, &n, "ticks", ran, false);
-    ln_num(buf, &n, "kicks", gp.kicks, false);
-    ln_num(buf, &n, "overruns", st->overruns, false);
-    ln_num(buf, &n, "applied", st->params_accepted, false);
-    ln_num(buf, &n, "refused", st->params_rejected, false);
-    ln_num(buf, &n, "period_min_us", st->period_min_us, false);
-    ln_num(buf, &n, "period_max_us", st->period_max_us, false);
-    ln_num(buf, &n, "jitter_max_us", st->jitter_max_us, false);
-    ln_num(buf, &n, "exec_max_us", st->exec_max_us, false);
-    ln_num(buf, &n, "failsafe", app.ctl.counters.failsafe_steps, false);
-    ln_num(buf, &n, "hash", gp.h, true);
+    line_t l = {{0}, 0u};
+    ln_str(&l, "app");
+    ln_ku(&l, "ticks", ran);
+    ln_ku(&l, "kicks", gp.kicks);
+    ln_ku(&l, "overruns", st->overruns);
+    ln_ku(&l, "applied", st->params_accepted);
+    ln_ku(&l, "refused", st->params_rejected);
+    ln_ku(&l, "period_min_us", st->period_min_us);
+    ln_ku(&l, "period_max_us", st->period_max_us);
+    ln_ku(&l, "jitter_max_us", st->jitter_max_us);
+    ln_ku(&l, "exec_max_us", st->exec_max_us);
+    ln_ku(&l, "failsafe", app.ctl.counters.failsafe_steps);
+    ln_kx(&l, "hash", gp.h);
     const bool ok = init_ok && (ran == APP_TICKS) && (st->overruns == 1u) &&
                     (gp.kicks == APP_TICKS - 1u) && (st->params_accepted == 12u) &&
                     (st->params_rejected == 2u) && (gp.results == N_REQUESTS) &&
                     (app.ctl.counters.failsafe_steps > 0u) && (st->period_max_us >= 4998u);
-    ln_put(buf, &n, ok ? " ok\n" : " FAIL\n");
-    write(buf, n);
+    ln_str(&l, ok ? " ok" : " FAIL");
+    ln_emit(&l, write);
     return ok;
 }

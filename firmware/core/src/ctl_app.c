@@ -29,16 +29,10 @@ ctl_status_t ctl_app_init(ctl_app_t *app, const ctl_config_t *cfg)
     return CTL_OK;
 }
 
-bool ctl_app_step(ctl_app_t *app)
+/* Tick-to-tick period and jitter into the stats; the period for ctl_step. */
+static float measure_period(ctl_app_t *app, uint64_t t_tick)
 {
-    uint64_t t_tick = 0u;
-    if (!port_wait_tick(&t_tick)) {
-        return false;
-    }
-    const uint64_t t_start = port_time_us();
     ctl_loop_stats_t *st = &app->stats;
-
-    /* tick-to-tick period and jitter */
     float period_s = app->ctl.input_cfg.period_nom_s;
     if (app->have_tick) {
         const uint64_t dt = (t_tick >= st->t_us) ? (t_tick - st->t_us) : 0u;
@@ -58,19 +52,37 @@ bool ctl_app_step(ctl_app_t *app)
     }
     st->t_us = t_tick;
     app->have_tick = true;
+    return period_s;
+}
 
-    /* parameters first: accepted values apply in this tick's ctl_step() */
+/* Parameter requests of this tick (at most CTL_APP_MAX_PARAMS_PER_TICK). */
+static void take_params(ctl_app_t *app)
+{
     ctl_param_t id;
     float value;
     for (uint32_t i = 0u; i < CTL_APP_MAX_PARAMS_PER_TICK && port_poll_param(&id, &value); ++i) {
         const ctl_status_t ps = ctl_set_param(&app->ctl, id, value);
         if (ps == CTL_OK) {
-            st->params_accepted++;
+            app->stats.params_accepted++;
         } else {
-            st->params_rejected++;
+            app->stats.params_rejected++;
         }
         port_param_result(id, value, ps);
     }
+}
+
+bool ctl_app_step(ctl_app_t *app)
+{
+    uint64_t t_tick = 0u;
+    if (!port_wait_tick(&t_tick)) {
+        return false;
+    }
+    const uint64_t t_start = port_time_us();
+    ctl_loop_stats_t *st = &app->stats;
+    const float period_s = measure_period(app, t_tick);
+
+    /* parameters first: accepted values apply in this tick's ctl_step() */
+    take_params(app);
 
     ctl_in_t in = {0};
     port_read_sample(&in);

@@ -1,0 +1,177 @@
+/*
+ * Golden vectors of the controller: configurations, perturbations (online
+ * parameter changes, bad and missing samples) and the table of vectors.
+ */
+#include <stdbool.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "golden.h"
+#include "golden_text.h"
+#include "golden_vec.h"
+#include "recorded_rig.h"
+
+/* one sample of the recorded rig sequence (16-bit counts -> SI) */
+void golden_recorded_next(uint32_t k, ctl_in_t *in)
+{
+    const int16_t *r = rec_rig[k % REC_N];
+    memset(in, 0, sizeof *in);
+    in->period_s = 1.0f / REC_RATE_HZ;
+    in->seq = k;
+    in->valid = true;
+    in->accel_primary_mps2 = (float)r[0] * REC_ACCEL_MPS2_PER_COUNT;
+    in->accel_aux_mps2 = (float)r[1] * REC_ACCEL_MPS2_PER_COUNT;
+    in->lvdt_rel_m = (float)r[2] * REC_LVDT_M_PER_COUNT;
+}
+
+static void cfg_ideal(ctl_config_t *c, ctl_law_t law)
+{
+    ctl_config_default(c);
+    c->sense = CTL_SENSE_IDEAL;
+    c->law = law;
+}
+
+static void cfg_ideal_passive(ctl_config_t *c) { cfg_ideal(c, CTL_LAW_PASSIVE); }
+static void cfg_ideal_dbg(ctl_config_t *c) { cfg_ideal(c, CTL_LAW_DBG); }
+static void cfg_ideal_vbg(ctl_config_t *c) { cfg_ideal(c, CTL_LAW_VBG); }
+static void cfg_ideal_davbg(ctl_config_t *c) { cfg_ideal(c, CTL_LAW_DAVBG); }
+
+/* the product chain: 500 Hz, HP3 at 1.5 Hz, LVDT derivative + 100 Hz LP */
+static void cfg_accel_davbg(ctl_config_t *c) { ctl_config_default(c); }
+
+static void cfg_accel_dbg_relacc(ctl_config_t *c)
+{
+    ctl_config_default(c);
+    c->law = CTL_LAW_DBG;
+    c->hp_order = 4u;
+    c->hp_corner_hz = 2.0f;
+    c->relvel_src = CTL_RELVEL_ACCEL;
+}
+
+static void cfg_accel_vbg_fast(ctl_config_t *c)
+{
+    ctl_config_default(c);
+    c->law = CTL_LAW_VBG;
+    c->rate_hz = 2000.0f;
+    c->hp_order = 2u;
+    c->hp_corner_hz = 0.8f;
+    c->relvel_lp_hz = 0.0f;
+    c->cmd_off_V = 1.5f;
+}
+
+static void cfg_accel_passive(ctl_config_t *c)
+{
+    ctl_config_default(c);
+    c->law = CTL_LAW_PASSIVE;
+    c->cmd_passive_V = 3.25f;
+}
+
+static void cfg_accel_vbg(ctl_config_t *c)
+{
+    ctl_config_default(c);
+    c->law = CTL_LAW_VBG;
+}
+
+static void cfg_accel_w5000(ctl_config_t *c)
+{
+    ctl_config_default(c);
+    c->w_per_s = 5000.0f;
+}
+
+static void log_param(vec_log_t *log, ctl_status_t st)
+{
+    log->hash_status = fnv_u32(log->hash_status, (uint32_t)st);
+    if (st == CTL_OK) {
+        log->n_accepted++;
+    } else {
+        log->n_rejected++;
+    }
+}
+
+/* online w change 5000 -> 115 (the thesis's live demonstration), then a law
+ * change and a new ON level, all while the loop runs */
+static void perturb_w_change(uint32_t k, ctl_t *ctl, ctl_in_t *in, vec_log_t *log)
+{
+    (void)in;
+    if (k == 1000u) {
+        log_param(log, ctl_set_param(ctl, CTL_P_W, 115.0f));
+    } else if (k == 1500u) {
+        log_param(log, ctl_set_param(ctl, CTL_P_LAW, (float)CTL_LAW_VBG));
+    } else if (k == 1750u) {
+        log_param(log, ctl_set_param(ctl, CTL_P_CMD_ON, 8.0f));
+    } else {
+        /* nothing */
+    }
+}
+
+/* out-of-range and malformed parameter requests between good ones */
+static void perturb_param_reject(uint32_t k, ctl_t *ctl, ctl_in_t *in, vec_log_t *log)
+{
+    (void)in;
+    float nan_f;
+    const uint32_t nan_bits = 0x7FC00000u;
+    memcpy(&nan_f, &nan_bits, sizeof nan_f);
+    switch (k) {
+    case 200u: log_param(log, ctl_set_param(ctl, CTL_P_W, -1.0f)); break;
+    case 300u: log_param(log, ctl_set_param(ctl, CTL_P_W, nan_f)); break;
+    case 400u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_ON, 10.5f)); break;
+    case 500u: log_param(log, ctl_set_param(ctl, CTL_P_LAW, 7.0f)); break;
+    case 600u: log_param(log, ctl_set_param(ctl, (ctl_param_t)99, 1.0f)); break;
+    case 700u: log_param(log, ctl_set_param(ctl, CTL_P_W, 40.0f)); break;
+    case 800u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_FAILSAFE, -0.1f)); break;
+    case 900u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_OFF, 0.5f)); break;
+    default: break;
+    }
+}
+
+/* missing samples past the stale limit, NaN/Inf and out-of-range samples,
+ * a late period, then recovery */
+static void perturb_stale(uint32_t k, ctl_t *ctl, ctl_in_t *in, vec_log_t *log)
+{
+    (void)ctl;
+    (void)log;
+    float bad;
+    if ((k >= 300u) && (k < 320u)) {
+        in->valid = false; /* 20 missing: > stale_limit 5 -> fail-safe */
+    } else if ((k >= 500u) && (k < 503u)) {
+        const uint32_t nan_bits = 0x7FC00000u;
+        memcpy(&bad, &nan_bits, sizeof bad);
+        in->accel_primary_mps2 = bad;
+    } else if (k == 503u) {
+        const uint32_t inf_bits = 0x7F800000u;
+        memcpy(&bad, &inf_bits, sizeof bad);
+        in->lvdt_rel_m = bad;
+    } else if ((k >= 700u) && (k < 710u)) {
+        in->accel_primary_mps2 = 1.0e6f; /* out of range, 10 in a row */
+    } else if ((k >= 900u) && (k < 940u)) {
+        in->valid = ((k % 2u) == 0u); /* intermittent: never stale */
+    } else if (k == 1100u) {
+        in->period_s = 3.0f * in->period_s; /* a late sample */
+    } else {
+        /* clean */
+    }
+}
+
+const vec_t golden_vectors[] = {
+    {"ideal_passive", cfg_ideal_passive, NULL, 1000u, 18.0f, 28.0f, 11u, EXP_CONST},
+    {"ideal_dbg", cfg_ideal_dbg, NULL, 2000u, 15.0f, 30.0f, 12u, EXP_SWITCHES},
+    {"ideal_vbg", cfg_ideal_vbg, NULL, 2000u, 15.0f, 30.0f, 13u, EXP_SWITCHES},
+    {"ideal_davbg", cfg_ideal_davbg, NULL, 2000u, 15.0f, 30.0f, 14u, EXP_SWITCHES},
+    {"accel_davbg_lvdt", cfg_accel_davbg, NULL, 3000u, 15.0f, 30.0f, 21u, EXP_SWITCHES},
+    {"accel_dbg_relacc_hp4", cfg_accel_dbg_relacc, NULL, 3000u, 15.0f, 30.0f, 22u, EXP_SWITCHES},
+    {"accel_vbg_2khz_hp2", cfg_accel_vbg_fast, NULL, 6000u, 15.0f, 30.0f, 23u, EXP_SWITCHES},
+    {"accel_passive", cfg_accel_passive, NULL, 1000u, 20.0f, 25.0f, 24u, EXP_CONST},
+    {"online_w_5000_to_115", cfg_accel_w5000, perturb_w_change, 2000u, 24.8f, 24.8f, 31u,
+     EXP_SWITCHES | EXP_PARAM},
+    {"param_rejection", cfg_accel_davbg, perturb_param_reject, 1000u, 23.0f, 23.0f, 32u,
+     EXP_SWITCHES | EXP_PARAM},
+    {"stale_failsafe", cfg_accel_davbg, perturb_stale, 1500u, 22.0f, 24.0f, 33u,
+     EXP_SWITCHES | EXP_FAILSAFE | EXP_INPUT_REJ | EXP_PERIOD},
+    /* the emulated rig's motion, recorded (recorded_rig.h) */
+    {"recorded_rig_davbg", cfg_accel_davbg, NULL, REC_N, 0.0f, 0.0f, 0u, EXP_SWITCHES},
+    {"recorded_rig_vbg", cfg_accel_vbg, NULL, REC_N, 0.0f, 0.0f, 0u, EXP_SWITCHES},
+    {"recorded_rig_dbg_relacc", cfg_accel_dbg_relacc, NULL, REC_N, 0.0f, 0.0f, 0u,
+     EXP_SWITCHES},
+};
+
+const size_t golden_n_vectors = sizeof golden_vectors / sizeof golden_vectors[0];
