@@ -17,14 +17,6 @@
 #include "satmd/ctl.h"
 #include "test_util.h"
 
-static void init_ideal(ctl_t *ctl)
-{
-    ctl_config_t cfg;
-    ctl_config_default(&cfg);
-    cfg.sense = CTL_SENSE_IDEAL;
-    assert_int_equal(ctl_init(ctl, &cfg), CTL_OK);
-}
-
 /* snapshot of the filter states: bad samples must not touch them */
 static int states_equal(const ctl_t *a, const ctl_t *b)
 {

@@ -218,14 +218,6 @@ static void test_online_ids(void **state)
     assert_int_equal(ctl.counters.params_rejected, 2u * (uint32_t)CTL_P_COUNT + 1u);
 }
 
-static void init_ideal(ctl_t *ctl)
-{
-    ctl_config_t cfg;
-    ctl_config_default(&cfg);
-    cfg.sense = CTL_SENSE_IDEAL;
-    assert_int_equal(ctl_init(ctl, &cfg), CTL_OK);
-}
-
 static void test_defaults_and_config_check(void **state)
 {
     (void)state;

@@ -1,6 +1,7 @@
 /*
- * Helpers shared by the core tests: samples in both sensing modes and a
- * rig-like sample sequence.
+ * Helpers shared by the core tests: samples in both sensing modes, a
+ * rig-like sample sequence, a controller in ideal sensing. Include after
+ * <cmocka.h>.
  */
 #ifndef SATMD_TEST_CORE_UTIL_H
 #define SATMD_TEST_CORE_UTIL_H
@@ -39,6 +40,15 @@ static inline ctl_in_t rig_sample(int i)
 {
     const double ph = 2.0 * 3.14159265358979 * 23.0 * i * 0.002;
     return accel_in((float)(0.7 * sin(ph)), (float)(1e-4 * sin(ph - 1.2)));
+}
+
+/* the defaults with ideal sensing */
+static inline void init_ideal(ctl_t *ctl)
+{
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    cfg.sense = CTL_SENSE_IDEAL;
+    assert_int_equal(ctl_init(ctl, &cfg), CTL_OK);
 }
 
 #endif /* SATMD_TEST_CORE_UTIL_H */

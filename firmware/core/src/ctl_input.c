@@ -8,14 +8,21 @@
 #include "satmd/ctl_input.h"
 #include "satmd/ctl_types.h"
 
+ctl_sensing_t ctl_sensing_of(const ctl_config_t *cfg)
+{
+    ctl_sensing_t s;
+    s.sense = cfg->sense;
+    s.relvel_src = cfg->relvel_src;
+    s.period_nom_s = 1.0f / cfg->rate_hz;
+    return s;
+}
+
 void ctl_input_configure(ctl_input_config_t *c, const ctl_config_t *cfg)
 {
-    c->sense = cfg->sense;
-    c->relvel_src = cfg->relvel_src;
+    c->sensing = ctl_sensing_of(cfg);
     c->accel_max_mps2 = cfg->accel_max_mps2;
     c->disp_max_m = cfg->disp_max_m;
     c->vel_max_mps = cfg->vel_max_mps;
-    c->period_nom_s = 1.0f / cfg->rate_hz;
     c->stale_limit = cfg->stale_limit;
 }
 
@@ -51,7 +58,7 @@ void ctl_input_interpolate(const ctl_input_config_t *c, const ctl_input_state_t 
             wg = kf / g;
         }
         fill->accel_mps2[k - 1u] = (w2 * s->accel_prev2_mps2 + w0 * s->accel_prev_mps2) + wg * a;
-        if (c->relvel_src == CTL_RELVEL_ACCEL) {
+        if (c->sensing.relvel_src == CTL_RELVEL_ACCEL) {
             fill->accel_aux_mps2[k - 1u] =
                 (w2 * s->accel_aux_prev2_mps2 + w0 * s->accel_aux_prev_mps2) + wg * a_aux;
         }

@@ -24,13 +24,11 @@ extern "C" {
 #endif
 
 typedef struct {
-    ctl_sense_t sense;
-    ctl_relvel_src_t relvel_src;
+    ctl_sensing_t sensing;
     uint8_t hp_order;       /* integrator high-pass order */
     float hp_corner_hz;     /* integrator high-pass corner [Hz] */
     float relvel_lp_hz;     /* LP after the LVDT derivative [Hz]; 0 = none */
     float rate_hz;          /* loop rate [Hz] */
-    float period_nom_s;     /* 1 / rate_hz [s] */
 } ctl_chain_config_t;
 
 typedef struct {
@@ -65,7 +63,7 @@ static inline float ctl_chain_lvdt_relvel(const ctl_chain_config_t *c, ctl_chain
 {
     float d = 0.0f;
     if (gap->have_prev) {
-        const float dt = (float)gap->gap * c->period_nom_s;
+        const float dt = (float)gap->gap * c->sensing.period_nom_s;
         d = -(lvdt_m - s->lvdt_prev_m) / dt;
     }
     s->lvdt_prev_m = lvdt_m;
@@ -86,13 +84,13 @@ static inline ctl_estimate_t ctl_chain_step(const ctl_chain_config_t *c, ctl_cha
                                             const ctl_fill_t *fill)
 {
     ctl_estimate_t e;
-    if (c->sense == CTL_SENSE_IDEAL) {
+    if (c->sensing.sense == CTL_SENSE_IDEAL) {
         e.disp_m = in->disp_m;
         e.vel_mps = in->vel_mps;
         e.relvel_mps = in->relvel_mps;
         return e;
     }
-    const bool rel_accel = c->relvel_src == CTL_RELVEL_ACCEL;
+    const bool rel_accel = c->sensing.relvel_src == CTL_RELVEL_ACCEL;
     for (uint32_t k = 0u; k < gap->fill; ++k) {
         const float ak = fill->accel_mps2[k];
         (void)ctl_sos_step(&s->vel_filt, ak);

@@ -22,12 +22,10 @@ extern "C" {
 #endif
 
 typedef struct {
-    ctl_sense_t sense;
-    ctl_relvel_src_t relvel_src;
+    ctl_sensing_t sensing;
     float accel_max_mps2;  /* |accel| above this is rejected [m/s^2] */
     float disp_max_m;      /* |lvdt|, |disp| above this is rejected [m] */
     float vel_max_mps;     /* |vel|, |relvel| above this is rejected [m/s] */
-    float period_nom_s;    /* 1 / rate_hz [s] */
     uint32_t stale_limit;  /* bad/missing samples in a row before CTL_E_STALE */
 } ctl_input_config_t;
 
@@ -53,6 +51,9 @@ typedef struct {
     float accel_mps2[CTL_GAP_FILL_MAX];     /* accel_primary */
     float accel_aux_mps2[CTL_GAP_FILL_MAX]; /* accel_aux (relvel from accel only) */
 } ctl_fill_t;
+
+/* The sensing part of cfg (shared with the signal chain). */
+ctl_sensing_t ctl_sensing_of(const ctl_config_t *cfg);
 
 void ctl_input_configure(ctl_input_config_t *c, const ctl_config_t *cfg);
 void ctl_input_reset(ctl_input_state_t *s);
@@ -83,13 +84,13 @@ static inline ctl_sample_check_t ctl_input_check_sample(const ctl_input_config_t
                                                         const ctl_in_t *in)
 {
     ctl_sample_check_t r = CTL_SAMPLE_OK;
-    if (c->sense == CTL_SENSE_IDEAL) {
+    if (c->sensing.sense == CTL_SENSE_IDEAL) {
         r = ctl_input_check_value(in->disp_m, c->disp_max_m, r);
         r = ctl_input_check_value(in->vel_mps, c->vel_max_mps, r);
         r = ctl_input_check_value(in->relvel_mps, c->vel_max_mps, r);
     } else {
         r = ctl_input_check_value(in->accel_primary_mps2, c->accel_max_mps2, r);
-        if (c->relvel_src == CTL_RELVEL_ACCEL) {
+        if (c->sensing.relvel_src == CTL_RELVEL_ACCEL) {
             r = ctl_input_check_value(in->accel_aux_mps2, c->accel_max_mps2, r);
         } else {
             r = ctl_input_check_value(in->lvdt_rel_m, c->disp_max_m, r);
@@ -104,8 +105,8 @@ static inline ctl_status_t ctl_input_classify(const ctl_input_config_t *c, const
                                               ctl_counters_t *k, uint32_t *flags)
 {
     /* period check (NaN fails the comparison and counts as a fault) */
-    const float dev = fabsf(in->period_s - c->period_nom_s);
-    if (!(dev <= 0.5f * c->period_nom_s)) {
+    const float dev = fabsf(in->period_s - c->sensing.period_nom_s);
+    if (!(dev <= 0.5f * c->sensing.period_nom_s)) {
         k->period_faults++;
         *flags |= CTL_F_PERIOD;
     }
@@ -166,7 +167,7 @@ static inline ctl_status_t ctl_input_accept(const ctl_input_config_t *c, ctl_inp
     s->bad_run = 0u;
     gap->fill = 0u;
     gap->have_prev = s->have_prev;
-    if (c->sense != CTL_SENSE_IDEAL) {
+    if (c->sensing.sense != CTL_SENSE_IDEAL) {
         ctl_input_track(c, s, in, gap, fill);
     }
     return CTL_OK;

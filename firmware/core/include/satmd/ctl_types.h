@@ -50,6 +50,14 @@ typedef enum {
     CTL_RELVEL_COUNT = 2
 } ctl_relvel_src_t;
 
+/* How the samples are sensed: what the input checks and the signal chain
+ * both go by (each keeps its own copy in its configuration). */
+typedef struct {
+    ctl_sense_t sense;
+    ctl_relvel_src_t relvel_src;
+    float period_nom_s; /* nominal loop period, 1 / rate_hz [s] */
+} ctl_sensing_t;
+
 /* Gap filling (CTL_SENSE_ACCEL): bad or missing samples are never fed to the
  * filters; when the next good sample arrives after g - 1 bad ones, the
  * integrators are first stepped through the g - 1 missing instants with
