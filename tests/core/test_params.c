@@ -204,15 +204,9 @@ static void test_online_ids(void **state)
         assert_true(ctl_param_get(&ctl.pending, d) == d->max);
         assert_int_equal(ctl_set_param(&ctl, (ctl_param_t)id, next_to(d, d->max, +1)), CTL_E_RANGE);
         assert_int_equal(ctl_set_param(&ctl, (ctl_param_t)id, NAN), CTL_E_RANGE);
-        /* the compatibility view carries the same name and range */
-        const ctl_param_info_t *pi = ctl_param_info((ctl_param_t)id);
-        assert_string_equal(pi->name, d->key);
-        assert_string_equal(pi->unit, d->unit);
-        assert_true(pi->min == d->min && pi->max == d->max);
     }
     assert_null(ctl_param_by_online_id(CTL_P_COUNT));
     assert_null(ctl_param_by_online_id((ctl_param_t)99));
-    assert_null(ctl_param_info(CTL_P_COUNT));
     assert_int_equal(ctl_set_param(&ctl, CTL_P_COUNT, 1.0f), CTL_E_UNKNOWN);
     assert_int_equal(ctl.counters.params_accepted, (uint32_t)CTL_P_COUNT);
     assert_int_equal(ctl.counters.params_rejected, 2u * (uint32_t)CTL_P_COUNT + 1u);

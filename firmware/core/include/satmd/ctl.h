@@ -54,8 +54,10 @@ ctl_status_t ctl_config_check(const ctl_config_t *cfg, const char **field);
 /* Names, units, ranges and the online ids of every parameter are in the
  * table of satmd/ctl_params.h (ctl_param_by_online_id). */
 
-/* Compatibility for callers not yet moved to satmd/ctl_params.h: name is the
- * table key ("law", "w_per_s", "cmd_on_V", ...). NULL for an unknown id. */
+/* Compatibility for the Linux port until it uses ctl_param_by_online_id():
+ * name is the table key ("law", "w_per_s", "cmd_on_V", ...); NULL for an
+ * unknown id. Not part of the core library: defined by the host-side text
+ * form (firmware/host, satmd_param_text). */
 typedef struct {
     const char *name;
     const char *unit;
