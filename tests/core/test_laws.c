@@ -1,5 +1,5 @@
 /*
- * Control laws (docs/physics.md, control laws) against hand-computed cases, through
+ * Control laws (docs/physics.md, Control laws) against hand-computed cases, through
  * ctl_step() in CTL_SENSE_IDEAL mode: DBG s = x, VBG s = x', DaVBG
  * s = w x + x'; ON when s * (x' - xa') > 0; ON -> cmd_on_V, OFF -> cmd_off_V,
  * passive -> cmd_passive_V.

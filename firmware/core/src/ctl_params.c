@@ -59,7 +59,7 @@ static const ctl_param_desc_t k_table[] = {
      0.0f, ONLINE(CTL_P_CMD_FAILSAFE), "command while inputs are stale", FIELD(cmd_failsafe_V)},
     {"stale_limit", NULL, "", CTL_PTYPE_U32, NULL, 0u, 5.0f, 1.0f, 1.0e6f, false, 0.0f, OFFLINE,
      "consecutive bad or missing samples before fail-safe", FIELD(stale_limit)},
-    /* sensor classes of the rig (docs/physics.md, sensors) with margin:
+    /* sensor classes of the rig (docs/physics.md, Sensors) with margin:
      * accelerometers +-50 m/s^2 (~5 g), LVDTs +-5 mm, velocities 1 m/s */
     {"accel_max_mps2", NULL, "m/s^2", CTL_PTYPE_FLOAT, NULL, 0u, 50.0f, 0.0f, INFINITY, true, 0.0f,
      OFFLINE, "|accel| above this is rejected", FIELD(accel_max_mps2)},

@@ -1,5 +1,6 @@
 /*
- * satmd firmware core, data path step 2: the signal chain.
+ * satmd firmware core, data path step 2: the signal chain (docs/physics.md,
+ * Signal chain).
  *
  * Accel sensing: the primary acceleration is integrated through high-pass
  * filtered integrators into velocity x' and displacement x; the sliding

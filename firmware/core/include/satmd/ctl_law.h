@@ -1,7 +1,7 @@
 /*
  * satmd firmware core, data path step 3: the control law.
  *
- * The groundhook family (docs/physics.md, control laws): the characteristic
+ * The groundhook family (docs/physics.md, Control laws): the characteristic
  * signal s of the law (DBG: s = x, VBG: s = x', DaVBG: s = w x + x') and the
  * switching rule, ON when s * (x' - xa') > 0. The passive law asks for its
  * constant command instead.

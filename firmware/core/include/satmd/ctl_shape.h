@@ -1,5 +1,6 @@
 /*
- * satmd firmware core, data path step 4: command shaping.
+ * satmd firmware core, data path step 4: command shaping (docs/physics.md,
+ * Command shaping).
  *
  * Turns the law's request into the damper voltage (cmd_on_V, cmd_off_V or
  * cmd_passive_V; cmd_failsafe_V while the inputs are stale), always clamped
