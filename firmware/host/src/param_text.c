@@ -159,10 +159,8 @@ int satmd_param_parse_value(const ctl_param_desc_t *d, const char *text, float *
                      text, range);
             return -1;
         }
-        v = (float)u;
-        if ((uint32_t)v != u) {
-            v = INFINITY; /* too large to be held exactly: outside any range */
-        }
+        /* above 2^24 a float no longer holds every integer: outside any range */
+        v = (u <= 16777216u) ? (float)u : INFINITY;
     }
     if (ctl_param_check(d, v, 0.0f) != CTL_OK) {
         snprintf(err, err_len, "%s=%s outside %s", d->key, text, range);
