@@ -39,7 +39,7 @@ endif()
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_sources(satmd_emu PRIVATE src/transport_can.cpp ${PROJECT_SOURCE_DIR}/firmware/port/linux/can_socket.c)
   target_include_directories(satmd_emu PRIVATE ${PROJECT_SOURCE_DIR}/firmware/port/linux)
-  target_link_libraries(satmd_emu PRIVATE CLI11::CLI11)
+  target_link_libraries(satmd_emu PRIVATE CLI11::CLI11 satmd_wire)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_CAN=1)
 endif()
 

@@ -1,5 +1,6 @@
 # satmd firmware: the portable core (satmd_core), the loop body over the port
-# contract (satmd_app), and the ports that exist in this tree.
+# contract (satmd_app), the CAN wire (wire/: satmd_wire), and the ports that
+# exist in this tree.
 
 set(SATMD_CORE_C_FLAGS
   -std=c99 -ffp-contract=off
@@ -9,8 +10,7 @@ set(SATMD_CORE_C_FLAGS
 add_library(satmd_core STATIC
   core/src/ctl.c
   core/src/ctl_filter.c
-  core/src/ctl_math.c
-  core/src/can_codec.c)
+  core/src/ctl_math.c)
 target_include_directories(satmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_compile_options(satmd_core PRIVATE ${SATMD_CORE_C_FLAGS})
 set_target_properties(satmd_core PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
@@ -28,6 +28,9 @@ target_link_libraries(satmd_app PUBLIC satmd_core)
 target_compile_options(satmd_app PRIVATE ${SATMD_CORE_C_FLAGS})
 set_target_properties(satmd_app PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
   C_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+
+# the CAN codec (and the CAN node over it); same flags as the core
+add_subdirectory(wire)
 
 foreach(port linux template)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/port/${port}/CMakeLists.txt)

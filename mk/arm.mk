@@ -21,13 +21,15 @@ ARM_OPT    := -O2
 ARM_COMMON := $(ARM_ARCH) -std=c99 -ffp-contract=off $(ARM_OPT) -g \
               -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
               -Wall -Wextra -Wdouble-promotion -Wshadow -Werror -MMD -MP
-# the core gets the same warnings as its host build
-ARM_CORE_FLAGS := $(ARM_COMMON) -Wpedantic -Wconversion -Ifirmware/core/include
-ARM_PORT_FLAGS := $(ARM_COMMON) -Ifirmware/core/include -Ifirmware/port/cortexm
+# the core and the CAN wire get the same warnings as their host build
+ARM_INC        := -Ifirmware/core/include -Ifirmware/wire/include
+ARM_CORE_FLAGS := $(ARM_COMMON) -Wpedantic -Wconversion $(ARM_INC)
+ARM_PORT_FLAGS := $(ARM_COMMON) $(ARM_INC) -Ifirmware/port/cortexm
 ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles --specs=nano.specs -Wl,--gc-sections \
                -Lfirmware/port/cortexm -Wl,--no-warn-rwx-segments
 
-ARM_CORE_SRC := $(sort $(wildcard firmware/core/src/*.c))
+# the core library holds the controller and the CAN wire (codec, node)
+ARM_CORE_SRC := $(sort $(wildcard firmware/core/src/*.c)) $(sort $(wildcard firmware/wire/src/*.c))
 ARM_CORE_OBJ := $(patsubst %.c,$(ARM_OBJ)/%.o,$(ARM_CORE_SRC))
 ARM_CORE_LIB := $(ARM_DIR)/libsatmd_core.a
 
@@ -73,6 +75,10 @@ test-target: firmware-arm golden-host
 TEST_TARGETS += test-target
 
 $(ARM_OBJ)/firmware/core/%.o: firmware/core/%.c
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(ARM_CORE_FLAGS) -c $< -o $@
+
+$(ARM_OBJ)/firmware/wire/%.o: firmware/wire/%.c
 	@mkdir -p $(dir $@)
 	$(ARM_CC) $(ARM_CORE_FLAGS) -c $< -o $@
 

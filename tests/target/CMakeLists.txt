@@ -2,7 +2,7 @@
 # test-target` compares the two outputs byte for byte.
 if(TARGET satmd_core AND TARGET satmd_app)
   add_executable(satmd-golden-host golden.c golden_app.c golden_host.c)
-  target_link_libraries(satmd-golden-host PRIVATE satmd_app satmd_core)
+  target_link_libraries(satmd-golden-host PRIVATE satmd_app satmd_core satmd_wire)
   target_compile_options(satmd-golden-host PRIVATE
     -std=c99 -ffp-contract=off -Wall -Wextra -Wdouble-promotion -Wshadow -Werror)
   set_target_properties(satmd-golden-host PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)

@@ -4,7 +4,7 @@
  * given, hands the run to can_port_run(); its port_* functions forward here
  * while can_port_active() is true.
  *
- * Frames (msgs/satmd.dbc, codec in firmware/core/src/can_codec.c):
+ * Frames (msgs/satmd.dbc, codec in firmware/wire/):
  *   in   RIG_ACCEL, RIG_LVDT, RIG_EXC, RIG_SYNC (one sample), RIG_TIME, OP_PARAM
  *   out  CTRL_CMD (every step), CTRL_STATUS + CTRL_COUNTERS (status_hz), CTRL_PARAM_ACK
  * Kernel filters pass the 0x1xx (rig) and 0x3xx (operator) blocks; within

@@ -14,6 +14,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[4]
 CORE = ROOT / "firmware" / "core"
+WIRE = ROOT / "firmware" / "wire"  # the CAN codec and node: core rules apply
 DEVIATIONS = ROOT / "firmware" / "port" / "cortexm" / "MISRA.md"
 
 
@@ -22,10 +23,10 @@ def run(cmd):
 
 
 def main():
-    sources = sorted(str(p.relative_to(ROOT)) for p in (CORE / "src").glob("*.c"))
+    sources = sorted(str(p.relative_to(ROOT)) for d in (CORE, WIRE) for p in (d / "src").glob("*.c"))
     cpp = run(["cppcheck", "--addon=misra", "--std=c99", "--platform=arm32-wchar_t4", "-q",
                "--enable=warning,style,performance,portability", "--inline-suppr",
-               "-I", "firmware/core/include", "--template={file}:{line}:{id}"] + sources)
+               "-I", "firmware/core/include", "-I", "firmware/wire/include", "--template={file}:{line}:{id}"] + sources)
     misra = collections.Counter()
     other = collections.Counter()
     for line in cpp.stderr.splitlines():
@@ -39,7 +40,8 @@ def main():
             other[rid] += 1
 
     tidy = run(["clang-tidy", "--quiet"] + sources +
-               ["--", "-std=c99", "-Ifirmware/core/include", "-ffp-contract=off"])
+               ["--", "-std=c99", "-Ifirmware/core/include", "-Ifirmware/wire/include",
+                "-ffp-contract=off"])
     tidy_counts = collections.Counter(
         m.group(1) for m in re.finditer(r"warning: .*\[([\w.,-]+)\]$", tidy.stdout, re.M))
     tidy_counts["clang-analyzer-optin.performance.Padding"] += len(

@@ -1,10 +1,11 @@
 /*
  * satmd CAN codec: the frames of msgs/satmd.dbc, in C, for both ends.
  *
- * Part of the pure core (C99, no I/O, no heap, float only): the controller
- * port and the emulator both encode and decode through this one file, so the
- * wire is typed once here and described once in the DBC; tests/can checks the
- * two against each other with cantools.
+ * Pure C99 like the core (no I/O, no heap, float only) and independent of
+ * it: the controller's ports, the emulator and the golden vectors all encode
+ * and decode through this one codec (firmware/wire/src), so the wire is typed
+ * once here and described once in the DBC; tests/python/test_can_codec.py
+ * checks the two against each other with cantools.
  *
  * Wire rules (see the DBC's comments):
  *   - classic CAN, 11-bit identifiers, DLC 8, little-endian signals;
@@ -18,7 +19,7 @@
  *     NaN, so the core's input check rejects it.
  *
  * Layers: canc_encode()/canc_decode() are stateless (identifier, DLC, CRC,
- * scaling). canc_rx_accept() adds the receiver's per-message alive-counter
+ * scaling; can_codec.c). canc_rx_accept() (can_rx.c) adds the receiver's per-message alive-counter
  * check and the counters. canc_sample_feed() groups accepted sensor frames
  * into one sample.
  */
