@@ -11,3 +11,13 @@ set_target_properties(satmd_wire PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
 if(UNIX AND NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(satmd_wire PUBLIC m)
 endif()
+
+# The controller's CAN node over the codec (receive, parameters, telemetry): shared
+# by the Linux CAN transport and the STM32 port. Needs the core's types (satmd/ctl.h).
+if(TARGET satmd_core)
+  add_library(satmd_can_node STATIC src/can_node.c)
+  target_link_libraries(satmd_can_node PUBLIC satmd_wire satmd_core)
+  target_compile_options(satmd_can_node PRIVATE ${SATMD_CORE_C_FLAGS})
+  set_target_properties(satmd_can_node PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+    C_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+endif()

@@ -8,3 +8,12 @@ target_compile_options(satmd_can_codec_shared PRIVATE
   -std=c99 -ffp-contract=off -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Werror)
 set_target_properties(satmd_can_codec_shared PROPERTIES
   OUTPUT_NAME satmd_can_codec LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib C_STANDARD 99)
+
+# The CAN node without a bus (tests/can/test_can_node.c): receive, parameters and
+# their acknowledgement, telemetry, alive counters.
+if(TARGET satmd_can_node)
+  add_executable(test_can_node test_can_node.c)
+  target_link_libraries(test_can_node PRIVATE satmd_can_node)
+  target_compile_options(test_can_node PRIVATE -std=c99 -Wall -Wextra -Werror)
+  add_test(NAME can_node COMMAND test_can_node)
+endif()

@@ -16,7 +16,7 @@ endif()
 
 add_executable(satmd-ctrl satmd_ctrl.c ctrl_config.c loop_stats.c rt_util.c can_port.c can_socket.c)
 target_compile_options(satmd-ctrl PRIVATE -Wall -Wextra -Werror)
-target_link_libraries(satmd-ctrl PRIVATE satmd_app satmd_core satmd_wire satmd_lcmtypes satmd_udpm m)
+target_link_libraries(satmd-ctrl PRIVATE satmd_app satmd_can_node satmd_core satmd_wire satmd_lcmtypes satmd_udpm m)
 
 # satmd-logger: lcm-logger's file format, unbounded dispatch queue (no drops under load).
 add_executable(satmd-logger satmd_logger.c)

@@ -16,11 +16,11 @@
 #include <unistd.h>
 
 #include "satmd/can_codec.h"
+#include "satmd/can_node.h"
 #include "can_socket.h"
 #include "rt_util.h"
 
 #define SAMPLE_QUEUE 64
-#define PARAM_QUEUE 64
 #define LAT_BINS 20000 /* 1 us bins: rx -> command latency histogram up to 20 ms */
 
 typedef struct {
@@ -31,8 +31,7 @@ typedef struct {
     double period_us;
 
     cansock_t sock;
-    canc_rx_t rx;
-    canc_sample_rx_t srx;
+    canode_t node; /* frames, parameters, alive counters (satmd/can_node.h) */
     int sfd, tfd;
     double t_start_us;
     int signal;
@@ -51,19 +50,8 @@ typedef struct {
     int64_t last_seq;
     uint64_t samples_skipped;  /* superseded before a step used them (fixed) */
     uint64_t samples_overflow; /* lockstep queue full: oldest dropped */
-    uint64_t rx_ignored;       /* valid frames of the database this node does not use */
-    uint64_t rig_time_us;
-    bool have_rig_time;
     bool aligned; /* fixed mode: timer phase-locked to the samples (align_us) */
 
-    struct {
-        ctl_param_t id;
-        float value;
-    } pq[PARAM_QUEUE];
-    unsigned pq_head, pq_n;
-    uint64_t params_accepted, params_rejected, params_dropped;
-
-    uint8_t tx_counter[CANC_MSG_COUNT];
     uint64_t status_every;
 
     uint32_t lat_hist[LAT_BINS + 1];
@@ -146,98 +134,35 @@ static void drain(void)
             continue;
         }
         if (k == CANSOCK_OTHER) {
-            s.rx.counters.rx_unknown_id++;
+            canode_count_foreign(&s.node);
             continue;
         }
-        canc_msg_data_t m;
-        if (canc_rx_accept(&s.rx, &f, &m) != CANC_OK)
-            continue; /* counted by the codec */
         canc_sample_t smp;
-        switch (m.msg) {
-        case CANC_MSG_RIG_ACCEL:
-        case CANC_MSG_RIG_LVDT:
-        case CANC_MSG_RIG_EXC:
-        case CANC_MSG_RIG_SYNC:
-            if (canc_sample_feed(&s.srx, &m, &smp))
-                enqueue_sample(&smp, t_ns);
-            break;
-        case CANC_MSG_RIG_TIME:
-            s.rig_time_us = m.u.time.rig_time_us;
-            s.have_rig_time = true;
-            break;
-        case CANC_MSG_OP_PARAM:
-            if (s.pq_n == PARAM_QUEUE) {
-                s.params_dropped++;
-                s.params_rejected++;
-                break;
-            }
-            s.pq[(s.pq_head + s.pq_n) % PARAM_QUEUE].id = (ctl_param_t)m.u.param.param;
-            s.pq[(s.pq_head + s.pq_n) % PARAM_QUEUE].value = m.u.param.value;
-            s.pq_n++;
-            break;
-        default:
-            s.rx_ignored++;
-            break;
-        }
+        if (canode_receive(&s.node, &f, &smp) == CANODE_RX_SAMPLE)
+            enqueue_sample(&smp, t_ns);
     }
 }
 
 /* ---- send --------------------------------------------------------------- */
-static void send_msg(canc_msg_data_t *m)
+bool canode_port_send(const canc_frame_t *f)
 {
-    canc_frame_t f;
-    m->counter = s.tx_counter[m->msg];
-    s.tx_counter[m->msg] = (uint8_t)((s.tx_counter[m->msg] + 1u) & 0x0Fu);
-    (void)canc_encode(m, &f);
-    (void)cansock_send(&s.sock, &f); /* drops are counted by the socket */
+    return cansock_send(&s.sock, f) == 0; /* drops are counted by the socket */
 }
 
 static uint32_t sat32(uint64_t v) { return v > 0xFFFFFFFFull ? 0xFFFFFFFFu : (uint32_t)v; }
 
-static uint32_t counter_value(canc_counter_idx_t i)
+static canode_port_counters_t sock_counters(void)
 {
-    const canc_rx_counters_t *c = &s.rx.counters;
-    const ctl_counters_t *k = &s.app->ctl.counters;
-    switch (i) {
-    case CANC_CNT_RX_OK: return c->rx_ok;
-    case CANC_CNT_RX_CRC: return c->rx_crc;
-    case CANC_CNT_RX_REPEATED: return c->rx_repeated;
-    case CANC_CNT_RX_SEQUENCE: return c->rx_sequence;
-    case CANC_CNT_RX_DLC: return c->rx_dlc;
-    case CANC_CNT_RX_UNKNOWN_ID: return c->rx_unknown_id;
-    case CANC_CNT_RX_LOST: return c->rx_lost;
-    case CANC_CNT_RX_INVALID: return c->rx_invalid;
-    case CANC_CNT_RX_KERNEL_DROPS: return s.sock.rx_kernel_drops;
-    case CANC_CNT_RX_ERROR_FRAMES: return sat32(s.sock.rx_error_frames);
-    case CANC_CNT_TX_RETRIES: return sat32(s.sock.tx_retries);
-    case CANC_CNT_TX_DROPPED: return sat32(s.sock.tx_dropped);
-    case CANC_CNT_SAMPLES_INCOMPLETE: return s.srx.incomplete;
-    case CANC_CNT_STEPS: return k->steps;
-    case CANC_CNT_STEPS_MISSING: return k->missing;
-    case CANC_CNT_CORE_REJECTED: return k->rejected_nan + k->rejected_range;
-    case CANC_CNT_PARAMS_ACCEPTED: return sat32(s.params_accepted);
-    case CANC_CNT_PARAMS_REJECTED: return sat32(s.params_rejected);
-    default: return 0;
-    }
+    canode_port_counters_t pc = {s.sock.rx_kernel_drops, sat32(s.sock.rx_error_frames),
+                                 sat32(s.sock.tx_retries), sat32(s.sock.tx_dropped), 0, 0};
+    return pc;
 }
 
 static void send_telemetry(const ctl_t *ctl, const ctl_out_t *out)
 {
-    canc_msg_data_t m;
-    memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_STATUS;
-    m.u.status.mode = s.o.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE;
-    m.u.status.law = (uint8_t)ctl->cfg.law;
-    m.u.status.flags = (uint8_t)(out->flags & 0xFFu);
-    m.u.status.w_per_s = ctl->cfg.w_per_s;
-    send_msg(&m);
-    for (unsigned i = 0; i < (unsigned)CANC_CNT_COUNT; ++i) {
-        memset(&m, 0, sizeof m);
-        m.msg = CANC_MSG_CTRL_COUNTERS;
-        m.u.counter.index = (uint8_t)i;
-        m.u.counter.value = counter_value((canc_counter_idx_t)i);
-        send_msg(&m);
-    }
+    const canode_port_counters_t pc = sock_counters();
+    canode_send_status(&s.node, ctl, out);
+    canode_send_counters(&s.node, ctl, &pc);
 }
 
 /* ---- port.h over CAN -------------------------------------------------------- */
@@ -325,34 +250,18 @@ void can_port_read_sample(ctl_in_t *in)
 
 bool can_port_poll_param(ctl_param_t *id, float *value)
 {
-    if (s.pq_n == 0)
-        return false;
-    *id = s.pq[s.pq_head].id;
-    *value = s.pq[s.pq_head].value;
-    s.pq_head = (s.pq_head + 1u) % PARAM_QUEUE;
-    s.pq_n--;
-    return true;
+    return canode_poll_param(&s.node, id, value);
 }
 
 void can_port_param_result(ctl_param_t id, float value, ctl_status_t status)
 {
     const ctl_param_info_t *pi = ctl_param_info(id);
-    canc_msg_data_t m;
-    memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_PARAM_ACK;
-    m.u.ack.param = (uint8_t)id;
-    m.u.ack.result = (uint8_t)(status == CTL_OK ? CANC_PARAM_ACCEPTED
-                               : status == CTL_E_RANGE ? CANC_PARAM_RANGE
-                                                       : CANC_PARAM_UNKNOWN);
-    m.u.ack.value = value;
-    send_msg(&m);
+    canode_param_result(&s.node, id, value, status);
     if (status == CTL_OK) {
-        s.params_accepted++;
         if (!s.o.quiet)
             fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
                     pi ? pi->name : "?", (double)value);
     } else {
-        s.params_rejected++;
         if (pi != NULL)
             fprintf(stderr, "satmd-ctrl: param %s=%g rejected: allowed %g .. %g %s\n", pi->name,
                     (double)value, (double)pi->min, (double)pi->max, pi->unit);
@@ -364,14 +273,7 @@ void can_port_param_result(ctl_param_t id, float value, ctl_status_t status)
 
 void can_port_write_command(const ctl_out_t *out)
 {
-    canc_msg_data_t m;
-    memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_CMD;
-    m.u.cmd.cmd_V = out->cmd_V;
-    m.u.cmd.seq = (s.cur_taken ? s.cur.seq : (uint32_t)(s.last_seq < 0 ? 0 : s.last_seq)) & 0xFFFFFFu;
-    m.u.cmd.mode = s.o.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE;
-    m.u.cmd.flags = (uint8_t)(out->flags & 0xFFu);
-    send_msg(&m);
+    canode_send_cmd(&s.node, out, s.cur_taken ? s.cur.seq : (uint32_t)(s.last_seq < 0 ? 0 : s.last_seq));
     if (s.cur_taken && s.cur_rx_ns != 0) {
         uint64_t now = rt_real_ns();
         double lat_us = now > s.cur_rx_ns ? (double)(now - s.cur_rx_ns) * 1e-3 : 0.0;
@@ -430,8 +332,9 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
     s.sfd = -1;
     s.tfd = -1;
     s.status_every = o->status_hz > 0.0 ? (uint64_t)fmax(1.0, round((double)cfg->rate_hz / o->status_hz)) : 0;
-    canc_rx_init(&s.rx, o->max_delta);
-    canc_sample_init(&s.srx);
+    const canode_cfg_t ncfg = {o->max_delta, o->lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
+                               true};
+    canode_init(&s.node, &ncfg);
 
     /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
     const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};
@@ -478,7 +381,8 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
     drain();
     send_telemetry(&app->ctl, &app->out);
 
-    const canc_rx_counters_t *c = &s.rx.counters;
+    const canc_rx_counters_t *c = &s.node.rx.counters;
+    const canode_port_counters_t pc = sock_counters();
     const ctl_counters_t *k = &app->ctl.counters;
     const ctl_loop_stats_t *st = &app->stats;
     const char *why = s.signal == SIGINT ? "SIGINT" : s.signal == SIGTERM ? "SIGTERM"
@@ -491,12 +395,12 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
                 " error frames; samples %" PRIu32 " complete, %" PRIu32 " incomplete; rx->cmd latency p50 %.0f us p99 %.0f us\n",
                 why, st->ticks, c->rx_ok, c->rx_crc, c->rx_repeated, c->rx_sequence, c->rx_dlc,
                 c->rx_unknown_id, c->rx_lost, s.sock.rx_kernel_drops, s.sock.rx_error_frames,
-                s.srx.complete, s.srx.incomplete, lat_quantile(0.5), lat_quantile(0.99));
+                s.node.srx.complete, s.node.srx.incomplete, lat_quantile(0.5), lat_quantile(0.99));
     printf("{\"can\": {\"iface\": \"%s\", \"mode\": \"%s\", \"stop\": \"%s\", \"ticks\": %" PRIu32,
            o->iface, o->lockstep ? "lockstep" : "fixed", why, st->ticks);
     for (unsigned i = 0; i < (unsigned)CANC_CNT_COUNT; ++i)
         printf(", \"%s\": %" PRIu32, canc_counter_name((canc_counter_idx_t)i),
-               counter_value((canc_counter_idx_t)i));
+               canode_counter_value(&s.node, &app->ctl, &pc, (canc_counter_idx_t)i));
     printf(", \"samples_complete\": %" PRIu32 ", \"samples_skipped\": %" PRIu64
            ", \"samples_overflow\": %" PRIu64 ", \"rx_ignored\": %" PRIu64 ", \"rx_other\": %" PRIu64
            ", \"tx_frames\": %" PRIu64 ", \"tx_errors\": %" PRIu64 ", \"timer_missed\": %" PRIu64
@@ -504,7 +408,7 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
            ", \"core_rejected_range\": %" PRIu32 ", \"switches\": %" PRIu32
            ", \"jitter_max_us\": %" PRIu32 ", \"latency_p50_us\": %.1f, \"latency_p99_us\": %.1f"
            ", \"latency_max_us\": %.1f, \"last_err_class\": \"%s\", \"rt\": \"%s\"}}\n",
-           s.srx.complete, s.samples_skipped, s.samples_overflow, s.rx_ignored, s.sock.rx_other,
+           s.node.srx.complete, s.samples_skipped, s.samples_overflow, (uint64_t)s.node.rx_ignored, s.sock.rx_other,
            s.sock.tx_frames, s.sock.tx_errors, s.timer_missed, st->overruns, k->rejected_nan,
            k->rejected_range, k->switches, st->jitter_max_us, lat_quantile(0.5), lat_quantile(0.99),
            s.lat_max_us, cansock_err_class_name(s.sock.last_err_class), s.rt_note);

@@ -11,9 +11,10 @@
  * Sensors (rig-model.md section 6) scaled from 12-bit ADC counts around
  * mid-scale; a reading at either rail means a clipped or open input and is
  * passed on as NaN so the core rejects and counts it.
- * CAN (msgs/satmd.dbc through satmd/can_codec.h): OP_PARAM in, CTRL_PARAM_ACK,
- * CTRL_CMD, CTRL_STATUS and CTRL_COUNTERS out; a frame that finds no free
- * mailbox is dropped and counted, never waited for.
+ * CAN (msgs/satmd.dbc): the node of satmd/can_node.h over bxCAN. OP_PARAM in,
+ * CTRL_PARAM_ACK, CTRL_CMD, CTRL_STATUS and CTRL_COUNTERS out; a frame that
+ * finds no free mailbox is dropped and counted, never waited for, and the
+ * next frame of that message reuses its alive counter.
  */
 #include <math.h>
 #include <stdbool.h>
@@ -23,6 +24,7 @@
 #include "../cm4.h"
 #include "board_stm32f4.h"
 #include "satmd/can_codec.h"
+#include "satmd/can_node.h"
 #include "satmd/ctl.h"
 #include "satmd/ctl_app.h"
 #include "satmd/port.h"
@@ -92,12 +94,10 @@ typedef struct {
     uint32_t last_seq;    /* seq handed to the core last time */
     uint64_t time_us;     /* last extended reading of the 1 MHz time base */
     bool can_up;
-    canc_rx_t can_rx;
-    uint8_t tx_counter[CANC_MSG_COUNT];
+    canode_t can;         /* the CAN node: parameters, telemetry, alive counters */
     uint32_t tx_dropped;
     uint32_t rx_fifo_overruns;
     uint32_t telemetry_div;
-    uint8_t counter_index;
 } port_state_t;
 
 static port_state_t port;
@@ -157,21 +157,17 @@ void port_read_sample(ctl_in_t *in)
 
 /* ---- CAN ------------------------------------------------------------------------------ */
 
-static void can_send(canc_msg_data_t *m)
+/* the node's send function: one free mailbox or nothing */
+bool canode_port_send(const canc_frame_t *f)
 {
     if (!port.can_up) {
-        return;
+        return false;
     }
-    m->counter = port.tx_counter[m->msg];
-    canc_frame_t f;
-    if (canc_encode(m, &f) == CANC_E_UNKNOWN_ID) {
-        return;
+    if (board_can_send(f->id, f->data, f->dlc)) {
+        return true;
     }
-    if (board_can_send(f.id, f.data, f.dlc)) {
-        port.tx_counter[m->msg] = (uint8_t)((m->counter + 1u) % CANC_COUNTER_MOD);
-    } else {
-        port.tx_dropped++;
-    }
+    port.tx_dropped++;
+    return false;
 }
 
 bool port_poll_param(ctl_param_t *id, float *value)
@@ -179,8 +175,8 @@ bool port_poll_param(ctl_param_t *id, float *value)
     if (!port.can_up) {
         return false;
     }
-    /* the FIFO holds at most 3 frames: bounded */
-    for (uint32_t n = 0u; n < 3u; ++n) {
+    /* refill the node's queue from the FIFO, which holds at most 3 frames: bounded */
+    for (uint32_t n = 0u; (n < 3u) && (port.can.pq_n == 0u); ++n) {
         canc_frame_t f;
         bool overrun = false;
         const bool got = board_can_receive(&f.id, f.data, &f.dlc, &overrun);
@@ -188,95 +184,41 @@ bool port_poll_param(ctl_param_t *id, float *value)
             port.rx_fifo_overruns++;
         }
         if (!got) {
-            return false;
+            break;
         }
-        canc_msg_data_t m;
-        if ((canc_rx_accept(&port.can_rx, &f, &m) == CANC_OK) &&
-            (m.msg == CANC_MSG_OP_PARAM)) {
-            *id = (ctl_param_t)m.u.param.param;
-            *value = m.u.param.value;
-            return true;
-        }
-        /* rejected frames are counted by canc_rx_accept */
+        canc_sample_t unused; /* the filter passes OP_PARAM only */
+        (void)canode_receive(&port.can, &f, &unused);
     }
-    return false;
+    return canode_poll_param(&port.can, id, value);
 }
 
 void port_param_result(ctl_param_t id, float value, ctl_status_t status)
 {
-    canc_msg_data_t m;
-    memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_PARAM_ACK;
-    m.u.ack.param = (uint8_t)id;
-    m.u.ack.result = (uint8_t)status;
-    m.u.ack.value = value;
-    can_send(&m);
+    canode_param_result(&port.can, id, value, status);
 }
 
 void port_write_command(const ctl_out_t *out)
 {
     /* 0..10 V -> 0..4095 (0..3.3 V before the x3.03 stage), rounded */
     board_dac_write(dac_code(out->cmd_V));
-
-    canc_msg_data_t m;
-    memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_CMD;
-    m.u.cmd.cmd_V = out->cmd_V;
-    m.u.cmd.seq = port.cur.seq & 0xFFFFFFu;
-    m.u.cmd.mode = CANC_MODE_FIXED_RATE;
-    m.u.cmd.flags = (uint8_t)out->flags;
-    can_send(&m);
-}
-
-static uint32_t counter_value(const ctl_t *ctl, const ctl_loop_stats_t *stats, uint8_t idx)
-{
-    const canc_rx_counters_t *rc = &port.can_rx.counters;
-    switch (idx) {
-    case CANC_CNT_RX_OK: return rc->rx_ok;
-    case CANC_CNT_RX_CRC: return rc->rx_crc;
-    case CANC_CNT_RX_REPEATED: return rc->rx_repeated;
-    case CANC_CNT_RX_SEQUENCE: return rc->rx_sequence;
-    case CANC_CNT_RX_DLC: return rc->rx_dlc;
-    case CANC_CNT_RX_UNKNOWN_ID: return rc->rx_unknown_id;
-    case CANC_CNT_RX_LOST: return rc->rx_lost;
-    case CANC_CNT_RX_INVALID: return rc->rx_invalid;
-    case CANC_CNT_RX_KERNEL_DROPS: return port.rx_fifo_overruns;
-    case CANC_CNT_TX_DROPPED: return port.tx_dropped;
-    case CANC_CNT_SAMPLES_INCOMPLETE: return adc_overruns; /* ADC data overwritten */
-    case CANC_CNT_STEPS: return ctl->counters.steps;
-    case CANC_CNT_STEPS_MISSING: return ctl->counters.missing + tick_overruns;
-    case CANC_CNT_CORE_REJECTED:
-        return ctl->counters.rejected_nan + ctl->counters.rejected_range;
-    case CANC_CNT_PARAMS_ACCEPTED: return stats->params_applied;
-    case CANC_CNT_PARAMS_REJECTED: return stats->params_refused;
-    default: return 0u;
-    }
+    canode_send_cmd(&port.can, out, port.cur.seq);
 }
 
 void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out,
                             const ctl_loop_stats_t *stats)
 {
+    (void)stats; /* the node counts the parameter requests itself */
     port.telemetry_div++;
     if (port.telemetry_div < TELEMETRY_EVERY) {
         return;
     }
     port.telemetry_div = 0u;
-
-    canc_msg_data_t m;
-    memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_STATUS;
-    m.u.status.mode = CANC_MODE_FIXED_RATE;
-    m.u.status.law = (uint8_t)ctl->cfg.law;
-    m.u.status.flags = (uint8_t)out->flags;
-    m.u.status.w_per_s = ctl->cfg.w_per_s;
-    can_send(&m);
-
-    memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_COUNTERS;
-    m.u.counter.index = port.counter_index;
-    m.u.counter.value = counter_value(ctl, stats, port.counter_index);
-    can_send(&m);
-    port.counter_index = (uint8_t)((port.counter_index + 1u) % (uint8_t)CANC_CNT_COUNT);
+    /* ADC data overwritten counts as an incomplete sample, a tick lost to an
+     * overrun as a missing step */
+    const canode_port_counters_t pc = {port.rx_fifo_overruns, 0u, 0u, port.tx_dropped,
+                                       adc_overruns, tick_overruns};
+    canode_send_status(&port.can, ctl, out);
+    canode_send_counter_next(&port.can, ctl, &pc); /* one index per frame, in turn */
 }
 
 void port_watchdog_kick(void)
@@ -331,7 +273,8 @@ int main(void)
         }
     }
     failsafe_dac_code = dac_code(cfg.cmd_failsafe_V);
-    canc_rx_init(&port.can_rx, 3u);
+    const canode_cfg_t can_cfg = {3u, CANC_MODE_FIXED_RATE, false};
+    canode_init(&port.can, &can_cfg);
     port.can_up = board_can_init(CANC_ID_OP_PARAM);
 
     const uint32_t period_us = (uint32_t)(1.0e6f / cfg.rate_hz + 0.5f);
