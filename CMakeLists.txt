@@ -19,7 +19,7 @@ set(SATMD_LCM_PREFIX "" CACHE PATH "site-packages dir of the lcm==1.5.3 wheel")
 
 enable_testing()
 
-foreach(sub msgs firmware emulator tests)
+foreach(sub msgs firmware hostio emulator tests)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -26,7 +26,7 @@
 #include "satmd_emu/sensors.hpp"
 
 extern "C" {
-#include "can_socket.h"
+#include "satmd_io/can_socket.h"
 }
 
 namespace satmd::emu {

@@ -31,7 +31,7 @@
 #include "satmd_emu/physics.hpp"
 #include "satmd_emu/rig_loop.hpp"
 #include "satmd_emu/sensors.hpp"
-#include "udpm_direct.h"
+#include "satmd_io/udpm_direct.h"
 
 namespace satmd::emu {
 

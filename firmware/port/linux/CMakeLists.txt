@@ -1,10 +1,6 @@
-# Direct reading of an LCM udpm group's socket (satmd-ctrl, satmd-logger, rig-emu).
-add_library(satmd_udpm STATIC udpm_direct.c)
-target_include_directories(satmd_udpm PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(satmd_udpm PRIVATE -Wall -Wextra -Werror)
-
-# satmd-ctrl: the firmware core as a Linux process with an LCM transport.
-# Needs the core library (satmd_core) and the generated LCM types (msgs/).
+# satmd-ctrl: the firmware core as a Linux process with an LCM or SocketCAN transport.
+# Needs the core library (satmd_core), the generated LCM types (msgs/) and the host
+# I/O library (hostio/).
 if(NOT SATMD_HAVE_LCM OR NOT TARGET satmd_lcmtypes)
   message(STATUS "firmware/port/linux: LCM not available, satmd-ctrl skipped")
   return()
@@ -14,11 +10,7 @@ if(NOT TARGET satmd_core)
   return()
 endif()
 
-add_executable(satmd-ctrl satmd_ctrl.c ctrl_config.c loop_stats.c rt_util.c can_port.c can_socket.c)
+add_executable(satmd-ctrl satmd_ctrl.c ctrl_config.c can_port.c)
 target_compile_options(satmd-ctrl PRIVATE -Wall -Wextra -Werror)
-target_link_libraries(satmd-ctrl PRIVATE satmd_app satmd_can_node satmd_core satmd_wire satmd_lcmtypes satmd_udpm m)
-
-# satmd-logger: lcm-logger's file format, unbounded dispatch queue (no drops under load).
-add_executable(satmd-logger satmd_logger.c)
-target_compile_options(satmd-logger PRIVATE -Wall -Wextra -Werror)
-target_link_libraries(satmd-logger PRIVATE satmd::lcm satmd_udpm)
+target_link_libraries(satmd-ctrl PRIVATE satmd_app satmd_can_node satmd_core satmd_wire
+  satmd_lcmtypes satmd_hostio m)

@@ -17,8 +17,9 @@
 
 #include "satmd/can_codec.h"
 #include "satmd/can_node.h"
-#include "can_socket.h"
-#include "rt_util.h"
+#include "satmd_io/can_socket.h"
+#include "satmd_io/rt_util.h"
+#include "satmd_io/stop_signals.h"
 
 #define SAMPLE_QUEUE 64
 #define LAT_BINS 20000 /* 1 us bins: rx -> command latency histogram up to 20 ms */
@@ -70,18 +71,7 @@ bool can_port_active(void) { return s.active; }
  * then every period (both on CLOCK_MONOTONIC), once per run */
 static void align_timer(void)
 {
-    struct timespec now;
-    clock_gettime(CLOCK_MONOTONIC, &now);
-    long period_ns = lround(1e9 / (double)s.rate_hz);
-    long long first_ns = (long long)now.tv_sec * 1000000000LL + now.tv_nsec +
-                         (long long)llround(s.o.align_us * 1e3);
-    struct itimerspec its;
-    memset(&its, 0, sizeof its);
-    its.it_interval.tv_sec = period_ns / 1000000000L;
-    its.it_interval.tv_nsec = period_ns % 1000000000L;
-    its.it_value.tv_sec = (time_t)(first_ns / 1000000000LL);
-    its.it_value.tv_nsec = (long)(first_ns % 1000000000LL);
-    if (timerfd_settime(s.tfd, TFD_TIMER_ABSTIME, &its, NULL) == 0) {
+    if (rt_timer_align(s.tfd, (double)s.rate_hz, s.o.align_us)) {
         s.aligned = true;
         size_t len = strlen(s.rt_note);
         snprintf(s.rt_note + len, sizeof s.rt_note - len, "; ticks %.0f us after samples", s.o.align_us);
@@ -199,9 +189,7 @@ bool can_port_wait_tick(uint64_t *t_us)
             /* idle heartbeat: a rig starting later sees the controller is up */
             send_telemetry(&s.app->ctl, &s.app->out);
         if (r > 0 && (pf[1].revents & POLLIN)) {
-            struct signalfd_siginfo si;
-            if (read(s.sfd, &si, sizeof si) == (ssize_t)sizeof si)
-                s.signal = (int)si.ssi_signo;
+            s.signal = stop_signals_read(s.sfd);
             s.ended = true;
             break;
         }
@@ -342,28 +330,16 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
         fprintf(stderr, "satmd-ctrl: error: %s\n", err);
         return 1;
     }
-    sigset_t sigs;
-    sigemptyset(&sigs);
-    sigaddset(&sigs, SIGINT);
-    sigaddset(&sigs, SIGTERM);
-    sigprocmask(SIG_BLOCK, &sigs, NULL);
-    s.sfd = signalfd(-1, &sigs, SFD_CLOEXEC | SFD_NONBLOCK);
+    s.sfd = stop_signals_open();
     if (s.sfd < 0) {
         fprintf(stderr, "satmd-ctrl: error: signalfd: %s\n", strerror(errno));
         return 1;
     }
     try_realtime();
     if (!o->lockstep) {
-        s.tfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK);
-        long period_ns = lround(1e9 / (double)cfg->rate_hz);
-        struct itimerspec its;
-        memset(&its, 0, sizeof its);
-        its.it_interval.tv_sec = period_ns / 1000000000L;
-        its.it_interval.tv_nsec = period_ns % 1000000000L;
-        its.it_value = its.it_interval;
-        if (o->align_us > 0.0)
-            memset(&its, 0, sizeof its); /* armed by the first sample (align_timer) */
-        if (s.tfd < 0 || timerfd_settime(s.tfd, 0, &its, NULL) != 0) {
+        /* with align_us: armed by the first sample (align_timer) */
+        s.tfd = rt_timer_open((double)cfg->rate_hz, !(o->align_us > 0.0));
+        if (s.tfd < 0) {
             fprintf(stderr, "satmd-ctrl: error: timerfd: %s\n", strerror(errno));
             return 1;
         }

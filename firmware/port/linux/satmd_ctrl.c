@@ -50,11 +50,13 @@
 #include "satmd/ctl_app.h"
 #include "satmd/port.h"
 
+#include "satmd_io/loop_stats.h"
+#include "satmd_io/rt_util.h"
+#include "satmd_io/stop_signals.h"
+#include "satmd_io/udpm_direct.h"
+
 #include "can_port.h"
 #include "ctrl_config.h"
-#include "loop_stats.h"
-#include "rt_util.h"
-#include "udpm_direct.h"
 
 #define CH_SENSOR "SATMD_SENSOR"
 #define CH_CMD "SATMD_CMD"
@@ -191,18 +193,7 @@ static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *use
         if (g.align_us > 0.0 && !g.aligned) {
             /* phase-lock the loop to the rig's sampling once: the first tick comes
              * align_us after this frame, then every period (both on CLOCK_MONOTONIC) */
-            struct timespec now;
-            clock_gettime(CLOCK_MONOTONIC, &now);
-            long period_ns = lround(1e9 / (double)g.rate_hz);
-            long long first_ns = (long long)now.tv_sec * 1000000000LL + now.tv_nsec +
-                                 (long long)llround(g.align_us * 1e3);
-            struct itimerspec its;
-            memset(&its, 0, sizeof its);
-            its.it_interval.tv_sec = period_ns / 1000000000L;
-            its.it_interval.tv_nsec = period_ns % 1000000000L;
-            its.it_value.tv_sec = (time_t)(first_ns / 1000000000LL);
-            its.it_value.tv_nsec = (long)(first_ns % 1000000000LL);
-            if (timerfd_settime(g.tfd, TFD_TIMER_ABSTIME, &its, NULL) == 0) {
+            if (rt_timer_align(g.tfd, (double)g.rate_hz, g.align_us)) {
                 g.aligned = true;
                 size_t len = strlen(g.rt_note);
                 snprintf(g.rt_note + len, sizeof g.rt_note - len, "; ticks %.0f us after frames",
@@ -318,9 +309,7 @@ bool port_wait_tick(uint64_t *t_us)
             break;
         }
         if (r > 0 && (pf[0].revents & POLLIN)) {
-            struct signalfd_siginfo si;
-            if (read(g.sfd, &si, sizeof si) == (ssize_t)sizeof si)
-                g.signal = (int)si.ssi_signo;
+            g.signal = stop_signals_read(g.sfd);
             g.ended = true;
             break;
         }
@@ -706,12 +695,7 @@ int main(int argc, char **argv)
     }
 
     /* signals through a signalfd, so the loop never misses one */
-    sigset_t sigs;
-    sigemptyset(&sigs);
-    sigaddset(&sigs, SIGINT);
-    sigaddset(&sigs, SIGTERM);
-    sigprocmask(SIG_BLOCK, &sigs, NULL);
-    g.sfd = signalfd(-1, &sigs, SFD_CLOEXEC | SFD_NONBLOCK);
+    g.sfd = stop_signals_open();
     if (g.sfd < 0) {
         fprintf(stderr, "satmd-ctrl: error: signalfd: %s\n", strerror(errno));
         return 1;
@@ -735,16 +719,9 @@ int main(int argc, char **argv)
     }
 
     if (g.mode == MODE_FIXED) {
-        g.tfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
-        long period_ns = lround(1e9 / (double)cfg.rate_hz);
-        struct itimerspec its;
-        memset(&its, 0, sizeof its);
-        its.it_interval.tv_sec = period_ns / 1000000000L;
-        its.it_interval.tv_nsec = period_ns % 1000000000L;
-        its.it_value = its.it_interval;
-        if (g.align_us > 0.0)
-            memset(&its, 0, sizeof its); /* armed by the first frame (on_sensor) */
-        if (g.tfd < 0 || timerfd_settime(g.tfd, 0, &its, NULL) != 0) {
+        /* with --align-us: armed by the first frame (on_sensor) */
+        g.tfd = rt_timer_open((double)cfg.rate_hz, !(g.align_us > 0.0));
+        if (g.tfd < 0) {
             fprintf(stderr, "satmd-ctrl: error: timerfd: %s\n", strerror(errno));
             return 1;
         }

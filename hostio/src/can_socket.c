@@ -1,6 +1,6 @@
 /* satmd: raw SocketCAN socket (see can_socket.h). */
 #define _GNU_SOURCE
-#include "can_socket.h"
+#include "satmd_io/can_socket.h"
 
 #include <errno.h>
 #include <net/if.h>

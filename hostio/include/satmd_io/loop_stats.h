@@ -1,5 +1,5 @@
 /*
- * satmd-ctrl: loop timing statistics (no allocation, O(1) per sample).
+ * satmd host I/O: loop timing statistics (no allocation, O(1) per sample).
  *
  * Periods and execution times are measured by the Linux port on
  * CLOCK_MONOTONIC; jitter is |period - nominal|, kept in a 1 us histogram so
@@ -9,6 +9,10 @@
 #define SATMD_LOOP_STATS_H
 
 #include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define LOOP_STATS_BINS 20000 /* 1 us bins; the last one collects >= 20 ms */
 
@@ -31,5 +35,9 @@ void loop_stats_exec(loop_stats_t *s, double exec_us);
 double loop_stats_jitter_q(const loop_stats_t *s, double q);
 /* Mean period since the previous call [us] (the last period if none). */
 double loop_stats_window(loop_stats_t *s);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

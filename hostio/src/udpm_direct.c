@@ -1,6 +1,6 @@
 /* Reading an LCM udpm group's socket directly: see udpm_direct.h. */
 #define _GNU_SOURCE
-#include "udpm_direct.h"
+#include "satmd_io/udpm_direct.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>

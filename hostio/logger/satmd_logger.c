@@ -26,20 +26,19 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
-#include <signal.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/signalfd.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
-#include "udpm_direct.h"
+#include "satmd_io/stop_signals.h"
+#include "satmd_io/udpm_direct.h"
 
 typedef struct {
     lcm_eventlog_t *log;
@@ -308,12 +307,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s", use);
         return 2;
     }
-    sigset_t sigs;
-    sigemptyset(&sigs);
-    sigaddset(&sigs, SIGINT);
-    sigaddset(&sigs, SIGTERM);
-    sigprocmask(SIG_BLOCK, &sigs, NULL);
-    int sfd = signalfd(-1, &sigs, SFD_CLOEXEC);
+    int sfd = stop_signals_open();
 
     logger_t l = {0};
     l.log = lcm_eventlog_create(path, "w");

@@ -1,5 +1,5 @@
-/* satmd-ctrl: loop timing statistics. See loop_stats.h. */
-#include "loop_stats.h"
+/* satmd host I/O: loop timing statistics. See loop_stats.h. */
+#include "satmd_io/loop_stats.h"
 
 #include <math.h>
 #include <string.h>

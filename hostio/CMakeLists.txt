@@ -1,0 +1,27 @@
+# satmd host I/O: the Linux side of the wire for every satmd process (satmd-ctrl,
+# rig-emu, satmd-logger): SocketCAN socket, LCM udpm receive path, clocks / loop
+# timer / real-time set-up, loop statistics, SIGINT/SIGTERM handling.
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  message(STATUS "hostio: not Linux, satmd_hostio skipped")
+  return()
+endif()
+
+add_library(satmd_hostio STATIC
+  src/can_socket.c
+  src/udpm_direct.c
+  src/rt_util.c
+  src/loop_stats.c
+  src/stop_signals.c)
+target_include_directories(satmd_hostio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# can_socket.h speaks in the codec's frame type
+target_link_libraries(satmd_hostio PUBLIC satmd_wire PRIVATE m)
+target_compile_options(satmd_hostio PRIVATE -Wall -Wextra -Werror)
+set_target_properties(satmd_hostio PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF
+  POSITION_INDEPENDENT_CODE ON)
+
+# satmd-logger: lcm-logger's file format, unbounded dispatch queue (no drops under load).
+if(SATMD_HAVE_LCM AND TARGET satmd::lcm)
+  add_executable(satmd-logger logger/satmd_logger.c)
+  target_compile_options(satmd-logger PRIVATE -Wall -Wextra -Werror)
+  target_link_libraries(satmd-logger PRIVATE satmd::lcm satmd_hostio)
+endif()
