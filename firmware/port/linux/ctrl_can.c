@@ -1,43 +1,54 @@
-/* satmd-ctrl over SocketCAN (see can_port.h). */
+/*
+ * satmd-ctrl over SocketCAN (--can IFACE): the transport for port.h on a raw
+ * CAN socket instead of LCM. The bus logic is the CAN node (satmd/can_node.h);
+ * this file is the socket, the sample queue and the timing.
+ *
+ * Frames (msgs/satmd.dbc, codec in firmware/wire/):
+ *   in   RIG_ACCEL, RIG_LVDT, RIG_EXC, RIG_SYNC (one sample), RIG_TIME, OP_PARAM
+ *   out  CTRL_CMD (every step), CTRL_STATUS + CTRL_COUNTERS (status_hz), CTRL_PARAM_ACK
+ * Kernel filters pass the 0x1xx (rig) and 0x3xx (operator) blocks; within
+ * them the codec rejects and counts unknown identifiers, wrong DLC, CRC
+ * failures and stale / jumping alive counters.
+ *
+ * Modes as over LCM:
+ *   fixed     timerfd at the loop rate; each step uses the newest complete
+ *             sample received since the previous one (none: the core holds
+ *             its output and counts a missing sample);
+ *   lockstep  one step per RIG_SYNC, answered at once with its seq; the tick
+ *             time is seq / rate, so the run is deterministic.
+ * At the end one JSON line {"can": {...}} with every counter goes to stdout.
+ */
 #define _GNU_SOURCE
-#include "can_port.h"
-
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
-#include <poll.h>
-#include <signal.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/signalfd.h>
-#include <sys/timerfd.h>
-#include <time.h>
-#include <unistd.h>
 
 #include "satmd/can_codec.h"
 #include "satmd/can_node.h"
+#include "satmd/ctl.h"
+#include "satmd/ctl_app.h"
 #include "satmd_io/can_socket.h"
 #include "satmd_io/rt_util.h"
-#include "satmd_io/stop_signals.h"
+
+#include "ctrl_loop.h"
+#include "ctrl_opts.h"
 
 #define SAMPLE_QUEUE 64
 #define LAT_BINS 20000 /* 1 us bins: rx -> command latency histogram up to 20 ms */
+#define MAX_DELTA 3    /* E2E Profile 2 MaxDeltaCounter */
 
 typedef struct {
-    can_port_opts_t o;
-    bool active;
+    const ctrl_opts_t *o;
+    bool lockstep;
     ctl_app_t *app;
-    float rate_hz;
     double period_us;
 
+    ctrl_loop_t loop; /* signals, timer, duration */
     cansock_t sock;
-    canode_t node; /* frames, parameters, alive counters (satmd/can_node.h) */
-    int sfd, tfd;
-    double t_start_us;
-    int signal;
-    bool ended, stop_after_tick;
-    uint64_t timer_missed;
+    canode_t node;    /* frames, parameters, alive counters (satmd/can_node.h) */
+    bool stop_after_tick;
 
     /* samples: lockstep FIFO in order; fixed: slot 0 = newest */
     canc_sample_t q[SAMPLE_QUEUE];
@@ -51,40 +62,23 @@ typedef struct {
     int64_t last_seq;
     uint64_t samples_skipped;  /* superseded before a step used them (fixed) */
     uint64_t samples_overflow; /* lockstep queue full: oldest dropped */
-    bool aligned; /* fixed mode: timer phase-locked to the samples (align_us) */
-
     uint64_t status_every;
 
     uint32_t lat_hist[LAT_BINS + 1];
     uint64_t lat_n;
     double lat_sum_us, lat_max_us;
-    char rt_note[160];
 } can_state_t;
 
 static can_state_t s;
 
-
-bool can_port_active(void) { return s.active; }
-
 /* ---- receive ------------------------------------------------------------ */
-/* fixed mode with align_us: the first tick align_us after the first complete sample,
- * then every period (both on CLOCK_MONOTONIC), once per run */
-static void align_timer(void)
-{
-    if (rt_timer_align(s.tfd, (double)s.rate_hz, s.o.align_us)) {
-        s.aligned = true;
-        size_t len = strlen(s.rt_note);
-        snprintf(s.rt_note + len, sizeof s.rt_note - len, "; ticks %.0f us after samples", s.o.align_us);
-    }
-}
-
 static void enqueue_sample(const canc_sample_t *smp, uint64_t rx_ns)
 {
-    if ((smp->sync_flags & CANC_SYNC_LAST) && s.o.exit_on_last && !s.o.lockstep)
+    if ((smp->sync_flags & CANC_SYNC_LAST) && s.o->exit_on_last && !s.lockstep)
         s.stop_after_tick = true;
-    if (!s.o.lockstep) {
-        if (s.o.align_us > 0.0 && !s.aligned)
-            align_timer();
+    if (!s.lockstep) {
+        /* --align-us: the first tick align_us after the first complete sample */
+        ctrl_loop_align(&s.loop, "samples");
         if (s.q_n > 0)
             s.samples_skipped++;
         s.q[0] = *smp;
@@ -113,13 +107,14 @@ static void drain(void)
         if (k == CANSOCK_NONE)
             return;
         if (k == CANSOCK_FAIL) {
-            fprintf(stderr, "satmd-ctrl: error: CAN receive on %s: %s\n", s.o.iface, strerror(errno));
-            s.ended = true;
+            fprintf(stderr, "satmd-ctrl: error: CAN receive on %s: %s\n", s.o->can_iface,
+                    strerror(errno));
+            s.loop.ended = true;
             return;
         }
         if (k == CANSOCK_ERROR) {
-            if (!s.o.quiet)
-                fprintf(stderr, "satmd-ctrl: CAN error frame on %s: %s\n", s.o.iface,
+            if (!s.o->quiet)
+                fprintf(stderr, "satmd-ctrl: CAN error frame on %s: %s\n", s.o->can_iface,
                         cansock_err_class_name(s.sock.last_err_class));
             continue;
         }
@@ -156,19 +151,24 @@ static void send_telemetry(const ctl_t *ctl, const ctl_out_t *out)
 }
 
 /* ---- port.h over CAN -------------------------------------------------------- */
-bool can_port_wait_tick(uint64_t *t_us)
+static void take(unsigned at)
+{
+    s.cur = s.q[at];
+    s.cur_rx_ns = s.q_rx_ns[at];
+    s.cur_taken = true;
+}
+
+static bool wait_tick(uint64_t *t_us)
 {
     if (s.stop_after_tick)
-        s.ended = true;
-    while (!s.ended) {
+        s.loop.ended = true;
+    while (!s.loop.ended) {
         drain();
-        if (s.o.lockstep && s.q_n > 0) {
-            s.cur = s.q[s.q_head];
-            s.cur_rx_ns = s.q_rx_ns[s.q_head];
+        if (s.lockstep && s.q_n > 0) {
+            take(s.q_head);
             s.q_head = (s.q_head + 1u) % SAMPLE_QUEUE;
             s.q_n--;
-            s.cur_taken = true;
-            if ((s.cur.sync_flags & CANC_SYNC_LAST) && s.o.exit_on_last)
+            if ((s.cur.sync_flags & CANC_SYNC_LAST) && s.o->exit_on_last)
                 s.stop_after_tick = true;
             /* the rig owns time: the tick is the sample's time seq / rate */
             s.tick_t_us = (uint64_t)llround((double)s.cur.seq * s.period_us);
@@ -176,48 +176,29 @@ bool can_port_wait_tick(uint64_t *t_us)
             *t_us = s.tick_t_us;
             return true;
         }
-        if (s.ended)
+        if (s.loop.ended)
             break;
-        struct pollfd pf[3] = {{s.sock.fd, POLLIN, 0}, {s.sfd, POLLIN, 0}, {s.tfd, POLLIN, 0}};
-        int r = poll(pf, s.o.lockstep ? 2u : 3u, 100);
-        if (r < 0 && errno != EINTR) {
-            fprintf(stderr, "satmd-ctrl: error: poll: %s\n", strerror(errno));
-            s.ended = true;
+        int ev = ctrl_loop_wait(&s.loop, s.sock.fd);
+        if (ev < 0)
             break;
-        }
-        if (r == 0 && (s.o.lockstep || (s.o.align_us > 0.0 && !s.aligned)))
+        if ((ev & CTRL_EV_IDLE) && (s.lockstep || ctrl_loop_align_pending(&s.loop)))
             /* idle heartbeat: a rig starting later sees the controller is up */
             send_telemetry(&s.app->ctl, &s.app->out);
-        if (r > 0 && (pf[1].revents & POLLIN)) {
-            s.signal = stop_signals_read(s.sfd);
-            s.ended = true;
-            break;
-        }
-        if (s.o.duration_s > 0.0 && rt_mono_us() - s.t_start_us > s.o.duration_s * 1e6) {
-            s.ended = true;
-            break;
-        }
-        if (!s.o.lockstep && r > 0 && (pf[2].revents & POLLIN)) {
-            uint64_t exp = 0;
-            if (read(s.tfd, &exp, sizeof exp) == (ssize_t)sizeof exp) {
-                if (exp > 1)
-                    s.timer_missed += exp - 1;
-                drain(); /* the step sees the newest sample */
-                s.cur_taken = s.q_n > 0;
-                if (s.cur_taken) {
-                    s.cur = s.q[0];
-                    s.cur_rx_ns = s.q_rx_ns[0];
-                    s.q_n = 0;
-                }
-                *t_us = (uint64_t)llround(rt_mono_us());
-                return true;
+        if (ev & CTRL_EV_TIMER) {
+            drain(); /* the step sees the newest sample */
+            s.cur_taken = false;
+            if (s.q_n > 0) {
+                take(0);
+                s.q_n = 0;
             }
+            *t_us = (uint64_t)llround(rt_mono_us());
+            return true;
         }
     }
     return false;
 }
 
-void can_port_read_sample(ctl_in_t *in)
+static void read_sample(ctl_in_t *in)
 {
     memset(in, 0, sizeof *in);
     if (!s.cur_taken || s.cur.have != 0x7u) {
@@ -236,17 +217,17 @@ void can_port_read_sample(ctl_in_t *in)
     s.last_seq = s.cur.seq;
 }
 
-bool can_port_poll_param(ctl_param_t *id, float *value)
+static bool poll_param(ctl_param_t *id, float *value)
 {
     return canode_poll_param(&s.node, id, value);
 }
 
-void can_port_param_result(ctl_param_t id, float value, ctl_status_t status)
+static void param_result(ctl_param_t id, float value, ctl_status_t status)
 {
     const ctl_param_info_t *pi = ctl_param_info(id);
     canode_param_result(&s.node, id, value, status);
     if (status == CTL_OK) {
-        if (!s.o.quiet)
+        if (!s.o->quiet)
             fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
                     pi ? pi->name : "?", (double)value);
     } else {
@@ -259,7 +240,7 @@ void can_port_param_result(ctl_param_t id, float value, ctl_status_t status)
     }
 }
 
-void can_port_write_command(const ctl_out_t *out)
+static void write_command(const ctl_out_t *out)
 {
     canode_send_cmd(&s.node, out, s.cur_taken ? s.cur.seq : (uint32_t)(s.last_seq < 0 ? 0 : s.last_seq));
     if (s.cur_taken && s.cur_rx_ns != 0) {
@@ -275,16 +256,16 @@ void can_port_write_command(const ctl_out_t *out)
     s.cur_taken = false;
 }
 
-void can_port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
+static void publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
 {
     if (s.status_every && st->ticks % s.status_every == 0)
         send_telemetry(ctl, out);
 }
 
-uint64_t can_port_time_us(void)
+static uint64_t time_us(void)
 {
     double now = rt_mono_us();
-    if (s.o.lockstep)
+    if (s.lockstep)
         return s.tick_t_us + (uint64_t)llround(now - s.tick_mono_us);
     return (uint64_t)llround(now);
 }
@@ -303,67 +284,14 @@ static double lat_quantile(double q)
     return (double)LAT_BINS;
 }
 
-static void try_realtime(void)
+static void report(const ctl_app_t *app)
 {
-    rt_try_realtime(!(s.o.rt == 0 || (s.o.rt < 0 && s.o.lockstep)), s.o.prio, s.rt_note, sizeof s.rt_note);
-}
-
-int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t *o)
-{
-    char err[300];
-    memset(&s, 0, sizeof s);
-    s.o = *o;
-    s.app = app;
-    s.rate_hz = cfg->rate_hz;
-    s.period_us = 1e6 / (double)cfg->rate_hz;
-    s.last_seq = -1;
-    s.sfd = -1;
-    s.tfd = -1;
-    s.status_every = o->status_hz > 0.0 ? (uint64_t)fmax(1.0, round((double)cfg->rate_hz / o->status_hz)) : 0;
-    const canode_cfg_t ncfg = {o->max_delta, o->lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
-                               true};
-    canode_init(&s.node, &ncfg);
-
-    /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
-    const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};
-    if (cansock_open(&s.sock, o->iface, filt, 2, err, sizeof err) != 0) {
-        fprintf(stderr, "satmd-ctrl: error: %s\n", err);
-        return 1;
-    }
-    s.sfd = stop_signals_open();
-    if (s.sfd < 0) {
-        fprintf(stderr, "satmd-ctrl: error: signalfd: %s\n", strerror(errno));
-        return 1;
-    }
-    try_realtime();
-    if (!o->lockstep) {
-        /* with align_us: armed by the first sample (align_timer) */
-        s.tfd = rt_timer_open((double)cfg->rate_hz, !(o->align_us > 0.0));
-        if (s.tfd < 0) {
-            fprintf(stderr, "satmd-ctrl: error: timerfd: %s\n", strerror(errno));
-            return 1;
-        }
-    }
-    s.active = true;
-    if (!o->quiet)
-        fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %d, w %g 1/s; %s; CAN %s\n",
-                o->lockstep ? "lockstep" : "fixed-rate", (double)cfg->rate_hz, (int)cfg->law,
-                (double)cfg->w_per_s, s.rt_note, o->iface);
-    s.t_start_us = rt_mono_us();
-    send_telemetry(&app->ctl, &app->out); /* "controller up" for a waiting rig */
-
-    (void)ctl_app_run(app);
-    s.ended = true;
-    drain();
-    send_telemetry(&app->ctl, &app->out);
-
     const canc_rx_counters_t *c = &s.node.rx.counters;
     const canode_port_counters_t pc = sock_counters();
     const ctl_counters_t *k = &app->ctl.counters;
     const ctl_loop_stats_t *st = &app->stats;
-    const char *why = s.signal == SIGINT ? "SIGINT" : s.signal == SIGTERM ? "SIGTERM"
-                      : s.stop_after_tick ? "last sample" : "duration";
-    if (!o->quiet)
+    const char *why = ctrl_loop_stop_reason(&s.loop, s.stop_after_tick, "last sample");
+    if (!s.o->quiet)
         fprintf(stderr,
                 "satmd-ctrl: stopped (%s): %" PRIu32 " steps; CAN frames %" PRIu32 " ok, rejected %" PRIu32
                 " crc, %" PRIu32 " repeated, %" PRIu32 " sequence, %" PRIu32 " dlc, %" PRIu32
@@ -373,7 +301,7 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
                 c->rx_unknown_id, c->rx_lost, s.sock.rx_kernel_drops, s.sock.rx_error_frames,
                 s.node.srx.complete, s.node.srx.incomplete, lat_quantile(0.5), lat_quantile(0.99));
     printf("{\"can\": {\"iface\": \"%s\", \"mode\": \"%s\", \"stop\": \"%s\", \"ticks\": %" PRIu32,
-           o->iface, o->lockstep ? "lockstep" : "fixed", why, st->ticks);
+           s.o->can_iface, s.lockstep ? "lockstep" : "fixed", why, st->ticks);
     for (unsigned i = 0; i < (unsigned)CANC_CNT_COUNT; ++i)
         printf(", \"%s\": %" PRIu32, canc_counter_name((canc_counter_idx_t)i),
                canode_counter_value(&s.node, &app->ctl, &pc, (canc_counter_idx_t)i));
@@ -384,15 +312,54 @@ int can_port_run(ctl_app_t *app, const ctl_config_t *cfg, const can_port_opts_t 
            ", \"core_rejected_range\": %" PRIu32 ", \"switches\": %" PRIu32
            ", \"jitter_max_us\": %" PRIu32 ", \"latency_p50_us\": %.1f, \"latency_p99_us\": %.1f"
            ", \"latency_max_us\": %.1f, \"last_err_class\": \"%s\", \"rt\": \"%s\"}}\n",
-           s.node.srx.complete, s.samples_skipped, s.samples_overflow, (uint64_t)s.node.rx_ignored, s.sock.rx_other,
-           s.sock.tx_frames, s.sock.tx_errors, s.timer_missed, st->overruns, k->rejected_nan,
-           k->rejected_range, k->switches, st->jitter_max_us, lat_quantile(0.5), lat_quantile(0.99),
-           s.lat_max_us, cansock_err_class_name(s.sock.last_err_class), s.rt_note);
+           s.node.srx.complete, s.samples_skipped, s.samples_overflow, (uint64_t)s.node.rx_ignored,
+           s.sock.rx_other, s.sock.tx_frames, s.sock.tx_errors, s.loop.timer_missed, st->overruns,
+           k->rejected_nan, k->rejected_range, k->switches, st->jitter_max_us, lat_quantile(0.5),
+           lat_quantile(0.99), s.lat_max_us, cansock_err_class_name(s.sock.last_err_class),
+           s.loop.rt_note);
     fflush(stdout);
-    s.active = false;
+}
+
+static int run(ctl_app_t *app, const ctrl_opts_t *o)
+{
+    char err[300];
+    const ctl_config_t *cfg = &o->cfg; /* as checked by main */
+    memset(&s, 0, sizeof s);
+    s.o = o;
+    s.lockstep = o->mode == CTRL_MODE_LOCKSTEP;
+    s.app = app;
+    s.period_us = 1e6 / (double)cfg->rate_hz;
+    s.last_seq = -1;
+    s.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
+    const canode_cfg_t ncfg = {MAX_DELTA, s.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
+                               true};
+    canode_init(&s.node, &ncfg);
+
+    /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
+    const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};
+    if (cansock_open(&s.sock, o->can_iface, filt, 2, err, sizeof err) != 0) {
+        fprintf(stderr, "satmd-ctrl: error: %s\n", err);
+        return 1;
+    }
+    if (ctrl_loop_open(&s.loop, o, (double)cfg->rate_hz) != 0)
+        return 1;
+    if (!o->quiet)
+        fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %d, w %g 1/s; %s; CAN %s\n",
+                s.lockstep ? "lockstep" : "fixed-rate", (double)cfg->rate_hz, (int)cfg->law,
+                (double)cfg->w_per_s, s.loop.rt_note, o->can_iface);
+    ctrl_loop_start(&s.loop);
+    send_telemetry(&app->ctl, &app->out); /* "controller up" for a waiting rig */
+
+    (void)ctl_app_run(app);
+    s.loop.ended = true;
+    drain();
+    send_telemetry(&app->ctl, &app->out);
+    report(app);
     cansock_close(&s.sock);
-    if (s.tfd >= 0)
-        close(s.tfd);
-    close(s.sfd);
+    ctrl_loop_close(&s.loop);
     return 0;
 }
+
+const ctrl_transport_t ctrl_can_transport = {
+    "can", run,
+    {wait_tick, read_sample, poll_param, param_result, write_command, publish_telemetry, time_us}};

@@ -1,0 +1,495 @@
+/*
+ * satmd-ctrl over LCM (the default transport): port.h on LCM messages.
+ *
+ *   rig --SATMD_SENSOR (sensor_frame)--> satmd-ctrl --SATMD_CMD (damper_cmd)--> rig
+ *   operator --SATMD_PARAMS (ctrl_params)--> satmd-ctrl --SATMD_STATUS (ctrl_status)--> spy/log
+ *
+ * Modes and signals: satmd_ctrl.c. Parameters from SATMD_PARAMS are range
+ * checked and applied at the next step (ctl_set_param); each rejected field
+ * is counted and described in telemetry (last_reject).
+ */
+#define _GNU_SOURCE
+#include <inttypes.h>
+#include <math.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "lcmtypes/satmd_ctrl_params.h"
+#include "lcmtypes/satmd_ctrl_status.h"
+#include "lcmtypes/satmd_damper_cmd.h"
+#include "lcmtypes/satmd_sensor_frame.h"
+#include "satmd/ctl.h"
+#include "satmd/ctl_app.h"
+#include "satmd_io/loop_stats.h"
+#include "satmd_io/rt_util.h"
+#include "satmd_io/udpm_direct.h"
+
+#include "ctrl_config.h"
+#include "ctrl_loop.h"
+#include "ctrl_opts.h"
+
+#define CH_SENSOR "SATMD_SENSOR"
+#define CH_CMD "SATMD_CMD"
+#define CH_STATUS "SATMD_STATUS"
+#define CH_PARAMS "SATMD_PARAMS"
+
+#define FRAME_QUEUE 64 /* lockstep: frames waiting for their step */
+#define PARAM_QUEUE 64 /* parameter fields waiting for the next tick */
+
+/* The transport's state. port.h is a singleton contract (one loop per
+ * process), so this lives in one static object. */
+typedef struct {
+    const ctrl_opts_t *o;
+    ctl_app_t *app;
+    ctrl_loop_t loop;     /* signals, timer, duration */
+
+    /* LCM */
+    lcm_t *lcm;
+    int lcm_fd;
+    int rx_fd;            /* lockstep on udpm: our own receive socket (-1: liblcm's) */
+    int64_t rx_foreign;   /* datagrams on it for channels this process does not take */
+    int64_t rx_bad;       /* datagrams on it that are not LCM short messages */
+    bool stop_after_tick; /* FLAG_LAST seen (with --exit-on-last) */
+
+    /* sensor frames */
+    satmd_sensor_frame fifo[FRAME_QUEUE]; /* lockstep: in order; fixed: slot 0 = newest */
+    unsigned fifo_head, fifo_n;
+    satmd_sensor_frame cur;  /* frame of the current tick */
+    bool cur_valid;
+    double cur_arrival_us;   /* lockstep: monotonic time of the tick's start */
+    int64_t last_rx_seq;
+    int64_t last_used_seq;
+
+    /* parameters */
+    struct { ctl_param_t id; float value; } pq[PARAM_QUEUE];
+    unsigned pq_head, pq_n;
+
+    /* counters kept by the port (the core counts its own in ctl.counters) */
+    int64_t frames_received, frames_rejected_decode, frames_out_of_order;
+    int64_t frames_skipped, frames_lost;
+    int64_t params_accepted, params_rejected, last_request_id;
+    char last_reject[200];
+
+    loop_stats_t hist; /* jitter histogram for the p99 */
+    uint64_t status_every;
+    uint32_t ticks_seen;
+} lcm_state_t;
+
+static lcm_state_t g;
+
+/* ---- lockstep receive on udpm without liblcm's receive thread (udpm_direct.h) ----
+ * The loop reads the group's socket itself and skips other channels in place: in
+ * lockstep that removed 4 of the 6 context switches of a frame's round trip. Only
+ * short (unfragmented) messages are taken: sensor_frame and ctrl_params always are. */
+static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
+
+/* Take every datagram queued on the socket; sensor frames and parameters go to the
+ * same handlers liblcm would call. */
+static void direct_rx_drain(void)
+{
+    static uint8_t buf[65536];
+    for (;;) {
+        ssize_t n = recv(g.rx_fd, buf, sizeof buf - 1, 0);
+        if (n < 0)
+            return; /* EAGAIN: drained (other errors: poll reports them again) */
+        const char *ch;
+        const uint8_t *payload;
+        uint32_t size;
+        bool fragment;
+        if (!udpm_parse_short(buf, (size_t)n, &ch, &payload, &size, &fragment)) {
+            /* "LC03": a fragment of a large message, never one of ours */
+            if (fragment)
+                g.rx_foreign++;
+            else
+                g.rx_bad++;
+            continue;
+        }
+        lcm_recv_buf_t rb;
+        memset(&rb, 0, sizeof rb);
+        rb.data = (void *)payload;
+        rb.data_size = size;
+        rb.recv_utime = rt_wall_utime();
+        rb.lcm = g.lcm;
+        if (strcmp(ch, CH_SENSOR) == 0)
+            on_sensor(&rb, ch, NULL);
+        else if (strcmp(ch, CH_PARAMS) == 0)
+            on_params(&rb, ch, NULL);
+        else
+            g.rx_foreign++;
+    }
+}
+
+/* ---- LCM handlers (run inside port_wait_tick only) ---------------------------- */
+static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    (void)user;
+    satmd_sensor_frame f;
+    if (satmd_sensor_frame_decode(rbuf->data, 0, (int)rbuf->data_size, &f) < 0) {
+        g.frames_rejected_decode++;
+        return;
+    }
+    g.frames_received++;
+    if (f.seq == 0 && g.last_rx_seq > 0)
+        g.last_rx_seq = -1; /* the rig started a new run: its sequence restarts */
+    if (g.last_rx_seq >= 0 && f.seq <= g.last_rx_seq) {
+        g.frames_out_of_order++; /* older than, or a repeat of, one already seen */
+        return;
+    }
+    if (g.last_rx_seq >= 0 && f.seq > g.last_rx_seq + 1)
+        g.frames_lost += f.seq - g.last_rx_seq - 1;
+    g.last_rx_seq = f.seq;
+
+    if (g.o->mode == CTRL_MODE_FIXED) {
+        /* --align-us: the first tick align_us after this frame */
+        ctrl_loop_align(&g.loop, "frames");
+        if (g.fifo_n > 0)
+            g.frames_skipped++; /* superseded before a step used it */
+        g.fifo[0] = f;
+        g.fifo_n = 1;
+        return;
+    }
+    if (g.fifo_n == FRAME_QUEUE) {
+        g.frames_skipped++; /* controller far behind: drop the oldest */
+        g.fifo_head = (g.fifo_head + 1u) % FRAME_QUEUE;
+        g.fifo_n--;
+    }
+    g.fifo[(g.fifo_head + g.fifo_n) % FRAME_QUEUE] = f;
+    g.fifo_n++;
+}
+
+static void param_reject(const char *what, float value, const char *why)
+{
+    g.params_rejected++;
+    snprintf(g.last_reject, sizeof g.last_reject, "%s=%g rejected: %s", what, (double)value, why);
+    if (!g.o->quiet)
+        fprintf(stderr, "satmd-ctrl: param %s\n", g.last_reject);
+}
+
+static void queue_param(ctl_param_t id, float value)
+{
+    const ctl_param_info_t *pi = ctl_param_info(id);
+    if (g.pq_n == PARAM_QUEUE) {
+        param_reject(pi ? pi->name : "?", value, "parameter queue full");
+        return;
+    }
+    g.pq[(g.pq_head + g.pq_n) % PARAM_QUEUE].id = id;
+    g.pq[(g.pq_head + g.pq_n) % PARAM_QUEUE].value = value;
+    g.pq_n++;
+}
+
+static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    (void)user;
+    satmd_ctrl_params p;
+    if (satmd_ctrl_params_decode(rbuf->data, 0, (int)rbuf->data_size, &p) < 0) {
+        g.params_rejected++;
+        snprintf(g.last_reject, sizeof g.last_reject,
+                 "ctrl_params message of %u bytes failed to decode", (unsigned)rbuf->data_size);
+        return;
+    }
+    g.last_request_id = p.request_id;
+    /* the field of each online parameter, by its id; its mask bit is 1 << id */
+    const float value[CTL_P_COUNT] = {
+        [CTL_P_LAW] = (float)p.law,          [CTL_P_W] = p.w_per_s,
+        [CTL_P_CMD_ON] = p.cmd_on_V,         [CTL_P_CMD_OFF] = p.cmd_off_V,
+        [CTL_P_CMD_PASSIVE] = p.cmd_passive_V, [CTL_P_CMD_FAILSAFE] = p.cmd_failsafe_V};
+    const int32_t known = (1 << CTL_P_COUNT) - 1;
+    if (p.mask & ~known) {
+        g.params_rejected++;
+        snprintf(g.last_reject, sizeof g.last_reject,
+                 "mask 0x%x has unknown bits 0x%x (allowed 0x%x); those ignored",
+                 (unsigned)p.mask, (unsigned)(p.mask & ~known), (unsigned)known);
+    }
+    for (int id = 0; id < (int)CTL_P_COUNT; ++id)
+        if (p.mask & (1 << id))
+            queue_param((ctl_param_t)id, value[id]);
+    satmd_ctrl_params_decode_cleanup(&p);
+}
+
+static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st);
+
+/* ---- port.h over LCM ---------------------------------------------------------- */
+
+/* serve queued LCM messages (our socket or liblcm's) */
+static void serve(void)
+{
+    if (g.rx_fd >= 0)
+        direct_rx_drain();
+    else
+        lcm_handle(g.lcm);
+}
+
+/* Wait for the timer (fixed) or the next frame (lockstep), serving LCM and
+ * signals meanwhile. */
+static bool wait_tick(uint64_t *t_us)
+{
+    if (g.stop_after_tick)
+        g.loop.ended = true;
+    while (!g.loop.ended) {
+        if (g.o->mode == CTRL_MODE_LOCKSTEP && g.fifo_n > 0) {
+            g.cur = g.fifo[g.fifo_head];
+            g.fifo_head = (g.fifo_head + 1u) % FRAME_QUEUE;
+            g.fifo_n--;
+            g.cur_valid = true;
+            g.cur_arrival_us = rt_mono_us();
+            if ((g.cur.flags & SATMD_SENSOR_FRAME_FLAG_LAST) && g.o->exit_on_last)
+                g.stop_after_tick = true;
+            /* the rig owns time: the tick is the frame's rig time */
+            *t_us = (uint64_t)llround(g.cur.t_s * 1e6);
+            return true;
+        }
+        int ev = ctrl_loop_wait(&g.loop, g.rx_fd >= 0 ? g.rx_fd : g.lcm_fd);
+        if (ev < 0)
+            break;
+        if ((ev & CTRL_EV_IDLE) &&
+            (g.o->mode == CTRL_MODE_LOCKSTEP || ctrl_loop_align_pending(&g.loop)))
+            /* idle heartbeat: a rig starting later sees the controller is up */
+            publish_status(&g.app->ctl, &g.app->out, &g.app->stats);
+        if (ev & CTRL_EV_IO)
+            serve();
+        if (ev & CTRL_EV_TIMER) {
+            double now = rt_mono_us();
+            /* serve what is already queued so the step sees the newest frame */
+            while (lcm_handle_timeout(g.lcm, 0) > 0) {
+            }
+            g.cur_valid = g.fifo_n > 0;
+            if (g.cur_valid) {
+                g.cur = g.fifo[0];
+                g.fifo_n = 0;
+                if ((g.cur.flags & SATMD_SENSOR_FRAME_FLAG_LAST) && g.o->exit_on_last)
+                    g.stop_after_tick = true;
+            }
+            *t_us = (uint64_t)llround(now);
+            return true;
+        }
+    }
+    return false;
+}
+
+static void read_sample(ctl_in_t *in)
+{
+    memset(in, 0, sizeof *in);
+    if (!g.cur_valid) {
+        in->valid = false;
+        in->seq = (uint32_t)g.last_used_seq;
+        return;
+    }
+    const satmd_sensor_frame *f = &g.cur;
+    in->valid = true;
+    in->seq = (uint32_t)f->seq;
+    in->accel_primary_mps2 = f->accel_primary_mps2;
+    in->accel_aux_mps2 = f->accel_aux_mps2;
+    in->lvdt_rel_m = f->lvdt_rel_m;
+    in->disp_m = f->disp_m;
+    in->vel_mps = f->vel_mps;
+    in->relvel_mps = f->relvel_mps;
+    g.last_used_seq = f->seq;
+}
+
+static bool poll_param(ctl_param_t *id, float *value)
+{
+    if (g.pq_n == 0)
+        return false;
+    *id = g.pq[g.pq_head].id;
+    *value = g.pq[g.pq_head].value;
+    g.pq_head = (g.pq_head + 1u) % PARAM_QUEUE;
+    g.pq_n--;
+    return true;
+}
+
+static void param_result(ctl_param_t id, float value, ctl_status_t status)
+{
+    const ctl_param_info_t *pi = ctl_param_info(id);
+    const char *name = pi ? pi->name : "?";
+    if (status == CTL_OK) {
+        g.params_accepted++;
+        if (!g.o->quiet)
+            fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
+                    name, (double)value);
+        return;
+    }
+    char why[120];
+    if (pi != NULL && !isfinite(value))
+        snprintf(why, sizeof why, "not a finite number; allowed %g .. %g %s", (double)pi->min,
+                 (double)pi->max, pi->unit);
+    else if (pi != NULL)
+        snprintf(why, sizeof why, "outside %g .. %g %s", (double)pi->min, (double)pi->max,
+                 pi->unit);
+    else
+        snprintf(why, sizeof why, "unknown parameter id %d", (int)id);
+    param_reject(name, value, why);
+}
+
+static void write_command(const ctl_out_t *out)
+{
+    satmd_damper_cmd c;
+    c.utime = rt_wall_utime();
+    c.seq = g.cur_valid ? g.cur.seq : -1;
+    c.frame_utime = g.cur_valid ? g.cur.utime : 0;
+    c.step = (int64_t)g.app->stats.ticks;
+    c.cmd_V = out->cmd_V;
+    c.mode = (int8_t)g.o->mode;
+    c.flags = (int32_t)out->flags;
+    satmd_damper_cmd_publish(g.lcm, CH_CMD, &c);
+}
+
+static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
+{
+    const ctl_config_t *c = &ctl->cfg;
+    const ctl_counters_t *k = &ctl->counters;
+    satmd_ctrl_status m;
+    memset(&m, 0, sizeof m);
+    m.utime = rt_wall_utime();
+    m.step = (int64_t)st->ticks;
+    m.last_seq = g.last_used_seq;
+    m.mode = (int8_t)g.o->mode;
+    m.law = (int8_t)c->law;
+    m.w_per_s = c->w_per_s;
+    m.cmd_on_V = c->cmd_on_V;
+    m.cmd_off_V = c->cmd_off_V;
+    m.cmd_passive_V = c->cmd_passive_V;
+    m.cmd_failsafe_V = c->cmd_failsafe_V;
+    m.rate_hz = c->rate_hz;
+    m.disp_est_m = out->disp_est_m;
+    m.vel_est_mps = out->vel_est_mps;
+    m.relvel_est_mps = out->relvel_est_mps;
+    m.s = out->s;
+    m.on = (out->flags & CTL_F_ON) ? 1 : 0;
+    m.cmd_V = out->cmd_V;
+    m.flags = (int32_t)out->flags;
+    m.exec_us = (float)st->exec_us;
+    m.exec_max_us = (float)st->exec_max_us;
+    m.period_us = (float)st->period_us;
+    m.period_mean_us = (float)loop_stats_window(&g.hist);
+    m.jitter_max_us = (float)st->jitter_max_us;
+    m.jitter_p99_us = (float)loop_stats_jitter_q(&g.hist, 0.99);
+    m.overruns = (int64_t)st->overruns + (int64_t)g.loop.timer_missed;
+    m.rt_note = g.loop.rt_note;
+    m.frames_received = g.frames_received;
+    m.frames_rejected_decode = g.frames_rejected_decode;
+    m.frames_rejected_nan = k->rejected_nan;
+    m.frames_rejected_range = k->rejected_range;
+    m.frames_out_of_order = g.frames_out_of_order;
+    m.frames_skipped = g.frames_skipped;
+    m.frames_lost = g.frames_lost;
+    m.steps_missing = k->missing;
+    m.steps_failsafe = k->failsafe_steps;
+    m.switches = k->switches;
+    m.params_accepted = g.params_accepted;
+    m.params_rejected = g.params_rejected;
+    m.last_request_id = g.last_request_id;
+    m.last_reject = g.last_reject;
+    satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
+}
+
+static void publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
+{
+    if (st->ticks >= 2 && st->ticks != g.ticks_seen)
+        loop_stats_period(&g.hist, (double)st->period_us);
+    g.ticks_seen = st->ticks;
+    if (g.status_every && st->ticks % g.status_every == 0)
+        publish_status(ctl, out, st);
+}
+
+static uint64_t time_us(void)
+{
+    double now = rt_mono_us();
+    if (g.o->mode == CTRL_MODE_LOCKSTEP && g.cur_valid)
+        /* same time base as the ticks: the frame's rig time plus the time spent on it */
+        return (uint64_t)llround(g.cur.t_s * 1e6 + (now - g.cur_arrival_us));
+    return (uint64_t)llround(now);
+}
+
+/* ---- run ------------------------------------------------------------------------ */
+static void report(void)
+{
+    const ctl_counters_t *k = &g.app->ctl.counters;
+    const ctl_loop_stats_t *st = &g.app->stats;
+    if (!g.o->quiet && g.rx_fd >= 0)
+        fprintf(stderr, "satmd-ctrl: udpm socket: %" PRId64 " datagrams of other channels skipped, %" PRId64
+                        " not LCM short messages\n", g.rx_foreign, g.rx_bad);
+    if (!g.o->quiet)
+        fprintf(stderr,
+                "satmd-ctrl: stopped (%s): %" PRIu32 " steps; frames %" PRId64 " received, %" PRId64
+                " undecodable, %" PRIu32 " NaN, %" PRIu32 " out of range, %" PRId64
+                " out of order, %" PRId64 " skipped, %" PRId64 " lost; %" PRIu32
+                " steps without a frame; params %" PRId64 " accepted, %" PRId64
+                " rejected; overruns %" PRId64 "; jitter p99 %.0f us, max %" PRIu32 " us\n",
+                ctrl_loop_stop_reason(&g.loop, g.stop_after_tick, "last frame"),
+                st->ticks, g.frames_received, g.frames_rejected_decode, k->rejected_nan,
+                k->rejected_range, g.frames_out_of_order, g.frames_skipped, g.frames_lost,
+                k->missing, g.params_accepted, g.params_rejected,
+                (int64_t)st->overruns + (int64_t)g.loop.timer_missed,
+                loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
+}
+
+static int run(ctl_app_t *app, const ctrl_opts_t *o)
+{
+    const ctl_config_t *cfg = &o->cfg; /* as checked by main */
+    memset(&g, 0, sizeof g);
+    g.o = o;
+    g.app = app;
+    g.rx_fd = -1;
+    g.last_rx_seq = -1;
+    g.last_used_seq = -1;
+    g.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
+    loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
+    /* signals, and real-time scheduling before lcm_create: LCM's receive
+     * thread inherits the policy */
+    if (ctrl_loop_open(&g.loop, o, (double)cfg->rate_hz) != 0)
+        return 1;
+    g.lcm = lcm_create(o->lcm_url);
+    if (g.lcm == NULL) {
+        fprintf(stderr, "satmd-ctrl: error: cannot create LCM on '%s'\n",
+                o->lcm_url ? o->lcm_url : "(default)");
+        return 1;
+    }
+    lcm_subscription_t *s_sub = NULL, *p_sub = NULL;
+    if (o->mode == CTRL_MODE_LOCKSTEP)
+        g.rx_fd = udpm_direct_open(o->lcm_url, false);
+    if (g.rx_fd < 0) {
+        g.lcm_fd = lcm_get_fileno(g.lcm);
+        s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
+        p_sub = lcm_subscribe(g.lcm, CH_PARAMS, on_params, NULL);
+        lcm_subscription_set_queue_capacity(s_sub, 1000);
+    }
+    if (!o->quiet)
+        fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %s, w %g 1/s; %s; LCM %s\n",
+                o->mode == CTRL_MODE_FIXED ? "fixed-rate" : "lockstep", (double)cfg->rate_hz,
+                ctrl_law_name(cfg->law), (double)cfg->w_per_s, g.loop.rt_note,
+                o->lcm_url ? o->lcm_url : "(default)");
+    if (!o->quiet && g.rx_fd >= 0)
+        fprintf(stderr, "satmd-ctrl: lockstep frames read from the udpm socket directly "
+                        "(SATMD_LCM_DIRECT=0: through liblcm's receive thread)\n");
+
+    ctrl_loop_start(&g.loop);
+    /* hello: the rig waits for a first status before it sends frame 0 */
+    publish_status(&app->ctl, &app->out, &app->stats);
+    (void)ctl_app_run(app);
+
+    g.cur_valid = false;
+    publish_status(&app->ctl, &app->out, &app->stats);
+    report();
+    if (s_sub != NULL)
+        lcm_unsubscribe(g.lcm, s_sub);
+    if (p_sub != NULL)
+        lcm_unsubscribe(g.lcm, p_sub);
+    if (g.rx_fd >= 0)
+        close(g.rx_fd);
+    lcm_destroy(g.lcm);
+    ctrl_loop_close(&g.loop);
+    return 0;
+}
+
+const ctrl_transport_t ctrl_lcm_transport = {
+    "lcm", run,
+    {wait_tick, read_sample, poll_param, param_result, write_command, publish_telemetry, time_us}};

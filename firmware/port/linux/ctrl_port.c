@@ -1,0 +1,37 @@
+/*
+ * satmd-ctrl: satmd/port.h for ctl_app, forwarded to the transport main()
+ * chose (ctrl_port_use: one table of ctrl_port_ops_t, filled once).
+ */
+#include <stddef.h>
+
+#include "satmd/port.h"
+
+#include "ctrl_loop.h"
+
+static const ctrl_port_ops_t *g_ops;
+
+void ctrl_port_use(const ctrl_port_ops_t *ops) { g_ops = ops; }
+
+bool port_wait_tick(uint64_t *t_us) { return g_ops->wait_tick(t_us); }
+
+void port_read_sample(ctl_in_t *in) { g_ops->read_sample(in); }
+
+bool port_poll_param(ctl_param_t *id, float *value) { return g_ops->poll_param(id, value); }
+
+void port_param_result(ctl_param_t id, float value, ctl_status_t status)
+{
+    g_ops->param_result(id, value, status);
+}
+
+void port_write_command(const ctl_out_t *out) { g_ops->write_command(out); }
+
+void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *stats)
+{
+    g_ops->publish_telemetry(ctl, out, stats);
+}
+
+/* A Linux process has no hardware watchdog; the rig's command timeout
+ * (lockstep) and fail-safe voltage cover a dead controller. */
+void port_watchdog_kick(void) {}
+
+uint64_t port_time_us(void) { return g_ops->time_us(); }
