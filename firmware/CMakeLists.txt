@@ -6,28 +6,31 @@ set(SATMD_CORE_C_FLAGS
   -std=c99 -ffp-contract=off
   -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Werror)
 
+# A static library of portable C99 built like the core (the core, the loop body,
+# the CAN wire): strict warnings, no FMA contraction, position independent, libm.
+function(satmd_core_library name)
+  add_library(${name} STATIC ${ARGN})
+  target_compile_options(${name} PRIVATE ${SATMD_CORE_C_FLAGS})
+  set_target_properties(${name} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+    C_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+  # fabsf/sqrtf only, but some toolchains still need libm for them
+  if(UNIX AND NOT CMAKE_CROSSCOMPILING)
+    target_link_libraries(${name} PUBLIC m)
+  endif()
+endfunction()
+
 # The pure controller: laws, signal chain, filters, portable math. No I/O.
-add_library(satmd_core STATIC
+satmd_core_library(satmd_core
   core/src/ctl.c
   core/src/ctl_filter.c
   core/src/ctl_math.c)
 target_include_directories(satmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
-target_compile_options(satmd_core PRIVATE ${SATMD_CORE_C_FLAGS})
-set_target_properties(satmd_core PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
-  C_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
-# fabsf/sqrtf only, but some toolchains still need libm for them
-if(UNIX AND NOT CMAKE_CROSSCOMPILING)
-  target_link_libraries(satmd_core PUBLIC m)
-endif()
 
 # The loop body (tick -> params -> sample -> step -> command -> telemetry ->
 # watchdog) over satmd/port.h. Ports that run their own loop can skip it;
 # the functions of port.h are resolved at link time from the port.
-add_library(satmd_app STATIC core/src/ctl_app.c)
+satmd_core_library(satmd_app core/src/ctl_app.c)
 target_link_libraries(satmd_app PUBLIC satmd_core)
-target_compile_options(satmd_app PRIVATE ${SATMD_CORE_C_FLAGS})
-set_target_properties(satmd_app PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
-  C_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
 
 # the CAN codec (and the CAN node over it); same flags as the core
 add_subdirectory(wire)

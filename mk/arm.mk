@@ -75,21 +75,10 @@ test-target: firmware-arm golden-host
 
 TEST_TARGETS += test-target
 
-$(ARM_OBJ)/firmware/core/%.o: firmware/core/%.c
+# the core and the wire with the core's flags; ports and the golden vectors with the port's
+$(ARM_OBJ)/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_CORE_FLAGS) -c $< -o $@
-
-$(ARM_OBJ)/firmware/wire/%.o: firmware/wire/%.c
-	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_CORE_FLAGS) -c $< -o $@
-
-$(ARM_OBJ)/firmware/port/%.o: firmware/port/%.c
-	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_PORT_FLAGS) -c $< -o $@
-
-$(ARM_OBJ)/tests/target/%.o: tests/target/%.c
-	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_PORT_FLAGS) -c $< -o $@
+	$(ARM_CC) $(if $(filter firmware/core/% firmware/wire/%,$<),$(ARM_CORE_FLAGS),$(ARM_PORT_FLAGS)) -c $< -o $@
 
 $(ARM_CORE_LIB): $(ARM_CORE_OBJ)
 	@rm -f $@

@@ -225,6 +225,21 @@ static void put_s24(uint8_t *d, unsigned at, int32_t v)
     put_u(d, at, 3u, (uint64_t)(uint32_t)v & 0xFFFFFFu);
 }
 
+/* the two scaled 24-bit signals of RIG_ACCEL / RIG_LVDT / RIG_EXC (bytes 2..4, 5..7) */
+static void put_s24_pair(uint8_t *d, float a, float inv_a, float b, float inv_b,
+                         canc_status_t *st)
+{
+    put_s24(d, 2u, to_raw(a, inv_a, S24_MIN, S24_MAX, S24_INVALID, st));
+    put_s24(d, 5u, to_raw(b, inv_b, S24_MIN, S24_MAX, S24_INVALID, st));
+}
+
+static void get_s24_pair(const uint8_t *d, float inv_a, float inv_b, float *a, float *b,
+                         bool *was_invalid)
+{
+    *a = from_raw(get_s24(d, 2u), inv_a, S24_INVALID, was_invalid);
+    *b = from_raw(get_s24(d, 5u), inv_b, S24_INVALID, was_invalid);
+}
+
 /* ---- encode -------------------------------------------------------------- */
 canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
 {
@@ -254,22 +269,14 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
         d[7] = m->u.cmd.flags;
         break;
     case CANC_MSG_RIG_ACCEL:
-        put_s24(d, 2u, to_raw(m->u.accel.accel_primary_mps2, INV_ACCEL, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
-        put_s24(d, 5u, to_raw(m->u.accel.accel_aux_mps2, INV_ACCEL, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
+        put_s24_pair(d, m->u.accel.accel_primary_mps2, INV_ACCEL, m->u.accel.accel_aux_mps2,
+                     INV_ACCEL, &st);
         break;
     case CANC_MSG_RIG_LVDT:
-        put_s24(d, 2u, to_raw(m->u.lvdt.lvdt_primary_m, INV_LVDT, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
-        put_s24(d, 5u, to_raw(m->u.lvdt.lvdt_rel_m, INV_LVDT, S24_MIN, S24_MAX, S24_INVALID,
-                              &st));
+        put_s24_pair(d, m->u.lvdt.lvdt_primary_m, INV_LVDT, m->u.lvdt.lvdt_rel_m, INV_LVDT, &st);
         break;
     case CANC_MSG_RIG_EXC:
-        put_s24(d, 2u, to_raw(m->u.exc.accel_shaker_mps2, INV_SHAKER, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
-        put_s24(d, 5u, to_raw(m->u.exc.force_N, INV_FORCE, S24_MIN, S24_MAX, S24_INVALID,
-                              &st));
+        put_s24_pair(d, m->u.exc.accel_shaker_mps2, INV_SHAKER, m->u.exc.force_N, INV_FORCE, &st);
         break;
     case CANC_MSG_RIG_SYNC:
         hi_nibble = m->u.sync.flags;
@@ -339,16 +346,15 @@ canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
         m->u.cmd.flags = d[7];
         break;
     case CANC_MSG_RIG_ACCEL:
-        m->u.accel.accel_primary_mps2 = from_raw(get_s24(d, 2u), INV_ACCEL, S24_INVALID, &inv);
-        m->u.accel.accel_aux_mps2 = from_raw(get_s24(d, 5u), INV_ACCEL, S24_INVALID, &inv);
+        get_s24_pair(d, INV_ACCEL, INV_ACCEL, &m->u.accel.accel_primary_mps2,
+                     &m->u.accel.accel_aux_mps2, &inv);
         break;
     case CANC_MSG_RIG_LVDT:
-        m->u.lvdt.lvdt_primary_m = from_raw(get_s24(d, 2u), INV_LVDT, S24_INVALID, &inv);
-        m->u.lvdt.lvdt_rel_m = from_raw(get_s24(d, 5u), INV_LVDT, S24_INVALID, &inv);
+        get_s24_pair(d, INV_LVDT, INV_LVDT, &m->u.lvdt.lvdt_primary_m, &m->u.lvdt.lvdt_rel_m, &inv);
         break;
     case CANC_MSG_RIG_EXC:
-        m->u.exc.accel_shaker_mps2 = from_raw(get_s24(d, 2u), INV_SHAKER, S24_INVALID, &inv);
-        m->u.exc.force_N = from_raw(get_s24(d, 5u), INV_FORCE, S24_INVALID, &inv);
+        get_s24_pair(d, INV_SHAKER, INV_FORCE, &m->u.exc.accel_shaker_mps2, &m->u.exc.force_N,
+                     &inv);
         break;
     case CANC_MSG_RIG_SYNC:
         m->u.sync.flags = hi;
