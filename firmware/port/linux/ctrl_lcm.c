@@ -20,7 +20,6 @@
 
 #include <lcm/lcm.h>
 
-#include "lcmtypes/satmd_ctrl_params.h"
 #include "lcmtypes/satmd_ctrl_status.h"
 #include "lcmtypes/satmd_damper_cmd.h"
 #include "lcmtypes/satmd_sensor_frame.h"
@@ -31,6 +30,7 @@
 #include "satmd_io/udpm_direct.h"
 
 #include "ctrl_config.h"
+#include "ctrl_lcm_params.h"
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
 
@@ -40,7 +40,6 @@
 #define CH_PARAMS "SATMD_PARAMS"
 
 #define FRAME_QUEUE 64 /* lockstep: frames waiting for their step */
-#define PARAM_QUEUE 64 /* parameter fields waiting for the next tick */
 
 /* The transport's state. port.h is a singleton contract (one loop per
  * process), so this lives in one static object. */
@@ -66,15 +65,11 @@ typedef struct {
     int64_t last_rx_seq;
     int64_t last_used_seq;
 
-    /* parameters */
-    struct { ctl_param_t id; float value; } pq[PARAM_QUEUE];
-    unsigned pq_head, pq_n;
+    lcm_params_t params;     /* operator requests (SATMD_PARAMS) */
 
     /* counters kept by the port (the core counts its own in ctl.counters) */
     int64_t frames_received, frames_rejected_decode, frames_out_of_order;
     int64_t frames_skipped, frames_lost;
-    int64_t params_accepted, params_rejected, last_request_id;
-    char last_reject[200];
 
     loop_stats_t hist; /* jitter histogram for the p99 */
     uint64_t status_every;
@@ -165,54 +160,11 @@ static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     g.fifo_n++;
 }
 
-static void param_reject(const char *what, float value, const char *why)
-{
-    g.params_rejected++;
-    snprintf(g.last_reject, sizeof g.last_reject, "%s=%g rejected: %s", what, (double)value, why);
-    if (!g.o->quiet)
-        fprintf(stderr, "satmd-ctrl: param %s\n", g.last_reject);
-}
-
-static void queue_param(ctl_param_t id, float value)
-{
-    const ctl_param_info_t *pi = ctl_param_info(id);
-    if (g.pq_n == PARAM_QUEUE) {
-        param_reject(pi ? pi->name : "?", value, "parameter queue full");
-        return;
-    }
-    g.pq[(g.pq_head + g.pq_n) % PARAM_QUEUE].id = id;
-    g.pq[(g.pq_head + g.pq_n) % PARAM_QUEUE].value = value;
-    g.pq_n++;
-}
-
 static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     (void)channel;
     (void)user;
-    satmd_ctrl_params p;
-    if (satmd_ctrl_params_decode(rbuf->data, 0, (int)rbuf->data_size, &p) < 0) {
-        g.params_rejected++;
-        snprintf(g.last_reject, sizeof g.last_reject,
-                 "ctrl_params message of %u bytes failed to decode", (unsigned)rbuf->data_size);
-        return;
-    }
-    g.last_request_id = p.request_id;
-    /* the field of each online parameter, by its id; its mask bit is 1 << id */
-    const float value[CTL_P_COUNT] = {
-        [CTL_P_LAW] = (float)p.law,          [CTL_P_W] = p.w_per_s,
-        [CTL_P_CMD_ON] = p.cmd_on_V,         [CTL_P_CMD_OFF] = p.cmd_off_V,
-        [CTL_P_CMD_PASSIVE] = p.cmd_passive_V, [CTL_P_CMD_FAILSAFE] = p.cmd_failsafe_V};
-    const int32_t known = (1 << CTL_P_COUNT) - 1;
-    if (p.mask & ~known) {
-        g.params_rejected++;
-        snprintf(g.last_reject, sizeof g.last_reject,
-                 "mask 0x%x has unknown bits 0x%x (allowed 0x%x); those ignored",
-                 (unsigned)p.mask, (unsigned)(p.mask & ~known), (unsigned)known);
-    }
-    for (int id = 0; id < (int)CTL_P_COUNT; ++id)
-        if (p.mask & (1 << id))
-            queue_param((ctl_param_t)id, value[id]);
-    satmd_ctrl_params_decode_cleanup(&p);
+    lcm_params_take(&g.params, rbuf->data, rbuf->data_size);
 }
 
 static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st);
@@ -297,36 +249,12 @@ static void read_sample(ctl_in_t *in)
 
 static bool poll_param(ctl_param_t *id, float *value)
 {
-    if (g.pq_n == 0)
-        return false;
-    *id = g.pq[g.pq_head].id;
-    *value = g.pq[g.pq_head].value;
-    g.pq_head = (g.pq_head + 1u) % PARAM_QUEUE;
-    g.pq_n--;
-    return true;
+    return lcm_params_poll(&g.params, id, value);
 }
 
 static void param_result(ctl_param_t id, float value, ctl_status_t status)
 {
-    const ctl_param_info_t *pi = ctl_param_info(id);
-    const char *name = pi ? pi->name : "?";
-    if (status == CTL_OK) {
-        g.params_accepted++;
-        if (!g.o->quiet)
-            fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
-                    name, (double)value);
-        return;
-    }
-    char why[120];
-    if (pi != NULL && !isfinite(value))
-        snprintf(why, sizeof why, "not a finite number; allowed %g .. %g %s", (double)pi->min,
-                 (double)pi->max, pi->unit);
-    else if (pi != NULL)
-        snprintf(why, sizeof why, "outside %g .. %g %s", (double)pi->min, (double)pi->max,
-                 pi->unit);
-    else
-        snprintf(why, sizeof why, "unknown parameter id %d", (int)id);
-    param_reject(name, value, why);
+    lcm_params_result(&g.params, id, value, status);
 }
 
 static void write_command(const ctl_out_t *out)
@@ -384,10 +312,10 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
     m.steps_missing = k->missing;
     m.steps_failsafe = k->failsafe_steps;
     m.switches = k->switches;
-    m.params_accepted = g.params_accepted;
-    m.params_rejected = g.params_rejected;
-    m.last_request_id = g.last_request_id;
-    m.last_reject = g.last_reject;
+    m.params_accepted = g.params.accepted;
+    m.params_rejected = g.params.rejected;
+    m.last_request_id = g.params.last_request_id;
+    m.last_reject = g.params.last_reject;
     satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
 }
 
@@ -427,7 +355,7 @@ static void report(void)
                 ctrl_loop_stop_reason(&g.loop, g.stop_after_tick, "last frame"),
                 st->ticks, g.frames_received, g.frames_rejected_decode, k->rejected_nan,
                 k->rejected_range, g.frames_out_of_order, g.frames_skipped, g.frames_lost,
-                k->missing, g.params_accepted, g.params_rejected,
+                k->missing, g.params.accepted, g.params.rejected,
                 (int64_t)st->overruns + (int64_t)g.loop.timer_missed,
                 loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
 }
@@ -442,6 +370,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     g.last_rx_seq = -1;
     g.last_used_seq = -1;
     g.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
+    lcm_params_init(&g.params, o->quiet);
     loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
     /* signals, and real-time scheduling before lcm_create: LCM's receive
      * thread inherits the policy */
