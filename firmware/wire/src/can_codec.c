@@ -7,7 +7,8 @@
  * float divide.
  *
  * This file is the stateless layer (database, E2E CRC, field packing,
- * scaling, encode/decode); the receiver and the sample assembly are can_rx.c.
+ * scaling, encode/decode, a sample's four frames); the receiver and the
+ * sample assembly are can_rx.c.
  */
 #include "satmd/can_codec.h"
 
@@ -386,4 +387,26 @@ canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
         break;
     }
     return inv ? CANC_W_INVALID : CANC_OK;
+}
+
+/* ---- the four frames of one sample ---------------------------------------- */
+canc_status_t canc_encode_sample(const canc_sample_t *s, canc_frame_t f[4])
+{
+    canc_msg_data_t m;
+    canc_status_t st = CANC_OK;
+    m.counter = (uint8_t)(s->seq & 0x0Fu);
+    m.msg = CANC_MSG_RIG_ACCEL;
+    m.u.accel = s->accel;
+    st = worst(st, canc_encode(&m, &f[0]));
+    m.msg = CANC_MSG_RIG_LVDT;
+    m.u.lvdt = s->lvdt;
+    st = worst(st, canc_encode(&m, &f[1]));
+    m.msg = CANC_MSG_RIG_EXC;
+    m.u.exc = s->exc;
+    st = worst(st, canc_encode(&m, &f[2]));
+    m.msg = CANC_MSG_RIG_SYNC;
+    m.u.sync.seq = s->seq;
+    m.u.sync.flags = s->sync_flags;
+    st = worst(st, canc_encode(&m, &f[3]));
+    return st;
 }

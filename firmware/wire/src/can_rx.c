@@ -1,17 +1,12 @@
 /*
  * satmd CAN codec, receiving side (see satmd/can_codec.h): the alive-counter
  * check and counters of canc_rx_accept(), and the grouping of the four sensor
- * frames into one sample (canc_sample_feed, canc_encode_sample).
- * The stateless frame layer is can_codec.c.
+ * frames into one sample (canc_sample_feed). The stateless frame layer,
+ * canc_encode_sample() included, is can_codec.c.
  */
 #include "satmd/can_codec.h"
 
 #include <math.h>
-
-static canc_status_t worst(canc_status_t a, canc_status_t b)
-{
-    return (b > a) ? b : a;
-}
 
 /* ---- receiver ------------------------------------------------------------ */
 void canc_rx_init(canc_rx_t *rx, uint8_t max_delta)
@@ -131,25 +126,4 @@ bool canc_sample_feed(canc_sample_rx_t *s, const canc_msg_data_t *m, canc_sample
     }
     sample_clear(s);
     return true;
-}
-
-canc_status_t canc_encode_sample(const canc_sample_t *s, canc_frame_t f[4])
-{
-    canc_msg_data_t m;
-    canc_status_t st = CANC_OK;
-    m.counter = (uint8_t)(s->seq & 0x0Fu);
-    m.msg = CANC_MSG_RIG_ACCEL;
-    m.u.accel = s->accel;
-    st = worst(st, canc_encode(&m, &f[0]));
-    m.msg = CANC_MSG_RIG_LVDT;
-    m.u.lvdt = s->lvdt;
-    st = worst(st, canc_encode(&m, &f[1]));
-    m.msg = CANC_MSG_RIG_EXC;
-    m.u.exc = s->exc;
-    st = worst(st, canc_encode(&m, &f[2]));
-    m.msg = CANC_MSG_RIG_SYNC;
-    m.u.sync.seq = s->seq;
-    m.u.sync.flags = s->sync_flags;
-    st = worst(st, canc_encode(&m, &f[3]));
-    return st;
 }
