@@ -242,28 +242,14 @@ static void get_s24_pair(const uint8_t *d, float inv_a, float inv_b, float *a, f
 }
 
 /* ---- encode -------------------------------------------------------------- */
-canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
+/* The signals of m into d[2..7]; returns the high nibble of d[1] (mode / flags). */
+static uint8_t put_payload(const canc_msg_data_t *m, uint8_t *d, canc_status_t *st_out)
 {
-    const canc_msg_info_t *info = canc_msg_info(m->msg);
-    canc_status_t st = CANC_OK;
-    uint8_t *d = f->data;
-    uint8_t hi_nibble = 0u;
-    unsigned i;
-
-    for (i = 0u; i < 8u; ++i) {
-        d[i] = 0u;
-    }
-    if (info == NULL) {
-        f->id = 0u;
-        f->dlc = 0u;
-        return CANC_E_UNKNOWN_ID;
-    }
-    f->id = info->id;
-    f->dlc = (uint8_t)CANC_DLC;
-
+    canc_status_t st = *st_out;
+    uint8_t hi = 0u;
     switch (m->msg) {
     case CANC_MSG_CTRL_CMD:
-        hi_nibble = m->u.cmd.mode;
+        hi = m->u.cmd.mode;
         put_u(d, 2u, 2u, (uint64_t)to_raw(m->u.cmd.cmd_V, INV_CMD, 0, CMD_RAW_MAX,
                                           CMD_RAW_INVALID, &st));
         put_u(d, 4u, 3u, m->u.cmd.seq & 0xFFFFFFu);
@@ -280,14 +266,14 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
         put_s24_pair(d, m->u.exc.accel_shaker_mps2, INV_SHAKER, m->u.exc.force_N, INV_FORCE, &st);
         break;
     case CANC_MSG_RIG_SYNC:
-        hi_nibble = m->u.sync.flags;
+        hi = m->u.sync.flags;
         put_u(d, 2u, 4u, m->u.sync.seq);
         break;
     case CANC_MSG_RIG_TIME:
         put_u(d, 2u, 6u, m->u.time.rig_time_us & 0xFFFFFFFFFFFFull);
         break;
     case CANC_MSG_CTRL_STATUS:
-        hi_nibble = m->u.status.mode;
+        hi = m->u.status.mode;
         d[2] = m->u.status.law;
         d[3] = m->u.status.flags;
         put_f32(d, 4u, m->u.status.w_per_s);
@@ -308,6 +294,29 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
     default:
         break;
     }
+    *st_out = st;
+    return hi;
+}
+
+canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
+{
+    const canc_msg_info_t *info = canc_msg_info(m->msg);
+    canc_status_t st = CANC_OK;
+    uint8_t *d = f->data;
+    uint8_t hi_nibble;
+    unsigned i;
+
+    for (i = 0u; i < 8u; ++i) {
+        d[i] = 0u;
+    }
+    if (info == NULL) {
+        f->id = 0u;
+        f->dlc = 0u;
+        return CANC_E_UNKNOWN_ID;
+    }
+    f->id = info->id;
+    f->dlc = (uint8_t)CANC_DLC;
+    hi_nibble = put_payload(m, d, &st);
     if (hi_nibble > 15u) {
         hi_nibble = 15u;
         st = worst(st, CANC_W_CLAMPED);
@@ -318,27 +327,11 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
 }
 
 /* ---- decode -------------------------------------------------------------- */
-canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
+/* The signals of d[2..7] (and the high nibble hi of d[1]) into m->u; true when
+ * one of them carried INVALID. */
+static bool get_payload(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_data_t *m)
 {
-    canc_msg_t msg = canc_msg_from_id(f->id);
-    const uint8_t *d = f->data;
-    uint8_t counter;
-    uint8_t hi;
     bool inv = false;
-
-    if (msg == CANC_MSG_COUNT) {
-        return CANC_E_UNKNOWN_ID;
-    }
-    if (f->dlc != CANC_DLC) {
-        return CANC_E_DLC;
-    }
-    counter = (uint8_t)(d[1] & 0x0Fu);
-    hi = (uint8_t)(d[1] >> 4);
-    if (canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(k_info[msg].data_id_base + counter)) != d[0]) {
-        return CANC_E_CRC;
-    }
-    m->msg = msg;
-    m->counter = counter;
     switch (msg) {
     case CANC_MSG_CTRL_CMD:
         m->u.cmd.mode = hi;
@@ -386,7 +379,30 @@ canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
     default:
         break;
     }
-    return inv ? CANC_W_INVALID : CANC_OK;
+    return inv;
+}
+
+canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
+{
+    canc_msg_t msg = canc_msg_from_id(f->id);
+    const uint8_t *d = f->data;
+    uint8_t counter;
+    uint8_t hi;
+
+    if (msg == CANC_MSG_COUNT) {
+        return CANC_E_UNKNOWN_ID;
+    }
+    if (f->dlc != CANC_DLC) {
+        return CANC_E_DLC;
+    }
+    counter = (uint8_t)(d[1] & 0x0Fu);
+    hi = (uint8_t)(d[1] >> 4);
+    if (canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(k_info[msg].data_id_base + counter)) != d[0]) {
+        return CANC_E_CRC;
+    }
+    m->msg = msg;
+    m->counter = counter;
+    return get_payload(msg, d, hi, m) ? CANC_W_INVALID : CANC_OK;
 }
 
 /* ---- the four frames of one sample ---------------------------------------- */
