@@ -22,6 +22,7 @@ endfunction()
 # The pure controller: laws, signal chain, filters, portable math. No I/O.
 satmd_core_library(satmd_core
   core/src/ctl.c
+  core/src/ctl_params.c
   core/src/ctl_filter.c
   core/src/ctl_math.c)
 target_include_directories(satmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
@@ -34,6 +35,9 @@ target_link_libraries(satmd_app PUBLIC satmd_core)
 
 # the CAN codec (and the CAN node over it); same flags as the core
 add_subdirectory(wire)
+
+# Host-side text form of the parameter table (satmd-ctrl, emulator).
+add_subdirectory(host)
 
 foreach(port linux template)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/port/${port}/CMakeLists.txt)
