@@ -23,6 +23,12 @@ from satmd.ctrl_status import ctrl_status  # noqa: E402
 from satmd.damper_cmd import damper_cmd  # noqa: E402
 from satmd.sensor_frame import sensor_frame  # noqa: E402
 
+# the mask bit of each online parameter is 1 << its online id (the parameter table);
+# the ctrl_params field of a parameter is its key
+TABLE = json.loads(subprocess.run([sys.argv[1], "--print-config", "--json"], capture_output=True,
+                                  text=True, check=True).stdout)["params"]
+MASK_BIT = {p["key"]: 1 << p["online_id"] for p in TABLE if p["online"]}
+
 ctrl = subprocess.Popen([sys.argv[1], "--mode", "lockstep", "--status-hz", "500"],
                         stderr=subprocess.PIPE, text=True)
 lc = lcm.LCM(os.environ["LCM_DEFAULT_URL"])
@@ -54,11 +60,9 @@ def frame(seq, **kw):
 def params(rid, **kw):
     p = ctrl_params()
     p.request_id, p.mask = rid, 0
-    for k, v in kw.items():
-        bit, field = {"w": (ctrl_params.SET_W, "w_per_s"), "law": (ctrl_params.SET_LAW, "law"),
-                      "cmd_on": (ctrl_params.SET_CMD_ON, "cmd_on_V")}[k]
-        p.mask |= bit
-        setattr(p, field, v)
+    for key, v in kw.items():
+        p.mask |= MASK_BIT[key]
+        setattr(p, key, v)
     return p.encode()
 
 
@@ -73,9 +77,9 @@ lc.publish("SATMD_SENSOR", frame(5))                                # 3, 4 lost
 pump(0.05)
 lc.publish("SATMD_SENSOR", frame(4))                                # out of order: ignored
 pump(0.05)
-lc.publish("SATMD_PARAMS", params(11, w=-5.0))                      # rejected: range
+lc.publish("SATMD_PARAMS", params(11, w_per_s=-5.0))                      # rejected: range
 lc.publish("SATMD_PARAMS", params(12, law=7))                       # rejected: unknown law
-lc.publish("SATMD_PARAMS", params(13, w=200.0, cmd_on=8.0))         # accepted
+lc.publish("SATMD_PARAMS", params(13, w_per_s=200.0, cmd_on_V=8.0))         # accepted
 pump(0.05)
 lc.publish("SATMD_SENSOR", frame(6))
 pump(0.2)

@@ -29,6 +29,7 @@
 #include "satmd/can_node.h"
 #include "satmd/ctl.h"
 #include "satmd/ctl_app.h"
+#include "satmd/ctl_params.h"
 #include "satmd_io/can_socket.h"
 #include "satmd_io/rt_util.h"
 
@@ -224,15 +225,15 @@ static bool poll_param(ctl_param_t *id, float *value)
 
 static void param_result(ctl_param_t id, float value, ctl_status_t status)
 {
-    const ctl_param_info_t *pi = ctl_param_info(id);
+    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
     canode_param_result(&s.node, id, value, status);
     if (status == CTL_OK) {
         if (!s.o->quiet)
             fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
-                    pi ? pi->name : "?", (double)value);
+                    pi ? pi->key : "?", (double)value);
     } else {
         if (pi != NULL)
-            fprintf(stderr, "satmd-ctrl: param %s=%g rejected: allowed %g .. %g %s\n", pi->name,
+            fprintf(stderr, "satmd-ctrl: param %s=%g rejected: allowed %g .. %g %s\n", pi->key,
                     (double)value, (double)pi->min, (double)pi->max, pi->unit);
         else
             fprintf(stderr, "satmd-ctrl: param id %d rejected: unknown (allowed 0 .. %d)\n",

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "lcmtypes/satmd_ctrl_params.h"
+#include "satmd/ctl_params.h"
 
 void lcm_params_init(lcm_params_t *p, bool quiet)
 {
@@ -23,9 +24,9 @@ static void reject(lcm_params_t *p, const char *what, float value, const char *w
 
 static void queue_param(lcm_params_t *p, ctl_param_t id, float value)
 {
-    const ctl_param_info_t *pi = ctl_param_info(id);
+    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
     if (p->n == LCM_PARAM_QUEUE) {
-        reject(p, pi ? pi->name : "?", value, "parameter queue full");
+        reject(p, pi ? pi->key : "?", value, "parameter queue full");
         return;
     }
     p->q[(p->head + p->n) % LCM_PARAM_QUEUE].id = id;
@@ -43,12 +44,16 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
         return;
     }
     p->last_request_id = m.request_id;
-    /* the field of each online parameter, by its id; its mask bit is 1 << id */
+    /* the field of each online parameter of the table, by its id; its mask bit
+     * is 1 << id */
     const float value[CTL_P_COUNT] = {
         [CTL_P_LAW] = (float)m.law,          [CTL_P_W] = m.w_per_s,
         [CTL_P_CMD_ON] = m.cmd_on_V,         [CTL_P_CMD_OFF] = m.cmd_off_V,
         [CTL_P_CMD_PASSIVE] = m.cmd_passive_V, [CTL_P_CMD_FAILSAFE] = m.cmd_failsafe_V};
-    const int32_t known = (1 << CTL_P_COUNT) - 1;
+    int32_t known = 0;
+    for (size_t i = 0; i < ctl_params_count(); ++i)
+        if (ctl_params_table()[i].online)
+            known |= (int32_t)1 << ctl_params_table()[i].online_id;
     if (m.mask & ~known) {
         p->rejected++;
         snprintf(p->last_reject, sizeof p->last_reject,
@@ -56,7 +61,7 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
                  (unsigned)m.mask, (unsigned)(m.mask & ~known), (unsigned)known);
     }
     for (int id = 0; id < (int)CTL_P_COUNT; ++id)
-        if (m.mask & (1 << id))
+        if (m.mask & known & ((int32_t)1 << id))
             queue_param(p, (ctl_param_t)id, value[id]);
     satmd_ctrl_params_decode_cleanup(&m);
 }
@@ -74,8 +79,8 @@ bool lcm_params_poll(lcm_params_t *p, ctl_param_t *id, float *value)
 
 void lcm_params_result(lcm_params_t *p, ctl_param_t id, float value, ctl_status_t status)
 {
-    const ctl_param_info_t *pi = ctl_param_info(id);
-    const char *name = pi ? pi->name : "?";
+    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
+    const char *name = pi ? pi->key : "?";
     if (status == CTL_OK) {
         p->accepted++;
         if (!p->quiet)

@@ -21,6 +21,8 @@ void ctrl_opts_usage(FILE *f)
             "  --w W                   DaVBG weight 1/s (= --set w_per_s=W)\n"
             "  --set KEY=VALUE         any ctl_config_t field; --print-config lists them\n"
             "  --print-config          print the resolved configuration as KEY=VALUE and exit\n"
+            "  --json                  with --print-config: one JSON object instead, every\n"
+            "                          parameter with its unit, type, default, range and value\n"
             "  --lcm-url URL           LCM provider (default: $LCM_DEFAULT_URL or LCM's default)\n"
             "  --status-hz HZ          telemetry rate, 0 = only at exit (default 20)\n"
             "  --rt auto|on|off        SCHED_FIFO + mlockall (auto: fixed mode only; skipped\n"
@@ -71,7 +73,7 @@ static int parse_word(const char *opt, const char *text, const char *const *word
 }
 
 enum { O_MODE = 1, O_RATE, O_LAW, O_W, O_SET, O_PRINT, O_URL, O_STATUS, O_RT, O_PRIO,
-       O_DUR, O_LAST, O_QUIET, O_HELP, O_CAN, O_ALIGN };
+       O_DUR, O_LAST, O_QUIET, O_HELP, O_CAN, O_ALIGN, O_JSON };
 
 static const struct option k_opts[] = {
     {"mode", required_argument, 0, O_MODE},     {"rate", required_argument, 0, O_RATE},
@@ -82,7 +84,7 @@ static const struct option k_opts[] = {
     {"duration", required_argument, 0, O_DUR},  {"exit-on-last", no_argument, 0, O_LAST},
     {"quiet", no_argument, 0, O_QUIET},         {"help", no_argument, 0, O_HELP},
     {"align-us", required_argument, 0, O_ALIGN},
-    {"can", required_argument, 0, O_CAN},
+    {"can", required_argument, 0, O_CAN},       {"json", no_argument, 0, O_JSON},
     {0, 0, 0, 0}};
 
 /* --rate, --law, --w and --set all go through the configuration's text form */
@@ -116,6 +118,7 @@ static int apply(ctrl_opts_t *o, int opt, const char *arg)
     case O_W:
     case O_SET: return set_config(o, opt, arg);
     case O_PRINT: o->print_config = true; return -1;
+    case O_JSON: o->json = true; return -1;
     case O_URL: o->lcm_url = arg; return -1;
     case O_STATUS: return parse_double("--status-hz", arg, 0.0, 10000.0, &o->status_hz);
     case O_RT:
@@ -157,6 +160,8 @@ int ctrl_opts_parse(ctrl_opts_t *o, int argc, char **argv)
         snprintf(err, sizeof err, "unexpected argument '%s' (see --help)", argv[optind]);
         return bad(err);
     }
+    if (o->json && !o->print_config)
+        return bad("--json goes with --print-config");
     return -1;
 }
 

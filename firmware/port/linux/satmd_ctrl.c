@@ -45,7 +45,10 @@ int main(int argc, char **argv)
         return 2;
     }
     if (o.print_config) {
-        ctrl_config_print(stdout, &o.cfg);
+        if (o.json)
+            ctrl_config_print_json(stdout, &o.cfg);
+        else
+            ctrl_config_print(stdout, &o.cfg);
         return 0;
     }
     if (ctl_app_init(&g_app, &o.cfg) != CTL_OK) {
