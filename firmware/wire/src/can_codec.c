@@ -5,6 +5,10 @@
  * raw / inv): every scale of the DBC is 1/N, N exactly representable in
  * float, so encode is one float multiply and decode one correctly rounded
  * float divide.
+ *
+ * This file is the stateless layer (database, E2E CRC, field packing,
+ * scaling, encode/decode, a sample's four frames); the receiver and the
+ * sample assembly are can_rx.c.
  */
 #include "satmd/can_codec.h"
 
@@ -222,61 +226,54 @@ static void put_s24(uint8_t *d, unsigned at, int32_t v)
     put_u(d, at, 3u, (uint64_t)(uint32_t)v & 0xFFFFFFu);
 }
 
-/* ---- encode -------------------------------------------------------------- */
-canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
+/* the two scaled 24-bit signals of RIG_ACCEL / RIG_LVDT / RIG_EXC (bytes 2..4, 5..7) */
+static void put_s24_pair(uint8_t *d, float a, float inv_a, float b, float inv_b,
+                         canc_status_t *st)
 {
-    const canc_msg_info_t *info = canc_msg_info(m->msg);
-    canc_status_t st = CANC_OK;
-    uint8_t *d = f->data;
-    uint8_t hi_nibble = 0u;
-    unsigned i;
+    put_s24(d, 2u, to_raw(a, inv_a, S24_MIN, S24_MAX, S24_INVALID, st));
+    put_s24(d, 5u, to_raw(b, inv_b, S24_MIN, S24_MAX, S24_INVALID, st));
+}
 
-    for (i = 0u; i < 8u; ++i) {
-        d[i] = 0u;
-    }
-    if (info == NULL) {
-        f->id = 0u;
-        f->dlc = 0u;
-        return CANC_E_UNKNOWN_ID;
-    }
-    f->id = info->id;
-    f->dlc = (uint8_t)CANC_DLC;
+static void get_s24_pair(const uint8_t *d, float inv_a, float inv_b, float *a, float *b,
+                         bool *was_invalid)
+{
+    *a = from_raw(get_s24(d, 2u), inv_a, S24_INVALID, was_invalid);
+    *b = from_raw(get_s24(d, 5u), inv_b, S24_INVALID, was_invalid);
+}
 
+/* ---- encode -------------------------------------------------------------- */
+/* The signals of m into d[2..7]; returns the high nibble of d[1] (mode / flags). */
+static uint8_t put_payload(const canc_msg_data_t *m, uint8_t *d, canc_status_t *st_out)
+{
+    canc_status_t st = *st_out;
+    uint8_t hi = 0u;
     switch (m->msg) {
     case CANC_MSG_CTRL_CMD:
-        hi_nibble = m->u.cmd.mode;
+        hi = m->u.cmd.mode;
         put_u(d, 2u, 2u, (uint64_t)to_raw(m->u.cmd.cmd_V, INV_CMD, 0, CMD_RAW_MAX,
                                           CMD_RAW_INVALID, &st));
         put_u(d, 4u, 3u, m->u.cmd.seq & 0xFFFFFFu);
         d[7] = m->u.cmd.flags;
         break;
     case CANC_MSG_RIG_ACCEL:
-        put_s24(d, 2u, to_raw(m->u.accel.accel_primary_mps2, INV_ACCEL, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
-        put_s24(d, 5u, to_raw(m->u.accel.accel_aux_mps2, INV_ACCEL, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
+        put_s24_pair(d, m->u.accel.accel_primary_mps2, INV_ACCEL, m->u.accel.accel_aux_mps2,
+                     INV_ACCEL, &st);
         break;
     case CANC_MSG_RIG_LVDT:
-        put_s24(d, 2u, to_raw(m->u.lvdt.lvdt_primary_m, INV_LVDT, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
-        put_s24(d, 5u, to_raw(m->u.lvdt.lvdt_rel_m, INV_LVDT, S24_MIN, S24_MAX, S24_INVALID,
-                              &st));
+        put_s24_pair(d, m->u.lvdt.lvdt_primary_m, INV_LVDT, m->u.lvdt.lvdt_rel_m, INV_LVDT, &st);
         break;
     case CANC_MSG_RIG_EXC:
-        put_s24(d, 2u, to_raw(m->u.exc.accel_shaker_mps2, INV_SHAKER, S24_MIN, S24_MAX,
-                              S24_INVALID, &st));
-        put_s24(d, 5u, to_raw(m->u.exc.force_N, INV_FORCE, S24_MIN, S24_MAX, S24_INVALID,
-                              &st));
+        put_s24_pair(d, m->u.exc.accel_shaker_mps2, INV_SHAKER, m->u.exc.force_N, INV_FORCE, &st);
         break;
     case CANC_MSG_RIG_SYNC:
-        hi_nibble = m->u.sync.flags;
+        hi = m->u.sync.flags;
         put_u(d, 2u, 4u, m->u.sync.seq);
         break;
     case CANC_MSG_RIG_TIME:
         put_u(d, 2u, 6u, m->u.time.rig_time_us & 0xFFFFFFFFFFFFull);
         break;
     case CANC_MSG_CTRL_STATUS:
-        hi_nibble = m->u.status.mode;
+        hi = m->u.status.mode;
         d[2] = m->u.status.law;
         d[3] = m->u.status.flags;
         put_f32(d, 4u, m->u.status.w_per_s);
@@ -297,6 +294,29 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
     default:
         break;
     }
+    *st_out = st;
+    return hi;
+}
+
+canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
+{
+    const canc_msg_info_t *info = canc_msg_info(m->msg);
+    canc_status_t st = CANC_OK;
+    uint8_t *d = f->data;
+    uint8_t hi_nibble;
+    unsigned i;
+
+    for (i = 0u; i < 8u; ++i) {
+        d[i] = 0u;
+    }
+    if (info == NULL) {
+        f->id = 0u;
+        f->dlc = 0u;
+        return CANC_E_UNKNOWN_ID;
+    }
+    f->id = info->id;
+    f->dlc = (uint8_t)CANC_DLC;
+    hi_nibble = put_payload(m, d, &st);
     if (hi_nibble > 15u) {
         hi_nibble = 15u;
         st = worst(st, CANC_W_CLAMPED);
@@ -307,27 +327,11 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
 }
 
 /* ---- decode -------------------------------------------------------------- */
-canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
+/* The signals of d[2..7] (and the high nibble hi of d[1]) into m->u; true when
+ * one of them carried INVALID. */
+static bool get_payload(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_data_t *m)
 {
-    canc_msg_t msg = canc_msg_from_id(f->id);
-    const uint8_t *d = f->data;
-    uint8_t counter;
-    uint8_t hi;
     bool inv = false;
-
-    if (msg == CANC_MSG_COUNT) {
-        return CANC_E_UNKNOWN_ID;
-    }
-    if (f->dlc != CANC_DLC) {
-        return CANC_E_DLC;
-    }
-    counter = (uint8_t)(d[1] & 0x0Fu);
-    hi = (uint8_t)(d[1] >> 4);
-    if (canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(k_info[msg].data_id_base + counter)) != d[0]) {
-        return CANC_E_CRC;
-    }
-    m->msg = msg;
-    m->counter = counter;
     switch (msg) {
     case CANC_MSG_CTRL_CMD:
         m->u.cmd.mode = hi;
@@ -336,16 +340,15 @@ canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
         m->u.cmd.flags = d[7];
         break;
     case CANC_MSG_RIG_ACCEL:
-        m->u.accel.accel_primary_mps2 = from_raw(get_s24(d, 2u), INV_ACCEL, S24_INVALID, &inv);
-        m->u.accel.accel_aux_mps2 = from_raw(get_s24(d, 5u), INV_ACCEL, S24_INVALID, &inv);
+        get_s24_pair(d, INV_ACCEL, INV_ACCEL, &m->u.accel.accel_primary_mps2,
+                     &m->u.accel.accel_aux_mps2, &inv);
         break;
     case CANC_MSG_RIG_LVDT:
-        m->u.lvdt.lvdt_primary_m = from_raw(get_s24(d, 2u), INV_LVDT, S24_INVALID, &inv);
-        m->u.lvdt.lvdt_rel_m = from_raw(get_s24(d, 5u), INV_LVDT, S24_INVALID, &inv);
+        get_s24_pair(d, INV_LVDT, INV_LVDT, &m->u.lvdt.lvdt_primary_m, &m->u.lvdt.lvdt_rel_m, &inv);
         break;
     case CANC_MSG_RIG_EXC:
-        m->u.exc.accel_shaker_mps2 = from_raw(get_s24(d, 2u), INV_SHAKER, S24_INVALID, &inv);
-        m->u.exc.force_N = from_raw(get_s24(d, 5u), INV_FORCE, S24_INVALID, &inv);
+        get_s24_pair(d, INV_SHAKER, INV_FORCE, &m->u.exc.accel_shaker_mps2, &m->u.exc.force_N,
+                     &inv);
         break;
     case CANC_MSG_RIG_SYNC:
         m->u.sync.flags = hi;
@@ -376,129 +379,33 @@ canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
     default:
         break;
     }
-    return inv ? CANC_W_INVALID : CANC_OK;
+    return inv;
 }
 
-/* ---- receiver ------------------------------------------------------------ */
-void canc_rx_init(canc_rx_t *rx, uint8_t max_delta)
+canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
 {
-    unsigned i;
-    rx->max_delta = (max_delta >= 1u && max_delta <= 15u) ? max_delta : 3u;
-    for (i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
-        rx->have_last[i] = false;
-        rx->last_counter[i] = 0u;
+    canc_msg_t msg = canc_msg_from_id(f->id);
+    const uint8_t *d = f->data;
+    uint8_t counter;
+    uint8_t hi;
+
+    if (msg == CANC_MSG_COUNT) {
+        return CANC_E_UNKNOWN_ID;
     }
-    rx->counters.rx_ok = 0u;
-    rx->counters.rx_crc = 0u;
-    rx->counters.rx_repeated = 0u;
-    rx->counters.rx_sequence = 0u;
-    rx->counters.rx_dlc = 0u;
-    rx->counters.rx_unknown_id = 0u;
-    rx->counters.rx_lost = 0u;
-    rx->counters.rx_invalid = 0u;
+    if (f->dlc != CANC_DLC) {
+        return CANC_E_DLC;
+    }
+    counter = (uint8_t)(d[1] & 0x0Fu);
+    hi = (uint8_t)(d[1] >> 4);
+    if (canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(k_info[msg].data_id_base + counter)) != d[0]) {
+        return CANC_E_CRC;
+    }
+    m->msg = msg;
+    m->counter = counter;
+    return get_payload(msg, d, hi, m) ? CANC_W_INVALID : CANC_OK;
 }
 
-canc_status_t canc_rx_accept(canc_rx_t *rx, const canc_frame_t *f, canc_msg_data_t *m)
-{
-    canc_status_t st = canc_decode(f, m);
-    switch (st) {
-    case CANC_E_UNKNOWN_ID: rx->counters.rx_unknown_id++; return st;
-    case CANC_E_DLC: rx->counters.rx_dlc++; return st;
-    case CANC_E_CRC: rx->counters.rx_crc++; return st;
-    default: break;
-    }
-    if (rx->have_last[m->msg]) {
-        const uint8_t delta = (uint8_t)((m->counter - rx->last_counter[m->msg]) & 0x0Fu);
-        if (delta == 0u) {
-            rx->counters.rx_repeated++;
-            return CANC_E_REPEATED;
-        }
-        if (delta > rx->max_delta) {
-            /* Profile 2 WRONGSEQUENCE: reject, take this counter as the new reference */
-            rx->last_counter[m->msg] = m->counter;
-            rx->counters.rx_sequence++;
-            return CANC_E_SEQUENCE;
-        }
-        rx->counters.rx_lost += (uint32_t)delta - 1u; /* delta >= 1 here */
-    }
-    rx->have_last[m->msg] = true;
-    rx->last_counter[m->msg] = m->counter;
-    rx->counters.rx_ok++;
-    if (st == CANC_W_INVALID) {
-        rx->counters.rx_invalid++;
-    }
-    return CANC_OK;
-}
-
-/* ---- sample assembly ----------------------------------------------------- */
-static void sample_clear(canc_sample_rx_t *s)
-{
-    s->cur.seq = 0u;
-    s->cur.sync_flags = 0u;
-    s->cur.have = 0u;
-    s->cur.accel.accel_primary_mps2 = NAN;
-    s->cur.accel.accel_aux_mps2 = NAN;
-    s->cur.lvdt.lvdt_primary_m = NAN;
-    s->cur.lvdt.lvdt_rel_m = NAN;
-    s->cur.exc.accel_shaker_mps2 = NAN;
-    s->cur.exc.force_N = NAN;
-    s->cur_valid[0] = false;
-    s->cur_valid[1] = false;
-    s->cur_valid[2] = false;
-}
-
-void canc_sample_init(canc_sample_rx_t *s)
-{
-    sample_clear(s);
-    s->complete = 0u;
-    s->incomplete = 0u;
-}
-
-bool canc_sample_feed(canc_sample_rx_t *s, const canc_msg_data_t *m, canc_sample_t *out)
-{
-    unsigned part;
-    switch (m->msg) {
-    case CANC_MSG_RIG_ACCEL: part = 0u; s->cur.accel = m->u.accel; break;
-    case CANC_MSG_RIG_LVDT: part = 1u; s->cur.lvdt = m->u.lvdt; break;
-    case CANC_MSG_RIG_EXC: part = 2u; s->cur.exc = m->u.exc; break;
-    case CANC_MSG_RIG_SYNC: part = 3u; break;
-    default: return false;
-    }
-    if (part < 3u) {
-        s->cur_counter[part] = m->counter;
-        s->cur_valid[part] = true;
-        return false;
-    }
-    *out = s->cur;
-    out->seq = m->u.sync.seq;
-    out->sync_flags = m->u.sync.flags;
-    out->have = 0u;
-    for (part = 0u; part < 3u; ++part) {
-        if (s->cur_valid[part] && s->cur_counter[part] == m->counter) {
-            out->have = (uint8_t)(out->have | (1u << part));
-        }
-    }
-    if (!(out->have & 0x1u)) {
-        out->accel.accel_primary_mps2 = NAN;
-        out->accel.accel_aux_mps2 = NAN;
-    }
-    if (!(out->have & 0x2u)) {
-        out->lvdt.lvdt_primary_m = NAN;
-        out->lvdt.lvdt_rel_m = NAN;
-    }
-    if (!(out->have & 0x4u)) {
-        out->exc.accel_shaker_mps2 = NAN;
-        out->exc.force_N = NAN;
-    }
-    if (out->have == 0x7u) {
-        s->complete++;
-    } else {
-        s->incomplete++;
-    }
-    sample_clear(s);
-    return true;
-}
-
+/* ---- the four frames of one sample ---------------------------------------- */
 canc_status_t canc_encode_sample(const canc_sample_t *s, canc_frame_t f[4])
 {
     canc_msg_data_t m;

@@ -1,0 +1,366 @@
+/*
+ * satmd-ctrl over SocketCAN (--can IFACE): the transport for port.h on a raw
+ * CAN socket instead of LCM. The bus logic is the CAN node (satmd/can_node.h);
+ * this file is the socket, the sample queue and the timing.
+ *
+ * Frames (msgs/satmd.dbc, codec in firmware/wire/):
+ *   in   RIG_ACCEL, RIG_LVDT, RIG_EXC, RIG_SYNC (one sample), RIG_TIME, OP_PARAM
+ *   out  CTRL_CMD (every step), CTRL_STATUS + CTRL_COUNTERS (status_hz), CTRL_PARAM_ACK
+ * Kernel filters pass the 0x1xx (rig) and 0x3xx (operator) blocks; within
+ * them the codec rejects and counts unknown identifiers, wrong DLC, CRC
+ * failures and stale / jumping alive counters.
+ *
+ * Modes as over LCM:
+ *   fixed     timerfd at the loop rate; each step uses the newest complete
+ *             sample received since the previous one (none: the core holds
+ *             its output and counts a missing sample);
+ *   lockstep  one step per RIG_SYNC, answered at once with its seq; the tick
+ *             time is seq / rate, so the run is deterministic.
+ * At the end one JSON line {"can": {...}} with every counter goes to stdout.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "satmd/can_codec.h"
+#include "satmd/can_node.h"
+#include "satmd/ctl.h"
+#include "satmd/ctl_app.h"
+#include "satmd/ctl_params.h"
+#include "satmd_io/can_socket.h"
+#include "satmd_io/rt_util.h"
+
+#include "ctrl_loop.h"
+#include "ctrl_opts.h"
+
+#define SAMPLE_QUEUE 64
+#define LAT_BINS 20000 /* 1 us bins: rx -> command latency histogram up to 20 ms */
+#define MAX_DELTA 3    /* E2E Profile 2 MaxDeltaCounter */
+
+typedef struct {
+    const ctrl_opts_t *o;
+    bool lockstep;
+    ctl_app_t *app;
+    double period_us;
+
+    ctrl_loop_t loop; /* signals, timer, duration */
+    cansock_t sock;
+    canode_t node;    /* frames, parameters, alive counters (satmd/can_node.h) */
+    bool stop_after_tick;
+
+    /* samples: lockstep FIFO in order; fixed: slot 0 = newest */
+    canc_sample_t q[SAMPLE_QUEUE];
+    uint64_t q_rx_ns[SAMPLE_QUEUE];
+    unsigned q_head, q_n;
+    canc_sample_t cur;
+    bool cur_taken;        /* a sample was taken this tick (answer its seq) */
+    uint64_t cur_rx_ns;    /* kernel receive time of its RIG_SYNC */
+    double tick_mono_us;   /* lockstep: when the tick started */
+    uint64_t tick_t_us;
+    int64_t last_seq;
+    uint64_t samples_skipped;  /* superseded before a step used them (fixed) */
+    uint64_t samples_overflow; /* lockstep queue full: oldest dropped */
+    uint64_t status_every;
+
+    uint32_t lat_hist[LAT_BINS + 1];
+    uint64_t lat_n;
+    double lat_sum_us, lat_max_us;
+} can_state_t;
+
+static can_state_t s;
+
+/* ---- receive ------------------------------------------------------------ */
+static void enqueue_sample(const canc_sample_t *smp, uint64_t rx_ns)
+{
+    if ((smp->sync_flags & CANC_SYNC_LAST) && s.o->exit_on_last && !s.lockstep)
+        s.stop_after_tick = true;
+    if (!s.lockstep) {
+        /* --align-us: the first tick align_us after the first complete sample */
+        ctrl_loop_align(&s.loop, "samples");
+        if (s.q_n > 0)
+            s.samples_skipped++;
+        s.q[0] = *smp;
+        s.q_rx_ns[0] = rx_ns;
+        s.q_head = 0;
+        s.q_n = 1;
+        return;
+    }
+    if (s.q_n == SAMPLE_QUEUE) {
+        s.samples_overflow++;
+        s.q_head = (s.q_head + 1u) % SAMPLE_QUEUE;
+        s.q_n--;
+    }
+    unsigned at = (s.q_head + s.q_n) % SAMPLE_QUEUE;
+    s.q[at] = *smp;
+    s.q_rx_ns[at] = rx_ns;
+    s.q_n++;
+}
+
+static void drain(void)
+{
+    canc_frame_t f;
+    uint64_t t_ns = 0;
+    for (;;) {
+        cansock_rx_kind_t k = cansock_recv(&s.sock, &f, &t_ns);
+        if (k == CANSOCK_NONE)
+            return;
+        if (k == CANSOCK_FAIL) {
+            fprintf(stderr, "satmd-ctrl: error: CAN receive on %s: %s\n", s.o->can_iface,
+                    strerror(errno));
+            s.loop.ended = true;
+            return;
+        }
+        if (k == CANSOCK_ERROR) {
+            if (!s.o->quiet)
+                fprintf(stderr, "satmd-ctrl: CAN error frame on %s: %s\n", s.o->can_iface,
+                        cansock_err_class_name(s.sock.last_err_class));
+            continue;
+        }
+        if (k == CANSOCK_OTHER) {
+            canode_count_foreign(&s.node);
+            continue;
+        }
+        canc_sample_t smp;
+        if (canode_receive(&s.node, &f, &smp) == CANODE_RX_SAMPLE)
+            enqueue_sample(&smp, t_ns);
+    }
+}
+
+/* ---- send --------------------------------------------------------------- */
+bool canode_port_send(const canc_frame_t *f)
+{
+    return cansock_send(&s.sock, f) == 0; /* drops are counted by the socket */
+}
+
+static uint32_t sat32(uint64_t v) { return v > 0xFFFFFFFFull ? 0xFFFFFFFFu : (uint32_t)v; }
+
+static canode_port_counters_t sock_counters(void)
+{
+    canode_port_counters_t pc = {s.sock.rx_kernel_drops, sat32(s.sock.rx_error_frames),
+                                 sat32(s.sock.tx_retries), sat32(s.sock.tx_dropped), 0, 0};
+    return pc;
+}
+
+static void send_telemetry(const ctl_t *ctl, const ctl_out_t *out)
+{
+    const canode_port_counters_t pc = sock_counters();
+    canode_send_status(&s.node, ctl, out);
+    canode_send_counters(&s.node, ctl, &pc);
+}
+
+/* ---- port.h over CAN -------------------------------------------------------- */
+static void take(unsigned at)
+{
+    s.cur = s.q[at];
+    s.cur_rx_ns = s.q_rx_ns[at];
+    s.cur_taken = true;
+}
+
+static bool wait_tick(uint64_t *t_us)
+{
+    if (s.stop_after_tick)
+        s.loop.ended = true;
+    while (!s.loop.ended) {
+        drain();
+        if (s.lockstep && s.q_n > 0) {
+            take(s.q_head);
+            s.q_head = (s.q_head + 1u) % SAMPLE_QUEUE;
+            s.q_n--;
+            if ((s.cur.sync_flags & CANC_SYNC_LAST) && s.o->exit_on_last)
+                s.stop_after_tick = true;
+            /* the rig owns time: the tick is the sample's time seq / rate */
+            s.tick_t_us = (uint64_t)llround((double)s.cur.seq * s.period_us);
+            s.tick_mono_us = rt_mono_us();
+            *t_us = s.tick_t_us;
+            return true;
+        }
+        if (s.loop.ended)
+            break;
+        int ev = ctrl_loop_wait(&s.loop, s.sock.fd);
+        if (ev < 0)
+            break;
+        if ((ev & CTRL_EV_IDLE) && (s.lockstep || ctrl_loop_align_pending(&s.loop)))
+            /* idle heartbeat: a rig starting later sees the controller is up */
+            send_telemetry(&s.app->ctl, &s.app->out);
+        if (ev & CTRL_EV_TIMER) {
+            drain(); /* the step sees the newest sample */
+            s.cur_taken = false;
+            if (s.q_n > 0) {
+                take(0);
+                s.q_n = 0;
+            }
+            *t_us = (uint64_t)llround(rt_mono_us());
+            return true;
+        }
+    }
+    return false;
+}
+
+static void read_sample(ctl_in_t *in)
+{
+    memset(in, 0, sizeof *in);
+    if (!s.cur_taken || s.cur.have != 0x7u) {
+        in->valid = false;
+        in->seq = s.cur_taken ? s.cur.seq : (uint32_t)(s.last_seq < 0 ? 0 : s.last_seq);
+        if (s.cur_taken)
+            s.last_seq = s.cur.seq;
+        return;
+    }
+    in->valid = true;
+    in->seq = s.cur.seq;
+    in->accel_primary_mps2 = s.cur.accel.accel_primary_mps2;
+    in->accel_aux_mps2 = s.cur.accel.accel_aux_mps2;
+    in->lvdt_rel_m = s.cur.lvdt.lvdt_rel_m;
+    /* a CAN rig carries measured channels only; ideal-sensor fields stay 0 */
+    s.last_seq = s.cur.seq;
+}
+
+static bool poll_param(ctl_param_t *id, float *value)
+{
+    return canode_poll_param(&s.node, id, value);
+}
+
+static void param_result(ctl_param_t id, float value, ctl_status_t status)
+{
+    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
+    canode_param_result(&s.node, id, value, status);
+    if (status == CTL_OK) {
+        if (!s.o->quiet)
+            fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
+                    pi ? pi->key : "?", (double)value);
+    } else {
+        if (pi != NULL)
+            fprintf(stderr, "satmd-ctrl: param %s=%g rejected: allowed %g .. %g %s\n", pi->key,
+                    (double)value, (double)pi->min, (double)pi->max, pi->unit);
+        else
+            fprintf(stderr, "satmd-ctrl: param id %d rejected: unknown (allowed 0 .. %d)\n",
+                    (int)id, (int)CTL_P_COUNT - 1);
+    }
+}
+
+static void write_command(const ctl_out_t *out)
+{
+    canode_send_cmd(&s.node, out, s.cur_taken ? s.cur.seq : (uint32_t)(s.last_seq < 0 ? 0 : s.last_seq));
+    if (s.cur_taken && s.cur_rx_ns != 0) {
+        uint64_t now = rt_real_ns();
+        double lat_us = now > s.cur_rx_ns ? (double)(now - s.cur_rx_ns) * 1e-3 : 0.0;
+        unsigned bin = lat_us >= LAT_BINS ? LAT_BINS : (unsigned)lat_us;
+        s.lat_hist[bin]++;
+        s.lat_n++;
+        s.lat_sum_us += lat_us;
+        if (lat_us > s.lat_max_us)
+            s.lat_max_us = lat_us;
+    }
+    s.cur_taken = false;
+}
+
+static void publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
+{
+    if (s.status_every && st->ticks % s.status_every == 0)
+        send_telemetry(ctl, out);
+}
+
+static uint64_t time_us(void)
+{
+    double now = rt_mono_us();
+    if (s.lockstep)
+        return s.tick_t_us + (uint64_t)llround(now - s.tick_mono_us);
+    return (uint64_t)llround(now);
+}
+
+/* ---- run ---------------------------------------------------------------------- */
+static double lat_quantile(double q)
+{
+    if (s.lat_n == 0)
+        return 0.0;
+    uint64_t want = (uint64_t)ceil(q * (double)s.lat_n), acc = 0;
+    for (unsigned i = 0; i <= LAT_BINS; ++i) {
+        acc += s.lat_hist[i];
+        if (acc >= want)
+            return (double)i + 0.5;
+    }
+    return (double)LAT_BINS;
+}
+
+static void report(const ctl_app_t *app)
+{
+    const canc_rx_counters_t *c = &s.node.rx.counters;
+    const canode_port_counters_t pc = sock_counters();
+    const ctl_counters_t *k = &app->ctl.counters;
+    const ctl_loop_stats_t *st = &app->stats;
+    const char *why = ctrl_loop_stop_reason(&s.loop, s.stop_after_tick, "last sample");
+    if (!s.o->quiet)
+        fprintf(stderr,
+                "satmd-ctrl: stopped (%s): %" PRIu32 " steps; CAN frames %" PRIu32 " ok, rejected %" PRIu32
+                " crc, %" PRIu32 " repeated, %" PRIu32 " sequence, %" PRIu32 " dlc, %" PRIu32
+                " unknown id; %" PRIu32 " lost, %" PRIu32 " kernel drops, %" PRIu64
+                " error frames; samples %" PRIu32 " complete, %" PRIu32 " incomplete; rx->cmd latency p50 %.0f us p99 %.0f us\n",
+                why, st->ticks, c->rx_ok, c->rx_crc, c->rx_repeated, c->rx_sequence, c->rx_dlc,
+                c->rx_unknown_id, c->rx_lost, s.sock.rx_kernel_drops, s.sock.rx_error_frames,
+                s.node.srx.complete, s.node.srx.incomplete, lat_quantile(0.5), lat_quantile(0.99));
+    printf("{\"can\": {\"iface\": \"%s\", \"mode\": \"%s\", \"stop\": \"%s\", \"ticks\": %" PRIu32,
+           s.o->can_iface, s.lockstep ? "lockstep" : "fixed", why, st->ticks);
+    for (unsigned i = 0; i < (unsigned)CANC_CNT_COUNT; ++i)
+        printf(", \"%s\": %" PRIu32, canc_counter_name((canc_counter_idx_t)i),
+               canode_counter_value(&s.node, &app->ctl, &pc, (canc_counter_idx_t)i));
+    printf(", \"samples_complete\": %" PRIu32 ", \"samples_skipped\": %" PRIu64
+           ", \"samples_overflow\": %" PRIu64 ", \"rx_ignored\": %" PRIu64 ", \"rx_other\": %" PRIu64
+           ", \"tx_frames\": %" PRIu64 ", \"tx_errors\": %" PRIu64 ", \"timer_missed\": %" PRIu64
+           ", \"overruns\": %" PRIu32 ", \"core_rejected_nan\": %" PRIu32
+           ", \"core_rejected_range\": %" PRIu32 ", \"switches\": %" PRIu32
+           ", \"jitter_max_us\": %" PRIu32 ", \"latency_p50_us\": %.1f, \"latency_p99_us\": %.1f"
+           ", \"latency_max_us\": %.1f, \"last_err_class\": \"%s\", \"rt\": \"%s\"}}\n",
+           s.node.srx.complete, s.samples_skipped, s.samples_overflow, (uint64_t)s.node.rx_ignored,
+           s.sock.rx_other, s.sock.tx_frames, s.sock.tx_errors, s.loop.timer_missed, st->overruns,
+           k->rejected_nan, k->rejected_range, k->switches, st->jitter_max_us, lat_quantile(0.5),
+           lat_quantile(0.99), s.lat_max_us, cansock_err_class_name(s.sock.last_err_class),
+           s.loop.rt_note);
+    fflush(stdout);
+}
+
+static int run(ctl_app_t *app, const ctrl_opts_t *o)
+{
+    char err[300];
+    const ctl_config_t *cfg = &o->cfg; /* as checked by main */
+    memset(&s, 0, sizeof s);
+    s.o = o;
+    s.lockstep = o->mode == CTRL_MODE_LOCKSTEP;
+    s.app = app;
+    s.period_us = 1e6 / (double)cfg->rate_hz;
+    s.last_seq = -1;
+    s.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
+    const canode_cfg_t ncfg = {MAX_DELTA, s.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
+                               true};
+    canode_init(&s.node, &ncfg);
+
+    /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
+    const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};
+    if (cansock_open(&s.sock, o->can_iface, filt, 2, err, sizeof err) != 0) {
+        fprintf(stderr, "satmd-ctrl: error: %s\n", err);
+        return 1;
+    }
+    if (ctrl_loop_open(&s.loop, o, (double)cfg->rate_hz) != 0)
+        return 1;
+    if (!o->quiet)
+        fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %d, w %g 1/s; %s; CAN %s\n",
+                s.lockstep ? "lockstep" : "fixed-rate", (double)cfg->rate_hz, (int)cfg->law,
+                (double)cfg->w_per_s, s.loop.rt_note, o->can_iface);
+    ctrl_loop_start(&s.loop);
+    send_telemetry(&app->ctl, &app->out); /* "controller up" for a waiting rig */
+
+    (void)ctl_app_run(app);
+    s.loop.ended = true;
+    drain();
+    send_telemetry(&app->ctl, &app->out);
+    report(app);
+    cansock_close(&s.sock);
+    ctrl_loop_close(&s.loop);
+    return 0;
+}
+
+const ctrl_transport_t ctrl_can_transport = {
+    "can", run,
+    {wait_tick, read_sample, poll_param, param_result, write_command, publish_telemetry, time_us}};
