@@ -191,25 +191,6 @@ static void test_describe_and_names(void **state)
     assert_int_equal(satmd_param_enum_index(ctl_param_find("w_per_s"), "1"), -1);
 }
 
-/* the compatibility view of the online parameters carries the table's name
- * and range */
-static void test_param_info_compat(void **state)
-{
-    (void)state;
-    for (int id = 0; id < CTL_P_COUNT; ++id) {
-        const ctl_param_desc_t *d = ctl_param_by_online_id((ctl_param_t)id);
-        const ctl_param_info_t *pi = ctl_param_info((ctl_param_t)id);
-        assert_non_null(pi);
-        assert_string_equal(pi->name, d->key);
-        assert_string_equal(pi->unit, d->unit);
-        assert_true(pi->min == d->min && pi->max == d->max);
-    }
-    assert_string_equal(ctl_param_info(CTL_P_W)->name, "w_per_s");
-    assert_true(ctl_param_info(CTL_P_LAW)->max == 3.0f);
-    assert_null(ctl_param_info(CTL_P_COUNT));
-    assert_null(ctl_param_info((ctl_param_t)99));
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -218,7 +199,6 @@ int main(void)
         cmocka_unit_test(test_print_reads_back_bit_for_bit),
         cmocka_unit_test(test_json),
         cmocka_unit_test(test_describe_and_names),
-        cmocka_unit_test(test_param_info_compat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

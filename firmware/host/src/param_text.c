@@ -375,19 +375,3 @@ void satmd_param_print_json(FILE *f, const ctl_config_t *cfg)
     }
     fputs("]}\n", f);
 }
-
-/* ---- compatibility (declared in satmd/ctl.h) --------------------------------------- */
-
-const ctl_param_info_t *ctl_param_info(ctl_param_t id)
-{
-    static ctl_param_info_t info[CTL_P_COUNT];
-    const ctl_param_desc_t *d = ctl_param_by_online_id(id);
-    if (d == NULL) {
-        return NULL;
-    }
-    info[d->online_id].name = d->key;
-    info[d->online_id].unit = d->unit;
-    info[d->online_id].min = d->min;
-    info[d->online_id].max = d->max;
-    return &info[d->online_id];
-}

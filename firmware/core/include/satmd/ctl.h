@@ -54,18 +54,6 @@ ctl_status_t ctl_config_check(const ctl_config_t *cfg, const char **field);
 /* Names, units, ranges and the online ids of every parameter are in the
  * table of satmd/ctl_params.h (ctl_param_by_online_id). */
 
-/* Compatibility for the Linux port until it uses ctl_param_by_online_id():
- * name is the table key ("law", "w_per_s", "cmd_on_V", ...); NULL for an
- * unknown id. Not part of the core library: defined by the host-side text
- * form (firmware/host, satmd_param_text). */
-typedef struct {
-    const char *name;
-    const char *unit;
-    float min;
-    float max;
-} ctl_param_info_t;
-const ctl_param_info_t *ctl_param_info(ctl_param_t id);
-
 /* ---- the controller ------------------------------------------------------ */
 typedef struct {
     /* configuration as initialised; the online fields (law, w_per_s,
