@@ -16,6 +16,12 @@
 #include "satmd/ctl.h"
 #include "test_util.h"
 
+/* the table's motion in the chain tests: 30 um at 23 Hz; the HP3 at 1.5 Hz
+ * leads by 7.48 degrees there */
+#define MOTION_W (2.0 * 3.14159265358979 * 23.0)
+#define MOTION_X 3e-5
+#define MOTION_LEAD (7.48 * 3.14159265358979 / 180.0)
+
 /* Lost samples in the accelerometer chain: the integrators are stepped
  * through the gap with interpolated values at recovery (CTL_GAP_FILL_MAX).
  * Worst case over the cycle, 23 Hz, errors in % of the amplitude:
@@ -25,12 +31,9 @@
  *   quadratic (now)      1.6    5.9   16.4   37.3   (vel 0.5/1.3/3.4/7.4) */
 static void gap_errors_at(int gap, int use_nan, int start, double *ed_pct, double *ev_pct)
 {
-    ctl_config_t cfg;
-    ctl_config_default(&cfg);
     ctl_t ctl;
-    assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
-    const double pi = 3.14159265358979, w = 2.0 * pi * 23.0, X = 3e-5;
-    const double lead = 7.48 * pi / 180.0;
+    init_default(&ctl);
+    const double w = MOTION_W, X = MOTION_X, lead = MOTION_LEAD;
     double ed = 0.0, ev = 0.0;
     for (int i = 0; i < 10000; ++i) {
         const double t = i * 0.002;
@@ -145,12 +148,9 @@ static void test_accel_relative_velocity(void **state)
 static void test_accel_chain_tracks_motion(void **state)
 {
     (void)state;
-    ctl_config_t cfg;
-    ctl_config_default(&cfg);
     ctl_t ctl;
-    assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
-    const double pi = 3.14159265358979, w = 2.0 * pi * 23.0, X = 3e-5;
-    const double lead = 7.48 * pi / 180.0;
+    init_default(&ctl);
+    const double w = MOTION_W, X = MOTION_X, lead = MOTION_LEAD;
     double ed = 0.0, ev = 0.0;
     ctl_out_t out;
     for (int i = 0; i < 10000; ++i) {

@@ -20,34 +20,31 @@
 #define FS_HZ 500.0
 #define PI_D 3.14159265358979323846
 
+/* analytic Butterworth denominator of order n at normalised p = s / wc */
+static double complex butter_den(int n, double complex p)
+{
+    double complex den = 1.0;
+    for (int m = 0; m < n / 2; ++m) {
+        const double zeta = sin(PI_D * (2.0 * m + 1.0) / (2.0 * n));
+        den *= p * p + 2.0 * zeta * p + 1.0;
+    }
+    if (n % 2) {
+        den *= p + 1.0;
+    }
+    return den;
+}
+
 /* analytic Butterworth high-pass of order n at corner fc, divided by s^k */
 static double complex hp_int_analytic(int n, int k, double fc, double f)
 {
     const double complex s = I * 2.0 * PI_D * f;
     const double complex p = s / (2.0 * PI_D * fc);
-    double complex den = 1.0;
-    for (int m = 0; m < n / 2; ++m) {
-        const double zeta = sin(PI_D * (2.0 * m + 1.0) / (2.0 * n));
-        den *= p * p + 2.0 * zeta * p + 1.0;
-    }
-    if (n % 2) {
-        den *= p + 1.0;
-    }
-    return cpow(p, n) / den / cpow(s, k);
+    return cpow(p, n) / butter_den(n, p) / cpow(s, k);
 }
 
 static double complex lp_analytic(int n, double fc, double f)
 {
-    const double complex p = I * f / fc;
-    double complex den = 1.0;
-    for (int m = 0; m < n / 2; ++m) {
-        const double zeta = sin(PI_D * (2.0 * m + 1.0) / (2.0 * n));
-        den *= p * p + 2.0 * zeta * p + 1.0;
-    }
-    if (n % 2) {
-        den *= p + 1.0;
-    }
-    return 1.0 / den;
+    return 1.0 / butter_den(n, I * f / fc);
 }
 
 /* Run a unit sine of frequency f through the filter for settle_s + fit_s and

@@ -42,6 +42,14 @@ static inline ctl_in_t rig_sample(int i)
     return accel_in((float)(0.7 * sin(ph)), (float)(1e-4 * sin(ph - 1.2)));
 }
 
+/* the defaults */
+static inline void init_default(ctl_t *ctl)
+{
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    assert_int_equal(ctl_init(ctl, &cfg), CTL_OK);
+}
+
 /* the defaults with ideal sensing */
 static inline void init_ideal(ctl_t *ctl)
 {
