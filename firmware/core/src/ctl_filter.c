@@ -94,6 +94,38 @@ static bool args_ok(float corner_hz, float rate_hz)
            corner_hz > 0.0f && corner_hz < 0.45f * rate_hz;
 }
 
+/* Zeros at DC kept per section (first order section first, if any), one
+ * given up per integration, taken from the last sections first. */
+static void dc_zeros(uint8_t zeros[CTL_SOS_MAX], uint8_t pairs, bool odd, uint8_t integrations)
+{
+    uint8_t nsec = 0;
+    if (odd) {
+        zeros[nsec++] = 1u;
+    }
+    for (uint8_t m = 0; m < pairs; ++m) {
+        zeros[nsec++] = 2u;
+    }
+    uint8_t left = integrations;
+    for (uint8_t i = nsec; i > 0u && left > 0u; --i) {
+        while (zeros[i - 1u] > 0u && left > 0u) {
+            zeros[i - 1u]--;
+            left--;
+        }
+    }
+}
+
+/* The FIR section 1 - g (1 - z^-1)^2, g = k/12, after k integrations. */
+static void add_gain_correction(ctl_sos_t *f, uint8_t integrations)
+{
+    ctl_biquad_t *q = &f->sec[f->n++];
+    const float g = (float)integrations / 12.0f;
+    q->b0 = 1.0f - g;
+    q->b1 = 2.0f * g;
+    q->b2 = -g;
+    q->a1 = 0.0f;
+    q->a2 = 0.0f;
+}
+
 /*
  * HP_n(s) / s^k. With p = s / wc the Butterworth high-pass is
  * p^n / B_n(p); dividing by s^k = wc^k p^k leaves p^(n-k) / B_n(p) / wc^k.
@@ -133,22 +165,8 @@ bool ctl_design_hp_integrator(ctl_sos_t *f, uint8_t order, uint8_t integrations,
     const float t = ctl_tanf(CTL_PI_F * corner_hz / rate_hz);
     const float wc = 2.0f * CTL_PI_F * corner_hz;
 
-    /* zeros at DC kept per section, taken from the last sections first */
     uint8_t zeros[CTL_SOS_MAX];
-    uint8_t nsec = 0;
-    if (odd) {
-        zeros[nsec++] = 1u;
-    }
-    for (uint8_t m = 0; m < pairs; ++m) {
-        zeros[nsec++] = 2u;
-    }
-    uint8_t left = integrations;
-    for (uint8_t i = nsec; i > 0u && left > 0u; --i) {
-        while (zeros[i - 1u] > 0u && left > 0u) {
-            zeros[i - 1u]--;
-            left--;
-        }
-    }
+    dc_zeros(zeros, pairs, odd, integrations);
 
     f->gain = 1.0f;
     uint8_t i = 0;
@@ -163,13 +181,7 @@ bool ctl_design_hp_integrator(ctl_sos_t *f, uint8_t order, uint8_t integrations,
         f->gain *= t / wc;
     }
     if (integrations > 0u) {
-        ctl_biquad_t *q = &f->sec[f->n++];
-        const float g = (float)integrations / 12.0f;
-        q->b0 = 1.0f - g;
-        q->b1 = 2.0f * g;
-        q->b2 = -g;
-        q->a1 = 0.0f;
-        q->a2 = 0.0f;
+        add_gain_correction(f, integrations);
     }
     return true;
 }
