@@ -42,7 +42,7 @@ ARM_STM32_LD  := firmware/port/cortexm/stm32f4/stm32f407.ld
 
 ARM_MPS2_SRC := firmware/port/cortexm/startup.c firmware/port/cortexm/semihost.c \
                 firmware/port/cortexm/mps2/board_mps2.c \
-                tests/target/golden.c tests/target/golden_app.c tests/target/golden_target.c
+                $(filter-out tests/target/golden_host.c,$(wildcard tests/target/golden*.c))
 ARM_MPS2_OBJ := $(patsubst %.c,$(ARM_OBJ)/%.o,$(ARM_MPS2_SRC))
 ARM_MPS2_ELF := $(ARM_DIR)/satmd-golden-mps2.elf
 ARM_MPS2_LD  := firmware/port/cortexm/mps2/mps2_an386.ld
