@@ -18,7 +18,8 @@ add_library(satmd_emu STATIC
   src/sensors.cpp
   src/sim.cpp
   src/npy.cpp
-  src/link_inproc.cpp)
+  src/link_inproc.cpp
+  src/progress.cpp)
 target_include_directories(satmd_emu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(satmd_emu PUBLIC Eigen3::Eigen satmd_core PRIVATE tomlplusplus::tomlplusplus)
 target_compile_options(satmd_emu PRIVATE ${SATMD_EMU_WARNINGS} $<$<CONFIG:Release>:-O3>)
@@ -30,7 +31,7 @@ target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
 
 # LCM transport (issue 3): --transport lcm, --lcm-log, rig_truth/run_info publishing.
 if(SATMD_HAVE_LCM AND TARGET satmd_lcmtypes_cpp)
-  target_sources(satmd_emu PRIVATE src/transport_lcm.cpp)
+  target_sources(satmd_emu PRIVATE src/transport_lcm.cpp src/lcm_bus.cpp)
   target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11 satmd_udpm)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_LCM=1)
 endif()
@@ -41,6 +42,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_include_directories(satmd_emu PRIVATE ${PROJECT_SOURCE_DIR}/firmware/port/linux)
   target_link_libraries(satmd_emu PRIVATE CLI11::CLI11)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_CAN=1)
+  target_sources(satmd_emu PRIVATE src/can_bus.cpp)
 endif()
 
 # make bench: wall time of reference sweeps (prints, asserts nothing)

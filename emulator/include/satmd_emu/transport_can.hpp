@@ -11,9 +11,10 @@
 // Lockstep (default): simulate() drives a link whose exchange() sends the
 // sample and waits for the CTRL_CMD answering its seq; a missing answer is a
 // counted timeout (previous command held), max_timeouts in a row abort the
-// run with a message. Real time (--can-realtime): the rig free-runs on the
-// wall clock at the integration rate (meeting it every --can-sync-us of rig
-// time) and sends samples at the controller rate without waiting. Commands
+// run with a message. Real time (--can-realtime, the loop shared with LCM in
+// emulator/src/rt_loop.hpp): the rig free-runs on the wall clock at the
+// integration rate (meeting it every --can-sync-us of rig time) and sends
+// samples at the controller rate without waiting. Commands
 // are applied as the lockstep model does: with controller.delay_samples = D
 // >= 1 the command answering sample j is due at sample instant j + D
 // (sample-synchronous output, as CANopen actuators apply at the next SYNC); one

@@ -7,15 +7,15 @@
 //   SATMD_TRUTH   rig_truth     true states at the analysis rate, one batch per frame
 //   SATMD_RUN     run_info      what the run is: at start, each second of rig time, at the end
 //
-// Lockstep: the emulator's own run loop (simulate()) drives an LcmLink; each
+// Lockstep: the emulator's own run loop (simulate()) drives an LCM link; each
 // exchange publishes the frame and waits for the command answering its seq.
 // A missing answer is reported (timeout counted, previous command held) and
 // max_timeouts in a row abort the run with a message, never a hang.
 //
-// Real time: simulate_realtime() free-runs on the wall clock: every
-// integration step is due at t0 + n h, frames are published at the
-// controller rate without waiting, and a command is applied at the first
-// integration step after it arrives.
+// Real time: the loop shared with CAN (emulator/src/rt_loop.hpp) free-runs
+// on the wall clock: every integration step is due at t0 + n h, frames are
+// published at the controller rate without waiting, and a command is applied
+// at the first integration step after it arrives.
 #ifndef SATMD_EMU_TRANSPORT_LCM_HPP
 #define SATMD_EMU_TRANSPORT_LCM_HPP
 

@@ -1,0 +1,199 @@
+// satmd emulator: the rig's side of LCM. See lcm_bus.hpp.
+#include "lcm_bus.hpp"
+
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <stdexcept>
+
+#include "udpm_direct.h"
+
+namespace satmd::emu {
+
+int64_t wall_utime() {
+    timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+namespace {
+
+std::string url_of(const LcmOptions &o) {
+    if (!o.url.empty()) return o.url;
+    const char *env = std::getenv("LCM_DEFAULT_URL");
+    return env ? env : "";
+}
+
+satmd::sensor_frame to_msg(const SensorFrame &f, int32_t flags) {
+    satmd::sensor_frame m;
+    m.utime = wall_utime();
+    m.seq = f.seq;
+    m.t_s = f.t_s;
+    m.accel_shaker_mps2 = f.accel_shaker_mps2;
+    m.accel_primary_mps2 = f.accel_primary_mps2;
+    m.accel_aux_mps2 = f.accel_aux_mps2;
+    m.lvdt_primary_m = f.lvdt_primary_m;
+    m.lvdt_rel_m = f.lvdt_rel_m;
+    m.force_N = f.force_N;
+    m.disp_m = f.disp_m;
+    m.vel_mps = f.vel_mps;
+    m.relvel_mps = f.relvel_mps;
+    m.flags = flags;
+    return m;
+}
+
+} // namespace
+
+LcmBus::LcmBus(const LcmOptions &o) : url_(url_of(o)), lcm_(url_) {
+    if (!lcm_.good())
+        throw std::runtime_error("cannot open LCM on '" + (url_.empty() ? std::string("(default)") : url_) +
+                                 "' (a udpm:// URL needs multicast on lo: see tools/satmd_tools/lcm_netns.py)");
+    rx_fd_ = udpm_direct_open(url_.c_str(), false);
+    if (rx_fd_ < 0) {
+        lcm_.subscribe(kChCmd, &LcmBus::on_cmd, this);
+        lcm_.subscribe(kChStatus, &LcmBus::on_status, this);
+    } else {
+        rx_buf_.resize(65536);
+    }
+}
+
+LcmBus::~LcmBus() {
+    if (rx_fd_ >= 0) ::close(rx_fd_);
+}
+
+bool LcmBus::wait_controller(double wait_s) {
+    const auto deadline = due_at(Clock::now(), wait_s);
+    while (!have_status)
+        if (!serve_until(deadline) && Clock::now() >= deadline) return false;
+    return true;
+}
+
+bool LcmBus::serve_until(Clock::time_point deadline) {
+    if (rx_fd_ >= 0) {
+        for (;;) {
+            if (take_one()) return true;
+            if (errno_ != EAGAIN && errno_ != EWOULDBLOCK && errno_ != 0) return false;
+            if (!(wait_fd(rx_fd_, deadline) & POLLIN)) return false;
+        }
+    }
+    if (!(wait_fd(lcm_.getFileno(), deadline) & POLLIN)) return false;
+    lcm_.handle();
+    return true;
+}
+
+bool LcmBus::next_cmd(Clock::time_point deadline) {
+    for (;;) {
+        if (have_cmd) {
+            have_cmd = false;
+            return true;
+        }
+        if (Clock::now() >= deadline) return false;
+        if (Clock::now() < spin_until)
+            serve_until(Clock::now());
+        else
+            serve_until(deadline);
+    }
+}
+
+void LcmBus::publish(const SensorFrame &f, int32_t flags) {
+    const satmd::sensor_frame m = to_msg(f, flags);
+    lcm_.publish(kChSensor, &m);
+}
+
+// Reads queued datagrams until one for us was handled (true) or none is left
+// (false, errno_ = EAGAIN).
+bool LcmBus::take_one() {
+    for (;;) {
+        const ssize_t n = recv(rx_fd_, rx_buf_.data(), rx_buf_.size() - 1, 0);
+        if (n < 0) {
+            errno_ = errno;
+            return false;
+        }
+        errno_ = 0;
+        const char *ch = nullptr;
+        const uint8_t *data = nullptr;
+        uint32_t size = 0;
+        bool fragment = false;
+        if (!udpm_parse_short(rx_buf_.data(), static_cast<size_t>(n), &ch, &data, &size, &fragment)) {
+            ++(fragment ? rx_foreign : rx_bad); // LC03: a fragment, never ours
+            continue;
+        }
+        if (std::strcmp(ch, kChCmd) == 0) {
+            if (deliver(data, size, &LcmBus::on_cmd)) return true;
+            continue;
+        }
+        if (std::strcmp(ch, kChStatus) == 0) {
+            if (deliver(data, size, &LcmBus::on_status)) return true;
+            continue;
+        }
+        ++rx_foreign;
+    }
+}
+
+// Decodes one message of type M and hands it to `on`; false (counted) when it does not decode.
+template <class M>
+bool LcmBus::deliver(const uint8_t *data, uint32_t size, Handler<M> on) {
+    M m;
+    if (m.decode(data, 0, static_cast<int>(size)) < 0) {
+        ++rx_bad;
+        return false;
+    }
+    (this->*on)(nullptr, std::string(), &m);
+    return true;
+}
+
+void LcmBus::on_cmd(const lcm::ReceiveBuffer *, const std::string &, const satmd::damper_cmd *m) {
+    cmd = *m;
+    cmd_rx = Clock::now();
+    have_cmd = true;
+    ++cmds_rx;
+}
+
+void LcmBus::on_status(const lcm::ReceiveBuffer *, const std::string &, const satmd::ctrl_status *m) {
+    status = *m;
+    have_status = true;
+}
+
+void LcmBus::add_status_counters(std::vector<std::pair<std::string, double>> &c) const {
+    if (!have_status) return;
+    const satmd::ctrl_status &s = status;
+    c.insert(c.end(), {{"ctrl_steps", static_cast<double>(s.step)},
+                       {"ctrl_frames_received", static_cast<double>(s.frames_received)},
+                       {"ctrl_frames_rejected_decode", static_cast<double>(s.frames_rejected_decode)},
+                       {"ctrl_frames_rejected_nan", static_cast<double>(s.frames_rejected_nan)},
+                       {"ctrl_frames_rejected_range", static_cast<double>(s.frames_rejected_range)},
+                       {"ctrl_frames_out_of_order", static_cast<double>(s.frames_out_of_order)},
+                       {"ctrl_frames_skipped", static_cast<double>(s.frames_skipped)},
+                       {"ctrl_frames_lost", static_cast<double>(s.frames_lost)},
+                       {"ctrl_steps_missing", static_cast<double>(s.steps_missing)},
+                       {"ctrl_switches", static_cast<double>(s.switches)},
+                       {"ctrl_params_accepted", static_cast<double>(s.params_accepted)},
+                       {"ctrl_params_rejected", static_cast<double>(s.params_rejected)},
+                       {"ctrl_overruns", static_cast<double>(s.overruns)},
+                       {"ctrl_exec_max_us", s.exec_max_us},
+                       {"ctrl_jitter_p99_us", s.jitter_p99_us},
+                       {"ctrl_jitter_max_us", s.jitter_max_us}});
+}
+
+Sink::Sink(lcm::LCM *bus, const std::string &log_path) : bus_(bus) {
+    if (!log_path.empty()) {
+        log_ = std::make_unique<lcm::LogFile>(log_path, "w");
+        if (!log_->good()) throw std::runtime_error("cannot write LCM log '" + log_path + "'");
+    }
+}
+
+void Sink::write(const char *channel, int n) {
+    lcm::LogEvent ev;
+    ev.eventnum = events_++;
+    ev.timestamp = wall_utime();
+    ev.channel = channel;
+    ev.datalen = n;
+    ev.data = buf_.data();
+    log_->writeEvent(&ev);
+}
+
+} // namespace satmd::emu

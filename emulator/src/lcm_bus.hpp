@@ -1,0 +1,110 @@
+// satmd emulator: the rig's side of LCM, shared by lockstep and real time.
+//
+// With a udpm URL the rig reads the group's socket itself (udpm_direct.h, shared
+// with satmd-ctrl and satmd-logger) and skips other channels in place: liblcm's
+// receive thread and pipe cost a context switch on the lockstep loop's CPU per
+// datagram. Only short (unfragmented) messages are taken: damper_cmd and
+// ctrl_status always are. SATMD_LCM_DIRECT=0 keeps liblcm's receive path.
+#ifndef SATMD_EMU_LCM_BUS_HPP
+#define SATMD_EMU_LCM_BUS_HPP
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "rt_clock.hpp"
+#include "satmd/ctrl_status.hpp"
+#include "satmd/damper_cmd.hpp"
+#include "satmd/sensor_frame.hpp"
+#include "satmd_emu/link.hpp"
+#include "satmd_emu/transport_lcm.hpp"
+
+namespace satmd::emu {
+
+inline const char *const kChSensor = "SATMD_SENSOR";
+inline const char *const kChCmd = "SATMD_CMD";
+inline const char *const kChStatus = "SATMD_STATUS";
+inline const char *const kChTruth = "SATMD_TRUTH";
+inline const char *const kChRun = "SATMD_RUN";
+
+// Wall-clock time in microseconds since the epoch (LCM's utime).
+int64_t wall_utime();
+
+class LcmBus {
+public:
+    explicit LcmBus(const LcmOptions &o);
+    ~LcmBus();
+    LcmBus(const LcmBus &) = delete;
+    LcmBus &operator=(const LcmBus &) = delete;
+    lcm::LCM &lcm() { return lcm_; }
+    const std::string &url() const { return url_; }
+
+    // Wait for a first ctrl_status (the controller is up and subscribed).
+    bool wait_controller(double wait_s);
+    // Serve LCM until `deadline` or until a message arrived (returns true).
+    bool serve_until(Clock::time_point deadline);
+    // Lockstep: serve until a new command arrived (true) or `deadline`;
+    // busy-polls until spin_until before blocking.
+    bool next_cmd(Clock::time_point deadline);
+    void publish(const SensorFrame &f, int32_t flags);
+
+    // newest command received
+    bool have_cmd = false;
+    satmd::damper_cmd cmd;
+    Clock::time_point cmd_rx;
+    uint64_t cmds_rx = 0;
+    satmd::ctrl_status status;
+    bool have_status = false;
+    // direct receive: datagrams skipped (other channels / not LCM short messages / undecodable)
+    uint64_t rx_foreign = 0, rx_bad = 0;
+    // spin briefly before blocking: on a VM a blocked thread's wake-up costs
+    // tens of microseconds, a large part of a lockstep round trip
+    Clock::time_point spin_until{};
+
+    // The controller's ctrl_status counters as ctrl_* (when one arrived).
+    void add_status_counters(std::vector<std::pair<std::string, double>> &c) const;
+
+private:
+    bool take_one();
+    template <class M>
+    using Handler = void (LcmBus::*)(const lcm::ReceiveBuffer *, const std::string &, const M *);
+    template <class M>
+    bool deliver(const uint8_t *data, uint32_t size, Handler<M> on);
+    void on_cmd(const lcm::ReceiveBuffer *, const std::string &, const satmd::damper_cmd *m);
+    void on_status(const lcm::ReceiveBuffer *, const std::string &, const satmd::ctrl_status *m);
+    std::string url_;
+    lcm::LCM lcm_;
+    int rx_fd_ = -1, errno_ = 0;
+    std::vector<unsigned char> rx_buf_;
+};
+
+// Where messages go: the LCM bus, or a log file written directly (in-process runs).
+class Sink {
+public:
+    Sink(lcm::LCM *bus, const std::string &log_path);
+    template <class M>
+    void put(const char *channel, const M &m) {
+        if (bus_) bus_->publish(channel, &m);
+        if (log_) {
+            const int n = m.getEncodedSize();
+            buf_.resize(static_cast<size_t>(n));
+            m.encode(buf_.data(), 0, n);
+            write(channel, n);
+        }
+    }
+
+private:
+    void write(const char *channel, int n);
+    lcm::LCM *bus_;
+    std::unique_ptr<lcm::LogFile> log_;
+    std::vector<unsigned char> buf_;
+    int64_t events_ = 0;
+};
+
+} // namespace satmd::emu
+
+#endif
