@@ -29,14 +29,14 @@ add_executable(rig-emu src/main.cpp)
 target_link_libraries(rig-emu PRIVATE satmd_emu CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
 
-# LCM transport (issue 3): --transport lcm, --lcm-log, rig_truth/run_info publishing.
+# LCM transport: --transport lcm, --lcm-log, rig_truth/run_info publishing.
 if(SATMD_HAVE_LCM AND TARGET satmd_lcmtypes_cpp)
   target_sources(satmd_emu PRIVATE src/transport_lcm.cpp src/lcm_bus.cpp)
   target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11 satmd_udpm)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_LCM=1)
 endif()
 
-# SocketCAN transport (issue 4): rig-emu run --can IFACE / --transport can-inproc.
+# SocketCAN transport: rig-emu run --can IFACE / --transport can-inproc.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_sources(satmd_emu PRIVATE src/transport_can.cpp ${PROJECT_SOURCE_DIR}/firmware/port/linux/can_socket.c)
   target_include_directories(satmd_emu PRIVATE ${PROJECT_SOURCE_DIR}/firmware/port/linux)

@@ -169,12 +169,12 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
 #endif
     // one if / else-if chain: each transport's branch is the statement after the previous `else`
 #ifdef SATMD_HAVE_CAN
-    if (can_selected(g_can, transport)) { // SocketCAN transport (issue 4)
+    if (can_selected(g_can, transport)) { // SocketCAN transport
         r = run_can(rc, g_can, transport, link_name);
     } else
 #endif
 #ifdef SATMD_HAVE_LCM
-    if (transport == "lcm" || !g_lcm.log_path.empty()) { // LCM transport / LCM log (issue 3)
+    if (transport == "lcm" || !g_lcm.log_path.empty()) { // LCM transport / LCM log
         r = run_lcm(rc, RunDescription{model, params_json(ps).dump()}, g_lcm, transport, link_name);
     } else
 #endif

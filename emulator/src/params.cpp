@@ -24,7 +24,7 @@ ParamDef word(const char *key, const char *def, std::vector<std::string> choices
 
 std::vector<ParamDef> build_defs() {
     // SI units throughout. Defaults: the reference configuration of
-    // rig-model.md section 2 (REF-DBG-like: CDFD + DBG, continuous control).
+    // docs/physics.md, parameters (REF-DBG-like: CDFD + DBG, continuous control).
     return {
         real("primary.mass", "kg", 950, 1, 1e6, "primary (table) mass m"),
         real("primary.freq_hz", "Hz", 23, 0.1, 1000, "primary natural frequency; k = m (2 pi f)^2"),

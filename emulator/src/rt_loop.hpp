@@ -185,12 +185,8 @@ RunResult realtime_loop(const RigConfig &rc, Port &port, const RtLoopSpec &spec,
 // realtime_loop for the run's damper model.
 template <class Port>
 RunResult run_realtime(const RigConfig &rc, Port &port, const RtLoopSpec &spec, RtStats &rt) {
-    switch (rc.damper.type) {
-    case DamperType::LuGre: return realtime_loop<DamperType::LuGre>(rc, port, spec, rt);
-    case DamperType::Ideal: return realtime_loop<DamperType::Ideal>(rc, port, spec, rt);
-    case DamperType::None: break;
-    }
-    return realtime_loop<DamperType::None>(rc, port, spec, rt);
+    return with_damper(rc.damper.type,
+                       [&](auto d) { return realtime_loop<decltype(d)::value>(rc, port, spec, rt); });
 }
 
 } // namespace satmd::emu

@@ -36,7 +36,7 @@ RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
         if (c.seq != f.seq) ++cnt.seq_mismatch;
         into = c.cmd_V;
     };
-    // every analysis row to the link too (LCM: rig_truth), issue 3
+    // every analysis row to the link too (LCM: rig_truth)
     auto on_row = [&](const double *r) { link.on_row(r); };
 
     // countdown instead of n % sps (a 64-bit division per step)
@@ -97,12 +97,7 @@ RunResult run(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
 } // namespace
 
 RunResult simulate(const RigConfig &rc, ControllerLink &link, bool keep_trace) {
-    switch (rc.damper.type) {
-    case DamperType::LuGre: return run<DamperType::LuGre>(rc, link, keep_trace);
-    case DamperType::Ideal: return run<DamperType::Ideal>(rc, link, keep_trace);
-    case DamperType::None: break;
-    }
-    return run<DamperType::None>(rc, link, keep_trace);
+    return with_damper(rc.damper.type, [&](auto d) { return run<decltype(d)::value>(rc, link, keep_trace); });
 }
 
 } // namespace satmd::emu

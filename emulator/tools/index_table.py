@@ -1,4 +1,4 @@
-"""Index table of rig-emu runs against the thesis (rig-model.md section 5).
+"""Index table of rig-emu runs against the thesis (docs/physics.md, reference results).
 
     python emulator/tools/index_table.py PREFIX...      (PREFIX.npy + PREFIX.json from rig-emu run)
 

@@ -1,4 +1,4 @@
-"""The thesis table through rig-emu (rig-model.md section 5), with the project's estimator.
+"""The thesis table through rig-emu (docs/physics.md, reference results), with the project's estimator.
 
     python tests/emulator/test_reference.py RIG_EMU
 

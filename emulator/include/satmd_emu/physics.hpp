@@ -1,4 +1,4 @@
-// satmd emulator: the rig's physics (rig-model.md sections 1-2).
+// satmd emulator: the rig's physics (docs/physics.md, structure, friction damper, ideal damper, excitation).
 //
 //   m  x''  = -k x - c x' + ka (xa - x) + ca (xa' - x') - F_d + f_ex(t)
 //   ma xa'' =          - ka (xa - x) - ca (xa' - x') + F_d

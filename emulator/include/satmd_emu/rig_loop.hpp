@@ -27,6 +27,7 @@
 #include <ctime>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "satmd_emu/config.hpp"
 #include "satmd_emu/physics.hpp"
@@ -40,6 +41,18 @@ inline double thread_cpu_s() {
     timespec ts{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// f(std::integral_constant<DamperType, D>{}) for damper model t: one
+// instantiation of a run loop per model.
+template <class F>
+decltype(auto) with_damper(DamperType t, F &&f) {
+    switch (t) {
+    case DamperType::LuGre: return f(std::integral_constant<DamperType, DamperType::LuGre>{});
+    case DamperType::Ideal: return f(std::integral_constant<DamperType, DamperType::Ideal>{});
+    case DamperType::None: break;
+    }
+    return f(std::integral_constant<DamperType, DamperType::None>{});
 }
 
 template <DamperType D>

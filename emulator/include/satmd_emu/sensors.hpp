@@ -1,4 +1,4 @@
-// satmd emulator: the rig's sensors (rig-model.md section 6).
+// satmd emulator: the rig's sensors (docs/physics.md, sensors).
 //
 // Accelerometers (table, auxiliary mass, shaker armature) through charge
 // amplifiers modelled as a 2nd-order Butterworth low-pass (-3 dB at
