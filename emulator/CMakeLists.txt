@@ -26,7 +26,7 @@ target_compile_options(satmd_emu PRIVATE ${SATMD_EMU_WARNINGS} $<$<CONFIG:Releas
 set_target_properties(satmd_emu PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
 
 add_executable(rig-emu src/main.cpp)
-target_link_libraries(rig-emu PRIVATE satmd_emu CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(rig-emu PRIVATE satmd_emu satmd_param_text CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
 
 # LCM transport: --transport lcm, --lcm-log, rig_truth/run_info publishing.

@@ -2,6 +2,7 @@
 // ParamSet into the plain RigConfig the simulation runs on.
 #include "satmd_emu/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace satmd::emu {
@@ -16,11 +17,11 @@ using Overrides = std::vector<std::pair<std::string, std::string>>;
 
 // Continuous-control thesis references: ideal noiseless sensors, the law
 // evaluated at the integration rate.
-const Overrides kContinuous = {{"controller.mode", "continuous"}, {"controller.sensing", "ideal"}};
+const Overrides kContinuous = {{"controller.mode", "continuous"}, {"controller.sense", "ideal"}};
 // Firmware configurations: the core at its real loop rate with its own
 // signal chain from the accelerometers.
 const Overrides kFirmware = {{"controller.mode", "sampled"}, {"controller.rate_hz", "500"},
-                             {"controller.sensing", "accel"}, {"controller.delay_samples", "1"}};
+                             {"controller.sense", "accel"}, {"controller.delay_samples", "1"}};
 
 Overrides join(const Overrides &a, const Overrides &b) {
     Overrides r = a;
@@ -38,30 +39,40 @@ void derive_optimal_passive(ParamSet &ps) {
                       "model ref-op: tmd.zeta = sqrt(3 mu / (8 (1+mu)^3))");
 }
 
+// The firmware rejects samples beyond the sensor ranges it is told: unless
+// set, its limits are the rig's sensor ranges.
+void derive_sensor_limits(ParamSet &ps) {
+    const std::pair<const char *, const char *> limits[] = {
+        {"controller.accel_max_mps2", "sensors.accel_range_mps2"},
+        {"controller.disp_max_m", "sensors.lvdt_table_range_m"}};
+    for (const auto &[limit, range] : limits)
+        if (!ps.written(limit)) ps.set_number(limit, ps.num(range), std::string("derived: ") + limit + " = " + range);
+}
+
 std::vector<ModelPreset> build_models() {
     return {
         {"ref-op", "optimal passive TMD (beta = 1/(1+mu), zeta_a = sqrt(3mu/(8(1+mu)^3))), no damper",
-         join(kContinuous, {{"damper.type", "none"}, {"controller.algorithm", "passive"}}),
+         join(kContinuous, {{"damper.type", "none"}, {"controller.law", "passive"}}),
          derive_optimal_passive},
         {"ref-isa", "ideal semi-active: switchable viscous damper zeta_on 2, DBG, + 1 % passive",
          join(kContinuous, {{"tmd.beta", "0.943"}, {"tmd.zeta", "0.01"}, {"damper.type", "ideal"},
-                            {"damper.zeta_on", "2"}, {"controller.algorithm", "dbg"}}),
+                            {"damper.zeta_on", "2"}, {"controller.law", "dbg"}}),
          nullptr},
         {"ref-dbg", "practical: CDFD (LuGre) + 1 % passive, DBG",
          join(kContinuous, {{"tmd.beta", "0.965"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                            {"controller.algorithm", "dbg"}}),
+                            {"controller.law", "dbg"}}),
          nullptr},
         {"ref-vbg", "practical: CDFD (LuGre) + 1 % passive, VBG",
          join(kContinuous, {{"tmd.beta", "0.92"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                            {"controller.algorithm", "vbg"}}),
+                            {"controller.law", "vbg"}}),
          nullptr},
         {"davbg", "practical: CDFD (LuGre) + 1 % passive, DaVBG w = 115 1/s",
          join(kContinuous, {{"tmd.beta", "0.852"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                            {"controller.algorithm", "davbg"}, {"controller.w", "115"}}),
+                            {"controller.law", "davbg"}, {"controller.w_per_s", "115"}}),
          nullptr},
         {"bare", "the bare primary, no TMD (I1 = 50, I2 = 4.64 expected)",
          join(kContinuous, {{"tmd.mass_ratio", "0"}, {"damper.type", "none"},
-                            {"controller.algorithm", "passive"}}),
+                            {"controller.law", "passive"}}),
          nullptr},
         // Product configuration. w and beta found by a search over the
         // sampled, accel-sensed loop (see emulator/README.md, "fw-davbg tuning").
@@ -69,20 +80,20 @@ std::vector<ModelPreset> build_models() {
         // better than the LVDT derivative on I1 in this loop.
         {"fw-davbg", "firmware at 500 Hz, accelerometers only, DaVBG with the best w for that loop (w 15, beta 0.87)",
          join(kFirmware, {{"tmd.beta", "0.87"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                          {"controller.relvel", "accel"}, {"controller.algorithm", "davbg"},
-                          {"controller.w", "15"}}),
+                          {"controller.relvel_src", "accel"}, {"controller.law", "davbg"},
+                          {"controller.w_per_s", "15"}}),
          nullptr},
         {"fw-dbg", "firmware at 500 Hz, accel sensing, DBG (REF-DBG tuning)",
          join(kFirmware, {{"tmd.beta", "0.965"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                          {"controller.algorithm", "dbg"}}),
+                          {"controller.law", "dbg"}}),
          nullptr},
         {"fw-vbg", "firmware at 500 Hz, accel sensing, VBG (REF-VBG tuning)",
          join(kFirmware, {{"tmd.beta", "0.92"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                          {"controller.algorithm", "vbg"}}),
+                          {"controller.law", "vbg"}}),
          nullptr},
         {"fw-passive", "firmware at 500 Hz, constant command cmd_passive_V (friction-damped passive TMD)",
          join(kFirmware, {{"tmd.beta", "0.943"}, {"tmd.zeta", "0.01"}, {"damper.type", "lugre"},
-                          {"controller.algorithm", "passive"}}),
+                          {"controller.law", "passive"}}),
          nullptr},
     };
 }
@@ -94,6 +105,34 @@ int integral_ratio(double num, double den, const std::string &what) {
         fail(what + ": must divide sim.rate_hz=" + fmt_num(num) + " into an integer (ratio " +
              fmt_num(r) + ")");
     return static_cast<int>(n);
+}
+
+// The firmware's configuration from the controller.<key> values, field by
+// field through the core's table (enums by the index of their name).
+ctl_config_t core_config(const ParamSet &ps) {
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    for (const ParamDef &d : param_defs()) {
+        if (!d.core) continue;
+        double v = 0;
+        if (d.kind == ParamKind::Enum)
+            v = static_cast<double>(std::find(d.choices.begin(), d.choices.end(), ps.text(d.key)) - d.choices.begin());
+        else
+            v = ps.num(d.key);
+        ctl_param_put(&cfg, d.core, static_cast<float>(v));
+    }
+    return cfg;
+}
+
+// The table's bounds relative to the loop rate (the firmware's own test).
+void check_rate_bounds(const ParamSet &ps, double ctl_rate) {
+    for (const ParamDef &d : param_defs()) {
+        if (!d.core || d.max_rate_frac <= 0) continue;
+        const double v = ps.num(d.key);
+        if (ctl_param_check(d.core, static_cast<float>(v), static_cast<float>(ctl_rate)) != CTL_OK)
+            fail(d.key + "=" + fmt_num(v) + ": out of range " + (d.min_exclusive ? "(" : "[") + fmt_num(d.min) + ", " +
+                 fmt_num(d.max_rate_frac * ctl_rate) + ") for a loop at " + fmt_num(ctl_rate) + " Hz");
+    }
 }
 
 } // namespace
@@ -122,6 +161,7 @@ ParamSet build_params(const std::string &model, const std::string &config_path,
     if (!config_path.empty()) apply_toml_file(ps, config_path);
     for (const auto &a : assignments) apply_assignment(ps, a);
     if (mp->derive) mp->derive(ps);
+    derive_sensor_limits(ps);
     return ps;
 }
 
@@ -172,20 +212,13 @@ RigConfig resolve(const std::string &model, const ParamSet &ps) {
         d.curve = parse_curve("damper.curve=" + curve, curve);
 
     ControllerConfig &c = rc.ctl;
-    const std::string &alg = ps.text("controller.algorithm");
-    c.law = alg == "dbg" ? Law::Dbg : alg == "vbg" ? Law::Vbg : alg == "davbg" ? Law::Davbg : Law::Passive;
-    c.w_per_s = ps.num("controller.w");
     c.mode = ps.text("controller.mode") == "sampled" ? ControlMode::Sampled : ControlMode::Continuous;
     c.rate_hz = ps.num("controller.rate_hz");
-    c.sensing = ps.text("controller.sensing") == "accel" ? Sensing::Accel : Sensing::Ideal;
-    c.hp_hz = ps.num("controller.hp_hz");
-    c.hp_order = static_cast<int>(ps.num("controller.hp_order"));
-    c.relvel = ps.text("controller.relvel") == "accel" ? RelVelSource::Accel : RelVelSource::Lvdt;
-    c.relvel_lp_hz = ps.num("controller.relvel_lp_hz");
+    c.sensing = ps.text("controller.sense") == "accel" ? Sensing::Accel : Sensing::Ideal;
     c.cmd_on_V = ps.num("controller.cmd_on_V");
     c.cmd_off_V = ps.num("controller.cmd_off_V");
-    c.cmd_passive_V = ps.num("controller.cmd_passive_V");
     c.delay_samples = static_cast<int>(ps.num("controller.delay_samples"));
+    c.core = core_config(ps);
 
     SensorConfig &s = rc.sensors;
     s.accel_lp_hz = ps.num("sensors.accel_lp_hz");
@@ -218,13 +251,7 @@ RigConfig resolve(const std::string &model, const ParamSet &ps) {
     if (c.mode == ControlMode::Sampled)
         rc.steps_per_sample =
             integral_ratio(rc.sim_rate_hz, c.rate_hz, "controller.rate_hz=" + fmt_num(c.rate_hz));
-    const double ctl_rate = c.mode == ControlMode::Sampled ? c.rate_hz : rc.sim_rate_hz;
-    if (c.sensing == Sensing::Accel && c.hp_hz >= 0.1 * ctl_rate)
-        fail("controller.hp_hz=" + fmt_num(c.hp_hz) + ": out of range (0, " + fmt_num(0.1 * ctl_rate) +
-             ") for a loop at " + fmt_num(ctl_rate) + " Hz");
-    if (c.relvel_lp_hz >= 0.45 * ctl_rate)
-        fail("controller.relvel_lp_hz=" + fmt_num(c.relvel_lp_hz) + ": out of range [0, " +
-             fmt_num(0.45 * ctl_rate) + ") for a loop at " + fmt_num(ctl_rate) + " Hz");
+    check_rate_bounds(ps, c.mode == ControlMode::Sampled ? c.rate_hz : rc.sim_rate_hz);
     if (s.accel_lp_hz >= 0.45 * rc.sim_rate_hz)
         fail("sensors.accel_lp_hz=" + fmt_num(s.accel_lp_hz) + ": out of range [1, " +
              fmt_num(0.45 * rc.sim_rate_hz) + ") for sim.rate_hz=" + fmt_num(rc.sim_rate_hz));

@@ -10,26 +10,12 @@ namespace satmd::emu {
 
 // The firmware core's configuration for a rig configuration: the one mapping,
 // used by the in-process link and printed for an external controller
-// (rig-emu ctl-config -> satmd-ctrl --set ...).
+// (rig-emu ctl-config -> satmd-ctrl --set ...). Every field is its
+// controller.<key> (config.cpp, core_config) except the loop rate of a
+// continuous controller: it is called every integration step.
 ctl_config_t controller_config(const RigConfig &rc) {
-    ctl_config_t cfg;
-    ctl_config_default(&cfg);
-    const ControllerConfig &c = rc.ctl;
-    const bool sampled = c.mode == ControlMode::Sampled;
-    cfg.rate_hz = static_cast<float>(sampled ? c.rate_hz : rc.sim_rate_hz);
-    cfg.sense = c.sensing == Sensing::Accel ? CTL_SENSE_ACCEL : CTL_SENSE_IDEAL;
-    cfg.hp_corner_hz = static_cast<float>(c.hp_hz);
-    cfg.hp_order = static_cast<uint8_t>(c.hp_order);
-    cfg.relvel_src = c.relvel == RelVelSource::Accel ? CTL_RELVEL_ACCEL : CTL_RELVEL_LVDT;
-    cfg.relvel_lp_hz = static_cast<float>(c.relvel_lp_hz);
-    cfg.law = static_cast<ctl_law_t>(static_cast<int>(c.law));
-    cfg.w_per_s = static_cast<float>(c.w_per_s);
-    cfg.cmd_on_V = static_cast<float>(c.cmd_on_V);
-    cfg.cmd_off_V = static_cast<float>(c.cmd_off_V);
-    cfg.cmd_passive_V = static_cast<float>(c.cmd_passive_V);
-    // the firmware rejects samples beyond the sensor ranges it is told
-    cfg.accel_max_mps2 = static_cast<float>(rc.sensors.accel_range_mps2);
-    cfg.disp_max_m = static_cast<float>(rc.sensors.lvdt_table_range_m);
+    ctl_config_t cfg = rc.ctl.core;
+    if (rc.ctl.mode != ControlMode::Sampled) cfg.rate_hz = static_cast<float>(rc.sim_rate_hz);
     return cfg;
 }
 
@@ -69,8 +55,8 @@ public:
                 {"rejected_range", c.rejected_range},
                 {"missing", c.missing},
                 {"failsafe_steps", c.failsafe_steps},
-                {"param_rejected", c.params_rejected},
-                {"param_accepted", c.params_accepted},
+                {"params_rejected", c.params_rejected},
+                {"params_accepted", c.params_accepted},
                 {"period_faults", c.period_faults},
                 {"switches", c.switches}};
     }

@@ -2,11 +2,13 @@
 //
 //   rig-emu params [--json]
 //   rig-emu models [--json]
+//   rig-emu ctl-config --model NAME [--config F.toml] [--set KEY=VALUE]... [--json]
 //   rig-emu run --model NAME [--config F.toml] [--set KEY=VALUE]... --out PREFIX
 //               [--transport inproc] [--quiet]
 //
 // Configuration errors: one line "rig-emu: error: ..." on stderr, exit 2.
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
@@ -16,6 +18,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "satmd/param_text.h"
 #include "satmd_emu/config.hpp"
 #include "satmd_emu/link.hpp"
 #include "satmd_emu/npy.hpp"
@@ -44,20 +47,24 @@ const char *kind_name(ParamKind k) {
 }
 
 int cmd_params(bool as_json) {
-    json arr = json::array();
-    for (const auto &d : param_defs()) {
-        json j = {{"key", d.key}, {"kind", kind_name(d.kind)}, {"unit", d.unit}, {"help", d.help}};
-        if (d.kind == ParamKind::Real || d.kind == ParamKind::Integer) {
-            j["default"] = d.def;
-            j["min"] = d.min;
-            j["max"] = d.max;
-        } else {
-            j["default"] = d.def_text;
-            if (d.kind == ParamKind::Enum) j["choices"] = d.choices;
-        }
-        arr.push_back(j);
-    }
     if (as_json) {
+        json arr = json::array();
+        for (const auto &d : param_defs()) {
+            json j = {{"key", d.key}, {"alias", d.alias.empty() ? json(nullptr) : json(d.alias)},
+                      {"kind", kind_name(d.kind)}, {"unit", d.unit}, {"help", d.help}};
+            if (d.kind == ParamKind::Real || d.kind == ParamKind::Integer) {
+                j["default"] = d.def;
+                j["min"] = d.min;
+                j["max"] = std::isinf(d.max) ? json(nullptr) : json(d.max); // null: no upper bound
+                j["min_exclusive"] = d.min_exclusive;
+                j["max_rate_frac"] = d.max_rate_frac > 0 ? json(d.max_rate_frac) : json(nullptr);
+            } else {
+                j["default"] = d.def_text;
+                if (d.kind == ParamKind::Enum) j["choices"] = d.choices;
+            }
+            j["firmware_key"] = d.core ? json(d.core->key) : json(nullptr);
+            arr.push_back(j);
+        }
         std::cout << arr.dump() << "\n";
         return 0;
     }
@@ -65,16 +72,17 @@ int cmd_params(bool as_json) {
         std::string dflt, range;
         if (d.kind == ParamKind::Real || d.kind == ParamKind::Integer) {
             dflt = fmt_num(d.def);
-            range = "[" + fmt_num(d.min) + ", " + fmt_num(d.max) + "]";
+            range = range_text(d);
         } else if (d.kind == ParamKind::Enum) {
             dflt = d.def_text;
-            for (size_t i = 0; i < d.choices.size(); ++i) range += (i ? "|" : "") + d.choices[i];
+            range = choices_text(d);
         } else {
             dflt = d.def_text.empty() ? "(linear)" : d.def_text;
             range = "V:N,...";
         }
+        const std::string help = d.alias.empty() ? d.help : d.help + " (also " + d.alias + ")";
         std::printf("%-28s %-8s %-12s %-24s %s\n", d.key.c_str(), d.unit.c_str(), dflt.c_str(), range.c_str(),
-                    d.help.c_str());
+                    help.c_str());
     }
     return 0;
 }
@@ -120,32 +128,21 @@ LcmOptions g_lcm; // --transport lcm / --lcm-log options (transport_lcm.hpp)
 CanOptions g_can; // --can IFACE / --transport can-inproc options (transport_can.hpp)
 #endif
 
-// The firmware configuration of a model as satmd-ctrl keys (KEY=VALUE lines),
-// so an external controller runs exactly what the in-process link runs.
-int cmd_ctl_config(const std::string &model, const std::string &config, const std::vector<std::string> &sets) {
+// The firmware configuration of a model as satmd-ctrl keys (KEY=VALUE lines,
+// or the JSON of satmd-ctrl --print-config --json), so an external controller
+// runs exactly what the in-process link runs.
+int cmd_ctl_config(const std::string &model, const std::string &config, const std::vector<std::string> &sets,
+                   bool as_json) {
     const ParamSet ps = build_params(model, config, sets);
     const RigConfig rc = resolve(model, ps);
     const ctl_config_t c = controller_config(rc);
-    static const char *const law[] = {"passive", "dbg", "vbg", "davbg"};
+    if (as_json) {
+        satmd_param_print_json(stdout, &c);
+        return 0;
+    }
     // comment lines (#) are for the launcher: a continuous controller cannot be external
     std::printf("# controller.mode=%s\n", rc.ctl.mode == ControlMode::Sampled ? "sampled" : "continuous");
-    auto f = [](const char *k, float v) { std::printf("%s=%.9g\n", k, static_cast<double>(v)); };
-    f("rate_hz", c.rate_hz);
-    std::printf("sense=%s\n", c.sense == CTL_SENSE_ACCEL ? "accel" : "ideal");
-    f("hp_corner_hz", c.hp_corner_hz);
-    std::printf("hp_order=%u\n", static_cast<unsigned>(c.hp_order));
-    std::printf("relvel_src=%s\n", c.relvel_src == CTL_RELVEL_ACCEL ? "accel" : "lvdt");
-    f("relvel_lp_hz", c.relvel_lp_hz);
-    std::printf("law=%s\n", law[static_cast<int>(c.law) & 3]);
-    f("w_per_s", c.w_per_s);
-    f("cmd_on_V", c.cmd_on_V);
-    f("cmd_off_V", c.cmd_off_V);
-    f("cmd_passive_V", c.cmd_passive_V);
-    f("cmd_failsafe_V", c.cmd_failsafe_V);
-    std::printf("stale_limit=%lu\n", static_cast<unsigned long>(c.stale_limit));
-    f("accel_max_mps2", c.accel_max_mps2);
-    f("disp_max_m", c.disp_max_m);
-    f("vel_max_mps", c.vel_max_mps);
+    satmd_param_print(stdout, &c);
     return 0;
 }
 
@@ -260,6 +257,7 @@ int main(int argc, char **argv) {
     p_ctl->add_option("--model", model, "model preset (rig-emu models)")->required();
     p_ctl->add_option("--config", config, "TOML file; tables map to key prefixes");
     p_ctl->add_option("--set", sets, "KEY=VALUE (repeatable, later wins)")->take_all();
+    p_ctl->add_flag("--json", json_out, "as satmd-ctrl --print-config --json: the parameter table with these values");
 
     try {
         app.parse(argc, argv);
@@ -272,7 +270,7 @@ int main(int argc, char **argv) {
     try {
         if (*p_params) return cmd_params(json_out);
         if (*p_models) return cmd_models(json_out);
-        if (*p_ctl) return cmd_ctl_config(model, config, sets);
+        if (*p_ctl) return cmd_ctl_config(model, config, sets, json_out);
         return cmd_run(model, config, sets, out, transport, quiet);
     } catch (const ConfigError &e) {
         std::fprintf(stderr, "rig-emu: error: %s\n", e.what());

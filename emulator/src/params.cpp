@@ -1,6 +1,7 @@
 // satmd emulator: every parameter, declared once.
 #include "satmd_emu/params.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,20 +13,74 @@ namespace satmd::emu {
 
 namespace {
 
+ParamDef declare(std::string key, ParamKind kind, std::string unit, double def, double lo, double hi,
+                 std::string def_text, std::vector<std::string> choices, std::string help) {
+    ParamDef d;
+    d.key = std::move(key);
+    d.kind = kind;
+    d.unit = std::move(unit);
+    d.def = def;
+    d.min = lo;
+    d.max = hi;
+    d.def_text = std::move(def_text);
+    d.choices = std::move(choices);
+    d.help = std::move(help);
+    return d;
+}
 ParamDef real(const char *key, const char *unit, double def, double lo, double hi, const char *help) {
-    return ParamDef{key, ParamKind::Real, unit, def, lo, hi, "", {}, help};
+    return declare(key, ParamKind::Real, unit, def, lo, hi, "", {}, help);
 }
 ParamDef integer(const char *key, const char *unit, double def, double lo, double hi, const char *help) {
-    return ParamDef{key, ParamKind::Integer, unit, def, lo, hi, "", {}, help};
+    return declare(key, ParamKind::Integer, unit, def, lo, hi, "", {}, help);
 }
 ParamDef word(const char *key, const char *def, std::vector<std::string> choices, const char *help) {
-    return ParamDef{key, ParamKind::Enum, "", 0, 0, 0, def, std::move(choices), help};
+    return declare(key, ParamKind::Enum, "", 0, 0, 0, def, std::move(choices), help);
+}
+
+// The float the table holds as the decimal it was written as (0.005f -> 0.005):
+// the shortest text that reads back to the same float.
+double decimal(float f) {
+    if (!std::isfinite(f)) return static_cast<double>(f);
+    char b[32];
+    for (int digits = 1; digits <= 9; ++digits) {
+        std::snprintf(b, sizeof b, "%.*g", digits, static_cast<double>(f));
+        const double v = std::strtod(b, nullptr);
+        if (static_cast<float>(v) == f) return v;
+    }
+    return static_cast<double>(f);
+}
+
+// What the emulator adds to the table's help line.
+const char *emulator_note(const std::string &key) {
+    if (key == "rate_hz") return "; sampled mode, must divide sim.rate_hz (continuous mode: sim.rate_hz)";
+    if (key == "accel_max_mps2") return "; default sensors.accel_range_mps2";
+    if (key == "disp_max_m") return "; default sensors.lvdt_table_range_m";
+    return "";
+}
+
+// controller.<key> for one entry of the firmware's parameter table.
+ParamDef core_def(const ctl_param_desc_t &t) {
+    ParamDef d = declare(std::string("controller.") + t.key, ParamKind::Real, t.unit, decimal(t.def), decimal(t.min),
+                         decimal(t.max), "", {}, std::string(t.help) + emulator_note(t.key));
+    if (t.alias) d.alias = std::string("controller.") + t.alias;
+    d.min_exclusive = t.min_exclusive;
+    d.max_rate_frac = decimal(t.max_rate_frac);
+    d.core = &t;
+    if (t.type == CTL_PTYPE_U8 || t.type == CTL_PTYPE_U32) d.kind = ParamKind::Integer;
+    if (t.type == CTL_PTYPE_ENUM) {
+        d.kind = ParamKind::Enum;
+        d.choices.assign(t.values, t.values + t.n_values);
+        d.def_text = t.values[static_cast<size_t>(t.def)];
+        d.def = d.min = d.max = 0;
+    }
+    return d;
 }
 
 std::vector<ParamDef> build_defs() {
     // SI units throughout. Defaults: the reference configuration of
-    // docs/physics.md, parameters (REF-DBG-like: CDFD + DBG, continuous control).
-    return {
+    // docs/physics.md, parameters (CDFD, continuous control); the controller's
+    // are the firmware's.
+    std::vector<ParamDef> defs = {
         real("primary.mass", "kg", 950, 1, 1e6, "primary (table) mass m"),
         real("primary.freq_hz", "Hz", 23, 0.1, 1000, "primary natural frequency; k = m (2 pi f)^2"),
         real("primary.zeta", "", 0.01, 0, 1, "primary damping ratio; c = 2 zeta m omega"),
@@ -43,27 +98,14 @@ std::vector<ParamDef> build_defs() {
         real("damper.bandwidth_hz", "Hz", 115, 0.1, 1e5, "actuator 2nd-order low-pass natural frequency"),
         real("damper.act_zeta", "", 0.7, 0.05, 5, "actuator 2nd-order low-pass damping ratio"),
         real("damper.zeta_on", "", 2, 0, 100, "ideal damper: damping ratio at 10 V; c = (V/10) 2 zeta_on ma omega_a"),
-        ParamDef{"damper.curve", ParamKind::Table, "V:N", 0, 0, 0, "", {},
-                 "voltage -> requested friction level, \"V:N,V:N,...\" (linear between points, "
-                 "clamped outside); empty = linear 0 V -> f_min, 10 V -> f_max"},
-        word("controller.algorithm", "dbg", {"passive", "dbg", "vbg", "davbg"},
-             "control law: constant command, displacement/velocity/displacement-and-velocity groundhook"),
-        real("controller.w", "1/s", 115, 0, 1e6, "DaVBG displacement weight: s = w x + x'"),
+        declare("damper.curve", ParamKind::Table, "V:N", 0, 0, 0, "", {},
+                "voltage -> requested friction level, \"V:N,V:N,...\" (linear between points, "
+                "clamped outside); empty = linear 0 V -> f_min, 10 V -> f_max"),
         word("controller.mode", "continuous", {"continuous", "sampled"},
              "continuous: law evaluated every integration step on true states; sampled: at rate_hz with the sensor model and ZOH"),
-        real("controller.rate_hz", "Hz", 500, 10, 50000, "controller loop rate (sampled mode); must divide sim.rate_hz"),
-        word("controller.sensing", "ideal", {"ideal", "accel"},
-             "ideal: true x, x', x'-xa'; accel: the firmware's own chain from accelerometers / LVDT"),
-        real("controller.hp_hz", "Hz", 1.5, 0.01, 1000, "firmware integrator high-pass corner (accel sensing)"),
-        integer("controller.hp_order", "", 3, 2, 4, "firmware integrator high-pass order"),
-        word("controller.relvel", "lvdt", {"lvdt", "accel"},
-             "firmware relative velocity source (accel sensing): LVDT derivative or integrated accel difference"),
-        real("controller.relvel_lp_hz", "Hz", 100, 0, 25000, "low-pass after the LVDT derivative; 0 = none"),
-        real("controller.cmd_on_V", "V", 10, 0, 10, "command when ON"),
-        real("controller.cmd_off_V", "V", 0, 0, 10, "command when OFF"),
-        real("controller.cmd_passive_V", "V", 5, 0, 10, "command of the passive law"),
         integer("controller.delay_samples", "samples", 1, 0, 100,
                 "sampled mode: the command computed from sample k is applied from t_{k+delay}"),
+        // here: controller.<key> of every firmware parameter (core_defs)
         real("sensors.accel_lp_hz", "Hz", 100, 1, 1e5, "charge amplifier low-pass (2nd-order Butterworth) -3 dB corner"),
         real("sensors.accel_noise_mps2", "m/s^2", 0, 0, 100, "accelerometer white noise RMS (seeded)"),
         real("sensors.lvdt_noise_m", "m", 0, 0, 1e-2, "LVDT white noise RMS (seeded)"),
@@ -84,19 +126,14 @@ std::vector<ParamDef> build_defs() {
         real("sim.analysis_rate_hz", "Hz", 2000, 1, 1e7, "rate of the written time series; must divide sim.rate_hz"),
         integer("sim.seed", "", 1, 0, 4294967295.0, "noise generator seed"),
     };
+    auto at = std::find_if(defs.begin(), defs.end(), [](const ParamDef &d) { return d.key == "sensors.accel_lp_hz"; });
+    std::vector<ParamDef> core;
+    for (size_t i = 0; i < ctl_params_count(); ++i) core.push_back(core_def(ctl_params_table()[i]));
+    defs.insert(at, core.begin(), core.end());
+    return defs;
 }
 
 [[noreturn]] void fail(const std::string &msg) { throw ConfigError(msg); }
-
-std::string range_text(const ParamDef &d) {
-    return "[" + fmt_num(d.min) + ", " + fmt_num(d.max) + "]";
-}
-
-std::string choices_text(const ParamDef &d) {
-    std::string s;
-    for (size_t i = 0; i < d.choices.size(); ++i) s += (i ? "|" : "") + d.choices[i];
-    return s;
-}
 
 bool parse_double(const std::string &s, double &out) {
     if (s.empty()) return false;
@@ -115,6 +152,23 @@ std::string fmt_num(double v) {
     return buf;
 }
 
+std::string range_text(const ParamDef &d) {
+    std::string hi;
+    if (d.max_rate_frac > 0)
+        hi = fmt_num(d.max_rate_frac) + " x loop rate)";
+    else if (std::isinf(d.max))
+        hi = "inf)";
+    else
+        hi = fmt_num(d.max) + "]";
+    return (d.min_exclusive ? "(" : "[") + fmt_num(d.min) + ", " + hi;
+}
+
+std::string choices_text(const ParamDef &d) {
+    std::string s;
+    for (size_t i = 0; i < d.choices.size(); ++i) s += (i ? "|" : "") + d.choices[i];
+    return s;
+}
+
 const std::vector<ParamDef> &param_defs() {
     static const std::vector<ParamDef> defs = build_defs();
     return defs;
@@ -122,7 +176,7 @@ const std::vector<ParamDef> &param_defs() {
 
 const ParamDef *find_param(const std::string &key) {
     for (const auto &d : param_defs())
-        if (d.key == key) return &d;
+        if (d.key == key || (!d.alias.empty() && d.alias == key)) return &d;
     return nullptr;
 }
 
@@ -171,10 +225,11 @@ void ParamSet::set_number(const std::string &key, double v, const std::string &o
     if (d.kind == ParamKind::Table)
         fail(origin + ": " + key + " takes a table \"V:N,V:N,...\", not a number");
     if (!std::isfinite(v)) fail(origin + ": " + key + " must be a finite number, range " + range_text(d));
-    if (v < d.min || v > d.max) fail(origin + ": out of range " + range_text(d));
+    if ((d.min_exclusive ? v <= d.min : v < d.min) || v > d.max) fail(origin + ": out of range " + range_text(d));
     if (d.kind == ParamKind::Integer && v != std::floor(v))
         fail(origin + ": " + key + " must be an integer in " + range_text(d));
-    num_[key] = v;
+    num_[d.key] = v;
+    written_.insert(d.key);
 }
 
 void ParamSet::set_text(const std::string &key, const std::string &value, const std::string &origin) {
@@ -192,30 +247,39 @@ void ParamSet::set_text(const std::string &key, const std::string &value, const 
     case ParamKind::Enum:
         for (const auto &c : d.choices)
             if (c == value) {
-                text_[key] = value;
+                text_[d.key] = value;
+                written_.insert(d.key);
                 return;
             }
         fail(origin + ": '" + value + "' is not one of " + choices_text(d));
     case ParamKind::Table:
         if (!value.empty()) parse_curve(origin, value);
-        text_[key] = value;
+        text_[d.key] = value;
+        written_.insert(d.key);
         return;
     }
 }
 
+const std::string &ParamSet::canonical(const std::string &key) const {
+    const ParamDef *d = find_param(key);
+    return d ? d->key : key;
+}
+
 double ParamSet::num(const std::string &key) const {
-    auto it = num_.find(key);
+    auto it = num_.find(canonical(key));
     if (it == num_.end()) throw std::logic_error("not a numeric parameter: " + key);
     return it->second;
 }
 
 const std::string &ParamSet::text(const std::string &key) const {
-    auto it = text_.find(key);
+    auto it = text_.find(canonical(key));
     if (it == text_.end()) throw std::logic_error("not a text parameter: " + key);
     return it->second;
 }
 
-bool ParamSet::is_number(const std::string &key) const { return num_.count(key) != 0; }
+bool ParamSet::is_number(const std::string &key) const { return num_.count(canonical(key)) != 0; }
+
+void ParamSet::mark_explicit(const std::string &key) { explicit_.insert(canonical(key)); }
 
 std::string ParamSet::value_text(const std::string &key) const {
     return is_number(key) ? fmt_num(num(key)) : text(key);

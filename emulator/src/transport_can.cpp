@@ -204,7 +204,7 @@ std::vector<std::pair<std::string, double>> realtime_counters(const RtStats &rt,
 void require_measured_sensing(const RigConfig &rc) {
     if (rc.ctl.sensing != Sensing::Accel || rc.ctl.mode != ControlMode::Sampled)
         throw ConfigError("CAN carries the measured channels only: it needs controller.mode=sampled and "
-                          "controller.sensing=accel (e.g. --model fw-davbg); model " + rc.model +
+                          "controller.sense=accel (alias controller.sensing=accel; e.g. --model fw-davbg); model " + rc.model +
                           " has " + (rc.ctl.mode == ControlMode::Sampled ? "sampled" : "continuous") + " control with " +
                           (rc.ctl.sensing == Sensing::Accel ? "accel" : "ideal") + " sensing");
 }

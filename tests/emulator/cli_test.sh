@@ -42,6 +42,26 @@ t = struct.unpack("<8d", raw[10 + hl + 8 * 8 * 5:10 + hl + 8 * 8 * 6])
 assert abs(t[0] - 5 / 2000) < 1e-12, t
 PY
 "$emu" params --json | python3 -c "import json,sys; d=json.load(sys.stdin); k={p['key'] for p in d}; assert 'tmd.beta' in k and len(d)==len(k)" || { echo "FAIL: params --json"; fail=1; }
+"$emu" params --json | python3 -c "
+import json, sys
+d = {p['key']: p for p in json.load(sys.stdin)}
+w = d['controller.w_per_s']
+assert w['alias'] == 'controller.w' and w['unit'] == '1/s' and (w['min'], w['max']) == (0, 1e6), w
+hp = d['controller.hp_corner_hz']
+assert hp['min_exclusive'] and hp['max_rate_frac'] == 0.1 and hp['max'] is None, hp
+assert d['controller.law']['choices'] == ['passive', 'dbg', 'vbg', 'davbg'] and d['controller.law']['alias'] == 'controller.algorithm'
+assert d['controller.mode']['firmware_key'] is None and d['controller.sense']['firmware_key'] == 'sense'
+" || { echo "FAIL: params --json controller keys"; fail=1; }
+# ctl-config: KEY=VALUE lines and the same configuration as JSON; an old key name is an alias
+"$emu" ctl-config --model fw-davbg --set controller.w=20 >"$tmp/cfg" || { echo "FAIL: ctl-config"; fail=1; }
+grep -qx "w_per_s=20" "$tmp/cfg" && grep -qx "# controller.mode=sampled" "$tmp/cfg" || { echo "FAIL: ctl-config lines: $(cat "$tmp/cfg")"; fail=1; }
+"$emu" ctl-config --model fw-davbg --set controller.w_per_s=20 --json | python3 -c "
+import json, sys
+lines = dict(l.strip().split('=', 1) for l in open(sys.argv[1]) if not l.startswith('#'))
+p = {e['key']: e for e in json.load(sys.stdin)['params']}
+assert list(p) == list(lines), (list(p), list(lines))
+assert p['w_per_s']['value'] == 20 and p['law']['value'] == 'davbg' and p['rate_hz']['value'] == 500, p
+" "$tmp/cfg" || { echo "FAIL: ctl-config --json"; fail=1; }
 "$emu" models --json | python3 -c "import json,sys; d=json.load(sys.stdin); n=[m['name'] for m in d]; assert {'ref-op','ref-isa','ref-dbg','ref-vbg','davbg','bare','fw-davbg'} <= set(n), n" || { echo "FAIL: models --json"; fail=1; }
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail

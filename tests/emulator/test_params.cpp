@@ -8,7 +8,9 @@
 #include <set>
 #include <fstream>
 
+#include "satmd/ctl_params.h"
 #include "satmd_emu/config.hpp"
+#include "satmd_emu/link.hpp"
 #include "satmd_emu/params.hpp"
 
 using namespace satmd::emu;
@@ -49,6 +51,7 @@ TEST(Params, EveryKeyDeclaredOnceWithDefaultInRange) {
     for (const char *k : {"primary.mass", "primary.freq_hz", "primary.zeta", "tmd.mass_ratio", "tmd.beta",
                           "tmd.zeta", "damper.f_max", "damper.f_min_rel", "damper.sigma0", "damper.sigma1",
                           "damper.v_s", "damper.bandwidth_hz", "controller.algorithm", "controller.w",
+                          "controller.law", "controller.w_per_s",
                           "excitation.f_start", "excitation.f_stop", "excitation.duration_s",
                           "excitation.amplitude_n"})
         EXPECT_NE(find_param(k), nullptr) << k;
@@ -67,8 +70,8 @@ TEST(Params, UnknownKeyNotANumberBadWordNaN) {
               "--set tmd.bta=0.9: unknown key 'tmd.bta' (rig-emu params lists them)");
     EXPECT_EQ(error_of([&] { apply_assignment(ps, "tmd.beta=abc"); }),
               "--set tmd.beta=abc: 'abc' is not a number (tmd.beta in [0.5, 1.5])");
-    EXPECT_EQ(error_of([&] { apply_assignment(ps, "controller.algorithm=pid"); }),
-              "--set controller.algorithm=pid: 'pid' is not one of passive|dbg|vbg|davbg");
+    EXPECT_EQ(error_of([&] { apply_assignment(ps, "controller.law=pid"); }),
+              "--set controller.law=pid: 'pid' is not one of passive|dbg|vbg|davbg");
     EXPECT_EQ(error_of([&] { apply_assignment(ps, "tmd.beta=nan"); }),
               "--set tmd.beta=nan: tmd.beta must be a finite number, range [0.5, 1.5]");
     EXPECT_EQ(error_of([&] { apply_assignment(ps, "controller.hp_order=2.5"); }),
@@ -79,11 +82,11 @@ TEST(Params, UnknownKeyNotANumberBadWordNaN) {
 }
 
 TEST(Params, LaterWinsAndModelThenFileThenSet) {
-    const std::string cfg = write_file("emu_later.toml", "[tmd]\nbeta = 0.9\nzeta = 0.02\n[controller]\nalgorithm = \"vbg\"\n");
+    const std::string cfg = write_file("emu_later.toml", "[tmd]\nbeta = 0.9\nzeta = 0.02\n[controller]\nlaw = \"vbg\"\n");
     ParamSet ps = build_params("ref-dbg", cfg, {"tmd.beta=0.95", "tmd.beta=0.96"});
     EXPECT_DOUBLE_EQ(ps.num("tmd.beta"), 0.96);       // --set, last one
     EXPECT_DOUBLE_EQ(ps.num("tmd.zeta"), 0.02);       // file over model
-    EXPECT_EQ(ps.text("controller.algorithm"), "vbg"); // file over model
+    EXPECT_EQ(ps.text("controller.law"), "vbg");       // file over model
     EXPECT_EQ(ps.text("damper.type"), "lugre");        // model
 }
 
@@ -150,10 +153,87 @@ TEST(Models, PresetsMatchTheThesisTable) {
     EXPECT_DOUBLE_EQ(build_params("ref-dbg", "", {}).num("tmd.beta"), 0.965);
     EXPECT_DOUBLE_EQ(build_params("ref-vbg", "", {}).num("tmd.beta"), 0.92);
     EXPECT_DOUBLE_EQ(build_params("davbg", "", {}).num("tmd.beta"), 0.852);
-    EXPECT_DOUBLE_EQ(build_params("davbg", "", {}).num("controller.w"), 115);
+    EXPECT_DOUBLE_EQ(build_params("davbg", "", {}).num("controller.w_per_s"), 115);
     EXPECT_EQ(build_params("fw-davbg", "", {}).text("controller.mode"), "sampled");
-    EXPECT_EQ(build_params("fw-davbg", "", {}).text("controller.sensing"), "accel");
+    EXPECT_EQ(build_params("fw-davbg", "", {}).text("controller.sense"), "accel");
     RigConfig bare = resolve("bare", build_params("bare", "", {}));
     EXPECT_FALSE(bare.plant.has_tmd);
     EXPECT_EQ(bare.damper.type, DamperType::None);
+}
+
+// ---- the controller's keys come from the firmware's parameter table ----------------
+
+TEST(ControllerKeys, EveryTableEntryIsAKeyWithItsUnitRangeAndAlias) {
+    for (size_t i = 0; i < ctl_params_count(); ++i) {
+        const ctl_param_desc_t &t = ctl_params_table()[i];
+        const ParamDef *d = find_param(std::string("controller.") + t.key);
+        ASSERT_NE(d, nullptr) << t.key;
+        EXPECT_EQ(d->core, &t);
+        EXPECT_EQ(d->unit, t.unit) << t.key;
+        EXPECT_EQ(d->alias, t.alias ? std::string("controller.") + t.alias : std::string()) << t.key;
+        if (t.alias) {
+            EXPECT_EQ(find_param(std::string("controller.") + t.alias), d) << t.alias;
+        }
+        if (t.type == CTL_PTYPE_ENUM) {
+            EXPECT_EQ(d->kind, ParamKind::Enum) << t.key;
+            EXPECT_EQ(d->choices, std::vector<std::string>(t.values, t.values + t.n_values)) << t.key;
+            EXPECT_EQ(d->def_text, t.values[static_cast<size_t>(t.def)]) << t.key;
+        } else {
+            EXPECT_EQ(static_cast<float>(d->min), t.min) << t.key;
+            EXPECT_EQ(static_cast<float>(d->max), t.max) << t.key;
+            EXPECT_EQ(static_cast<float>(d->def), t.def) << t.key;
+            EXPECT_EQ(d->min_exclusive, t.min_exclusive) << t.key;
+            EXPECT_EQ(static_cast<float>(d->max_rate_frac), t.max_rate_frac) << t.key;
+        }
+    }
+    // the emulator's own controller keys stay
+    EXPECT_NE(find_param("controller.mode"), nullptr);
+    EXPECT_NE(find_param("controller.delay_samples"), nullptr);
+}
+
+TEST(ControllerKeys, OldNamesAreAliases) {
+    ParamSet ps = build_params("fw-davbg", "", {"controller.algorithm=vbg", "controller.w=33", "controller.hp_hz=2.5",
+                                                "controller.relvel=lvdt", "controller.sensing=accel"});
+    EXPECT_EQ(ps.text("controller.law"), "vbg");
+    EXPECT_DOUBLE_EQ(ps.num("controller.w_per_s"), 33);
+    EXPECT_DOUBLE_EQ(ps.num("controller.hp_corner_hz"), 2.5);
+    EXPECT_EQ(ps.text("controller.relvel_src"), "lvdt");
+    EXPECT_EQ(ps.text("controller.algorithm"), "vbg"); // read by either name
+    EXPECT_TRUE(ps.explicit_keys().count("controller.w_per_s"));
+    const ctl_config_t c = controller_config(resolve("fw-davbg", ps));
+    EXPECT_EQ(c.law, CTL_LAW_VBG);
+    EXPECT_EQ(c.w_per_s, 33.0f);
+    EXPECT_EQ(c.hp_corner_hz, 2.5f);
+    EXPECT_EQ(c.relvel_src, CTL_RELVEL_LVDT);
+    EXPECT_EQ(error_of([&] { apply_assignment(ps, "controller.w=2e6"); }),
+              "--set controller.w=2e6: out of range [0, 1000000]");
+    EXPECT_EQ(error_of([&] { apply_assignment(ps, "controller.hp_corner_hz=0"); }),
+              "--set controller.hp_corner_hz=0: out of range (0, 0.1 x loop rate)");
+}
+
+TEST(ControllerKeys, DerivedValuesAndRateBounds) {
+    // a continuous controller runs at the integration rate; the sensor limits follow the ranges
+    const ctl_config_t ref = controller_config(resolve("ref-dbg", build_params("ref-dbg", "", {})));
+    EXPECT_EQ(ref.rate_hz, 20000.0f);
+    EXPECT_EQ(ref.sense, CTL_SENSE_IDEAL);
+    EXPECT_EQ(ref.law, CTL_LAW_DBG);
+    const ctl_config_t fw = controller_config(
+        resolve("fw-davbg", build_params("fw-davbg", "", {"sensors.accel_range_mps2=80", "sensors.lvdt_table_range_m=0.004"})));
+    EXPECT_EQ(fw.rate_hz, 500.0f);
+    EXPECT_EQ(fw.accel_max_mps2, 80.0f);
+    EXPECT_EQ(fw.disp_max_m, 0.004f);
+    // ... unless set
+    const ctl_config_t set = controller_config(resolve(
+        "fw-davbg", build_params("fw-davbg", "", {"sensors.accel_range_mps2=80", "controller.accel_max_mps2=60"})));
+    EXPECT_EQ(set.accel_max_mps2, 60.0f);
+    // the rest are the firmware's defaults
+    ctl_config_t def;
+    ctl_config_default(&def);
+    EXPECT_EQ(fw.cmd_failsafe_V, def.cmd_failsafe_V);
+    EXPECT_EQ(fw.stale_limit, def.stale_limit);
+    EXPECT_EQ(fw.vel_max_mps, def.vel_max_mps);
+    EXPECT_EQ(error_of([] { resolve("x", build_params("fw-davbg", "", {"controller.hp_corner_hz=50"})); }),
+              "controller.hp_corner_hz=50: out of range (0, 50) for a loop at 500 Hz");
+    EXPECT_EQ(error_of([] { resolve("x", build_params("fw-davbg", "", {"controller.relvel_lp_hz=300"})); }),
+              "controller.relvel_lp_hz=300: out of range [0, 225) for a loop at 500 Hz");
 }

@@ -101,7 +101,7 @@ TEST(Physics, ResidualFrictionIsAFloorAfterTheLowPass) {
     EXPECT_LT(y_min, 6.5 - 3.0);          // the low-pass undershoots (4.6 % of 123.5 N)
     EXPECT_DOUBLE_EQ(level_min, 6.5);     // the friction never falls below f_min
     // sliding with zero command: the damper force is the residual friction
-    RunResult r = run(config("ref-dbg", {"controller.algorithm=passive", "controller.cmd_passive_V=0", "excitation.kind=sine",
+    RunResult r = run(config("ref-dbg", {"controller.law=passive", "controller.cmd_passive_V=0", "excitation.kind=sine",
                                             "excitation.freq_hz=22", "excitation.duration_s=6"}));
     double fmax = 0;
     for (size_t i = 0; i < r.rows; ++i)

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "satmd/ctl.h"
 #include "satmd_emu/params.hpp"
 
 namespace satmd::emu {
@@ -27,7 +28,9 @@ struct ModelPreset {
 const std::vector<ModelPreset> &model_presets();
 const ModelPreset *find_model(const std::string &name);
 
-// defaults -> preset overrides -> TOML file -> --set (in order) -> derived.
+// defaults -> preset overrides -> TOML file -> --set (in order) -> derived
+// (the preset's own, then the firmware's sensor limits from the sensor ranges
+// unless written).
 // Throws ConfigError (bad model name, file, key, value).
 ParamSet build_params(const std::string &model, const std::string &config_path,
                       const std::vector<std::string> &assignments);
@@ -37,8 +40,6 @@ enum class DamperType { None, LuGre, Ideal };
 enum class ExcitationKind { Chirp, Sine };
 enum class ControlMode { Continuous, Sampled };
 enum class Sensing { Ideal, Accel };
-enum class Law { Passive = 0, Dbg = 1, Vbg = 2, Davbg = 3 };
-enum class RelVelSource { Lvdt = 0, Accel = 1 };
 
 struct PlantConfig {
     double m_kg, k_Npm, c_Nspm;    // primary
@@ -61,18 +62,15 @@ struct DamperConfig {
     double friction_level_N(double actuator_N) const { return actuator_N > f_min_N ? actuator_N : f_min_N; }
 };
 
+// What the rig itself needs of the controller's configuration (run loop,
+// command levels), and the firmware's whole configuration (core).
 struct ControllerConfig {
-    Law law;
-    double w_per_s;
     ControlMode mode;
     double rate_hz;
     Sensing sensing;
-    double hp_hz;
-    int hp_order;
-    RelVelSource relvel;
-    double relvel_lp_hz;
-    double cmd_on_V, cmd_off_V, cmd_passive_V;
+    double cmd_on_V, cmd_off_V;
     int delay_samples;
+    ctl_config_t core; // controller.<key> through the core's table; rate_hz as set (see controller_config)
 };
 
 struct SensorConfig {

@@ -1,10 +1,13 @@
 // satmd emulator: the parameter registry.
 //
-// Every tunable quantity of the rig is declared exactly once (params.cpp) with
-// its key, unit, default, valid range and a help line. A ParamSet holds the
-// resolved values of one run; it is filled in layers (defaults, model preset,
-// TOML file, --set) and every write is checked against the declaration, so a
-// bad configuration is rejected before anything is simulated.
+// Every tunable quantity of the rig is declared exactly once with its key,
+// unit, default, valid range and a help line: the rig's own in params.cpp,
+// the controller's (controller.<key>) derived from the firmware core's
+// parameter table (satmd/ctl_params.h), with the table's alias as a second
+// name. A ParamSet holds the resolved values of one run; it is filled in
+// layers (defaults, model preset, TOML file, --set) and every write is
+// checked against the declaration, so a bad configuration is rejected before
+// anything is simulated.
 #ifndef SATMD_EMU_PARAMS_HPP
 #define SATMD_EMU_PARAMS_HPP
 
@@ -13,6 +16,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "satmd/ctl_params.h"
 
 namespace satmd::emu {
 
@@ -39,12 +44,20 @@ struct ParamDef {
     std::string def_text;             // Enum/Table default
     std::vector<std::string> choices; // Enum choices
     std::string help;
+    std::string alias;                      // a second accepted name ("" = none)
+    bool min_exclusive = false;             // v > min instead of v >= min
+    double max_rate_frac = 0;               // > 0: also v < max_rate_frac x the loop rate (resolve checks it)
+    const ctl_param_desc_t *core = nullptr; // the firmware table entry it is derived from
 };
 
 // All declarations, in a stable documented order.
 const std::vector<ParamDef> &param_defs();
-// nullptr when unknown.
+// By key or alias; nullptr when unknown.
 const ParamDef *find_param(const std::string &key);
+// "[0.5, 1.5]", "(0, 0.1 x loop rate)", "(0, inf)" (Real/Integer).
+std::string range_text(const ParamDef &d);
+// "passive|dbg|vbg|davbg" (Enum).
+std::string choices_text(const ParamDef &d);
 
 // One point of a voltage -> friction level curve.
 struct CurvePoint {
@@ -61,30 +74,33 @@ class ParamSet {
 public:
     ParamSet(); // all defaults
 
-    // Set from text (CLI, preset, TOML string): checks the key, parses the
-    // number / word and checks the range. `origin` prefixes the error
-    // ("--set tmd.beta=3", "cfg.toml: [tmd] beta").
+    // Set from text (CLI, preset, TOML string): checks the key (or its
+    // alias), parses the number / word and checks the range. `origin`
+    // prefixes the error ("--set tmd.beta=3", "cfg.toml: [tmd] beta").
     void set_text(const std::string &key, const std::string &value, const std::string &origin);
     // Set a number (TOML number, derived value).
     void set_number(const std::string &key, double value, const std::string &origin);
 
-    double num(const std::string &key) const;        // Real/Integer
-    const std::string &text(const std::string &key) const; // Enum/Table
+    double num(const std::string &key) const;        // Real/Integer (key or alias)
+    const std::string &text(const std::string &key) const; // Enum/Table (key or alias)
     bool is_number(const std::string &key) const;
 
     // Keys written by the user (config file or --set), used so that derived
     // preset values never override an explicit choice.
     const std::set<std::string> &explicit_keys() const { return explicit_; }
-    void mark_explicit(const std::string &key) { explicit_.insert(key); }
+    void mark_explicit(const std::string &key);
+    // Written by anything (model preset, file, --set, a derived value), not a default.
+    bool written(const std::string &key) const { return written_.count(key) != 0; }
 
     // Value as it would be written back on the command line.
     std::string value_text(const std::string &key) const;
 
 private:
     const ParamDef &def_of(const std::string &key, const std::string &origin) const;
+    const std::string &canonical(const std::string &key) const;
     std::map<std::string, double> num_;
     std::map<std::string, std::string> text_;
-    std::set<std::string> explicit_;
+    std::set<std::string> explicit_, written_;
 };
 
 // "KEY=VALUE" -> ParamSet; origin "--set KEY=VALUE".

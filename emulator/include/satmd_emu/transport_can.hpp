@@ -29,7 +29,7 @@
 // over vcan as in process".
 //
 // CAN carries the measured channels only: models with ideal sensing
-// (controller.sensing=ideal, the thesis reference models) are rejected.
+// (controller.sense=ideal, the thesis reference models) are rejected.
 #ifndef SATMD_EMU_TRANSPORT_CAN_HPP
 #define SATMD_EMU_TRANSPORT_CAN_HPP
 
