@@ -31,9 +31,10 @@ target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
 
 # LCM transport: --transport lcm, --lcm-log, rig_truth/run_info publishing.
 if(SATMD_HAVE_LCM AND TARGET satmd_lcmtypes_cpp)
-  target_sources(satmd_emu PRIVATE src/transport_lcm.cpp src/lcm_bus.cpp)
+  target_sources(satmd_emu PRIVATE src/transport_lcm.cpp)
   target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11 satmd_udpm)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_LCM=1)
+  target_sources(satmd_emu PRIVATE src/lcm_bus.cpp)
 endif()
 
 # SocketCAN transport: rig-emu run --can IFACE / --transport can-inproc.

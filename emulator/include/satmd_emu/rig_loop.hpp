@@ -2,9 +2,9 @@
 //
 // RigLoop<D> owns the plant of one run: the integrator, the excitation grid,
 // the sensor model, the state, the applied command and the run's counters.
-// A run loop (in-process/lockstep in sim.cpp, LCM and CAN real time) keeps
-// only its own policy: when it samples, how commands arrive and when they
-// apply. Per integration step n it calls, in this order,
+// A run loop (in-process and lockstep in sim.cpp, real time on LCM or CAN in
+// src/rt_loop.hpp) keeps only its own policy: when it samples, how commands
+// arrive and when they apply. Per integration step n it calls, in this order,
 //
 //   begin_step()        derivatives at t_n with the applied command,
 //   sense()             (sampled runs) the sensor model sees this step,
