@@ -8,8 +8,11 @@ add_executable(emu_tests
   test_params.cpp
   test_physics.cpp
   test_sensors.cpp
-  test_sim.cpp)
+  test_sim.cpp
+  test_rt_loop.cpp)
 target_link_libraries(emu_tests PRIVATE satmd_emu GTest::gtest_main)
+# the transports' shared real-time loop is a private header of the emulator
+target_include_directories(emu_tests PRIVATE ${PROJECT_SOURCE_DIR}/emulator/src)
 target_compile_options(emu_tests PRIVATE -Wall -Wextra)
 include(GoogleTest)
 gtest_discover_tests(emu_tests PROPERTIES LABELS emulator)
