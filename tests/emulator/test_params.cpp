@@ -205,6 +205,10 @@ TEST(ControllerKeys, OldNamesAreAliases) {
     EXPECT_EQ(c.w_per_s, 33.0f);
     EXPECT_EQ(c.hp_corner_hz, 2.5f);
     EXPECT_EQ(c.relvel_src, CTL_RELVEL_LVDT);
+    const std::string toml = write_file("emu_alias.toml", "[controller]\nalgorithm = \"dbg\"\nw = 7\n");
+    const ParamSet from_file = build_params("fw-davbg", toml, {});
+    EXPECT_EQ(from_file.text("controller.law"), "dbg");
+    EXPECT_DOUBLE_EQ(from_file.num("controller.w_per_s"), 7);
     EXPECT_EQ(error_of([&] { apply_assignment(ps, "controller.w=2e6"); }),
               "--set controller.w=2e6: out of range [0, 1000000]");
     EXPECT_EQ(error_of([&] { apply_assignment(ps, "controller.hp_corner_hz=0"); }),
