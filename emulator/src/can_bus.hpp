@@ -16,7 +16,7 @@
 #include "satmd_emu/link.hpp"
 
 extern "C" {
-#include "can_socket.h"
+#include "satmd_io/can_socket.h"
 }
 
 namespace satmd::emu {

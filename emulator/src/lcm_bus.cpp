@@ -7,18 +7,11 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <stdexcept>
 
-#include "udpm_direct.h"
+#include "satmd_io/udpm_direct.h"
 
 namespace satmd::emu {
-
-int64_t wall_utime() {
-    timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
 
 namespace {
 
@@ -30,7 +23,7 @@ std::string url_of(const LcmOptions &o) {
 
 satmd::sensor_frame to_msg(const SensorFrame &f, int32_t flags) {
     satmd::sensor_frame m;
-    m.utime = wall_utime();
+    m.utime = rt_wall_utime();
     m.seq = f.seq;
     m.t_s = f.t_s;
     m.accel_shaker_mps2 = f.accel_shaker_mps2;
@@ -189,7 +182,7 @@ Sink::Sink(lcm::LCM *bus, const std::string &log_path) : bus_(bus) {
 void Sink::write(const char *channel, int n) {
     lcm::LogEvent ev;
     ev.eventnum = events_++;
-    ev.timestamp = wall_utime();
+    ev.timestamp = rt_wall_utime();
     ev.channel = channel;
     ev.datalen = n;
     ev.data = buf_.data();

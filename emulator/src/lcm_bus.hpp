@@ -22,6 +22,7 @@
 #include "satmd/sensor_frame.hpp"
 #include "satmd_emu/link.hpp"
 #include "satmd_emu/transport_lcm.hpp"
+#include "satmd_io/rt_util.h" // rt_wall_utime: LCM utime
 
 namespace satmd::emu {
 
@@ -30,9 +31,6 @@ inline const char *const kChCmd = "SATMD_CMD";
 inline const char *const kChStatus = "SATMD_STATUS";
 inline const char *const kChTruth = "SATMD_TRUTH";
 inline const char *const kChRun = "SATMD_RUN";
-
-// Wall-clock time in microseconds since the epoch (LCM's utime).
-int64_t wall_utime();
 
 class LcmBus {
 public:

@@ -63,7 +63,7 @@ public:
     }
     void flush() {
         if (m_.t_s.empty()) return;
-        m_.utime = wall_utime();
+        m_.utime = rt_wall_utime();
         m_.seq = seq_;
         m_.n = static_cast<int32_t>(m_.t_s.size());
         sink_.put(kChTruth, m_);
@@ -86,7 +86,7 @@ private:
             v->reserve(static_cast<size_t>(batch_n_));
     }
     void publish_info(double sim_s, bool final_) {
-        info_.utime = wall_utime();
+        info_.utime = rt_wall_utime();
         info_.sim_s = sim_s;
         info_.wall_s = secs(t_begin_, Clock::now());
         info_.is_final = final_;

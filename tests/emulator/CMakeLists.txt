@@ -17,7 +17,11 @@ target_compile_options(emu_tests PRIVATE -Wall -Wextra)
 include(GoogleTest)
 gtest_discover_tests(emu_tests PROPERTIES LABELS emulator)
 
-add_test(NAME emu_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:rig-emu>)
+if(TARGET satmd-ctrl)
+  add_test(NAME emu_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:rig-emu> $<TARGET_FILE:satmd-ctrl>)
+else()
+  add_test(NAME emu_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:rig-emu>)
+endif()
 set_tests_properties(emu_cli PROPERTIES LABELS emulator)
 
 # The thesis table through rig-emu with the project's estimator (needs the venv's numpy/scipy).

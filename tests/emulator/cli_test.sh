@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # rig-emu command line: outputs and the exit-2 configuration errors.
+#   cli_test.sh RIG_EMU [SATMD_CTRL]   (with satmd-ctrl: ctl-config --json = its --print-config --json)
 set -u
 emu=$1
+ctrl=${2:-}
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 fail=0
 expect_error() { # expected-stderr args...
@@ -62,6 +64,13 @@ p = {e['key']: e for e in json.load(sys.stdin)['params']}
 assert list(p) == list(lines), (list(p), list(lines))
 assert p['w_per_s']['value'] == 20 and p['law']['value'] == 'davbg' and p['rate_hz']['value'] == 500, p
 " "$tmp/cfg" || { echo "FAIL: ctl-config --json"; fail=1; }
+if [ -n "$ctrl" ]; then
+    for m in fw-davbg ref-op; do
+        "$ctrl" --print-config --json $("$emu" ctl-config --model $m | grep -v '^#' | sed 's/^/--set /') >"$tmp/ctrl.json"
+        "$emu" ctl-config --model $m --json >"$tmp/emu.json"
+        cmp -s "$tmp/ctrl.json" "$tmp/emu.json" || { echo "FAIL: ctl-config --json of $m != satmd-ctrl --print-config --json"; fail=1; }
+    done
+fi
 "$emu" models --json | python3 -c "import json,sys; d=json.load(sys.stdin); n=[m['name'] for m in d]; assert {'ref-op','ref-isa','ref-dbg','ref-vbg','davbg','bare','fw-davbg'} <= set(n), n" || { echo "FAIL: models --json"; fail=1; }
 [ $fail -eq 0 ] && echo "cli: all checks passed"
 exit $fail
