@@ -23,6 +23,10 @@ endfunction()
 satmd_core_library(satmd_core
   core/src/ctl.c
   core/src/ctl_params.c
+  core/src/ctl_input.c
+  core/src/ctl_chain.c
+  core/src/ctl_law.c
+  core/src/ctl_shape.c
   core/src/ctl_filter.c
   core/src/ctl_math.c)
 target_include_directories(satmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
