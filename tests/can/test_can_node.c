@@ -94,12 +94,12 @@ static void test_params(canode_t *n)
     float v;
     canc_frame_t f = op_param(0u, 1u, 200.0f);
     CHECK(canode_receive(n, &f, &unused) == CANODE_RX_PARAM);
-    CHECK(canode_poll_param(n, &id, &v) && id == CTL_P_W && v == 200.0f);
+    CHECK(canode_poll_param(n, &id, &v) && id == CTL_P_W_PER_S && v == 200.0f);
     CHECK(!canode_poll_param(n, &id, &v));
 
     n_sent = 0;
-    canode_param_result(n, CTL_P_W, 200.0f, CTL_OK);
-    canode_param_result(n, CTL_P_W, -1.0f, CTL_E_RANGE);
+    canode_param_result(n, CTL_P_W_PER_S, 200.0f, CTL_OK);
+    canode_param_result(n, CTL_P_W_PER_S, -1.0f, CTL_E_RANGE);
     canode_param_result(n, (ctl_param_t)9, 1.0f, CTL_E_UNKNOWN);
     CHECK(n_sent == 3u);
     canc_msg_data_t a = decoded(0);

@@ -174,10 +174,10 @@ static void test_params_drained_bounded_and_applied_same_tick(void **state)
     P.ticks_left = 3u;
     /* 10 requests: 8 handled in tick 1 (bound), 2 in tick 2 */
     for (int i = 0; i < 9; ++i) {
-        P.q_id[i] = CTL_P_W;
+        P.q_id[i] = CTL_P_W_PER_S;
         P.q_val[i] = (i == 3) ? -5.0f : 10.0f; /* one out of range */
     }
-    P.q_id[9] = CTL_P_W;
+    P.q_id[9] = CTL_P_W_PER_S;
     P.q_val[9] = 115.0f;
     P.q_len = 10;
     assert_true(ctl_app_step(&app));

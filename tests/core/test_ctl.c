@@ -144,7 +144,7 @@ static void test_stale_failsafe_and_recovery(void **state)
         assert_true(out.flags & CTL_F_MISSING);
     }
     /* the fail-safe level is an online parameter too */
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_FAILSAFE, 2.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_FAILSAFE_V, 2.0f), CTL_OK);
     assert_int_equal(ctl_step(&ctl, &nan_in, &out), CTL_E_STALE);
     assert_true(out.cmd_V == 2.0f);
     assert_true(out.flags & CTL_F_INPUT_REJECTED);

@@ -173,12 +173,12 @@ static void test_online_ids(void **state)
 {
     (void)state;
     static const char *const keys[CTL_P_COUNT] = {
-        [CTL_P_LAW] = "law",          [CTL_P_W] = "w_per_s",
-        [CTL_P_CMD_ON] = "cmd_on_V",  [CTL_P_CMD_OFF] = "cmd_off_V",
-        [CTL_P_CMD_PASSIVE] = "cmd_passive_V", [CTL_P_CMD_FAILSAFE] = "cmd_failsafe_V",
+        [CTL_P_LAW] = "law",           [CTL_P_W_PER_S] = "w_per_s",
+        [CTL_P_CMD_ON_V] = "cmd_on_V", [CTL_P_CMD_OFF_V] = "cmd_off_V",
+        [CTL_P_CMD_PASSIVE_V] = "cmd_passive_V", [CTL_P_CMD_FAILSAFE_V] = "cmd_failsafe_V",
     };
     assert_int_equal(CTL_P_LAW, 0);
-    assert_int_equal(CTL_P_CMD_FAILSAFE, 5);
+    assert_int_equal(CTL_P_CMD_FAILSAFE_V, 5);
     size_t n_online = 0u;
     const ctl_param_desc_t *t = ctl_params_table();
     for (size_t i = 0u; i < ctl_params_count(); ++i) {
@@ -280,7 +280,7 @@ static void test_online_w_change_next_step(void **state)
     assert_true(out.flags & CTL_F_ON);
     assert_true(out.cmd_V == 10.0f);
 
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 10.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 10.0f), CTL_OK);
     /* not before the next step: the active configuration is unchanged */
     assert_true(ctl.cfg.w_per_s == 115.0f);
     assert_int_equal(ctl.counters.params_accepted, 1u);
@@ -292,9 +292,9 @@ static void test_online_w_change_next_step(void **state)
     assert_true(fabsf(out.s - (10.0f * 2e-5f - 1e-3f)) < 1e-9f);
 
     /* several requests before one step: the last value wins, all at once */
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 500.0f), CTL_OK);
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 115.0f), CTL_OK);
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_ON, 7.5f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 500.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 115.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_ON_V, 7.5f), CTL_OK);
     assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
     assert_true(out.cmd_V == 7.5f);
     /* law change online: VBG s = x' < 0 with relvel > 0 -> OFF */
@@ -313,11 +313,11 @@ static void test_param_rejection_counted_and_flagged(void **state)
     ctl_t ctl;
     init_ideal(&ctl);
     const struct { ctl_param_t id; float v; ctl_status_t st; } cases[] = {
-        {CTL_P_W, -1.0f, CTL_E_RANGE},       {CTL_P_W, 2e6f, CTL_E_RANGE},
-        {CTL_P_W, NAN, CTL_E_RANGE},         {CTL_P_W, INFINITY, CTL_E_RANGE},
-        {CTL_P_LAW, 4.0f, CTL_E_RANGE},      {CTL_P_LAW, 1.5f, CTL_E_RANGE},
-        {CTL_P_LAW, -1.0f, CTL_E_RANGE},     {CTL_P_CMD_ON, 10.5f, CTL_E_RANGE},
-        {CTL_P_CMD_OFF, -0.01f, CTL_E_RANGE}, {CTL_P_CMD_FAILSAFE, NAN, CTL_E_RANGE},
+        {CTL_P_W_PER_S, -1.0f, CTL_E_RANGE},   {CTL_P_W_PER_S, 2e6f, CTL_E_RANGE},
+        {CTL_P_W_PER_S, NAN, CTL_E_RANGE},     {CTL_P_W_PER_S, INFINITY, CTL_E_RANGE},
+        {CTL_P_LAW, 4.0f, CTL_E_RANGE},        {CTL_P_LAW, 1.5f, CTL_E_RANGE},
+        {CTL_P_LAW, -1.0f, CTL_E_RANGE},       {CTL_P_CMD_ON_V, 10.5f, CTL_E_RANGE},
+        {CTL_P_CMD_OFF_V, -0.01f, CTL_E_RANGE}, {CTL_P_CMD_FAILSAFE_V, NAN, CTL_E_RANGE},
         {(ctl_param_t)99, 1.0f, CTL_E_UNKNOWN}, {CTL_P_COUNT, 1.0f, CTL_E_UNKNOWN},
     };
     const size_t n = sizeof cases / sizeof cases[0];
@@ -336,9 +336,9 @@ static void test_param_rejection_counted_and_flagged(void **state)
     assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
     assert_int_equal(out.flags & CTL_F_PARAM_REJECTED, 0u); /* ... then cleared */
     /* boundaries are accepted */
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 0.0f), CTL_OK);
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_W, 1e6f), CTL_OK);
-    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_ON, 10.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 0.0f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 1e6f), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_ON_V, 10.0f), CTL_OK);
     assert_int_equal(ctl_set_param(&ctl, CTL_P_LAW, 0.0f), CTL_OK);
     print_message("%zu bad parameter requests refused and counted; boundaries accepted\n", n);
 }

@@ -81,14 +81,14 @@ typedef struct {
 } request_t;
 
 static const request_t requests[] = {
-    {200u, CTL_P_W, 300.0f},
-    {500u, CTL_P_W, -5.0f},
+    {200u, CTL_P_W_PER_S, 300.0f},
+    {500u, CTL_P_W_PER_S, -5.0f},
     {500u, CTL_P_LAW, 2.0f},
     {500u, (ctl_param_t)99, 0.0f},
-    {800u, CTL_P_CMD_ON, 9.0f}, {800u, CTL_P_CMD_ON, 9.1f}, {800u, CTL_P_CMD_ON, 9.2f},
-    {800u, CTL_P_CMD_ON, 9.3f}, {800u, CTL_P_CMD_ON, 9.4f}, {800u, CTL_P_CMD_ON, 9.5f},
-    {800u, CTL_P_CMD_ON, 9.6f}, {800u, CTL_P_CMD_ON, 9.7f}, {800u, CTL_P_CMD_ON, 9.8f},
-    {800u, CTL_P_CMD_ON, 9.9f},
+    {800u, CTL_P_CMD_ON_V, 9.0f}, {800u, CTL_P_CMD_ON_V, 9.1f}, {800u, CTL_P_CMD_ON_V, 9.2f},
+    {800u, CTL_P_CMD_ON_V, 9.3f}, {800u, CTL_P_CMD_ON_V, 9.4f}, {800u, CTL_P_CMD_ON_V, 9.5f},
+    {800u, CTL_P_CMD_ON_V, 9.6f}, {800u, CTL_P_CMD_ON_V, 9.7f}, {800u, CTL_P_CMD_ON_V, 9.8f},
+    {800u, CTL_P_CMD_ON_V, 9.9f},
 };
 
 #define N_REQUESTS (sizeof requests / sizeof requests[0])

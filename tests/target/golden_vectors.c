@@ -94,11 +94,11 @@ static void perturb_w_change(uint32_t k, ctl_t *ctl, ctl_in_t *in, vec_log_t *lo
 {
     (void)in;
     if (k == 1000u) {
-        log_param(log, ctl_set_param(ctl, CTL_P_W, 115.0f));
+        log_param(log, ctl_set_param(ctl, CTL_P_W_PER_S, 115.0f));
     } else if (k == 1500u) {
         log_param(log, ctl_set_param(ctl, CTL_P_LAW, (float)CTL_LAW_VBG));
     } else if (k == 1750u) {
-        log_param(log, ctl_set_param(ctl, CTL_P_CMD_ON, 8.0f));
+        log_param(log, ctl_set_param(ctl, CTL_P_CMD_ON_V, 8.0f));
     } else {
         /* nothing */
     }
@@ -112,14 +112,14 @@ static void perturb_param_reject(uint32_t k, ctl_t *ctl, ctl_in_t *in, vec_log_t
     const uint32_t nan_bits = 0x7FC00000u;
     memcpy(&nan_f, &nan_bits, sizeof nan_f);
     switch (k) {
-    case 200u: log_param(log, ctl_set_param(ctl, CTL_P_W, -1.0f)); break;
-    case 300u: log_param(log, ctl_set_param(ctl, CTL_P_W, nan_f)); break;
-    case 400u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_ON, 10.5f)); break;
+    case 200u: log_param(log, ctl_set_param(ctl, CTL_P_W_PER_S, -1.0f)); break;
+    case 300u: log_param(log, ctl_set_param(ctl, CTL_P_W_PER_S, nan_f)); break;
+    case 400u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_ON_V, 10.5f)); break;
     case 500u: log_param(log, ctl_set_param(ctl, CTL_P_LAW, 7.0f)); break;
     case 600u: log_param(log, ctl_set_param(ctl, (ctl_param_t)99, 1.0f)); break;
-    case 700u: log_param(log, ctl_set_param(ctl, CTL_P_W, 40.0f)); break;
-    case 800u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_FAILSAFE, -0.1f)); break;
-    case 900u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_OFF, 0.5f)); break;
+    case 700u: log_param(log, ctl_set_param(ctl, CTL_P_W_PER_S, 40.0f)); break;
+    case 800u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_FAILSAFE_V, -0.1f)); break;
+    case 900u: log_param(log, ctl_set_param(ctl, CTL_P_CMD_OFF_V, 0.5f)); break;
     default: break;
     }
 }

@@ -47,9 +47,12 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
     /* the field of each online parameter of the table, by its id; its mask bit
      * is 1 << id */
     const float value[CTL_P_COUNT] = {
-        [CTL_P_LAW] = (float)m.law,          [CTL_P_W] = m.w_per_s,
-        [CTL_P_CMD_ON] = m.cmd_on_V,         [CTL_P_CMD_OFF] = m.cmd_off_V,
-        [CTL_P_CMD_PASSIVE] = m.cmd_passive_V, [CTL_P_CMD_FAILSAFE] = m.cmd_failsafe_V};
+        [CTL_P_LAW] = (float)m.law,
+        [CTL_P_W_PER_S] = m.w_per_s,
+        [CTL_P_CMD_ON_V] = m.cmd_on_V,
+        [CTL_P_CMD_OFF_V] = m.cmd_off_V,
+        [CTL_P_CMD_PASSIVE_V] = m.cmd_passive_V,
+        [CTL_P_CMD_FAILSAFE_V] = m.cmd_failsafe_V};
     int32_t known = 0;
     for (size_t i = 0; i < ctl_params_count(); ++i)
         if (ctl_params_table()[i].online)

@@ -99,12 +99,12 @@ typedef struct {
 /* ---- online parameters (ids of the table entries that may change online;
  * the numbers are on the wire) --------------------------------------------- */
 typedef enum {
-    CTL_P_LAW = 0,          /* 0..3 (ctl_law_t) */
-    CTL_P_W = 1,            /* [1/s] */
-    CTL_P_CMD_ON = 2,       /* [V] */
-    CTL_P_CMD_OFF = 3,      /* [V] */
-    CTL_P_CMD_PASSIVE = 4,  /* [V] */
-    CTL_P_CMD_FAILSAFE = 5, /* [V] */
+    CTL_P_LAW = 0,            /* 0..3 (ctl_law_t) */
+    CTL_P_W_PER_S = 1,        /* [1/s] */
+    CTL_P_CMD_ON_V = 2,       /* [V] */
+    CTL_P_CMD_OFF_V = 3,      /* [V] */
+    CTL_P_CMD_PASSIVE_V = 4,  /* [V] */
+    CTL_P_CMD_FAILSAFE_V = 5, /* [V] */
     CTL_P_COUNT = 6
 } ctl_param_t;
 
