@@ -10,6 +10,7 @@
 
 #include "satmd/ctl.h"
 #include "satmd/ctl_params.h"
+#include "satmd/ctl_shape.h"
 
 static const char *const k_sense_names[CTL_SENSE_COUNT] = {"ideal", "accel"};
 static const char *const k_relvel_names[CTL_RELVEL_COUNT] = {"lvdt", "accel"};
@@ -49,14 +50,16 @@ static const ctl_param_desc_t k_table[] = {
      FIELD(law)},
     {"w_per_s", "w", "1/s", CTL_PTYPE_FLOAT, NULL, 0u, 115.0f, 0.0f, 1.0e6f, false, 0.0f,
      ONLINE(CTL_P_W_PER_S), "DaVBG displacement weight: s = w x + x'", FIELD(w_per_s)},
-    {"cmd_on_V", "cmd_on", "V", CTL_PTYPE_FLOAT, NULL, 0u, 10.0f, 0.0f, 10.0f, false, 0.0f,
-     ONLINE(CTL_P_CMD_ON_V), "command when ON", FIELD(cmd_on_V)},
-    {"cmd_off_V", "cmd_off", "V", CTL_PTYPE_FLOAT, NULL, 0u, 0.0f, 0.0f, 10.0f, false, 0.0f,
-     ONLINE(CTL_P_CMD_OFF_V), "command when OFF", FIELD(cmd_off_V)},
-    {"cmd_passive_V", "cmd_passive", "V", CTL_PTYPE_FLOAT, NULL, 0u, 5.0f, 0.0f, 10.0f, false, 0.0f,
-     ONLINE(CTL_P_CMD_PASSIVE_V), "command of the passive law", FIELD(cmd_passive_V)},
-    {"cmd_failsafe_V", "cmd_failsafe", "V", CTL_PTYPE_FLOAT, NULL, 0u, 5.0f, 0.0f, 10.0f, false,
-     0.0f, ONLINE(CTL_P_CMD_FAILSAFE_V), "command while inputs are stale", FIELD(cmd_failsafe_V)},
+    {"cmd_on_V", "cmd_on", "V", CTL_PTYPE_FLOAT, NULL, 0u, 10.0f, CTL_CMD_MIN_V, CTL_CMD_MAX_V,
+     false, 0.0f, ONLINE(CTL_P_CMD_ON_V), "command when ON", FIELD(cmd_on_V)},
+    {"cmd_off_V", "cmd_off", "V", CTL_PTYPE_FLOAT, NULL, 0u, 0.0f, CTL_CMD_MIN_V, CTL_CMD_MAX_V,
+     false, 0.0f, ONLINE(CTL_P_CMD_OFF_V), "command when OFF", FIELD(cmd_off_V)},
+    {"cmd_passive_V", "cmd_passive", "V", CTL_PTYPE_FLOAT, NULL, 0u, 5.0f, CTL_CMD_MIN_V,
+     CTL_CMD_MAX_V, false, 0.0f, ONLINE(CTL_P_CMD_PASSIVE_V), "command of the passive law",
+     FIELD(cmd_passive_V)},
+    {"cmd_failsafe_V", "cmd_failsafe", "V", CTL_PTYPE_FLOAT, NULL, 0u, 5.0f, CTL_CMD_MIN_V,
+     CTL_CMD_MAX_V, false, 0.0f, ONLINE(CTL_P_CMD_FAILSAFE_V), "command while inputs are stale",
+     FIELD(cmd_failsafe_V)},
     {"stale_limit", NULL, "", CTL_PTYPE_U32, NULL, 0u, 5.0f, 1.0f, 1.0e6f, false, 0.0f, OFFLINE,
      "consecutive bad or missing samples before fail-safe", FIELD(stale_limit)},
     /* sensor classes of the rig (docs/physics.md, Sensors) with margin:

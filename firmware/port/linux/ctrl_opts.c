@@ -9,16 +9,32 @@
 #include <string.h>
 
 #include "ctrl_config.h"
+#include "satmd/ctl_params.h"
+
+/* the values of an enum entry as "a|b|c" */
+static void enum_list(const ctl_param_desc_t *d, char *buf, size_t len)
+{
+    size_t used = 0u;
+    buf[0] = '\0';
+    for (uint32_t i = 0u; i < d->n_values && used < len; ++i) {
+        const int n = snprintf(buf + used, len - used, "%s%s", i ? "|" : "", d->values[i]);
+        used += (n > 0) ? (size_t)n : 0u;
+    }
+}
 
 void ctrl_opts_usage(FILE *f)
 {
+    const ctl_param_desc_t *rate = ctl_param_find("rate_hz");
+    const ctl_param_desc_t *w = ctl_param_find("w_per_s");
+    char laws[80];
+    enum_list(ctl_param_find("law"), laws, sizeof laws);
     fprintf(f,
             "usage: satmd-ctrl [options]\n"
             "  --mode fixed|lockstep   fixed: timerfd loop at --rate on the newest frame (default);\n"
             "                          lockstep: one step per received frame, answered at once\n"
-            "  --rate HZ               loop rate (= --set rate_hz=HZ), default 500\n"
-            "  --law NAME              passive|dbg|vbg|davbg (= --set law=NAME)\n"
-            "  --w W                   DaVBG weight 1/s (= --set w_per_s=W)\n"
+            "  --rate HZ               loop rate (= --set rate_hz=HZ), default %g\n"
+            "  --law NAME              %s (= --set law=NAME)\n"
+            "  --w W                   DaVBG weight %s (= --set w_per_s=W)\n"
             "  --set KEY=VALUE         any ctl_config_t field; --print-config lists them\n"
             "  --print-config          print the resolved configuration as KEY=VALUE and exit\n"
             "  --json                  with --print-config: one JSON object instead, every\n"
@@ -34,7 +50,8 @@ void ctrl_opts_usage(FILE *f)
             "                          each tick samples a fresh frame (the rig's clock is the ADC's)\n"
             "  --quiet                 no messages on stderr except errors\n"
             "  --can IFACE             SocketCAN transport on IFACE (e.g. vcan0) instead of LCM;\n"
-            "                          frames of msgs/satmd.dbc (firmware/port/linux/ctrl_can.c)\n");
+            "                          frames of msgs/satmd.dbc (firmware/port/linux/ctrl_can.c)\n",
+            (double)rate->def, laws, w->unit);
 }
 
 static int bad(const char *msg)

@@ -41,13 +41,12 @@ extern "C" {
 const char *ctl_status_name(ctl_status_t st);
 
 /* ---- configuration -------------------------------------------------------- */
-/* Fill with the defaults: 500 Hz, CTL_SENSE_ACCEL, HP 3rd order at 1.5 Hz,
- * LVDT relative velocity with 100 Hz LP, DaVBG w = 115, ON 10 V, OFF 0 V,
- * passive 5 V, fail-safe 5 V, stale after 5 samples. */
+/* Fill with the defaults of the parameter table (ctl_params.c). */
 void ctl_config_default(ctl_config_t *cfg);
 
-/* Validate; on error returns CTL_E_CONFIG and, if field != NULL, stores a
- * static string naming the offending field (e.g. "hp_order"). */
+/* Validate against the ranges of the parameter table; on error returns
+ * CTL_E_CONFIG and, if field != NULL, stores a static string naming the
+ * offending field (e.g. "hp_order"). */
 ctl_status_t ctl_config_check(const ctl_config_t *cfg, const char **field);
 
 /* ---- online parameters ---------------------------------------------------- */

@@ -75,36 +75,36 @@ typedef struct {
 #define CTL_F_PARAM_REJECTED 0x10u /* a parameter was rejected since last step */
 #define CTL_F_PERIOD 0x20u         /* period_s deviates > 50 % from nominal */
 
-/* ---- configuration (serialisable; names, defaults and ranges are the
- * table of satmd/ctl_params.h) ------------------------------------------ */
+/* ---- configuration (serialisable). Names, units, defaults and the range of
+ * every field: the parameter table, ctl_params.c (satmd/ctl_params.h). ---- */
 typedef struct {
-    float rate_hz;               /* loop rate [Hz], 10 .. 50000 */
+    float rate_hz;               /* loop rate [Hz] */
     ctl_sense_t sense;           /* input mode */
-    float hp_corner_hz;          /* integrator high-pass corner [Hz], > 0, < 0.1 rate */
-    uint8_t hp_order;            /* Butterworth high-pass order, 2 .. 4 */
+    float hp_corner_hz;          /* integrator high-pass corner [Hz] */
+    uint8_t hp_order;            /* Butterworth high-pass order */
     ctl_relvel_src_t relvel_src; /* relative velocity source (CTL_SENSE_ACCEL) */
-    float relvel_lp_hz;          /* LP after LVDT derivative [Hz]; 0 = none; < 0.45 rate */
+    float relvel_lp_hz;          /* LP after LVDT derivative [Hz]; 0 = none */
     ctl_law_t law;               /* initial law (online: CTL_P_LAW) */
-    float w_per_s;               /* DaVBG displacement weight [1/s], 0 .. 1e6 */
-    float cmd_on_V;              /* command when ON [V], 0 .. 10 */
-    float cmd_off_V;             /* command when OFF [V], 0 .. 10 */
-    float cmd_passive_V;         /* command of the passive law [V], 0 .. 10 */
-    float cmd_failsafe_V;        /* command while inputs are stale [V], 0 .. 10 */
-    uint32_t stale_limit;        /* consecutive bad/missing samples before fail-safe, 1 .. 1e6 */
-    float accel_max_mps2;        /* |accel| above this is rejected [m/s^2], > 0 */
-    float disp_max_m;            /* |lvdt|, |disp| above this is rejected [m], > 0 */
-    float vel_max_mps;           /* |vel| above this is rejected (ideal mode) [m/s], > 0 */
+    float w_per_s;               /* DaVBG displacement weight [1/s] */
+    float cmd_on_V;              /* command when ON [V] */
+    float cmd_off_V;             /* command when OFF [V] */
+    float cmd_passive_V;         /* command of the passive law [V] */
+    float cmd_failsafe_V;        /* command while inputs are stale [V] */
+    uint32_t stale_limit;        /* consecutive bad/missing samples before fail-safe */
+    float accel_max_mps2;        /* |accel| above this is rejected [m/s^2] */
+    float disp_max_m;            /* |lvdt|, |disp| above this is rejected [m] */
+    float vel_max_mps;           /* |vel| above this is rejected (ideal mode) [m/s] */
 } ctl_config_t;
 
 /* ---- online parameters (ids of the table entries that may change online;
  * the numbers are on the wire) --------------------------------------------- */
 typedef enum {
-    CTL_P_LAW = 0,            /* 0..3 (ctl_law_t) */
-    CTL_P_W_PER_S = 1,        /* [1/s] */
-    CTL_P_CMD_ON_V = 2,       /* [V] */
-    CTL_P_CMD_OFF_V = 3,      /* [V] */
-    CTL_P_CMD_PASSIVE_V = 4,  /* [V] */
-    CTL_P_CMD_FAILSAFE_V = 5, /* [V] */
+    CTL_P_LAW = 0, /* ctl_law_t */
+    CTL_P_W_PER_S = 1,
+    CTL_P_CMD_ON_V = 2,
+    CTL_P_CMD_OFF_V = 3,
+    CTL_P_CMD_PASSIVE_V = 4,
+    CTL_P_CMD_FAILSAFE_V = 5,
     CTL_P_COUNT = 6
 } ctl_param_t;
 
