@@ -21,7 +21,7 @@ add_library(satmd_emu STATIC
   src/link_inproc.cpp
   src/progress.cpp)
 target_include_directories(satmd_emu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(satmd_emu PUBLIC Eigen3::Eigen satmd_core PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(satmd_emu PUBLIC Eigen3::Eigen satmd_core PRIVATE satmd_param_text tomlplusplus::tomlplusplus)
 target_compile_options(satmd_emu PRIVATE ${SATMD_EMU_WARNINGS} $<$<CONFIG:Release>:-O3>)
 set_target_properties(satmd_emu PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
 

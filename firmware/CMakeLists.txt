@@ -23,6 +23,7 @@ endfunction()
 satmd_core_library(satmd_core
   core/src/ctl.c
   core/src/ctl_params.c
+  core/src/ctl_param_queue.c
   core/src/ctl_input.c
   core/src/ctl_chain.c
   core/src/ctl_law.c

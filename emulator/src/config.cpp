@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "satmd/param_text.h"
+
 namespace satmd::emu {
 
 namespace {
@@ -129,9 +131,11 @@ void check_rate_bounds(const ParamSet &ps, double ctl_rate) {
     for (const ParamDef &d : param_defs()) {
         if (!d.core || d.max_rate_frac <= 0) continue;
         const double v = ps.num(d.key);
-        if (ctl_param_check(d.core, static_cast<float>(v), static_cast<float>(ctl_rate)) != CTL_OK)
-            fail(d.key + "=" + fmt_num(v) + ": out of range " + (d.min_exclusive ? "(" : "[") + fmt_num(d.min) + ", " +
-                 fmt_num(d.max_rate_frac * ctl_rate) + ") for a loop at " + fmt_num(ctl_rate) + " Hz");
+        if (ctl_param_check(d.core, static_cast<float>(v), static_cast<float>(ctl_rate)) != CTL_OK) {
+            char range[160];
+            satmd_param_range_text(d.core, range, sizeof range);
+            fail(d.key + "=" + fmt_num(v) + ": outside " + range + " (a loop at " + fmt_num(ctl_rate) + " Hz)");
+        }
     }
 }
 

@@ -4,6 +4,33 @@
 #include <math.h>
 #include <string.h>
 
+void us_hist_add(us_hist_t *h, double v_us)
+{
+    long bin = (long)v_us;
+    if (bin >= US_HIST_BINS)
+        bin = US_HIST_BINS - 1;
+    h->bins[bin]++;
+    h->n++;
+    if (v_us > h->max_us)
+        h->max_us = v_us;
+}
+
+double us_hist_quantile(const us_hist_t *h, double q)
+{
+    if (h->n == 0)
+        return 0.0;
+    uint64_t want = (uint64_t)ceil(q * (double)h->n);
+    if (want < 1)
+        want = 1;
+    uint64_t acc = 0;
+    for (long i = 0; i < US_HIST_BINS; i++) {
+        acc += h->bins[i];
+        if (acc >= want)
+            return (double)i + 1.0; /* upper edge of the bin: conservative */
+    }
+    return (double)US_HIST_BINS;
+}
+
 void loop_stats_init(loop_stats_t *s, double nominal_period_us)
 {
     memset(s, 0, sizeof *s);
@@ -12,17 +39,10 @@ void loop_stats_init(loop_stats_t *s, double nominal_period_us)
 
 void loop_stats_period(loop_stats_t *s, double period_us)
 {
-    double j = fabs(period_us - s->nominal_us);
-    long bin = (long)j;
-    if (bin >= LOOP_STATS_BINS)
-        bin = LOOP_STATS_BINS - 1;
-    s->hist[bin]++;
-    s->n_periods++;
+    us_hist_add(&s->jitter, fabs(period_us - s->nominal_us));
     s->period_last_us = period_us;
     s->period_sum_win_us += period_us;
     s->n_win++;
-    if (j > s->jitter_max_us)
-        s->jitter_max_us = j;
 }
 
 void loop_stats_exec(loop_stats_t *s, double exec_us)
@@ -34,18 +54,7 @@ void loop_stats_exec(loop_stats_t *s, double exec_us)
 
 double loop_stats_jitter_q(const loop_stats_t *s, double q)
 {
-    if (s->n_periods == 0)
-        return 0.0;
-    uint64_t want = (uint64_t)ceil(q * (double)s->n_periods);
-    if (want < 1)
-        want = 1;
-    uint64_t acc = 0;
-    for (long i = 0; i < LOOP_STATS_BINS; i++) {
-        acc += s->hist[i];
-        if (acc >= want)
-            return (double)i + 1.0; /* upper edge of the bin: conservative */
-    }
-    return (double)LOOP_STATS_BINS;
+    return us_hist_quantile(&s->jitter, q);
 }
 
 double loop_stats_window(loop_stats_t *s)

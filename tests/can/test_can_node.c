@@ -109,15 +109,15 @@ static void test_params(canode_t *n)
     CHECK(a.u.ack.result == CANC_PARAM_RANGE && a.counter == 1u);
     a = decoded(2);
     CHECK(a.u.ack.param == 9u && a.u.ack.result == CANC_PARAM_UNKNOWN && a.counter == 2u);
-    CHECK(n->params_accepted == 1u && n->params_rejected == 2u);
+    CHECK(n->params.accepted == 1u && n->params.rejected == 2u);
 
     /* a full queue rejects and counts */
-    for (unsigned i = 0; i <= CANODE_PARAM_QUEUE; ++i) {
+    for (unsigned i = 0; i <= CTL_PARAM_QUEUE_LEN; ++i) {
         f = op_param((uint8_t)((i + 1u) & 0xFu), 2u, (float)i);
         CHECK(canode_receive(n, &f, &unused) == CANODE_RX_PARAM);
     }
-    CHECK(n->params_dropped == 1u && n->params_rejected == 3u);
-    for (unsigned i = 0; i < CANODE_PARAM_QUEUE; ++i)
+    CHECK(n->params.dropped == 1u && n->params.rejected == 3u);
+    for (unsigned i = 0; i < CTL_PARAM_QUEUE_LEN; ++i)
         CHECK(canode_poll_param(n, &id, &v) && v == (float)i);
     CHECK(!canode_poll_param(n, &id, &v));
 }

@@ -191,6 +191,21 @@ static void test_describe_and_names(void **state)
     assert_int_equal(satmd_param_enum_index(ctl_param_find("w_per_s"), "1"), -1);
 }
 
+/* the texts the online paths use: enums as numbers, value lists */
+static void test_number_range_and_enum_list(void **state)
+{
+    (void)state;
+    char buf[160];
+    satmd_param_number_range_text(ctl_param_find("law"), buf, sizeof buf);
+    assert_string_equal(buf, "0 .. 3 (passive, dbg, vbg, davbg)");
+    satmd_param_number_range_text(ctl_param_find("w_per_s"), buf, sizeof buf);
+    assert_string_equal(buf, "0 .. 1e+06 1/s");
+    satmd_param_enum_list(ctl_param_find("law"), "|", buf, sizeof buf);
+    assert_string_equal(buf, "passive|dbg|vbg|davbg");
+    satmd_param_enum_list(ctl_param_find("cmd_on_V"), "|", buf, sizeof buf);
+    assert_string_equal(buf, "");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -199,6 +214,7 @@ int main(void)
         cmocka_unit_test(test_print_reads_back_bit_for_bit),
         cmocka_unit_test(test_json),
         cmocka_unit_test(test_describe_and_names),
+        cmocka_unit_test(test_number_range_and_enum_list),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -237,7 +237,7 @@ TEST(ControllerKeys, DerivedValuesAndRateBounds) {
     EXPECT_EQ(fw.stale_limit, def.stale_limit);
     EXPECT_EQ(fw.vel_max_mps, def.vel_max_mps);
     EXPECT_EQ(error_of([] { resolve("x", build_params("fw-davbg", "", {"controller.hp_corner_hz=50"})); }),
-              "controller.hp_corner_hz=50: out of range (0, 50) for a loop at 500 Hz");
+              "controller.hp_corner_hz=50: outside > 0 Hz and < 0.1 rate_hz (a loop at 500 Hz)");
     EXPECT_EQ(error_of([] { resolve("x", build_params("fw-davbg", "", {"controller.relvel_lp_hz=300"})); }),
-              "controller.relvel_lp_hz=300: out of range [0, 225) for a loop at 500 Hz");
+              "controller.relvel_lp_hz=300: outside >= 0 Hz and < 0.45 rate_hz (a loop at 500 Hz)");
 }

@@ -100,15 +100,24 @@ int satmd_param_enum_index(const ctl_param_desc_t *d, const char *text)
 
 /* ---- range text ----------------------------------------------------------------- */
 
+void satmd_param_enum_list(const ctl_param_desc_t *d, const char *sep, char *buf, size_t len)
+{
+    buf[0] = '\0';
+    if (d->type != CTL_PTYPE_ENUM) {
+        return;
+    }
+    for (uint32_t i = 0u; i < d->n_values; ++i) {
+        append(buf, len, d->values[i]);
+        append(buf, len, (i + 1u < d->n_values) ? sep : "");
+    }
+}
+
 void satmd_param_range_text(const ctl_param_desc_t *d, char *buf, size_t len)
 {
     char num[64];
     buf[0] = '\0';
     if (d->type == CTL_PTYPE_ENUM) {
-        for (uint32_t i = 0u; i < d->n_values; ++i) {
-            append(buf, len, d->values[i]);
-            append(buf, len, (i + 1u < d->n_values) ? ", " : "");
-        }
+        satmd_param_enum_list(d, ", ", buf, len);
         snprintf(num, sizeof num, " (or 0 .. %lu)", (unsigned long)(d->n_values - 1u));
         append(buf, len, num);
     } else if (isfinite(d->max)) {
@@ -125,6 +134,17 @@ void satmd_param_range_text(const ctl_param_desc_t *d, char *buf, size_t len)
             append(buf, len, ", finite");
         }
     }
+}
+
+void satmd_param_number_range_text(const ctl_param_desc_t *d, char *buf, size_t len)
+{
+    if (d->type != CTL_PTYPE_ENUM) {
+        satmd_param_range_text(d, buf, len);
+        return;
+    }
+    char names[160];
+    satmd_param_enum_list(d, ", ", names, sizeof names);
+    snprintf(buf, len, "0 .. %lu (%s)", (unsigned long)(d->n_values - 1u), names);
 }
 
 /* ---- parsing -------------------------------------------------------------------- */

@@ -31,13 +31,13 @@
 #include "satmd/ctl_app.h"
 #include "satmd/ctl_params.h"
 #include "satmd_io/can_socket.h"
+#include "satmd_io/loop_stats.h"
 #include "satmd_io/rt_util.h"
 
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
 
 #define SAMPLE_QUEUE 64
-#define LAT_BINS 20000 /* 1 us bins: rx -> command latency histogram up to 20 ms */
 #define MAX_DELTA 3    /* E2E Profile 2 MaxDeltaCounter */
 
 typedef struct {
@@ -65,9 +65,7 @@ typedef struct {
     uint64_t samples_overflow; /* lockstep queue full: oldest dropped */
     uint64_t status_every;
 
-    uint32_t lat_hist[LAT_BINS + 1];
-    uint64_t lat_n;
-    double lat_sum_us, lat_max_us;
+    us_hist_t lat; /* RIG_SYNC receive -> command sent [us] */
 } can_state_t;
 
 static can_state_t s;
@@ -225,20 +223,11 @@ static bool poll_param(ctl_param_t *id, float *value)
 
 static void param_result(ctl_param_t id, float value, ctl_status_t status)
 {
-    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
+    char line[200];
     canode_param_result(&s.node, id, value, status);
-    if (status == CTL_OK) {
-        if (!s.o->quiet)
-            fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
-                    pi ? pi->key : "?", (double)value);
-    } else {
-        if (pi != NULL)
-            fprintf(stderr, "satmd-ctrl: param %s=%g rejected: allowed %g .. %g %s\n", pi->key,
-                    (double)value, (double)pi->min, (double)pi->max, pi->unit);
-        else
-            fprintf(stderr, "satmd-ctrl: param id %d rejected: unknown (allowed 0 .. %d)\n",
-                    (int)id, (int)CTL_P_COUNT - 1);
-    }
+    /* the acknowledgement frame carries the outcome; refusals are also
+     * told on stderr, even with --quiet */
+    ctrl_param_report(id, value, status, s.o->quiet && status == CTL_OK, line, sizeof line);
 }
 
 static void write_command(const ctl_out_t *out)
@@ -246,13 +235,7 @@ static void write_command(const ctl_out_t *out)
     canode_send_cmd(&s.node, out, s.cur_taken ? s.cur.seq : (uint32_t)(s.last_seq < 0 ? 0 : s.last_seq));
     if (s.cur_taken && s.cur_rx_ns != 0) {
         uint64_t now = rt_real_ns();
-        double lat_us = now > s.cur_rx_ns ? (double)(now - s.cur_rx_ns) * 1e-3 : 0.0;
-        unsigned bin = lat_us >= LAT_BINS ? LAT_BINS : (unsigned)lat_us;
-        s.lat_hist[bin]++;
-        s.lat_n++;
-        s.lat_sum_us += lat_us;
-        if (lat_us > s.lat_max_us)
-            s.lat_max_us = lat_us;
+        us_hist_add(&s.lat, now > s.cur_rx_ns ? (double)(now - s.cur_rx_ns) * 1e-3 : 0.0);
     }
     s.cur_taken = false;
 }
@@ -272,19 +255,6 @@ static uint64_t time_us(void)
 }
 
 /* ---- run ---------------------------------------------------------------------- */
-static double lat_quantile(double q)
-{
-    if (s.lat_n == 0)
-        return 0.0;
-    uint64_t want = (uint64_t)ceil(q * (double)s.lat_n), acc = 0;
-    for (unsigned i = 0; i <= LAT_BINS; ++i) {
-        acc += s.lat_hist[i];
-        if (acc >= want)
-            return (double)i + 0.5;
-    }
-    return (double)LAT_BINS;
-}
-
 static void report(const ctl_app_t *app)
 {
     const canc_rx_counters_t *c = &s.node.rx.counters;
@@ -292,6 +262,7 @@ static void report(const ctl_app_t *app)
     const ctl_counters_t *k = &app->ctl.counters;
     const ctl_loop_stats_t *st = &app->stats;
     const char *why = ctrl_loop_stop_reason(&s.loop, s.stop_after_tick, "last sample");
+    const double p50 = us_hist_quantile(&s.lat, 0.5), p99 = us_hist_quantile(&s.lat, 0.99);
     if (!s.o->quiet)
         fprintf(stderr,
                 "satmd-ctrl: stopped (%s): %" PRIu32 " steps; CAN frames %" PRIu32 " ok, rejected %" PRIu32
@@ -300,7 +271,7 @@ static void report(const ctl_app_t *app)
                 " error frames; samples %" PRIu32 " complete, %" PRIu32 " incomplete; rx->cmd latency p50 %.0f us p99 %.0f us\n",
                 why, st->ticks, c->rx_ok, c->rx_crc, c->rx_repeated, c->rx_sequence, c->rx_dlc,
                 c->rx_unknown_id, c->rx_lost, s.sock.rx_kernel_drops, s.sock.rx_error_frames,
-                s.node.srx.complete, s.node.srx.incomplete, lat_quantile(0.5), lat_quantile(0.99));
+                s.node.srx.complete, s.node.srx.incomplete, p50, p99);
     printf("{\"can\": {\"iface\": \"%s\", \"mode\": \"%s\", \"stop\": \"%s\", \"ticks\": %" PRIu32,
            s.o->can_iface, s.lockstep ? "lockstep" : "fixed", why, st->ticks);
     for (unsigned i = 0; i < (unsigned)CANC_CNT_COUNT; ++i)
@@ -315,8 +286,8 @@ static void report(const ctl_app_t *app)
            ", \"latency_max_us\": %.1f, \"last_err_class\": \"%s\", \"rt\": \"%s\"}}\n",
            s.node.srx.complete, s.samples_skipped, s.samples_overflow, (uint64_t)s.node.rx_ignored,
            s.sock.rx_other, s.sock.tx_frames, s.sock.tx_errors, s.loop.timer_missed, st->overruns,
-           k->rejected_nan, k->rejected_range, k->switches, st->jitter_max_us, lat_quantile(0.5),
-           lat_quantile(0.99), s.lat_max_us, cansock_err_class_name(s.sock.last_err_class),
+           k->rejected_nan, k->rejected_range, k->switches, st->jitter_max_us, p50, p99,
+           s.lat.max_us, cansock_err_class_name(s.sock.last_err_class),
            s.loop.rt_note);
     fflush(stdout);
 }
@@ -344,10 +315,9 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     }
     if (ctrl_loop_open(&s.loop, o, (double)cfg->rate_hz) != 0)
         return 1;
-    if (!o->quiet)
-        fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %d, w %g 1/s; %s; CAN %s\n",
-                s.lockstep ? "lockstep" : "fixed-rate", (double)cfg->rate_hz, (int)cfg->law,
-                (double)cfg->w_per_s, s.loop.rt_note, o->can_iface);
+    char where[300];
+    snprintf(where, sizeof where, "CAN %s", o->can_iface);
+    ctrl_loop_banner(&s.loop, cfg, where);
     ctrl_loop_start(&s.loop);
     send_telemetry(&app->ctl, &app->out); /* "controller up" for a waiting rig */
 

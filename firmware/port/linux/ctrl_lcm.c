@@ -29,7 +29,6 @@
 #include "satmd_io/rt_util.h"
 #include "satmd_io/udpm_direct.h"
 
-#include "ctrl_config.h"
 #include "ctrl_lcm_params.h"
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
@@ -312,8 +311,8 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
     m.steps_missing = k->missing;
     m.steps_failsafe = k->failsafe_steps;
     m.switches = k->switches;
-    m.params_accepted = g.params.accepted;
-    m.params_rejected = g.params.rejected;
+    m.params_accepted = g.params.q.accepted;
+    m.params_rejected = g.params.q.rejected;
     m.last_request_id = g.params.last_request_id;
     m.last_reject = g.params.last_reject;
     satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
@@ -355,7 +354,7 @@ static void report(void)
                 ctrl_loop_stop_reason(&g.loop, g.stop_after_tick, "last frame"),
                 st->ticks, g.frames_received, g.frames_rejected_decode, k->rejected_nan,
                 k->rejected_range, g.frames_out_of_order, g.frames_skipped, g.frames_lost,
-                k->missing, g.params.accepted, g.params.rejected,
+                k->missing, (int64_t)g.params.q.accepted, (int64_t)g.params.q.rejected,
                 (int64_t)st->overruns + (int64_t)g.loop.timer_missed,
                 loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
 }
@@ -391,11 +390,9 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
         p_sub = lcm_subscribe(g.lcm, CH_PARAMS, on_params, NULL);
         lcm_subscription_set_queue_capacity(s_sub, 1000);
     }
-    if (!o->quiet)
-        fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %s, w %g 1/s; %s; LCM %s\n",
-                o->mode == CTRL_MODE_FIXED ? "fixed-rate" : "lockstep", (double)cfg->rate_hz,
-                ctrl_law_name(cfg->law), (double)cfg->w_per_s, g.loop.rt_note,
-                o->lcm_url ? o->lcm_url : "(default)");
+    char where[300];
+    snprintf(where, sizeof where, "LCM %s", o->lcm_url ? o->lcm_url : "(default)");
+    ctrl_loop_banner(&g.loop, cfg, where);
     if (!o->quiet && g.rx_fd >= 0)
         fprintf(stderr, "satmd-ctrl: lockstep frames read from the udpm socket directly "
                         "(SATMD_LCM_DIRECT=0: through liblcm's receive thread)\n");

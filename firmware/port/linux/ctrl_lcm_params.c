@@ -1,44 +1,38 @@
 /* satmd-ctrl over LCM: operator parameter requests (ctrl_lcm_params.h). */
 #include "ctrl_lcm_params.h"
 
-#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "lcmtypes/satmd_ctrl_params.h"
 #include "satmd/ctl_params.h"
 
+#include "ctrl_loop.h"
+
 void lcm_params_init(lcm_params_t *p, bool quiet)
 {
     memset(p, 0, sizeof *p);
+    ctl_pq_init(&p->q);
     p->quiet = quiet;
-}
-
-static void reject(lcm_params_t *p, const char *what, float value, const char *why)
-{
-    p->rejected++;
-    snprintf(p->last_reject, sizeof p->last_reject, "%s=%g rejected: %s", what, (double)value, why);
-    if (!p->quiet)
-        fprintf(stderr, "satmd-ctrl: param %s\n", p->last_reject);
 }
 
 static void queue_param(lcm_params_t *p, ctl_param_t id, float value)
 {
-    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
-    if (p->n == LCM_PARAM_QUEUE) {
-        reject(p, pi ? pi->key : "?", value, "parameter queue full");
+    if (ctl_pq_push(&p->q, id, value))
         return;
-    }
-    p->q[(p->head + p->n) % LCM_PARAM_QUEUE].id = id;
-    p->q[(p->head + p->n) % LCM_PARAM_QUEUE].value = value;
-    p->n++;
+    /* counted by the queue */
+    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
+    snprintf(p->last_reject, sizeof p->last_reject, "%s=%g rejected: parameter queue full",
+             pi ? pi->key : "?", (double)value);
+    if (!p->quiet)
+        fprintf(stderr, "satmd-ctrl: param %s\n", p->last_reject);
 }
 
 void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
 {
     satmd_ctrl_params m;
     if (satmd_ctrl_params_decode(data, 0, (int)size, &m) < 0) {
-        p->rejected++;
+        ctl_pq_refuse(&p->q);
         snprintf(p->last_reject, sizeof p->last_reject,
                  "ctrl_params message of %u bytes failed to decode", (unsigned)size);
         return;
@@ -58,7 +52,7 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
         if (ctl_params_table()[i].online)
             known |= (int32_t)1 << ctl_params_table()[i].online_id;
     if (m.mask & ~known) {
-        p->rejected++;
+        ctl_pq_refuse(&p->q);
         snprintf(p->last_reject, sizeof p->last_reject,
                  "mask 0x%x has unknown bits 0x%x (allowed 0x%x); those ignored",
                  (unsigned)m.mask, (unsigned)(m.mask & ~known), (unsigned)known);
@@ -71,34 +65,16 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
 
 bool lcm_params_poll(lcm_params_t *p, ctl_param_t *id, float *value)
 {
-    if (p->n == 0)
-        return false;
-    *id = p->q[p->head].id;
-    *value = p->q[p->head].value;
-    p->head = (p->head + 1u) % LCM_PARAM_QUEUE;
-    p->n--;
-    return true;
+    return ctl_pq_pop(&p->q, id, value);
 }
 
 void lcm_params_result(lcm_params_t *p, ctl_param_t id, float value, ctl_status_t status)
 {
-    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
-    const char *name = pi ? pi->key : "?";
+    ctl_pq_count(&p->q, status);
     if (status == CTL_OK) {
-        p->accepted++;
-        if (!p->quiet)
-            fprintf(stderr, "satmd-ctrl: param %s=%g accepted (applied at the next step)\n",
-                    name, (double)value);
+        char line[200];
+        ctrl_param_report(id, value, status, p->quiet, line, sizeof line);
         return;
     }
-    char why[120];
-    if (pi != NULL && !isfinite(value))
-        snprintf(why, sizeof why, "not a finite number; allowed %g .. %g %s", (double)pi->min,
-                 (double)pi->max, pi->unit);
-    else if (pi != NULL)
-        snprintf(why, sizeof why, "outside %g .. %g %s", (double)pi->min, (double)pi->max,
-                 pi->unit);
-    else
-        snprintf(why, sizeof why, "unknown parameter id %d", (int)id);
-    reject(p, name, value, why);
+    ctrl_param_report(id, value, status, p->quiet, p->last_reject, sizeof p->last_reject);
 }

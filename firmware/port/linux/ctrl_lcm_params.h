@@ -11,13 +11,11 @@
 #include <stdint.h>
 
 #include "satmd/ctl.h"
-
-#define LCM_PARAM_QUEUE 64 /* parameter fields waiting for the next tick */
+#include "satmd/ctl_param_queue.h"
 
 typedef struct {
-    struct { ctl_param_t id; float value; } q[LCM_PARAM_QUEUE];
-    unsigned head, n;
-    int64_t accepted, rejected, last_request_id;
+    ctl_param_queue_t q; /* fields waiting for the next tick; accepted / rejected counts */
+    int64_t last_request_id;
     char last_reject[200];
     bool quiet; /* no message on stderr per request */
 } lcm_params_t;

@@ -10,6 +10,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "satmd/ctl_params.h"
+#include "satmd/param_text.h"
 #include "satmd_io/rt_util.h"
 #include "satmd_io/stop_signals.h"
 
@@ -113,4 +115,34 @@ const char *ctrl_loop_stop_reason(const ctrl_loop_t *L, bool stopped_on_last,
 uint64_t ctrl_loop_status_every(const ctrl_opts_t *o, float rate_hz)
 {
     return o->status_hz > 0.0 ? (uint64_t)fmax(1.0, round((double)rate_hz / o->status_hz)) : 0;
+}
+
+void ctrl_loop_banner(const ctrl_loop_t *L, const ctl_config_t *cfg, const char *transport)
+{
+    if (L->o->quiet)
+        return;
+    const ctl_param_desc_t *law = ctl_param_find("law");
+    fprintf(stderr, "satmd-ctrl: %s mode, %g Hz, law %s, w %g %s; %s; %s\n",
+            L->o->mode == CTRL_MODE_FIXED ? "fixed-rate" : "lockstep", (double)cfg->rate_hz,
+            satmd_param_enum_name(law, (uint32_t)cfg->law), (double)cfg->w_per_s,
+            ctl_param_find("w_per_s")->unit, L->rt_note, transport);
+}
+
+void ctrl_param_report(ctl_param_t id, float value, ctl_status_t status, bool quiet, char *buf,
+                       size_t len)
+{
+    const ctl_param_desc_t *d = ctl_param_by_online_id(id);
+    char range[160];
+    if (d == NULL)
+        snprintf(buf, len, "id %d=%g rejected: unknown parameter (online ids 0 .. %d)", (int)id,
+                 (double)value, (int)CTL_P_COUNT - 1);
+    else if (status == CTL_OK)
+        snprintf(buf, len, "%s=%g accepted (applied at the next step)", d->key, (double)value);
+    else {
+        satmd_param_number_range_text(d, range, sizeof range);
+        snprintf(buf, len, "%s=%g rejected: %s %s", d->key, (double)value,
+                 isfinite(value) ? "outside" : "not a finite number; allowed", range);
+    }
+    if (!quiet)
+        fprintf(stderr, "satmd-ctrl: param %s\n", buf);
 }

@@ -9,6 +9,7 @@
 #define SATMD_CTRL_LOOP_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "satmd/ctl.h"
@@ -58,6 +59,20 @@ const char *ctrl_loop_stop_reason(const ctrl_loop_t *L, bool stopped_on_last,
 
 /* How often telemetry goes out: every n-th tick (0: only at the ends). */
 uint64_t ctrl_loop_status_every(const ctrl_opts_t *o, float rate_hz);
+
+/* The start-up line on stderr (unless --quiet): mode, rate, law, weight, the
+ * real-time note and where the transport listens ("LCM udpm://...", "CAN vcan0"). */
+void ctrl_loop_banner(const ctrl_loop_t *L, const ctl_config_t *cfg, const char *transport);
+
+/* The outcome of an online parameter request as one line into buf, e.g.
+ *   "w_per_s=200 accepted (applied at the next step)"
+ *   "w_per_s=-5 rejected: outside 0 .. 1e+06 1/s"
+ *   "law=7 rejected: outside 0 .. 3 (passive, dbg, vbg, davbg)"
+ *   "id 9=1 rejected: unknown parameter (online ids 0 .. 5)"
+ * (ranges from the parameter table), and on stderr as "satmd-ctrl: param
+ * <line>" unless quiet. */
+void ctrl_param_report(ctl_param_t id, float value, ctl_status_t status, bool quiet, char *buf,
+                       size_t len);
 
 /* ---- transports ---------------------------------------------------------- */
 /* The port.h functions of one transport (ctrl_port.c forwards to them). */

@@ -10,24 +10,14 @@
 
 #include "ctrl_config.h"
 #include "satmd/ctl_params.h"
-
-/* the values of an enum entry as "a|b|c" */
-static void enum_list(const ctl_param_desc_t *d, char *buf, size_t len)
-{
-    size_t used = 0u;
-    buf[0] = '\0';
-    for (uint32_t i = 0u; i < d->n_values && used < len; ++i) {
-        const int n = snprintf(buf + used, len - used, "%s%s", i ? "|" : "", d->values[i]);
-        used += (n > 0) ? (size_t)n : 0u;
-    }
-}
+#include "satmd/param_text.h"
 
 void ctrl_opts_usage(FILE *f)
 {
     const ctl_param_desc_t *rate = ctl_param_find("rate_hz");
     const ctl_param_desc_t *w = ctl_param_find("w_per_s");
     char laws[80];
-    enum_list(ctl_param_find("law"), laws, sizeof laws);
+    satmd_param_enum_list(ctl_param_find("law"), "|", laws, sizeof laws);
     fprintf(f,
             "usage: satmd-ctrl [options]\n"
             "  --mode fixed|lockstep   fixed: timerfd loop at --rate on the newest frame (default);\n"

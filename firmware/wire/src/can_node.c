@@ -13,19 +13,6 @@ void canode_init(canode_t *n, const canode_cfg_t *cfg)
 }
 
 /* ---- receive ------------------------------------------------------------- */
-static void queue_param(canode_t *n, const canc_param_t *p)
-{
-    if (n->pq_n == CANODE_PARAM_QUEUE) {
-        n->params_dropped++;
-        n->params_rejected++;
-        return;
-    }
-    const uint32_t at = (n->pq_head + n->pq_n) % CANODE_PARAM_QUEUE;
-    n->pq[at].id = (ctl_param_t)p->param;
-    n->pq[at].value = p->value;
-    n->pq_n++;
-}
-
 canode_rx_t canode_receive(canode_t *n, const canc_frame_t *f, canc_sample_t *sample)
 {
     canc_msg_data_t m;
@@ -46,7 +33,7 @@ canode_rx_t canode_receive(canode_t *n, const canc_frame_t *f, canc_sample_t *sa
         r = CANODE_RX_TIME;
         break;
     case CANC_MSG_OP_PARAM:
-        queue_param(n, &m.u.param);
+        (void)ctl_pq_push(&n->params, (ctl_param_t)m.u.param.param, m.u.param.value);
         r = CANODE_RX_PARAM;
         break;
     default:
@@ -65,14 +52,12 @@ void canode_count_foreign(canode_t *n)
 /* ---- parameters ---------------------------------------------------------- */
 bool canode_poll_param(canode_t *n, ctl_param_t *id, float *value)
 {
-    if (n->pq_n == 0u) {
-        return false;
-    }
-    *id = n->pq[n->pq_head].id;
-    *value = n->pq[n->pq_head].value;
-    n->pq_head = (n->pq_head + 1u) % CANODE_PARAM_QUEUE;
-    n->pq_n--;
-    return true;
+    return ctl_pq_pop(&n->params, id, value);
+}
+
+uint32_t canode_param_pending(const canode_t *n)
+{
+    return ctl_pq_pending(&n->params);
 }
 
 /* ---- transmit ------------------------------------------------------------ */
@@ -97,11 +82,10 @@ void canode_param_result(canode_t *n, ctl_param_t id, float value, ctl_status_t 
     m.u.ack.param = (uint8_t)id;
     if (status == CTL_OK) {
         m.u.ack.result = (uint8_t)CANC_PARAM_ACCEPTED;
-        n->params_accepted++;
     } else {
         m.u.ack.result = (uint8_t)((status == CTL_E_RANGE) ? CANC_PARAM_RANGE : CANC_PARAM_UNKNOWN);
-        n->params_rejected++;
     }
+    ctl_pq_count(&n->params, status);
     m.u.ack.value = value;
     send_msg(n, &m);
 }
@@ -186,8 +170,8 @@ static uint32_t node_part(const canode_t *n, const ctl_t *ctl, canc_counter_idx_
     case CANC_CNT_STEPS: return k->steps;
     case CANC_CNT_STEPS_MISSING: return k->missing;
     case CANC_CNT_CORE_REJECTED: return k->rejected_nan + k->rejected_range;
-    case CANC_CNT_PARAMS_ACCEPTED: return n->params_accepted;
-    case CANC_CNT_PARAMS_REJECTED: return n->params_rejected;
+    case CANC_CNT_PARAMS_ACCEPTED: return n->params.accepted;
+    case CANC_CNT_PARAMS_REJECTED: return n->params.rejected;
     default: return 0u;
     }
 }

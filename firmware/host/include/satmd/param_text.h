@@ -59,6 +59,15 @@ void satmd_param_format(const ctl_param_desc_t *d, const ctl_config_t *cfg, char
  * "passive, dbg, vbg, davbg (or 0 .. 3)". */
 void satmd_param_range_text(const ctl_param_desc_t *d, char *buf, size_t len);
 
+/* What an online request (a number; enums by index) for d allows, e.g.
+ * "0 .. 3 (passive, dbg, vbg, davbg)"; for other types as
+ * satmd_param_range_text. */
+void satmd_param_number_range_text(const ctl_param_desc_t *d, char *buf, size_t len);
+
+/* The value names of enum entry d joined by sep, e.g. "passive|dbg|vbg|davbg"
+ * ("" when d is no enum). */
+void satmd_param_enum_list(const ctl_param_desc_t *d, const char *sep, char *buf, size_t len);
+
 /* "KEY=VALUE outside RANGE" for the field ctl_config_check() named. 0, or -1
  * (and a generic message) if field is not a key. */
 int satmd_param_describe(const ctl_config_t *cfg, const char *field, char *buf, size_t len);

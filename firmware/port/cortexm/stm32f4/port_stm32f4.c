@@ -176,7 +176,7 @@ bool port_poll_param(ctl_param_t *id, float *value)
         return false;
     }
     /* refill the node's queue from the FIFO, which holds at most 3 frames: bounded */
-    for (uint32_t n = 0u; (n < 3u) && (port.can.pq_n == 0u); ++n) {
+    for (uint32_t n = 0u; (n < 3u) && (canode_param_pending(&port.can) == 0u); ++n) {
         canc_frame_t f;
         bool overrun = false;
         const bool got = board_can_receive(&f.id, f.data, &f.dlc, &overrun);

@@ -26,14 +26,10 @@
 
 #include "satmd/can_codec.h"
 #include "satmd/ctl.h"
+#include "satmd/ctl_param_queue.h"
 
 #ifdef __cplusplus
 extern "C" {
-#endif
-
-/* parameter requests waiting for the loop; more are rejected and counted */
-#ifndef CANODE_PARAM_QUEUE
-#define CANODE_PARAM_QUEUE 64u
 #endif
 
 /* Supplied by the port (resolved at link time, like satmd/port.h, so that the
@@ -61,11 +57,6 @@ typedef struct {
     uint32_t steps_missing;      /* e.g. ticks lost to an overrun */
 } canode_port_counters_t;
 
-typedef struct {
-    ctl_param_t id;
-    float value;
-} canode_param_req_t;
-
 typedef enum {
     CANODE_RX_REJECTED = 0, /* failed the codec's checks (counted in rx.counters) */
     CANODE_RX_SAMPLE,       /* a RIG_SYNC completed a sample: *sample is it */
@@ -80,12 +71,8 @@ typedef struct {
     canc_rx_t rx;               /* E2E receiver and its counters */
     canc_sample_rx_t srx;       /* sample assembly */
     uint8_t tx_counter[CANC_MSG_COUNT];
-    canode_param_req_t pq[CANODE_PARAM_QUEUE];
-    uint32_t pq_head;
-    uint32_t pq_n;
-    uint32_t params_accepted;   /* acknowledged as accepted */
-    uint32_t params_rejected;   /* acknowledged as rejected, or dropped on a full queue */
-    uint32_t params_dropped;    /* of those: the queue was full */
+    ctl_param_queue_t params;   /* OP_PARAM requests (CTL_PARAM_QUEUE_LEN) and their
+                                   outcomes: accepted, rejected, dropped on a full queue */
     uint32_t rx_ignored;        /* valid frames this node does not take */
     uint64_t rig_time_us;       /* newest RIG_TIME */
     bool have_rig_time;
@@ -103,6 +90,9 @@ void canode_count_foreign(canode_t *n);
 
 /* Oldest queued parameter request; false when none is left. */
 bool canode_poll_param(canode_t *n, ctl_param_t *id, float *value);
+
+/* Parameter requests queued and not yet polled. */
+uint32_t canode_param_pending(const canode_t *n);
 
 /* CTRL_PARAM_ACK for a request the loop handed to ctl_set_param, counted as
  * accepted (CTL_OK) or rejected. */
