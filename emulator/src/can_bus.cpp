@@ -89,7 +89,7 @@ CanBus::CanBus(const std::string &iface) {
     // the controller's blocks: commands 0x0xx, telemetry 0x2xx; our own 0x1xx stays out
     const cansock_filter_t filt[] = {{0x000u, 0x700u}, {0x200u, 0x700u}};
     if (cansock_open(&sock_, iface.c_str(), filt, 2, err, sizeof err) != 0) throw std::runtime_error(err);
-    canc_rx_init(&rx_, 3);
+    canc_rx_init(&rx_, CANC_MAX_DELTA);
     ctrl_.fill(0);
 }
 

@@ -165,8 +165,15 @@ static void test_lookup(void **state)
     assert_null(ctl_param_find("nope"));
     assert_null(ctl_param_find(""));
     assert_null(ctl_param_find(NULL));
-    assert_ptr_equal(ctl_param_find("disp_max_m")->unit, ctl_param_find("disp_max_m")->unit);
-    assert_string_equal(ctl_param_find("accel_max_mps2")->unit, "m/s^2");
+    /* the unit is the one the key's suffix names */
+    static const char *const units[][2] = {
+        {"rate_hz", "Hz"},       {"w_per_s", "1/s"},          {"cmd_on_V", "V"},
+        {"disp_max_m", "m"},     {"vel_max_mps", "m/s"},      {"accel_max_mps2", "m/s^2"},
+        {"law", ""},             {"stale_limit", ""},
+    };
+    for (size_t i = 0u; i < sizeof units / sizeof units[0]; ++i) {
+        assert_string_equal(ctl_param_find(units[i][0])->unit, units[i][1]);
+    }
 }
 
 static void test_online_ids(void **state)

@@ -119,7 +119,7 @@ bool golden_run_can_codec(golden_write_fn write)
     static can_run_t r;
     golden_sig_t sig;
     golden_sig_init(&sig, 500.0f, 15.0f, 30.0f, 1000u, 41u);
-    canc_rx_init(&r.rx, 3u);
+    canc_rx_init(&r.rx, CANC_MAX_DELTA);
     canc_sample_init(&r.srx);
     r.h_tx = FNV_OFFSET;
     r.h_rx = FNV_OFFSET;

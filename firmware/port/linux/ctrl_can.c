@@ -38,7 +38,6 @@
 #include "ctrl_opts.h"
 
 #define SAMPLE_QUEUE 64
-#define MAX_DELTA 3    /* E2E Profile 2 MaxDeltaCounter */
 
 typedef struct {
     const ctrl_opts_t *o;
@@ -303,7 +302,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     s.period_us = 1e6 / (double)cfg->rate_hz;
     s.last_seq = -1;
     s.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
-    const canode_cfg_t ncfg = {MAX_DELTA, s.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
+    const canode_cfg_t ncfg = {CANC_MAX_DELTA, s.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
                                true};
     canode_init(&s.node, &ncfg);
 

@@ -8,7 +8,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "ctrl_config.h"
 #include "satmd/ctl_params.h"
 #include "satmd/param_text.h"
 
@@ -97,14 +96,16 @@ static const struct option k_opts[] = {
 /* --rate, --law, --w and --set all go through the configuration's text form */
 static int set_config(ctrl_opts_t *o, int opt, const char *arg)
 {
-    char kv[160], err[768];
+    char kv[160], why[400], err[768];
     if (opt == O_SET)
         snprintf(kv, sizeof kv, "%s", arg);
     else
         snprintf(kv, sizeof kv, "%s=%s",
                  opt == O_RATE ? "rate_hz" : opt == O_LAW ? "law" : "w_per_s", arg);
-    if (ctrl_config_set(&o->cfg, kv, err, sizeof err) != 0)
+    if (satmd_param_set(&o->cfg, kv, why, sizeof why) != 0) {
+        snprintf(err, sizeof err, "--set %s", why);
         return bad(err);
+    }
     return -1;
 }
 

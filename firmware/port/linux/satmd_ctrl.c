@@ -16,16 +16,17 @@
  * SIGINT/SIGTERM end the loop cleanly: a last status is sent and the counters
  * are printed on stderr.
  *
- * Files: ctrl_opts.c (command line), ctrl_config.c (configuration as text),
- * ctrl_loop.c (waiting between ticks, the transport table), ctrl_port.c
- * (port.h through that table), ctrl_lcm.c and ctrl_can.c (the transports).
+ * Files: ctrl_opts.c (command line; the configuration as text is
+ * satmd/param_text.h), ctrl_loop.c (waiting between ticks, the transport
+ * table), ctrl_port.c (port.h through that table), ctrl_lcm.c and ctrl_can.c
+ * (the transports).
  */
 #include <stdio.h>
 
 #include "satmd/ctl.h"
 #include "satmd/ctl_app.h"
+#include "satmd/param_text.h"
 
-#include "ctrl_config.h"
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
 
@@ -40,15 +41,15 @@ int main(int argc, char **argv)
     const char *field = NULL;
     if (ctl_config_check(&o.cfg, &field) != CTL_OK) {
         char what[256];
-        ctrl_config_describe(&o.cfg, field, what, sizeof what);
+        satmd_param_describe(&o.cfg, field, what, sizeof what);
         fprintf(stderr, "satmd-ctrl: error: configuration rejected by the core: %s\n", what);
         return 2;
     }
     if (o.print_config) {
         if (o.json)
-            ctrl_config_print_json(stdout, &o.cfg);
+            satmd_param_print_json(stdout, &o.cfg);
         else
-            ctrl_config_print(stdout, &o.cfg);
+            satmd_param_print(stdout, &o.cfg);
         return 0;
     }
     if (ctl_app_init(&g_app, &o.cfg) != CTL_OK) {

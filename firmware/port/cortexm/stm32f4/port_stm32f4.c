@@ -273,7 +273,7 @@ int main(void)
         }
     }
     failsafe_dac_code = dac_code(cfg.cmd_failsafe_V);
-    const canode_cfg_t can_cfg = {3u, CANC_MODE_FIXED_RATE, false};
+    const canode_cfg_t can_cfg = {CANC_MAX_DELTA, CANC_MODE_FIXED_RATE, false};
     canode_init(&port.can, &can_cfg);
     port.can_up = board_can_init(CANC_ID_OP_PARAM);
 

@@ -237,7 +237,11 @@ typedef struct {
     canc_rx_counters_t counters;
 } canc_rx_t;
 
-/* max_delta outside 1..15 is taken as 3. */
+/* The MaxDeltaCounter every satmd receiver uses (controller, rig, board):
+ * up to two frames of a message may be lost between two accepted ones. */
+#define CANC_MAX_DELTA 3u
+
+/* max_delta outside 1..15 is taken as CANC_MAX_DELTA. */
 void canc_rx_init(canc_rx_t *rx, uint8_t max_delta);
 
 /* Decode + alive-counter check + counting. On CANC_OK *m is the message;

@@ -39,7 +39,7 @@ extern "C" {
 bool canode_port_send(const canc_frame_t *f);
 
 typedef struct {
-    uint8_t max_delta;      /* E2E Profile 2 MaxDeltaCounter, 1 .. 15 (else 3) */
+    uint8_t max_delta;      /* E2E Profile 2 MaxDeltaCounter, 1 .. 15 (else CANC_MAX_DELTA) */
     uint8_t mode;           /* CANC_MODE_* sent in CTRL_CMD and CTRL_STATUS */
     bool advance_on_drop;   /* a frame the driver did not send still uses up its
                                alive counter (the receiver then counts it lost);
