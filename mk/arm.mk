@@ -1,5 +1,5 @@
 # Cortex-M4F: the STM32F407 firmware image and the golden-vector image for
-# qemu-system-arm -M mps2-an386 (issue 5).
+# qemu-system-arm -M mps2-an386.
 #
 #   make firmware-arm   ELF (+ .hex/.bin) + map + size report in $(BUILD)/arm/, budgets printed
 #   make test-target    golden vectors on host and under QEMU, bit-identical; budgets

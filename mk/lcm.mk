@@ -1,4 +1,4 @@
-# LCM (issue 3): the loop over LCM, its monitoring and its tests.
+# LCM: the loop over LCM, its monitoring and its tests.
 #
 #   make spy        lcm-spy with build/satmd-lcmtypes.jar (every SATMD_* channel decodes),
 #                   watching a live real-time fw-davbg loop, all inside a private network

@@ -1,4 +1,4 @@
-"""The loop over LCM, as a user sees it (issue 3).
+"""The loop over LCM, as a user sees it.
 
 * lockstep: satmd-ctrl against rig-emu over udpm gives the in-process runner's command
   sequence bit for bit, and the log analyses to the same I1/I2 as `./satmd eval`;

@@ -2,7 +2,7 @@
 // wire's quantisation in process (--transport can-inproc).
 //
 // Frames are those of msgs/satmd.dbc through the one C codec
-// (firmware/core/src/can_codec.c): per controller sample RIG_ACCEL,
+// (firmware/wire/src/can_codec.c): per controller sample RIG_ACCEL,
 // RIG_LVDT, RIG_EXC then RIG_SYNC (seq, lockstep/last flags), RIG_TIME every
 // 50th sample; back CTRL_CMD (voltage, the seq it answers, mode, flags),
 // CTRL_STATUS and CTRL_COUNTERS (the controller's telemetry, copied into the

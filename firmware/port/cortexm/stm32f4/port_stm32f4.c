@@ -8,7 +8,7 @@
  * stays a few dozen instructions. A tick that arrives before the loop took
  * the previous one is an overrun: counted, and it withholds the watchdog.
  *
- * Sensors (rig-model.md section 6) scaled from 12-bit ADC counts around
+ * Sensors (docs/physics.md, Sensors) scaled from 12-bit ADC counts around
  * mid-scale; a reading at either rail means a clipped or open input and is
  * passed on as NaN so the core rejects and counts it.
  * CAN (msgs/satmd.dbc): the node of satmd/can_node.h over bxCAN. OP_PARAM in,
