@@ -14,11 +14,16 @@ from __future__ import annotations
 import argparse
 import importlib
 import inspect
+import os
 import pkgutil
 import sys
 import tempfile
 import time
 from dataclasses import dataclass
+
+import numpy as np
+
+from . import binaries, frm, lcmlog, runner
 
 TARGET_SWEEP_WALL_S = 0.5   # target wall time of one 200 s reference sweep, in process
 
@@ -36,7 +41,6 @@ class Figure:
 
 
 def _sweep(model: str):
-    from . import frm, runner
     with tempfile.TemporaryDirectory(prefix="satmd-bench-") as tmp:
         t0 = time.perf_counter()
         run = runner.run_inproc(model, (), None, tmp)
@@ -71,12 +75,10 @@ def bench_sweep_fw_davbg():
 
 def bench_log_read():
     """Reading a 200 s run's LCM log (rig-emu --lcm-log: run_info + 100k rig_truth batches)."""
-    import os
-    from . import lcmlog, runner
     with tempfile.TemporaryDirectory(prefix="satmd-bench-") as tmp:
         prefix = os.path.join(tmp, "ref-dbg")
-        runner.rig_emu(["run", "--model", "ref-dbg", "--out", prefix, "--quiet",
-                        "--lcm-log", prefix + ".lcm"])
+        binaries.rig_emu(["run", "--model", "ref-dbg", "--out", prefix, "--quiet",
+                          "--lcm-log", prefix + ".lcm"])
         size = os.path.getsize(prefix + ".lcm")
         t0 = time.perf_counter()
         run = lcmlog.load(prefix + ".lcm")
@@ -88,8 +90,6 @@ def bench_log_read():
 
 def bench_analysis_only():
     """The FRM analysis of a 200 s, 2 kHz series alone."""
-    import numpy as np
-    from . import frm
     n = 400_000
     rng = np.random.default_rng(0)
     f = rng.normal(size=n)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import tempfile
 
+from . import lcm_run
 from .bench import Figure
 
 SWEEP_S = 100.0
@@ -30,7 +31,6 @@ def _load():
 
 
 def _run(**kw):
-    from . import lcm_run
     with tempfile.TemporaryDirectory(prefix="satmd-bench-lcm-") as d:
         return lcm_run.run_loop("fw-davbg", out_dir=d, **kw)
 

@@ -19,7 +19,7 @@ import sys
 import tempfile
 import time
 
-from . import frm, reference, rundata, runner
+from . import frm, lcm_set, reference, rundata, runner
 
 DEFAULT_MODEL = "fw-davbg"
 PROG = "satmd"
@@ -313,7 +313,7 @@ def _load_runs(paths, args):
         if not os.path.exists(p) and not os.path.exists(p + ".npy"):
             raise UsageError(f"{PROG}: error: cannot read '{p}': no such file")
         try:
-            out.append(rundata.load(p, allow_gaps=args.allow_gaps))
+            out.append(runner.load(p, allow_gaps=args.allow_gaps))
         except rundata.RunDataError as e:
             raise UsageError(f"{PROG}: error: {e}") from None
     return out
@@ -477,8 +477,7 @@ def make_parser() -> argparse.ArgumentParser:
     _add_common(p, sweep=False)
     p.set_defaults(fn=cmd_plot)
 
-    from . import lcm_set  # `set`: online parameters over LCM (issue 3)
-    lcm_set.add_parser(sub)
+    lcm_set.add_parser(sub)  # `set`: online parameters over LCM
 
     for name in ("params", "models"):
         p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")

@@ -26,7 +26,8 @@ import sys
 import threading
 import time
 
-from . import lcm_netns, runner
+from . import binaries, lcm_netns
+from .binaries import logger_path, satmd_ctrl_path  # noqa: F401 (lcm_run.satmd_ctrl_path)
 
 
 class LoopError(RuntimeError):
@@ -38,17 +39,9 @@ def lcm_bin(name: str) -> str:
     return os.path.join(os.path.dirname(os.path.dirname(lcm.__file__)), "bin", name)
 
 
-def logger_path() -> str:
-    return os.path.join(runner.build_dir(), "bin", "satmd-logger")
-
-
-def satmd_ctrl_path() -> str:
-    return os.environ.get("SATMD_CTRL", os.path.join(runner.build_dir(), "bin", "satmd-ctrl"))
-
-
 def ctl_config(model, sets=(), config=None):
     """('sampled'|'continuous', ['--set', 'k=v', ...]) for satmd-ctrl, from rig-emu."""
-    p = runner.rig_emu(["ctl-config", *runner.emu_args(model, sets, config)], timeout_s=30)
+    p = binaries.rig_emu(["ctl-config", *binaries.emu_args(model, sets, config)], timeout_s=30)
     mode, args = "sampled", []
     for ln in p.stdout.splitlines():
         ln = ln.strip()
@@ -127,14 +120,14 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
             # real time: the rig's clock plays the ADC's, so the controller's ticks are
             # phase-locked 150 us after its frames (each tick takes a fresh sample)
             *(["--align-us", "150"] if realtime else []), *ctrl_args]
-    rig = [*pin("loop"), *rt_prefix(50), runner.rig_emu_path(), "run", *runner.emu_args(model, sets, config), "--out",
+    rig = [*pin("loop"), *rt_prefix(50), binaries.rig_emu_path(), "run", *binaries.emu_args(model, sets, config), "--out",
            prefix, "--transport", "lcm", "--quiet",
            # lockstep: rig_truth in batches of 10 frames (40 samples, 50 Hz): fewer
            # datagrams per frame (measured 23x -> 30x real time on liblcm's receive path);
            # real time keeps one batch per frame for live views
            *(["--realtime"] if realtime else ["--truth-frames", "10"]),
            *rig_args]
-    for exe in (satmd_ctrl_path(), runner.rig_emu_path(), logger_path()):
+    for exe in (satmd_ctrl_path(), binaries.rig_emu_path(), logger_path()):
         if not os.access(exe, os.X_OK):
             raise LoopError(f"'{exe}' not found (run `make build`)")
     logger = ctrl_p = rig_p = None
@@ -166,7 +159,7 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
             t = threading.Timer(at_s, fire)
             t.start()
             timers.append(t)
-        out, err = rig_p.communicate(timeout=runner.RUN_TIMEOUT_S)
+        out, err = rig_p.communicate(timeout=binaries.RUN_TIMEOUT_S)
         for t in timers:
             t.join()
         if rig_p.returncode != 0:
@@ -213,7 +206,7 @@ def run_loop(model, sets=(), config=None, out_dir=".", realtime=False, ctrl_args
         argv.append(f"--rig-arg={a}")
     for t, w in at_set:
         argv += ["--at-set", str(t), w]
-    p = lcm_netns.run(argv, capture_output=True, text=True, timeout=runner.RUN_TIMEOUT_S + 60)
+    p = lcm_netns.run(argv, capture_output=True, text=True, timeout=binaries.RUN_TIMEOUT_S + 60)
     lines = [ln for ln in p.stdout.splitlines() if ln.strip()]
     if p.returncode != 0 or not lines:
         err = [ln for ln in p.stderr.splitlines() if ln.strip()]
@@ -236,7 +229,7 @@ def main(argv=None) -> int:
     try:
         doc = run_loop(a.model, a.set, a.config, a.out, a.realtime, a.ctrl_arg, a.rig_arg,
                        [(float(t), w) for t, w in a.at_set], quiet=not a.verbose)
-    except (LoopError, runner.EmuError) as e:
+    except (LoopError, binaries.EmuError) as e:
         print(str(e) if str(e).startswith(("rig-emu", "lcm")) else f"lcm_run: error: {e}",
               file=sys.stderr)
         return 1

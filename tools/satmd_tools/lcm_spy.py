@@ -19,7 +19,7 @@ import sys
 import threading
 import time
 
-from . import lcm_netns, lcm_run, runner
+from . import binaries, lcm_netns, lcm_run
 
 
 def spy_command(jar: str) -> list:
@@ -34,7 +34,7 @@ def spy_command(jar: str) -> list:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="satmd spy")
-    ap.add_argument("--jar", default=os.path.join(runner.build_dir(), "satmd-lcmtypes.jar"))
+    ap.add_argument("--jar", default=os.path.join(binaries.build_dir(), "satmd-lcmtypes.jar"))
     ap.add_argument("--demo", default="fw-davbg", metavar="MODEL")
     ap.add_argument("--no-demo", action="store_true")
     ap.add_argument("--duration", type=float, default=600.0, help="demo length [s]")

@@ -16,13 +16,13 @@ from __future__ import annotations
 import os
 import sys
 
-from . import lcm_netns, lcm_run, rundata, runner
+from . import binaries, lcm_netns, lcm_run, lcmlog, rundata
 
 
 def _logged_inproc(model, sets, config, out_dir):
     prefix = os.path.join(out_dir, model)
-    runner.rig_emu(["run", *runner.emu_args(model, sets, config), "--out", prefix, "--quiet",
-                    "--lcm-log", prefix + ".lcm"])
+    binaries.rig_emu(["run", *binaries.emu_args(model, sets, config), "--out", prefix, "--quiet",
+                      "--lcm-log", prefix + ".lcm"])
     return prefix + ".lcm"
 
 
@@ -37,7 +37,7 @@ def run_lcm(model: str, sets=(), config=None, out_dir: str = ".") -> rundata.Run
             try:
                 doc = lcm_run.run_loop(model, sets, config, out_dir)
             except lcm_run.LoopError as e:
-                raise runner.EmuError(f"lcm: {model}: {e}", 1) from None
+                raise binaries.EmuError(f"lcm: {model}: {e}", 1) from None
             log = doc["log"]
         else:
             fallback = f"no private network namespace ({why}): ran in process"
@@ -45,7 +45,7 @@ def run_lcm(model: str, sets=(), config=None, out_dir: str = ".") -> rundata.Run
             log = _logged_inproc(model, sets, config, out_dir)
     else:
         log = _logged_inproc(model, sets, config, out_dir)
-    run = rundata.load(log)
+    run = lcmlog.load(log)
     run.meta["log_path"] = log
     if doc is not None:
         run.meta["lcm_run"] = {k: doc.get(k) for k in ("wall_s", "sim_s", "transport",
@@ -55,5 +55,3 @@ def run_lcm(model: str, sets=(), config=None, out_dir: str = ".") -> rundata.Run
         run.meta["lcm_fallback"] = fallback
     return run
 
-
-runner.register_runner("lcm", run_lcm)

@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 
-from . import rundata, runner
+from . import binaries, rundata
 from .rundata import RunDataError
 
 MAX_INTERP_GAP_SAMPLES = 16   # 8 ms at 2 kHz: linear interpolation is exact to < 0.01 %
@@ -33,7 +33,7 @@ TRUTH_COLUMNS = rundata.COLUMNS + ("f_exc_hz",)
 
 def types_dir() -> str:
     return os.environ.get("SATMD_LCMTYPES_PY",
-                          os.path.join(runner.build_dir(), "msgs", "python"))
+                          os.path.join(binaries.build_dir(), "msgs", "python"))
 
 
 def load_types():

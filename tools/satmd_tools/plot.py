@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import reference  # noqa: E402
+from . import frm, reference  # noqa: E402
 
 # Stable colours per model so that figures compare across runs.
 _STYLE = {
@@ -70,7 +70,6 @@ def frm_plot(curves, path: str, title: str | None = None, yscale: str = "auto",
 def rms_plot(series, path: str, window_s: float = 0.5, title: str | None = None) -> str:
     """series: list of (label, t_s, xd_mps, spans) — windowed RMS of the primary velocity
     against time, with each controller-setting span's steady RMS drawn over it."""
-    from . import frm
     fig, ax = plt.subplots(figsize=(8.0, 4.5), dpi=120)
     for i, (label, t, xd, spans) in enumerate(series):
         tc, v = frm.windowed_rms(t, xd, window_s)

@@ -2,7 +2,7 @@
 
 Sources:
   * the rig-emu pair PREFIX.npy (float64 (N, 8)) + PREFIX.json (docs/design.md);
-  * an lcm-logger log (PREFIX.lcm), read by satmd_tools.lcmlog.
+  * an lcm-logger log (PREFIX.lcm), read by satmd_tools.lcmlog (runner.load picks).
 """
 
 from __future__ import annotations
@@ -100,17 +100,7 @@ def load_npy_pair(path: str) -> RunData:
                    f_primary_hz=_primary_freq(params, js), meta=meta, source=npy)
 
 
-def load(path: str, allow_gaps: bool = False) -> RunData:
-    """Load a run from any supported file (dispatch on extension / content).
-
-    allow_gaps: LCM logs only (see lcmlog.load); the .npy pair has no gaps."""
-    if path.endswith(".lcm") or (os.path.isfile(path) and _looks_like_lcm_log(path)):
-        from . import lcmlog  # imports the generated LCM types; only needed for logs
-        return lcmlog.load(path, allow_gaps=allow_gaps)
-    return load_npy_pair(path)
-
-
-def _looks_like_lcm_log(path: str) -> bool:
+def looks_like_lcm_log(path: str) -> bool:
     # lcm-logger event records start with the sync word 0xEDA1DA01 (big-endian).
     try:
         with open(path, "rb") as fh:

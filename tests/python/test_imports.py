@@ -1,0 +1,91 @@
+"""satmd_tools is layered: every module imports, and its import graph has no cycle.
+
+The graph is read from the source (ast), so imports inside functions count too: a cycle
+hidden by a function-level import is still a cycle here.
+"""
+
+import ast
+import importlib
+import os
+import pkgutil
+
+import pytest
+
+import satmd_tools
+
+PKG = "satmd_tools"
+PKG_DIR = os.path.dirname(satmd_tools.__file__)
+MODULES = sorted(i.name for i in pkgutil.iter_modules([PKG_DIR]))
+
+
+def _imports(name: str) -> set:
+    """satmd_tools modules that module `name` imports anywhere in its source."""
+    with open(os.path.join(PKG_DIR, name + ".py")) as fh:
+        return _imports_in(fh.read(), name)
+
+
+def _imports_in(src: str, name: str) -> set:
+    tree = ast.parse(src, filename=name + ".py")
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith(PKG + "."):
+                    out.add(a.name.split(".")[1])
+        elif isinstance(node, ast.ImportFrom):
+            absolute = node.level == 0 and (node.module or "").startswith(PKG)
+            if not (node.level == 1 or absolute):
+                continue
+            mod = (node.module or "").removeprefix(PKG).lstrip(".") if absolute \
+                else (node.module or "")
+            if mod:
+                out.add(mod.split(".")[0])
+            else:  # `from . import a, b`: modules, or names of the package itself
+                out.update(a.name for a in node.names if a.name in MODULES)
+    out.discard(name)
+    return out
+
+
+def _cycle(graph: dict):
+    """One cycle as a list of module names, or None."""
+    state = {}
+
+    def visit(n, path):
+        state[n] = "open"
+        for m in sorted(graph.get(n, ())):
+            if state.get(m) == "open":
+                return path[path.index(m):] + [m]
+            if m not in state:
+                c = visit(m, path + [m])
+                if c:
+                    return c
+        state[n] = "done"
+        return None
+
+    for n in sorted(graph):
+        if n not in state:
+            c = visit(n, [n])
+            if c:
+                return c
+    return None
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_module_imports(name):
+    importlib.import_module(f"{PKG}.{name}")
+
+
+def test_import_graph_is_acyclic():
+    graph = {m: _imports(m) for m in MODULES}
+    assert all(graph[m] <= set(MODULES) for m in MODULES)
+    c = _cycle(graph)
+    assert c is None, "import cycle: " + " -> ".join(c)
+
+
+def test_cycle_finder_sees_a_function_level_cycle():
+    # the finder itself: imports inside functions count, and a cycle through them is reported
+    src = ("import os\nfrom . import frm\n\ndef f():\n    from . import runner\n"
+           "    from satmd_tools.lcmlog import load\n    import satmd_tools.rundata\n")
+    assert _imports_in(src, "x") == {"frm", "runner", "lcmlog", "rundata"}
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None
