@@ -1,13 +1,16 @@
 """satmd analysis tools: FRM estimation, performance indices, plots, sweeps and the CLI.
 
-Modules:
+Modules, bottom layer first (a module imports only from layers below it; the test
+tests/python/test_imports.py checks the graph has no cycle):
+    binaries   where the built programs are; calling rig-emu
     frm        Welch H1 frequency-response estimate, normalisation, I1/I2 indices, RMS helpers
-    reference  the thesis table (rig-model.md section 5) and its ordering
-    rundata    loading a run (rig-emu .npy + .json pair, or an lcm-logger log)
-    runner     running sweeps through a transport (in-process rig-emu, or LCM)
+    reference  the thesis table (docs/physics.md, reference results) and its ordering
+    rundata    a run's columns and the rig-emu .npy + .json pair
+    lcmlog     an lcm-logger log <-> RunData
+    lcm_netns, lcm_run, lcm_transport   the closed loop over LCM in a private namespace
+    runner     running sweeps through a transport (in-process rig-emu, or LCM); load any run
+    results    one run's indices as eval / analyze print them
     plot       FRM comparison plot (PNG)
-    cli        ./satmd
-    bench      make bench
+    cli_args, cli_runs, cli_analyze, lcm_set, cli   ./satmd
+    bench, bench_lcm   make bench
 """
-
-__all__ = ["frm", "reference", "rundata", "runner", "plot", "cli", "bench"]

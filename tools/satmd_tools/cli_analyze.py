@@ -1,0 +1,128 @@
+"""./satmd analyze and plot: indices, RMS and plots from a run's files (.npy+.json or .lcm)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+from . import frm, rundata, runner
+from .cli_args import PROG, UsageError, add_common, check_band
+from .results import print_one, public, result, warn
+
+
+def _load_runs(paths, args):
+    out = []
+    for p in paths:
+        if not os.path.exists(p) and not os.path.exists(p + ".npy"):
+            raise UsageError(f"{PROG}: error: cannot read '{p}': no such file")
+        try:
+            out.append(runner.load(p, allow_gaps=args.allow_gaps))
+        except rundata.RunDataError as e:
+            raise UsageError(f"{PROG}: error: {e}") from None
+    return out
+
+
+def _rms_block(run: rundata.RunData, settle_s: float) -> dict:
+    """Steady-state RMS of the primary's velocity and displacement: over the whole run
+    after settling, and per controller setting when the log records changes (ctrl_status:
+    e.g. a live change of w at a fixed excitation frequency)."""
+    t = run["t_s"]
+    epochs = run.meta.get("ctrl_epochs") or []
+    edges = [t[0]] + [e["t_from_s"] for e in epochs[1:]] + [t[-1] + 1e-9]
+    xd = frm.segment_rms(t, run["xd_mps"], edges, settle_s)
+    x = frm.segment_rms(t, run["x_m"], edges, settle_s)
+    spans = []
+    for i, ((a, b, v), (_, _, d)) in enumerate(zip(xd, x)):
+        e = epochs[i] if i < len(epochs) else {}
+        spans.append({"t_from_s": float(a), "t_to_s": float(min(b, t[-1])),
+                      "law": e.get("law"), "w_per_s": e.get("w_per_s"),
+                      "xd_rms_mps": v, "x_rms_m": d})
+    return {"settle_s": settle_s, "spans": spans}
+
+
+def _print_rms(rb: dict):
+    print(f"  steady-state RMS (each span after {rb['settle_s']:g} s settling):")
+    print(f"    {'from_s':>8}{'to_s':>8}  {'law':<8}{'w_1/s':>9}{'xd mm/s':>10}{'x mm':>9}")
+    for sp in rb["spans"]:
+        v = "-" if sp["xd_rms_mps"] is None else f"{1e3 * sp['xd_rms_mps']:.3f}"
+        d = "-" if sp["x_rms_m"] is None else f"{1e3 * sp['x_rms_m']:.4f}"
+        w = "-" if sp["w_per_s"] is None else f"{sp['w_per_s']:g}"
+        print(f"    {sp['t_from_s']:>8.2f}{sp['t_to_s']:>8.2f}  {str(sp['law'] or '-'):<8}"
+              f"{w:>9}{v:>10}{d:>9}")
+
+
+def cmd_analyze(args) -> int:
+    band = check_band(args.band)
+    runs = _load_runs(args.logs, args)
+    results = [result(r, band, args.analysis_rate, transport="log") for r in runs]
+    for run, d in zip(runs, results):
+        if args.rms or d["params"].get("excitation.kind") == "sine":
+            d["rms"] = _rms_block(run, args.settle)
+    for d in results:
+        warn(d)
+    if args.plot != "none":
+        from . import plot  # matplotlib: imported only when a plot is drawn
+        sine = all(d["params"].get("excitation.kind") == "sine" for d in results)
+        png = args.plot or (os.path.splitext(args.logs[0])[0] +
+                            (".rms.png" if sine else ".frm.png"))
+        if sine:  # the FRM of a fixed-frequency run means nothing: RMS against time
+            f_hz = results[0]["params"].get("excitation.freq_hz")
+            plot.rms_plot([(d["model"], r["t_s"], r["xd_mps"], d["rms"]["spans"])
+                           for r, d in zip(runs, results)], png,
+                          title=f"Primary velocity RMS, sine {f_hz:g} Hz" if f_hz else None)
+        else:
+            plot.frm_plot([(d["model"], *d["_curve"], d["I1"], d["I2"]) for d in results], png,
+                          band=band, rate_hz=results[0]["analysis_rate_hz"],
+                          yscale=args.yscale)
+    if args.json:
+        pub = [public(d) for d in results]
+        for d in pub:
+            if args.brief:
+                d.pop("params", None)
+            if args.plot != "none":
+                d["plot"] = png
+        print(json.dumps(pub[0] if len(pub) == 1 else {"runs": pub}))
+    else:
+        for d in results:
+            print_one(d)
+            if "rms" in d:
+                _print_rms(d["rms"])
+        if args.plot != "none":
+            print(f"wrote {png}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    args.plot = args.out
+    args.json = False
+    args.brief = False
+    args.allow_gaps = False
+    args.rms = False
+    args.settle = 3.0
+    return cmd_analyze(args)
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("analyze", help="indices and plot from a run's data (.npy+.json or .lcm)")
+    p.add_argument("logs", nargs="+", metavar="LOG")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--brief", action="store_true", help="omit params from the JSON")
+    p.add_argument("--plot", metavar="PNG", default=None,
+                   help="plot file (default LOG.frm.png; 'none' for no plot)")
+    p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    p.add_argument("--rms", action="store_true",
+                   help="also steady-state RMS of x and x' per controller setting "
+                        "(automatic for excitation.kind=sine)")
+    p.add_argument("--settle", type=float, default=3.0, metavar="S",
+                   help="RMS: seconds skipped after the start and each setting change")
+    p.add_argument("--allow-gaps", action="store_true",
+                   help="LCM log: interpolate across gaps too long to reconstruct (warns)")
+    add_common(p, sweep=False)
+    p.set_defaults(fn=cmd_analyze)
+
+    p = sub.add_parser("plot", help="plot several runs' FRM on one axis")
+    p.add_argument("logs", nargs="+", metavar="RUN")
+    p.add_argument("--out", required=True, metavar="PNG")
+    p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    add_common(p, sweep=False)
+    p.set_defaults(fn=cmd_plot)

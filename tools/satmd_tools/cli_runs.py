@@ -1,0 +1,169 @@
+"""./satmd eval, run-all and sweep: closed-loop sweeps through a transport, then indices."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+from . import reference, runner
+from .cli_args import (DEFAULT_MODEL, PROG, UsageError, add_common, check_band,
+                       check_config, check_sets)
+from .results import fmt, fmt_pct, print_one, public, result, run_and_analyse, warn
+
+
+def cmd_eval(args) -> int:
+    sets = check_sets(args.set)
+    config = check_config(args.config)
+    band = check_band(args.band)
+    run_fn = runner.get_runner(args.transport)
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="satmd-eval-") as tmp:
+        out_dir = args.keep or tmp
+        os.makedirs(out_dir, exist_ok=True)
+        run = run_fn(args.model, sets, config, out_dir)
+        d = result(run, band, args.analysis_rate, transport=args.transport)
+    d["total_wall_s"] = time.perf_counter() - t0
+    warn(d)
+    if args.json:
+        print(json.dumps(public(d)))
+    else:
+        print_one(d)
+    return 0
+
+
+def cmd_run_all(args) -> int:
+    sets = check_sets(args.set)
+    config = check_config(args.config)
+    band = check_band(args.band)
+    run_fn = runner.get_runner(args.transport)
+    os.makedirs(args.out, exist_ok=True)
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+        futs = [ex.submit(run_and_analyse, run_fn, m, sets, config, args.out, band,
+                          args.analysis_rate) for m in args.models]
+        results = [f.result() for f in futs]
+    total = time.perf_counter() - t0
+    for d in results:
+        d["transport"] = args.transport
+    ok = [d for d in results if "error" not in d]
+    failed = [d for d in results if "error" in d]
+    for d in ok:
+        warn(d)
+
+    rate = ok[0]["analysis_rate_hz"] if ok else None
+    print(f"satmd run-all: {len(args.models)} models, transport {args.transport}, "
+          f"analysis rate {fmt(rate, 0)} Hz, band {band[0]:g} <= r <= {band[1]:g}")
+    hdr = f"{'model':<10}{'I1':>8}{'thesis':>8}{'dev':>9}   {'I2':>7}{'thesis':>8}{'dev':>9}   {'wall_s':>7}"
+    print(hdr)
+    print("-" * len(hdr))
+    for d in results:
+        if "error" in d:
+            print(f"{d['model']:<10}  FAILED: {d['error']}")
+            continue
+        th = d.get("thesis") or {}
+        dev = d.get("deviation_pct") or {}
+        print(f"{d['model']:<10}{d['I1']:>8.2f}{fmt(th.get('I1')):>8}{fmt_pct(dev.get('I1')):>9}"
+              f"   {d['I2']:>7.3f}{fmt(th.get('I2')):>8}{fmt_pct(dev.get('I2')):>9}"
+              f"   {d.get('wall_s', float('nan')):>7.2f}")
+    by_model = {d["model"]: d for d in ok}
+    summary = {}
+    for idx in ("I1", "I2"):
+        holds, got, want = reference.ordering_holds(by_model, idx)
+        if len(want) >= 2:
+            summary[f"ordering_{idx}_holds"] = holds
+            print(f"thesis ordering of {idx} ({' < '.join(want)}): "
+                  f"{'HOLDS' if holds else 'DOES NOT HOLD, measured ' + ' < '.join(got)}")
+    if "fw-davbg" in by_model and "ref-op" in by_model:
+        fw, op = by_model["fw-davbg"], by_model["ref-op"]
+        beats = fw["I1"] < op["I1"] and fw["I2"] < op["I2"]
+        summary["fw_davbg_beats_ref_op"] = beats
+        print(f"fw-davbg vs ref-op (optimal passive): I1 {fw['I1']:.2f} vs {op['I1']:.2f}, "
+              f"I2 {fw['I2']:.3f} vs {op['I2']:.3f}: {'BEATS it' if beats else 'does NOT beat it'}")
+    if ok:
+        from . import plot  # matplotlib: imported only when a plot is drawn
+        png = os.path.join(args.out, "frm.png")
+        plot.frm_plot([(d["model"], *d["_curve"], d["I1"], d["I2"]) for d in ok], png,
+                      band=band, rate_hz=rate, yscale=args.yscale)
+        print(f"wrote {png}")
+    doc = {"models": [public(d) for d in results], "total_wall_s": total, **summary}
+    with open(os.path.join(args.out, "indices.json"), "w") as fh:
+        json.dump(doc, fh, indent=1)
+    print(f"total wall time {total:.1f} s")
+    if args.json:
+        print(json.dumps(doc))
+    return 1 if failed else 0
+
+
+def cmd_sweep(args) -> int:
+    """One model, one key, several values: I1/I2 for each (e.g. tuning controller.w)."""
+    sets = check_sets(args.set)
+    config = check_config(args.config)
+    band = check_band(args.band)
+    run_fn = runner.get_runner(args.transport)
+    if "=" in args.key:
+        raise UsageError(f"{PROG}: error: sweep KEY: '{args.key}' must be a key, e.g. "
+                         f"controller.w (values follow it)")
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="satmd-sweep-") as tmp:
+        def one(i_v):
+            i, v = i_v
+            d = os.path.join(tmp, str(i))
+            os.makedirs(d)
+            return run_and_analyse(run_fn, args.model, sets + [f"{args.key}={v}"], config,
+                                    d, band, args.analysis_rate)
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+            results = list(ex.map(one, enumerate(args.values)))
+    bad = [d for d in results if "error" in d]
+    if bad and all("error" in d for d in results):
+        raise runner.EmuError(bad[0]["error"], 2)
+    rows = []
+    print(f"satmd sweep: {args.model}, {args.key} over {len(args.values)} values "
+          f"(analysis rate {fmt(next((d['analysis_rate_hz'] for d in results if 'I1' in d), None), 0)} Hz)")
+    print(f"{args.key:>16}{'I1':>9}{'I2':>9}")
+    for v, d in zip(args.values, results):
+        if "error" in d:
+            print(f"{v:>16}  FAILED: {d['error']}")
+            continue
+        rows.append({"value": v, "I1": d["I1"], "I2": d["I2"], "r_peak": d["r_peak"]})
+        print(f"{v:>16}{d['I1']:>9.3f}{d['I2']:>9.3f}")
+    doc = {"model": args.model, "key": args.key, "rows": rows,
+           "total_wall_s": time.perf_counter() - t0}
+    if rows:
+        b1 = min(rows, key=lambda r: r["I1"])
+        b2 = min(rows, key=lambda r: r["I2"])
+        doc.update(best_I1=b1, best_I2=b2)
+        print(f"best I1: {args.key}={b1['value']} (I1 {b1['I1']:.3f}, I2 {b1['I2']:.3f}); "
+              f"best I2: {args.key}={b2['value']} (I1 {b2['I1']:.3f}, I2 {b2['I2']:.3f})")
+    if args.json:
+        print(json.dumps(doc))
+    return 1 if bad else 0
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("eval", help="run one closed-loop sweep and print I1, I2")
+    p.add_argument("--model", default=DEFAULT_MODEL, help=f"model name (default {DEFAULT_MODEL})")
+    p.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
+    p.add_argument("--keep", metavar="DIR", help="keep the run's files in DIR")
+    add_common(p)
+    p.set_defaults(fn=cmd_eval)
+
+    p = sub.add_parser("run-all", help="all reference models + fw-davbg, table and out/frm.png")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--models", nargs="+", default=list(reference.ALL_MODELS))
+    p.add_argument("--jobs", type=int, default=2, help="sweeps in parallel (default 2)")
+    p.add_argument("--json", action="store_true", help="also print all results as one JSON line")
+    p.add_argument("--yscale", default="auto", choices=("auto", "linear", "log"))
+    add_common(p)
+    p.set_defaults(fn=cmd_run_all)
+
+    p = sub.add_parser("sweep", help="one key over several values: I1/I2 each (tuning)")
+    p.add_argument("key", metavar="KEY", help="parameter key, e.g. controller.w")
+    p.add_argument("values", nargs="+", metavar="VALUE")
+    p.add_argument("--model", default=DEFAULT_MODEL, help=f"model name (default {DEFAULT_MODEL})")
+    p.add_argument("--jobs", type=int, default=2, help="sweeps in parallel (default 2)")
+    p.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
+    add_common(p)
+    p.set_defaults(fn=cmd_sweep)

@@ -1,0 +1,112 @@
+"""One run's indices as the dict ./satmd eval / run-all / sweep / analyze print, the
+warnings that say when they are not comparable with the thesis, and the plain-text form."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from . import frm, reference, rundata, runner
+from .cli_args import PROG
+
+
+def fmt(v, nd=2):
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{nd}f}"
+
+
+def fmt_pct(v):
+    return "-" if v is None else f"{v:+.1f} %"
+
+
+def result(run: rundata.RunData, band, analysis_rate_hz, total_wall_s=None,
+            transport="inproc") -> dict:
+    """Indices of one run as the JSON object eval / analyze print."""
+    a = frm.analyse(run["force_N"], run["x_m"], run.rate_hz, run.k_Npm, run.f_primary_hz,
+                    band=band, analysis_rate_hz=analysis_rate_hz)
+    d = {"model": run.model, "I1": a.indices.I1, "I2": a.indices.I2}
+    ref = reference.thesis(run.model)
+    if ref is not None and tuple(band) == tuple(ref.band):
+        d["thesis"] = {"I1": ref.I1, "I2": ref.I2}
+        d["deviation_pct"] = {"I1": reference.deviation_pct(a.indices.I1, ref.I1),
+                              "I2": reference.deviation_pct(a.indices.I2, ref.I2)}
+    else:
+        d["thesis"] = None
+        d["deviation_pct"] = None
+    d.update(r_peak=a.indices.r_peak, band=list(a.indices.band),
+             analysis_rate_hz=a.analysis_rate_hz, data_rate_hz=a.input_rate_hz,
+             n_segments=a.n_segments, nperseg=frm.NPERSEG, transport=transport)
+    m = run.meta
+    for key in ("wall_s", "sim_s", "sim_rate_hz", "k_Npm"):
+        if key in m:
+            d[key] = m[key]
+    if total_wall_s is not None:
+        d["total_wall_s"] = total_wall_s
+    d["params"] = m.get("params", {})
+    if "counters" in m:
+        d["counters"] = m["counters"]
+    d["source"] = run.source
+    d["warnings"] = (list(m.get("warnings", ())) +
+                     _warnings(d["params"], run.f_primary_hz, band, a.analysis_rate_hz))
+    d["_curve"] = (a.r, a.H)  # removed before printing
+    return d
+
+
+def _warnings(params: dict, f_primary_hz: float, band, rate_hz: float) -> list:
+    """Conditions under which the indices are computed but do not mean what the thesis's do."""
+    w = []
+    kind = params.get("excitation.kind", "chirp")
+    if kind != "chirp":
+        w.append(f"excitation.kind={kind}: the FRM needs a sweep; H is only valid near the "
+                 f"excitation frequency")
+    f0, f1 = params.get("excitation.f_start"), params.get("excitation.f_stop")
+    if kind == "chirp" and f0 is not None and f1 is not None:
+        lo_hz, hi_hz = band[0] * f_primary_hz, band[1] * f_primary_hz
+        if min(f0, f1) > lo_hz * 1.001 or max(f0, f1) < hi_hz * 0.999:
+            w.append(f"the sweep {f0:g}-{f1:g} Hz does not cover the band "
+                     f"{lo_hz:.4g}-{hi_hz:.4g} Hz: unexcited bins enter the indices")
+    dur = params.get("excitation.duration_s")
+    if kind == "chirp" and dur is not None and dur < 100.0:
+        w.append(f"excitation.duration_s={dur:g}: sweeps under 100 s are not quasi-steady; "
+                 f"the indices differ from the 200 s reference")
+    if not 2000.0 <= rate_hz <= 2500.0:
+        w.append(f"analysis rate {rate_hz:g} Hz: I1 depends on it; the thesis values "
+                 f"correspond to 2000-2500 Hz")
+    return w
+
+
+def warn(d: dict):
+    for w in d.get("warnings", ()):
+        print(f"{PROG}: warning: {d['model']}: {w}", file=sys.stderr)
+
+
+def public(d: dict) -> dict:
+    return {k: v for k, v in d.items() if not k.startswith("_")}
+
+
+def print_one(d: dict):
+    print(f"model {d['model']}   (analysis rate {d['analysis_rate_hz']:g} Hz, "
+          f"band {d['band'][0]:g} <= r <= {d['band'][1]:g}, {d['n_segments']} segments)")
+    th = d.get("thesis") or {}
+    dev = d.get("deviation_pct") or {}
+    print(f"  {'index':<6}{'value':>8}{'thesis':>9}{'dev':>10}")
+    for k in ("I1", "I2"):
+        print(f"  {k:<6}{d[k]:>8.3f}{fmt(th.get(k)):>9}{fmt_pct(dev.get(k)):>10}")
+    extra = []
+    if "wall_s" in d:
+        extra.append(f"emulator wall {d['wall_s']:.3f} s")
+    if "sim_s" in d:
+        extra.append(f"simulated {d['sim_s']:g} s")
+    if "total_wall_s" in d:
+        extra.append(f"total {d['total_wall_s']:.2f} s")
+    if extra:
+        print("  " + ", ".join(extra))
+
+
+def run_and_analyse(run_fn, model, sets, config, out_dir, band, rate):
+    t0 = time.perf_counter()
+    try:
+        run = run_fn(model, sets, config, out_dir)
+        return result(run, band, rate, time.perf_counter() - t0)
+    except (runner.EmuError, frm.AnalysisError, rundata.RunDataError) as e:
+        return {"model": model, "error": str(e)}
