@@ -32,9 +32,10 @@ build: bootstrap $(BUILD)/build.ninja
 run: build
 	./satmd run-all --out $(OUT) --transport lcm
 
+# test_target.py is run by its own target (mk/arm.mk: test-target, in TEST_TARGETS), not twice
 test-unit: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
-	$(PY) -m pytest -q tests/python
+	$(PY) -m pytest -q tests/python --ignore=tests/python/test_target.py
 
 test: test-unit $(TEST_TARGETS)
 

@@ -9,12 +9,12 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
+from satmd_tools import reference, runner  # noqa: E402
 
 SATMD = os.path.join(ROOT, "satmd")
 
 
 def rig_emu_path():
-    from satmd_tools import runner
     return runner.rig_emu_path()
 
 
@@ -39,7 +39,7 @@ def rig_emu():
     return exe
 
 
-REFERENCE_SWEEPS = ("ref-op", "ref-isa", "ref-dbg", "ref-vbg", "davbg", "fw-davbg", "bare")
+REFERENCE_SWEEPS = reference.ALL_MODELS + ("bare",)
 
 
 @pytest.fixture(scope="session")

@@ -7,6 +7,8 @@ import os
 import numpy as np
 import pytest
 
+from satmd_tools import reference
+
 from conftest import last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep
 
@@ -141,7 +143,8 @@ def test_eval_human_and_json(rig_emu):
     assert p.returncode == 0, p.stderr
     d = last_json(p.stdout)
     assert d["model"] == "ref-dbg"
-    assert d["thesis"] == {"I1": 6.23, "I2": 2.72}
+    ref = reference.THESIS["ref-dbg"]
+    assert d["thesis"] == {"I1": ref.I1, "I2": ref.I2}
     assert d["analysis_rate_hz"] == 2000.0
     assert d["params"]["excitation.duration_s"] == 30
     for k in ("I1", "I2", "wall_s", "total_wall_s", "deviation_pct"):

@@ -1,6 +1,9 @@
-"""Reproduction of the thesis's simulation results (rig-model.md section 5) through the
-user-facing command `./satmd eval --model M --json`: full 200 s sweeps, analysed at the
-emulator's default 2 kHz analysis rate, band 0.5 <= r <= 1.5."""
+"""Reproduction of the thesis's simulation results (docs/physics.md, reference results)
+through the user-facing command `./satmd eval --model M --json`: full 200 s sweeps,
+analysed at the emulator's default 2 kHz analysis rate, band 0.5 <= r <= 1.5.
+
+The one check of the thesis table: the values come from satmd_tools.reference (the only
+copy in code); rig-emu's own CTest suite does not repeat it."""
 
 import pytest
 
@@ -27,9 +30,10 @@ def test_thesis_ordering_of_I1(reference_results):
 
 
 def test_fw_davbg_beats_optimal_passive(reference_results):
+    # clearly: by 20 % on I1 and 10 % on I2 (measured 4.24 / 2.558 against 7.26 / 3.196)
     fw, op = reference_results["fw-davbg"], reference_results["ref-op"]
-    assert fw["I1"] < op["I1"], (fw["I1"], op["I1"])
-    assert fw["I2"] < op["I2"], (fw["I2"], op["I2"])
+    assert fw["I1"] < 0.8 * op["I1"], (fw["I1"], op["I1"])
+    assert fw["I2"] < 0.9 * op["I2"], (fw["I2"], op["I2"])
 
 
 def test_bare_primary(reference_results):

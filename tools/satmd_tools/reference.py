@@ -1,4 +1,6 @@
-"""The published numbers satmd is measured against (rig-model.md sections 4-6).
+"""The published numbers satmd is measured against (docs/physics.md, reference results and
+laboratory rig): the one copy of the thesis table in code; tests, the CLI and the
+emulator's index table read it from here.
 
 THESIS: simulation results of the thesis (I1-optimal tuning, band 0.5 <= r <= 1.5).
 RIG:    the laboratory rig (band 0.6 <= r <= 1.4; tuning 0.94 for DBG, 0.86 for DaVBG).
