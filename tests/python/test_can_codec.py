@@ -1,4 +1,4 @@
-"""The C CAN codec (firmware/core/src/can_codec.c) against msgs/satmd.dbc read by cantools.
+"""The C CAN codec (firmware/wire/src/can_codec.c) against msgs/satmd.dbc read by cantools.
 
 Both directions for every message and signal (C encodes -> cantools decodes; cantools
 encodes -> C decodes), the limits, the rounding, the INVALID marker, and the E2E

@@ -30,7 +30,7 @@ def test_message_mask_and_fields():
     assert vals == {"w": 115.0, "law": 2, "cmd_off": 0.5}
     m = lcm_set.message(vals, 7)
     cls = type(m)
-    assert m.mask == cls.SET_W | cls.SET_LAW | cls.SET_CMD_OFF
+    assert m.mask == cls.SET_W_PER_S | cls.SET_LAW | cls.SET_CMD_OFF_V
     assert (m.w_per_s, m.law, m.cmd_off_V, m.request_id) == (115.0, 2, 0.5, 7)
     # out of range passes with check=False, so the controller's own refusal can be tested
     assert lcm_set.parse(["w=-1"], check=False) == {"w": -1.0}

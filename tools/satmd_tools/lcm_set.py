@@ -25,11 +25,11 @@ LAWS = ("passive", "dbg", "vbg", "davbg")
 # key -> (mask attribute, message field, unit, min, max); ranges as firmware ctl_param_info()
 FIELDS = {
     "law": ("SET_LAW", "law", "", 0, 3),
-    "w": ("SET_W", "w_per_s", "1/s", 0.0, 1e6),
-    "cmd_on": ("SET_CMD_ON", "cmd_on_V", "V", 0.0, 10.0),
-    "cmd_off": ("SET_CMD_OFF", "cmd_off_V", "V", 0.0, 10.0),
-    "cmd_passive": ("SET_CMD_PASSIVE", "cmd_passive_V", "V", 0.0, 10.0),
-    "cmd_failsafe": ("SET_CMD_FAILSAFE", "cmd_failsafe_V", "V", 0.0, 10.0),
+    "w": ("SET_W_PER_S", "w_per_s", "1/s", 0.0, 1e6),
+    "cmd_on": ("SET_CMD_ON_V", "cmd_on_V", "V", 0.0, 10.0),
+    "cmd_off": ("SET_CMD_OFF_V", "cmd_off_V", "V", 0.0, 10.0),
+    "cmd_passive": ("SET_CMD_PASSIVE_V", "cmd_passive_V", "V", 0.0, 10.0),
+    "cmd_failsafe": ("SET_CMD_FAILSAFE_V", "cmd_failsafe_V", "V", 0.0, 10.0),
 }
 
 
