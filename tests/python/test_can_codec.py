@@ -236,7 +236,7 @@ def test_dbc_shape_matches_codec_table(lib, db):
                 assert s.unit, f"{name}.{s.name} has no unit"
             if s.length >= 8:
                 assert s.start % 8 == 0, f"{name}.{s.name} not byte aligned"
-    # the resolutions the issue asks for, at the rig's ranges
+    # the resolutions the wire needs, at the rig's ranges
     acc = db.get_message_by_name("RIG_ACCEL").get_signal_by_name("accel_primary_mps2")
     assert acc.scale <= 1e-3 and acc.maximum >= 50  # rig-emu's accelerometer range: +/-50 m/s^2
     lv = db.get_message_by_name("RIG_LVDT").get_signal_by_name("lvdt_primary_m")

@@ -78,7 +78,7 @@ def test_h1_rejects_output_noise():
 
 def test_bare_primary_1pct_peak_depends_on_rate():
     # The bare primary (zeta 1 %, true peak 50) has a half-power bandwidth of 0.46 Hz,
-    # close to the 8192-point resolution: I2 is robust, I1 is smeared (rig-model.md s.4).
+    # close to the 8192-point resolution: I2 is robust, I1 is smeared (docs/physics.md, indices).
     f, x, k = sdof_sweep(0.01)
     at2k = frm.analyse(f, x, 2000.0, k, FN_HZ).indices
     at1k = frm.analyse(f, x, 2000.0, k, FN_HZ, analysis_rate_hz=1000.0)

@@ -1,5 +1,5 @@
 """Cortex-M4F target: golden vectors bit-identical on host and under QEMU, and
-the image's resource budgets (issue 5).
+the image's resource budgets.
 
 Builds what it needs through `make firmware-arm golden-host` (fast when up to
 date), runs the host program and the mps2-an386 image under qemu-system-arm
@@ -115,7 +115,7 @@ def test_budgets_within_limits(built):
                 "insn_per_step_davbg", "insn_worst_step"):
         assert fig[key] is not None, key
         assert fig[key] <= lim[key], f"{key} = {fig[key]} over its limit {lim[key]}"
-    # the issue's target, independent of the limits file
+    # the design target (under 400 instructions per DaVBG step), independent of the limits file
     assert fig["insn_per_step_davbg"] < 400
     assert fig["insn_per_step"]["davbg_accel_lvdt"]["steps"] >= 1000
     assert len(fig["insn_per_vector"]) == 14  # every golden vector was metered

@@ -1,6 +1,6 @@
 """Frequency response magnitude (FRM) and the performance indices I1 / I2.
 
-rig-model.md section 4: the primary displacement amplitude normalised by the static
+docs/physics.md, indices: the primary displacement amplitude normalised by the static
 displacement F0/k, against r = f / f_primary, from a Welch H1 estimate
 (H1 = S_fx / S_ff: cross spectrum force->displacement over the force auto-spectrum),
 8192-point segments, Hann window, 75 % overlap. Then
