@@ -1,5 +1,6 @@
 """`./satmd set`: bad input is a one-line error naming key, value and range (exit 2),
-before anything is published; a good one builds the ctrl_params message with its mask."""
+before anything is published; a good one builds the ctrl_params message with its mask.
+Keys and ranges come from the controller's parameter table (satmd_tools.paramtable)."""
 
 import pytest
 
@@ -9,10 +10,12 @@ from satmd_tools import lcm_set
 
 
 @pytest.mark.parametrize("arg, words", [
-    ("w=-5", ["w=-5", "outside 0 .. 1e+06 1/s"]),
+    ("w=-5", ["w=-5", "w_per_s=-5 outside 0 .. 1e+06 1/s"]),
+    ("w_per_s=2e6", ["w_per_s=2e6 outside 0 .. 1e+06 1/s"]),
     ("cmd_on=11", ["cmd_on=11", "outside 0 .. 10 V"]),
     ("law=lqr", ["law 'lqr' unknown", "passive, dbg, vbg, davbg"]),
-    ("gain=3", ["unknown key 'gain'", "law, w, cmd_on"]),
+    ("gain=3", ["unknown key 'gain'", "law", "w_per_s (w)", "cmd_on_V (cmd_on)"]),
+    ("rate_hz=1000", ["unknown key 'rate_hz'"]),  # in the table, but not online
     ("w=abc", ["'abc' is not a number"]),
     ("w", ["expected KEY=VALUE"]),
 ])
@@ -25,12 +28,17 @@ def test_bad_assignment_is_refused(arg, words):
         assert w in line, line
 
 
+def test_key_and_alias_name_the_same_parameter():
+    assert lcm_set.parse(["w=115", "cmd_on=8"]) == lcm_set.parse(["w_per_s=115", "cmd_on_V=8"])
+    assert lcm_set.parse(["law=davbg"]) == lcm_set.parse(["law=3"]) == {"law": 3}
+
+
 def test_message_mask_and_fields():
-    vals = lcm_set.parse(["w=115", "law=vbg", "cmd_off=0.5"])
-    assert vals == {"w": 115.0, "law": 2, "cmd_off": 0.5}
+    vals = lcm_set.parse(["w=115", "law=vbg", "cmd_off_V=0.5"])
+    assert vals == {"w_per_s": 115.0, "law": 2, "cmd_off_V": 0.5}
     m = lcm_set.message(vals, 7)
     cls = type(m)
     assert m.mask == cls.SET_W_PER_S | cls.SET_LAW | cls.SET_CMD_OFF_V
     assert (m.w_per_s, m.law, m.cmd_off_V, m.request_id) == (115.0, 2, 0.5, 7)
     # out of range passes with check=False, so the controller's own refusal can be tested
-    assert lcm_set.parse(["w=-1"], check=False) == {"w": -1.0}
+    assert lcm_set.parse(["w=-1"], check=False) == {"w_per_s": -1.0}

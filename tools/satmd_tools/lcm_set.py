@@ -3,9 +3,11 @@
 Publishes one satmd.ctrl_params message (msgs/ctrl_params.lcm) on SATMD_PARAMS with the
 mask of the fields given, then waits for the controller's ctrl_status to acknowledge it
 (its last_request_id) and reports which fields it accepted or why it rejected them.
+Keys, units and ranges are the controller's parameter table (satmd_tools.paramtable):
+its online parameters, by key or alias.
 
-    satmd set w=115                   # DaVBG weight, 1/s
-    satmd set law=dbg cmd_on=8.5      # law: passive|dbg|vbg|davbg (or 0..3); volts
+    satmd set w_per_s=115             # DaVBG weight, 1/s (alias: w=115)
+    satmd set law=dbg cmd_on_V=8.5    # law: passive|dbg|vbg|davbg (or its number); volts
     satmd set w=-3 --no-check         # send anyway: the controller rejects and says why
 """
 
@@ -17,20 +19,10 @@ import select
 import sys
 import time
 
-from . import lcmlog
+from . import lcmlog, paramtable
 
 CHANNEL_PARAMS = "SATMD_PARAMS"
 CHANNEL_STATUS = "SATMD_STATUS"
-LAWS = ("passive", "dbg", "vbg", "davbg")
-# key -> (mask attribute, message field, unit, min, max); ranges as firmware ctl_param_info()
-FIELDS = {
-    "law": ("SET_LAW", "law", "", 0, 3),
-    "w": ("SET_W_PER_S", "w_per_s", "1/s", 0.0, 1e6),
-    "cmd_on": ("SET_CMD_ON_V", "cmd_on_V", "V", 0.0, 10.0),
-    "cmd_off": ("SET_CMD_OFF_V", "cmd_off_V", "V", 0.0, 10.0),
-    "cmd_passive": ("SET_CMD_PASSIVE_V", "cmd_passive_V", "V", 0.0, 10.0),
-    "cmd_failsafe": ("SET_CMD_FAILSAFE_V", "cmd_failsafe_V", "V", 0.0, 10.0),
-}
 
 
 class SetError(ValueError):
@@ -44,51 +36,66 @@ def _types():
     return ctrl_params, ctrl_status
 
 
+def _online() -> dict:
+    """{key or alias: Param} of the online parameters."""
+    try:
+        return {n: p for p in paramtable.online() for n in p.names()}
+    except paramtable.TableError as e:
+        raise SetError(str(e)) from None
+
+
+def _allowed() -> str:
+    return ", ".join(p.key + (f" ({p.alias})" if p.alias else "") for p in paramtable.online())
+
+
+def _value(a: str, p, text: str, check: bool) -> float:
+    if p.type == "enum":
+        if text.lower() in p.values:
+            return p.values.index(text.lower())
+        try:
+            v = int(text)
+        except ValueError:
+            raise SetError(f"'{a}': {p.key} '{text}' unknown; allowed: "
+                           f"{', '.join(p.values)} or 0..{len(p.values) - 1}") from None
+    else:
+        try:
+            v = float(text)
+        except ValueError:
+            raise SetError(f"'{a}': '{text}' is not a number ({p.unit})") from None
+    if check and not p.in_range(v):  # NaN fails too
+        raise SetError(f"'{a}': {p.key}={text} outside {p.range_text()} {p.unit} "
+                       f"(--no-check sends it anyway)")
+    return v
+
+
 def parse(assignments, check=True) -> dict:
-    """['w=115', 'law=dbg'] -> {'w': 115.0, 'law': 1}; SetError on bad input."""
+    """['w=115', 'law=dbg'] -> {'w_per_s': 115.0, 'law': 1}; SetError on bad input."""
+    table = _online()
     out = {}
     for a in assignments:
         key, eq, text = a.partition("=")
         key = key.strip()
         if not eq or not key or not text.strip():
-            raise SetError(f"'{a}': expected KEY=VALUE, e.g. w=115")
-        if key not in FIELDS:
-            raise SetError(f"'{a}': unknown key '{key}'; allowed: {', '.join(FIELDS)}")
-        _, _, unit, lo, hi = FIELDS[key]
-        text = text.strip()
-        if key == "law":
-            if text.lower() in LAWS:
-                v = LAWS.index(text.lower())
-            else:
-                try:
-                    v = int(text)
-                except ValueError:
-                    raise SetError(f"'{a}': law '{text}' unknown; allowed: "
-                                   f"{', '.join(LAWS)} or 0..3") from None
-        else:
-            try:
-                v = float(text)
-            except ValueError:
-                raise SetError(f"'{a}': '{text}' is not a number ({unit})") from None
-        if check and not (lo <= v <= hi):  # NaN fails too
-            raise SetError(f"'{a}': {key}={text} outside {lo:g} .. {hi:g} {unit} "
-                           f"(--no-check sends it anyway)")
-        out[key] = v
+            raise SetError(f"'{a}': expected KEY=VALUE, e.g. w_per_s=115")
+        if key not in table:
+            raise SetError(f"'{a}': unknown key '{key}'; allowed: {_allowed()}")
+        p = table[key]
+        out[p.key] = _value(a, p, text.strip(), check)
     if not out:
-        raise SetError("nothing to set: give KEY=VALUE, keys: " + ", ".join(FIELDS))
+        raise SetError("nothing to set: give KEY=VALUE, keys: " + _allowed())
     return out
 
 
 def message(values: dict, request_id: int):
+    """The ctrl_params message: field <key> = value, mask bit SET_<KEY> for each key."""
     ctrl_params, _ = _types()
     m = ctrl_params()
     m.utime = int(time.time() * 1e6)
     m.request_id = request_id
     m.mask = 0
     for key, v in values.items():
-        mask_name, field, *_ = FIELDS[key]
-        m.mask |= getattr(ctrl_params, mask_name)
-        setattr(m, field, int(v) if key == "law" else float(v))
+        m.mask |= getattr(ctrl_params, "SET_" + key.upper())
+        setattr(m, key, int(v) if paramtable.param(key).type == "enum" else float(v))
     return m
 
 
@@ -134,9 +141,10 @@ def publish(values: dict, url=None, timeout_s: float = 2.0) -> dict:
     if done is not None:
         a0 = base.params_accepted if base else 0
         r0 = base.params_rejected if base else 0
+        laws = paramtable.enum_values("law")
         res.update(accepted=done.params_accepted - a0, rejected=done.params_rejected - r0,
-                   last_reject=done.last_reject, w_per_s=done.w_per_s, law=LAWS[done.law]
-                   if 0 <= done.law < 4 else done.law)
+                   last_reject=done.last_reject, w_per_s=done.w_per_s,
+                   law=laws[done.law] if 0 <= done.law < len(laws) else done.law)
     return res
 
 
@@ -144,7 +152,9 @@ def add_parser(sub) -> None:
     """Register `set` on the satmd CLI's subparsers."""
     p = sub.add_parser("set", help="change controller parameters online over LCM (ctrl_params)")
     p.add_argument("assignments", nargs="+", metavar="KEY=VALUE",
-                   help="keys: " + ", ".join(f"{k} [{v[2] or '-'}]" for k, v in FIELDS.items()))
+                   help="an online parameter of the controller by key or alias, e.g. "
+                        "w_per_s=115 (w=115), law=dbg, cmd_on_V=8.5; `satmd-ctrl "
+                        "--print-config` lists them")
     p.add_argument("--lcm-url", default=None, help="LCM provider (default $LCM_DEFAULT_URL)")
     p.add_argument("--timeout", type=float, default=2.0, help="wait for the acknowledgement [s]")
     p.add_argument("--no-check", action="store_true", help="send out-of-range values anyway")
@@ -169,5 +179,5 @@ def cmd_set(args) -> int:
               f"{res['last_reject']}")
         return 1
     print(f"satmd set: {what}: accepted (applied at the next step; law {res['law']}, "
-          f"w {res['w_per_s']:g} 1/s)")
+          f"w_per_s {res['w_per_s']:g} 1/s)")
     return 0

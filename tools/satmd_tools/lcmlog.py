@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 
-from . import binaries, rundata
+from . import binaries, paramtable, rundata
 from .rundata import RunDataError
 
 MAX_INTERP_GAP_SAMPLES = 16   # 8 ms at 2 kHz: linear interpolation is exact to < 0.01 %
@@ -70,9 +70,6 @@ def _status_dict(msg) -> dict:
     return {k: getattr(msg, k) for k in msg.__slots__}
 
 
-LAWS = {0: "passive", 1: "dbg", 2: "vbg", 3: "davbg"}
-
-
 def _epochs(settings, seq, t_end) -> list:
     """Spans of rig time over which the controller's (law, w) stayed the same, from the
     ctrl_status stream: [{"t_from_s", "law", "w_per_s"}], times of the frames they name
@@ -82,12 +79,16 @@ def _epochs(settings, seq, t_end) -> list:
     ok = np.isfinite(t_end)
     order = np.argsort(seq[ok])
     seq, t_end = seq[ok][order], t_end[ok][order]
+    try:  # law names: the controller's parameter table
+        laws = paramtable.enum_values("law")
+    except paramtable.TableError as e:
+        raise RunDataError(f"naming the laws in ctrl_status: {e}") from None
     out = []
     prev_seq = None
     for last_seq, law, w in sorted(settings):
         if last_seq < 0 or seq.size == 0:
             continue
-        name = LAWS.get(law, law)
+        name = laws[law] if 0 <= law < len(laws) else law
         if out and (out[-1]["law"], round(out[-1]["w_per_s"], 6)) == (name, round(w, 6)):
             prev_seq = last_seq
             continue
