@@ -21,13 +21,16 @@ ARM_OPT    := -O2
 ARM_COMMON := $(ARM_ARCH) -std=c99 -ffp-contract=off $(ARM_OPT) -g \
               -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
               -Wall -Wextra -Wdouble-promotion -Wshadow -Werror -MMD -MP
-# the core gets the same warnings as its host build
-ARM_CORE_FLAGS := $(ARM_COMMON) -Wpedantic -Wconversion -Ifirmware/core/include
-ARM_PORT_FLAGS := $(ARM_COMMON) -Ifirmware/core/include -Ifirmware/port/cortexm
+# the core and the CAN wire get the same warnings as their host build; the board
+# refills the CAN node's parameter queue only when it is empty, 3 frames at most
+ARM_INC        := -Ifirmware/core/include -Ifirmware/wire/include -DCANODE_PARAM_QUEUE=4u
+ARM_CORE_FLAGS := $(ARM_COMMON) -Wpedantic -Wconversion $(ARM_INC)
+ARM_PORT_FLAGS := $(ARM_COMMON) $(ARM_INC) -Ifirmware/port/cortexm
 ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles --specs=nano.specs -Wl,--gc-sections \
                -Lfirmware/port/cortexm -Wl,--no-warn-rwx-segments
 
-ARM_CORE_SRC := $(sort $(wildcard firmware/core/src/*.c))
+# the core library holds the controller and the CAN wire (codec, node)
+ARM_CORE_SRC := $(sort $(wildcard firmware/core/src/*.c)) $(sort $(wildcard firmware/wire/src/*.c))
 ARM_CORE_OBJ := $(patsubst %.c,$(ARM_OBJ)/%.o,$(ARM_CORE_SRC))
 ARM_CORE_LIB := $(ARM_DIR)/libsatmd_core.a
 
@@ -72,17 +75,10 @@ test-target: firmware-arm golden-host
 
 TEST_TARGETS += test-target
 
-$(ARM_OBJ)/firmware/core/%.o: firmware/core/%.c
+# the core and the wire with the core's flags; ports and the golden vectors with the port's
+$(ARM_OBJ)/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_CORE_FLAGS) -c $< -o $@
-
-$(ARM_OBJ)/firmware/port/%.o: firmware/port/%.c
-	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_PORT_FLAGS) -c $< -o $@
-
-$(ARM_OBJ)/tests/target/%.o: tests/target/%.c
-	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_PORT_FLAGS) -c $< -o $@
+	$(ARM_CC) $(if $(filter firmware/core/% firmware/wire/%,$<),$(ARM_CORE_FLAGS),$(ARM_PORT_FLAGS)) -c $< -o $@
 
 $(ARM_CORE_LIB): $(ARM_CORE_OBJ)
 	@rm -f $@

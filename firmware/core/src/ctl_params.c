@@ -59,7 +59,7 @@ static const ctl_param_desc_t k_table[] = {
      0.0f, ONLINE(CTL_P_CMD_FAILSAFE), "command while inputs are stale", FIELD(cmd_failsafe_V)},
     {"stale_limit", NULL, "", CTL_PTYPE_U32, NULL, 0u, 5.0f, 1.0f, 1.0e6f, false, 0.0f, OFFLINE,
      "consecutive bad or missing samples before fail-safe", FIELD(stale_limit)},
-    /* sensor classes of the rig (docs/physics.md, sensors) with margin:
+    /* sensor classes of the rig (docs/physics.md, Sensors) with margin:
      * accelerometers +-50 m/s^2 (~5 g), LVDTs +-5 mm, velocities 1 m/s */
     {"accel_max_mps2", NULL, "m/s^2", CTL_PTYPE_FLOAT, NULL, 0u, 50.0f, 0.0f, INFINITY, true, 0.0f,
      OFFLINE, "|accel| above this is rejected", FIELD(accel_max_mps2)},
@@ -277,20 +277,4 @@ void ctl_params_apply_online(ctl_config_t *cfg, const ctl_config_t *pending)
                        d->size);
         }
     }
-}
-
-/* ---- compatibility ------------------------------------------------------------ */
-
-const ctl_param_info_t *ctl_param_info(ctl_param_t id)
-{
-    static ctl_param_info_t info[CTL_P_COUNT];
-    const ctl_param_desc_t *d = ctl_param_by_online_id(id);
-    if (d == NULL) {
-        return NULL;
-    }
-    info[d->online_id].name = d->key;
-    info[d->online_id].unit = d->unit;
-    info[d->online_id].min = d->min;
-    info[d->online_id].max = d->max;
-    return &info[d->online_id];
 }
