@@ -15,11 +15,13 @@ name, unit and range:
     value table names the law enum's values.
 
 Each check compares one place with the table, never two copies with each other, so an
-edit to any one place alone fails its check. Checked by hand, one edit at a time (each
-failed the test, then was reverted): w_per_s's max in ctrl_params.lcm's comment 1e6 -> 1e5;
-SET_CMD_OFF_V = 8 -> 16; the DBC value table 1 "w_per_s" -> 1 "w"; the OP_PARAM comment's
-cmd_on_V range 0 .. 10 -> 0 .. 12; the table's own cmd_on_V max 10 -> 12 (a changed
-table JSON: the CLI still refuses 12, the LCM, DBC and emulator texts disagree).
+edit to any one place alone fails its check. Checked by hand, one edit at a time, each
+failing here and then reverted: in ctrl_params.lcm w_per_s's comment range 0 .. 1e6 ->
+0 .. 1e5, and SET_CMD_OFF_V = 8 -> 16; in satmd.dbc the value table's 1 "w_per_s" -> 1 "w",
+and the OP_PARAM comment's cmd_on_V range 0 .. 10 -> 0 .. 12; rig-emu params reporting
+controller.cmd_failsafe_V's max as 12; the core table's cmd_on_V max 10 -> 12
+(firmware/core/src/ctl_params.c: the CLI follows it, the emulator, LCM and DBC checks fail);
+the JSON's cmd_on_V max 12 with the CLI unchanged (the CLI check fails).
 """
 
 import json
