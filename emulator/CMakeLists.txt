@@ -18,28 +18,31 @@ add_library(satmd_emu STATIC
   src/sensors.cpp
   src/sim.cpp
   src/npy.cpp
-  src/link_inproc.cpp)
+  src/link_inproc.cpp
+  src/progress.cpp)
 target_include_directories(satmd_emu PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(satmd_emu PUBLIC Eigen3::Eigen satmd_core PRIVATE tomlplusplus::tomlplusplus)
 target_compile_options(satmd_emu PRIVATE ${SATMD_EMU_WARNINGS} $<$<CONFIG:Release>:-O3>)
 set_target_properties(satmd_emu PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
 
 add_executable(rig-emu src/main.cpp)
-target_link_libraries(rig-emu PRIVATE satmd_emu CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(rig-emu PRIVATE satmd_emu satmd_param_text CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
 
-# LCM transport (issue 3): --transport lcm, --lcm-log, rig_truth/run_info publishing.
+# LCM transport: --transport lcm, --lcm-log, rig_truth/run_info publishing.
 if(SATMD_HAVE_LCM AND TARGET satmd_lcmtypes_cpp)
   target_sources(satmd_emu PRIVATE src/transport_lcm.cpp)
   target_link_libraries(satmd_emu PUBLIC satmd_lcmtypes_cpp PRIVATE CLI11::CLI11 satmd_hostio)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_LCM=1)
+  target_sources(satmd_emu PRIVATE src/lcm_bus.cpp)
 endif()
 
-# SocketCAN transport (issue 4): rig-emu run --can IFACE / --transport can-inproc.
+# SocketCAN transport: rig-emu run --can IFACE / --transport can-inproc.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_sources(satmd_emu PRIVATE src/transport_can.cpp)
   target_link_libraries(satmd_emu PRIVATE CLI11::CLI11 satmd_wire satmd_hostio)
   target_compile_definitions(satmd_emu PUBLIC SATMD_HAVE_CAN=1)
+  target_sources(satmd_emu PRIVATE src/can_bus.cpp)
 endif()
 
 # make bench: wall time of reference sweeps (prints, asserts nothing)
