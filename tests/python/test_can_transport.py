@@ -73,7 +73,7 @@ def test_ideal_sensing_models_are_refused(tmp_path):
     need(EMU)
     p = run(EMU, "run", "--model", "ref-op", "--transport", "can-inproc", "--out", str(tmp_path / "x"))
     assert p.returncode == 2
-    assert "controller.sensing=accel" in p.stderr and "ref-op" in p.stderr
+    assert "controller.sense=accel" in p.stderr and "ref-op" in p.stderr
     assert p.stderr.startswith("rig-emu: error:") and p.stderr.count("\n") == 1
 
 

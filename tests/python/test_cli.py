@@ -59,7 +59,7 @@ def test_eval_missing_config_file(tmp_path):
 
 
 def test_eval_malformed_set():
-    one_error_line(run_satmd("eval", "--set", "controller.w"), "controller.w", "KEY=VALUE")
+    one_error_line(run_satmd("eval", "--set", "controller.w_per_s"), "controller.w_per_s", "KEY=VALUE")
 
 
 def test_eval_bad_band():
@@ -126,7 +126,7 @@ def test_params_and_models_listing(rig_emu):
     p = run_satmd("params", "--json")
     assert p.returncode == 0, p.stderr
     keys = json.dumps(json.loads(p.stdout))
-    for k in ("primary.mass", "tmd.beta", "damper.f_max", "controller.w", "excitation.duration_s"):
+    for k in ("primary.mass", "tmd.beta", "damper.f_max", "controller.w_per_s", "excitation.duration_s"):
         assert k in keys
     p = run_satmd("models", "--json")
     assert p.returncode == 0, p.stderr
@@ -194,10 +194,21 @@ def test_analyze_and_plot_several_runs(tmp_path):
 
 
 def test_sweep_values_and_errors(rig_emu):
-    p = run_satmd("sweep", "controller.w", "0", "115", "--model", "fw-davbg", *SHORT, "--json")
+    p = run_satmd("sweep", "controller.w_per_s", "0", "115", "--model", "fw-davbg", *SHORT, "--json")
     assert p.returncode == 0, p.stderr
     d = last_json(p.stdout)
     assert [r["value"] for r in d["rows"]] == ["0", "115"]
     assert d["best_I1"]["I1"] == min(r["I1"] for r in d["rows"])
     one_error_line(run_satmd("sweep", "controller.wx", "1", "2", *SHORT), "controller.wx")
-    one_error_line(run_satmd("sweep", "controller.w=3", "1"), "must be a key")
+    one_error_line(run_satmd("sweep", "controller.w_per_s=3", "1"), "must be a key")
+
+
+def test_old_controller_key_is_an_alias(rig_emu):
+    # scripts written against the old emulator names keep working: same run, same indices
+    got = []
+    for key in ("controller.w", "controller.w_per_s"):
+        p = run_satmd("eval", "--model", "fw-davbg", *SHORT, "--set", f"{key}=60", "--json")
+        assert p.returncode == 0, p.stderr
+        got.append(last_json(p.stdout))
+    assert (got[0]["I1"], got[0]["I2"]) == (got[1]["I1"], got[1]["I2"])
+    assert got[0]["params"]["controller.w_per_s"] == 60

@@ -34,7 +34,7 @@ def check_sets(sets):
         key, eq, val = s.partition("=")
         if not eq or not key.strip() or not val.strip():
             raise UsageError(f"{PROG}: error: --set '{s}': expected KEY=VALUE, "
-                             f"e.g. --set controller.w=115")
+                             f"e.g. --set controller.w_per_s=115")
     return list(sets)
 
 

@@ -98,14 +98,14 @@ def cmd_run_all(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    """One model, one key, several values: I1/I2 for each (e.g. tuning controller.w)."""
+    """One model, one key, several values: I1/I2 for each (e.g. tuning controller.w_per_s)."""
     sets = check_sets(args.set)
     config = check_config(args.config)
     band = check_band(args.band)
     run_fn = runner.get_runner(args.transport)
     if "=" in args.key:
         raise UsageError(f"{PROG}: error: sweep KEY: '{args.key}' must be a key, e.g. "
-                         f"controller.w (values follow it)")
+                         f"controller.w_per_s (values follow it)")
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="satmd-sweep-") as tmp:
         def one(i_v):
@@ -160,7 +160,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(fn=cmd_run_all)
 
     p = sub.add_parser("sweep", help="one key over several values: I1/I2 each (tuning)")
-    p.add_argument("key", metavar="KEY", help="parameter key, e.g. controller.w")
+    p.add_argument("key", metavar="KEY", help="parameter key, e.g. controller.w_per_s")
     p.add_argument("values", nargs="+", metavar="VALUE")
     p.add_argument("--model", default=DEFAULT_MODEL, help=f"model name (default {DEFAULT_MODEL})")
     p.add_argument("--jobs", type=int, default=2, help="sweeps in parallel (default 2)")
