@@ -4,6 +4,9 @@
 # Every step leaves its files in /share and a line "<step> <exit status>" in steps.txt.
 . /share/env.sh
 : > /share/steps.txt
+# candump records beside two busy processes on one TCG vCPU: give its socket room for
+# the bursts it cannot drain while descheduled (SO_RCVBUFFORCE as root, capped by rmem_max)
+echo 16777216 > /proc/sys/net/core/rmem_max 2>/dev/null
 step() { echo "$1 $2" >> /share/steps.txt; echo "vcan_guest: $1 exit $2 (uptime $(cut -d' ' -f1 /proc/uptime) s)"; }
 
 # 1. the reference: the same model in process, through the codec (same CPU as below)
@@ -12,7 +15,7 @@ $EMU run --model "$MODEL" $EMU_SETS --transport can-inproc --can-log /share/inpr
 step inproc $?
 
 # 2. lockstep over vcan0, recorded with candump -L (into tmpfs, copied at the end)
-candump -L vcan0 > /tmp/lockstep.candump &
+candump -r 16777216 -L vcan0 > /tmp/lockstep.candump &
 dump=$!
 $CTRL --can vcan0 --mode lockstep --exit-on-last $CTRL_SETS > /share/lockstep_ctrl.json 2> /share/lockstep_ctrl.err &
 ctrl=$!
@@ -54,7 +57,7 @@ wait $ctrl
 step rtfixed_ctrl $?
 
 # 4. injected faults: a lockstep controller alone, fed by cansend
-candump -L vcan0 > /share/inject.candump &
+candump -r 16777216 -L vcan0 > /share/inject.candump &
 dump=$!
 $CTRL --can vcan0 --mode lockstep $CTRL_SETS > /share/inject_ctrl.json 2> /share/inject_ctrl.err &
 ctrl=$!
