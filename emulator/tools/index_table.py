@@ -3,17 +3,15 @@
     python emulator/tools/index_table.py PREFIX...      (PREFIX.npy + PREFIX.json from rig-emu run)
 
 Uses the project's estimator (satmd_tools.frm: Welch H1, 8192 points, Hann, 75 %) at the
-rate the run was written at (sim.analysis_rate_hz, 2 kHz by default).
+rate the run was written at (sim.analysis_rate_hz, 2 kHz by default), and the thesis table
+of satmd_tools.reference (the check against it is tests/python/test_reference.py).
 """
 import json
 import sys
 
 import numpy as np
 
-from satmd_tools import frm
-
-THESIS = {"ref-op": (7.15, 3.20), "ref-isa": (3.36, 1.92), "ref-dbg": (6.23, 2.72),
-          "ref-vbg": (8.24, 2.35), "davbg": (4.05, 2.32), "bare": (50.0, 4.64)}
+from satmd_tools import frm, reference
 
 
 def main(prefixes):
@@ -23,8 +21,8 @@ def main(prefixes):
         d = np.load(p + ".npy")
         a = frm.analyse(d[:, 1], d[:, 2], meta["analysis_rate_hz"], meta["k_Npm"], meta["f_primary_hz"])
         i1, i2 = a.indices.I1, a.indices.I2
-        ref = THESIS.get(meta["model"])
-        cmp = (f"{ref[0]:5.2f}/{ref[1]:4.2f}   {100 * (i1 / ref[0] - 1):+6.1f}% {100 * (i2 / ref[1] - 1):+6.1f}%"
+        ref = reference.thesis(meta["model"])  # the one copy of the thesis table
+        cmp = (f"{ref.I1:5.2f}/{ref.I2:4.2f}   {100 * (i1 / ref.I1 - 1):+6.1f}% {100 * (i2 / ref.I2 - 1):+6.1f}%"
                if ref else f"{'-':>11}   {'':>7} {'':>7}")
         print(f"{meta['model']:<10} {i1:7.3f} {i2:7.3f}   {cmp}  {meta['analysis_rate_hz']:7g}  {meta['wall_s']:.3f}")
 

@@ -24,7 +24,4 @@ else()
 endif()
 set_tests_properties(emu_cli PROPERTIES LABELS emulator)
 
-# The thesis table through rig-emu with the project's estimator (needs the venv's numpy/scipy).
-set(_emu_py ${PROJECT_SOURCE_DIR}/.venv/bin/python)
-add_test(NAME emu_reference COMMAND ${_emu_py} ${CMAKE_CURRENT_SOURCE_DIR}/test_reference.py $<TARGET_FILE:rig-emu>)
-set_tests_properties(emu_reference PROPERTIES LABELS emulator TIMEOUT 120)
+# The thesis table is checked once, by tests/python/test_reference.py (make test).
