@@ -94,11 +94,10 @@ static ctl_status_t hold(ctl_t *ctl, ctl_status_t st, uint32_t flags, ctl_out_t 
     *out = ctl->last;
     if (st == CTL_E_STALE) {
         out->cmd_V = ctl_shape_failsafe(&ctl->shape_cfg, &ctl->shape, &ctl->counters);
-        flags |= CTL_F_FAILSAFE;
+        out->flags = flags | CTL_F_FAILSAFE;
     } else {
-        flags |= (out->flags & CTL_F_ON); /* the held command keeps its state */
+        out->flags = flags | (out->flags & CTL_F_ON); /* the held command keeps its state */
     }
-    out->flags = flags;
     ctl->last_status = st;
     return st;
 }

@@ -16,17 +16,18 @@ static const char *const k_sense_names[CTL_SENSE_COUNT] = {"ideal", "accel"};
 static const char *const k_relvel_names[CTL_RELVEL_COUNT] = {"lvdt", "accel"};
 static const char *const k_law_names[CTL_LAW_COUNT] = {"passive", "dbg", "vbg", "davbg"};
 
-#define FIELD(name) offsetof(ctl_config_t, name), sizeof(((ctl_config_t *)0)->name)
+/* a field's offset and size; the compound literal is only the operand of sizeof */
+#define FIELD(name) offsetof(ctl_config_t, name), sizeof(((ctl_config_t){0}).name)
 #define OFFLINE false, CTL_P_COUNT
-#define ONLINE(id) true, id
+#define ONLINE(id) true, (id)
 
-/* key, alias, unit, type, values, n_values, default, min, max, min_exclusive,
- * max_rate_frac, online, online id, help, field */
+/* key, alias, unit, type, n_values, values, default, min, max, max_rate_frac,
+ * min_exclusive, online, online id, help, field (the order of ctl_param_desc_t) */
 static const ctl_param_desc_t k_table[] = {
-    {"rate_hz", NULL, "Hz", CTL_PTYPE_FLOAT, NULL, 0u, 500.0f, 10.0f, 50000.0f, false, 0.0f,
+    {"rate_hz", NULL, "Hz", CTL_PTYPE_FLOAT, 0u, NULL, 500.0f, 10.0f, 50000.0f, 0.0f, false,
      OFFLINE, "controller loop rate", FIELD(rate_hz)},
-    {"sense", "sensing", "", CTL_PTYPE_ENUM, k_sense_names, CTL_SENSE_COUNT, (float)CTL_SENSE_ACCEL,
-     0.0f, (float)(CTL_SENSE_COUNT - 1), false, 0.0f, OFFLINE,
+    {"sense", "sensing", "", CTL_PTYPE_ENUM, CTL_SENSE_COUNT, k_sense_names, (float)CTL_SENSE_ACCEL,
+     0.0f, (float)CTL_SENSE_COUNT - 1.0f, 0.0f, false, OFFLINE,
      "ideal: x, x', x'-xa' given directly; accel: integrated from accelerometers / LVDT",
      FIELD(sense)},
     /* 3rd-order Butterworth at 1.5 Hz: HP_3/s^2 has a zero at DC, so a
@@ -34,47 +35,43 @@ static const ctl_param_desc_t k_table[] = {
      * the phase lead it adds is ~2 fc/f rad (15.6 deg at 11 Hz, 7.5 deg at
      * 23 Hz, 4.9 deg at 35 Hz), the same on x and x' so DaVBG's signal keeps
      * its shape. See firmware/README.md for the trade-off. */
-    {"hp_corner_hz", "hp_hz", "Hz", CTL_PTYPE_FLOAT, NULL, 0u, 1.5f, 0.0f, INFINITY, true, 0.1f,
+    {"hp_corner_hz", "hp_hz", "Hz", CTL_PTYPE_FLOAT, 0u, NULL, 1.5f, 0.0f, INFINITY, 0.1f, true,
      OFFLINE, "integrator high-pass corner (accel sensing)", FIELD(hp_corner_hz)},
-    {"hp_order", NULL, "", CTL_PTYPE_U8, NULL, 0u, 3.0f, 2.0f, 4.0f, false, 0.0f, OFFLINE,
+    {"hp_order", NULL, "", CTL_PTYPE_U8, 0u, NULL, 3.0f, 2.0f, 4.0f, 0.0f, false, OFFLINE,
      "integrator Butterworth high-pass order", FIELD(hp_order)},
-    {"relvel_src", "relvel", "", CTL_PTYPE_ENUM, k_relvel_names, CTL_RELVEL_COUNT,
-     (float)CTL_RELVEL_LVDT, 0.0f, (float)(CTL_RELVEL_COUNT - 1), false, 0.0f, OFFLINE,
+    {"relvel_src", "relvel", "", CTL_PTYPE_ENUM, CTL_RELVEL_COUNT, k_relvel_names,
+     (float)CTL_RELVEL_LVDT, 0.0f, (float)CTL_RELVEL_COUNT - 1.0f, 0.0f, false, OFFLINE,
      "relative velocity source (accel sensing): LVDT derivative or integrated accel difference",
      FIELD(relvel_src)},
-    {"relvel_lp_hz", NULL, "Hz", CTL_PTYPE_FLOAT, NULL, 0u, 100.0f, 0.0f, INFINITY, false, 0.45f,
+    {"relvel_lp_hz", NULL, "Hz", CTL_PTYPE_FLOAT, 0u, NULL, 100.0f, 0.0f, INFINITY, 0.45f, false,
      OFFLINE, "low-pass after the LVDT derivative; 0 = none", FIELD(relvel_lp_hz)},
-    {"law", "algorithm", "", CTL_PTYPE_ENUM, k_law_names, CTL_LAW_COUNT, (float)CTL_LAW_DAVBG, 0.0f,
-     (float)(CTL_LAW_COUNT - 1), false, 0.0f, ONLINE(CTL_P_LAW),
+    {"law", "algorithm", "", CTL_PTYPE_ENUM, CTL_LAW_COUNT, k_law_names, (float)CTL_LAW_DAVBG, 0.0f,
+     (float)CTL_LAW_COUNT - 1.0f, 0.0f, false, ONLINE(CTL_P_LAW),
      "control law: constant command, displacement/velocity/displacement-and-velocity groundhook",
      FIELD(law)},
-    {"w_per_s", "w", "1/s", CTL_PTYPE_FLOAT, NULL, 0u, 115.0f, 0.0f, 1.0e6f, false, 0.0f,
+    {"w_per_s", "w", "1/s", CTL_PTYPE_FLOAT, 0u, NULL, 115.0f, 0.0f, 1.0e6f, 0.0f, false,
      ONLINE(CTL_P_W_PER_S), "DaVBG displacement weight: s = w x + x'", FIELD(w_per_s)},
-    {"cmd_on_V", "cmd_on", "V", CTL_PTYPE_FLOAT, NULL, 0u, 10.0f, CTL_CMD_MIN_V, CTL_CMD_MAX_V,
-     false, 0.0f, ONLINE(CTL_P_CMD_ON_V), "command when ON", FIELD(cmd_on_V)},
-    {"cmd_off_V", "cmd_off", "V", CTL_PTYPE_FLOAT, NULL, 0u, 0.0f, CTL_CMD_MIN_V, CTL_CMD_MAX_V,
-     false, 0.0f, ONLINE(CTL_P_CMD_OFF_V), "command when OFF", FIELD(cmd_off_V)},
-    {"cmd_passive_V", "cmd_passive", "V", CTL_PTYPE_FLOAT, NULL, 0u, 5.0f, CTL_CMD_MIN_V,
-     CTL_CMD_MAX_V, false, 0.0f, ONLINE(CTL_P_CMD_PASSIVE_V), "command of the passive law",
+    {"cmd_on_V", "cmd_on", "V", CTL_PTYPE_FLOAT, 0u, NULL, 10.0f, CTL_CMD_MIN_V, CTL_CMD_MAX_V,
+     0.0f, false, ONLINE(CTL_P_CMD_ON_V), "command when ON", FIELD(cmd_on_V)},
+    {"cmd_off_V", "cmd_off", "V", CTL_PTYPE_FLOAT, 0u, NULL, 0.0f, CTL_CMD_MIN_V, CTL_CMD_MAX_V,
+     0.0f, false, ONLINE(CTL_P_CMD_OFF_V), "command when OFF", FIELD(cmd_off_V)},
+    {"cmd_passive_V", "cmd_passive", "V", CTL_PTYPE_FLOAT, 0u, NULL, 5.0f, CTL_CMD_MIN_V,
+     CTL_CMD_MAX_V, 0.0f, false, ONLINE(CTL_P_CMD_PASSIVE_V), "command of the passive law",
      FIELD(cmd_passive_V)},
-    {"cmd_failsafe_V", "cmd_failsafe", "V", CTL_PTYPE_FLOAT, NULL, 0u, 5.0f, CTL_CMD_MIN_V,
-     CTL_CMD_MAX_V, false, 0.0f, ONLINE(CTL_P_CMD_FAILSAFE_V), "command while inputs are stale",
+    {"cmd_failsafe_V", "cmd_failsafe", "V", CTL_PTYPE_FLOAT, 0u, NULL, 5.0f, CTL_CMD_MIN_V,
+     CTL_CMD_MAX_V, 0.0f, false, ONLINE(CTL_P_CMD_FAILSAFE_V), "command while inputs are stale",
      FIELD(cmd_failsafe_V)},
-    {"stale_limit", NULL, "", CTL_PTYPE_U32, NULL, 0u, 5.0f, 1.0f, 1.0e6f, false, 0.0f, OFFLINE,
+    {"stale_limit", NULL, "", CTL_PTYPE_U32, 0u, NULL, 5.0f, 1.0f, 1.0e6f, 0.0f, false, OFFLINE,
      "consecutive bad or missing samples before fail-safe", FIELD(stale_limit)},
     /* sensor classes of the rig (docs/physics.md, Sensors) with margin:
      * accelerometers +-50 m/s^2 (~5 g), LVDTs +-5 mm, velocities 1 m/s */
-    {"accel_max_mps2", NULL, "m/s^2", CTL_PTYPE_FLOAT, NULL, 0u, 50.0f, 0.0f, INFINITY, true, 0.0f,
+    {"accel_max_mps2", NULL, "m/s^2", CTL_PTYPE_FLOAT, 0u, NULL, 50.0f, 0.0f, INFINITY, 0.0f, true,
      OFFLINE, "|accel| above this is rejected", FIELD(accel_max_mps2)},
-    {"disp_max_m", NULL, "m", CTL_PTYPE_FLOAT, NULL, 0u, 0.005f, 0.0f, INFINITY, true, 0.0f,
+    {"disp_max_m", NULL, "m", CTL_PTYPE_FLOAT, 0u, NULL, 0.005f, 0.0f, INFINITY, 0.0f, true,
      OFFLINE, "|lvdt|, |disp| above this is rejected", FIELD(disp_max_m)},
-    {"vel_max_mps", NULL, "m/s", CTL_PTYPE_FLOAT, NULL, 0u, 1.0f, 0.0f, INFINITY, true, 0.0f,
+    {"vel_max_mps", NULL, "m/s", CTL_PTYPE_FLOAT, 0u, NULL, 1.0f, 0.0f, INFINITY, 0.0f, true,
      OFFLINE, "|vel|, |relvel| above this is rejected (ideal sensing)", FIELD(vel_max_mps)},
 };
-
-#undef FIELD
-#undef OFFLINE
-#undef ONLINE
 
 #define N_PARAMS (sizeof k_table / sizeof k_table[0])
 
@@ -174,9 +171,11 @@ static void put_uint(unsigned char *p, size_t size, uint32_t u)
     }
 }
 
+/* The field's bytes are addressed by index into the object's bytes. */
 float ctl_param_get(const ctl_config_t *cfg, const ctl_param_desc_t *d)
 {
-    const unsigned char *p = (const unsigned char *)cfg + d->offset;
+    const unsigned char *bytes = (const unsigned char *)cfg;
+    const unsigned char *p = &bytes[d->offset];
     if (d->type == CTL_PTYPE_FLOAT) {
         float v;
         copy_bytes((unsigned char *)&v, p, sizeof v);
@@ -187,7 +186,8 @@ float ctl_param_get(const ctl_config_t *cfg, const ctl_param_desc_t *d)
 
 void ctl_param_put(ctl_config_t *cfg, const ctl_param_desc_t *d, float value)
 {
-    unsigned char *p = (unsigned char *)cfg + d->offset;
+    unsigned char *bytes = (unsigned char *)cfg;
+    unsigned char *p = &bytes[d->offset];
     if (d->type == CTL_PTYPE_FLOAT) {
         copy_bytes(p, (const unsigned char *)&value, sizeof value);
     } else {
@@ -273,11 +273,12 @@ ctl_status_t ctl_params_request(ctl_config_t *pending, ctl_param_t id, float val
 
 void ctl_params_apply_online(ctl_config_t *cfg, const ctl_config_t *pending)
 {
+    unsigned char *to = (unsigned char *)cfg;
+    const unsigned char *from = (const unsigned char *)pending;
     for (size_t i = 0u; i < N_PARAMS; ++i) {
         const ctl_param_desc_t *d = &k_table[i];
         if (d->online) {
-            copy_bytes((unsigned char *)cfg + d->offset, (const unsigned char *)pending + d->offset,
-                       d->size);
+            copy_bytes(&to[d->offset], &from[d->offset], d->size);
         }
     }
 }

@@ -302,7 +302,7 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
 {
     const canc_msg_info_t *info = canc_msg_info(m->msg);
     canc_status_t st = CANC_OK;
-    uint8_t *d = f->data;
+    uint8_t *d = &f->data[0];
     uint8_t hi_nibble;
     unsigned i;
 

@@ -35,18 +35,22 @@ typedef enum {
     CTL_PTYPE_ENUM = 3   /* a C enum; values[] names each value */
 } ctl_ptype_t;
 
+/* Field order: the 4-byte members in pairs between the pointers and the two
+ * bools side by side, so little padding is left (2 bytes with 64-bit pointers
+ * and int-sized enums, 1 on the Cortex-M4F). The layout is in no wire format;
+ * only ctl_params.c initialises it, positionally in this order. */
 typedef struct {
     const char *key;           /* canonical name = the ctl_config_t field name */
     const char *alias;         /* legacy name also accepted on input, or NULL */
     const char *unit;          /* "" when dimensionless */
     ctl_ptype_t type;
-    const char *const *values; /* enum value names, index = value; NULL otherwise */
     uint32_t n_values;         /* number of values (enum), 0 otherwise */
+    const char *const *values; /* enum value names, index = value; NULL otherwise */
     float def;                 /* default (enums: the index) */
     float min;                 /* lower bound */
     float max;                 /* upper bound, INFINITY when there is none */
-    bool min_exclusive;        /* true: v > min; false: v >= min */
     float max_rate_frac;       /* > 0: also v < max_rate_frac * rate_hz; 0: no such bound */
+    bool min_exclusive;        /* true: v > min; false: v >= min */
     bool online;               /* may change while the loop runs (ctl_set_param) */
     ctl_param_t online_id;     /* CTL_P_* when online, CTL_P_COUNT otherwise */
     const char *help;          /* one line for humans */
