@@ -97,7 +97,7 @@ $(ARM_MPS2_ELF): $(ARM_MPS2_OBJ) $(ARM_CORE_LIB) $(ARM_MPS2_LD) firmware/port/co
 -include $(ARM_CORE_OBJ:.o=.d) $(ARM_STM32_OBJ:.o=.d) $(ARM_MPS2_OBJ:.o=.d)
 
 # Static analysis of the core (cppcheck + MISRA C:2012 addon, clang-tidy); not
-# part of make test: it reports counts against firmware/port/cortexm/MISRA.md.
+# part of make test: it reports counts against firmware/MISRA.md.
 .PHONY: lint-core
 lint-core:
-	@python3 firmware/port/cortexm/tools/lint_core.py
+	@python3 firmware/tools/lint_core.py

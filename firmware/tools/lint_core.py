@@ -3,7 +3,7 @@
 (rule numbers only, no rule texts) and clang-tidy (.clang-tidy at the root).
 
 Prints the findings per rule / check, marks MISRA rules that have a recorded
-deviation in firmware/port/cortexm/MISRA.md, and exits 1 if a MISRA rule
+deviation in firmware/MISRA.md, and exits 1 if a MISRA rule
 shows up that is neither fixed nor recorded there. Run: make lint-core
 """
 import collections
@@ -12,10 +12,10 @@ import re
 import subprocess
 import sys
 
-ROOT = pathlib.Path(__file__).resolve().parents[4]
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 CORE = ROOT / "firmware" / "core"
 WIRE = ROOT / "firmware" / "wire"  # the CAN codec and node: core rules apply
-DEVIATIONS = ROOT / "firmware" / "port" / "cortexm" / "MISRA.md"
+DEVIATIONS = ROOT / "firmware" / "MISRA.md"
 
 
 def run(cmd):
@@ -44,12 +44,13 @@ def main():
                 "-ffp-contract=off"])
     tidy_counts = collections.Counter(
         m.group(1) for m in re.finditer(r"warning: .*\[([\w.,-]+)\]$", tidy.stdout, re.M))
-    tidy_counts["clang-analyzer-optin.performance.Padding"] += len(
-        re.findall(r"warning: Excessive padding", tidy.stdout))
+    padding = len(re.findall(r"warning: Excessive padding", tidy.stdout))
+    if padding:
+        tidy_counts["clang-analyzer-optin.performance.Padding"] += padding
 
     deviated = set(re.findall(r"^\|\s*(\d+\.\d+)\s*\|", DEVIATIONS.read_text(), re.M))
     print(f"cppcheck {run(['cppcheck', '--version']).stdout.strip()} MISRA C:2012 addon, "
-          f"{len(sources)} core files: {sum(misra.values())} findings, {len(misra)} rules")
+          f"{len(sources)} core and wire files: {sum(misra.values())} findings, {len(misra)} rules")
     undocumented = []
     for rule, n in sorted(misra.items(), key=lambda kv: [int(x) for x in kv[0].split(".")]):
         mark = "deviation recorded" if rule in deviated else "NOT RECORDED"
