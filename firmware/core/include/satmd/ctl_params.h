@@ -38,7 +38,7 @@ typedef enum {
 /* Field order: the 4-byte members in pairs between the pointers and the two
  * bools side by side, so little padding is left (2 bytes with 64-bit pointers
  * and int-sized enums, 1 on the Cortex-M4F). The layout is in no wire format;
- * only ctl_params.c initialises it, positionally in this order. */
+ * only ctl_params.c initialises it, by member name. */
 typedef struct {
     const char *key;           /* canonical name = the ctl_config_t field name */
     const char *alias;         /* legacy name also accepted on input, or NULL */
