@@ -1,7 +1,10 @@
 /*
  * satmd firmware core: the controller. ctl_step() runs the data path of
- * satmd/ctl.h, one part per file: ctl_input.c, ctl_chain.c, ctl_law.c,
- * ctl_shape.c; the parameters are in ctl_params.c.
+ * satmd/ctl.h, one stage per module: input (ctl_input), signal chain
+ * (ctl_chain), law (ctl_law), command shaping (ctl_shape). Each stage's
+ * per-sample code is static inline in its header (one call per step on the
+ * Cortex-M4F); its .c file holds configuration, reset and design. The
+ * parameters are in ctl_params.c.
  */
 #include <stdbool.h>
 #include <stddef.h>
