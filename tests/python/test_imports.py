@@ -19,12 +19,21 @@ MODULES = sorted(i.name for i in pkgutil.iter_modules([PKG_DIR]))
 
 
 def _imports(name: str) -> set:
-    """satmd_tools modules that module `name` imports anywhere in its source."""
+    """satmd_tools modules that module `name` imports anywhere in its source (for a
+    subpackage: in any of its files, `from .. import x` naming satmd_tools.x)."""
+    sub = os.path.join(PKG_DIR, name)
+    if os.path.isdir(sub):
+        out = set()
+        for f in sorted(os.listdir(sub)):
+            if f.endswith(".py"):
+                with open(os.path.join(sub, f)) as fh:
+                    out |= _imports_in(fh.read(), name, level=2)
+        return out
     with open(os.path.join(PKG_DIR, name + ".py")) as fh:
         return _imports_in(fh.read(), name)
 
 
-def _imports_in(src: str, name: str) -> set:
+def _imports_in(src: str, name: str, level: int = 1) -> set:
     tree = ast.parse(src, filename=name + ".py")
     out = set()
     for node in ast.walk(tree):
@@ -34,7 +43,7 @@ def _imports_in(src: str, name: str) -> set:
                     out.add(a.name.split(".")[1])
         elif isinstance(node, ast.ImportFrom):
             absolute = node.level == 0 and (node.module or "").startswith(PKG)
-            if not (node.level == 1 or absolute):
+            if not (node.level == level or absolute):
                 continue
             mod = (node.module or "").removeprefix(PKG).lstrip(".") if absolute \
                 else (node.module or "")

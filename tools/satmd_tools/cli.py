@@ -3,6 +3,7 @@
     satmd eval [--model NAME] [--config FILE.toml] [--set KEY=VALUE]... [--json]
     satmd run-all --out DIR [--models M ...] [--transport inproc|lcm]
     satmd sweep KEY V1 V2 ... [--model NAME]
+    satmd study FILE.toml [--out DIR] [--executor dask|local|serial] [--workers N] [--csv]
     satmd analyze LOG [LOG ...] [--json] [--plot PNG]
     satmd plot RUN [RUN ...] --out PNG
     satmd set KEY=VALUE ...  (online, over LCM)
@@ -18,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import cli_analyze, cli_runs, frm, lcm_set, rundata, runner
+from . import cli_analyze, cli_runs, cli_study, frm, lcm_set, rundata, runner
 from .cli_args import PROG, Parser, UsageError
 
 
@@ -34,6 +35,7 @@ def make_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="cmd", metavar="COMMAND", required=True, parser_class=Parser)
     cli_runs.add_parsers(sub)
     cli_analyze.add_parsers(sub)
+    cli_study.add_parser(sub)  # `study`: grids, optimisations, Monte Carlo
     lcm_set.add_parser(sub)  # `set`: online parameters over LCM
     for name in ("params", "models"):
         p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")

@@ -1,0 +1,131 @@
+"""./satmd study FILE.toml: run a grid, an optimisation or a Monte Carlo study.
+
+    satmd study FILE.toml [--out DIR] [--executor dask|local|serial] [--workers N]
+                          [--scheduler tcp://HOST:PORT] [--report] [--csv] [--quiet]
+
+Results go to DIR (default out/study/<name>): Parquet parts written as runs finish,
+results.parquet (and results.csv with --csv) at the end; a rerun skips the runs already
+there. Progress is on stderr; the best point and a short table on stdout at the end.
+The study file format: satmd_tools/study/spec.py and the examples/ folder.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from .cli_args import PROG, UsageError
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return "-" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def _print_table(rows, cols, out=sys.stdout):
+    cells = [[_cell(r[c]) for c in cols] for _, r in rows.iterrows()]
+    widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(cols)]
+    print("  ".join(c.rjust(w) for c, w in zip(cols, widths)), file=out)
+    for row in cells:
+        print("  ".join(v.rjust(w) for v, w in zip(row, widths)), file=out)
+
+
+def summarise(df, spec, out=sys.stdout) -> None:
+    """The best point and a short table: the 10 best rows (grid, optimisation) or the
+    distribution of each index (Monte Carlo)."""
+    from .study.runner import best_row
+    weights = spec.objective
+    a = df.attrs
+    print(f"satmd study: {spec.name} ({spec.kind}, {spec.model}): {a.get('n_points', len(df))} "
+          f"points, {a.get('n_evaluated', '?')} run, {a.get('n_skipped', 0)} from the store, "
+          f"{a.get('wall_s', float('nan')):.1f} s", file=out)
+    if "message" in a:
+        print(f"optimiser: {a['message']}", file=out)
+    n_err = int(df["error"].notna().sum()) if "error" in df else 0
+    if n_err:
+        first = df.loc[df["error"].notna(), "error"].iloc[0]
+        print(f"{n_err} runs failed, e.g.: {first}", file=out)
+    best = best_row(df, weights)
+    indices = [ix for ix in dict.fromkeys(list(weights) + list(spec.indices)) if ix in df]
+    if best is None:
+        print("no successful run", file=out)
+        return
+    pt = ", ".join(f"{k}={_cell(best[k])}" for k in spec.varied)
+    vals = ", ".join(f"{ix} {_cell(best[ix])}" for ix in indices)
+    print(f"best ({' + '.join(f'{w:g}*{k}' if w != 1 else k for k, w in weights.items())}): "
+          f"{pt}: {vals} (point {int(best['point'])})", file=out)
+    ok = df[df["error"].isna()] if "error" in df else df
+    if spec.kind == "montecarlo":
+        stats = ok[indices].describe(percentiles=[0.05, 0.5, 0.95]).T
+        stats.insert(0, "index", stats.index)
+        _print_table(stats[["index", "mean", "std", "min", "5%", "50%", "95%", "max"]],
+                     ["index", "mean", "std", "min", "5%", "50%", "95%", "max"], out)
+        return
+    obj = sum(w * ok[ix] for ix, w in weights.items())
+    top = ok.loc[obj.sort_values().index[:10]]
+    print("the 10 best:" if len(ok) > 10 else "all runs, best first:", file=out)
+    _print_table(top, ["point", *spec.varied, *indices], out)
+
+
+def cmd_study(args) -> int:
+    from .study import SpecError, load, run_study
+    from .study.executors import default_kind, optional_module
+    try:
+        spec = load(args.file)
+    except SpecError as e:
+        raise UsageError(f"{PROG}: error: {e}") from None
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"{PROG}: error: --workers {args.workers}: allowed: an integer >= 1")
+    if args.scheduler and not args.scheduler.startswith("tcp://"):
+        raise UsageError(f"{PROG}: error: --scheduler {args.scheduler}: allowed: "
+                         f"tcp://HOST:PORT")
+    kind = args.executor or ("dask" if args.scheduler else default_kind())
+    api = optional_module("api")  # the shared evaluation, when this checkout has it;
+    # else study.evaluate's own (run_inproc + frm.analyse, as `./satmd eval`)
+    evaluate_point = getattr(api, "evaluate_point", None) if api else None
+    try:
+        df = run_study(spec, kind, out_dir=args.out, workers=args.workers,
+                       scheduler=args.scheduler, progress=not args.quiet, csv=args.csv,
+                       evaluate=evaluate_point)
+    except ValueError as e:  # the executor's refusal (e.g. dask not in this checkout)
+        raise UsageError(f"{PROG}: error: {e}") from None
+    summarise(df, spec)
+    for what, path in df.attrs.get("paths", {}).items():
+        print(f"wrote {path}")
+    if args.report:
+        report = optional_module("report")
+        if report is None:
+            print(f"{PROG}: --report: the report module (satmd_tools.report) is not "
+                  f"available in this checkout", file=sys.stderr)
+        else:
+            made = report.make_report(df, spec, df.attrs["out_dir"])
+            if isinstance(made, dict):
+                made = list(made.values())
+            elif isinstance(made, str):
+                made = [made]
+            for path in (made or []):
+                print(f"wrote {path}")
+    if "error" in df and df["error"].notna().all() and len(df):
+        return 1
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("study", help="run a study file: grid, optimisation or Monte Carlo "
+                                     "(Parquet results, resumable)")
+    p.add_argument("file", metavar="FILE.toml", help="the study file (examples/*.toml)")
+    p.add_argument("--out", metavar="DIR", help="result folder (default out/study/<name>)")
+    p.add_argument("--executor", choices=("dask", "local", "serial"),
+                   help="dask: an embedded LocalCluster or --scheduler's cluster; local: a "
+                        "process pool; serial: this process (default dask when available, "
+                        "else local)")
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes "
+                                                             "(default: the CPU count)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="an existing Dask "
+                                                                   "scheduler to run on")
+    p.add_argument("--report", action="store_true", help="draw the study's plots "
+                                                         "(satmd_tools.report)")
+    p.add_argument("--csv", action="store_true", help="also write results.csv")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(fn=cmd_study)

@@ -1,0 +1,16 @@
+"""Studies: grids, optimisations and Monte Carlo runs over rig-emu parameters.
+
+    from satmd_tools.study import load, run_study
+    spec = load("examples/grid_beta_w.toml")      # SpecError names file:line on bad input
+    df = run_study(spec, "local", workers=2)      # a pandas DataFrame, one row per run
+
+Modules: tomllines (line numbers of TOML keys), emu (rig-emu's parameters and models),
+spec (the study file), spaces (grid axes, Monte Carlo draws), optimize (Nelder-Mead,
+CMA-ES), evaluate (one point as an executor task), executors (stand-in for
+satmd_tools.executors), store (Parquet parts, resume, CSV), progress, runner (run_study).
+"""
+
+from .spec import SpecError, StudySpec, load  # noqa: F401
+from .runner import best_row, run_study  # noqa: F401
+
+__all__ = ["SpecError", "StudySpec", "best_row", "load", "run_study"]

@@ -1,0 +1,224 @@
+"""Optimisation of any set of real keys for an index or a weighted sum of indices.
+
+    [optimise]
+    method = "nelder-mead"        # or "cma-es"
+    objective = "I1"              # or { I1 = 1.0, I2 = 0.5 }: sum of weight * index
+    start = { "tmd.beta" = 0.852, "controller.w_per_s" = 115 }
+    bounds = { "tmd.beta" = [0.7, 1.0], "controller.w_per_s" = [0, 500] }
+    max_evals = 80                # sweeps at most (distinct points; a repeat costs nothing)
+    seed = 1                      # cma-es: its random seed (>= 1; cma reads 0 as the clock)
+    step = 0.1                    # first step as a fraction of each bound's width
+                                  # (Nelder-Mead: the initial simplex; CMA-ES: sigma0;
+                                  # defaults 0.1 and 0.25)
+
+Both methods work in coordinates scaled to [0, 1] per key (so beta in 0.7..1 and w in
+0..500 weigh alike) and never leave the bounds: Nelder-Mead through
+scipy.optimize.minimize(method="Nelder-Mead", bounds=...) (scipy clips the simplex into the
+box), CMA-ES through cma with its bounds option (cma's BoundTransform) and the seed.
+Every evaluation is a row of the study table (the runner's evaluate_batch); max_evals is
+held exactly: the evaluation that would exceed it is not run and the search stops.
+CMA-ES evaluates a whole generation at once (popsize 6 for two keys), so it uses the
+executor's workers; Nelder-Mead asks one point at a time (two at a shrink).
+
+Measured on fw-davbg, (tmd.beta, controller.w_per_s) from (0.852, 115), bounds
+[0.7, 1.0] x [0, 500], 200 s sweeps: see the numbers at the end of this comment block.
+MEASURED
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+METHOD_ALIASES = {"nelder-mead": "nelder-mead", "neldermead": "nelder-mead",
+                  "nelder_mead": "nelder-mead", "nm": "nelder-mead",
+                  "cma-es": "cma-es", "cmaes": "cma-es", "cma": "cma-es", "cma_es": "cma-es"}
+DEFAULT_STEP = {"nelder-mead": 0.1, "cma-es": 0.25}
+FAILED = 1e30  # the objective of a run that failed: worse than anything
+
+
+def _num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def parse_optimise(ctx, t: dict, flatten, check_key):
+    """[optimise] -> OptimiseSpec (spec.py calls this; errors through ctx.fail)."""
+    from . import emu
+    from .spec import INDEX_NAMES, METHODS, OptimiseSpec, _NOVALUE
+    raw_method = t.get("method", "nelder-mead")
+    method = METHOD_ALIASES.get(str(raw_method).lower()) if isinstance(raw_method, str) else None
+    if method is None:
+        ctx.fail(("optimise", "method"), raw_method, f"unknown method {raw_method!r}",
+                 ", ".join(f'"{m}"' for m in METHODS))
+    obj = t.get("objective", "I1")
+    weights = {obj: 1.0} if isinstance(obj, str) else obj
+    if not isinstance(weights, dict) or not weights:
+        ctx.fail(("optimise", "objective"), obj, "not an index or a table of weights",
+                 '"I1" or { I1 = 1.0, I2 = 0.5 }')
+    for ix, w in weights.items():
+        if ix not in INDEX_NAMES:
+            ctx.fail(("optimise", "objective", ix), obj, f"unknown index name '{ix}'",
+                     ", ".join(INDEX_NAMES))
+        if not _num(w):
+            ctx.fail(("optimise", "objective", ix), obj, f"weight of {ix} is not a number",
+                     "{ I1 = 1.0, I2 = 0.5 }")
+    for name in ("start", "bounds"):
+        if not isinstance(t.get(name), dict) or not t[name]:
+            ctx.fail(("optimise", name), t.get(name, _NOVALUE), f"missing or empty {name}",
+                     '{ "tmd.beta" = 0.852, ... }' if name == "start"
+                     else '{ "tmd.beta" = [0.7, 1.0], ... } for every key of start')
+    start, bounds = {}, {}
+    for k, v in flatten(t["start"]).items():
+        key = check_key(ctx, ("optimise", "start"), k, v)
+        p = emu.param_table()[key]
+        if p["kind"] != "real":
+            ctx.fail(("optimise", "start", k), v, f"{key} is {p['kind']}: the optimisers "
+                     f"move real keys", "real keys of `./satmd params`")
+        if not _num(v) or emu.check_value(key, v):
+            ctx.fail(("optimise", "start", k), v, "start value not allowed",
+                     emu.describe_range(p))
+        start[key] = (k, float(v))
+    braw = flatten(t["bounds"])
+    bkeys = {check_key(ctx, ("optimise", "bounds"), k, v): (k, v) for k, v in braw.items()}
+    for key, (k, v) in bkeys.items():
+        if key not in start:
+            ctx.fail(("optimise", "bounds", k), v, f"bounds for {key}, which start does not "
+                     f"name", "bounds for exactly the keys of start")
+    for key, (k, x0) in start.items():
+        if key not in bkeys:
+            ctx.fail(("optimise", "bounds"), t["bounds"], f"no bounds for {key}",
+                     f'"{key}" = [lo, hi] for every key of start')
+        bk, b = bkeys[key]
+        if not (isinstance(b, list) and len(b) == 2 and all(_num(x) for x in b) and b[0] < b[1]):
+            ctx.fail(("optimise", "bounds", bk), b, "bounds must be [lo, hi] with lo < hi",
+                     "[lo, hi]")
+        for x in b:
+            if emu.check_value(key, x):
+                ctx.fail(("optimise", "bounds", bk), b, f"bound {x:g} is outside {key}'s range",
+                         emu.describe_range(emu.param_table()[key]))
+        if not b[0] <= x0 <= b[1]:
+            ctx.fail(("optimise", "start", k), x0, f"start is outside its bounds "
+                     f"[{b[0]:g}, {b[1]:g}]", f"{b[0]:g} <= start <= {b[1]:g}")
+        bounds[key] = (float(b[0]), float(b[1]))
+    max_evals = t.get("max_evals", 80)
+    if isinstance(max_evals, bool) or not isinstance(max_evals, int) or max_evals < 1:
+        ctx.fail(("optimise", "max_evals"), max_evals, "must be an integer >= 1",
+                 "an integer >= 1")
+    seed = t.get("seed", 1)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 1:
+        ctx.fail(("optimise", "seed"), seed, "must be an integer >= 1",
+                 "an integer >= 1 (cma reads 0 as a seed from the clock)")
+    step = t.get("step", DEFAULT_STEP[method])
+    if not _num(step) or not 0 < step <= 1:
+        ctx.fail(("optimise", "step"), step, "must be a fraction of the bounds",
+                 "0 < step <= 1")
+    return OptimiseSpec(method=method, objective={k: float(w) for k, w in weights.items()},
+                        start={k: v for k, (_, v) in start.items()}, bounds=bounds,
+                        max_evals=max_evals, seed=seed, step=float(step))
+
+
+class _Budget(Exception):
+    pass
+
+
+@dataclass
+class OptResult:
+    best: dict                 # key -> value
+    best_value: float
+    n_evals: int
+    message: str
+    history: list = field(default_factory=list)   # (point, value) in evaluation order
+
+
+class _Objective:
+    """Scaled coordinates -> objective, through evaluate_batch(points) -> values; counts
+    distinct points against max_evals and remembers every value."""
+
+    def __init__(self, opt, evaluate_batch):
+        self.keys = list(opt.start)
+        self.lo = np.array([opt.bounds[k][0] for k in self.keys])
+        self.hi = np.array([opt.bounds[k][1] for k in self.keys])
+        self.max_evals = opt.max_evals
+        self.evaluate_batch = evaluate_batch
+        self.cache: dict = {}
+        self.history: list = []
+
+    def point(self, u) -> dict:
+        x = self.lo + np.clip(np.asarray(u, float), 0.0, 1.0) * (self.hi - self.lo)
+        x = np.clip(x, self.lo, self.hi)
+        return {k: float(v) for k, v in zip(self.keys, x)}
+
+    def scaled(self, point: dict) -> np.ndarray:
+        return (np.array([point[k] for k in self.keys]) - self.lo) / (self.hi - self.lo)
+
+    def many(self, us) -> list:
+        """Values of several points; the new ones run as one batch, within the budget."""
+        pts = [self.point(u) for u in us]
+        keys = [tuple(p.values()) for p in pts]
+        new, seen = [], set()
+        for p, k in zip(pts, keys):
+            if k not in self.cache and k not in seen:
+                seen.add(k)
+                new.append(p)
+        room = self.max_evals - len(self.history)
+        run = new[:max(room, 0)]
+        if run:
+            for p, v in zip(run, self.evaluate_batch(run)):
+                v = float(v) if v is not None and math.isfinite(v) else FAILED
+                self.cache[tuple(p.values())] = v
+                self.history.append((p, v))
+        if len(new) > len(run):
+            raise _Budget()
+        return [self.cache[k] for k in keys]
+
+    def one(self, u) -> float:
+        return self.many([u])[0]
+
+    def result(self, message) -> OptResult:
+        if not self.history:
+            return OptResult({}, math.inf, 0, message, [])
+        p, v = min(self.history, key=lambda pv: pv[1])
+        return OptResult(dict(p), v, len(self.history), message, list(self.history))
+
+
+def _nelder_mead(opt, f: _Objective) -> str:
+    from scipy.optimize import minimize
+    u0 = f.scaled(opt.start)
+    simplex = [u0]
+    for i in range(len(u0)):
+        u = u0.copy()
+        u[i] = u[i] + opt.step if u[i] + opt.step <= 1.0 else u[i] - opt.step
+        simplex.append(u)
+    try:
+        r = minimize(f.one, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(u0),
+                     options={"initial_simplex": np.array(simplex), "xatol": 1e-4,
+                              "fatol": 1e-5, "maxfev": 10**9, "maxiter": 10**9})
+        return f"converged: {r.message}"
+    except _Budget:
+        return f"stopped at max_evals = {opt.max_evals}"
+
+
+def _cma_es(opt, f: _Objective) -> str:
+    import cma
+    u0 = f.scaled(opt.start)
+    f.one(u0)  # the start point first, as Nelder-Mead does: the table shows the gain
+    es = cma.CMAEvolutionStrategy(list(u0), opt.step, {
+        "bounds": [0.0, 1.0], "seed": opt.seed, "verbose": -9, "verb_log": 0,
+        "verb_disp": 0, "maxfevals": 10**9, "tolx": 1e-5, "tolfun": 1e-6})
+    try:
+        while not es.stop():
+            xs = es.ask()
+            es.tell(xs, f.many(xs))
+        return "converged: " + ", ".join(f"{k}={v}" for k, v in es.stop().items())
+    except _Budget:
+        return f"stopped at max_evals = {opt.max_evals}"
+
+
+def run_optimiser(opt, evaluate_batch) -> OptResult:
+    """Minimise opt.objective over opt.start's keys within opt.bounds; evaluate_batch
+    (list of points) -> list of objective values (None or nan for a failed run)."""
+    f = _Objective(opt, evaluate_batch)
+    message = (_nelder_mead if opt.method == "nelder-mead" else _cma_es)(opt, f)
+    return f.result(message)

@@ -1,0 +1,103 @@
+"""Progress of a study on stderr: a bar with rate and ETA on a terminal, else a plain line
+every N points (and one at the end), so logs and CI output stay readable.
+
+    p = Progress(total=200, label="beta-w grid")
+    p.skip(40)                 # rows found in the result folder (resume)
+    p.step(best="I1 2.913")    # one more run finished
+    p.close()
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+def fmt_duration(s: float) -> str:
+    if s != s or s == float("inf"):
+        return "?"
+    s = int(round(s))
+    h, rem = divmod(s, 3600)
+    m, sec = divmod(rem, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
+
+
+class Progress:
+    def __init__(self, total: int, label: str = "study", stream=None, tty: bool | None = None,
+                 every: int | None = None, width: int = 24, enabled: bool = True):
+        self.total = max(0, int(total))
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty() if tty is None else tty
+        self.every = every or max(1, min(50, self.total // 10 or 1))
+        self.width = width
+        self.enabled = enabled
+        self.done = 0        # finished here
+        self.skipped = 0     # already stored
+        self.best = ""
+        self.t0 = time.monotonic()
+        self._drawn = 0.0
+        self._closed = False
+
+    @property
+    def rate(self) -> float:
+        dt = time.monotonic() - self.t0
+        return self.done / dt if dt > 0 else 0.0
+
+    @property
+    def eta_s(self) -> float:
+        left = self.total - self.done - self.skipped
+        r = self.rate
+        return left / r if r > 0 else float("inf")
+
+    def line(self) -> str:
+        n = self.done + self.skipped
+        frac = n / self.total if self.total else 1.0
+        parts = [f"{self.label}: {n}/{self.total} ({100 * frac:.0f} %)"]
+        if self.skipped:
+            parts.append(f"{self.skipped} stored")
+        parts.append(f"{self.rate:.2f} runs/s")
+        parts.append(f"ETA {fmt_duration(self.eta_s) if n < self.total else '0:00'}")
+        if self.best:
+            parts.append(f"best {self.best}")
+        text = ", ".join(parts)
+        if self.tty:
+            fill = int(round(self.width * frac))
+            text = f"[{'#' * fill}{'.' * (self.width - fill)}] " + text
+        return text
+
+    def _emit(self, final=False):
+        if not self.enabled:
+            return
+        if self.tty:
+            now = time.monotonic()
+            if final or now - self._drawn >= 0.1:
+                self._drawn = now
+                self.stream.write("\r\x1b[K" + self.line() + ("\n" if final else ""))
+                self.stream.flush()
+        else:
+            self.stream.write(self.line() + "\n")
+            self.stream.flush()
+
+    def skip(self, n: int) -> None:
+        self.skipped += n
+        if n and self.tty:
+            self._emit()
+
+    def step(self, n: int = 1, best: str | None = None) -> None:
+        self.done += n
+        if best is not None:
+            self.best = best
+        if self.tty:
+            self._emit()
+        elif (self.done + self.skipped) % self.every == 0:
+            self._emit()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        if self.tty or (self.done + self.skipped) % self.every != 0:
+            self._emit(final=True)
+        elif not self.tty and self.done == 0:
+            self._emit(final=True)

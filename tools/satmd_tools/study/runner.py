@@ -1,0 +1,199 @@
+"""run_study(spec, executor, out_dir) -> pandas DataFrame: one row per run of the study.
+
+The points (a grid's product, Monte Carlo draws, or what an optimiser asks for) go to the
+executor as (model, params) tasks for satmd_tools.study.evaluate.evaluate_task; each
+finished run becomes a row in the Store (Parquet parts, resumable by row key) and the
+progress display. The table is read back from the store in point order, so a resumed study
+gives exactly the frame an uninterrupted one does.
+
+Row columns: point, key, study, kind, model, seed; every resolved parameter (rig-emu keys,
+the varied ones first); the indices and timings evaluate_point returns (I1, I2, r_peak,
+x_rms_m, x_peak_m, ..., wall_s, sim_s, total_wall_s); error (None, or rig-emu's message);
+version, git_describe, git_commit.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import re
+import time
+
+import pandas as pd
+
+from . import emu, spaces, store as store_mod
+from . import spec as spec_mod
+from .evaluate import evaluate_task
+from .executors import make_executor
+from .optimize import run_optimiser
+from .progress import Progress
+
+TIMING_COLUMNS = ("wall_s", "total_wall_s")
+
+
+def default_out_dir(spec) -> str:
+    slug = re.sub(r"[^a-z0-9]+", "-", spec.name.lower()).strip("-") or "study"
+    return os.path.join("out", "study", slug)
+
+
+def objective_value(row: dict, weights: dict) -> float:
+    try:
+        v = sum(w * float(row[ix]) for ix, w in weights.items())
+    except (KeyError, TypeError, ValueError):
+        return math.nan
+    return v if math.isfinite(v) else math.nan
+
+
+class _Study:
+    """One run of a study: points -> rows, through the store and the executor."""
+
+    def __init__(self, spec, store, executor, progress, task):
+        self.spec, self.store, self.executor, self.progress = spec, store, executor, progress
+        self.task = task
+        self.nominal = emu.resolved_params(spec.model, spec.set)
+        self.keys: list = []       # the study's points, in order, as row keys
+        self.n_evaluated = 0
+        self.n_skipped = 0
+        self.best = math.inf
+        self.prov = store_mod.provenance()
+
+    def _row_base(self, point: dict):
+        explicit = {**self.spec.set, **point}
+        resolved = dict(self.nominal)
+        for k, v in explicit.items():
+            resolved[k] = float(v) if emu.is_number(v) else v
+        seed = resolved.get("sim.seed")
+        seed = int(seed) if emu.is_number(seed) else None
+        key = store_mod.row_key(self.spec.model, resolved, seed)
+        return explicit, resolved, seed, key
+
+    def _row(self, index, key, seed, resolved, result) -> dict:
+        row = {"point": index, "key": key, "study": self.spec.name,
+               "kind": self.spec.kind, "model": self.spec.model, "seed": seed}
+        varied = self.spec.varied
+        for k in varied + sorted(k for k in resolved if k not in varied):
+            row[k] = resolved[k]
+        for k, v in result.items():
+            if k != "error":
+                row[k] = float(v) if emu.is_number(v) else v
+        row["error"] = result.get("error")
+        row.update(self.prov)
+        return row
+
+    def evaluate(self, points: list) -> list:
+        """Rows of `points` (stored ones reused, the rest run as one batch), in order."""
+        todo, seen, keys = [], set(), []
+        for n, p in enumerate(points):
+            explicit, resolved, seed, key = self._row_base(p)
+            keys.append(key)
+            if key in self.store:
+                if key not in seen:
+                    self.n_skipped += 1
+                    self.progress.skip(1)
+            elif key not in seen:
+                todo.append((len(self.keys) + n, key, seed, resolved, explicit))
+            seen.add(key)
+        items = [(self.spec.model, t[-1]) for t in todo]
+        for i, result in self.executor.submit_all(self.task, items):
+            index, key, seed, resolved, _ = todo[i]
+            row = self._row(index, key, seed, resolved, result)
+            self.store.add(row)
+            self.n_evaluated += 1
+            self._note_best(row)
+            self.progress.step(best=self._best_text())
+        rows = [self.store.rows[k] for k in keys]
+        for r in rows:
+            self._note_best(r)
+        self.keys.extend(keys)
+        return rows
+
+    def _note_best(self, row):
+        v = objective_value(row, self.spec.objective)
+        if v == v and v < self.best:
+            self.best = v
+
+    def _best_text(self):
+        if not math.isfinite(self.best):
+            return None
+        names = "+".join(self.spec.objective)
+        return f"{names} {self.best:.4g}"
+
+    def objective_batch(self, points: list) -> list:
+        return [objective_value(r, self.spec.objective) for r in self.evaluate(points)]
+
+
+def _points(spec) -> list:
+    if spec.kind == "grid":
+        return spaces.expand_grid(spec.grid)
+    mc = spec.montecarlo
+    return spaces.draw_montecarlo(mc.vary, mc.runs, mc.seed)
+
+
+def _total(spec) -> int:
+    if spec.kind == "grid":
+        return spaces.grid_size(spec.grid)
+    if spec.kind == "optimise":
+        return spec.optimise.max_evals
+    return spec.montecarlo.runs
+
+
+def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | None = None,
+              workers: int | None = None, scheduler: str | None = None,
+              progress: bool | Progress = True, csv: bool = False,
+              batch: int | None = None, evaluate=None) -> pd.DataFrame:
+    """Run (or resume) a study and return its table.
+
+    spec: a StudySpec, a study file's path or a dict of its content. executor: an object
+    with submit_all(fn, items) (satmd_tools.executors), or "dask" | "local" | "serial"
+    (made here with workers / scheduler, and closed at the end), or None for the default.
+    evaluate: (model, params) -> dict of indices, a top-level function (it is pickled by
+    name to the workers), e.g. satmd_tools.api.evaluate_point; default the local one in
+    study.evaluate.
+    out_dir (or out): the result folder, default out/study/<name>. The frame's attrs hold
+    n_points, n_evaluated, n_skipped, wall_s, out_dir, paths and, for an optimisation,
+    the optimiser's message."""
+    spec = spec_mod.load(spec)
+    out_dir = out_dir or out or default_out_dir(spec)
+    t0 = time.perf_counter()
+    own = executor is None or isinstance(executor, str)
+    ex = make_executor(executor, workers=workers, scheduler=scheduler) if own else executor
+    n_workers = getattr(ex, "workers", None) or workers or os.cpu_count() or 1
+    st = store_mod.Store(out_dir, batch=batch or spec.batch or max(4, 4 * int(n_workers)))
+    if spec.text:
+        with open(os.path.join(out_dir, "study.toml"), "w", encoding="utf-8") as fh:
+            fh.write(spec.text)
+    prog = progress if isinstance(progress, Progress) else Progress(
+        _total(spec), label=spec.name, enabled=bool(progress))
+    task = functools.partial(evaluate_task, fn=evaluate) if evaluate else evaluate_task
+    run = _Study(spec, st, ex, prog, task)
+    attrs = {}
+    try:
+        if spec.kind == "optimise":
+            res = run_optimiser(spec.optimise, run.objective_batch)
+            attrs.update(message=res.message, best_point=res.best, best_value=res.best_value)
+        else:
+            run.evaluate(_points(spec))
+    finally:
+        st.flush()
+        prog.close()
+        if own:
+            ex.close()
+    df = store_mod.table(st, run.keys, ["point", "key", "study", "kind", "model", "seed"])
+    paths = store_mod.write_table(df, out_dir, csv=csv)
+    attrs.update(n_points=len(run.keys), n_evaluated=run.n_evaluated, n_skipped=run.n_skipped,
+                 wall_s=time.perf_counter() - t0, out_dir=out_dir, paths=paths,
+                 objective=dict(spec.objective))
+    df.attrs.update(attrs)
+    return df
+
+
+def best_row(df: pd.DataFrame, weights: dict):
+    """The row with the lowest objective (weights: index -> weight), or None."""
+    if df.empty:
+        return None
+    ok = df[df["error"].isna()] if "error" in df else df
+    if ok.empty or any(ix not in ok for ix in weights):
+        return None
+    obj = sum(w * ok[ix] for ix, w in weights.items())
+    return ok.loc[obj.idxmin()]

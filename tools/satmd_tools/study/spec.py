@@ -1,0 +1,342 @@
+"""A study file (TOML): parse and validate it into a StudySpec.
+
+    [study]      name, model, kind = "grid" | "optimise" | "montecarlo", indices, batch
+    [set]        fixed overrides: any rig-emu key (`./satmd params`)
+    [grid]       one axis per key: { linspace = [a, b, n] }, { logspace = [a, b, n] }
+                 (decades: 10^a .. 10^b), { range = [start, stop, step] }, { list = [...] }
+                 or a bare list; the N-D product in key order (the first key varies slowest)
+    [optimise]   method, objective, start, bounds, max_evals, seed, step (satmd_tools.study
+                 .optimize)
+    [montecarlo] runs, seed, and [montecarlo.vary]: per key a distribution
+                 (satmd_tools.study.spaces.draw_montecarlo)
+
+Every error is one line, `FILE:LINE: [table] key = value: what is wrong; allowed: ...`
+(SpecError). `load(path_or_dict)` is the entry point; a dict (the same content as the TOML)
+works too, its errors name "<dict>" instead of a line.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import re
+import tomllib
+from dataclasses import dataclass, field
+
+from . import emu
+from .spaces import DISTRIBUTIONS, axis_values, grid_size
+from .tomllines import KeyLines
+
+KINDS = ("grid", "optimise", "montecarlo")
+KIND_ALIASES = {"optimize": "optimise", "monte-carlo": "montecarlo", "mc": "montecarlo"}
+METHODS = ("nelder-mead", "cma-es")
+# what evaluate_point returns that an objective or `indices` may name
+INDEX_NAMES = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2",
+               "damper_power_W", "on_fraction")
+TABLES = {"study": ("name", "model", "kind", "indices", "description", "batch"),
+          "set": None, "grid": None,
+          "optimise": ("method", "objective", "start", "bounds", "max_evals", "seed", "step"),
+          "montecarlo": ("runs", "seed", "vary")}
+MAX_POINTS = 1_000_000
+
+
+class SpecError(ValueError):
+    """A study file is not valid; str() is one line naming file:line, key, value and what
+    is allowed."""
+
+    def __init__(self, message, file=None, line=None, key=None, value=None, allowed=None):
+        super().__init__(message)
+        self.file, self.line, self.key, self.value, self.allowed = file, line, key, value, allowed
+
+
+@dataclass
+class OptimiseSpec:
+    method: str
+    objective: dict            # index -> weight
+    start: dict                # key -> float
+    bounds: dict               # key -> (lo, hi)
+    max_evals: int = 80
+    seed: int = 1
+    step: float | None = None  # initial simplex step / CMA sigma0, as a fraction of the bounds
+
+
+@dataclass
+class MonteCarloSpec:
+    runs: int
+    seed: int
+    vary: dict                 # key -> {"dist": ..., "low"/"high"/"tol"/"nominal"/"sd"}
+
+
+@dataclass
+class StudySpec:
+    name: str
+    model: str
+    kind: str
+    indices: list
+    set: dict = field(default_factory=dict)
+    grid: dict = field(default_factory=dict)        # key -> list of values
+    optimise: OptimiseSpec | None = None
+    montecarlo: MonteCarloSpec | None = None
+    batch: int | None = None
+    description: str = ""
+    source: str = "<dict>"
+    text: str = ""
+
+    @property
+    def varied(self) -> list:
+        if self.kind == "grid":
+            return list(self.grid)
+        if self.kind == "optimise":
+            return list(self.optimise.start)
+        return list(self.montecarlo.vary)
+
+    @property
+    def objective(self) -> dict:
+        if self.kind == "optimise":
+            return self.optimise.objective
+        return {self.indices[0]: 1.0}
+
+
+def fmt_value(v) -> str:
+    """A value as TOML would write it."""
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_k(k)} = {fmt_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(fmt_value(x) for x in v) + "]"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace('"', '\\"') + '"'
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _k(k: str) -> str:
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else f'"{k}"'
+
+
+class _Ctx:
+    def __init__(self, source: str, text: str | None):
+        self.source = source
+        self.lines = KeyLines(text) if text else None
+
+    def fail(self, path, value, problem, allowed=None):
+        no = self.lines.line(*path) if self.lines else None
+        where = f"{self.source}:{no}" if no else self.source
+        table, *rest = path
+        key = ".".join(_k(p) for p in rest)
+        shown = f"[{table}] {key}" if key else f"[{table}]"
+        if value is not _NOVALUE:
+            shown += f" = {fmt_value(value)}"
+        msg = f"{where}: {shown}: {problem}"
+        if allowed:
+            msg += f"; allowed: {allowed}"
+        raise SpecError(msg, self.source, no, ".".join([table, *rest]), value, allowed)
+
+
+_NOVALUE = object()
+
+
+def _flatten(d: dict) -> dict:
+    """{'tmd': {'beta': x}} (a bare dotted key in TOML) -> {'tmd.beta': x}, when 'tmd' is a
+    rig-emu section; quoted keys ("tmd.beta") pass as they are."""
+    sections = {k.split(".")[0] for k in emu.param_table()}
+    out = {}
+    for k, v in d.items():
+        if "." not in k and k in sections and isinstance(v, dict):
+            for k2, v2 in v.items():
+                out[f"{k}.{k2}"] = v2
+        else:
+            out[k] = v
+    return out
+
+
+def _check_key(ctx, table, key, value):
+    table_path = table if isinstance(table, tuple) else (table,)
+    if key not in emu.param_table():
+        near = difflib.get_close_matches(key, list(emu.param_table()), n=3)
+        hint = f" (did you mean {', '.join(near)}?)" if near else ""
+        ctx.fail((*table_path, key), value, f"unknown rig-emu key '{key}'{hint}",
+                 "a key of `./satmd params` (rig-emu params --json)")
+    return emu.canonical(key)
+
+
+def _check_param_value(ctx, path, key, v, shown=_NOVALUE):
+    """v must be a value rig-emu takes for key; `shown` is what the file wrote (an axis)."""
+    err = emu.check_value(key, v)
+    if err:
+        if shown is not _NOVALUE:
+            err = f"its value {fmt_value(v)} is {err}"
+        ctx.fail(path, v if shown is _NOVALUE else shown, err,
+                 emu.describe_range(emu.param_table()[key]))
+
+
+def _int(ctx, path, v, lo=None, what="an integer"):
+    if isinstance(v, bool) or not isinstance(v, int) or (lo is not None and v < lo):
+        ctx.fail(path, v, f"must be {what}", f"an integer >= {lo}" if lo is not None else what)
+    return v
+
+
+def _study(ctx, d) -> dict:
+    s = d.get("study")
+    if not isinstance(s, dict):
+        ctx.fail(("study",), _NOVALUE, "missing table [study]",
+                 '[study] with name, model and kind = "grid" | "optimise" | "montecarlo"')
+    for k in s:
+        if k not in TABLES["study"]:
+            ctx.fail(("study", k), s[k], f"unknown key '{k}'", ", ".join(TABLES["study"]))
+    model = s.get("model")
+    if not isinstance(model, str):
+        ctx.fail(("study", "model"), model if model is not None else _NOVALUE,
+                 "missing or not a string", "a model of `./satmd models`")
+    if model not in emu.model_names():
+        ctx.fail(("study", "model"), model, f"unknown model '{model}'",
+                 ", ".join(emu.model_names()))
+    kind = s.get("kind")
+    kind = KIND_ALIASES.get(kind, kind)
+    if kind not in KINDS:
+        ctx.fail(("study", "kind"), s.get("kind", _NOVALUE), "unknown or missing study kind",
+                 ", ".join(f'"{k}"' for k in KINDS))
+    indices = s.get("indices", ["I1", "I2"])
+    if isinstance(indices, str):
+        indices = [indices]
+    if not isinstance(indices, list) or not indices:
+        ctx.fail(("study", "indices"), indices, "must be a list of index names",
+                 ", ".join(INDEX_NAMES))
+    for ix in indices:
+        if ix not in INDEX_NAMES:
+            ctx.fail(("study", "indices"), indices, f"unknown index name '{ix}'",
+                     ", ".join(INDEX_NAMES))
+    name = s.get("name", os.path.splitext(os.path.basename(ctx.source))[0])
+    if not isinstance(name, str) or not name.strip():
+        ctx.fail(("study", "name"), name, "must be a non-empty string", 'e.g. "beta-w grid"')
+    batch = s.get("batch")
+    if batch is not None:
+        _int(ctx, ("study", "batch"), batch, 1)
+    return dict(name=name, model=model, kind=kind, indices=list(indices), batch=batch,
+                description=str(s.get("description", "")))
+
+
+def _sets(ctx, d) -> dict:
+    raw = d.get("set", {})
+    if not isinstance(raw, dict):
+        ctx.fail(("set",), raw, "must be a table", '[set] with "key" = value lines')
+    out = {}
+    for k, v in _flatten(raw).items():
+        key = _check_key(ctx, "set", k, v)
+        _check_param_value(ctx, ("set", k), key, v)
+        out[key] = float(v) if emu.is_number(v) else v
+    return out
+
+
+def _grid(ctx, d) -> dict:
+    raw = d.get("grid")
+    if not isinstance(raw, dict) or not raw:
+        ctx.fail(("grid",), _NOVALUE, 'kind = "grid" needs a [grid] table with at least one key',
+                 '"key" = { linspace = [a, b, n] } | { logspace = [a, b, n] } | '
+                 '{ range = [start, stop, step] } | { list = [...] }')
+    axes = {}
+    for k, v in _flatten(raw).items():
+        key = _check_key(ctx, "grid", k, v)
+        try:
+            values = axis_values(v)
+        except ValueError as e:
+            problem, _, allowed = str(e).partition("; allowed: ")
+            ctx.fail(("grid", k), v, problem, allowed or None)
+        for x in values:
+            _check_param_value(ctx, ("grid", k), key, x, shown=v)
+        axes[key] = values
+    n = grid_size(axes)
+    if n > MAX_POINTS:
+        ctx.fail(("grid",), _NOVALUE, f"{n} points in the product", f"at most {MAX_POINTS}")
+    return axes
+
+
+def _reject_unknown(ctx, table, d):
+    for k in d:
+        if k not in TABLES[table]:
+            ctx.fail((table, k), d[k], f"unknown key '{k}'", ", ".join(TABLES[table]))
+
+
+def _table(ctx, d, name, kind):
+    alias = "optimize" if name == "optimise" else None
+    t = d.get(name, d.get(alias) if alias else None)
+    if not isinstance(t, dict):
+        ctx.fail((name,), _NOVALUE, f'kind = "{kind}" needs a [{name}] table',
+                 "see examples/" + ("optimise_beta_w.toml" if name == "optimise"
+                                    else "montecarlo.toml"))
+    return t
+
+
+def _optimise(ctx, d) -> OptimiseSpec:
+    from .optimize import parse_optimise  # keeps the optimiser's rules next to it
+    t = _table(ctx, d, "optimise", "optimise")
+    _reject_unknown(ctx, "optimise", t)
+    return parse_optimise(ctx, t, _flatten, _check_key)
+
+
+def _montecarlo(ctx, d, model, sets) -> MonteCarloSpec:
+    from .spaces import parse_vary
+    t = _table(ctx, d, "montecarlo", "montecarlo")
+    _reject_unknown(ctx, "montecarlo", t)
+    runs = _int(ctx, ("montecarlo", "runs"), t.get("runs", 100), 1)
+    seed = _int(ctx, ("montecarlo", "seed"), t.get("seed", 0), 0)
+    vary = t.get("vary")
+    if not isinstance(vary, dict) or not vary:
+        ctx.fail(("montecarlo", "vary"), _NOVALUE, "needs a [montecarlo.vary] table with keys",
+                 f'"key" = {{ tol = 0.2, dist = "uniform" }}; dist one of '
+                 f'{", ".join(DISTRIBUTIONS)}')
+    out = {}
+    for k, v in _flatten(vary).items():
+        key = _check_key(ctx, ("montecarlo", "vary"), k, v)
+        out[key] = (k, v)
+    nominal = emu.resolved_params(model, sets)
+    return MonteCarloSpec(runs, seed, parse_vary(ctx, out, nominal))
+
+
+def parse_dict(d: dict, source: str = "<dict>", text: str | None = None) -> StudySpec:
+    ctx = _Ctx(source, text)
+    for k in d:
+        if k not in TABLES and k != "optimize":
+            ctx.fail((k,), _NOVALUE, f"unknown table [{k}]", ", ".join(f"[{t}]" for t in TABLES))
+    s = _study(ctx, d)
+    sets = _sets(ctx, d)
+    spec = StudySpec(name=s["name"], model=s["model"], kind=s["kind"], indices=s["indices"],
+                     set=sets, batch=s["batch"], description=s["description"], source=source,
+                     text=text or "")
+    if spec.kind == "grid":
+        spec.grid = _grid(ctx, d)
+    elif spec.kind == "optimise":
+        spec.optimise = _optimise(ctx, d)
+    else:
+        spec.montecarlo = _montecarlo(ctx, d, spec.model, sets)
+    for key in spec.varied:
+        if key in sets:
+            ctx.fail(("set", key), sets[key], f"'{key}' is also varied by the study",
+                     "a key either in [set] or varied, not both")
+    return spec
+
+
+def parse_text(text: str, source: str = "<string>") -> StudySpec:
+    try:
+        d = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"\(at line (\d+), column (\d+)\)", str(e))
+        where = f"{source}:{m.group(1)}" if m else source
+        raise SpecError(f"{where}: not valid TOML: {e}", source,
+                        int(m.group(1)) if m else None) from None
+    return parse_dict(d, source, text)
+
+
+def load(path_or_dict) -> StudySpec:
+    """A StudySpec from a study file's path, a dict of the same content, or a StudySpec."""
+    if isinstance(path_or_dict, StudySpec):
+        return path_or_dict
+    if isinstance(path_or_dict, dict):
+        return parse_dict(path_or_dict)
+    path = os.fspath(path_or_dict)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError as e:
+        raise SpecError(f"{path}: cannot read the study file: {e.strerror}", path) from None
+    return parse_text(text, path)
