@@ -7,6 +7,7 @@ Grid axes (one per key):
                                     the step (within 1e-9 of a step)
     { list = [v1, v2, ...] } or [v1, v2, ...]   the values as given (strings for enum keys)
 The grid is the product in key order: the first key varies slowest (itertools.product).
+Computed values are rounded to 12 significant digits (0.8500000000000001 is 0.85).
 
 Monte Carlo, per key of [montecarlo.vary]:
     tol = 0.2 or "±20 %"      the relative tolerance around the nominal value (the model's
@@ -47,7 +48,9 @@ def _num(v) -> bool:
 
 
 def _clean(x: float) -> float:
-    """Drop the last-digit noise of start + i*step and 10**e (0.30000000000000004 -> 0.3)."""
+    """Drop the last-digit noise of linspace, start + i*step and 10**e (0.30000000000000004
+    -> 0.3, to 12 significant digits): a linspace point and the same number in a list are
+    then the same run (one row key)."""
     return float(f"{x:.12g}")
 
 
@@ -84,7 +87,7 @@ def axis_values(v) -> list:
         if int(n) > MAX_AXIS:
             raise _bad(f"{form} n = {int(n)} is too many points", f"n <= {MAX_AXIS}")
         if form == "linspace":
-            return [float(x) for x in np.linspace(a, b, int(n))]
+            return [_clean(x) for x in np.linspace(a, b, int(n))]
         if not (-300 <= a <= 300 and -300 <= b <= 300) or a == b:
             raise _bad(f"logspace bounds {a:g}, {b:g} are exponents (decades): 10^{a:g} .. "
                        f"10^{b:g}", "two different exponents in -300..300, e.g. { logspace = "

@@ -154,4 +154,4 @@ def write_table(df: pd.DataFrame, out_dir: str, csv: bool = False) -> dict:
 
 def read_csv(path: str) -> pd.DataFrame:
     """A results.csv back as a frame (for checks against results.parquet)."""
-    return pd.read_csv(path, keep_default_na=True)
+    return pd.read_csv(path, float_precision="round_trip")
