@@ -81,13 +81,9 @@ def cmd_study(args) -> int:
         raise UsageError(f"{PROG}: error: --scheduler {args.scheduler}: allowed: "
                          f"tcp://HOST:PORT")
     kind = args.executor or ("dask" if args.scheduler else default_kind())
-    api = optional_module("api")  # the shared evaluation, when this checkout has it;
-    # else study.evaluate's own (run_inproc + frm.analyse, as `./satmd eval`)
-    evaluate_point = getattr(api, "evaluate_point", None) if api else None
     try:
         df = run_study(spec, kind, out_dir=args.out, workers=args.workers,
-                       scheduler=args.scheduler, progress=not args.quiet, csv=args.csv,
-                       evaluate=evaluate_point)
+                       scheduler=args.scheduler, progress=not args.quiet, csv=args.csv)
     except ValueError as e:  # the executor's refusal (e.g. dask not in this checkout)
         raise UsageError(f"{PROG}: error: {e}") from None
     summarise(df, spec)

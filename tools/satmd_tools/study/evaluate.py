@@ -1,8 +1,8 @@
 """One point of a study, as a task an executor runs: evaluate_task((model, params)) -> dict.
 
-The evaluation is the callable the caller hands in, `satmd_tools.api.evaluate_point(model,
-params) -> dict` of indices from the CLI and api.study; without one, the same thing done
-here the way `./satmd eval` does it (runner.run_inproc into a temporary folder, then
+The evaluation is the callable run_study hands in: `satmd_tools.api.evaluate_point(model,
+params) -> dict` of indices when the checkout has it; without one, the same thing done here
+the way `./satmd eval` does it (runner.run_inproc into a temporary folder, then
 frm.analyse), so a study runs on any checkout. A failed run (rig-emu refusing a value, an analysis error) is a row too: its
 "error" holds the one-line message.
 """

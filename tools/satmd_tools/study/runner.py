@@ -25,7 +25,7 @@ import pandas as pd
 from . import emu, spaces, store as store_mod
 from . import spec as spec_mod
 from .evaluate import evaluate_task
-from .executors import make_executor
+from .executors import make_executor, optional_module
 from .optimize import run_optimiser
 from .progress import Progress
 
@@ -35,6 +35,13 @@ TIMING_COLUMNS = ("wall_s", "total_wall_s")
 def default_out_dir(spec) -> str:
     slug = re.sub(r"[^a-z0-9]+", "-", spec.name.lower()).strip("-") or "study"
     return os.path.join("out", "study", slug)
+
+
+def default_evaluate():
+    """satmd_tools.api.evaluate_point when this checkout has it (looked up at run time:
+    api imports this package for api.study), else None: study.evaluate's own."""
+    api = optional_module("api")
+    return getattr(api, "evaluate_point", None) if api else None
 
 
 def objective_value(row: dict, weights: dict) -> float:
@@ -148,8 +155,8 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
     with submit_all(fn, items) (satmd_tools.executors), or "dask" | "local" | "serial"
     (made here with workers / scheduler, and closed at the end), or None for the default.
     evaluate: (model, params) -> dict of indices, a top-level function (it is pickled by
-    name to the workers), e.g. satmd_tools.api.evaluate_point; default the local one in
-    study.evaluate.
+    name to the workers); default satmd_tools.api.evaluate_point if present, else
+    study.evaluate.local_evaluate_point (runner.run_inproc + frm.analyse).
     out_dir (or out): the result folder, default out/study/<name>. The frame's attrs hold
     n_points, n_evaluated, n_skipped, wall_s, out_dir, paths and, for an optimisation,
     the optimiser's message."""
@@ -165,6 +172,7 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
             fh.write(spec.text)
     prog = progress if isinstance(progress, Progress) else Progress(
         _total(spec), label=spec.name, enabled=bool(progress))
+    evaluate = evaluate or default_evaluate()
     task = functools.partial(evaluate_task, fn=evaluate) if evaluate else evaluate_task
     run = _Study(spec, st, ex, prog, task)
     attrs = {}
@@ -183,7 +191,9 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
     paths = store_mod.write_table(df, out_dir, csv=csv)
     attrs.update(n_points=len(run.keys), n_evaluated=run.n_evaluated, n_skipped=run.n_skipped,
                  wall_s=time.perf_counter() - t0, out_dir=out_dir, paths=paths,
-                 objective=dict(spec.objective))
+                 objective=dict(spec.objective),
+                 evaluate=f"{evaluate.__module__}.{evaluate.__name__}" if evaluate
+                 else "satmd_tools.study.evaluate.local_evaluate_point")
     df.attrs.update(attrs)
     return df
 
