@@ -20,9 +20,22 @@ held exactly: the evaluation that would exceed it is not run and the search stop
 CMA-ES evaluates a whole generation at once (popsize 6 for two keys), so it uses the
 executor's workers; Nelder-Mead asks one point at a time (two at a shrink).
 
-Measured on fw-davbg, (tmd.beta, controller.w_per_s) from (0.852, 115), bounds
-[0.7, 1.0] x [0, 500], 200 s sweeps: see the numbers at the end of this comment block.
-MEASURED
+Which is better, measured on fw-davbg, objective I1, (tmd.beta, controller.w_per_s) from
+the thesis's (0.852, 115) (I1 8.28 there), bounds [0.7, 1.0] x [0, 500], 200 s sweeps,
+against the best of the 20 x 10 grid of examples/grid_beta_w.toml (I1 4.2435 at 0.863, 5):
+  Nelder-Mead (step 0.1):       within 1 % of it after 12 evaluations, below it after 24,
+                                converged after 70 at I1 4.2246 (beta 0.8825, w 29.5).
+  CMA-ES (sigma0 0.25, pop 6):  seed 1: within 1 % after 42, below after 59, I1 4.2216 at
+                                80 (beta 0.857, w 0.01); seed 2: within 1 % after 21, best
+                                4.2438 at 60 (beta 0.885, w 32.9).
+Nelder-Mead is the default: the problem has two variables and a smooth valley (beta
+matters most; w shifts the best beta along a shallow trough with two nearly equal ends,
+w ~ 0 and w ~ 30), so a simplex that spends each sweep on a local move gets there in a
+dozen sweeps, while CMA-ES's first generations sample the whole box (w up to 500, I1 5-8)
+before its step size shrinks. CMA-ES pays off for more keys, rugged objectives (it found
+the slightly lower w ~ 0 end here) and many workers: it runs a generation in parallel, so
+with >= 6 workers its ~4-7 generations to 1 % take fewer wall-clock rounds than
+Nelder-Mead's 12 sequential sweeps.
 """
 
 from __future__ import annotations
