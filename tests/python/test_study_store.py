@@ -10,7 +10,6 @@ import textwrap
 
 import numpy as np
 import pandas as pd
-import pytest
 
 from conftest import ROOT, run_satmd
 from satmd_tools.study import run_study, store
@@ -162,3 +161,20 @@ def test_cli_study_end_to_end(rig_emu, tmp_path):
     assert p.stderr.startswith(f"satmd: error: {bad}:8: [grid] \"tmd.bta\"")
     p = run_satmd("study", str(study), "--out", str(tmp_path / "o"), "--report", "--quiet")
     assert p.returncode == 0 and "2 from the store" in p.stdout
+
+
+def test_a_failed_run_is_a_row_and_is_retried_on_the_rerun(rig_emu, tmp_path):
+    from satmd_tools.study.evaluate import local_evaluate_point
+    spec = S.parse_text(GRID.replace("{ linspace = [0.84, 0.9, 4] }", "[0.86, 0.9]")
+                        .replace("0, 15, 60", "0"), "f.toml")
+
+    def flaky(model, params):
+        if params["tmd.beta"] == 0.9:
+            raise OSError("no space left on device")
+        return local_evaluate_point(model, params)
+    first = run_study(spec, "serial", tmp_path, evaluate=flaky, progress=False)
+    assert first["error"].tolist()[0] is None and "no space" in first["error"].tolist()[1]
+    assert np.isnan(first["I1"][1])
+    again = run_study(spec, "serial", tmp_path, progress=False)
+    assert (again.attrs["n_skipped"], again.attrs["n_evaluated"]) == (1, 1)
+    assert again["error"].isna().all() and again["I1"][0] == first["I1"][0]

@@ -19,7 +19,9 @@ from .cli_args import PROG, UsageError
 
 def _cell(v) -> str:
     if isinstance(v, float):
-        return "-" if math.isnan(v) else f"{v:.4g}"
+        if math.isnan(v):
+            return "-"
+        return str(int(v)) if v.is_integer() and abs(v) >= 1e4 else f"{v:.4g}"
     return str(v)
 
 

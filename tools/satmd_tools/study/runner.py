@@ -94,7 +94,7 @@ class _Study:
         for n, p in enumerate(points):
             explicit, resolved, seed, key = self._row_base(p)
             keys.append(key)
-            if key in self.store:
+            if self.store.done(key):
                 if key not in seen:
                     self.n_skipped += 1
                     self.progress.skip(1)

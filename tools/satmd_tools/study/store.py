@@ -1,15 +1,17 @@
 """A study's result folder: one row per run, written as it goes, and resumable.
 
-    OUT/parts/part-00000.parquet ...   one Parquet file per batch of finished runs
+    OUT/parts/part-00000-PID.parquet   one Parquet file per batch of finished runs
                                        (written to a temporary name, then renamed: a killed
-                                       study leaves whole parts only)
+                                       study leaves whole parts only; the process id keeps
+                                       two runs on one folder from overwriting each other)
     OUT/results.parquet                the study's table in point order (at the end)
     OUT/results.csv                    the same table as CSV (--csv)
     OUT/study.toml                     the study file the table came from
 
 A row's key is a hash of (model, every resolved parameter, seed): a rerun of the same study
 (or a larger one that contains its points) finds the rows already stored and runs only the
-rest; `Store.rows` maps key -> row.
+rest; `Store.rows` maps key -> row. A stored row with an error (rig-emu refused, the
+analysis failed) counts as not done: a rerun tries it again and its new row replaces it.
 """
 
 from __future__ import annotations
@@ -84,14 +86,21 @@ class Store:
         for path in self.part_files():
             self.n_parts = max(self.n_parts, _part_no(path) + 1)
             for row in pd.read_parquet(path).to_dict("records"):
-                self.rows.setdefault(row["key"], row)
+                if row["key"] not in self.rows or not self.done(row["key"]):
+                    self.rows[row["key"]] = row
         self.n_loaded = len(self.rows)
 
     def part_files(self) -> list:
-        return sorted(glob.glob(os.path.join(self.parts_dir, PART_GLOB)))
+        return sorted(glob.glob(os.path.join(self.parts_dir, PART_GLOB)),
+                      key=lambda p: (_part_no(p), p))
 
     def __contains__(self, key) -> bool:
         return key in self.rows
+
+    def done(self, key) -> bool:
+        """Stored without an error: a rerun need not run it again."""
+        row = self.rows.get(key)
+        return row is not None and not _has_error(row)
 
     def add(self, row: dict) -> None:
         self.rows[row["key"]] = row
@@ -102,7 +111,7 @@ class Store:
     def flush(self) -> None:
         if not self.pending:
             return
-        path = os.path.join(self.parts_dir, f"part-{self.n_parts:05d}.parquet")
+        path = os.path.join(self.parts_dir, f"part-{self.n_parts:05d}-{os.getpid()}.parquet")
         tmp = path + ".tmp"
         pd.DataFrame(self.pending).to_parquet(tmp, engine="pyarrow", index=False)
         os.replace(tmp, path)
@@ -115,7 +124,7 @@ class Store:
         """Called after each part is on disk (a hook for tests and progress)."""
 
     def stored(self) -> pd.DataFrame:
-        """Every row on disk, in no particular order."""
+        """Every row on disk, in the order the parts were written."""
         files = self.part_files()
         if not files:
             return pd.DataFrame()
@@ -123,8 +132,13 @@ class Store:
 
 
 def _part_no(path: str) -> int:
-    m = re.search(r"part-(\d+)\.parquet$", path)
+    m = re.search(r"part-(\d+)[^/]*\.parquet$", path)
     return int(m.group(1)) if m else -1
+
+
+def _has_error(row: dict) -> bool:
+    e = row.get("error")
+    return e is not None and not (isinstance(e, float) and e != e)
 
 
 def table(store: Store, keys: list, columns: list | None = None) -> pd.DataFrame:
@@ -134,7 +148,8 @@ def table(store: Store, keys: list, columns: list | None = None) -> pd.DataFrame
     df = store.stored()
     if df.empty:
         return df
-    df = df.drop_duplicates("key").set_index("key", drop=False)
+    # a retried run's new row (a later part) replaces the failed one
+    df = df.drop_duplicates("key", keep="last").set_index("key", drop=False)
     out = df.loc[keys].reset_index(drop=True)
     out["point"] = range(len(out))
     if columns:
