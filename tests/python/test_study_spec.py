@@ -173,3 +173,14 @@ def test_tolerance_forms():
     for text, want in (("±20 %", 0.2), ("+-20%", 0.2), ("20 %", 0.2), (0.2, 0.2), ("0.5", 0.5)):
         assert math.isclose(spaces.parse_tol(text), want)
     assert spaces.parse_tol("twenty") is None
+
+
+def test_montecarlo_nominal_is_the_set_value_and_optimize_is_spelt_either_way(rig_emu):
+    mc = S.parse_text(_text("montecarlo", '"damper.f_max" = 100\n[montecarlo]\nruns = 2\n'
+                            '[montecarlo.vary]\n"damper.f_max" = "±10 %"\n'), "m.toml").montecarlo
+    assert mc.vary["damper.f_max"]["low"] == pytest.approx(90.0)
+    assert mc.vary["damper.f_max"]["high"] == pytest.approx(110.0)
+    text = _text("optimize", '[optimize]\nstart = { "tmd.beta" = 0.65 }\n'
+                             'bounds = { "tmd.beta" = [0.7, 1.0] }\n')
+    with pytest.raises(SpecError, match=r"^o.toml:8: \[optimise\] start"):
+        S.parse_text(text, "o.toml")

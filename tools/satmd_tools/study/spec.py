@@ -8,7 +8,8 @@
     [optimise]   method, objective, start, bounds, max_evals, seed, step (satmd_tools.study
                  .optimize)
     [montecarlo] runs, seed, and [montecarlo.vary]: per key a distribution
-                 (satmd_tools.study.spaces.draw_montecarlo)
+                 (satmd_tools.study.spaces.draw_montecarlo) around the nominal value: the
+                 model's, or the [set] value when the key is in [set] too
 
 Every error is one line, `FILE:LINE: [table] key = value: what is wrong; allowed: ...`
 (SpecError). `load(path_or_dict)` is the entry point; a dict (the same content as the TOML)
@@ -121,6 +122,8 @@ class _Ctx:
 
     def fail(self, path, value, problem, allowed=None):
         no = self.lines.line(*path) if self.lines else None
+        if no is None and self.lines and path[0] == "optimise":  # written [optimize]
+            no = self.lines.line("optimize", *path[1:])
         where = f"{self.source}:{no}" if no else self.source
         table, *rest = path
         key = ".".join(_k(p) for p in rest)
@@ -309,7 +312,7 @@ def parse_dict(d: dict, source: str = "<dict>", text: str | None = None) -> Stud
         spec.optimise = _optimise(ctx, d)
     else:
         spec.montecarlo = _montecarlo(ctx, d, spec.model, sets)
-    for key in spec.varied:
+    for key in spec.varied if spec.kind != "montecarlo" else ():  # MC: [set] is the nominal
         if key in sets:
             ctx.fail(("set", key), sets[key], f"'{key}' is also varied by the study",
                      "a key either in [set] or varied, not both")
