@@ -7,7 +7,9 @@ progress display. The table is read back from the store in point order, so a res
 gives exactly the frame an uninterrupted one does.
 
 Row columns: point, key, study, kind, model, seed; every resolved parameter (rig-emu keys,
-the varied ones first); the indices and timings evaluate_point returns (I1, I2, r_peak,
+the varied ones first: the model with [set] as rig-emu resolves it, then the point's values;
+a model value that rig-emu derives from another key, like ref-op's beta = 1/(1+mu), is shown
+as resolved for the nominal); the indices and timings evaluate_point returns (I1, I2, r_peak,
 x_rms_m, x_peak_m, ..., wall_s, sim_s, total_wall_s); error (None, or rig-emu's message);
 version, git_describe, git_commit.
 """
