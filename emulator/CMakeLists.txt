@@ -25,7 +25,7 @@ target_link_libraries(satmd_emu PUBLIC Eigen3::Eigen satmd_core PRIVATE satmd_pa
 target_compile_options(satmd_emu PRIVATE ${SATMD_EMU_WARNINGS} $<$<CONFIG:Release>:-O3>)
 set_target_properties(satmd_emu PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
 
-add_executable(rig-emu src/main.cpp)
+add_executable(rig-emu src/main.cpp src/serve.cpp)
 target_link_libraries(rig-emu PRIVATE satmd_emu satmd_param_text CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(rig-emu PRIVATE ${SATMD_EMU_WARNINGS})
 

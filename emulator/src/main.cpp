@@ -5,6 +5,7 @@
 //   rig-emu ctl-config --model NAME [--config F.toml] [--set KEY=VALUE]... [--json]
 //   rig-emu run --model NAME [--config F.toml] [--set KEY=VALUE]... --out PREFIX
 //               [--transport inproc] [--quiet]
+//   rig-emu serve   (JSON requests on stdin, answers on stdout: src/serve.cpp)
 //
 // Configuration errors: one line "rig-emu: error: ..." on stderr, exit 2.
 #include <cerrno>
@@ -24,6 +25,7 @@
 #include "satmd_emu/npy.hpp"
 #include "satmd_emu/params.hpp"
 #include "satmd_emu/sim.hpp"
+#include "run_meta.hpp"
 #ifdef SATMD_HAVE_LCM
 #include "satmd_emu/transport_lcm.hpp"
 #endif
@@ -110,17 +112,6 @@ int cmd_models(bool as_json) {
     return 0;
 }
 
-json params_json(const ParamSet &ps) {
-    json j = json::object();
-    for (const auto &d : param_defs()) {
-        if (ps.is_number(d.key))
-            j[d.key] = ps.num(d.key);
-        else
-            j[d.key] = ps.text(d.key);
-    }
-    return j;
-}
-
 #ifdef SATMD_HAVE_LCM
 LcmOptions g_lcm; // --transport lcm / --lcm-log options (transport_lcm.hpp)
 #endif
@@ -182,46 +173,15 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     }
     write_npy(out + ".npy", r.trace.data(), r.rows, kTraceCols);
 
-    const RunCounters &c = r.counters;
-    json ctl = json::object();
-    for (const auto &[k, v] : r.link_counters) ctl[k] = v;
-    json j = {
-        {"model", model},
-        {"transport", link_name},
-        {"params", params_json(ps)},
-        {"k_Npm", rc.plant.k_Npm},
-        {"m_kg", rc.plant.m_kg},
-        {"ma_kg", rc.plant.ma_kg},
-        {"ka_Npm", rc.plant.ka_Npm},
-        {"f_primary_hz", ps.num("primary.freq_hz")},
-        {"sim_rate_hz", rc.sim_rate_hz},
-        {"analysis_rate_hz", rc.analysis_rate_hz},
-        {"controller_rate_hz", rc.ctl.mode == ControlMode::Sampled ? rc.ctl.rate_hz : rc.sim_rate_hz},
-        {"columns", std::vector<std::string>(kTraceColumnNames, kTraceColumnNames + kTraceCols)},
-        {"npy", out + ".npy"},
-        {"rows", r.rows},
-        {"wall_s", r.wall_s},
-        {"cpu_s", r.cpu_s},
-        {"sim_s", r.sim_s},
-        {"steps_per_s", r.wall_s > 0 ? static_cast<double>(c.steps) / r.wall_s : 0.0},
-        {"counters",
-         {{"steps", c.steps},
-          {"frames", c.frames},
-          {"commands_invalid", c.commands_invalid},
-          {"seq_mismatch", c.seq_mismatch},
-          {"cmd_changes", c.cmd_changes},
-          {"adc_clipped", c.adc_clipped},
-          {"on_fraction", c.on_fraction},
-          {"damper_power_W", c.damper_power_W},
-          {"controller", ctl}}},
-    };
+    json j = run_meta_json(model, link_name, ps, rc, r);
+    j["npy"] = out + ".npy";
     const std::string line = j.dump();
     std::FILE *jf = std::fopen((out + ".json").c_str(), "w");
     if (!jf || std::fputs((line + "\n").c_str(), jf) < 0 || std::fclose(jf) != 0)
         throw std::runtime_error("cannot write " + out + ".json");
     if (!quiet)
         std::printf("rig-emu: %s: %.1f s simulated in %.3f s wall (%.2f M steps/s), %zu rows -> %s.npy\n",
-                    model.c_str(), r.sim_s, r.wall_s, static_cast<double>(c.steps) / r.wall_s / 1e6, r.rows,
+                    model.c_str(), r.sim_s, r.wall_s, static_cast<double>(r.counters.steps) / r.wall_s / 1e6, r.rows,
                     out.c_str());
     std::cout << line << std::endl;
     return 0;
@@ -253,6 +213,8 @@ int main(int argc, char **argv) {
 #ifdef SATMD_HAVE_CAN
     add_can_options(p_run, g_can);
 #endif
+    auto *p_serve = app.add_subcommand(
+        "serve", "persistent worker: JSON requests on stdin, JSON header + raw float64 series on stdout");
     auto *p_ctl = app.add_subcommand("ctl-config", "the model's firmware configuration as satmd-ctrl KEY=VALUE lines");
     p_ctl->add_option("--model", model, "model preset (rig-emu models)")->required();
     p_ctl->add_option("--config", config, "TOML file; tables map to key prefixes");
@@ -270,6 +232,7 @@ int main(int argc, char **argv) {
     try {
         if (*p_params) return cmd_params(json_out);
         if (*p_models) return cmd_models(json_out);
+        if (*p_serve) return cmd_serve(stdin, stdout);
         if (*p_ctl) return cmd_ctl_config(model, config, sets, json_out);
         return cmd_run(model, config, sets, out, transport, quiet);
     } catch (const ConfigError &e) {

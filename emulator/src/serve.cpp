@@ -1,0 +1,173 @@
+// rig-emu serve: a persistent worker, run after run in one process, no files.
+//
+// Request: one JSON object per line on stdin,
+//   {"id": ANY, "model": "fw-davbg", "set": {"tmd.beta": "0.9", ...},
+//    "config": "F.toml" (optional), "series": ["force_N", "x_m", ...] (optional)}
+// "set" values are strings parsed exactly as `rig-emu run --set KEY=VALUE` parses
+// them (numbers are accepted too and written out first). Answer: one JSON line
+//   {"id": .., "ok": true, "series": [...], "rows": N, "bytes": B, "meta": {...}}
+// where meta is what `rig-emu run` prints, followed by B = 8 N len(series) bytes:
+// each requested series in order, N little-endian float64 values. A request that
+// cannot run is answered {"id": .., "ok": false, "error": "..."} (no bytes) and the
+// worker serves the next line. End of input ends the worker (exit 0).
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "run_meta.hpp"
+#include "satmd_emu/link.hpp"
+
+namespace satmd::emu {
+
+using nlohmann::json;
+
+json params_json(const ParamSet &ps) {
+    json j = json::object();
+    for (const auto &d : param_defs()) {
+        if (ps.is_number(d.key))
+            j[d.key] = ps.num(d.key);
+        else
+            j[d.key] = ps.text(d.key);
+    }
+    return j;
+}
+
+json run_meta_json(const std::string &model, const std::string &link_name, const ParamSet &ps,
+                   const RigConfig &rc, const RunResult &r) {
+    const RunCounters &c = r.counters;
+    json ctl = json::object();
+    for (const auto &[k, v] : r.link_counters) ctl[k] = v;
+    return {
+        {"model", model},
+        {"transport", link_name},
+        {"params", params_json(ps)},
+        {"k_Npm", rc.plant.k_Npm},
+        {"m_kg", rc.plant.m_kg},
+        {"ma_kg", rc.plant.ma_kg},
+        {"ka_Npm", rc.plant.ka_Npm},
+        {"f_primary_hz", ps.num("primary.freq_hz")},
+        {"sim_rate_hz", rc.sim_rate_hz},
+        {"analysis_rate_hz", rc.analysis_rate_hz},
+        {"controller_rate_hz", rc.ctl.mode == ControlMode::Sampled ? rc.ctl.rate_hz : rc.sim_rate_hz},
+        {"columns", std::vector<std::string>(kTraceColumnNames, kTraceColumnNames + kTraceCols)},
+        {"rows", r.rows},
+        {"wall_s", r.wall_s},
+        {"cpu_s", r.cpu_s},
+        {"sim_s", r.sim_s},
+        {"steps_per_s", r.wall_s > 0 ? static_cast<double>(c.steps) / r.wall_s : 0.0},
+        {"counters",
+         {{"steps", c.steps},
+          {"frames", c.frames},
+          {"commands_invalid", c.commands_invalid},
+          {"seq_mismatch", c.seq_mismatch},
+          {"cmd_changes", c.cmd_changes},
+          {"adc_clipped", c.adc_clipped},
+          {"on_fraction", c.on_fraction},
+          {"damper_power_W", c.damper_power_W},
+          {"controller", ctl}}},
+    };
+}
+
+namespace {
+
+std::string column_names() {
+    std::string s;
+    for (int i = 0; i < kTraceCols; ++i) s += std::string(i ? "|" : "") + kTraceColumnNames[i];
+    return s;
+}
+
+// "set" object -> KEY=VALUE strings, as the command line's --set takes them
+std::vector<std::string> set_args(const json &set) {
+    std::vector<std::string> out;
+    if (set.is_null()) return out;
+    if (!set.is_object()) throw ConfigError("request: \"set\" must be an object {\"key\": \"value\", ...}");
+    for (const auto &[k, v] : set.items()) {
+        std::string text;
+        if (v.is_string())
+            text = v.get<std::string>();
+        else if (v.is_number())
+            text = v.dump(); // shortest text that reads back as the same double
+        else
+            throw ConfigError("--set " + k + "=" + v.dump() + ": a value must be a string or a number");
+        out.push_back(k + "=" + text);
+    }
+    return out;
+}
+
+std::vector<int> series_columns(const json &series) {
+    std::vector<int> cols;
+    if (series.is_null()) return cols;
+    if (!series.is_array()) throw ConfigError("request: \"series\" must be a list of column names");
+    for (const auto &s : series) {
+        int found = -1;
+        for (int i = 0; i < kTraceCols; ++i)
+            if (s.is_string() && s.get<std::string>() == kTraceColumnNames[i]) found = i;
+        if (found < 0) throw ConfigError("series " + s.dump() + ": unknown column (one of " + column_names() + ")");
+        cols.push_back(found);
+    }
+    return cols;
+}
+
+void answer_line(std::FILE *out, const json &j) {
+    const std::string line = j.dump() + "\n";
+    std::fwrite(line.data(), 1, line.size(), out);
+}
+
+// One request; throws ConfigError / std::exception for an answer with "ok": false.
+void serve_one(const json &req, std::FILE *out) {
+    if (!req.is_object()) throw ConfigError("request: expected a JSON object per line");
+    if (!req.contains("model") || !req["model"].is_string())
+        throw ConfigError("request: \"model\" (a string, rig-emu models lists them) is required");
+    const std::string model = req["model"].get<std::string>();
+    const std::string config = req.contains("config") && req["config"].is_string() ? req["config"].get<std::string>() : "";
+    const std::vector<std::string> sets = set_args(req.value("set", json()));
+    const std::vector<int> cols = series_columns(req.value("series", json()));
+    const ParamSet ps = build_params(model, config, sets);
+    const RigConfig rc = resolve(model, ps);
+    auto link = make_link("inproc", rc);
+    const RunResult r = simulate(rc, *link, true);
+    json names = json::array();
+    for (int c : cols) names.push_back(kTraceColumnNames[c]);
+    json head = {{"id", req.value("id", json())}, {"ok", true}, {"series", names}, {"rows", r.rows},
+                 {"bytes", r.rows * cols.size() * sizeof(double)}, {"meta", run_meta_json(model, link->name(), ps, rc, r)}};
+    answer_line(out, head);
+    std::vector<double> col(r.rows);
+    for (int c : cols) {
+        for (size_t i = 0; i < r.rows; ++i) col[i] = r.trace[i * kTraceCols + static_cast<size_t>(c)];
+        std::fwrite(col.data(), sizeof(double), col.size(), out); // x86-64: little-endian
+    }
+}
+
+} // namespace
+
+int cmd_serve(std::FILE *in, std::FILE *out) {
+    std::string line;
+    for (int ch; (ch = std::fgetc(in)) != EOF;) {
+        if (ch != '\n') {
+            line.push_back(static_cast<char>(ch));
+            continue;
+        }
+        if (line.find_first_not_of(" \t\r") == std::string::npos) {
+            line.clear();
+            continue;
+        }
+        json req;
+        json id;
+        try {
+            req = json::parse(line);
+            if (req.is_object()) id = req.value("id", json());
+            serve_one(req, out);
+        } catch (const json::exception &e) {
+            answer_line(out, {{"id", id}, {"ok", false}, {"error", std::string("request: not valid JSON: ") + e.what()}});
+        } catch (const std::exception &e) {
+            answer_line(out, {{"id", id}, {"ok", false}, {"error", e.what()}});
+        }
+        std::fflush(out);
+        line.clear();
+    }
+    return 0;
+}
+
+} // namespace satmd::emu
