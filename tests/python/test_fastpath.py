@@ -1,0 +1,94 @@
+"""The persistent rig-emu serve worker (satmd_tools.fastpath): the same indices, bit for bit,
+as the single-run path (rig-emu run into files + frm.analyse, and ./satmd eval --json), clear
+errors for bad requests, and a worker that keeps serving after them or restarts when it dies."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from conftest import last_json, run_satmd
+
+from satmd_tools import fastpath, rundata
+
+CASES = [
+    ("fw-davbg", {"excitation.duration_s": 20}),
+    ("fw-davbg", {"excitation.duration_s": 20, "tmd.beta": 0.83, "controller.w_per_s": 60}),
+    ("ref-dbg", {"excitation.duration_s": 20, "tmd.beta": 0.9, "damper.f_max": 30.0}),
+    ("fw-passive", {"excitation.duration_s": 10, "sim.seed": 3}),
+]
+
+
+@pytest.mark.parametrize("model,params", CASES)
+def test_fast_equals_single_run_bit_for_bit(rig_emu, model, params):
+    fast = fastpath.evaluate_indices(model, params, want_series=True)
+    single = fastpath.evaluate_indices_single(model, params, want_series=True)
+    for k in ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2", "sim_s"):
+        assert fast[k] == single[k], (k, fast[k], single[k])  # exact, not approximate
+    assert fast["params"] == single["params"]
+    for k, v in params.items():
+        assert fast["params"][k] == v
+    for name in rundata.COLUMNS:
+        assert np.array_equal(fast["series"][name], single["series"][name]), name
+    assert 1.0 < fast["I1"] < 100.0 and fast["I2"] > 0.1
+
+
+def test_fast_equals_satmd_eval_full_sweep(rig_emu):
+    """The default 200 s fw-davbg sweep with overrides, against the command line."""
+    sets = {"tmd.beta": 0.8868421052631579, "controller.w_per_s": 115}
+    p = run_satmd("eval", "--model", "fw-davbg", "--json",
+                  *[a for k, v in sets.items() for a in ("--set", f"{k}={v}")])
+    assert p.returncode == 0, p.stderr
+    ev = last_json(p.stdout)
+    fast = fastpath.evaluate_indices("fw-davbg", sets)
+    assert (fast["I1"], fast["I2"], fast["r_peak"]) == (ev["I1"], ev["I2"], ev["r_peak"])
+    assert fast["sim_s"] == 200.0 and set(fastpath.NEEDED) <= set(rundata.COLUMNS)
+
+
+def test_bad_key_and_value_clear_error_worker_keeps_serving(rig_emu):
+    w = fastpath.worker()
+    fastpath.evaluate_indices("ref-dbg", {"excitation.duration_s": 5})
+    pid = w.proc.pid
+    with pytest.raises(fastpath.FastpathError, match=r"tmd\.nope.*unknown key"):
+        fastpath.evaluate_indices("ref-dbg", {"tmd.nope": 1})
+    with pytest.raises(fastpath.FastpathError, match=r"tmd\.beta=3\.0: out of range \[0\.5, 1\.5\]"):
+        fastpath.evaluate_indices("ref-dbg", {"tmd.beta": 3.0})
+    with pytest.raises(fastpath.FastpathError, match=r"--model nope: unknown model"):
+        fastpath.evaluate_indices("nope", {})
+    with pytest.raises(fastpath.FastpathError, match=r"tmd\.beta=True"):
+        fastpath.evaluate_indices("ref-dbg", {"tmd.beta": True})
+    d = fastpath.evaluate_indices("ref-dbg", {"excitation.duration_s": 5})
+    assert w.proc.pid == pid and d["sim_s"] == 5.0
+
+
+def test_dead_worker_is_restarted(rig_emu):
+    w = fastpath.worker()
+    fastpath.evaluate_indices("ref-dbg", {"excitation.duration_s": 5})
+    starts = w.starts
+    w.proc.kill()
+    w.proc.wait()
+    d = fastpath.evaluate_indices("ref-dbg", {"excitation.duration_s": 5})
+    assert w.starts == starts + 1 and d["sim_s"] == 5.0
+
+
+def test_serve_protocol_raw(rig_emu):
+    """The wire format itself: header line, then 8 * rows bytes per requested series."""
+    reqs = [{"id": "a", "model": "ref-dbg", "set": {"excitation.duration_s": "1"},
+             "series": ["t_s", "x_m"]},
+            {"id": "b", "model": "ref-dbg", "set": {"tmd.beta": "3"}},
+            {"id": "c", "model": "ref-dbg", "series": ["nope"]}]
+    p = subprocess.run([rig_emu, "serve"], input=b"".join(json.dumps(r).encode() + b"\n"
+                                                         for r in reqs) + b"not json\n",
+                       capture_output=True, timeout=60)
+    assert p.returncode == 0
+    out = p.stdout
+    i = out.index(b"\n")
+    head = json.loads(out[:i])
+    assert head["ok"] and head["id"] == "a" and head["rows"] == 2000
+    assert head["bytes"] == 2 * 2000 * 8 and head["series"] == ["t_s", "x_m"]
+    t = np.frombuffer(out[i + 1:i + 1 + 16000], dtype="<f8")
+    assert t[0] == 0.0 and abs(t[1] - 5e-4) < 1e-15
+    rest = [json.loads(ln) for ln in out[i + 1 + head["bytes"]:].splitlines()]
+    assert rest[0] == {"id": "b", "ok": False, "error": "--set tmd.beta=3: out of range [0.5, 1.5]"}
+    assert rest[1]["id"] == "c" and "unknown column" in rest[1]["error"]
+    assert rest[2]["ok"] is False and "not valid JSON" in rest[2]["error"]

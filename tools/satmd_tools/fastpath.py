@@ -1,0 +1,197 @@
+"""Many sweeps from one Python process: a persistent `rig-emu serve` worker.
+
+    evaluate_indices(model, params, want_series=False) -> dict
+
+runs one closed-loop sweep of `model` with the overrides `params` ({key: value}, any key
+`rig-emu params` lists) and returns its indices. The process keeps one `rig-emu serve`
+subprocess (started on first use, restarted if it died): no process start, no temporary
+files and no .npy/.json per point; the worker sends only the series the analysis needs
+as raw float64. The indices are computed by `summarise`, the same frm.analyse on the
+same arrays as the single-run path (`./satmd eval --json`, runner.run_inproc +
+frm.analyse), so they are bit-for-bit identical to it (tests/python/test_fastpath.py).
+
+Returned keys: I1, I2, r_peak (frm.analyse, default band 0.5..1.5, the data's 2 kHz),
+x_rms_m, x_peak_m (primary displacement: RMS about zero, largest |x|), a_rms_mps2,
+a_peak_mps2 (primary acceleration, central differences of xd_mps: np.gradient),
+wall_s, cpu_s, sim_s (the emulator loop's), model, params (every resolved key), counters,
+and with want_series=True "series": {column: numpy array} of all eight columns.
+"""
+
+from __future__ import annotations
+
+import atexit
+import json
+import os
+import subprocess
+import threading
+
+import numpy as np
+
+from . import binaries, frm, rundata
+
+# what summarise() reads; want_series adds the rest
+NEEDED = ("force_N", "x_m", "xd_mps")
+
+
+class FastpathError(binaries.EmuError):
+    """A request the worker refused (bad key, value, model) or a worker that failed."""
+
+
+def format_value(key: str, v) -> str:
+    """A parameter value as the text `--set KEY=VALUE` takes: floats as repr (the shortest
+    text that reads back as the same double), ints and strings as they are."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, str, np.integer, np.floating)):
+        raise FastpathError(f"--set {key}={v!r}: a value must be a number or a string", 2)
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    return str(v)
+
+
+def set_args(params: dict) -> list:
+    """["KEY=VALUE", ...] of a params dict, as the single-run path passes them."""
+    return [f"{k}={format_value(k, v)}" for k, v in (params or {}).items()]
+
+
+def summarise(columns: dict, meta: dict) -> dict:
+    """Indices of one run from its columns and its rig-emu JSON (the one definition used
+    by the fast path and by the single-run path, so both give the same numbers)."""
+    params = meta.get("params", {})
+    rate = float(meta["analysis_rate_hz"])
+    k = rundata._stiffness(meta, params, "rig-emu")
+    f0 = rundata._primary_freq(params, "rig-emu")
+    a = frm.analyse(columns["force_N"], columns["x_m"], rate, k, f0)
+    x = columns["x_m"]
+    acc = np.gradient(columns["xd_mps"], 1.0 / rate)
+    return {"model": meta.get("model"), "I1": a.indices.I1, "I2": a.indices.I2,
+            "r_peak": a.indices.r_peak,
+            "x_rms_m": float(np.sqrt(np.mean(x * x))), "x_peak_m": float(np.max(np.abs(x))),
+            "a_rms_mps2": float(np.sqrt(np.mean(acc * acc))),
+            "a_peak_mps2": float(np.max(np.abs(acc))),
+            "wall_s": meta.get("wall_s"), "cpu_s": meta.get("cpu_s"), "sim_s": meta.get("sim_s"),
+            "params": params, "counters": meta.get("counters", {})}
+
+
+class Worker:
+    """One `rig-emu serve` subprocess; request() is serialised by a lock."""
+
+    def __init__(self, exe: str | None = None):
+        self.exe = exe or binaries.rig_emu_path()
+        self.proc = None
+        self.lock = threading.Lock()
+        self.next_id = 0
+        self.starts = 0
+
+    def _start(self):
+        if not os.access(self.exe, os.X_OK):
+            raise FastpathError(f"rig-emu not found at '{self.exe}' (run `make build`, "
+                                f"or set SATMD_RIG_EMU)", 2)
+        self.proc = subprocess.Popen([self.exe, "serve"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, bufsize=0)
+        self.starts += 1
+
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+    def close(self):
+        p, self.proc = self.proc, None
+        if p is not None and p.poll() is None:
+            try:
+                p.stdin.close()
+                p.wait(timeout=5)
+            except (OSError, subprocess.TimeoutExpired):
+                p.kill()
+                p.wait()
+
+    def _read_exact(self, n: int) -> bytearray:
+        buf = bytearray(n)
+        view, got = memoryview(buf), 0
+        while got < n:
+            k = self.proc.stdout.readinto(view[got:])
+            if not k:
+                raise EOFError(f"rig-emu serve ended after {got} of {n} bytes")
+            got += k
+        return buf
+
+    def _exchange(self, req: dict):
+        self.proc.stdin.write((json.dumps(req) + "\n").encode())
+        line = self.proc.stdout.readline()
+        if not line:
+            raise EOFError("rig-emu serve ended without an answer")
+        head = json.loads(line)
+        if not head.get("ok"):
+            return head, None
+        return head, self._read_exact(int(head["bytes"]))
+
+    def request(self, model: str, sets: list, series, config: str | None = None):
+        """(meta, {name: array}) of one run; FastpathError on a refused request."""
+        req = {"model": model, "set": dict(s.split("=", 1) for s in sets), "series": list(series)}
+        if config:
+            req["config"] = config
+        with self.lock:
+            self.next_id += 1
+            req["id"] = self.next_id
+            for attempt in (1, 2):  # a dead worker is restarted once
+                if not self.alive():
+                    self._start()
+                try:
+                    head, raw = self._exchange(req)
+                    break
+                except (OSError, EOFError, ValueError) as e:
+                    self.close()
+                    if attempt == 2:
+                        raise FastpathError(f"rig-emu serve failed: {e}", 1) from None
+        if not head.get("ok"):
+            raise FastpathError(f"rig-emu: error: {head.get('error', 'request refused')}", 2)
+        rows = int(head["rows"])
+        data = np.frombuffer(raw, dtype="<f8").reshape(len(head["series"]), rows)
+        return head["meta"], {name: data[i] for i, name in enumerate(head["series"])}
+
+
+_worker: Worker | None = None
+_worker_pid = None
+
+
+def worker() -> Worker:
+    """This process's worker (a forked child gets its own)."""
+    global _worker, _worker_pid
+    if _worker is None or _worker_pid != os.getpid():
+        _worker, _worker_pid = Worker(), os.getpid()
+    return _worker
+
+
+@atexit.register
+def _close():
+    if _worker is not None and _worker_pid == os.getpid():
+        _worker.close()
+
+
+def run_columns(model: str, params: dict | None = None, series=NEEDED, config=None):
+    """(meta, {column: array}) of one run through this process's worker."""
+    return worker().request(model, set_args(params), series, config)
+
+
+def evaluate_indices(model: str, params: dict | None = None, want_series: bool = False,
+                     config: str | None = None) -> dict:
+    """Indices of one sweep (see the module doc); identical to the single-run path."""
+    series = rundata.COLUMNS if want_series else NEEDED
+    meta, cols = run_columns(model, params, series, config)
+    d = summarise(cols, meta)
+    if want_series:
+        d["series"] = cols
+    return d
+
+
+def evaluate_indices_single(model: str, params: dict | None = None, tmp_dir: str | None = None,
+                            want_series: bool = False) -> dict:
+    """The same dict through the single-run path (rig-emu run into files, then load):
+    the reference the fast path is checked against, and the old path `make bench` times."""
+    import tempfile
+
+    from . import runner
+    with tempfile.TemporaryDirectory(prefix="satmd-single-", dir=tmp_dir) as tmp:
+        run = runner.run_inproc(model, set_args(params), None, tmp)
+    d = summarise(run.columns, run.meta)
+    if want_series:
+        d["series"] = run.columns
+    return d
+
