@@ -1,0 +1,122 @@
+"""make bench: where one sweep's time goes, and the throughput of a 200-point study grid.
+
+bench_sweep_breakdown  one fw-davbg sweep through the single-run path, part by part
+bench_grid_fastpath    the 200-point beta x w grid of fw-davbg through satmd_tools.fastpath
+                       on 2 worker processes, against the single-run path in the same session
+Prints figures, asserts nothing (bench.py discovers this module).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from . import binaries, fastpath, frm, rundata
+from .bench import Figure
+
+MODEL = "fw-davbg"
+BETAS = [float(b) for b in np.linspace(0.80, 0.95, 20)]
+WS = [0, 5, 10, 15, 20, 30, 40, 60, 80, 115]
+TARGET_SWEEPS_PER_S = 8.0
+WORKERS = 2
+
+
+def grid_points():
+    return [{"tmd.beta": b, "controller.w_per_s": w} for b in BETAS for w in WS]
+
+
+def _fast_point(params):
+    d = fastpath.evaluate_indices(MODEL, params)
+    return d["I1"], d["I2"], d["cpu_s"]
+
+
+def _single_point(params):
+    d = fastpath.evaluate_indices_single(MODEL, params)
+    return d["I1"], d["I2"], d["cpu_s"]
+
+
+def run_grid(points, fn=_fast_point, workers=WORKERS, chunksize=4):
+    """[(I1, I2, cpu_s)] in point order and the wall time (worker start included)."""
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        out = list(ex.map(fn, points, chunksize=chunksize))
+    return out, time.perf_counter() - t0
+
+
+def bench_sweep_breakdown():
+    """One 200 s fw-davbg sweep: process start, emulator loop, .npy/.json I/O, load, FRM."""
+    exe = binaries.rig_emu_path()
+    with tempfile.TemporaryDirectory(prefix="satmd-bench-") as tmp:
+        prefix = os.path.join(tmp, MODEL)
+        t0 = time.perf_counter()
+        subprocess.run([exe, "run", "--model", MODEL, "--set", "excitation.duration_s=0.001",
+                        "--out", prefix, "--quiet"], capture_output=True, check=True)
+        t_start = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        p = binaries.rig_emu(["run", "--model", MODEL, "--out", prefix, "--quiet"])
+        t_proc = time.perf_counter() - t0
+        meta = json.loads(p.stdout.splitlines()[-1])
+        t0 = time.perf_counter()
+        run = rundata.load_npy_pair(prefix)
+        t_load = time.perf_counter() - t0
+        size = os.path.getsize(prefix + ".npy")
+    t0 = time.perf_counter()
+    a = frm.analyse(run["force_N"], run["x_m"], run.rate_hz, run.k_Npm, run.f_primary_hz)
+    t_frm = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fastpath.summarise(run.columns, run.meta)
+    t_sum = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import satmd_tools.cli"], check=True,
+                   cwd=os.path.join(binaries.ROOT, "tools"))
+    t_py = time.perf_counter() - t0
+    yield Figure("sweep: rig-emu process start + exit (no steps)", t_start, "s")
+    yield Figure("sweep: emulator loop, wall_s (reported)", meta["wall_s"], "s")
+    yield Figure("sweep: emulator loop, cpu_s (reported)", meta["cpu_s"], "s")
+    yield Figure("sweep: rig-emu process, whole", t_proc, "s",
+                 f"beyond the loop (start, params, {size / 1e6:.0f} MB .npy write): "
+                 f"{t_proc - meta['wall_s']:.3f} s")
+    yield Figure("sweep: np.load of .npy + .json", t_load, "s")
+    yield Figure("sweep: frm.analyse (Welch H1 + I1/I2)", t_frm, "s", f"I1 {a.indices.I1:.3f}")
+    yield Figure("sweep: all indices (fastpath.summarise)", t_sum, "s")
+    yield Figure("sweep: python start + import satmd_tools.cli", t_py, "s",
+                 "paid per point by ./satmd eval")
+    fastpath.evaluate_indices(MODEL, {})  # worker started, not timed
+    t0 = time.perf_counter()
+    meta2, _ = fastpath.run_columns(MODEL, {})
+    t_srv = time.perf_counter() - t0
+    yield Figure("fastpath: rig-emu serve run + 3 series over the pipe", t_srv, "s",
+                 f"beyond the loop: {t_srv - meta2['wall_s']:.3f} s")
+
+
+def bench_grid_fastpath():
+    """200-point beta x w grid of fw-davbg (200 s sweeps, I1 and I2) on 2 processes."""
+    pts = grid_points()
+    res, wall = run_grid(pts)
+    rate = len(pts) / wall
+    cpu = float(np.mean([r[2] for r in res]))
+    yield Figure("grid: 200 points, fastpath, 2 processes", wall, "s",
+                 f"target <= {len(pts) / TARGET_SWEEPS_PER_S:.0f} s: "
+                 f"ratio {wall / (len(pts) / TARGET_SWEEPS_PER_S):.2f}")
+    yield Figure("grid: sweeps per second", rate, "1/s", f"target >= {TARGET_SWEEPS_PER_S:g}")
+    yield Figure("grid: mean emulator cpu_s per sweep", cpu, "s")
+    i = int(np.argmin([r[0] for r in res]))
+    yield Figure("grid: best I1", res[i][0], "", f"at {pts[i]}")
+    # the single-run path (rig-emu run into files, load, analyse) on 8 points of the
+    # same grid, 2 in parallel, extrapolated; the same points must give the same numbers
+    sample = list(range(0, len(pts), len(pts) // 8))[:8]
+    old, wall_old = run_grid([pts[j] for j in sample], _single_point, chunksize=1)
+    same = all(old[n][:2] == res[j][:2] for n, j in enumerate(sample))
+    per_s_old = len(sample) / wall_old
+    yield Figure("grid: single-run path, sweeps per second", per_s_old, "1/s",
+                 f"{len(sample)} points, 2 processes; 200 points would take "
+                 f"{len(pts) / per_s_old:.1f} s")
+    yield Figure("grid: speed-up over the single-run path", rate / per_s_old, "x",
+                 f"indices identical on the {len(sample)} common points: {same}")
