@@ -33,17 +33,19 @@ def grid_points():
 
 
 def _fast_point(params):
+    c0 = time.process_time()
     d = fastpath.evaluate_indices(MODEL, params)
-    return d["I1"], d["I2"], d["cpu_s"]
+    return d["I1"], d["I2"], d["cpu_s"], time.process_time() - c0
 
 
 def _single_point(params):
+    c0 = time.process_time()
     d = fastpath.evaluate_indices_single(MODEL, params)
-    return d["I1"], d["I2"], d["cpu_s"]
+    return d["I1"], d["I2"], d["cpu_s"], time.process_time() - c0
 
 
 def run_grid(points, fn=_fast_point, workers=WORKERS, chunksize=4):
-    """[(I1, I2, cpu_s)] in point order and the wall time (worker start included)."""
+    """[(I1, I2, emulator cpu_s, Python CPU s)] in point order and the wall time (worker start included)."""
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers) as ex:
         out = list(ex.map(fn, points, chunksize=chunksize))
@@ -106,17 +108,23 @@ def bench_grid_fastpath():
                  f"target <= {len(pts) / TARGET_SWEEPS_PER_S:.0f} s: "
                  f"ratio {wall / (len(pts) / TARGET_SWEEPS_PER_S):.2f}")
     yield Figure("grid: sweeps per second", rate, "1/s", f"target >= {TARGET_SWEEPS_PER_S:g}")
+    py = float(np.mean([r[3] for r in res]))
     yield Figure("grid: mean emulator cpu_s per sweep", cpu, "s")
+    yield Figure("grid: mean Python CPU per sweep (read + analysis)", py, "s")
+    yield Figure("grid: 2-core ceiling from CPU per sweep", 2.0 / (cpu + py), "1/s",
+                 "what an otherwise idle machine allows (wall is inflated by other load)")
     i = int(np.argmin([r[0] for r in res]))
     yield Figure("grid: best I1", res[i][0], "", f"at {pts[i]}")
-    # the single-run path (rig-emu run into files, load, analyse) on 8 points of the
+    # the single-run path (rig-emu run into files, load, analyse) on 20 points of the
     # same grid, 2 in parallel, extrapolated; the same points must give the same numbers
-    sample = list(range(0, len(pts), len(pts) // 8))[:8]
+    sample = list(range(0, len(pts), len(pts) // 20))[:20]
     old, wall_old = run_grid([pts[j] for j in sample], _single_point, chunksize=1)
     same = all(old[n][:2] == res[j][:2] for n, j in enumerate(sample))
     per_s_old = len(sample) / wall_old
     yield Figure("grid: single-run path, sweeps per second", per_s_old, "1/s",
                  f"{len(sample)} points, 2 processes; 200 points would take "
                  f"{len(pts) / per_s_old:.1f} s")
+    yield Figure("grid: single-run path, Python CPU per sweep (load + analysis)",
+                 float(np.mean([r[3] for r in old])), "s")
     yield Figure("grid: speed-up over the single-run path", rate / per_s_old, "x",
                  f"indices identical on the {len(sample)} common points: {same}")
