@@ -32,20 +32,37 @@ def grid_points():
     return [{"tmd.beta": b, "controller.w_per_s": w} for b in BETAS for w in WS]
 
 
+def _proc_cpu_s(pid) -> float:
+    """user + system CPU of a live process (Linux /proc, clock ticks)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            f = fh.read().rsplit(")", 1)[1].split()
+        return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
 def _fast_point(params):
-    c0 = time.process_time()
+    """(I1, I2, emulator loop cpu_s, CPU of every process for this point)"""
+    w = fastpath.worker()
+    if not w.alive():
+        w._start()
+    c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
     d = fastpath.evaluate_indices(MODEL, params)
-    return d["I1"], d["I2"], d["cpu_s"], time.process_time() - c0
+    return (d["I1"], d["I2"], d["cpu_s"],
+            time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0)
 
 
 def _single_point(params):
-    c0 = time.process_time()
+    t0 = os.times()
     d = fastpath.evaluate_indices_single(MODEL, params)
-    return d["I1"], d["I2"], d["cpu_s"], time.process_time() - c0
+    t1 = os.times()
+    return (d["I1"], d["I2"], d["cpu_s"], t1.user + t1.system - t0.user - t0.system
+            + t1.children_user + t1.children_system - t0.children_user - t0.children_system)
 
 
 def run_grid(points, fn=_fast_point, workers=WORKERS, chunksize=4):
-    """[(I1, I2, emulator cpu_s, Python CPU s)] in point order and the wall time (worker start included)."""
+    """[(I1, I2, emulator cpu_s, CPU s of all processes)] in point order and the wall time (worker start included)."""
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers) as ex:
         out = list(ex.map(fn, points, chunksize=chunksize))
@@ -108,10 +125,11 @@ def bench_grid_fastpath():
                  f"target <= {len(pts) / TARGET_SWEEPS_PER_S:.0f} s: "
                  f"ratio {wall / (len(pts) / TARGET_SWEEPS_PER_S):.2f}")
     yield Figure("grid: sweeps per second", rate, "1/s", f"target >= {TARGET_SWEEPS_PER_S:g}")
-    py = float(np.mean([r[3] for r in res]))
-    yield Figure("grid: mean emulator cpu_s per sweep", cpu, "s")
-    yield Figure("grid: mean Python CPU per sweep (read + analysis)", py, "s")
-    yield Figure("grid: 2-core ceiling from CPU per sweep", 2.0 / (cpu + py), "1/s",
+    tot = float(np.mean([r[3] for r in res]))
+    yield Figure("grid: mean emulator loop cpu_s per sweep", cpu, "s")
+    yield Figure("grid: mean CPU per sweep, all processes", tot, "s",
+                 f"beyond the loop: {tot - cpu:.3f} s (request, pipe, analysis)")
+    yield Figure("grid: 2-core ceiling from CPU per sweep", 2.0 / tot, "1/s",
                  "what an otherwise idle machine allows (wall is inflated by other load)")
     i = int(np.argmin([r[0] for r in res]))
     yield Figure("grid: best I1", res[i][0], "", f"at {pts[i]}")
@@ -124,7 +142,10 @@ def bench_grid_fastpath():
     yield Figure("grid: single-run path, sweeps per second", per_s_old, "1/s",
                  f"{len(sample)} points, 2 processes; 200 points would take "
                  f"{len(pts) / per_s_old:.1f} s")
-    yield Figure("grid: single-run path, Python CPU per sweep (load + analysis)",
-                 float(np.mean([r[3] for r in old])), "s")
+    tot_old = float(np.mean([r[3] for r in old]))
+    cpu_old = float(np.mean([r[2] for r in old]))
+    yield Figure("grid: single-run path, CPU per sweep, all processes", tot_old, "s",
+                 f"beyond the loop: {tot_old - cpu_old:.3f} s (process, files, load, analysis); "
+                 f"2-core ceiling {2.0 / tot_old:.2f} 1/s")
     yield Figure("grid: speed-up over the single-run path", rate / per_s_old, "x",
                  f"indices identical on the {len(sample)} common points: {same}")
