@@ -11,6 +11,8 @@ from conftest import last_json, run_satmd
 
 from satmd_tools import fastpath, rundata
 
+KEYS = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2", "wall_s",
+        "sim_s", "damper_power_W", "on_fraction")
 CASES = [
     ("fw-davbg", {"excitation.duration_s": 20}),
     ("fw-davbg", {"excitation.duration_s": 20, "tmd.beta": 0.83, "controller.w_per_s": 60}),
@@ -23,11 +25,13 @@ CASES = [
 def test_fast_equals_single_run_bit_for_bit(rig_emu, model, params):
     fast = fastpath.evaluate_indices(model, params, want_series=True)
     single = fastpath.evaluate_indices_single(model, params, want_series=True)
-    for k in ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2", "sim_s"):
-        assert fast[k] == single[k], (k, fast[k], single[k])  # exact, not approximate
-    assert fast["params"] == single["params"]
+    assert set(fast) == set(single) >= set(KEYS)
+    for k in fast:
+        if k not in ("series", "wall_s"):
+            assert fast[k] == single[k], (k, fast[k], single[k])  # exact, not approximate
+    meta, _ = fastpath.run_columns(model, params, series=())
     for k, v in params.items():
-        assert fast["params"][k] == v
+        assert meta["params"][k] == v
     for name in rundata.COLUMNS:
         assert np.array_equal(fast["series"][name], single["series"][name]), name
     assert 1.0 < fast["I1"] < 100.0 and fast["I2"] > 0.1
@@ -43,6 +47,30 @@ def test_fast_equals_satmd_eval_full_sweep(rig_emu):
     fast = fastpath.evaluate_indices("fw-davbg", sets)
     assert (fast["I1"], fast["I2"], fast["r_peak"]) == (ev["I1"], ev["I2"], ev["r_peak"])
     assert fast["sim_s"] == 200.0 and set(fastpath.NEEDED) <= set(rundata.COLUMNS)
+
+
+def test_same_as_api_single_run_path(rig_emu):
+    """The API's own single-run analysis (satmd_tools.api.indices_of), where present."""
+    api = pytest.importorskip("satmd_tools.api")
+    model, params = CASES[1]
+    run = api._run(model, params, None)
+    ref = api.indices_of(run)
+    fast = fastpath.evaluate_indices(model, params)
+    assert set(ref) <= set(fast)
+    for k in ref:
+        if k != "wall_s":
+            assert fast[k] == ref[k], (k, fast[k], ref[k])
+
+
+def test_accel_is_the_equation_of_motion(rig_emu):
+    """a_rms from the equation of motion agrees with d(x')/dt of the written velocity."""
+    d = fastpath.evaluate_indices("ref-dbg", {"excitation.duration_s": 20}, want_series=True)
+    meta, cols = fastpath.run_columns("ref-dbg", {"excitation.duration_s": 20},
+                                      series=rundata.COLUMNS)
+    acc = fastpath.primary_accel(cols, meta)
+    num = np.gradient(cols["xd_mps"], 1.0 / meta["analysis_rate_hz"])
+    assert abs(np.std(acc) / np.std(num) - 1.0) < 0.01
+    assert d["a_rms_mps2"] > 0 and d["a_peak_mps2"] >= d["a_rms_mps2"]
 
 
 def test_bad_key_and_value_clear_error_worker_keeps_serving(rig_emu):

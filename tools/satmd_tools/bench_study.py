@@ -18,7 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from . import binaries, fastpath, frm, rundata
+from . import binaries, fastpath, frm, rundata, runner
 from .bench import Figure
 
 MODEL = "fw-davbg"
@@ -48,16 +48,19 @@ def _fast_point(params):
     if not w.alive():
         w._start()
     c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
-    d = fastpath.evaluate_indices(MODEL, params)
-    return (d["I1"], d["I2"], d["cpu_s"],
+    meta, cols = fastpath.run_columns(MODEL, params)
+    d = fastpath.summarise(cols, meta)
+    return (d["I1"], d["I2"], meta["cpu_s"],
             time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0)
 
 
 def _single_point(params):
     t0 = os.times()
-    d = fastpath.evaluate_indices_single(MODEL, params)
+    with tempfile.TemporaryDirectory(prefix="satmd-bench-") as tmp:
+        run = runner.run_inproc(MODEL, fastpath.set_args(params), None, tmp)
+    d = fastpath.summarise(run.columns, run.meta)
     t1 = os.times()
-    return (d["I1"], d["I2"], d["cpu_s"], t1.user + t1.system - t0.user - t0.system
+    return (d["I1"], d["I2"], run.meta["cpu_s"], t1.user + t1.system - t0.user - t0.system
             + t1.children_user + t1.children_system - t0.children_user - t0.children_system)
 
 
@@ -111,7 +114,7 @@ def bench_sweep_breakdown():
     t0 = time.perf_counter()
     meta2, _ = fastpath.run_columns(MODEL, {})
     t_srv = time.perf_counter() - t0
-    yield Figure("fastpath: rig-emu serve run + 3 series over the pipe", t_srv, "s",
+    yield Figure("fastpath: rig-emu serve run + 6 series over the pipe", t_srv, "s",
                  f"beyond the loop: {t_srv - meta2['wall_s']:.3f} s")
 
 
