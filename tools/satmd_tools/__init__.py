@@ -11,6 +11,8 @@ tests/python/test_imports.py checks the graph has no cycle):
     runner     running sweeps through a transport (in-process rig-emu, or LCM); load any run
     results    one run's indices as eval / analyze print them
     plot       FRM comparison plot (PNG)
+    api        the Python API: evaluate / evaluate_point (one sweep), study (a DataFrame)
+    executors  where study points run: embedded Dask cluster, existing cluster, pool, serial
     cli_args, cli_runs, cli_analyze, lcm_set, cli   ./satmd
     bench, bench_lcm   make bench
 """

@@ -1,0 +1,228 @@
+"""The satmd Python API: one sweep's indices and time series, and whole studies.
+
+    from satmd_tools import api
+    r = api.evaluate("fw-davbg", **{"tmd.beta": 0.87})   # or tmd__beta=0.87
+    r.indices["I1"], r.series["x_m"]                      # floats, numpy arrays
+    d = api.evaluate_point("fw-davbg", {"tmd.beta": 0.87}) # indices only (what studies call)
+    df = api.study("examples/grid_beta_w.toml")            # a pandas DataFrame, one row per run
+
+Parameter keys are the rig-emu keys (`./satmd params`), which contain dots. Python keyword
+arguments cannot, so `evaluate` also takes a double underscore for each dot:
+`tmd__beta=0.87` is `tmd.beta=0.87`. A dict passed positionally works too.
+
+The indices are exactly what `./satmd eval --model M --set k=v ... --json` prints (the same
+run and the same satmd_tools.frm.analyse call, so I1/I2 agree to the last digit). When
+satmd_tools.fastpath is present (a persistent emulator worker, no files per point),
+evaluate_point uses it for the default band and analysis rate.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import math
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import frm, rundata, runner
+from .binaries import EmuError
+
+# what every evaluate_point result holds (a_* and damper figures when the run gives them)
+INDEX_KEYS = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2",
+              "wall_s", "sim_s")
+
+
+
+def _optional(name: str):
+    """satmd_tools.<name> if this checkout has it, else None. By name (importlib), so the
+    layering test does not require modules that are optional here; they must not import
+    api themselves."""
+    try:
+        return importlib.import_module(f"{__package__}.{name}")
+    except ModuleNotFoundError as e:
+        if e.name not in (f"{__package__}.{name}", f"{__package__}.{name.split('.')[0]}"):
+            raise
+        return None
+
+
+_fastpath = _optional("fastpath")  # a persistent emulator worker, no files per point
+
+
+@dataclass
+class EvalResult:
+    """One sweep: `indices` (floats, see INDEX_KEYS), `series` (name -> 1-D numpy array,
+    all the same length: t_s, force_N, x_m, xd_mps, xa_m, xad_mps, damper_force_N, cmd_V,
+    a_mps2) and `meta` (the run's JSON: resolved params, counters, k_Npm, ...)."""
+
+    model: str
+    params: dict
+    indices: dict
+    series: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+
+    def __getitem__(self, key: str):
+        return self.indices[key]
+
+
+def key_of(name: str) -> str:
+    """Keyword-argument name -> rig-emu key: 'tmd__beta' -> 'tmd.beta' (dotted keys pass)."""
+    return name.replace("__", ".")
+
+
+def _set_args(params: dict) -> list:
+    out = []
+    for k, v in params.items():
+        if not isinstance(k, str) or not k.strip():
+            raise ValueError(f"parameter key {k!r}: expected a rig-emu key such as 'tmd.beta'")
+        if isinstance(v, bool):
+            raise ValueError(f"parameter {k}={v!r}: expected a number or a string, not a bool")
+        if isinstance(v, float):
+            if not math.isfinite(v):
+                raise ValueError(f"parameter {k}={v!r}: not a finite number")
+            s = repr(v)
+        elif isinstance(v, (int, np.integer)):
+            s = str(int(v))
+        elif isinstance(v, np.floating):
+            s = repr(float(v))
+        elif isinstance(v, str):
+            s = v
+        else:
+            raise ValueError(f"parameter {k}={v!r}: expected a number or a string, "
+                             f"not {type(v).__name__}")
+        out.append(f"{k}={s}")
+    return out
+
+
+def primary_accel(run: rundata.RunData) -> np.ndarray:
+    """Primary acceleration x'' (m/s^2) from the equation of motion (docs/physics.md, the
+    structure) at the written samples: m x'' = F - (k+ka) x - (c+ca) x' + ka xa + ca xa' - F_d.
+    The written force and damper force are those of the step that ends at the row, so this
+    is the emulator's x'' to a fraction of a step (within ~0.2 % RMS of d(x')/dt)."""
+    m = run.meta
+    p = m.get("params", {})
+    need = ("m_kg", "ma_kg", "k_Npm", "ka_Npm")
+    if any(k not in m for k in need) or any(k not in p for k in ("primary.zeta", "tmd.zeta",
+                                                                   "tmd.beta")):
+        raise rundata.RunDataError(f"{run.source}: no plant constants to derive x''")
+    w1 = 2.0 * math.pi * run.f_primary_hz
+    c = 2.0 * float(p["primary.zeta"]) * m["m_kg"] * w1
+    ca = 2.0 * float(p["tmd.zeta"]) * m["ma_kg"] * w1 * float(p["tmd.beta"])
+    ka = m["ka_Npm"]
+    return (run["force_N"] - (m["k_Npm"] + ka) * run["x_m"] - (c + ca) * run["xd_mps"]
+            + ka * run["xa_m"] + ca * run["xad_mps"] - run["damper_force_N"]) / m["m_kg"]
+
+
+def indices_of(run: rundata.RunData, band=frm.DEFAULT_BAND, analysis_rate_hz=None) -> dict:
+    """The index dict of one loaded run (the same analysis as `./satmd eval`)."""
+    a = frm.analyse(run["force_N"], run["x_m"], run.rate_hz, run.k_Npm, run.f_primary_hz,
+                    band=band, analysis_rate_hz=analysis_rate_hz)
+    x = run["x_m"]
+    d = {"I1": a.indices.I1, "I2": a.indices.I2, "r_peak": a.indices.r_peak,
+         "x_rms_m": frm.rms(x), "x_peak_m": float(np.max(np.abs(x)))}
+    try:
+        acc = primary_accel(run)
+        d.update(a_rms_mps2=frm.rms(acc), a_peak_mps2=float(np.max(np.abs(acc))))
+    except rundata.RunDataError:
+        pass
+    m = run.meta
+    for key in ("wall_s", "sim_s"):
+        if key in m:
+            d[key] = float(m[key])
+    c = m.get("counters", {})
+    for key in ("damper_power_W", "on_fraction"):
+        if isinstance(c.get(key), (int, float)):
+            d[key] = float(c[key])
+    return d
+
+
+def _run(model, params, config):
+    tmp = tempfile.TemporaryDirectory(prefix="satmd-api-")
+    try:
+        run = runner.run_inproc(model, _set_args(params), config, tmp.name)
+    finally:
+        tmp.cleanup()  # the arrays are in memory already
+    return run
+
+
+def evaluate_point(model: str, params: dict | None = None, *, config: str | None = None,
+                   band=frm.DEFAULT_BAND, analysis_rate_hz: float | None = None) -> dict:
+    """Indices of one sweep of `model` with `params` ({rig-emu key: value}) overridden:
+    {I1, I2, r_peak, x_rms_m, x_peak_m, a_rms_mps2, a_peak_mps2, wall_s, sim_s, ...}.
+    Raises EmuError (bad key/value: rig-emu's message) or frm.AnalysisError."""
+    params = dict(params or {})
+    t0 = time.perf_counter()
+    if (_fastpath is not None and config is None and analysis_rate_hz is None
+            and tuple(band) == tuple(frm.DEFAULT_BAND)):
+        d = dict(_fastpath.evaluate_indices(model, params))
+        d.pop("series", None)
+    else:
+        d = indices_of(_run(model, params, config), band, analysis_rate_hz)
+    d["total_wall_s"] = time.perf_counter() - t0
+    return d
+
+
+def evaluate_item(item) -> dict:
+    """evaluate_point(*item) for item = (model, params): a top-level, picklable function for
+    executors (satmd_tools.executors) to send to worker processes."""
+    model, params = item
+    return evaluate_point(model, params)
+
+
+def _params_from(args, kwargs) -> dict:
+    params = {}
+    for a in args:
+        if not isinstance(a, dict):
+            raise TypeError(f"evaluate: positional parameters must be a dict, got "
+                            f"{type(a).__name__}")
+        params.update(a)
+    params.update({key_of(k): v for k, v in kwargs.items()})
+    return params
+
+
+def evaluate(model: str, *params_dicts, config: str | None = None, band=frm.DEFAULT_BAND,
+             analysis_rate_hz: float | None = None, **params) -> EvalResult:
+    """One sweep with its indices and time series.
+
+    evaluate("fw-davbg", **{"tmd.beta": 0.87}) == evaluate("fw-davbg", tmd__beta=0.87)
+    == evaluate("fw-davbg", {"tmd.beta": 0.87}). A double underscore in a keyword stands
+    for a dot; config, band and analysis_rate_hz are options, not parameters."""
+    p = _params_from(params_dicts, params)
+    t0 = time.perf_counter()
+    run = _run(model, p, config)
+    ind = indices_of(run, band, analysis_rate_hz)
+    ind["total_wall_s"] = time.perf_counter() - t0
+    series = dict(run.columns)
+    try:
+        series["a_mps2"] = primary_accel(run)
+    except rundata.RunDataError:
+        pass
+    return EvalResult(model=model, params=p, indices=ind, series=series, meta=run.meta)
+
+
+def study(path_or_dict, executor: str = "dask", workers: int | None = None,
+          scheduler: str | None = None, out: str | None = None, **kwargs):
+    """Run a study (a study TOML file's path, or the same content as a dict) and return
+    its table as a pandas DataFrame, one row per run. executor: "dask" (an embedded
+    LocalCluster, or the cluster at `scheduler`="tcp://HOST:PORT"), "local" (a process
+    pool) or "serial"; workers: processes (default: the CPU count); out: the result
+    folder (Parquet parts + CSV; a rerun resumes). Built on satmd_tools.study.runner."""
+    study_runner = _optional("study.runner")
+    if study_runner is None:
+        raise NotImplementedError("api.study needs the satmd_tools.study package "
+                                  "(satmd_tools/study/runner.py), which this checkout lacks")
+    from . import executors
+    kw = dict(kwargs)
+    sig = inspect.signature(study_runner.run_study).parameters
+    if out is not None:
+        kw["out"] = out
+    if "evaluate" in sig:
+        kw.setdefault("evaluate", evaluate_point)
+    with executors.make_executor(executor, workers=workers, scheduler=scheduler) as ex:
+        return study_runner.run_study(path_or_dict, ex, **kw)
+
+
+__all__ = ["EvalResult", "EmuError", "INDEX_KEYS", "evaluate", "evaluate_item",
+           "evaluate_point", "indices_of", "key_of", "primary_accel", "study"]

@@ -1,0 +1,213 @@
+"""Where a study's points run: an embedded Dask cluster, an existing one, a process pool,
+or this process.
+
+    with make_executor("dask", workers=2) as ex:          # LocalCluster on 127.0.0.1
+        for i, result in ex.submit_all(fn, items):        # completion order
+            ...
+
+kinds
+  dask    distributed.LocalCluster(host="127.0.0.1", dashboard_address=None,
+          n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True);
+          with scheduler="tcp://HOST:PORT" a Client of that existing cluster instead
+          (its workers need this package and the built rig-emu: see ship_package and
+          tools/README.md, Studies)
+  local   concurrent.futures.ProcessPoolExecutor(max_workers=workers or os.cpu_count())
+  serial  one after the other in this process (debugging, profiling)
+
+fn must be a top-level (picklable) function of one argument. An exception raised by fn
+is raised from submit_all's iterator; the points not yet started are cancelled.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import zipfile
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+KINDS = ("dask", "local", "serial")
+PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+class ExecutorError(ValueError):
+    """A bad executor request: the message names the option, the value and what is allowed."""
+
+
+class Executor:
+    """Base: submit_all(fn, items) -> iterator of (index, result); close(); `with`."""
+
+    kind = "?"
+    workers = 1
+
+    def submit_all(self, fn, items):
+        raise NotImplementedError
+
+    def close(self):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def describe(self) -> str:
+        return f"{self.kind}, {self.workers} worker{'s' if self.workers != 1 else ''}"
+
+
+class SerialExecutor(Executor):
+    kind = "serial"
+
+    def submit_all(self, fn, items):
+        for i, item in enumerate(list(items)):
+            yield i, fn(item)
+
+
+class LocalExecutor(Executor):
+    kind = "local"
+
+    def __init__(self, workers: int):
+        self.workers = workers
+        self._pool = ProcessPoolExecutor(max_workers=workers)
+
+    def submit_all(self, fn, items):
+        futs = {self._pool.submit(fn, item): i for i, item in enumerate(list(items))}
+        try:
+            for f in as_completed(futs):
+                yield futs[f], f.result()
+        finally:
+            for f in futs:
+                f.cancel()
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _worker_env() -> dict:
+    """Environment for embedded Dask workers: the package's folder on PYTHONPATH (so a
+    script that put it on sys.path by hand still works) and the build overrides."""
+    tools = os.path.dirname(PACKAGE_DIR)
+    path = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env = {"PYTHONPATH": os.pathsep.join([tools] + [p for p in path if p != tools])}
+    for k in ("SATMD_BUILD", "SATMD_RIG_EMU", "SATMD_CTRL"):
+        if k in os.environ:
+            env[k] = os.environ[k]
+    return env
+
+
+class DaskExecutor(Executor):
+    kind = "dask"
+
+    def __init__(self, workers: int | None, scheduler: str | None):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as e:  # pinned in tools/requirements.txt
+            raise ExecutorError(f"executor 'dask' needs dask.distributed ({e}); "
+                                f"use --executor local or run scripts/bootstrap.sh") from None
+        self._cluster = None
+        self.scheduler = scheduler
+        if scheduler:
+            self._client = Client(scheduler, timeout=30)
+            self.workers = len(self._client.scheduler_info().get("workers", {}))
+        else:
+            self.workers = workers or os.cpu_count() or 1
+            old = os.environ.get("PYTHONPATH")
+            os.environ["PYTHONPATH"] = _worker_env()["PYTHONPATH"]  # spawned workers read it
+            try:
+                self._cluster = LocalCluster(
+                    host="127.0.0.1", dashboard_address=None, n_workers=self.workers,
+                    threads_per_worker=1, processes=True, silence_logs=50,
+                    env=_worker_env())
+            finally:
+                if old is None:
+                    os.environ.pop("PYTHONPATH", None)
+                else:
+                    os.environ["PYTHONPATH"] = old
+            self._client = Client(self._cluster)
+
+    @property
+    def client(self):
+        return self._client
+
+    def submit_all(self, fn, items):
+        from distributed import as_completed as dask_completed
+        items = list(items)
+        futs = self._client.map(fn, items, pure=False)
+        index = {f.key: i for i, f in enumerate(futs)}
+        try:
+            for f in dask_completed(futs):
+                yield index[f.key], f.result()
+        finally:
+            for f in futs:
+                f.cancel()
+
+    def describe(self) -> str:
+        where = self.scheduler or "embedded LocalCluster on 127.0.0.1"
+        return f"dask ({where}), {self.workers} worker{'s' if self.workers != 1 else ''}"
+
+    def close(self):
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def _check_workers(workers):
+    if workers is None:
+        return None
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ExecutorError(f"workers={workers!r}: expected a whole number >= 1")
+    return workers
+
+
+def make_executor(kind: str = "dask", workers: int | None = None,
+                  scheduler: str | None = None) -> Executor:
+    """An Executor of `kind` (dask | local | serial); see the module docstring."""
+    workers = _check_workers(workers)
+    if scheduler is not None:
+        if kind != "dask":
+            raise ExecutorError(f"scheduler={scheduler!r} needs executor 'dask', not '{kind}'")
+        if not (isinstance(scheduler, str) and scheduler.startswith(("tcp://", "tls://"))
+                and ":" in scheduler.split("://", 1)[1]):
+            raise ExecutorError(f"scheduler={scheduler!r}: expected tcp://HOST:PORT")
+    if kind == "dask":
+        return DaskExecutor(workers, scheduler)
+    if kind == "local":
+        return LocalExecutor(workers or os.cpu_count() or 1)
+    if kind == "serial":
+        return SerialExecutor()
+    raise ExecutorError(f"executor '{kind}': allowed {', '.join(KINDS)}")
+
+
+def package_zip(path: str | None = None) -> str:
+    """A zip of the satmd_tools package (for Client.upload_file); returns its path."""
+    path = path or os.path.join(tempfile.mkdtemp(prefix="satmd-pkg-"), "satmd_tools.zip")
+    root = os.path.dirname(PACKAGE_DIR)
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for dirpath, dirnames, files in os.walk(PACKAGE_DIR):
+            dirnames[:] = [d for d in dirnames if d != "__pycache__"]
+            for f in files:
+                if f.endswith(".py"):
+                    full = os.path.join(dirpath, f)
+                    z.write(full, os.path.relpath(full, root))
+    return path
+
+
+def ship_package(client, rig_emu: str | None = None) -> None:
+    """Make an existing cluster's workers able to run points: upload this package (a zip
+    on each worker's sys.path) and, if given, point them at a rig-emu binary that exists
+    at that absolute path on every worker (SATMD_RIG_EMU)."""
+    client.upload_file(package_zip())
+    if rig_emu:
+        def _set(exe=rig_emu):
+            os.environ["SATMD_RIG_EMU"] = exe
+            return os.access(exe, os.X_OK)
+        ok = client.run(_set)
+        bad = [w for w, v in ok.items() if not v]
+        if bad:
+            raise ExecutorError(f"rig-emu '{rig_emu}' is not executable on worker(s) "
+                                f"{', '.join(bad)}")
+
+
+__all__ = ["Executor", "ExecutorError", "KINDS", "make_executor", "package_zip",
+           "ship_package"]
