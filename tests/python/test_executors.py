@@ -114,3 +114,37 @@ def test_package_zip_has_the_package(tmp_path):
     z = executors.package_zip(str(tmp_path / "p.zip"))
     names = zipfile.ZipFile(z).namelist()
     assert "satmd_tools/api.py" in names and "satmd_tools/binaries.py" in names
+
+
+TINY = {"study": {"name": "tiny", "model": "ref-dbg", "kind": "grid"},
+        "set": {"excitation.duration_s": 12},
+        "grid": {"tmd.beta": {"list": [0.93, 0.965]}, "damper.f_max": {"list": [100, 130]}}}
+
+
+def _has_study():
+    return api._optional("study.runner") is not None
+
+
+@pytest.mark.skipif(_has_study(), reason="the study package is present")
+def test_study_without_package_says_so():
+    with pytest.raises(NotImplementedError, match="satmd_tools/study/runner.py"):
+        api.study(TINY, executor="serial")
+
+
+@pytest.mark.skipif(not _has_study(), reason="needs satmd_tools.study (the study runner)")
+def test_study_dask_equals_local(rig_emu, dask_ex, tmp_path):
+    t0 = time.perf_counter()
+    a = api.study(TINY, executor=dask_ex, out=str(tmp_path / "dask"))
+    t1 = time.perf_counter()
+    b = api.study(TINY, executor="local", workers=2, out=str(tmp_path / "local"))
+    t2 = time.perf_counter()
+    print(f"tiny grid: dask {t1 - t0:.2f} s, local {t2 - t1:.2f} s")
+    assert len(a) == len(b) == 4
+    cols = [c for c in ("tmd.beta", "damper.f_max", "I1", "I2", "r_peak", "x_rms_m",
+                        "x_peak_m", "a_rms_mps2", "a_peak_mps2", "sim_s") if c in a.columns]
+    assert {"I1", "I2", "tmd.beta", "damper.f_max"} <= set(cols)
+    key = ["tmd.beta", "damper.f_max"]
+    a = a.sort_values(key).reset_index(drop=True)
+    b = b.sort_values(key).reset_index(drop=True)
+    assert a[cols].equals(b[cols])
+    assert a["I1"].nunique() == 4

@@ -202,26 +202,33 @@ def evaluate(model: str, *params_dicts, config: str | None = None, band=frm.DEFA
     return EvalResult(model=model, params=p, indices=ind, series=series, meta=run.meta)
 
 
-def study(path_or_dict, executor: str = "dask", workers: int | None = None,
+def study(path_or_dict, executor="dask", workers: int | None = None,
           scheduler: str | None = None, out: str | None = None, **kwargs):
     """Run a study (a study TOML file's path, or the same content as a dict) and return
-    its table as a pandas DataFrame, one row per run. executor: "dask" (an embedded
-    LocalCluster, or the cluster at `scheduler`="tcp://HOST:PORT"), "local" (a process
-    pool) or "serial"; workers: processes (default: the CPU count); out: the result
-    folder (Parquet parts + CSV; a rerun resumes). Built on satmd_tools.study.runner."""
+    its table as a pandas DataFrame, one row per run.
+
+    executor: "dask" (an embedded LocalCluster on 127.0.0.1, or the existing cluster at
+    scheduler="tcp://HOST:PORT"), "local" (a process pool), "serial", or an Executor from
+    satmd_tools.executors.make_executor (kept open: reuse one cluster for many studies).
+    workers: processes (default: the CPU count). out: the result folder (Parquet parts and
+    a CSV; a rerun resumes and runs no point twice). Built on satmd_tools.study.runner."""
     study_runner = _optional("study.runner")
     if study_runner is None:
         raise NotImplementedError("api.study needs the satmd_tools.study package "
                                   "(satmd_tools/study/runner.py), which this checkout lacks")
     from . import executors
+    spec_mod = _optional("study.spec")
+    spec = spec_mod.load(path_or_dict) if spec_mod is not None else path_or_dict
     kw = dict(kwargs)
     sig = inspect.signature(study_runner.run_study).parameters
     if out is not None:
         kw["out"] = out
     if "evaluate" in sig:
         kw.setdefault("evaluate", evaluate_point)
+    if isinstance(executor, executors.Executor):
+        return study_runner.run_study(spec, executor, **kw)
     with executors.make_executor(executor, workers=workers, scheduler=scheduler) as ex:
-        return study_runner.run_study(path_or_dict, ex, **kw)
+        return study_runner.run_study(spec, ex, **kw)
 
 
 __all__ = ["EvalResult", "EmuError", "INDEX_KEYS", "evaluate", "evaluate_item",
