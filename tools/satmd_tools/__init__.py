@@ -13,6 +13,7 @@ tests/python/test_imports.py checks the graph has no cycle):
     plot       FRM comparison plot (PNG)
     api        the Python API: evaluate / evaluate_point (one sweep), study (a DataFrame)
     executors  where study points run: embedded Dask cluster, existing cluster, pool, serial
+    report     plots of a study table: lines, 2-D maps, Pareto front, histograms, history
     cli_args, cli_runs, cli_analyze, lcm_set, cli   ./satmd
     bench, bench_lcm   make bench
 """
