@@ -86,3 +86,31 @@ def test_bad_value_type(value):
 def test_positional_must_be_dict():
     with pytest.raises(TypeError, match="dict"):
         api.evaluate("ref-dbg", 0.9)
+
+
+# ---- examples/thesis: one key each, around REF-DBG, the nominal value included ----
+
+THESIS = {"max_friction": ("damper.f_max", 130), "min_friction": ("damper.f_min_rel", 0.05),
+          "interface_stiffness": ("damper.sigma0", 6e5),
+          "actuator_bandwidth": ("damper.bandwidth_hz", 115), "tmd_damping": ("tmd.zeta", 0.01),
+          "off_tuning": ("tmd.beta", 0.965), "primary_damping": ("primary.zeta", 0.01)}
+
+
+@pytest.mark.parametrize("name", sorted(THESIS))
+def test_thesis_study_files(name):
+    import os
+    import tomllib
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "thesis",
+                        name + ".toml")
+    with open(path, "rb") as fh:
+        d = tomllib.load(fh)
+    key, nominal = THESIS[name]
+    assert d["study"]["model"] == "ref-dbg" and d["study"]["kind"] == "grid"
+    assert list(d["grid"]) == [key]
+    assert d["set"]["excitation.duration_s"] == 200  # the reference sweep
+    values = d["grid"][key]["list"]
+    assert nominal in values and values == sorted(values) and len(values) >= 8
+    spec_mod = api._optional("study.spec")
+    if spec_mod is not None:  # the study parser accepts it too
+        s = spec_mod.load(path)
+        assert s.varied == [key] and len(s.grid[key]) == len(values)

@@ -14,7 +14,9 @@ kinds
   local   concurrent.futures.ProcessPoolExecutor(max_workers=workers or os.cpu_count())
   serial  one after the other in this process (debugging, profiling)
 
-fn must be a top-level (picklable) function of one argument. An exception raised by fn
+fn must be a top-level (picklable) function of one argument. Dask's workers are spawned
+processes that import the calling script again: a script that makes a "dask" or "local"
+executor must do so under `if __name__ == "__main__":`. An exception raised by fn
 is raised from submit_all's iterator; the points not yet started are cancelled.
 """
 
@@ -118,7 +120,11 @@ class DaskExecutor(Executor):
                 self._cluster = LocalCluster(
                     host="127.0.0.1", dashboard_address=None, n_workers=self.workers,
                     threads_per_worker=1, processes=True, silence_logs=50,
-                    env=_worker_env())
+                    env=_worker_env(),
+                    # no dashboard; the scheduler's plain HTTP endpoint (health) on a free
+                    # loopback port rather than 8787, so two clusters do not collide
+                    scheduler_kwargs={"dashboard": False,
+                                      "dashboard_address": "127.0.0.1:0"})
             finally:
                 if old is None:
                     os.environ.pop("PYTHONPATH", None)
