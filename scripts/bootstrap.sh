@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # Install what satmd needs and is missing: Debian packages (scripts/debian-packages.txt)
-# and the project virtualenv .venv (tools/requirements.txt, pinned). Fast when all present.
+# and the project virtualenv .venv (tools/requirements.txt, pinned), with satmd_tools
+# importable from it. Fast and silent when all present; each first-run step says what it
+# installs and roughly how long it takes, then how long it took.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
+
+say() { echo "bootstrap: $*"; }
+took() { say "  done in $((SECONDS - $1)) s"; }
 
 pkgs=$(grep -v '^\s*#' scripts/debian-packages.txt | awk 'NF{print $1}')
 missing=()
@@ -11,10 +16,16 @@ for p in $pkgs; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
-  echo "bootstrap: installing Debian packages: ${missing[*]}"
+  t0=$SECONDS
+  say "installing ${#missing[@]} Debian packages with apt-get (first run: about 2-10 minutes" \
+      "for the full list, mostly the ARM toolchain, QEMU and the JDK): ${missing[*]}"
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
+  say "  apt-get update"
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  say "  apt-get install (one line per package as it is set up)"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
+    "${missing[@]}" 2>&1 | awk '/^Setting up /{print "bootstrap:   " $3; fflush()}'
+  took "$t0"
 fi
 
 # Python: prefer the interpreter on PATH (3.11 on the dev image), fall back to Debian's.
@@ -22,8 +33,30 @@ py=${PYTHON:-python3}
 stamp=.venv/.requirements.sha
 want=$(sha256sum tools/requirements.txt | cut -d' ' -f1)
 if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
-  echo "bootstrap: preparing .venv from tools/requirements.txt"
-  [ -x .venv/bin/python ] || "$py" -m venv .venv
-  .venv/bin/python -m pip install -q --disable-pip-version-check -r tools/requirements.txt
+  t0=$SECONDS
+  n=$(grep -cE '^[A-Za-z0-9]' tools/requirements.txt)
+  say "preparing .venv: $n pinned Python packages from tools/requirements.txt (numpy, scipy," \
+      "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 1-3 minutes, ~600 MB)"
+  [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
+  log=$(mktemp -t satmd-pip.XXXXXX)
+  if ! .venv/bin/python -m pip install --disable-pip-version-check -r tools/requirements.txt \
+      >"$log" 2>&1; then
+    tail -n 20 "$log" >&2
+    say "error: pip install failed (full log: $log)" >&2
+    exit 1
+  fi
+  grep -E '^Successfully installed' "$log" | tr ' ' '\n' | tail -n +3 |
+    awk '{printf "%s%s", (NR > 1 ? ", " : "bootstrap:   installed "), $0} END {if (NR) print ""}'
+  rm -f "$log"
   echo "$want" > "$stamp"
+  took "$t0"
+fi
+
+# `import satmd_tools` from the venv's Python without PYTHONPATH (the package stays in
+# tools/, edits take effect at once): a .pth file naming this checkout's tools folder.
+site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+pth="$site/satmd_tools.pth"
+if [ "$(cat "$pth" 2>/dev/null)" != "$root/tools" ]; then
+  say "making satmd_tools importable from .venv ($pth -> $root/tools)"
+  echo "$root/tools" > "$pth"
 fi
