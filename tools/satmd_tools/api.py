@@ -153,6 +153,7 @@ def evaluate_point(model: str, params: dict | None = None, *, config: str | None
     {I1, I2, r_peak, x_rms_m, x_peak_m, a_rms_mps2, a_peak_mps2, wall_s, sim_s, ...}.
     Raises EmuError (bad key/value: rig-emu's message) or frm.AnalysisError."""
     params = dict(params or {})
+    _set_args(params)  # the same ValueError for a bad value on either path
     t0 = time.perf_counter()
     if (_fastpath is not None and config is None and analysis_rate_hz is None
             and tuple(band) == tuple(frm.DEFAULT_BAND)):
