@@ -53,10 +53,11 @@ if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
 fi
 
 # `import satmd_tools` from the venv's Python without PYTHONPATH (the package stays in
-# tools/, edits take effect at once): a .pth file naming this checkout's tools folder.
+# tools/, edits take effect at once): a .pth file naming a checkout's tools folder. A venv
+# shared by several checkouts (worktrees) keeps the first one's, while it exists.
 site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
 pth="$site/satmd_tools.pth"
-if [ "$(cat "$pth" 2>/dev/null)" != "$root/tools" ]; then
+if [ ! -f "$pth" ] || [ ! -d "$(cat "$pth")/satmd_tools" ]; then
   say "making satmd_tools importable from .venv ($pth -> $root/tools)"
   echo "$root/tools" > "$pth"
 fi
