@@ -32,7 +32,8 @@ LABELS = {"I1": "I1 = max H (peak of the normalised FRM)",
           "a_rms_mps2": "primary x'' RMS (m/s²)", "a_peak_mps2": "primary |x''| peak (m/s²)",
           "r_peak": "r at the peak", "damper_power_W": "damper power (W)",
           "on_fraction": "fraction of time ON"}
-NOT_PARAMS = {"seed", "model", "version", "commit", "wall_s", "total_wall_s", "sim_s",
+NOT_PARAMS = {"seed", "model", "version", "commit", "git_commit", "git_describe", "point",
+              "wall_s", "total_wall_s", "sim_s",
               "key", "hash", "run", "eval", "study", "kind", "error", "status", "batch"}
 
 
@@ -286,7 +287,8 @@ def _objective(df, spec):
 
 def history_plot(df, out_dir, spec=None) -> list:
     """Objective per evaluation (in evaluation order) and the best so far."""
-    order = next((c for c in ("eval", "evaluation", "n_eval", "run") if c in df.columns), None)
+    order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
+                  if c in df.columns), None)
     d = df.sort_values(order) if order else df
     f, obj = _objective(d, spec)
     n = np.arange(1, len(f) + 1)
