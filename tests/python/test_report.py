@@ -91,4 +91,4 @@ def test_optimise_history(tmp_path):
                            indices=["I1"], name="opt", model="fw-davbg",
                            objective={"I1": 1.0})
     got = _names(report.make_report(df, spec, str(tmp_path)))
-    assert "history.png" in got and "pareto_I1_I2.png" in got
+    assert got == ["history.png", "pareto_I1_I2.png", "path_tmd.beta_controller.w_per_s.png"]

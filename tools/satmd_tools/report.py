@@ -8,7 +8,8 @@ that varies and is not an index):
   grid, two or more  a map of each index over the first two keys, the best point marked;
                      with more keys, the best over the others at each cell  (map_<I>_<k1>_<k2>.png)
                      and a line plot per key of the best over the others
-  optimise           objective and best-so-far against the evaluation number (history.png)
+  optimise           objective and best-so-far against the evaluation number (history.png),
+                     the path over the first two keys (path_<k1>_<k2>.png)
   montecarlo         histogram of I1 (and I2) with mean, std and 5/50/95 % percentiles
                      (hist_<I>.png), and each index against each varied key (mc_scatter.png)
   every kind         I1 against I2 with the non-dominated (Pareto) points highlighted
@@ -308,6 +309,34 @@ def history_plot(df, out_dir, spec=None) -> list:
     return written
 
 
+def trajectory_plot(df, kx, ky, out_dir, spec=None) -> list:
+    """An optimiser's path over two keys: the evaluations in order, coloured by the
+    objective, the start and the best marked (path_<k1>_<k2>.png)."""
+    order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
+                  if c in df.columns), None)
+    d = df.sort_values(order) if order else df
+    f, obj = _objective(d, spec)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 5.0))
+    ax.plot(d[kx], d[ky], "-", color="0.75", lw=0.8, zorder=1)
+    m = ax.scatter(d[kx], d[ky], c=f, cmap="viridis_r", s=28, zorder=2)
+    name = " + ".join(f"{w:g} {k}" if w != 1 else k for k, w in obj.items())
+    fig.colorbar(m, ax=ax, label=f"objective ({name})")
+    ax.plot([d[kx].iloc[0]], [d[ky].iloc[0]], "ks", ms=8, mfc="none", label="start")
+    if np.isfinite(f).any():
+        i = int(np.nanargmin(f))
+        ax.plot([d[kx].iloc[i]], [d[ky].iloc[i]], "r*", ms=16, mec="k",
+                label=f"best {f[i]:.4g}: {kx} = {d[kx].iloc[i]:.4g}, {ky} = {d[ky].iloc[i]:.4g}")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.35)
+    ax.set_xlabel(kx)
+    ax.set_ylabel(ky)
+    ax.set_title(_title(spec, d, f"optimiser path, {len(d)} evaluations"), fontsize=10)
+    written = []
+    _save(fig, os.path.join(out_dir, f"path_{_safe(kx)}_{_safe(ky)}.png"), written)
+    return written
+
+
 def make_report(df, spec=None, out_dir: str = ".") -> list:
     """Write the study's plots (see the module docstring) into out_dir (created if needed);
     returns the PNG paths written."""
@@ -328,8 +357,8 @@ def make_report(df, spec=None, out_dir: str = ".") -> list:
         written += line_plots(df, keys, indices, out_dir, spec)
     elif kind == "optimise":
         written += history_plot(df, out_dir, spec)
-        if len(keys) == 2:
-            written += map_plots(df, keys[0], keys[1], indices[:1], out_dir, spec)
+        if len(keys) >= 2:
+            written += trajectory_plot(df, keys[0], keys[1], out_dir, spec)
     elif kind == "montecarlo":
         written += histograms(df, indices, out_dir, spec)
         written += mc_scatter(df, [k for k in keys if not k.endswith("seed")][:6], indices,
