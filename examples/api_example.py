@@ -34,13 +34,14 @@ def main():
         print(f"  tmd.beta {beta}: I1 {d['I1']:.3f}, I2 {d['I2']:.3f}")
 
     # A small grid as a study (the same dict a study TOML file holds), on the embedded
-    # Dask cluster; the result is a pandas DataFrame, one row per run.
+    # Dask cluster; the result is a pandas DataFrame, one row per run. The table is also
+    # stored in out/study/api-example (a second run of this script reads it back).
     spec = {"study": {"name": "api example", "model": "fw-davbg", "kind": "grid"},
             "set": {"excitation.duration_s": 30},
             "grid": {"tmd.beta": {"list": [0.85, 0.87, 0.89]},
                      "controller.w_per_s": {"list": [10, 20]}}}
     try:
-        df = api.study(spec, executor="dask", workers=2)
+        df = api.study(spec, executor="dask", workers=2, out="out/study/api-example")
     except NotImplementedError as e:  # a checkout without the study runner
         print(f"study skipped: {e}")
         return
