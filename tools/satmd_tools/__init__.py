@@ -10,10 +10,13 @@ tests/python/test_imports.py checks the graph has no cycle):
     lcm_netns, lcm_run, lcm_transport   the closed loop over LCM in a private namespace
     runner     running sweeps through a transport (in-process rig-emu, or LCM); load any run
     results    one run's indices as eval / analyze print them
+    fastpath   one persistent `rig-emu serve` per process: a run's series over a pipe, no files
     plot       FRM comparison plot (PNG)
     api        the Python API: evaluate / evaluate_point (one sweep), study (a DataFrame)
     executors  where study points run: embedded Dask cluster, existing cluster, pool, serial
     report     plots of a study table: lines, 2-D maps, Pareto front, histograms, history
-    cli_args, cli_runs, cli_analyze, lcm_set, cli   ./satmd
-    bench, bench_lcm   make bench
+    study/     study files (spec, tomllines), grids and Monte Carlo draws (spaces),
+               optimisers (optimize), the Parquet store with resume (store), progress, runner
+    cli_args, cli_runs, cli_analyze, cli_study, lcm_set, cli   ./satmd
+    bench, bench_lcm, bench_study   make bench
 """
