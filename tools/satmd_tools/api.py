@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import frm, rundata, runner
+from . import fastpath as _fastpath
+from . import frm, indices, rundata, runner
 from .binaries import EmuError
 
 # what every evaluate_point result holds (a_* and damper figures when the run gives them)
@@ -48,7 +49,6 @@ def _optional(name: str):
         return None
 
 
-_fastpath = _optional("fastpath")  # a persistent emulator worker, no files per point
 
 
 @dataclass
@@ -97,45 +97,16 @@ def _set_args(params: dict) -> list:
 
 
 def primary_accel(run: rundata.RunData) -> np.ndarray:
-    """Primary acceleration x'' (m/s^2) from the equation of motion (docs/physics.md, the
-    structure) at the written samples: m x'' = F - (k+ka) x - (c+ca) x' + ka xa + ca xa' - F_d.
-    The written force and damper force are those of the step that ends at the row, so this
-    is the emulator's x'' to a fraction of a step (within ~0.2 % RMS of d(x')/dt)."""
-    m = run.meta
-    p = m.get("params", {})
-    need = ("m_kg", "ma_kg", "k_Npm", "ka_Npm")
-    if any(k not in m for k in need) or any(k not in p for k in ("primary.zeta", "tmd.zeta",
-                                                                   "tmd.beta")):
-        raise rundata.RunDataError(f"{run.source}: no plant constants to derive x''")
-    w1 = 2.0 * math.pi * run.f_primary_hz
-    c = 2.0 * float(p["primary.zeta"]) * m["m_kg"] * w1
-    ca = 2.0 * float(p["tmd.zeta"]) * m["ma_kg"] * w1 * float(p["tmd.beta"])
-    ka = m["ka_Npm"]
-    return (run["force_N"] - (m["k_Npm"] + ka) * run["x_m"] - (c + ca) * run["xd_mps"]
-            + ka * run["xa_m"] + ca * run["xad_mps"] - run["damper_force_N"]) / m["m_kg"]
+    """Primary acceleration x'' (m/s^2) of a loaded run (satmd_tools.indices.primary_accel)."""
+    try:
+        return indices.primary_accel(run.columns, run.meta)
+    except KeyError:
+        raise rundata.RunDataError(f"{run.source}: no plant constants to derive x''") from None
 
 
 def indices_of(run: rundata.RunData, band=frm.DEFAULT_BAND, analysis_rate_hz=None) -> dict:
     """The index dict of one loaded run (the same analysis as `./satmd eval`)."""
-    a = frm.analyse(run["force_N"], run["x_m"], run.rate_hz, run.k_Npm, run.f_primary_hz,
-                    band=band, analysis_rate_hz=analysis_rate_hz)
-    x = run["x_m"]
-    d = {"I1": a.indices.I1, "I2": a.indices.I2, "r_peak": a.indices.r_peak,
-         "x_rms_m": frm.rms(x), "x_peak_m": float(np.max(np.abs(x)))}
-    try:
-        acc = primary_accel(run)
-        d.update(a_rms_mps2=frm.rms(acc), a_peak_mps2=float(np.max(np.abs(acc))))
-    except rundata.RunDataError:
-        pass
-    m = run.meta
-    for key in ("wall_s", "sim_s"):
-        if key in m:
-            d[key] = float(m[key])
-    c = m.get("counters", {})
-    for key in ("damper_power_W", "on_fraction"):
-        if isinstance(c.get(key), (int, float)):
-            d[key] = float(c[key])
-    return d
+    return indices.summarise(run.columns, run.meta, band, analysis_rate_hz, run.source)
 
 
 def _run(model, params, config):

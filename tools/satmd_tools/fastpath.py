@@ -6,11 +6,11 @@ runs one closed-loop sweep of `model` with the overrides `params` ({key: value},
 `rig-emu params` lists) and returns its indices. The process keeps one `rig-emu serve`
 subprocess (started on first use, restarted if it died): no process start, no temporary
 files and no .npy/.json per point; the worker sends only the series the analysis needs
-as raw float64. The indices are computed by `summarise`, the same frm.analyse on the
-same arrays as the single-run path (`./satmd eval --json`, runner.run_inproc +
+as raw float64. The indices are computed by satmd_tools.indices.summarise on the same
+arrays as the single-run path (`./satmd eval --json`, runner.run_inproc +
 frm.analyse), so they are bit-for-bit identical to it (tests/python/test_fastpath.py).
 
-Returned keys (those of satmd_tools.api.indices_of): I1, I2, r_peak (frm.analyse, default
+Returned keys (satmd_tools.indices): I1, I2, r_peak (frm.analyse, default
 band 0.5..1.5, at the data's 2 kHz), x_rms_m, x_peak_m (primary displacement: RMS about
 its mean, largest |x|), a_rms_mps2, a_peak_mps2 (primary acceleration from the equation of
 motion), wall_s, sim_s (the emulator loop's), damper_power_W, on_fraction; with
@@ -22,14 +22,13 @@ from __future__ import annotations
 
 import atexit
 import json
-import math
 import os
 import subprocess
 import threading
 
 import numpy as np
 
-from . import binaries, frm, rundata
+from . import binaries, indices, rundata
 
 # what summarise() reads; want_series adds the rest
 NEEDED = ("force_N", "x_m", "xd_mps", "xa_m", "xad_mps", "damper_force_N")
@@ -54,43 +53,9 @@ def set_args(params: dict) -> list:
     return [f"{k}={format_value(k, v)}" for k, v in (params or {}).items()]
 
 
-def primary_accel(cols: dict, meta: dict) -> np.ndarray:
-    """Primary acceleration x'' (m/s^2) from the equation of motion (docs/physics.md, the
-    structure) at the written samples: m x'' = F - (k+ka) x - (c+ca) x' + ka xa + ca xa' - F_d
-    (the same expression, in the same order, as satmd_tools.api.primary_accel)."""
-    p = meta["params"]
-    w1 = 2.0 * math.pi * float(p["primary.freq_hz"])
-    c = 2.0 * float(p["primary.zeta"]) * meta["m_kg"] * w1
-    ca = 2.0 * float(p["tmd.zeta"]) * meta["ma_kg"] * w1 * float(p["tmd.beta"])
-    ka = meta["ka_Npm"]
-    return (cols["force_N"] - (meta["k_Npm"] + ka) * cols["x_m"] - (c + ca) * cols["xd_mps"]
-            + ka * cols["xa_m"] + ca * cols["xad_mps"] - cols["damper_force_N"]) / meta["m_kg"]
-
-
-def summarise(cols: dict, meta: dict) -> dict:
-    """Indices of one run from its columns and its rig-emu JSON: the definitions of
-    satmd_tools.api.indices_of (default band and rate), so the fast path, the API's
-    single-run fallback and `./satmd eval` give the same numbers."""
-    params = meta.get("params", {})
-    a = frm.analyse(cols["force_N"], cols["x_m"], float(meta["analysis_rate_hz"]),
-                    rundata._stiffness(meta, params, "rig-emu"),
-                    rundata._primary_freq(params, "rig-emu"))
-    x = cols["x_m"]
-    d = {"I1": a.indices.I1, "I2": a.indices.I2, "r_peak": a.indices.r_peak,
-         "x_rms_m": frm.rms(x), "x_peak_m": float(np.max(np.abs(x)))}
-    try:
-        acc = primary_accel(cols, meta)
-        d.update(a_rms_mps2=frm.rms(acc), a_peak_mps2=float(np.max(np.abs(acc))))
-    except KeyError:
-        pass
-    for key in ("wall_s", "sim_s"):
-        if key in meta:
-            d[key] = float(meta[key])
-    c = meta.get("counters", {})
-    for key in ("damper_power_W", "on_fraction"):
-        if isinstance(c.get(key), (int, float)):
-            d[key] = float(c[key])
-    return d
+# the one index computation (shared with the API and ./satmd eval)
+primary_accel = indices.primary_accel
+summarise = indices.summarise
 
 
 class Worker:
