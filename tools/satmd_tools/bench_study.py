@@ -3,6 +3,9 @@
 bench_sweep_breakdown  one fw-davbg sweep through the single-run path, part by part
 bench_grid_fastpath    the 200-point beta x w grid of fw-davbg through satmd_tools.fastpath
                        on 2 worker processes, against the single-run path in the same session
+bench_study_executors  examples/grid_beta_w.toml (the same 200 points) through
+                       satmd_tools.api.study with executor local and dask, 2 workers each:
+                       wall times, their ratio (target dask <= 1.2 x local), same table?
 Prints figures, asserts nothing (bench.py discovers this module).
 """
 
@@ -152,3 +155,41 @@ def bench_grid_fastpath():
                  f"2-core ceiling {2.0 / tot_old:.2f} 1/s")
     yield Figure("grid: speed-up over the single-run path", rate / per_s_old, "x",
                  f"indices identical on the {len(sample)} common points: {same}")
+
+
+TARGET_DASK_OVER_LOCAL = 1.2
+
+
+def _study_table(executor: str, out: str):
+    """(table read back from results.parquet, wall time of api.study: cluster start and
+    stop included) of examples/grid_beta_w.toml on WORKERS workers of `executor`."""
+    import pandas as pd
+
+    from . import api
+    path = os.path.join(binaries.ROOT, "examples", "grid_beta_w.toml")
+    t0 = time.perf_counter()
+    df = api.study(path, executor=executor, workers=WORKERS, out=out, progress=False)
+    wall = time.perf_counter() - t0
+    return pd.read_parquet(df.attrs["paths"]["parquet"]), wall
+
+
+def bench_study_executors():
+    """200-point grid study (api.study): executor local vs dask, 2 workers, fresh out dirs."""
+    from .study.runner import TIMING_COLUMNS
+    with tempfile.TemporaryDirectory(prefix="satmd-bench-study-") as tmp:
+        local, t_local = _study_table("local", os.path.join(tmp, "local"))
+        dask, t_dask = _study_table("dask", os.path.join(tmp, "dask"))
+    drop = [c for c in TIMING_COLUMNS if c in local]
+    same = (list(local.columns) == list(dask.columns)
+            and local.drop(columns=drop).equals(dask.drop(columns=drop)))
+    per = {"local": t_local / len(local), "dask": t_dask / len(dask)}
+    yield Figure("study: 200 points, executor local, 2 workers", t_local, "s",
+                 f"{per['local']:.3f} s per point")
+    yield Figure("study: 200 points, executor dask, 2 workers", t_dask, "s",
+                 f"{per['dask']:.3f} s per point (embedded LocalCluster start included)")
+    ratio = t_dask / t_local
+    yield Figure("study: dask / local wall time", ratio, "x",
+                 f"target <= {TARGET_DASK_OVER_LOCAL:g}: "
+                 f"{'met' if ratio <= TARGET_DASK_OVER_LOCAL else 'NOT met'}")
+    yield Figure("study: tables identical (all but wall_s, total_wall_s)", str(same), "",
+                 f"{len(local)} and {len(dask)} rows")

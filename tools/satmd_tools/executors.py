@@ -98,6 +98,28 @@ def _worker_env() -> dict:
     return env
 
 
+# Dask settings for the embedded cluster (set while it and its Client are made; the
+# nannies hand them to the worker processes). Measured on 2 cores, 200 s fw-davbg sweeps:
+# - the nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536 (pre-spawn-environ), which
+#   glibc takes as "no dynamic mmap threshold": every multi-MB array of a point (the
+#   fast path reads ~19 MB of series per sweep) is mmapped and unmapped, ~20000 page
+#   faults a point (x46), and the worker's rig-emu serve inherits it too; dropped here
+#   (OMP/MKL/OPENBLAS_NUM_THREADS=1 stay: one point per core);
+# - the idle background of scheduler, nannies and workers (statistical profiler every
+#   10 ms, event-loop tick every 20 ms, memory monitor every 100 ms, work stealing every
+#   100 ms, system monitor every 500 ms) took ~9 % of the two cores from the sweeps;
+#   with these ~1.5 %. Points are similar and all submitted at once: no stealing needed.
+EMBEDDED_DASK_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.scheduler.work-stealing": False,
+    "distributed.deploy.cluster-repr-interval": "10s",
+}
+
+
 class DaskExecutor(Executor):
     kind = "dask"
 
@@ -113,24 +135,26 @@ class DaskExecutor(Executor):
             self._client = Client(scheduler, timeout=30)
             self.workers = len(self._client.scheduler_info().get("workers", {}))
         else:
+            import dask
             self.workers = workers or os.cpu_count() or 1
             old = os.environ.get("PYTHONPATH")
             os.environ["PYTHONPATH"] = _worker_env()["PYTHONPATH"]  # spawned workers read it
             try:
-                self._cluster = LocalCluster(
-                    host="127.0.0.1", dashboard_address=None, n_workers=self.workers,
-                    threads_per_worker=1, processes=True, silence_logs=50,
-                    env=_worker_env(),
-                    # no dashboard; the scheduler's plain HTTP endpoint (health) on a free
-                    # loopback port rather than 8787, so two clusters do not collide
-                    scheduler_kwargs={"dashboard": False,
-                                      "dashboard_address": "127.0.0.1:0"})
+                with dask.config.set(EMBEDDED_DASK_CONFIG):
+                    self._cluster = LocalCluster(
+                        host="127.0.0.1", dashboard_address=None, n_workers=self.workers,
+                        threads_per_worker=1, processes=True, silence_logs=50,
+                        env=_worker_env(),
+                        # no dashboard; the scheduler's plain HTTP endpoint (health) on a
+                        # free loopback port rather than 8787, so two clusters do not collide
+                        scheduler_kwargs={"dashboard": False,
+                                          "dashboard_address": "127.0.0.1:0"})
+                    self._client = Client(self._cluster)
             finally:
                 if old is None:
                     os.environ.pop("PYTHONPATH", None)
                 else:
                     os.environ["PYTHONPATH"] = old
-            self._client = Client(self._cluster)
 
     @property
     def client(self):
