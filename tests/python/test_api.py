@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from satmd_tools import api, frm
+from satmd_tools import api, frm, study
 from satmd_tools.binaries import EmuError
 
 from conftest import last_json, run_satmd
@@ -110,7 +110,5 @@ def test_thesis_study_files(name):
     assert d["set"]["excitation.duration_s"] == 200  # the reference sweep
     values = d["grid"][key]["list"]
     assert nominal in values and values == sorted(values) and len(values) >= 8
-    spec_mod = api._optional("study.spec")
-    if spec_mod is not None:  # the study parser accepts it too
-        s = spec_mod.load(path)
-        assert s.varied == [key] and len(s.grid[key]) == len(values)
+    s = study.load(path)  # the study parser accepts it too
+    assert s.varied == [key] and len(s.grid[key]) == len(values)

@@ -121,17 +121,6 @@ TINY = {"study": {"name": "tiny", "model": "ref-dbg", "kind": "grid"},
         "grid": {"tmd.beta": {"list": [0.93, 0.965]}, "damper.f_max": {"list": [100, 130]}}}
 
 
-def _has_study():
-    return api._optional("study.runner") is not None
-
-
-@pytest.mark.skipif(_has_study(), reason="the study package is present")
-def test_study_without_package_says_so():
-    with pytest.raises(NotImplementedError, match="satmd_tools/study/runner.py"):
-        api.study(TINY, executor="serial")
-
-
-@pytest.mark.skipif(not _has_study(), reason="needs satmd_tools.study (the study runner)")
 def test_study_dask_equals_local(rig_emu, dask_ex, tmp_path):
     t0 = time.perf_counter()
     a = api.study(TINY, executor=dask_ex, out=str(tmp_path / "dask"))

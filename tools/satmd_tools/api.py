@@ -18,8 +18,6 @@ evaluate_point uses it for the default band and analysis rate.
 
 from __future__ import annotations
 
-import importlib
-import inspect
 import math
 import tempfile
 import time
@@ -27,27 +25,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import executors
 from . import fastpath as _fastpath
+from . import study as study_pkg
 from . import frm, indices, rundata, runner
 from .binaries import EmuError
 
 # what every evaluate_point result holds (a_* and damper figures when the run gives them)
 INDEX_KEYS = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2",
               "wall_s", "sim_s")
-
-
-
-def _optional(name: str):
-    """satmd_tools.<name> if this checkout has it, else None. By name (importlib), so the
-    layering test does not require modules that are optional here; they must not import
-    api themselves."""
-    try:
-        return importlib.import_module(f"{__package__}.{name}")
-    except ModuleNotFoundError as e:
-        if e.name not in (f"{__package__}.{name}", f"{__package__}.{name.split('.')[0]}"):
-            raise
-        return None
-
 
 
 
@@ -184,23 +170,14 @@ def study(path_or_dict, executor="dask", workers: int | None = None,
     satmd_tools.executors.make_executor (kept open: reuse one cluster for many studies).
     workers: processes (default: the CPU count). out: the result folder (Parquet parts and
     a CSV; a rerun resumes and runs no point twice). Built on satmd_tools.study.runner."""
-    study_runner = _optional("study.runner")
-    if study_runner is None:
-        raise NotImplementedError("api.study needs the satmd_tools.study package "
-                                  "(satmd_tools/study/runner.py), which this checkout lacks")
-    from . import executors
-    spec_mod = _optional("study.spec")
-    spec = spec_mod.load(path_or_dict) if spec_mod is not None else path_or_dict
-    kw = dict(kwargs)
-    sig = inspect.signature(study_runner.run_study).parameters
+    spec = study_pkg.load(path_or_dict)
+    kw = dict(kwargs, evaluate=kwargs.get("evaluate", evaluate_point))
     if out is not None:
         kw["out"] = out
-    if "evaluate" in sig:
-        kw.setdefault("evaluate", evaluate_point)
     if isinstance(executor, executors.Executor):
-        return study_runner.run_study(spec, executor, **kw)
+        return study_pkg.run_study(spec, executor, **kw)
     with executors.make_executor(executor, workers=workers, scheduler=scheduler) as ex:
-        return study_runner.run_study(spec, ex, **kw)
+        return study_pkg.run_study(spec, ex, **kw)
 
 
 __all__ = ["EvalResult", "EmuError", "INDEX_KEYS", "evaluate", "evaluate_item",

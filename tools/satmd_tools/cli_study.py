@@ -72,7 +72,6 @@ def summarise(df, spec, out=sys.stdout) -> None:
 
 def cmd_study(args) -> int:
     from .study import SpecError, load, run_study
-    from .study.executors import default_kind, optional_module
     try:
         spec = load(args.file)
     except SpecError as e:
@@ -82,7 +81,7 @@ def cmd_study(args) -> int:
     if args.scheduler and not args.scheduler.startswith("tcp://"):
         raise UsageError(f"{PROG}: error: --scheduler {args.scheduler}: allowed: "
                          f"tcp://HOST:PORT")
-    kind = args.executor or ("dask" if args.scheduler else default_kind())
+    kind = args.executor or "dask"
     try:
         df = run_study(spec, kind, out_dir=args.out, workers=args.workers,
                        scheduler=args.scheduler, progress=not args.quiet, csv=args.csv)
@@ -92,18 +91,9 @@ def cmd_study(args) -> int:
     for what, path in df.attrs.get("paths", {}).items():
         print(f"wrote {path}")
     if args.report:
-        report = optional_module("report")
-        if report is None:
-            print(f"{PROG}: --report: the report module (satmd_tools.report) is not "
-                  f"available in this checkout", file=sys.stderr)
-        else:
-            made = report.make_report(df, spec, df.attrs["out_dir"])
-            if isinstance(made, dict):
-                made = list(made.values())
-            elif isinstance(made, str):
-                made = [made]
-            for path in (made or []):
-                print(f"wrote {path}")
+        from . import report
+        for path in report.make_report(df, spec, df.attrs["out_dir"]):
+            print(f"wrote {path}")
     if "error" in df and df["error"].notna().all() and len(df):
         return 1
     return 0

@@ -1,38 +1,23 @@
 """One point of a study, as a task an executor runs: evaluate_task((model, params)) -> dict.
 
-The evaluation is the callable run_study hands in: `satmd_tools.api.evaluate_point(model,
-params) -> dict` of indices when the checkout has it; without one, the same thing done here
-the way `./satmd eval` does it (runner.run_inproc into a temporary folder, then
-frm.analyse), so a study runs on any checkout. A failed run (rig-emu refusing a value, an analysis error) is a row too: its
+The evaluation is the callable run_study hands in (satmd_tools.api.study passes
+api.evaluate_point); by default the persistent worker of satmd_tools.fastpath, whose
+indices are bit-identical to `./satmd eval`. A failed run (rig-emu refusing a value, an analysis error) is a row too: its
 "error" holds the one-line message.
 """
 
 from __future__ import annotations
 
-import tempfile
 import time
 
-import numpy as np
-
-from .. import frm, runner
-from . import emu
+from .. import fastpath, frm, runner
 
 
 def local_evaluate_point(model: str, params: dict) -> dict:
-    sets = [emu.set_arg(k, v) for k, v in params.items()]
-    with tempfile.TemporaryDirectory(prefix="satmd-study-") as tmp:
-        run = runner.run_inproc(model, sets, None, tmp)
-    a = frm.analyse(run["force_N"], run["x_m"], run.rate_hz, run.k_Npm, run.f_primary_hz)
-    x = run["x_m"]
-    d = {"I1": a.indices.I1, "I2": a.indices.I2, "r_peak": a.indices.r_peak,
-         "x_rms_m": frm.rms(x), "x_peak_m": float(np.max(np.abs(x)))}
-    for k in ("wall_s", "sim_s"):
-        if k in run.meta:
-            d[k] = float(run.meta[k])
-    c = run.meta.get("counters", {})
-    for k in ("damper_power_W", "on_fraction"):
-        if isinstance(c.get(k), (int, float)):
-            d[k] = float(c[k])
+    """The default evaluation: the persistent worker's indices (satmd_tools.fastpath,
+    bit-identical to `./satmd eval`), without the series."""
+    d = dict(fastpath.evaluate_indices(model, params))
+    d.pop("series", None)
     return d
 
 

@@ -26,8 +26,8 @@ import pandas as pd
 
 from . import emu, spaces, store as store_mod
 from . import spec as spec_mod
-from .evaluate import evaluate_task
-from .executors import make_executor, optional_module
+from .evaluate import evaluate_task, local_evaluate_point
+from ..executors import make_executor
 from .optimize import run_optimiser
 from .progress import Progress
 
@@ -40,10 +40,9 @@ def default_out_dir(spec) -> str:
 
 
 def default_evaluate():
-    """satmd_tools.api.evaluate_point when this checkout has it (looked up at run time:
-    api imports this package for api.study), else None: study.evaluate's own."""
-    api = optional_module("api")
-    return getattr(api, "evaluate_point", None) if api else None
+    """The evaluation used when run_study is given none: the persistent worker
+    (study.evaluate.local_evaluate_point, bit-identical to `./satmd eval`)."""
+    return local_evaluate_point
 
 
 def objective_value(row: dict, weights: dict) -> float:
@@ -157,8 +156,8 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
     with submit_all(fn, items) (satmd_tools.executors), or "dask" | "local" | "serial"
     (made here with workers / scheduler, and closed at the end), or None for the default.
     evaluate: (model, params) -> dict of indices, a top-level function (it is pickled by
-    name to the workers); default satmd_tools.api.evaluate_point if present, else
-    study.evaluate.local_evaluate_point (runner.run_inproc + frm.analyse).
+    name to the workers); default study.evaluate.local_evaluate_point (the persistent
+    worker of satmd_tools.fastpath).
     out_dir (or out): the result folder, default out/study/<name>. The frame's attrs hold
     n_points, n_evaluated, n_skipped, wall_s, out_dir, paths and, for an optimisation,
     the optimiser's message."""
