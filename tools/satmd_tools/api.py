@@ -11,9 +11,9 @@ arguments cannot, so `evaluate` also takes a double underscore for each dot:
 `tmd__beta=0.87` is `tmd.beta=0.87`. A dict passed positionally works too.
 
 The indices are exactly what `./satmd eval --model M --set k=v ... --json` prints (the same
-run and the same satmd_tools.frm.analyse call, so I1/I2 agree to the last digit). When
-satmd_tools.fastpath is present (a persistent emulator worker, no files per point),
-evaluate_point uses it for the default band and analysis rate.
+run and the same satmd_tools.frm.analyse call, so I1/I2 agree to the last digit). For the default
+band and analysis rate evaluate_point runs on satmd_tools.fastpath (a persistent emulator
+worker, no files per point); the indices are satmd_tools.indices.summarise on every path.
 """
 
 from __future__ import annotations

@@ -85,7 +85,7 @@ def cmd_study(args) -> int:
     try:
         df = run_study(spec, kind, out_dir=args.out, workers=args.workers,
                        scheduler=args.scheduler, progress=not args.quiet, csv=args.csv)
-    except ValueError as e:  # the executor's refusal (e.g. dask not in this checkout)
+    except ValueError as e:  # the executor's refusal (e.g. an unreachable --scheduler)
         raise UsageError(f"{PROG}: error: {e}") from None
     summarise(df, spec)
     for what, path in df.attrs.get("paths", {}).items():

@@ -6,8 +6,7 @@
 
 Modules: tomllines (line numbers of TOML keys), emu (rig-emu's parameters and models),
 spec (the study file), spaces (grid axes, Monte Carlo draws), optimize (Nelder-Mead,
-CMA-ES), evaluate (one point as an executor task), executors (stand-in for
-satmd_tools.executors), store (Parquet parts, resume, CSV), progress, runner (run_study).
+CMA-ES), evaluate (one point as an executor task), store (Parquet parts, resume, CSV), progress, runner (run_study).
 """
 
 from .spec import SpecError, StudySpec, load  # noqa: F401
