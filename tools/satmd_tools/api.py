@@ -112,10 +112,8 @@ def evaluate_point(model: str, params: dict | None = None, *, config: str | None
     params = dict(params or {})
     _set_args(params)  # the same ValueError for a bad value on either path
     t0 = time.perf_counter()
-    if (_fastpath is not None and config is None and analysis_rate_hz is None
-            and tuple(band) == tuple(frm.DEFAULT_BAND)):
+    if config is None and analysis_rate_hz is None and tuple(band) == tuple(frm.DEFAULT_BAND):
         d = dict(_fastpath.evaluate_indices(model, params))
-        d.pop("series", None)
     else:
         d = indices_of(_run(model, params, config), band, analysis_rate_hz)
     d["total_wall_s"] = time.perf_counter() - t0

@@ -38,8 +38,12 @@ def canonical(key: str) -> str:
 
 
 @functools.lru_cache(maxsize=None)
+def _models_json() -> tuple:
+    return tuple(json.loads(binaries.rig_emu(["models", "--json"]).stdout))
+
+
 def model_names() -> tuple:
-    return tuple(m["name"] for m in json.loads(binaries.rig_emu(["models", "--json"]).stdout))
+    return tuple(m["name"] for m in _models_json())
 
 
 def is_number(v) -> bool:
@@ -93,7 +97,7 @@ def set_arg(key: str, v) -> str:
 @functools.lru_cache(maxsize=64)
 def _resolved(model: str, sets: tuple) -> tuple:
     with tempfile.TemporaryDirectory(prefix="satmd-study-") as tmp:
-        p = binaries.rig_emu(["run", "--model", model, *[a for s in sets for a in ("--set", s)],
+        p = binaries.rig_emu(["run", *binaries.emu_args(model, sets),
                               "--set", "excitation.duration_s=0.001",
                               "--out", f"{tmp}/nominal", "--quiet"])
     lines = [ln for ln in p.stdout.splitlines() if ln.strip()]
@@ -115,7 +119,7 @@ def resolved_params(model: str, params: dict) -> dict:
 
 @functools.lru_cache(maxsize=None)
 def _default_duration(model: str) -> float:
-    for m in json.loads(binaries.rig_emu(["models", "--json"]).stdout):
+    for m in _models_json():
         if m["name"] == model and "excitation.duration_s" in m["overrides"]:
             return float(m["overrides"]["excitation.duration_s"])
     return float(param_table()["excitation.duration_s"]["default"])

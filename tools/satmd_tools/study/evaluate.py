@@ -16,12 +16,10 @@ from .. import fastpath, frm, runner
 def local_evaluate_point(model: str, params: dict) -> dict:
     """The default evaluation: the persistent worker's indices (satmd_tools.fastpath,
     bit-identical to `./satmd eval`), without the series."""
-    d = dict(fastpath.evaluate_indices(model, params))
-    d.pop("series", None)
-    return d
+    return dict(fastpath.evaluate_indices(model, params))
 
 
-def evaluate_task(item, fn=None) -> dict:
+def evaluate_task(item, fn=local_evaluate_point) -> dict:
     """(model, params) -> the indices (floats) and total_wall_s, or {"error": message}.
     fn: the evaluation (model, params) -> dict, e.g. satmd_tools.api.evaluate_point (the
     caller passes it: this package does not import api, which imports it); default the
@@ -29,7 +27,7 @@ def evaluate_task(item, fn=None) -> dict:
     model, params = item
     t0 = time.perf_counter()
     try:
-        d = dict((fn or local_evaluate_point)(model, dict(params)))
+        d = dict(fn(model, dict(params)))
     except (runner.EmuError, frm.AnalysisError, ValueError, OSError) as e:
         d = {"error": str(e).splitlines()[0] if str(e) else type(e).__name__}
     d.pop("series", None)

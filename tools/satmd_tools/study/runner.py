@@ -39,12 +39,6 @@ def default_out_dir(spec) -> str:
     return os.path.join("out", "study", slug)
 
 
-def default_evaluate():
-    """The evaluation used when run_study is given none: the persistent worker
-    (study.evaluate.local_evaluate_point, bit-identical to `./satmd eval`)."""
-    return local_evaluate_point
-
-
 def objective_value(row: dict, weights: dict) -> float:
     try:
         v = sum(w * float(row[ix]) for ix, w in weights.items())
@@ -173,8 +167,8 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
             fh.write(spec.text)
     prog = progress if isinstance(progress, Progress) else Progress(
         _total(spec), label=spec.name, enabled=bool(progress))
-    evaluate = evaluate or default_evaluate()
-    task = functools.partial(evaluate_task, fn=evaluate) if evaluate else evaluate_task
+    evaluate = evaluate or local_evaluate_point
+    task = functools.partial(evaluate_task, fn=evaluate)
     run = _Study(spec, st, ex, prog, task)
     attrs = {}
     try:
@@ -193,8 +187,7 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
     attrs.update(n_points=len(run.keys), n_evaluated=run.n_evaluated, n_skipped=run.n_skipped,
                  wall_s=time.perf_counter() - t0, out_dir=out_dir, paths=paths,
                  objective=dict(spec.objective),
-                 evaluate=f"{evaluate.__module__}.{evaluate.__name__}" if evaluate
-                 else "satmd_tools.study.evaluate.local_evaluate_point")
+                 evaluate=f"{evaluate.__module__}.{evaluate.__name__}")
     df.attrs.update(attrs)
     return df
 

@@ -88,14 +88,10 @@ class Store:
             for row in pd.read_parquet(path).to_dict("records"):
                 if row["key"] not in self.rows or not self.done(row["key"]):
                     self.rows[row["key"]] = row
-        self.n_loaded = len(self.rows)
 
     def part_files(self) -> list:
         return sorted(glob.glob(os.path.join(self.parts_dir, PART_GLOB)),
                       key=lambda p: (_part_no(p), p))
-
-    def __contains__(self, key) -> bool:
-        return key in self.rows
 
     def done(self, key) -> bool:
         """Stored without an error: a rerun need not run it again."""
