@@ -38,6 +38,7 @@ public:
     // q: the values as they went on the wire (quantised); cmd: the answer (lockstep) or the
     // command applied when the sample was taken (real time)
     void row(const SensorFrame &q, double cmd_V, int64_t cmd_seq);
+    bool on() const { return f_ != nullptr; } // a log is being written
 
 private:
     std::FILE *f_ = nullptr;

@@ -265,19 +265,24 @@ const std::string &ParamSet::canonical(const std::string &key) const {
     return d ? d->key : key;
 }
 
+// The canonical key is looked up first: most callers pass it, and an alias costs a scan.
 double ParamSet::num(const std::string &key) const {
-    auto it = num_.find(canonical(key));
+    auto it = num_.find(key);
+    if (it == num_.end()) it = num_.find(canonical(key));
     if (it == num_.end()) throw std::logic_error("not a numeric parameter: " + key);
     return it->second;
 }
 
 const std::string &ParamSet::text(const std::string &key) const {
-    auto it = text_.find(canonical(key));
+    auto it = text_.find(key);
+    if (it == text_.end()) it = text_.find(canonical(key));
     if (it == text_.end()) throw std::logic_error("not a text parameter: " + key);
     return it->second;
 }
 
-bool ParamSet::is_number(const std::string &key) const { return num_.count(canonical(key)) != 0; }
+bool ParamSet::is_number(const std::string &key) const {
+    return num_.count(key) != 0 || num_.count(canonical(key)) != 0;
+}
 
 void ParamSet::mark_explicit(const std::string &key) { explicit_.insert(canonical(key)); }
 

@@ -28,8 +28,6 @@ public:
     Command exchange(const SensorFrame &f) override {
         uint8_t flags = CANC_SYNC_LOCKSTEP;
         if (lock_.last(f.seq)) flags |= CANC_SYNC_LAST;
-        uint64_t w = 0;
-        const SensorFrame q = quantise(f, w);
         bus_.have_cmd = false;
         const auto t_send = Clock::now();
         bus_.send_sample(f, flags, f.t_s);
@@ -48,7 +46,10 @@ public:
             c.flags = bus_.cmd.flags;
             c.valid = true;
         }
-        log_.row(q, c.valid ? c.cmd_V : NAN, c.valid ? f.seq : -1);
+        if (log_.on()) { // the values as they went on the wire (bus_ counts encode warnings)
+            uint64_t w = 0;
+            log_.row(quantise(f, w), c.valid ? c.cmd_V : NAN, c.valid ? f.seq : -1);
+        }
         lock_.shown(f.t_s);
         return c;
     }
@@ -159,7 +160,10 @@ public:
     }
     void send(const SensorFrame &f, bool last, double cmd_V) {
         bus_.send_sample(f, last ? CANC_SYNC_LAST : 0u, f.t_s);
-        log_.row(quantise(f, warnings_), cmd_V, cmd_seq_);
+        if (log_.on()) { // as above: encoded again only for the log
+            uint64_t w = 0;
+            log_.row(quantise(f, w), cmd_V, cmd_seq_);
+        }
     }
     void on_row(const double *) {}
 
@@ -178,7 +182,6 @@ private:
     const int64_t delay_;
     int64_t cmd_seq_ = -1; // seq answered by the applied command
     std::vector<Held> held_;
-    uint64_t warnings_ = 0;
 };
 
 std::vector<std::pair<std::string, double>> realtime_counters(const RtStats &rt, const RigConfig &rc,
