@@ -45,13 +45,6 @@ void loop_stats_period(loop_stats_t *s, double period_us)
     s->n_win++;
 }
 
-void loop_stats_exec(loop_stats_t *s, double exec_us)
-{
-    s->exec_last_us = exec_us;
-    if (exec_us > s->exec_max_us)
-        s->exec_max_us = exec_us;
-}
-
 double loop_stats_jitter_q(const loop_stats_t *s, double q)
 {
     return us_hist_quantile(&s->jitter, q);
