@@ -1,0 +1,166 @@
+/* satmd-ctrl: the configuration server and its file store (ctrl_cfgfile.h). */
+#define _POSIX_C_SOURCE 200809L /* fileno, fsync */
+#include "ctrl_cfgfile.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "satmd/ctl_params.h"
+#include "satmd/ctl_store.h"
+#include "satmd/param_text.h"
+
+/* bytes of the file (at most cap), or -1 (errno) */
+static long read_file(const char *path, uint8_t *buf, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        return -1;
+    const size_t n = fread(buf, 1, cap, f);
+    const int err = ferror(f) ? errno : 0;
+    fclose(f);
+    if (err != 0) {
+        errno = err;
+        return -1;
+    }
+    return (long)n;
+}
+
+int ctrl_config_boot(const char *path, ctl_config_t *cfg, bool quiet)
+{
+    if (path == NULL)
+        return CTRL_STORE_NONE;
+    struct stat st;
+    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "satmd-ctrl: error: --config-file %s: is a directory\n", path);
+        return -1;
+    }
+    static uint8_t buf[CTRL_CONFIG_BLOCK_MAX];
+    const long n = read_file(path, buf, sizeof buf);
+    if (n < 0 && errno != ENOENT) {
+        fprintf(stderr, "satmd-ctrl: error: --config-file %s: %s\n", path, strerror(errno));
+        return -1;
+    }
+    const ctl_param_desc_t *bad = NULL;
+    const ctl_store_status_t s = n < 0 ? CTL_STORE_EMPTY : ctl_store_decode(buf, (size_t)n, cfg, &bad);
+    if (s == CTL_STORE_OK) {
+        if (!quiet)
+            fprintf(stderr, "satmd-ctrl: configuration from %s (stored block)\n", path);
+    } else if (n < 0) {
+        fprintf(stderr, "satmd-ctrl: %s: no stored configuration yet; the compiled-in "
+                        "defaults apply\n", path);
+    } else {
+        fprintf(stderr, "satmd-ctrl: %s: stored configuration refused (%s%s%s); the compiled-in "
+                        "defaults apply\n", path, ctl_store_status_name(s),
+                bad != NULL ? ", first refused entry " : "", bad != NULL ? bad->key : "");
+    }
+    return (int)s;
+}
+
+void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
+                      const ctl_config_t *running, bool quiet)
+{
+    memset(c, 0, sizeof *c);
+    c->path = path;
+    c->boot_code = boot_code;
+    c->quiet = quiet;
+    ctl_cfgsrv_init(&c->srv, running,
+                    boot_code == CTRL_STORE_NONE ? CTL_STORE_EMPTY : (ctl_store_status_t)boot_code);
+}
+
+/* the block in c->block to PATH via PATH.tmp + rename; 0 or -1 with errno */
+static int write_block(const ctrl_config_t *c, size_t n)
+{
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.tmp", c->path);
+    FILE *f = fopen(tmp, "wb");
+    if (f == NULL)
+        return -1;
+    const int ok = fwrite(c->block, 1, n, f) == n;
+    const int flushed = fflush(f) == 0 && fsync(fileno(f)) == 0;
+    const int err = errno;
+    if (fclose(f) != 0 || !ok || !flushed) {
+        errno = (ok && flushed) ? errno : err;
+        unlink(tmp);
+        return -1;
+    }
+    return rename(tmp, c->path);
+}
+
+
+int ctrl_config_store_last(const ctrl_config_t *c)
+{
+    return c->path == NULL ? CTRL_STORE_NONE : (int)c->srv.last_load;
+}
+
+const char *ctrl_config_op_name(int op)
+{
+    static const char *const ops[] = {"get", "set", "save", "load", "defaults", "reinit", "rearm"};
+    return op >= 0 && op < (int)CTL_CFG_OP_COUNT ? ops[op] : "?";
+}
+
+static void range_reason(const ctrl_config_t *c, int op, double value, char *buf, size_t len)
+{
+    char range[160];
+    if (op == (int)CTL_CFG_REARM) {
+        snprintf(buf, len, "nothing to re-arm: the fail-safe is not latched");
+    } else if (c->srv.bad != NULL) {
+        satmd_param_range_text(c->srv.bad, range, sizeof range);
+        if (op == (int)CTL_CFG_SET)
+            snprintf(buf, len, "%s=%g outside %s", c->srv.bad->key, value, range);
+        else
+            snprintf(buf, len, "the staged configuration's %s is outside %s (now %g)",
+                     c->srv.bad->key, range, (double)ctl_param_get(&c->srv.staged, c->srv.bad));
+    }
+}
+
+void ctrl_config_reason(const ctrl_config_t *c, ctl_cfg_result_t r, int op, double value,
+                        const char *unknown, char *buf, size_t len)
+{
+    buf[0] = '\0';
+    switch (r) {
+    case CTL_CFG_UNKNOWN:
+        snprintf(buf, len, "unknown %s (satmd-ctrl --print-config lists them)", unknown);
+        break;
+    case CTL_CFG_RANGE:
+        range_reason(c, op, value, buf, len);
+        break;
+    case CTL_CFG_STORE:
+        if (c->path == NULL)
+            snprintf(buf, len, "no store: satmd-ctrl runs without --config-file");
+        else
+            snprintf(buf, len, "%s: %s", c->path,
+                     op == (int)CTL_CFG_SAVE ? strerror(c->save_errno)
+                                             : ctl_store_status_name(c->srv.last_load));
+        break;
+    case CTL_CFG_BAD_OP:
+        snprintf(buf, len, "op %d unknown (0 get, 1 set, 2 save, 3 load, 4 defaults, 5 reinit, "
+                           "6 rearm)", op);
+        break;
+    case CTL_CFG_INIT:
+        snprintf(buf, len, "the controller refused to re-initialise");
+        break;
+    default:
+        break;
+    }
+}
+
+ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender, ctl_cfg_op_t op,
+                                   uint32_t index, float value, float *value_out)
+{
+    (void)sender; /* the core's authorisation takes it */
+    /* without --config-file there is no store: the server refuses SAVE and LOAD */
+    uint8_t *store = c->path != NULL ? c->block : NULL;
+    long n = (long)sizeof c->block;
+    if (op == CTL_CFG_LOAD && store != NULL)
+        n = read_file(c->path, c->block, sizeof c->block);
+    ctl_cfg_result_t r = ctl_cfgsrv_handle(&c->srv, ctl, op, index, value, value_out, store,
+                                           n < 0 ? 0u : (size_t)n);
+    if (r == CTL_CFG_WRITE && write_block(c, ctl_store_size()) != 0) {
+        c->save_errno = errno;
+        r = ctl_cfgsrv_write_failed(&c->srv);
+    }
+    return r;
+}

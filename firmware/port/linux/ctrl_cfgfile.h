@@ -1,0 +1,62 @@
+/*
+ * satmd-ctrl: the configuration server and its file store, whatever the bus.
+ *
+ * The store is a file (--config-file PATH) holding the core's configuration
+ * block (satmd/ctl_store.h): read at start (ctrl_config_boot: a valid block
+ * replaces the compiled-in defaults, then --rate/--law/--w/--set apply on top;
+ * a missing, short, foreign or corrupt block leaves the defaults and is
+ * reported) and written atomically (temporary file + rename) on a SAVE.
+ * Requests are served between steps by the core's configuration server
+ * (satmd/ctl_cfgsrv.h) through ctrl_config_serve; the transports (LCM:
+ * ctrl_config.c, CAN: ctrl_can.c) decode the request and answer it.
+ */
+#ifndef SATMD_CTRL_CFGFILE_H
+#define SATMD_CTRL_CFGFILE_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "satmd/ctl.h"
+#include "satmd/ctl_cfgsrv.h"
+
+#define CTRL_CONFIG_BLOCK_MAX 4096u
+
+/* STORE_NONE of ctrl_config_ack: no --config-file */
+#define CTRL_STORE_NONE 7
+
+typedef struct {
+    ctl_cfgsrv_t srv;
+    const char *path;          /* --config-file, or NULL */
+    int boot_code;             /* ctrl_config_ack.STORE_*: the block at start */
+    int save_errno;            /* errno of the newest failed block write */
+    uint8_t block[CTRL_CONFIG_BLOCK_MAX];
+    bool quiet;
+} ctrl_config_t;
+
+/* Read PATH's block into *cfg when it is valid. Returns the STORE_* code
+ * (CTRL_STORE_NONE without a path); -1 with a message on stderr when the
+ * path exists but cannot be read (a directory, no permission). */
+int ctrl_config_boot(const char *path, ctl_config_t *cfg, bool quiet);
+
+void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
+                      const ctl_config_t *running, bool quiet);
+
+/* One request on ctl: op, table index (GET, SET; ctl_params_count() or more
+ * is unknown), value (SET). LOAD reads the file, SAVE writes it; *value_out
+ * receives the entry's value (GET, SET). CTL_CFG_WRITE means written. */
+ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender, ctl_cfg_op_t op,
+                                   uint32_t index, float value, float *value_out);
+
+/* The reason of a refusal r of (op, value) in words (empty when accepted);
+ * unknown names what was asked for (a key, "index 40"). */
+void ctrl_config_reason(const ctrl_config_t *c, ctl_cfg_result_t r, int op, double value,
+                        const char *unknown, char *buf, size_t len);
+
+/* STORE_* of the newest LOAD (CTRL_STORE_NONE without a store) */
+int ctrl_config_store_last(const ctrl_config_t *c);
+
+/* "get", "set", ... "rearm", or "?" */
+const char *ctrl_config_op_name(int op);
+
+#endif
