@@ -5,6 +5,7 @@
 #                   shared by the Linux CAN transport and the STM32 port
 satmd_core_library(satmd_wire
   src/can_codec.c
+  src/can_db.c
   src/can_rx.c)
 target_include_directories(satmd_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 

@@ -2,6 +2,7 @@
 # very same C source through ctypes against cantools and msgs/satmd.dbc.
 add_library(satmd_can_codec_shared SHARED
   ${PROJECT_SOURCE_DIR}/firmware/wire/src/can_codec.c
+  ${PROJECT_SOURCE_DIR}/firmware/wire/src/can_db.c
   ${PROJECT_SOURCE_DIR}/firmware/wire/src/can_rx.c)
 target_include_directories(satmd_can_codec_shared PRIVATE ${PROJECT_SOURCE_DIR}/firmware/wire/include)
 target_compile_options(satmd_can_codec_shared PRIVATE

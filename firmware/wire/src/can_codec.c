@@ -6,76 +6,13 @@
  * float, so encode is one float multiply and decode one correctly rounded
  * float divide.
  *
- * This file is the stateless layer (database, E2E CRC, field packing,
- * scaling, encode/decode, a sample's four frames); the receiver and the
- * sample assembly are can_rx.c.
+ * This file is the stateless layer (E2E CRC, field packing, scaling,
+ * encode/decode, a sample's four frames); the database and the names are
+ * can_db.c, the receiver and the sample assembly can_rx.c.
  */
 #include "satmd/can_codec.h"
 
 #include <math.h>
-
-/* ---- database ------------------------------------------------------------ */
-static const canc_msg_info_t k_info[CANC_MSG_COUNT] = {
-    {CANC_ID_CTRL_CMD, "CTRL_CMD", 0x10u, 2u},
-    {CANC_ID_RIG_ACCEL, "RIG_ACCEL", 0x20u, 2u},
-    {CANC_ID_RIG_LVDT, "RIG_LVDT", 0x30u, 2u},
-    {CANC_ID_RIG_EXC, "RIG_EXC", 0x40u, 2u},
-    {CANC_ID_RIG_SYNC, "RIG_SYNC", 0x50u, 2u},
-    {CANC_ID_RIG_TIME, "RIG_TIME", 0x60u, 100u},
-    {CANC_ID_CTRL_STATUS, "CTRL_STATUS", 0x70u, 50u},
-    {CANC_ID_CTRL_COUNTERS, "CTRL_COUNTERS", 0x80u, 50u},
-    {CANC_ID_OP_PARAM, "OP_PARAM", 0x90u, 0u},
-    {CANC_ID_CTRL_PARAM_ACK, "CTRL_PARAM_ACK", 0xA0u, 0u},
-};
-
-const canc_msg_info_t *canc_msg_info(canc_msg_t msg)
-{
-    if ((unsigned)msg >= (unsigned)CANC_MSG_COUNT) {
-        return NULL;
-    }
-    return &k_info[msg];
-}
-
-canc_msg_t canc_msg_from_id(uint32_t id)
-{
-    unsigned i;
-    for (i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
-        if (k_info[i].id == id) {
-            return (canc_msg_t)i;
-        }
-    }
-    return CANC_MSG_COUNT;
-}
-
-const char *canc_status_name(canc_status_t st)
-{
-    switch (st) {
-    case CANC_OK: return "ok";
-    case CANC_E_UNKNOWN_ID: return "unknown_id";
-    case CANC_E_DLC: return "dlc";
-    case CANC_E_CRC: return "crc";
-    case CANC_E_REPEATED: return "repeated";
-    case CANC_E_SEQUENCE: return "sequence";
-    case CANC_W_CLAMPED: return "clamped";
-    case CANC_W_INVALID: return "invalid";
-    default: return "?";
-    }
-}
-
-static const char *const k_counter_names[CANC_CNT_COUNT] = {
-    "rx_ok", "rx_crc", "rx_repeated", "rx_sequence", "rx_dlc", "rx_unknown_id",
-    "rx_lost", "rx_invalid", "rx_kernel_drops", "rx_error_frames", "tx_retries",
-    "tx_dropped", "samples_incomplete", "steps", "steps_missing", "core_rejected",
-    "params_accepted", "params_rejected",
-};
-
-const char *canc_counter_name(canc_counter_idx_t idx)
-{
-    if ((unsigned)idx >= (unsigned)CANC_CNT_COUNT) {
-        return "?";
-    }
-    return k_counter_names[idx];
-}
 
 /* ---- E2E Profile 2 ----------------------------------------------------------- */
 static uint8_t crc8_autosar_byte(uint8_t crc, uint8_t b)
@@ -241,6 +178,100 @@ static void get_s24_pair(const uint8_t *d, float inv_a, float inv_b, float *a, f
     *b = from_raw(get_s24(d, 5u), inv_b, S24_INVALID, was_invalid);
 }
 
+/* ---- the operator frames: byte 2, requester byte 3, float value ----------- */
+static uint8_t requester(uint8_t sender, uint8_t token)
+{
+    return (uint8_t)((sender & 0x0Fu) | (uint8_t)((token & 0x0Fu) << 4));
+}
+
+static void put_request(uint8_t *d, uint8_t b2, uint8_t sender, uint8_t token, float value)
+{
+    d[2] = b2;
+    d[3] = requester(sender, token);
+    put_f32(d, 4u, value);
+}
+
+/* the high nibble of d[1] of an operator frame; clamped by the caller */
+static uint8_t put_operator(const canc_msg_data_t *m, uint8_t *d)
+{
+    uint8_t hi = 0u;
+    switch (m->msg) {
+    case CANC_MSG_OP_PARAM:
+        put_request(d, m->u.param.param, m->u.param.sender, m->u.param.token, m->u.param.value);
+        break;
+    case CANC_MSG_CTRL_PARAM_ACK:
+        hi = m->u.ack.result;
+        put_request(d, m->u.ack.param, m->u.ack.sender, m->u.ack.token, m->u.ack.value);
+        break;
+    case CANC_MSG_OP_CONFIG:
+        hi = m->u.config.op;
+        put_request(d, m->u.config.index, m->u.config.sender, m->u.config.token,
+                    m->u.config.value);
+        break;
+    case CANC_MSG_CTRL_CONFIG_ACK:
+        hi = m->u.config_ack.result;
+        put_request(d, m->u.config_ack.index, m->u.config_ack.sender, m->u.config_ack.token,
+                    m->u.config_ack.value);
+        break;
+    default: /* CANC_MSG_CTRL_PARAM_CHANGE */
+        hi = m->u.change.part;
+        put_request(d, m->u.change.index, m->u.change.sender, m->u.change.token,
+                    m->u.change.value);
+        break;
+    }
+    return hi;
+}
+
+/* an operator frame's payload: the high nibble hi of d[1], bytes 2, 3, 4..7 */
+static void get_operator(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_data_t *m)
+{
+    const uint8_t b2 = d[2];
+    const uint8_t sender = (uint8_t)(d[3] & 0x0Fu);
+    const uint8_t token = (uint8_t)(d[3] >> 4);
+    const float value = get_f32(d, 4u);
+    switch (msg) {
+    case CANC_MSG_OP_PARAM:
+        m->u.param.param = b2;
+        m->u.param.sender = sender;
+        m->u.param.token = token;
+        m->u.param.value = value;
+        break;
+    case CANC_MSG_CTRL_PARAM_ACK:
+        m->u.ack.result = hi;
+        m->u.ack.param = b2;
+        m->u.ack.sender = sender;
+        m->u.ack.token = token;
+        m->u.ack.value = value;
+        break;
+    case CANC_MSG_OP_CONFIG:
+        m->u.config.op = hi;
+        m->u.config.index = b2;
+        m->u.config.sender = sender;
+        m->u.config.token = token;
+        m->u.config.value = value;
+        break;
+    case CANC_MSG_CTRL_CONFIG_ACK:
+        m->u.config_ack.result = hi;
+        m->u.config_ack.index = b2;
+        m->u.config_ack.sender = sender;
+        m->u.config_ack.token = token;
+        m->u.config_ack.value = value;
+        break;
+    default: /* CANC_MSG_CTRL_PARAM_CHANGE */
+        m->u.change.part = hi;
+        m->u.change.index = b2;
+        m->u.change.sender = sender;
+        m->u.change.token = token;
+        m->u.change.value = value;
+        break;
+    }
+}
+
+static bool is_operator(canc_msg_t msg)
+{
+    return (msg >= CANC_MSG_OP_PARAM) && (msg <= CANC_MSG_CTRL_PARAM_CHANGE);
+}
+
 /* ---- encode -------------------------------------------------------------- */
 /* The signals of m into d[2..7]; returns the high nibble of d[1] (mode / flags). */
 static uint8_t put_payload(const canc_msg_data_t *m, uint8_t *d, canc_status_t *st_out)
@@ -282,16 +313,10 @@ static uint8_t put_payload(const canc_msg_data_t *m, uint8_t *d, canc_status_t *
         d[2] = m->u.counter.index;
         put_u(d, 4u, 4u, m->u.counter.value);
         break;
-    case CANC_MSG_OP_PARAM:
-        d[2] = m->u.param.param;
-        put_f32(d, 4u, m->u.param.value);
-        break;
-    case CANC_MSG_CTRL_PARAM_ACK:
-        d[2] = m->u.ack.param;
-        d[3] = m->u.ack.result;
-        put_f32(d, 4u, m->u.ack.value);
-        break;
     default:
+        if (is_operator(m->msg)) {
+            hi = put_operator(m, d);
+        }
         break;
     }
     *st_out = st;
@@ -367,16 +392,10 @@ static bool get_payload(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_d
         m->u.counter.index = d[2];
         m->u.counter.value = (uint32_t)get_u(d, 4u, 4u);
         break;
-    case CANC_MSG_OP_PARAM:
-        m->u.param.param = d[2];
-        m->u.param.value = get_f32(d, 4u);
-        break;
-    case CANC_MSG_CTRL_PARAM_ACK:
-        m->u.ack.param = d[2];
-        m->u.ack.result = d[3];
-        m->u.ack.value = get_f32(d, 4u);
-        break;
     default:
+        if (is_operator(msg)) {
+            get_operator(msg, d, hi, m);
+        }
         break;
     }
     return inv;
@@ -397,7 +416,7 @@ canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m)
     }
     counter = (uint8_t)(d[1] & 0x0Fu);
     hi = (uint8_t)(d[1] >> 4);
-    if (canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(k_info[msg].data_id_base + counter)) != d[0]) {
+    if (canc_e2e_p2_crc(d, CANC_DLC, (uint8_t)(canc_msg_info(msg)->data_id_base + counter)) != d[0]) {
         return CANC_E_CRC;
     }
     m->msg = msg;

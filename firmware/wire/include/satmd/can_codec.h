@@ -19,7 +19,7 @@
  *     NaN, so the core's input check rejects it.
  *
  * Layers: canc_encode()/canc_decode() are stateless (identifier, DLC, CRC,
- * scaling; can_codec.c). canc_rx_accept() (can_rx.c) adds the receiver's per-message alive-counter
+ * scaling; can_codec.c, the database can_db.c). canc_rx_accept() (can_rx.c) adds the receiver's per-message alive-counter
  * check and the counters. canc_sample_feed() groups accepted sensor frames
  * into one sample.
  */
@@ -48,6 +48,9 @@ extern "C" {
 #define CANC_ID_CTRL_COUNTERS 0x201u
 #define CANC_ID_OP_PARAM 0x300u
 #define CANC_ID_CTRL_PARAM_ACK 0x301u
+#define CANC_ID_OP_CONFIG 0x310u
+#define CANC_ID_CTRL_CONFIG_ACK 0x311u
+#define CANC_ID_CTRL_PARAM_CHANGE 0x312u
 
 typedef enum {
     CANC_MSG_CTRL_CMD = 0,
@@ -60,6 +63,9 @@ typedef enum {
     CANC_MSG_CTRL_COUNTERS,
     CANC_MSG_OP_PARAM,
     CANC_MSG_CTRL_PARAM_ACK,
+    CANC_MSG_OP_CONFIG,
+    CANC_MSG_CTRL_CONFIG_ACK,
+    CANC_MSG_CTRL_PARAM_CHANGE,
     CANC_MSG_COUNT
 } canc_msg_t;
 
@@ -89,10 +95,26 @@ typedef struct {
 #define CANC_MODE_FIXED_RATE 0u
 #define CANC_MODE_LOCKSTEP 1u
 
-/* CTRL_PARAM_ACK result (values of ctl_status_t) */
+/* CTRL_PARAM_ACK result (0 .. 3: values of ctl_status_t) and CTRL_CONFIG_ACK
+ * result (0 .. 9: values of ctl_cfg_result_t) share the refusals from 8 on */
 #define CANC_PARAM_ACCEPTED 0u
 #define CANC_PARAM_RANGE 2u
 #define CANC_PARAM_UNKNOWN 3u
+#define CANC_RESULT_DISABLED 8u   /* writes are disabled on this controller */
+#define CANC_RESULT_SENDER 9u     /* the sender is not the authorised writer */
+#define CANC_RESULT_SUPERSEDED 10u /* OP_PARAM: a newer request for the parameter replaced it */
+#define CANC_RESULT_FULL 11u      /* the request queue was full */
+
+/* CTRL_CONFIG_ACK index when no entry is named */
+#define CANC_INDEX_NONE 255u
+
+/* CTRL_PARAM_CHANGE part */
+#define CANC_CHANGE_OLD 0u
+#define CANC_CHANGE_NEW 1u
+
+/* the requester byte of the operator frames and their answers: sender id
+ * 1 .. 15 (0 anonymous) in bits 0..3, the request's token in bits 4..7 */
+#define CANC_SENDER_MAX 15u
 
 /* CTRL_COUNTERS indices */
 typedef enum {
@@ -114,6 +136,16 @@ typedef enum {
     CANC_CNT_CORE_REJECTED,
     CANC_CNT_PARAMS_ACCEPTED,
     CANC_CNT_PARAMS_REJECTED,
+    CANC_CNT_CONFIG_REQUESTS,
+    CANC_CNT_CONFIG_REFUSED,
+    CANC_CNT_WRITES_DISABLED,
+    CANC_CNT_WRITES_WRONG_SENDER,
+    CANC_CNT_PARAMS_SUPERSEDED,
+    CANC_CNT_PARAMS_DROPPED,
+    CANC_CNT_CONFIG_SAVES,
+    CANC_CNT_STORE_BOOT,
+    CANC_CNT_STORE_FALLBACKS,
+    CANC_CNT_STORE_WRITE_FAILURES,
     CANC_CNT_COUNT
 } canc_counter_idx_t;
 
@@ -162,15 +194,43 @@ typedef struct {
 } canc_counter_t;
 
 typedef struct {
-    uint8_t param; /* ctl_param_t */
+    uint8_t param;  /* ctl_param_t */
+    uint8_t sender; /* 0 .. 15 */
+    uint8_t token;  /* 0 .. 15 */
     float value;
 } canc_param_t;
 
 typedef struct {
     uint8_t param;
-    uint8_t result; /* CANC_PARAM_* */
+    uint8_t result; /* CANC_PARAM_*, CANC_RESULT_* (0 .. 15) */
+    uint8_t sender;
+    uint8_t token;
     float value;
 } canc_param_ack_t;
+
+typedef struct {
+    uint8_t op;     /* ctl_cfg_op_t, 0 .. 15 */
+    uint8_t index;  /* table index */
+    uint8_t sender;
+    uint8_t token;
+    float value;
+} canc_config_t;
+
+typedef struct {
+    uint8_t result; /* ctl_cfg_result_t (CTL_CFG_WRITE = written), CANC_RESULT_FULL */
+    uint8_t index;  /* the entry, or CANC_INDEX_NONE */
+    uint8_t sender;
+    uint8_t token;
+    float value;
+} canc_config_ack_t;
+
+typedef struct {
+    uint8_t part;   /* CANC_CHANGE_OLD, CANC_CHANGE_NEW */
+    uint8_t index;  /* table index */
+    uint8_t sender;
+    uint8_t token;
+    float value;
+} canc_change_t;
 
 /* Any one message: which, its alive counter, its payload. */
 typedef struct {
@@ -187,6 +247,9 @@ typedef struct {
         canc_counter_t counter;
         canc_param_t param;
         canc_param_ack_t ack;
+        canc_config_t config;
+        canc_config_ack_t config_ack;
+        canc_change_t change;
     } u;
 } canc_msg_data_t;
 
