@@ -19,7 +19,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import cli_analyze, cli_runs, cli_study, frm, lcm_config, lcm_set, live, rundata, runner
+from . import (can_config, cli_analyze, cli_runs, cli_study, frm, lcm_config, lcm_set, live, rundata,
+               runner)
 from .cli_args import PROG, Parser, UsageError
 
 
@@ -39,6 +40,7 @@ def make_parser() -> argparse.ArgumentParser:
     lcm_set.add_parser(sub)  # `set`: online parameters over LCM
     live.add_parsers(sub)  # `live`, `log`: a real-time loop to tune by hand
     lcm_config.add_parser(sub)  # `config`: the controller's whole configuration over LCM
+    can_config.extend(sub)  # `config --can IFACE`, `set --can IFACE`: the same over CAN
     for name in ("params", "models"):
         p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")
         p.add_argument("--json", action="store_true")
