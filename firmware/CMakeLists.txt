@@ -34,6 +34,7 @@ satmd_core_library(satmd_core
   core/src/ctl_math.c
   core/src/ctl_store.c
   core/src/ctl_cfgsrv.c
+  core/src/ctl_auth.c
   core/src/ctl_product.c)
 target_include_directories(satmd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 

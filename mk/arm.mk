@@ -24,7 +24,7 @@ ARM_COMMON := $(ARM_ARCH) -std=c99 -ffp-contract=off $(ARM_OPT) -g \
               -Wall -Wextra -Wdouble-promotion -Wshadow -Werror -MMD -MP
 # the core and the CAN wire get the same warnings as their host build; the board
 # refills the CAN node's parameter queue only when it is empty, 3 frames at most
-ARM_INC        := -Ifirmware/core/include -Ifirmware/wire/include -DCTL_PARAM_QUEUE_LEN=4u
+ARM_INC        := -Ifirmware/core/include -Ifirmware/wire/include -DCTL_PARAM_QUEUE_LEN=8u
 ARM_CORE_FLAGS := $(ARM_COMMON) -Wpedantic -Wconversion $(ARM_INC)
 ARM_PORT_FLAGS := $(ARM_COMMON) $(ARM_INC) -Ifirmware/port/cortexm
 ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles --specs=nano.specs -Wl,--gc-sections \

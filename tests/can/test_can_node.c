@@ -111,14 +111,15 @@ static void test_params(canode_t *n)
     CHECK(a.u.ack.param == 9u && a.u.ack.result == CANC_PARAM_UNKNOWN && a.counter == 2u);
     CHECK(n->params.accepted == 1u && n->params.rejected == 2u);
 
-    /* a full queue rejects and counts */
+    /* more requests for one parameter than the queue holds: the newest replaces
+     * the queued one (counted superseded), nothing is dropped */
     for (unsigned i = 0; i <= CTL_PARAM_QUEUE_LEN; ++i) {
         f = op_param((uint8_t)((i + 1u) & 0xFu), 2u, (float)i);
         CHECK(canode_receive(n, &f, &unused) == CANODE_RX_PARAM);
     }
-    CHECK(n->params.dropped == 1u && n->params.rejected == 3u);
-    for (unsigned i = 0; i < CTL_PARAM_QUEUE_LEN; ++i)
-        CHECK(canode_poll_param(n, &id, &v) && v == (float)i);
+    CHECK(n->params.dropped == 0u && n->params.rejected == 2u &&
+          n->params.superseded == CTL_PARAM_QUEUE_LEN);
+    CHECK(canode_poll_param(n, &id, &v) && id == (ctl_param_t)2u && v == (float)CTL_PARAM_QUEUE_LEN);
     CHECK(!canode_poll_param(n, &id, &v));
 }
 
@@ -150,7 +151,7 @@ static void test_telemetry(canode_t *n, const ctl_t *ctl)
     CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_RX_KERNEL_DROPS) == 7u);
     CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_TX_DROPPED) == 5u);
     CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_STEPS_MISSING) == ctl->counters.missing + 2u);
-    CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_PARAMS_REJECTED) == 3u);
+    CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_PARAMS_REJECTED) == 2u); /* no queue drop */
     CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_COUNT) == 0u);
 
     /* one index per call, in turn, wrapping */

@@ -20,6 +20,8 @@
 
 static uint8_t store[1024];
 
+#define WRITER 1u /* the sender the tests write as */
+
 static uint32_t index_of(const char *key)
 {
     return (uint32_t)(ctl_param_find(key) - ctl_params_table());
@@ -31,12 +33,13 @@ static void setup(ctl_t *ctl, ctl_cfgsrv_t *s)
     ctl_config_default(&c);
     assert_int_equal(ctl_init(ctl, &c), CTL_OK);
     ctl_cfgsrv_init(s, &c, CTL_STORE_EMPTY);
+    ctl_cfgsrv_allow_writes(s, WRITER);
 }
 
 static ctl_cfg_result_t req(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op, const char *key, float v,
                             float *out)
 {
-    return ctl_cfgsrv_handle(s, ctl, op, key ? index_of(key) : 0u, v, out, store, sizeof store);
+    return ctl_cfgsrv_handle(s, ctl, WRITER, op, key ? index_of(key) : 0u, v, out, store, sizeof store);
 }
 
 static void test_online_and_staged(void **state)
@@ -82,9 +85,9 @@ static void test_refusals(void **state)
     assert_string_equal(s.bad->key, "cmd_on_V");
     assert_int_equal(req(&s, &ctl, CTL_CFG_SET, "hp_order", 2.5f, NULL), CTL_CFG_RANGE);
     assert_int_equal(req(&s, &ctl, CTL_CFG_SET, "rate_hz", NAN, NULL), CTL_CFG_RANGE);
-    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, CTL_CFG_GET, 9999u, 0.0f, NULL, store, sizeof store),
+    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, WRITER, CTL_CFG_GET, 9999u, 0.0f, NULL, store, sizeof store),
                      CTL_CFG_UNKNOWN);
-    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, (ctl_cfg_op_t)77, 0u, 0.0f, NULL, store, sizeof store),
+    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, WRITER, (ctl_cfg_op_t)77, 0u, 0.0f, NULL, store, sizeof store),
                      CTL_CFG_BAD_OP);
     assert_int_equal(s.refused, 5u);
     assert_int_equal(s.requests, 5u);
@@ -118,8 +121,8 @@ static void test_save_load_defaults(void **state)
     assert_int_equal(s.saves, 1u);
     assert_int_equal(s.refused, refused + 1u);
     /* no store at all: SAVE and LOAD refused */
-    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, CTL_CFG_SAVE, 0u, 0.0f, NULL, NULL, 0u), CTL_CFG_STORE);
-    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, CTL_CFG_LOAD, 0u, 0.0f, NULL, NULL, 0u), CTL_CFG_STORE);
+    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, WRITER, CTL_CFG_SAVE, 0u, 0.0f, NULL, NULL, 0u), CTL_CFG_STORE);
+    assert_int_equal(ctl_cfgsrv_handle(&s, &ctl, WRITER, CTL_CFG_LOAD, 0u, 0.0f, NULL, NULL, 0u), CTL_CFG_STORE);
 }
 
 int main(void)

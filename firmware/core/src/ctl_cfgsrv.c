@@ -15,6 +15,13 @@ void ctl_cfgsrv_init(ctl_cfgsrv_t *s, const ctl_config_t *running, ctl_store_sta
     s->saves = 0u;
     s->loads = 0u;
     s->reinits = 0u;
+    ctl_auth_init(&s->auth, 0u);
+    s->old = 0.0f;
+}
+
+void ctl_cfgsrv_allow_writes(ctl_cfgsrv_t *s, uint32_t writer)
+{
+    ctl_auth_set_writer(&s->auth, writer);
 }
 
 /* the configuration the controller runs, with accepted online changes */
@@ -25,6 +32,30 @@ static ctl_config_t running_of(const ctl_t *ctl)
         ctl_params_apply_online(&c, &ctl->pending);
     }
     return c;
+}
+
+void ctl_cfgsrv_running(const ctl_t *ctl, ctl_config_t *out)
+{
+    *out = running_of(ctl);
+}
+
+uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *after,
+                                uint32_t from)
+{
+    const uint32_t n = (uint32_t)ctl_params_count();
+    uint32_t i = from;
+    while ((i < n) &&
+           (ctl_param_get(before, &ctl_params_table()[i]) == ctl_param_get(after, &ctl_params_table()[i]))) {
+        ++i;
+    }
+    return (i < n) ? i : n;
+}
+
+/* the entry's value in force: the staged one while a staged change waits */
+static float entry_value(const ctl_cfgsrv_t *s, const ctl_t *ctl, const ctl_param_desc_t *d)
+{
+    const ctl_config_t run = running_of(ctl);
+    return (!d->online && s->pending) ? ctl_param_get(&s->staged, d) : ctl_param_get(&run, d);
 }
 
 static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc_t *d, float value)
@@ -87,23 +118,37 @@ static ctl_cfg_result_t do_entry(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op, u
     const ctl_param_desc_t *d = &ctl_params_table()[index];
     ctl_cfg_result_t r = CTL_CFG_OK;
     if (op == CTL_CFG_SET) {
+        s->old = entry_value(s, ctl, d);
         r = do_set(s, ctl, d, value);
     }
     if (value_out != NULL) {
-        const ctl_config_t run = running_of(ctl);
-        *value_out = (!d->online && s->pending) ? ctl_param_get(&s->staged, d)
-                                                : ctl_param_get(&run, d);
+        *value_out = entry_value(s, ctl, d);
     }
     return r;
 }
 
-ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op, uint32_t index,
-                                   float value, float *value_out, uint8_t *store,
-                                   size_t store_len)
+/* CTL_CFG_OK when sender may run op, else why not (counted by the guard) */
+static ctl_cfg_result_t authorise(ctl_cfgsrv_t *s, uint32_t sender, ctl_cfg_op_t op)
+{
+    ctl_cfg_result_t r = CTL_CFG_OK;
+    if (op != CTL_CFG_GET) {
+        const ctl_auth_result_t a = ctl_auth_write(&s->auth, sender);
+        if (a == CTL_AUTH_DISABLED) {
+            r = CTL_CFG_DENIED;
+        } else if (a == CTL_AUTH_SENDER) {
+            r = CTL_CFG_SENDER;
+        } else {
+            r = CTL_CFG_OK; /* the authorised writer */
+        }
+    }
+    return r;
+}
+
+/* an authorised request */
+static ctl_cfg_result_t serve(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op, uint32_t index,
+                              float value, float *value_out, uint8_t *store, size_t store_len)
 {
     ctl_cfg_result_t r = CTL_CFG_BAD_OP;
-    s->requests++;
-    s->bad = NULL;
     switch (op) {
     case CTL_CFG_GET:
     case CTL_CFG_SET:
@@ -133,6 +178,23 @@ ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op,
         r = CTL_CFG_BAD_OP;
         break;
     }
+    return r;
+}
+
+ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, uint32_t sender,
+                                   ctl_cfg_op_t op, uint32_t index, float value,
+                                   float *value_out, uint8_t *store, size_t store_len)
+{
+    s->requests++;
+    s->bad = NULL;
+    ctl_cfg_result_t r = authorise(s, sender, op);
+    if (r == CTL_CFG_OK) {
+        r = serve(s, ctl, op, index, value, value_out, store, store_len);
+    } else if ((value_out != NULL) && (index < (uint32_t)ctl_params_count())) {
+        *value_out = entry_value(s, ctl, &ctl_params_table()[index]);
+    } else {
+        /* refused, nothing to read back */
+    }
     if ((r != CTL_CFG_OK) && (r != CTL_CFG_PENDING) && (r != CTL_CFG_WRITE)) {
         s->refused++;
     }
@@ -148,15 +210,19 @@ ctl_cfg_result_t ctl_cfgsrv_write_failed(ctl_cfgsrv_t *s)
 
 const char *ctl_cfg_result_name(ctl_cfg_result_t r)
 {
+    const char *name = "?";
     switch (r) {
-    case CTL_CFG_OK: return "ok";
-    case CTL_CFG_PENDING: return "pending";
-    case CTL_CFG_WRITE: return "write";
-    case CTL_CFG_UNKNOWN: return "unknown";
-    case CTL_CFG_RANGE: return "range";
-    case CTL_CFG_STORE: return "store";
-    case CTL_CFG_BAD_OP: return "bad-op";
-    case CTL_CFG_INIT: return "init";
-    default: return "?";
+    case CTL_CFG_OK: name = "ok"; break;
+    case CTL_CFG_PENDING: name = "pending"; break;
+    case CTL_CFG_WRITE: name = "write"; break;
+    case CTL_CFG_UNKNOWN: name = "unknown"; break;
+    case CTL_CFG_RANGE: name = "range"; break;
+    case CTL_CFG_STORE: name = "store"; break;
+    case CTL_CFG_BAD_OP: name = "bad-op"; break;
+    case CTL_CFG_INIT: name = "init"; break;
+    case CTL_CFG_DENIED: name = "denied"; break;
+    case CTL_CFG_SENDER: name = "sender"; break;
+    default: name = "?"; break;
     }
+    return name;
 }

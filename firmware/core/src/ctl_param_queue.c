@@ -8,27 +8,56 @@ void ctl_pq_init(ctl_param_queue_t *q)
     (void)memset(q, 0, sizeof *q);
 }
 
-bool ctl_pq_push(ctl_param_queue_t *q, ctl_param_t id, float value)
+/* slot of the queued request for id, or CTL_PARAM_QUEUE_LEN */
+static uint32_t find(const ctl_param_queue_t *q, ctl_param_t id)
 {
-    if (q->n == CTL_PARAM_QUEUE_LEN) {
-        q->dropped++;
-        q->rejected++;
-        return false;
+    uint32_t found = CTL_PARAM_QUEUE_LEN;
+    for (uint32_t i = 0u; (i < q->n) && (found == CTL_PARAM_QUEUE_LEN); ++i) {
+        const uint32_t at = (q->head + i) % CTL_PARAM_QUEUE_LEN;
+        if (q->q[at].id == id) {
+            found = at;
+        }
     }
-    const uint32_t at = (q->head + q->n) % CTL_PARAM_QUEUE_LEN;
-    q->q[at].id = id;
-    q->q[at].value = value;
-    q->n++;
-    return true;
+    return found;
 }
 
-bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_t *id, float *value)
+ctl_pq_push_t ctl_pq_push(ctl_param_queue_t *q, ctl_param_t id, float value, uint32_t tag,
+                          uint32_t *replaced_tag)
+{
+    ctl_pq_push_t r = CTL_PQ_QUEUED;
+    uint32_t at = find(q, id);
+    if (at != CTL_PARAM_QUEUE_LEN) {
+        if (replaced_tag != NULL) {
+            *replaced_tag = q->q[at].tag;
+        }
+        q->superseded++;
+        r = CTL_PQ_REPLACED;
+    } else if (q->n == CTL_PARAM_QUEUE_LEN) {
+        q->dropped++;
+        q->rejected++;
+        r = CTL_PQ_FULL;
+    } else {
+        at = (q->head + q->n) % CTL_PARAM_QUEUE_LEN;
+        q->q[at].id = id;
+        q->n++;
+    }
+    if (r != CTL_PQ_FULL) {
+        q->q[at].value = value;
+        q->q[at].tag = tag;
+    }
+    return r;
+}
+
+bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_t *id, float *value, uint32_t *tag)
 {
     if (q->n == 0u) {
         return false;
     }
     *id = q->q[q->head].id;
     *value = q->q[q->head].value;
+    if (tag != NULL) {
+        *tag = q->q[q->head].tag;
+    }
     q->head = (q->head + 1u) % CTL_PARAM_QUEUE_LEN;
     q->n--;
     return true;

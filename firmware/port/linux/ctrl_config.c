@@ -75,6 +75,8 @@ void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
     c->quiet = quiet;
     ctl_cfgsrv_init(&c->srv, running,
                     boot_code == CTRL_STORE_NONE ? CTL_STORE_EMPTY : (ctl_store_status_t)boot_code);
+    /* for now every request writes as sender 1, the writer (as before: no guard) */
+    ctl_cfgsrv_allow_writes(&c->srv, 1u);
 }
 
 /* the block in c->block to PATH via PATH.tmp + rename; 0 or -1 with errno */
@@ -157,7 +159,7 @@ static ctl_cfg_result_t serve(ctrl_config_t *c, ctl_t *ctl, const satmd_ctrl_con
     long n = (long)sizeof c->block;
     if (q->op == SATMD_CTRL_CONFIG_REQ_OP_LOAD && store != NULL)
         n = read_file(c->path, c->block, sizeof c->block);
-    ctl_cfg_result_t r = ctl_cfgsrv_handle(&c->srv, ctl, (ctl_cfg_op_t)q->op, index, (float)q->value,
+    ctl_cfg_result_t r = ctl_cfgsrv_handle(&c->srv, ctl, 1u, (ctl_cfg_op_t)q->op, index, (float)q->value,
                                            value, store, n < 0 ? 0u : (size_t)n);
     if (r == CTL_CFG_WRITE && write_block(c, ctl_store_size()) != 0)
         r = ctl_cfgsrv_write_failed(&c->srv);

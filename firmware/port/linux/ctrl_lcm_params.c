@@ -18,7 +18,7 @@ void lcm_params_init(lcm_params_t *p, bool quiet)
 
 static void queue_param(lcm_params_t *p, ctl_param_t id, float value)
 {
-    if (ctl_pq_push(&p->q, id, value))
+    if (ctl_pq_push(&p->q, id, value, 0u, NULL) != CTL_PQ_FULL)
         return;
     /* counted by the queue */
     const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
@@ -65,7 +65,7 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
 
 bool lcm_params_poll(lcm_params_t *p, ctl_param_t *id, float *value)
 {
-    return ctl_pq_pop(&p->q, id, value);
+    return ctl_pq_pop(&p->q, id, value, NULL);
 }
 
 void lcm_params_result(lcm_params_t *p, ctl_param_t id, float value, ctl_status_t status)

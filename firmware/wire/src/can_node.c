@@ -33,7 +33,7 @@ canode_rx_t canode_receive(canode_t *n, const canc_frame_t *f, canc_sample_t *sa
         r = CANODE_RX_TIME;
         break;
     case CANC_MSG_OP_PARAM:
-        (void)ctl_pq_push(&n->params, (ctl_param_t)m.u.param.param, m.u.param.value);
+        (void)ctl_pq_push(&n->params, (ctl_param_t)m.u.param.param, m.u.param.value, 0u, NULL);
         r = CANODE_RX_PARAM;
         break;
     default:
@@ -64,7 +64,7 @@ void canode_count_foreign(canode_t *n)
 /* ---- parameters ---------------------------------------------------------- */
 bool canode_poll_param(canode_t *n, ctl_param_t *id, float *value)
 {
-    return ctl_pq_pop(&n->params, id, value);
+    return ctl_pq_pop(&n->params, id, value, NULL);
 }
 
 uint32_t canode_param_pending(const canode_t *n)

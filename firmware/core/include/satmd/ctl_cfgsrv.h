@@ -17,6 +17,14 @@
  * and after a SAVE writes it out (the result says so: CTL_CFG_WRITE; a failed
  * write is reported back with ctl_cfgsrv_write_failed). C99, no heap; one
  * server per controller.
+ *
+ * Every request names its sender (satmd/ctl_auth.h). GET needs no
+ * authorisation; every other operation is refused unless the port enabled
+ * writes for that sender (ctl_cfgsrv_allow_writes): CTL_CFG_DENIED while
+ * writes are off (the state after ctl_cfgsrv_init), CTL_CFG_SENDER from
+ * another sender. A port that logs changes compares the running configuration
+ * (ctl_cfgsrv_running) before and after a request (ctl_cfgsrv_next_change);
+ * after a SET, old holds the entry's value before it.
  */
 #ifndef SATMD_CTL_CFGSRV_H
 #define SATMD_CTL_CFGSRV_H
@@ -26,6 +34,7 @@
 #include <stdint.h>
 
 #include "satmd/ctl.h"
+#include "satmd/ctl_auth.h"
 #include "satmd/ctl_params.h"
 #include "satmd/ctl_store.h"
 
@@ -54,7 +63,9 @@ typedef enum {
     CTL_CFG_RANGE = 4,   /* the table refuses the value (or the staged configuration) */
     CTL_CFG_STORE = 5,   /* LOAD: the block is missing or invalid (see store status) */
     CTL_CFG_BAD_OP = 6,  /* unknown operation */
-    CTL_CFG_INIT = 7     /* REINIT: the controller refused the configuration */
+    CTL_CFG_INIT = 7,    /* REINIT: the controller refused the configuration */
+    CTL_CFG_DENIED = 8,  /* writes are disabled on this controller */
+    CTL_CFG_SENDER = 9   /* the sender is not the authorised writer */
 } ctl_cfg_result_t;
 
 typedef struct {
@@ -68,24 +79,42 @@ typedef struct {
     uint32_t saves;               /* blocks written (SAVE) */
     uint32_t loads;               /* LOAD requests */
     uint32_t reinits;             /* re-initialisations done */
+    ctl_auth_t auth;              /* who may write (off after ctl_cfgsrv_init) */
+    float old;                    /* value of the entry before the newest SET */
 } ctl_cfgsrv_t;
 
-/* The server of a controller running cfg, whose block at boot had status boot. */
+/* The server of a controller running cfg, whose block at boot had status boot.
+ * Writes are off. */
 void ctl_cfgsrv_init(ctl_cfgsrv_t *s, const ctl_config_t *running, ctl_store_status_t boot);
 
-/* One request. index is the table index (GET, SET), value the value to write
- * (SET). *value_out (when not NULL) receives the entry's value after the
- * request (GET, SET). store is the non-volatile block's bytes (SAVE writes
+/* Allow writes from sender id writer (1 .. CTL_AUTH_SENDER_MAX) only; 0
+ * switches writes off. The counts of s->auth are kept. */
+void ctl_cfgsrv_allow_writes(ctl_cfgsrv_t *s, uint32_t writer);
+
+/* One request of sender (0 anonymous, 1 .. CTL_AUTH_SENDER_MAX). index is
+ * the table index (GET, SET), value the value to write (SET). *value_out
+ * (when not NULL) receives the entry's value after the request (GET, SET,
+ * also when refused). store is the non-volatile block's bytes (SAVE writes
  * ctl_store_size() bytes into it, LOAD reads store_len bytes). */
-ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op, uint32_t index,
-                                   float value, float *value_out, uint8_t *store,
-                                   size_t store_len);
+ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, uint32_t sender,
+                                   ctl_cfg_op_t op, uint32_t index, float value,
+                                   float *value_out, uint8_t *store, size_t store_len);
+
+/* The configuration the controller runs, with online changes accepted and
+ * not yet stepped. */
+void ctl_cfgsrv_running(const ctl_t *ctl, ctl_config_t *out);
+
+/* The first table index >= from whose entry differs between before and
+ * after; ctl_params_count() when none does. */
+uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *after,
+                                uint32_t from);
 
 /* The port could not write the block of a CTL_CFG_WRITE: the save is counted
  * as refused instead; returns CTL_CFG_STORE. */
 ctl_cfg_result_t ctl_cfgsrv_write_failed(ctl_cfgsrv_t *s);
 
-/* "ok", "pending", "write", "unknown", "range", "store", "bad-op", "init". */
+/* "ok", "pending", "write", "unknown", "range", "store", "bad-op", "init",
+ * "denied", "sender". */
 const char *ctl_cfg_result_name(ctl_cfg_result_t r);
 
 #ifdef __cplusplus

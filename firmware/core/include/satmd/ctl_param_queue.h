@@ -6,6 +6,19 @@
  * Shared by every transport that receives requests between ticks (the CAN
  * node, satmd-ctrl over LCM). Pure C99: no heap, the caller owns the queue.
  * Not re-entrant: push, pop and count from the loop's context only.
+ *
+ * At most one request per parameter waits: a newer request for a parameter
+ * still queued replaces it in place (its value and tag; counted superseded,
+ * and the port answers the replaced request as superseded), so between two
+ * ticks the newest value of each parameter wins and, with
+ * CTL_PARAM_QUEUE_LEN >= CTL_P_COUNT, requests naming known parameters never
+ * find the queue full. Each request carries the port's tag (who asked: the
+ * requester's sender id and token), handed back by ctl_pq_pop and with a
+ * replaced request, so that the answer can echo it.
+ *
+ * Counts: every request pushed ends as exactly one of accepted, rejected
+ * (ctl_set_param refused it, the queue was full: dropped, or the port refused
+ * it) or superseded, or is still pending.
  */
 #ifndef SATMD_CTL_PARAM_QUEUE_H
 #define SATMD_CTL_PARAM_QUEUE_H
@@ -27,7 +40,15 @@ extern "C" {
 typedef struct {
     ctl_param_t id;
     float value;
+    uint32_t tag; /* the port's requester, echoed in its answer */
 } ctl_param_req_t;
+
+typedef enum {
+    CTL_PQ_QUEUED = 0,   /* queued at the end */
+    CTL_PQ_REPLACED = 1, /* replaced the queued request of the same parameter
+                            (*replaced_tag: whose; counted superseded) */
+    CTL_PQ_FULL = 2      /* refused: the queue is full (counted dropped and rejected) */
+} ctl_pq_push_t;
 
 typedef struct {
     ctl_param_req_t q[CTL_PARAM_QUEUE_LEN];
@@ -36,15 +57,18 @@ typedef struct {
     uint32_t accepted; /* taken by ctl_set_param */
     uint32_t rejected; /* refused by ctl_set_param, by a full queue or by the port */
     uint32_t dropped;  /* of those: the queue was full */
+    uint32_t superseded; /* replaced by a newer request for the same parameter */
 } ctl_param_queue_t;
 
 void ctl_pq_init(ctl_param_queue_t *q);
 
-/* Queue one request; false (counted as dropped and rejected) when full. */
-bool ctl_pq_push(ctl_param_queue_t *q, ctl_param_t id, float value);
+/* Queue one request of requester tag, or replace the queued request for the
+ * same parameter (its tag into *replaced_tag when not NULL). */
+ctl_pq_push_t ctl_pq_push(ctl_param_queue_t *q, ctl_param_t id, float value, uint32_t tag,
+                          uint32_t *replaced_tag);
 
-/* The oldest request; false when none is left. */
-bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_t *id, float *value);
+/* The oldest request and its tag (tag may be NULL); false when none is left. */
+bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_t *id, float *value, uint32_t *tag);
 
 /* Requests waiting. */
 uint32_t ctl_pq_pending(const ctl_param_queue_t *q);
