@@ -26,7 +26,7 @@ static ctl_cfg_result_t serve(ctrl_config_t *c, ctl_t *ctl, const satmd_ctrl_con
     *d = entry ? ctl_param_find(q->key) : NULL;
     /* an unknown key is an index past the table: the server refuses and counts it */
     const uint32_t index = (uint32_t)(*d != NULL ? (size_t)(*d - ctl_params_table()) : ctl_params_count());
-    return ctrl_config_serve(c, ctl, 0u, (ctl_cfg_op_t)q->op, index, (float)q->value, value);
+    return ctrl_config_serve(c, ctl, 1u, (ctl_cfg_op_t)q->op, index, (float)q->value, value);
 }
 
 void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, lcm_t *lc, const void *data, uint32_t size)
