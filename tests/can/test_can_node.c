@@ -7,6 +7,8 @@
 #include "satmd/can_codec.h"
 #include "satmd/can_node.h"
 #include "satmd/ctl.h"
+#include "satmd/ctl_cfgsrv.h"
+#include "satmd/ctl_params.h"
 
 static int failures;
 #define CHECK(c)                                                                     \
@@ -51,13 +53,35 @@ static canc_frame_t frame(canc_msg_t msg, uint8_t counter, const canc_msg_data_t
     return f;
 }
 
-static canc_frame_t op_param(uint8_t counter, uint8_t id, float value)
+static canc_frame_t op_param_from(uint8_t counter, uint8_t id, float value, uint8_t sender,
+                                   uint8_t token)
 {
     canc_msg_data_t m;
     memset(&m, 0, sizeof m);
     m.u.param.param = id;
     m.u.param.value = value;
+    m.u.param.sender = sender;
+    m.u.param.token = token;
     return frame(CANC_MSG_OP_PARAM, counter, &m);
+}
+
+/* from the authorised writer of main() (sender 1) */
+static canc_frame_t op_param(uint8_t counter, uint8_t id, float value)
+{
+    return op_param_from(counter, id, value, 1u, 0u);
+}
+
+static canc_frame_t op_config(uint8_t counter, uint8_t op, uint8_t index, float value,
+                              uint8_t sender, uint8_t token)
+{
+    canc_msg_data_t m;
+    memset(&m, 0, sizeof m);
+    m.u.config.op = op;
+    m.u.config.index = index;
+    m.u.config.value = value;
+    m.u.config.sender = sender;
+    m.u.config.token = token;
+    return frame(CANC_MSG_OP_CONFIG, counter, &m);
 }
 
 static void test_sample_assembly(canode_t *n)
@@ -87,27 +111,31 @@ static void test_sample_assembly(canode_t *n)
     CHECK(n->rx.counters.rx_unknown_id == 1u);
 }
 
-static void test_params(canode_t *n)
+static void test_params(canode_t *n, const ctl_t *ctl)
 {
     canc_sample_t unused;
     ctl_param_t id;
     float v;
     canc_frame_t f = op_param(0u, 1u, 200.0f);
     CHECK(canode_receive(n, &f, &unused) == CANODE_RX_PARAM);
-    CHECK(canode_poll_param(n, &id, &v) && id == CTL_P_W_PER_S && v == 200.0f);
-    CHECK(!canode_poll_param(n, &id, &v));
+    CHECK(canode_poll_param(n, ctl, &id, &v) && id == CTL_P_W_PER_S && v == 200.0f);
+    CHECK(!canode_poll_param(n, ctl, &id, &v));
 
     n_sent = 0;
     canode_param_result(n, CTL_P_W_PER_S, 200.0f, CTL_OK);
     canode_param_result(n, CTL_P_W_PER_S, -1.0f, CTL_E_RANGE);
     canode_param_result(n, (ctl_param_t)9, 1.0f, CTL_E_UNKNOWN);
-    CHECK(n_sent == 3u);
+    CHECK(n_sent == 5u); /* the accepted one: its change pair (old, new), then the ack */
     canc_msg_data_t a = decoded(0);
-    CHECK(a.msg == CANC_MSG_CTRL_PARAM_ACK && a.u.ack.param == 1u && a.u.ack.result == 0u &&
-          a.u.ack.value == 200.0f && a.counter == 0u);
-    a = decoded(1);
-    CHECK(a.u.ack.result == CANC_PARAM_RANGE && a.counter == 1u);
+    CHECK(a.msg == CANC_MSG_CTRL_PARAM_CHANGE && a.u.change.part == CANC_CHANGE_OLD &&
+          a.u.change.value == ctl->cfg.w_per_s && a.u.change.sender == 1u);
+    CHECK(decoded(1).u.change.part == CANC_CHANGE_NEW && decoded(1).u.change.value == 200.0f);
     a = decoded(2);
+    CHECK(a.msg == CANC_MSG_CTRL_PARAM_ACK && a.u.ack.param == 1u && a.u.ack.result == 0u &&
+          a.u.ack.value == 200.0f && a.counter == 0u && a.u.ack.sender == 1u);
+    a = decoded(3);
+    CHECK(a.u.ack.result == CANC_PARAM_RANGE && a.counter == 1u);
+    a = decoded(4);
     CHECK(a.u.ack.param == 9u && a.u.ack.result == CANC_PARAM_UNKNOWN && a.counter == 2u);
     CHECK(n->params.accepted == 1u && n->params.rejected == 2u);
 
@@ -119,13 +147,13 @@ static void test_params(canode_t *n)
     }
     CHECK(n->params.dropped == 0u && n->params.rejected == 2u &&
           n->params.superseded == CTL_PARAM_QUEUE_LEN);
-    CHECK(canode_poll_param(n, &id, &v) && id == (ctl_param_t)2u && v == (float)CTL_PARAM_QUEUE_LEN);
-    CHECK(!canode_poll_param(n, &id, &v));
+    CHECK(canode_poll_param(n, ctl, &id, &v) && id == (ctl_param_t)2u && v == (float)CTL_PARAM_QUEUE_LEN);
+    CHECK(!canode_poll_param(n, ctl, &id, &v));
 }
 
 static void test_telemetry(canode_t *n, const ctl_t *ctl)
 {
-    const canode_port_counters_t pc = {7u, 0u, 0u, 5u, 0u, 2u};
+    const canode_port_counters_t pc = {.rx_kernel_drops = 7u, .tx_dropped = 5u, .steps_missing = 2u};
     ctl_out_t out;
     memset(&out, 0, sizeof out);
     out.cmd_V = 10.0f;
@@ -162,6 +190,158 @@ static void test_telemetry(canode_t *n, const ctl_t *ctl)
     CHECK(decoded((unsigned)CANC_CNT_COUNT).u.counter.index == 0u);
 }
 
+/* writes off, another sender, the writer: answered at once or queued, the
+ * requester echoed, the change pair before the acknowledgement */
+static void test_param_auth(const ctl_t *ctl)
+{
+    static canode_t n;
+    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, 0u};
+    canc_sample_t unused;
+    ctl_param_t id;
+    float v;
+    canode_init(&n, &cfg);
+    n_sent = 0;
+    canc_frame_t f = op_param_from(0u, 1u, 30.0f, 2u, 5u);
+    CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
+    CHECK(canode_param_pending(&n) == 0u && n_sent == 1u);
+    canc_msg_data_t a = decoded(0);
+    CHECK(a.msg == CANC_MSG_CTRL_PARAM_ACK && a.u.ack.result == CANC_RESULT_DISABLED &&
+          a.u.ack.sender == 2u && a.u.ack.token == 5u && a.u.ack.param == 1u);
+    canode_allow_writes(&n, 2u);
+    f = op_param_from(1u, 1u, 30.0f, 3u, 6u); /* not the writer */
+    CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
+    CHECK(decoded(1).u.ack.result == CANC_RESULT_SENDER && decoded(1).u.ack.sender == 3u);
+    f = op_param_from(2u, 1u, 30.0f, 0u, 7u); /* anonymous */
+    CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
+    CHECK(decoded(2).u.ack.result == CANC_RESULT_SENDER);
+    CHECK(n_sent == 3u && canode_param_pending(&n) == 0u);
+    f = op_param_from(3u, 1u, 30.0f, 2u, 9u);
+    CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
+    CHECK(n_sent == 3u && canode_param_pending(&n) == 1u);
+    /* a newer request of the same parameter replaces it: the older answered SUPERSEDED */
+    f = op_param_from(4u, 1u, 40.0f, 2u, 10u);
+    CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
+    a = decoded(3);
+    CHECK(a.u.ack.result == CANC_RESULT_SUPERSEDED && a.u.ack.token == 9u && a.u.ack.value == 40.0f);
+    CHECK(canode_poll_param(&n, ctl, &id, &v) && id == CTL_P_W_PER_S && v == 40.0f);
+    CHECK(!canode_poll_param(&n, ctl, &id, &v));
+    n_sent = 0;
+    canode_param_result(&n, id, v, CTL_OK);
+    CHECK(n_sent == 3u);
+    const uint8_t w_index = (uint8_t)(ctl_param_by_online_id(CTL_P_W_PER_S) - ctl_params_table());
+    a = decoded(0);
+    CHECK(a.msg == CANC_MSG_CTRL_PARAM_CHANGE && a.u.change.part == CANC_CHANGE_OLD &&
+          a.u.change.index == w_index && a.u.change.value == ctl->cfg.w_per_s &&
+          a.u.change.sender == 2u && a.u.change.token == 10u);
+    a = decoded(1);
+    CHECK(a.u.change.part == CANC_CHANGE_NEW && a.u.change.value == 40.0f && a.counter == 1u);
+    a = decoded(2);
+    CHECK(a.msg == CANC_MSG_CTRL_PARAM_ACK && a.u.ack.result == CANC_PARAM_ACCEPTED &&
+          a.u.ack.token == 10u && a.u.ack.value == 40.0f);
+    const canode_port_counters_t pc = {0};
+    CHECK(canode_counter_value(&n, ctl, &pc, CANC_CNT_WRITES_DISABLED) == 1u);
+    CHECK(canode_counter_value(&n, ctl, &pc, CANC_CNT_WRITES_WRONG_SENDER) == 2u);
+    CHECK(canode_counter_value(&n, ctl, &pc, CANC_CNT_PARAMS_SUPERSEDED) == 1u);
+    CHECK(canode_counter_value(&n, ctl, &pc, CANC_CNT_PARAMS_ACCEPTED) == 1u);
+    CHECK(canode_counter_value(&n, ctl, &pc, CANC_CNT_PARAMS_REJECTED) == 3u);
+}
+
+/* OP_CONFIG queued in order, the fifth of a burst answered FULL; answers with
+ * the change pairs of the entries that changed, then the ack's fields */
+static void test_config(void)
+{
+    static canode_t n;
+    static ctl_t ctl;
+    static ctl_cfgsrv_t srv;
+    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, 0u};
+    canc_sample_t unused;
+    canode_config_req_t q;
+    ctl_config_t cc, before, after;
+    ctl_config_default(&cc);
+    CHECK(ctl_init(&ctl, &cc) == CTL_OK);
+    ctl_cfgsrv_init(&srv, &cc, CTL_STORE_EMPTY);
+    ctl_cfgsrv_allow_writes(&srv, 4u);
+    canode_init(&n, &cfg);
+    n_sent = 0;
+    for (unsigned i = 0; i <= CANODE_CONFIG_QUEUE_LEN; ++i) {
+        canc_frame_t f = op_config((uint8_t)i, (uint8_t)CTL_CFG_GET, (uint8_t)i, 0.0f, 4u, (uint8_t)i);
+        CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_CONFIG);
+    }
+    CHECK(n_sent == 1u && n.config_dropped == 1u);
+    canc_msg_data_t a = decoded(0);
+    CHECK(a.msg == CANC_MSG_CTRL_CONFIG_ACK && a.u.config_ack.result == CANC_RESULT_FULL &&
+          a.u.config_ack.token == CANODE_CONFIG_QUEUE_LEN && a.u.config_ack.index == CANODE_CONFIG_QUEUE_LEN);
+    for (unsigned i = 0; i < CANODE_CONFIG_QUEUE_LEN; ++i)
+        CHECK(canode_poll_config(&n, &q) && q.index == i && q.token == i && q.sender == 4u);
+    CHECK(!canode_poll_config(&n, &q));
+
+    /* SET of an online entry: one change pair, then the ack with the value */
+    const uint8_t w = (uint8_t)(ctl_param_find("w_per_s") - ctl_params_table());
+    canc_frame_t f = op_config(5u, (uint8_t)CTL_CFG_SET, w, 33.0f, 4u, 12u);
+    CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_CONFIG && canode_poll_config(&n, &q));
+    float value = NAN;
+    n_sent = 0;
+    ctl_cfgsrv_running(&ctl, &before);
+    ctl_cfg_result_t r = ctl_cfgsrv_handle(&srv, &ctl, q.sender, (ctl_cfg_op_t)q.op, q.index,
+                                           q.value, &value, NULL, 0u);
+    ctl_cfgsrv_running(&ctl, &after);
+    canode_config_done(&n, &q, r, value, &srv, &before, &after);
+    CHECK(r == CTL_CFG_OK && n_sent == 3u);
+    CHECK(decoded(0).u.change.part == CANC_CHANGE_OLD && decoded(0).u.change.index == w &&
+          decoded(0).u.change.value == cc.w_per_s && decoded(0).u.change.token == 12u);
+    CHECK(decoded(1).u.change.part == CANC_CHANGE_NEW && decoded(1).u.change.value == 33.0f);
+    a = decoded(2);
+    CHECK(a.u.config_ack.result == CTL_CFG_OK && a.u.config_ack.index == w &&
+          a.u.config_ack.value == 33.0f && a.u.config_ack.sender == 4u && a.u.config_ack.token == 12u);
+
+    /* two entries differ: two pairs, in table order */
+    after = before;
+    after.hp_order = 4u;
+    after.cmd_on_V = 7.5f;
+    n_sent = 0;
+    CHECK(canode_send_changes(&n, &before, &after, 4u, 1u) == 2u && n_sent == 4u);
+    CHECK(decoded(0).u.change.index == (uint8_t)(ctl_param_find("hp_order") - ctl_params_table()));
+    CHECK(decoded(2).u.change.index == (uint8_t)(ctl_param_find("cmd_on_V") - ctl_params_table()));
+    CHECK(decoded(3).u.change.value == 7.5f);
+
+    /* LOAD without a store: result store, the value is the block's status */
+    q.op = (uint8_t)CTL_CFG_LOAD;
+    r = ctl_cfgsrv_handle(&srv, &ctl, 4u, CTL_CFG_LOAD, 0u, 0.0f, &value, NULL, 0u);
+    n_sent = 0;
+    canode_config_done(&n, &q, r, NAN, &srv, NULL, NULL);
+    a = decoded(0);
+    CHECK(n_sent == 1u && a.u.config_ack.result == CTL_CFG_STORE &&
+          a.u.config_ack.index == CANC_INDEX_NONE && a.u.config_ack.value == (float)srv.last_load);
+    /* REINIT of a staged configuration the table refuses: the ack names the entry */
+    const ctl_param_desc_t *hp = ctl_param_find("hp_corner_hz");
+    ctl_param_put(&srv.staged, hp, 1.0e6f);
+    srv.pending = true;
+    q.op = (uint8_t)CTL_CFG_REINIT;
+    r = ctl_cfgsrv_handle(&srv, &ctl, 4u, CTL_CFG_REINIT, 0u, 0.0f, &value, NULL, 0u);
+    n_sent = 0;
+    canode_config_done(&n, &q, r, NAN, &srv, NULL, NULL);
+    a = decoded(0);
+    CHECK(r == CTL_CFG_RANGE && a.u.config_ack.result == CTL_CFG_RANGE &&
+          a.u.config_ack.index == (uint8_t)(hp - ctl_params_table()) && a.u.config_ack.value == 1.0f);
+    /* a write from another sender: refused by the server, answered with its code */
+    r = ctl_cfgsrv_handle(&srv, &ctl, 5u, CTL_CFG_SAVE, 0u, 0.0f, &value, NULL, 0u);
+    CHECK(r == CTL_CFG_SENDER);
+
+    const canode_port_counters_t pc = {.config_requests = srv.requests,
+                                       .config_refused = srv.refused,
+                                       .config_denied_disabled = srv.auth.denied_disabled,
+                                       .config_denied_sender = srv.auth.denied_sender,
+                                       .config_saves = srv.saves, .store_boot = 5u,
+                                       .store_fallbacks = 1u, .store_write_failures = 2u};
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_CONFIG_REQUESTS) == srv.requests + 1u);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_CONFIG_REFUSED) == srv.refused + 1u);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_WRITES_WRONG_SENDER) == 1u);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_PARAMS_DROPPED) == 1u);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_STORE_BOOT) == 5u);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_STORE_FALLBACKS) == 1u);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_STORE_WRITE_FAILURES) == 2u);
+}
+
 static void test_drops(const canode_cfg_t *base, bool advance)
 {
     canode_t n;
@@ -189,12 +369,14 @@ int main(void)
     ctl_config_t cc;
     ctl_config_default(&cc);
     CHECK(ctl_init(&ctl, &cc) == CTL_OK);
-    const canode_cfg_t cfg = {3u, CANC_MODE_LOCKSTEP, true};
+    const canode_cfg_t cfg = {3u, CANC_MODE_LOCKSTEP, true, 1u};
     canode_init(&n, &cfg);
     test_sample_assembly(&n);
-    test_params(&n);
+    test_params(&n, &ctl);
     test_telemetry(&n, &ctl);
-    const canode_cfg_t fixed = {3u, CANC_MODE_FIXED_RATE, true};
+    test_param_auth(&ctl);
+    test_config();
+    const canode_cfg_t fixed = {3u, CANC_MODE_FIXED_RATE, true, 0u};
     test_drops(&fixed, true);
     test_drops(&fixed, false);
     if (failures == 0)

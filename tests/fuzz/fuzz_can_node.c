@@ -27,7 +27,7 @@ static void step_sample(ctl_t *ctl, canode_t *node, const canc_sample_t *s)
     in.period_s = 0.002f;
     ctl_param_t id;
     float v;
-    while (canode_poll_param(node, &id, &v))
+    while (canode_poll_param(node, ctl, &id, &v))
         canode_param_result(node, id, v, ctl_set_param(ctl, id, v));
     ctl_out_t out;
     ctl_step(ctl, &in, &out);
@@ -36,21 +36,42 @@ static void step_sample(ctl_t *ctl, canode_t *node, const canc_sample_t *s)
     canode_send_status(node, ctl, &out);
 }
 
+/* the configuration requests, served without a store, answered */
+static void serve_config(ctl_t *ctl, canode_t *node, ctl_cfgsrv_t *srv)
+{
+    canode_config_req_t q;
+    while (canode_poll_config(node, &q)) {
+        ctl_config_t before, after;
+        float v = 0.0f;
+        ctl_cfgsrv_running(ctl, &before);
+        const ctl_cfg_result_t r = ctl_cfgsrv_handle(srv, ctl, q.sender, (ctl_cfg_op_t)q.op,
+                                                     q.index, q.value, &v, NULL, 0u);
+        ctl_cfgsrv_running(ctl, &after);
+        canode_config_done(node, &q, r, v, srv, &before, &after);
+    }
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static ctl_t ctl;
     static canode_t node;
-    const canode_cfg_t cfg = {CANC_MAX_DELTA, 0u, true};
+    static ctl_cfgsrv_t srv;
+    const canode_cfg_t cfg = {CANC_MAX_DELTA, 0u, true, 1u};
     fuzz_ctl_init(&ctl);
     canode_init(&node, &cfg);
+    ctl_cfgsrv_init(&srv, &ctl.cfg, CTL_STORE_EMPTY);
+    ctl_cfgsrv_allow_writes(&srv, 1u);
     for (size_t i = 0; i + 11u <= size; i += 11u) {
         canc_frame_t f;
         f.id = ((uint32_t)data[i] | ((uint32_t)data[i + 1] << 8)) & 0x7FFu;
         f.dlc = data[i + 2];
         memcpy(f.data, data + i + 3, 8);
         canc_sample_t s;
-        if (canode_receive(&node, &f, &s) == CANODE_RX_SAMPLE)
+        const canode_rx_t r = canode_receive(&node, &f, &s);
+        if (r == CANODE_RX_SAMPLE)
             step_sample(&ctl, &node, &s);
+        else if (r == CANODE_RX_CONFIG)
+            serve_config(&ctl, &node, &srv);
     }
     const canode_port_counters_t pc = {0};
     canode_send_counters(&node, &ctl, &pc);

@@ -39,6 +39,8 @@
 
 port_cm_t port_cm;
 
+static ctl_app_t app; /* the loop: main() starts it, the CAN path reads its controller */
+
 /* ---- tick latch (written by the board's tick interrupt) ----------------------- */
 
 static volatile port_cm_latch_t latch;
@@ -190,7 +192,7 @@ bool port_poll_param(ctl_param_t *id, float *value)
         canc_sample_t unused; /* the filter passes OP_PARAM only */
         (void)port_cm_can_drain(&unused);
     }
-    return canode_poll_param(&port_cm.can, id, value);
+    return canode_poll_param(&port_cm.can, &app.ctl, id, value);
 }
 
 void port_param_result(ctl_param_t id, float value, ctl_status_t status)
@@ -251,8 +253,6 @@ void cm4_default_handler(void)
 }
 
 /* ---- main ------------------------------------------------------------------------------ */
-
-static ctl_app_t app;
 
 /* CAN filters: OP_PARAM; with hardware in the loop also the rig's sensor frames */
 static const board_can_filter_t filt_param[] = {{CANC_ID_OP_PARAM, 0x7FFu}};

@@ -4,8 +4,13 @@
  * this file is the socket, the sample queue and the timing.
  *
  * Frames (msgs/satmd.dbc, codec in firmware/wire/):
- *   in   RIG_ACCEL, RIG_LVDT, RIG_EXC, RIG_SYNC (one sample), RIG_TIME, OP_PARAM
- *   out  CTRL_CMD (every step), CTRL_STATUS + CTRL_COUNTERS (status_hz), CTRL_PARAM_ACK
+ *   in   RIG_ACCEL, RIG_LVDT, RIG_EXC, RIG_SYNC (one sample), RIG_TIME, OP_PARAM,
+ *        OP_CONFIG
+ *   out  CTRL_CMD (every step), CTRL_STATUS + CTRL_COUNTERS (status_hz), CTRL_PARAM_ACK,
+ *        CTRL_CONFIG_ACK, CTRL_PARAM_CHANGE
+ * OP_CONFIG is served as it arrives, between steps, by the same configuration
+ * server and file store as over LCM (ctrl_cfgfile.c: --config-file); writes
+ * only from the sender of --allow-writes ID (default: off), OP_PARAM alike.
  * Kernel filters pass the 0x1xx (rig) and 0x3xx (operator) blocks; within
  * them the codec rejects and counts unknown identifiers, wrong DLC, CRC
  * failures and stale / jumping alive counters.
@@ -34,10 +39,14 @@
 #include "satmd_io/loop_stats.h"
 #include "satmd_io/rt_util.h"
 
+#include "ctrl_cfgfile.h"
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
 
 #define SAMPLE_QUEUE 64
+
+/* the sender id allowed to write (OP_PARAM, OP_CONFIG); 0: writes off */
+#define WRITER_ID(o) ((void)(o), 1u) /* until --allow-writes: sender 1, as over LCM */
 
 typedef struct {
     const ctrl_opts_t *o;
@@ -48,6 +57,7 @@ typedef struct {
     ctrl_loop_t loop; /* signals, timer, duration */
     cansock_t sock;
     canode_t node;    /* frames, parameters, alive counters (satmd/can_node.h) */
+    ctrl_config_t config; /* OP_CONFIG: the configuration server and its file store */
     bool stop_after_tick;
 
     /* samples: lockstep FIFO in order; fixed: slot 0 = newest */
@@ -96,6 +106,36 @@ static void enqueue_sample(const canc_sample_t *smp, uint64_t rx_ns)
     s.q_n++;
 }
 
+/* the OP_CONFIG requests received: served at once (between steps), answered
+ * with the change pairs and CTRL_CONFIG_ACK, told on stderr */
+static void serve_config(void)
+{
+    canode_config_req_t q;
+    while (canode_poll_config(&s.node, &q)) {
+        ctl_config_t before, after;
+        float value = NAN;
+        ctl_cfgsrv_running(&s.app->ctl, &before);
+        const ctl_cfg_result_t r = ctrl_config_serve(&s.config, &s.app->ctl, q.sender,
+                                                     (ctl_cfg_op_t)q.op, q.index, q.value, &value);
+        ctl_cfgsrv_running(&s.app->ctl, &after);
+        canode_config_done(&s.node, &q, r, value, &s.config.srv, &before, &after);
+        const bool done = r == CTL_CFG_OK || r == CTL_CFG_PENDING || r == CTL_CFG_WRITE;
+        if (s.o->quiet && done)
+            continue;
+        char why[400], unknown[32], key[48] = "";
+        const bool entry = q.op == (uint8_t)CTL_CFG_GET || q.op == (uint8_t)CTL_CFG_SET;
+        snprintf(unknown, sizeof unknown, "index %u", (unsigned)q.index);
+        if (entry && q.index < ctl_params_count())
+            snprintf(key, sizeof key, " %s", ctl_params_table()[q.index].key);
+        else if (entry)
+            snprintf(key, sizeof key, " #%u", (unsigned)q.index);
+        ctrl_config_reason(&s.config, r, q.op, q.value, unknown, why, sizeof why);
+        fprintf(stderr, "satmd-ctrl: config (CAN sender %u token %u) %s%s: %s%s%s\n",
+                (unsigned)q.sender, (unsigned)q.token, ctrl_config_op_name(q.op), key,
+                ctl_cfg_result_name(r), why[0] ? ": " : "", why);
+    }
+}
+
 static void drain(void)
 {
     canc_frame_t f;
@@ -121,8 +161,11 @@ static void drain(void)
             continue;
         }
         canc_sample_t smp;
-        if (canode_receive(&s.node, &f, &smp) == CANODE_RX_SAMPLE)
+        const canode_rx_t r = canode_receive(&s.node, &f, &smp);
+        if (r == CANODE_RX_SAMPLE)
             enqueue_sample(&smp, t_ns);
+        else if (r == CANODE_RX_CONFIG)
+            serve_config();
     }
 }
 
@@ -136,8 +179,13 @@ static uint32_t sat32(uint64_t v) { return v > 0xFFFFFFFFull ? 0xFFFFFFFFu : (ui
 
 static canode_port_counters_t sock_counters(void)
 {
+    const ctl_cfgsrv_t *srv = &s.config.srv;
     canode_port_counters_t pc = {s.sock.rx_kernel_drops, sat32(s.sock.rx_error_frames),
-                                 sat32(s.sock.tx_retries), sat32(s.sock.tx_dropped), 0, 0};
+                                 sat32(s.sock.tx_retries), sat32(s.sock.tx_dropped), 0, 0,
+                                 srv->requests, srv->refused, srv->auth.denied_disabled,
+                                 srv->auth.denied_sender, srv->saves,
+                                 (uint32_t)s.config.boot_code, ctrl_config_fallbacks(&s.config),
+                                 s.config.write_failures};
     return pc;
 }
 
@@ -210,7 +258,7 @@ static void read_sample(ctl_in_t *in)
 
 static bool poll_param(ctl_param_t *id, float *value)
 {
-    return canode_poll_param(&s.node, id, value);
+    return canode_poll_param(&s.node, &s.app->ctl, id, value);
 }
 
 static void param_result(ctl_param_t id, float value, ctl_status_t status)
@@ -296,8 +344,10 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     s.last_seq = -1;
     s.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
     const canode_cfg_t ncfg = {CANC_MAX_DELTA, s.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
-                               true};
+                               true, WRITER_ID(o)};
     canode_init(&s.node, &ncfg);
+    ctrl_config_init(&s.config, o->config_file, o->store_boot, cfg, o->quiet);
+    ctl_cfgsrv_allow_writes(&s.config.srv, WRITER_ID(o));
 
     /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
     const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};

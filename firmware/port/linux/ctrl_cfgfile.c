@@ -97,6 +97,11 @@ int ctrl_config_store_last(const ctrl_config_t *c)
     return c->path == NULL ? CTRL_STORE_NONE : (int)c->srv.last_load;
 }
 
+uint32_t ctrl_config_fallbacks(const ctrl_config_t *c)
+{
+    return (c->boot_code != CTRL_STORE_NONE && c->boot_code != (int)CTL_STORE_OK) ? 1u : 0u;
+}
+
 const char *ctrl_config_op_name(int op)
 {
     static const char *const ops[] = {"get", "set", "save", "load", "defaults", "reinit", "rearm"};
@@ -152,7 +157,6 @@ void ctrl_config_reason(const ctrl_config_t *c, ctl_cfg_result_t r, int op, doub
 ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender, ctl_cfg_op_t op,
                                    uint32_t index, float value, float *value_out)
 {
-    (void)sender; /* the core's authorisation takes it */
     /* without --config-file there is no store: the server refuses SAVE and LOAD */
     uint8_t *store = c->path != NULL ? c->block : NULL;
     long n = (long)sizeof c->block;
@@ -162,6 +166,7 @@ ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender
                                            n < 0 ? 0u : (size_t)n);
     if (r == CTL_CFG_WRITE && write_block(c, ctl_store_size()) != 0) {
         c->save_errno = errno;
+        c->write_failures++;
         r = ctl_cfgsrv_write_failed(&c->srv);
     }
     return r;

@@ -30,6 +30,7 @@ typedef struct {
     const char *path;          /* --config-file, or NULL */
     int boot_code;             /* ctrl_config_ack.STORE_*: the block at start */
     int save_errno;            /* errno of the newest failed block write */
+    uint32_t write_failures;   /* block writes that failed */
     uint8_t block[CTRL_CONFIG_BLOCK_MAX];
     bool quiet;
 } ctrl_config_t;
@@ -55,6 +56,10 @@ void ctrl_config_reason(const ctrl_config_t *c, ctl_cfg_result_t r, int op, doub
 
 /* STORE_* of the newest LOAD (CTRL_STORE_NONE without a store) */
 int ctrl_config_store_last(const ctrl_config_t *c);
+
+/* the store's telemetry for CTRL_COUNTERS (store_boot: STORE_* at start;
+ * fallbacks: 1 when a --config-file held no valid block at start) */
+uint32_t ctrl_config_fallbacks(const ctrl_config_t *c);
 
 /* "get", "set", ... "rearm", or "?" */
 const char *ctrl_config_op_name(int op);

@@ -1,18 +1,90 @@
 /* satmd CAN node over the codec; see satmd/can_node.h. */
 #include "satmd/can_node.h"
 
+#include <math.h>
 #include <stddef.h>
 #include <string.h>
+
+#include "satmd/ctl_params.h"
 
 void canode_init(canode_t *n, const canode_cfg_t *cfg)
 {
     (void)memset(n, 0, sizeof *n);
     n->cfg = *cfg;
+    ctl_auth_init(&n->auth, cfg->writer);
     canc_rx_init(&n->rx, cfg->max_delta);
     canc_sample_init(&n->srx);
 }
 
+static void send_msg(canode_t *n, canc_msg_data_t *m);
+
 /* ---- receive ------------------------------------------------------------- */
+static uint32_t requester_tag(uint8_t sender, uint8_t token)
+{
+    return (uint32_t)sender | ((uint32_t)token << 4);
+}
+
+static void send_param_ack(canode_t *n, uint8_t param, uint8_t result, uint32_t tag, float value)
+{
+    canc_msg_data_t m;
+    (void)memset(&m, 0, sizeof m);
+    m.msg = CANC_MSG_CTRL_PARAM_ACK;
+    m.u.ack.param = param;
+    m.u.ack.result = result;
+    m.u.ack.sender = (uint8_t)(tag & 0x0Fu);
+    m.u.ack.token = (uint8_t)((tag >> 4) & 0x0Fu);
+    m.u.ack.value = value;
+    send_msg(n, &m);
+}
+
+/* OP_PARAM: authorised, then queued (a replaced request answered SUPERSEDED,
+ * a request without room FULL) or refused at once */
+static void take_param(canode_t *n, const canc_param_t *p)
+{
+    const uint32_t tag = requester_tag(p->sender, p->token);
+    const ctl_auth_result_t a = ctl_auth_write(&n->auth, p->sender);
+    if (a != CTL_AUTH_OK) {
+        ctl_pq_refuse(&n->params);
+        send_param_ack(n, p->param,
+                       (uint8_t)((a == CTL_AUTH_DISABLED) ? CANC_RESULT_DISABLED : CANC_RESULT_SENDER),
+                       tag, p->value);
+        return;
+    }
+    uint32_t replaced = 0u;
+    const ctl_pq_push_t r = ctl_pq_push(&n->params, (ctl_param_t)p->param, p->value, tag, &replaced);
+    if (r == CTL_PQ_REPLACED) {
+        send_param_ack(n, p->param, (uint8_t)CANC_RESULT_SUPERSEDED, replaced, p->value);
+    } else if (r == CTL_PQ_FULL) {
+        send_param_ack(n, p->param, (uint8_t)CANC_RESULT_FULL, tag, p->value);
+    } else {
+        /* queued: answered when the loop has taken it */
+    }
+}
+
+static void take_config(canode_t *n, const canc_config_t *c)
+{
+    if (n->cfgq_n >= CANODE_CONFIG_QUEUE_LEN) {
+        canc_msg_data_t m;
+        (void)memset(&m, 0, sizeof m);
+        n->config_dropped++;
+        m.msg = CANC_MSG_CTRL_CONFIG_ACK;
+        m.u.config_ack.result = (uint8_t)CANC_RESULT_FULL;
+        m.u.config_ack.index = c->index;
+        m.u.config_ack.sender = c->sender;
+        m.u.config_ack.token = c->token;
+        m.u.config_ack.value = c->value;
+        send_msg(n, &m);
+        return;
+    }
+    canode_config_req_t *q = &n->cfgq[(n->cfgq_head + n->cfgq_n) % CANODE_CONFIG_QUEUE_LEN];
+    q->op = c->op;
+    q->index = c->index;
+    q->sender = c->sender;
+    q->token = c->token;
+    q->value = c->value;
+    n->cfgq_n++;
+}
+
 canode_rx_t canode_receive(canode_t *n, const canc_frame_t *f, canc_sample_t *sample)
 {
     canc_msg_data_t m;
@@ -33,8 +105,12 @@ canode_rx_t canode_receive(canode_t *n, const canc_frame_t *f, canc_sample_t *sa
         r = CANODE_RX_TIME;
         break;
     case CANC_MSG_OP_PARAM:
-        (void)ctl_pq_push(&n->params, (ctl_param_t)m.u.param.param, m.u.param.value, 0u, NULL);
+        take_param(n, &m.u.param);
         r = CANODE_RX_PARAM;
+        break;
+    case CANC_MSG_OP_CONFIG:
+        take_config(n, &m.u.config);
+        r = CANODE_RX_CONFIG;
         break;
     default:
         n->rx_ignored++;
@@ -62,9 +138,24 @@ void canode_count_foreign(canode_t *n)
 }
 
 /* ---- parameters ---------------------------------------------------------- */
-bool canode_poll_param(canode_t *n, ctl_param_t *id, float *value)
+void canode_allow_writes(canode_t *n, uint32_t writer)
 {
-    return ctl_pq_pop(&n->params, id, value, NULL);
+    ctl_auth_set_writer(&n->auth, writer);
+}
+
+bool canode_poll_param(canode_t *n, const ctl_t *ctl, ctl_param_t *id, float *value)
+{
+    if (!ctl_pq_pop(&n->params, id, value, &n->param_tag)) {
+        return false;
+    }
+    const ctl_param_desc_t *d = ctl_param_by_online_id(*id);
+    n->param_old = NAN;
+    if (d != NULL) {
+        ctl_config_t run;
+        ctl_cfgsrv_running(ctl, &run);
+        n->param_old = ctl_param_get(&run, d);
+    }
+    return true;
 }
 
 uint32_t canode_param_pending(const canode_t *n)
@@ -86,19 +177,110 @@ static void send_msg(canode_t *n, canc_msg_data_t *m)
     }
 }
 
-void canode_param_result(canode_t *n, ctl_param_t id, float value, ctl_status_t status)
+/* the table index of an entry of ctl_params_table() (the count when not one) */
+static uint32_t table_index(const ctl_param_desc_t *d)
+{
+    const uint32_t count = (uint32_t)ctl_params_count();
+    uint32_t i = 0u;
+    while ((i < count) && (&ctl_params_table()[i] != d)) {
+        i++;
+    }
+    return i;
+}
+
+static void send_change(canode_t *n, uint8_t part, uint32_t index, uint32_t tag, float value)
 {
     canc_msg_data_t m;
     (void)memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_PARAM_ACK;
-    m.u.ack.param = (uint8_t)id;
+    m.msg = CANC_MSG_CTRL_PARAM_CHANGE;
+    m.u.change.part = part;
+    m.u.change.index = (uint8_t)index;
+    m.u.change.sender = (uint8_t)(tag & 0x0Fu);
+    m.u.change.token = (uint8_t)((tag >> 4) & 0x0Fu);
+    m.u.change.value = value;
+    send_msg(n, &m);
+}
+
+void canode_param_result(canode_t *n, ctl_param_t id, float value, ctl_status_t status)
+{
+    uint8_t result = (uint8_t)CANC_PARAM_ACCEPTED;
     if (status == CTL_OK) {
-        m.u.ack.result = (uint8_t)CANC_PARAM_ACCEPTED;
+        const ctl_param_desc_t *d = ctl_param_by_online_id(id);
+        if (d != NULL) {
+            const uint32_t index = table_index(d);
+            send_change(n, (uint8_t)CANC_CHANGE_OLD, index, n->param_tag, n->param_old);
+            send_change(n, (uint8_t)CANC_CHANGE_NEW, index, n->param_tag, value);
+        }
     } else {
-        m.u.ack.result = (uint8_t)((status == CTL_E_RANGE) ? CANC_PARAM_RANGE : CANC_PARAM_UNKNOWN);
+        result = (uint8_t)((status == CTL_E_RANGE) ? CANC_PARAM_RANGE : CANC_PARAM_UNKNOWN);
     }
     ctl_pq_count(&n->params, status);
-    m.u.ack.value = value;
+    send_param_ack(n, (uint8_t)id, result, n->param_tag, value);
+}
+
+/* ---- configuration ------------------------------------------------------- */
+bool canode_poll_config(canode_t *n, canode_config_req_t *req)
+{
+    if (n->cfgq_n == 0u) {
+        return false;
+    }
+    *req = n->cfgq[n->cfgq_head];
+    n->cfgq_head = (n->cfgq_head + 1u) % CANODE_CONFIG_QUEUE_LEN;
+    n->cfgq_n--;
+    return true;
+}
+
+uint32_t canode_send_changes(canode_t *n, const ctl_config_t *before, const ctl_config_t *after,
+                             uint8_t sender, uint8_t token)
+{
+    const uint32_t count = (uint32_t)ctl_params_count();
+    const uint32_t tag = requester_tag(sender, token);
+    uint32_t sent = 0u;
+    uint32_t i = ctl_cfgsrv_next_change(before, after, 0u);
+    while (i < count) {
+        const ctl_param_desc_t *d = &ctl_params_table()[i];
+        send_change(n, (uint8_t)CANC_CHANGE_OLD, i, tag, ctl_param_get(before, d));
+        send_change(n, (uint8_t)CANC_CHANGE_NEW, i, tag, ctl_param_get(after, d));
+        sent++;
+        i = ctl_cfgsrv_next_change(before, after, i + 1u);
+    }
+    return sent;
+}
+
+/* the ack's index and value: the entry (GET, SET), the refused entry, the
+ * block's status (LOAD) or whether staged changes wait (other ops) */
+static void ack_fields(const canode_config_req_t *req, ctl_cfg_result_t r, float value,
+                       const ctl_cfgsrv_t *srv, canc_config_ack_t *a)
+{
+    const bool entry = (req->op == (uint8_t)CTL_CFG_GET) || (req->op == (uint8_t)CTL_CFG_SET);
+    a->index = entry ? req->index : (uint8_t)CANC_INDEX_NONE;
+    a->value = value;
+    if (!entry) {
+        if ((r == CTL_CFG_RANGE) && (srv->bad != NULL)) {
+            a->index = (uint8_t)table_index(srv->bad);
+        }
+        if (req->op == (uint8_t)CTL_CFG_LOAD) {
+            a->value = (float)srv->last_load;
+        } else {
+            a->value = srv->pending ? 1.0f : 0.0f;
+        }
+    }
+}
+
+void canode_config_done(canode_t *n, const canode_config_req_t *req, ctl_cfg_result_t r,
+                        float value, const ctl_cfgsrv_t *srv, const ctl_config_t *before,
+                        const ctl_config_t *after)
+{
+    canc_msg_data_t m;
+    if ((before != NULL) && (after != NULL)) {
+        (void)canode_send_changes(n, before, after, req->sender, req->token);
+    }
+    (void)memset(&m, 0, sizeof m);
+    m.msg = CANC_MSG_CTRL_CONFIG_ACK;
+    m.u.config_ack.result = (uint8_t)r;
+    m.u.config_ack.sender = req->sender;
+    m.u.config_ack.token = req->token;
+    ack_fields(req, r, value, srv, &m.u.config_ack);
     send_msg(n, &m);
 }
 
@@ -155,6 +337,14 @@ void canode_send_counter_next(canode_t *n, const ctl_t *ctl, const canode_port_c
 static uint32_t port_part(const canode_port_counters_t *pc, canc_counter_idx_t idx)
 {
     switch (idx) {
+    case CANC_CNT_CONFIG_REQUESTS: return pc->config_requests;
+    case CANC_CNT_CONFIG_REFUSED: return pc->config_refused;
+    case CANC_CNT_WRITES_DISABLED: return pc->config_denied_disabled;
+    case CANC_CNT_WRITES_WRONG_SENDER: return pc->config_denied_sender;
+    case CANC_CNT_CONFIG_SAVES: return pc->config_saves;
+    case CANC_CNT_STORE_BOOT: return pc->store_boot;
+    case CANC_CNT_STORE_FALLBACKS: return pc->store_fallbacks;
+    case CANC_CNT_STORE_WRITE_FAILURES: return pc->store_write_failures;
     case CANC_CNT_RX_KERNEL_DROPS: return pc->rx_kernel_drops;
     case CANC_CNT_RX_ERROR_FRAMES: return pc->rx_error_frames;
     case CANC_CNT_TX_RETRIES: return pc->tx_retries;
@@ -184,6 +374,12 @@ static uint32_t node_part(const canode_t *n, const ctl_t *ctl, canc_counter_idx_
     case CANC_CNT_CORE_REJECTED: return k->rejected_nan + k->rejected_range;
     case CANC_CNT_PARAMS_ACCEPTED: return n->params.accepted;
     case CANC_CNT_PARAMS_REJECTED: return n->params.rejected;
+    case CANC_CNT_CONFIG_REQUESTS: /* a request answered FULL is one, and refused */
+    case CANC_CNT_CONFIG_REFUSED: return n->config_dropped;
+    case CANC_CNT_WRITES_DISABLED: return n->auth.denied_disabled;
+    case CANC_CNT_WRITES_WRONG_SENDER: return n->auth.denied_sender;
+    case CANC_CNT_PARAMS_SUPERSEDED: return n->params.superseded;
+    case CANC_CNT_PARAMS_DROPPED: return n->params.dropped + n->config_dropped;
     default: return 0u;
     }
 }

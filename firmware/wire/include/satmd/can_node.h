@@ -7,10 +7,21 @@
  *
  *   receive    E2E check and alive counters (canc_rx_accept, counted by
  *              reason), the sensor frames RIG_ACCEL/LVDT/EXC/SYNC grouped
- *              into one sample, RIG_TIME kept, OP_PARAM queued;
+ *              into one sample, RIG_TIME kept, OP_PARAM authorised (writes
+ *              off unless cfg.writer names the sender; a refusal is answered
+ *              at once) and queued, OP_CONFIG queued;
  *   parameters canode_poll_param() hands the queued requests to the loop
  *              (port_poll_param -> ctl_set_param), canode_param_result()
- *              acknowledges each with CTRL_PARAM_ACK and counts it;
+ *              acknowledges each with CTRL_PARAM_ACK, after the change pair
+ *              CTRL_PARAM_CHANGE (old, new) when accepted, and counts it; a
+ *              request replaced in the queue by a newer one for the same
+ *              parameter is answered SUPERSEDED, one the queue had no room
+ *              for FULL; every answer echoes the requester (sender, token);
+ *   configuration canode_poll_config() hands the queued OP_CONFIG requests
+ *              to the port, which serves them (ctl_cfgsrv_handle and its
+ *              store) and answers with canode_config_done(): the change
+ *              pairs of every entry in force that changed, then
+ *              CTRL_CONFIG_ACK;
  *   transmit   CTRL_CMD, CTRL_STATUS and CTRL_COUNTERS, each message with
  *              its own alive counter.
  *
@@ -26,6 +37,8 @@
 
 #include "satmd/can_codec.h"
 #include "satmd/ctl.h"
+#include "satmd/ctl_auth.h"
+#include "satmd/ctl_cfgsrv.h"
 #include "satmd/ctl_param_queue.h"
 
 #ifdef __cplusplus
@@ -44,7 +57,23 @@ typedef struct {
     bool advance_on_drop;   /* a frame the driver did not send still uses up its
                                alive counter (the receiver then counts it lost);
                                false: the next frame reuses the counter */
+    uint32_t writer;        /* OP_PARAM writes from this sender id only (1 .. 15);
+                               0: writes off (every OP_PARAM answered DISABLED) */
 } canode_cfg_t;
+
+/* OP_CONFIG requests waiting for the port; more are answered FULL */
+#ifndef CANODE_CONFIG_QUEUE_LEN
+#define CANODE_CONFIG_QUEUE_LEN 4u
+#endif
+
+/* One OP_CONFIG request as received. */
+typedef struct {
+    uint8_t op;     /* ctl_cfg_op_t (anything else: the server answers bad op) */
+    uint8_t index;  /* table index */
+    uint8_t sender; /* 0 .. 15 */
+    uint8_t token;  /* 0 .. 15 */
+    float value;
+} canode_config_req_t;
 
 /* What only the driver and the port know, for CTRL_COUNTERS. Each is added
  * to the node's own count of the same index (0 when the port has none). */
@@ -55,15 +84,28 @@ typedef struct {
     uint32_t tx_dropped;
     uint32_t samples_incomplete; /* e.g. ADC results overwritten */
     uint32_t steps_missing;      /* e.g. ticks lost to an overrun */
+    /* the port's configuration server and store (0 when it has none) */
+    uint32_t config_requests;        /* ctl_cfgsrv_t.requests */
+    uint32_t config_refused;         /* ctl_cfgsrv_t.refused */
+    uint32_t config_denied_disabled; /* ctl_cfgsrv_t.auth.denied_disabled */
+    uint32_t config_denied_sender;   /* ctl_cfgsrv_t.auth.denied_sender */
+    uint32_t config_saves;           /* blocks written */
+    uint32_t store_boot;             /* ctl_store_status_t at boot; 7: no store */
+    uint32_t store_fallbacks;        /* boots on the compiled-in defaults */
+    uint32_t store_write_failures;   /* block writes that failed */
 } canode_port_counters_t;
+
+/* store_boot of a port without non-volatile memory */
+#define CANODE_STORE_NONE 7u
 
 typedef enum {
     CANODE_RX_REJECTED = 0, /* failed the codec's checks (counted in rx.counters) */
     CANODE_RX_SAMPLE,       /* a RIG_SYNC completed a sample: *sample is it */
     CANODE_RX_PART,         /* one of RIG_ACCEL / RIG_LVDT / RIG_EXC, kept */
     CANODE_RX_TIME,         /* RIG_TIME: rig_time_us updated */
-    CANODE_RX_PARAM,        /* OP_PARAM queued (or rejected when the queue is full) */
-    CANODE_RX_IGNORED       /* a valid frame of the database this node does not take */
+    CANODE_RX_PARAM,        /* OP_PARAM queued, or refused and answered at once */
+    CANODE_RX_IGNORED,      /* a valid frame of the database this node does not take */
+    CANODE_RX_CONFIG        /* OP_CONFIG queued (or answered FULL) */
 } canode_rx_t;
 
 typedef struct {
@@ -72,7 +114,15 @@ typedef struct {
     canc_sample_rx_t srx;       /* sample assembly */
     uint8_t tx_counter[CANC_MSG_COUNT];
     ctl_param_queue_t params;   /* OP_PARAM requests (CTL_PARAM_QUEUE_LEN) and their
-                                   outcomes: accepted, rejected, dropped on a full queue */
+                                   outcomes: accepted, rejected, dropped on a full queue,
+                                   superseded; tag = the requester byte */
+    ctl_auth_t auth;            /* who may send OP_PARAM (cfg.writer), its counts */
+    uint32_t param_tag;         /* requester of the request polled last */
+    float param_old;            /* its parameter's value in force when polled */
+    canode_config_req_t cfgq[CANODE_CONFIG_QUEUE_LEN]; /* OP_CONFIG waiting */
+    uint32_t cfgq_head;
+    uint32_t cfgq_n;
+    uint32_t config_dropped;    /* OP_CONFIG answered FULL */
     uint32_t rx_ignored;        /* valid frames this node does not take */
     uint64_t rig_time_us;       /* newest RIG_TIME */
     bool have_rig_time;
@@ -95,15 +145,36 @@ void canode_sample_input(const canc_sample_t *sample, ctl_in_t *in);
  * counted as an unknown identifier. */
 void canode_count_foreign(canode_t *n);
 
-/* Oldest queued parameter request; false when none is left. */
-bool canode_poll_param(canode_t *n, ctl_param_t *id, float *value);
+/* Change who may send OP_PARAM (0: writes off); the counts are kept. */
+void canode_allow_writes(canode_t *n, uint32_t writer);
+
+/* Oldest queued parameter request; false when none is left. Keeps its
+ * requester and the parameter's value in force on ctl for the answer. */
+bool canode_poll_param(canode_t *n, const ctl_t *ctl, ctl_param_t *id, float *value);
 
 /* Parameter requests queued and not yet polled. */
 uint32_t canode_param_pending(const canode_t *n);
 
-/* CTRL_PARAM_ACK for a request the loop handed to ctl_set_param, counted as
- * accepted (CTL_OK) or rejected. */
+/* CTRL_PARAM_ACK for the request canode_poll_param() gave last, which the
+ * loop handed to ctl_set_param, counted as accepted (CTL_OK, after its
+ * CTRL_PARAM_CHANGE pair) or rejected. */
 void canode_param_result(canode_t *n, ctl_param_t id, float value, ctl_status_t status);
+
+/* Oldest queued OP_CONFIG request; false when none is left. */
+bool canode_poll_config(canode_t *n, canode_config_req_t *req);
+
+/* Answer req, which the port served on srv with result r (*value_out of
+ * ctl_cfgsrv_handle in value): a CTRL_PARAM_CHANGE pair for every entry that
+ * differs between before and after (the running configurations around the
+ * request, ctl_cfgsrv_running; NULL: none), then CTRL_CONFIG_ACK. */
+void canode_config_done(canode_t *n, const canode_config_req_t *req, ctl_cfg_result_t r,
+                        float value, const ctl_cfgsrv_t *srv, const ctl_config_t *before,
+                        const ctl_config_t *after);
+
+/* CTRL_PARAM_CHANGE pairs (old, new) of every table entry that differs
+ * between before and after, from sender/token; returns how many. */
+uint32_t canode_send_changes(canode_t *n, const ctl_config_t *before, const ctl_config_t *after,
+                             uint8_t sender, uint8_t token);
 
 /* CTRL_CMD: the step's command, answering sample seq (mod 2^24). */
 void canode_send_cmd(canode_t *n, const ctl_out_t *out, uint32_t seq);
