@@ -7,7 +7,13 @@
 # binaries, the shared libraries they need (ldd) and can-utils.
 #
 #   scripts/vm/vm.sh kernel                    fetch + unpack the kernel (cached)
-#   scripts/vm/vm.sh image  [-o CPIO] BIN...   initramfs with BIN... (rebuilt only if an input changed)
+#   scripts/vm/vm.sh image  [-o CPIO] [--python PY] [--tree PATH]... BIN...
+#                                              initramfs with BIN... (rebuilt only if an input changed)
+#        --python PY    the interpreter PY (its real path), its shared libraries and its standard
+#                       library without tests, IDLE, tkinter, ensurepip, lib2to3, distutils, the
+#                       build config and optimised (-O) bytecode; bash as well; python3 on PATH
+#        --tree PATH    a file, symlink or directory copied at its own absolute path (without
+#                       tests/ and __pycache__ of -O); e.g. tools/, the DBC, packages of a venv
 #   scripts/vm/vm.sh run    [opts] SCRIPT      boot, run SCRIPT in the guest, propagate its exit code
 #        --image CPIO   initramfs to boot (default: $VM_CACHE/initramfs.cpio.gz)
 #        --share DIR    host directory mounted read-write at /share in the guest (9p);
@@ -87,12 +93,55 @@ copy_with_libs() { # file dest_root: the file at the same absolute path + its ld
   return 0
 }
 
+# what decides a tree's copy: names, sizes, times (no hashing of the whole stdlib)
+tree_list() { find "$1" \( -name __pycache__ -prune -o -print \) -printf '%p %s %T@\n' 2>/dev/null | sort; }
+py_stdlib() { "$1" -c 'import sysconfig; print(sysconfig.get_path("stdlib"))'; }
+TREE_EXCLUDES=(--exclude=__pycache__/*.opt-1.pyc --exclude=__pycache__/*.opt-2.pyc --exclude=tests)
+copy_tree() { # path dest_root: PATH at its absolute path (symlinks kept), without tests and -O bytecode
+  local p; p=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
+  [ -e "$p" ] || [ -L "$p" ] || die "--tree: no such file or directory: $1"
+  tar -C / -cf - "${TREE_EXCLUDES[@]}" "${p#/}" | tar -C "$2" -xf - || die "cannot copy $p"
+}
+copy_python() { # interpreter dest_root: binary + libraries, trimmed stdlib, its extension modules' libraries
+  local given=$1 dst=$2 std f p=$1 t py
+  py=$(readlink -f "$given")
+  copy_with_libs "$py" "$dst"
+  while [ -L "$p" ]; do  # the symlinks from the given name to the binary (a venv's bin/python ...)
+    tar -C / -cf - "${p#/}" | tar -C "$dst" -xf - || die "cannot copy $p"
+    t=$(readlink "$p"); case $t in /*) p=$t;; *) p=$(dirname "$p")/$t;; esac
+  done
+  std=$(py_stdlib "$py"); [ -f "$std/os.py" ] || die "--python: no standard library at $std"
+  tar -C / -cf - "${TREE_EXCLUDES[@]}" --exclude=test --exclude=site-packages --exclude='config-*' \
+      --exclude=idlelib --exclude=tkinter --exclude=turtledemo --exclude=ensurepip --exclude=lib2to3 \
+      --exclude=distutils --exclude=pydoc_data --exclude='_test*' --exclude='_ctypes_test*' \
+      --exclude='xxlimited*' --exclude='_xxtestfuzz*' --exclude='_tkinter*' "${std#/}" | tar -C "$dst" -xf -
+  mkdir -p "$dst$std/site-packages"
+  for f in "$dst$std"/lib-dynload/*.so; do copy_with_libs "${f#"$dst"}" "$dst"; done
+  # the interpreter's own ELF files without debug sections (libpython: 23 MB -> 4 MB)
+  find "$dst$(dirname "$(dirname "$py")")" -name '*.so*' -type f -exec strip --strip-debug {} + 2>/dev/null || true
+  # a wrapper, not a symlink: a venv is found only from the path its python runs under
+  printf '#!/bin/sh\nexec %s "$@"\n' "$given" > "$dst/usr/bin/python3"; chmod +x "$dst/usr/bin/python3"
+}
+
 cmd_image() {
   local out="$VM_CACHE/initramfs.cpio.gz"
   if [ "${1:-}" = "-o" ]; then out=$2; shift 2; fi
+  local py="" trees=()
+  while [ $# -gt 0 ]; do
+    case $1 in
+      --python) py=$2; shift 2;;
+      --tree) trees+=("$2"); shift 2;;
+      *) break;;
+    esac
+  done
   cmd_kernel
   local bins=("$@") tools=(candump cansend cangen canbusload ip) b
   local t full
+  if [ -n "$py" ]; then
+    [ -x "$py" ] || die "--python: not an executable: $py"
+    py=$(cd "$(dirname "$py")" && pwd)/$(basename "$py")   # absolute, symlinks kept
+    tools+=(bash)
+  fi
   for t in "${tools[@]}"; do
     full=$(command -v "$t" || true); [ -n "$full" ] || die "$t not found (apt: can-utils, iproute2)"
     bins+=("$full")
@@ -100,7 +149,9 @@ cmd_image() {
   for b in "${bins[@]}"; do [ -x "$b" ] || die "not an executable: $b"; done
   # inputs that decide whether to rebuild: the binaries, this script, the kernel
   local stamp
-  stamp=$( { sha256sum "${bins[@]}" /bin/busybox "$0"; echo "$KVER $VCAN_TXQ"; } | sha256sum | cut -d' ' -f1)
+  stamp=$( { sha256sum "${bins[@]}" /bin/busybox "$0"; echo "$KVER $VCAN_TXQ $py";
+             [ -n "$py" ] && sha256sum "$py" && tree_list "$(py_stdlib "$(readlink -f "$py")")";
+             for t in "${trees[@]:-}"; do [ -n "$t" ] && tree_list "$t"; done; } | sha256sum | cut -d' ' -f1)
   if [ -f "$out" ] && [ "$(cat "$out.stamp" 2>/dev/null)" = "$stamp" ]; then
     log "image up to date: $out"; echo "$out"; return 0
   fi
@@ -110,8 +161,11 @@ cmd_image() {
   trap 'rm -rf "${ROOTFS_TMP:-}"' EXIT
   mkdir -p "$r"/{bin,sbin,proc,sys,dev,tmp,share,etc,lib/modules,usr/bin}
   cp /bin/busybox "$r/bin/busybox"
+  ln -s /bin/busybox "$r/usr/bin/env"   # for #!/usr/bin/env scripts (./satmd)
   # each at its own absolute path (so rpaths keep working), first on PATH
   for b in "${bins[@]}"; do copy_with_libs "$(readlink -f "$b")" "$r"; done
+  if [ -n "$py" ]; then copy_python "$py" "$r"; fi
+  for t in "${trees[@]:-}"; do if [ -n "$t" ]; then copy_tree "$t" "$r"; fi; done
   # modules: CAN + vcan + 9p over virtio-pci, dependencies first
   MODS_ORDER=()
   local m

@@ -107,13 +107,28 @@ def read_candump(path):
 def test_every_vm_step_succeeded(res):
     with open(os.path.join(res, "steps.txt")) as f:
         steps = dict(ln.split() for ln in f if ln.strip())
-    want = ["inproc", "lockstep_emu", "lockstep_ctrl", "product_inproc", "product_lockstep_emu",
+    want = ["python_can_socket", "python_cantools", "satmd_cli", "inproc", "lockstep_emu", "lockstep_ctrl", "product_inproc", "product_lockstep_emu",
             "product_lockstep_ctrl", "realtime_emu", "realtime_ctrl", "rtfixed_emu",
             "rtfixed_ctrl", "inject_ctrl"] + (["rtref_emu", "rtref_ctrl"] if rt_ref(res) == "rtref" else [])
     assert [k for k in want if steps.get(k) != "0"] == [], steps
     with open(os.path.join(res, "timing.json")) as f:
         t = json.load(f)
-    print(f"\nvcan: VM total {t['total_s']:.0f} s (image {t['image_s']:.1f} s)")
+    with open(os.path.join(res, "boot_s.txt")) as f:
+        boot = float(f.read())
+    print(f"\nvcan: VM total {t['total_s']:.0f} s (image {t.get('image_bytes', 0) / 1e6:.1f} MB, built in "
+          f"{t['image_s']:.1f} s; guest script started {boot:.1f} s after boot)")
+
+
+def test_python_and_the_cli_run_in_the_guest(res):
+    """python3 of the image binds a raw CAN socket on vcan0 (the kernel's SocketCAN, not a
+    fake), loads the DBC with cantools, and ./satmd parses its command line."""
+    with open(os.path.join(res, "python_smoke.out")) as f:
+        out = f.read()
+    assert "bound vcan0" in out, out
+    n = int(re.search(r"(\d+) messages", out).group(1))
+    assert n >= 10, out
+    with open(os.path.join(res, "satmd_help.out")) as f:
+        assert "usage: satmd" in f.read()
 
 
 @pytest.mark.parametrize("prefix", ["", "product_"])

@@ -8,6 +8,18 @@
 # the bursts it cannot drain while descheduled (SO_RCVBUFFORCE as root, capped by rmem_max)
 echo 16777216 > /proc/sys/net/core/rmem_max 2>/dev/null
 step() { echo "$1 $2" >> /share/steps.txt; echo "vcan_guest: $1 exit $2 (uptime $(cut -d' ' -f1 /proc/uptime) s)"; }
+cut -d' ' -f1 /proc/uptime > /share/boot_s.txt
+
+# 0. python3 and the tools in the guest: a raw CAN socket bound to vcan0 from the stdlib,
+#    the DBC through cantools, ./satmd's parser (imports numpy)
+python3 -c 'import socket; s=socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW); s.bind(("vcan0",)); print("bound", s.getsockname()[0])' \
+    > /share/python_smoke.out 2>&1
+step python_can_socket $?
+python3 -c "import cantools; print(len(cantools.database.load_file('$DBC').messages), 'messages')" \
+    >> /share/python_smoke.out 2>&1
+step python_cantools $?
+(cd "$ROOT" && ./satmd --help) > /share/satmd_help.out 2>&1
+step satmd_cli $?
 
 # in-process reference and lockstep run of one model: PREFIX MODEL CONTROLLER-SETS
 # (files /share/PREFIXinproc.*, /share/PREFIXlockstep.*, steps PREFIXinproc, PREFIXlockstep_emu/_ctrl)

@@ -5,8 +5,9 @@
 
 Host side of `make test-vcan`: writes the guest's inputs (controller keys from
 `rig-emu ctl-config`, fault frames made with cantools from msgs/satmd.dbc),
-builds the initramfs with our two binaries (scripts/vm/vm.sh image: cached,
-rebuilt when a binary changes), boots it (scripts/vm/vm.sh run) and returns
+builds the initramfs with our two binaries, python3 with the venv's packages
+that the CLI and cantools import, tools/ and ./satmd (vm_python; scripts/vm/vm.sh
+image: cached, rebuilt when an input changes), boots it (scripts/vm/vm.sh run) and returns
 the guest script's exit status. tests/can/test_vcan.py reads the results.
 
 Why shorter sweeps than the 200 s reference: under TCG the whole guest runs
@@ -27,6 +28,8 @@ import shutil
 import subprocess
 import sys
 import time
+
+import vm_python
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DBC = os.path.join(ROOT, "msgs", "satmd.dbc")
@@ -132,7 +135,7 @@ def main(argv=None):
         f.write("\n".join(lines) + "\n")
     with open(os.path.join(out, "inject_expect.json"), "w") as f:
         json.dump(expect, f)
-    env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL,
+    env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL, "ROOT": ROOT, "DBC": DBC,
            "EMU_SETS": " ".join(shlex.quote(x) for x in emu_sets),
            "CTRL_SETS": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets) + status),
            "RT_SETS": " ".join(shlex.quote(x) for x in rt_sets),
@@ -154,7 +157,9 @@ def main(argv=None):
     # one cached image per build directory (the binaries sit at their absolute paths in it)
     image = os.path.join(ROOT, ".cache", "vm", f"initramfs-{os.path.basename(build)}.cpio.gz")
     os.makedirs(os.path.dirname(image), exist_ok=True)
-    img = subprocess.run([VM, "image", "-o", image, ctrl, emu], capture_output=True, text=True)
+    py, trees, _ = vm_python.guest_trees(ROOT)
+    img_args = ["--python", py] + [x for t in trees for x in ("--tree", t)]
+    img = subprocess.run([VM, "image", "-o", image, *img_args, ctrl, emu], capture_output=True, text=True)
     if img.returncode != 0:
         print(img.stderr, file=sys.stderr)
         return img.returncode
@@ -163,9 +168,11 @@ def main(argv=None):
         rc = subprocess.run([VM, "run", "--image", image, "--smp", "1", "--share", out, "--timeout", f"{a.timeout:g}",
                              os.path.join(out, "vcan_guest.sh")], stdout=log, stderr=subprocess.STDOUT).returncode
     wall = time.monotonic() - t0
+    size = os.path.getsize(image)
     with open(os.path.join(out, "timing.json"), "w") as f:
-        json.dump({"image_s": t_img, "total_s": wall, "vm_rc": rc}, f)
-    print(f"vcan_run: VM finished with status {rc} after {wall:.0f} s (image {t_img:.1f} s); results in {out}")
+        json.dump({"image_s": t_img, "total_s": wall, "vm_rc": rc, "image_bytes": size}, f)
+    print(f"vcan_run: VM finished with status {rc} after {wall:.0f} s (image {size / 1e6:.1f} MB, "
+          f"{t_img:.1f} s); results in {out}")
     return rc
 
 

@@ -1,0 +1,86 @@
+"""Which Python files the test VM carries, so that ./satmd and the CAN tools run in the guest.
+
+    guest_trees(root) -> (interpreter, [paths for scripts/vm/vm.sh image --tree])
+
+The interpreter is the repository's .venv/bin/python3 (vm.sh copies the binary behind it with
+its libraries and a trimmed standard library, and makes it the guest's python3). The venv itself goes in at its own path
+(pyvenv.cfg, bin/python*) with only the site-packages entries that the guest's modules
+import: found by importing GUEST_MODULES in that venv and keeping the top-level package of
+every loaded file under site-packages (plus its `X.libs` directory of bundled shared
+libraries and its dist-info, which importlib.metadata reads). Then tools/, the DBC and the
+./satmd script, at their paths in the repository.
+"""
+
+import json
+import os
+import subprocess
+
+# what the guest runs: the CLI (it imports numpy at the top), cantools with python-can (the
+# DBC), and the CAN tools that exist on this branch
+GUEST_MODULES = ["satmd_tools.cli", "cantools", "can", "socket", "satmd_tools.can_config",
+                 "satmd_tools.can_set", "satmd_tools.can_bus", "satmd_tools.can_link"]
+
+_PROBE = r"""
+import importlib, json, sys, sysconfig
+missing = []
+for m in sys.argv[1:]:
+    try:
+        importlib.import_module(m)
+    except ImportError:
+        missing.append(m)
+files = sorted({f for f in (getattr(v, "__file__", None) for v in list(sys.modules.values())) if f})
+print(json.dumps({"files": files, "missing": missing, "purelib": sysconfig.get_path("purelib"),
+                  "executable": sys.executable, "base": sys._base_executable}))
+"""
+
+
+def _dist_infos(site, tops):
+    """dist-info directories whose RECORD names one of the top-level entries."""
+    out = []
+    for d in sorted(os.listdir(site)):
+        if not d.endswith(".dist-info"):
+            continue
+        try:
+            with open(os.path.join(site, d, "RECORD")) as f:
+                names = {ln.split(",")[0].split("/")[0] for ln in f}
+        except OSError:
+            continue
+        if names & tops:
+            out.append(d)
+    return out
+
+
+def probe(root, modules=GUEST_MODULES):
+    py = os.path.join(root, ".venv", "bin", "python")
+    env = dict(os.environ, PYTHONPATH=os.path.join(root, "tools"))
+    out = subprocess.run([py, "-c", _PROBE, *modules], check=True, capture_output=True, text=True,
+                         env=env, cwd=root).stdout
+    return json.loads(out)
+
+
+def guest_trees(root, modules=GUEST_MODULES):
+    info = probe(root, modules)
+    site = info["purelib"]
+    tops = set()
+    for f in info["files"]:
+        if f.startswith(site + os.sep):
+            tops.add(os.path.relpath(f, site).split(os.sep)[0])
+    tops.discard("_distutils_hack")  # setuptools' .pth hook (not copied)
+    tops |= {t + ".libs" for t in list(tops) if os.path.isdir(os.path.join(site, t + ".libs"))}
+    venv = os.path.join(root, ".venv")
+    trees = [os.path.join(venv, "pyvenv.cfg")]
+    trees += [os.path.join(venv, "bin", b) for b in sorted(os.listdir(os.path.join(venv, "bin")))
+              if b.startswith("python")]
+    trees += [os.path.join(site, t) for t in sorted(tops)]
+    trees += [os.path.join(site, d) for d in _dist_infos(site, tops)]
+    trees += [os.path.join(root, "tools", "satmd_tools"), os.path.join(root, "msgs", "satmd.dbc"),
+              os.path.join(root, "satmd")]
+    return os.path.join(venv, "bin", "python3"), trees, info["missing"]
+
+
+if __name__ == "__main__":
+    here = os.path.dirname(os.path.abspath(__file__))
+    py, trees, missing = guest_trees(os.path.dirname(os.path.dirname(here)))
+    print(py)
+    print("\n".join(trees))
+    print("not on this branch:", missing)
