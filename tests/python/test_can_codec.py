@@ -107,7 +107,8 @@ MSG_NAMES = ["CTRL_CMD", "RIG_ACCEL", "RIG_LVDT", "RIG_EXC", "RIG_SYNC", "RIG_TI
 COUNTER_NAMES = ["rx_ok", "rx_crc", "rx_repeated", "rx_sequence", "rx_dlc", "rx_unknown_id",
                  "rx_lost", "rx_invalid", "rx_kernel_drops", "rx_error_frames", "tx_retries",
                  "tx_dropped", "samples_incomplete", "steps", "steps_missing", "core_rejected",
-                 "params_accepted", "params_rejected"]
+                 "params_accepted", "params_rejected", "seq_out_of_order", "seq_jumps_refused",
+                 "seq_resyncs", "seq_restarts", "bus_off"]
 
 # C payload field -> DBC signal, per message
 FIELDS = {

@@ -66,7 +66,8 @@ static const char *const k_counter_names[CANC_CNT_COUNT] = {
     "rx_ok", "rx_crc", "rx_repeated", "rx_sequence", "rx_dlc", "rx_unknown_id",
     "rx_lost", "rx_invalid", "rx_kernel_drops", "rx_error_frames", "tx_retries",
     "tx_dropped", "samples_incomplete", "steps", "steps_missing", "core_rejected",
-    "params_accepted", "params_rejected",
+    "params_accepted", "params_rejected", "seq_out_of_order", "seq_jumps_refused",
+    "seq_resyncs", "seq_restarts", "bus_off",
 };
 
 const char *canc_counter_name(canc_counter_idx_t idx)

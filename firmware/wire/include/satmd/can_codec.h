@@ -114,6 +114,11 @@ typedef enum {
     CANC_CNT_CORE_REJECTED,
     CANC_CNT_PARAMS_ACCEPTED,
     CANC_CNT_PARAMS_REJECTED,
+    CANC_CNT_SEQ_OUT_OF_ORDER,  /* sample seq checks (satmd/seq_window.h) */
+    CANC_CNT_SEQ_JUMPS_REFUSED,
+    CANC_CNT_SEQ_RESYNCS,
+    CANC_CNT_SEQ_RESTARTS,
+    CANC_CNT_BUS_OFF,           /* bus-off error frames */
     CANC_CNT_COUNT
 } canc_counter_idx_t;
 
