@@ -170,7 +170,7 @@ int cansock_send(cansock_t *s, const canc_frame_t *f)
     cf.can_dlc = f->dlc > 8 ? 8 : f->dlc;
     memcpy(cf.data, f->data, cf.can_dlc);
     for (int attempt = 0; attempt < s->tx_attempts; ++attempt) {
-        ssize_t n = write(s->fd, &cf, sizeof cf);
+        ssize_t n = s->tx_write ? (ssize_t)s->tx_write(s->fd, &cf, sizeof cf) : write(s->fd, &cf, sizeof cf);
         if (n == (ssize_t)sizeof cf) {
             s->tx_frames++;
             return 0;

@@ -124,7 +124,7 @@ static void test_params(canode_t *n)
 
 static void test_telemetry(canode_t *n, const ctl_t *ctl)
 {
-    const canode_port_counters_t pc = {7u, 0u, 0u, 5u, 0u, 2u};
+    const canode_port_counters_t pc = {7u, 0u, 0u, 5u, 0u, 2u, 0u};
     ctl_out_t out;
     memset(&out, 0, sizeof out);
     out.cmd_V = 10.0f;
@@ -181,6 +181,71 @@ static void test_drops(const canode_cfg_t *base, bool advance)
     CHECK(decoded(1).u.cmd.mode == CANC_MODE_FIXED_RATE);
 }
 
+/* the port's bus-off count reaches CTRL_COUNTERS */
+static void pc_bus_off_check(const canode_t *n, const ctl_t *ctl)
+{
+    const canode_port_counters_t pc = {0u, 3u, 0u, 0u, 0u, 0u, 2u};
+    CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_BUS_OFF) == 2u);
+    CHECK(canode_counter_value(n, ctl, &pc, CANC_CNT_RX_ERROR_FRAMES) == 3u);
+}
+
+/* one sample through the node: what canode_receive said for its RIG_SYNC */
+static canode_rx_t feed_sample(canode_t *n, uint32_t seq)
+{
+    canc_sample_t in, out;
+    canc_frame_t f[4];
+    memset(&in, 0, sizeof in);
+    in.seq = seq;
+    in.accel.accel_primary_mps2 = 0.01f * (float)(seq & 0xFFu);
+    CHECK(canc_encode_sample(&in, f) == CANC_OK); /* alive counter seq mod 16 */
+    for (unsigned i = 0u; i < 3u; ++i)
+        CHECK(canode_receive(n, &f[i], &out) == CANODE_RX_PART);
+    const canode_rx_t r = canode_receive(n, &f[3], &out);
+    if (r == CANODE_RX_SAMPLE)
+        CHECK(out.seq == seq);
+    return r;
+}
+
+/* One RIG_SYNC with seq 2^31 (+ the alive counter's place, so that the E2E check passes
+ * it) amid a real sequence: that sample is refused and counted, every later real one is
+ * taken and steps the controller (before the window, the node handed it on as the
+ * newest sample and a lockstep controller's time jumped by 2^31 periods). */
+static void test_seq_jump_cannot_poison(void)
+{
+    static canode_t n;
+    static ctl_t ctl;
+    ctl_config_t cc;
+    ctl_config_default(&cc);
+    CHECK(ctl_init(&ctl, &cc) == CTL_OK);
+    const canode_cfg_t cfg = {3u, CANC_MODE_LOCKSTEP, true};
+    canode_init(&n, &cfg);
+    unsigned taken = 0u, refused = 0u;
+    for (uint32_t q = 0u; q < 48u; ++q) { /* ends on alive counter 15 */
+        const uint32_t seq = (q == 10u) ? (0x80000000u + q) : q;
+        const canode_rx_t r = feed_sample(&n, seq);
+        taken += (r == CANODE_RX_SAMPLE) ? 1u : 0u;
+        refused += (r == CANODE_RX_SEQ_REFUSED) ? 1u : 0u;
+        if (q == 10u)
+            CHECK(r == CANODE_RX_SEQ_REFUSED);
+    }
+    CHECK(taken == 47u && refused == 1u);
+    CHECK(n.rx.counters.rx_lost == 0u && n.rx.counters.rx_sequence == 0u);
+    const canode_port_counters_t pc = {0u, 0u, 0u, 0u, 0u, 0u, 0u};
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_SEQ_JUMPS_REFUSED) == 1u);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_SEQ_RESYNCS) == 0u);
+    CHECK(n.seq.last == 47);
+    /* a rig that really restarted its run (seq 0 again) is followed at once */
+    CHECK(feed_sample(&n, 0u) == CANODE_RX_SAMPLE);
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_SEQ_RESTARTS) == 1u);
+    /* an older seq (a replayed frame) is ignored and counted */
+    CHECK(feed_sample(&n, 1u) == CANODE_RX_SAMPLE);
+    CHECK(feed_sample(&n, 2u) == CANODE_RX_SAMPLE);
+    CHECK(feed_sample(&n, 0xFFFFFFF3u) == CANODE_RX_SEQ_REFUSED); /* counter 3: passes E2E */
+    CHECK(canode_counter_value(&n, &ctl, &pc, CANC_CNT_SEQ_JUMPS_REFUSED) == 2u);
+    CHECK(feed_sample(&n, 4u) == CANODE_RX_SAMPLE);
+    pc_bus_off_check(&n, &ctl);
+}
+
 int main(void)
 {
     static canode_t n;
@@ -196,6 +261,7 @@ int main(void)
     const canode_cfg_t fixed = {3u, CANC_MODE_FIXED_RATE, true};
     test_drops(&fixed, true);
     test_drops(&fixed, false);
+    test_seq_jump_cannot_poison();
     if (failures == 0)
         printf("can node: all checks passed\n");
     return failures == 0 ? 0 : 1;

@@ -2,7 +2,7 @@
  * libFuzzer: the controller's LCM receive path. The input is a stream of datagrams
  * (2 bytes length, then that many bytes), each split by satmd-ctrl's own datagram parser
  * (udpm_parse_short: magic, sequence number, channel, payload); a SATMD_SENSOR payload
- * decoded as sensor_frame, passed through the sequence check (ctrl_seq) and stepped
+ * decoded as sensor_frame, passed through the sequence check (satmd/seq_window.h) and stepped
  * through the controller, a SATMD_PARAMS payload
  * through the parameter path (lcm_params_take -> ctl_set_param -> lcm_params_result).
  * Checks: no memory error or undefined behaviour, a command always in [0, 10] V, every
@@ -12,17 +12,17 @@
 
 #include "ctrl_frame.h"
 #include "ctrl_lcm_params.h"
-#include "ctrl_seq.h"
+#include "satmd/seq_window.h"
 #include "fuzz_common.h"
 #include "lcmtypes/satmd_sensor_frame.h"
 #include "satmd_io/udpm_direct.h"
 
-static void on_sensor(ctl_t *ctl, ctrl_seq_t *seq, const uint8_t *p, uint32_t n)
+static void on_sensor(ctl_t *ctl, seqw_t *seq, const uint8_t *p, uint32_t n)
 {
     satmd_sensor_frame f;
     if (satmd_sensor_frame_decode(p, 0, (int)n, &f) < 0)
         return;
-    const bool take = ctrl_seq_accept(seq, f.seq);
+    const bool take = seqw_accept(seq, f.seq);
     if (seq->lost < 0 || seq->out_of_order < 0 || seq->jumps_refused < 0)
         abort(); /* counters only grow */
     if (!take)
@@ -48,9 +48,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static ctl_t ctl;
     static lcm_params_t lp;
-    static ctrl_seq_t seq;
+    static seqw_t seq;
     fuzz_ctl_init(&ctl);
-    ctrl_seq_init(&seq, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
+    seqw_init(&seq, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     lcm_params_init(&lp, true);
     size_t i = 0;
     while (i + 2u <= size) {

@@ -222,7 +222,7 @@ void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out,
     /* ADC data overwritten counts as an incomplete sample, a tick lost to an
      * overrun (or, in the loop, a tick without a CAN sample) as a missing step */
     const canode_port_counters_t pc = {port_cm.rx_fifo_overruns, 0u, 0u, port_cm.tx_dropped,
-                                       adc_overruns, tick_overruns + port_cm.h.timeouts};
+                                       adc_overruns, tick_overruns + port_cm.h.timeouts, 0u};
     canode_send_status(&port_cm.can, ctl, out);
     canode_send_counter_next(&port_cm.can, ctl, &pc); /* one index per frame, in turn */
 }

@@ -16,11 +16,17 @@
  *             its output and counts a missing sample);
  *   lockstep  one step per RIG_SYNC, answered at once with its seq; the tick
  *             time is seq / rate, so the run is deterministic.
+ * Bus-off: an error frame of class CAN_ERR_BUSOFF (the driver's bus-off event)
+ * holds the damper at the fail-safe level, every step flagged fail-safe and
+ * counted (bus_off, bus_off_steps), until an error frame of class
+ * CAN_ERR_RESTARTED says the controller is back on the bus. Samples whose seq
+ * the node's sequence window refuses are not stepped on (seq_* counters).
  * At the end one JSON line {"can": {...}} with every counter goes to stdout.
  */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <inttypes.h>
+#include <linux/can/error.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -63,6 +69,9 @@ typedef struct {
     uint64_t samples_skipped;  /* superseded before a step used them (fixed) */
     uint64_t samples_overflow; /* lockstep queue full: oldest dropped */
     uint64_t status_every;
+    bool bus_off;              /* between a bus-off and a restarted error frame */
+    uint32_t bus_off_events;   /* bus-off error frames */
+    uint64_t bus_off_steps;    /* steps held at the fail-safe level while bus-off */
 
     us_hist_t lat; /* RIG_SYNC receive -> command sent [us] */
 } can_state_t;
@@ -96,6 +105,25 @@ static void enqueue_sample(const canc_sample_t *smp, uint64_t rx_ns)
     s.q_n++;
 }
 
+/* bus-off and back: the damper at the fail-safe level in between (told even with --quiet) */
+static void error_frame(uint32_t cls)
+{
+    const bool was = s.bus_off;
+    if (cls & CAN_ERR_BUSOFF) {
+        s.bus_off = true;
+        s.bus_off_events++;
+    }
+    if (cls & CAN_ERR_RESTARTED)
+        s.bus_off = false;
+    if (s.bus_off != was)
+        fprintf(stderr, "satmd-ctrl: CAN %s on %s: %s\n", s.bus_off ? "bus-off" : "controller restarted",
+                s.o->can_iface, s.bus_off ? "damper held at the fail-safe level until the bus is back"
+                                          : "the law drives the damper again");
+    else if (!s.o->quiet)
+        fprintf(stderr, "satmd-ctrl: CAN error frame on %s: %s\n", s.o->can_iface,
+                cansock_err_class_name(cls));
+}
+
 static void drain(void)
 {
     canc_frame_t f;
@@ -111,9 +139,7 @@ static void drain(void)
             return;
         }
         if (k == CANSOCK_ERROR) {
-            if (!s.o->quiet)
-                fprintf(stderr, "satmd-ctrl: CAN error frame on %s: %s\n", s.o->can_iface,
-                        cansock_err_class_name(s.sock.last_err_class));
+            error_frame(s.sock.last_err_class);
             continue;
         }
         if (k == CANSOCK_OTHER) {
@@ -137,7 +163,8 @@ static uint32_t sat32(uint64_t v) { return v > 0xFFFFFFFFull ? 0xFFFFFFFFu : (ui
 static canode_port_counters_t sock_counters(void)
 {
     canode_port_counters_t pc = {s.sock.rx_kernel_drops, sat32(s.sock.rx_error_frames),
-                                 sat32(s.sock.tx_retries), sat32(s.sock.tx_dropped), 0, 0};
+                                 sat32(s.sock.tx_retries), sat32(s.sock.tx_dropped), 0, 0,
+                                 s.bus_off_events};
     return pc;
 }
 
@@ -198,6 +225,11 @@ static bool wait_tick(uint64_t *t_us)
 
 static void read_sample(ctl_in_t *in)
 {
+    if (s.bus_off) { /* this step's output at the fail-safe level (keeps a longer hold) */
+        if (s.app->ctl.settle_steps == 0u)
+            ctl_hold_failsafe(&s.app->ctl, 1u);
+        s.bus_off_steps++;
+    }
     if (!s.cur_taken) {
         memset(in, 0, sizeof *in);
         in->valid = false;
@@ -275,12 +307,13 @@ static void report(const ctl_app_t *app)
            ", \"overruns\": %" PRIu32 ", \"core_rejected_nan\": %" PRIu32
            ", \"core_rejected_range\": %" PRIu32 ", \"switches\": %" PRIu32
            ", \"jitter_max_us\": %" PRIu32 ", \"latency_p50_us\": %.1f, \"latency_p99_us\": %.1f"
-           ", \"latency_max_us\": %.1f, \"last_err_class\": \"%s\", \"rt\": \"%s\"}}\n",
+           ", \"latency_max_us\": %.1f, \"last_err_class\": \"%s\", \"bus_off_now\": %s"
+           ", \"bus_off_steps\": %" PRIu64 ", \"rt\": \"%s\"}}\n",
            s.node.srx.complete, s.samples_skipped, s.samples_overflow, (uint64_t)s.node.rx_ignored,
            s.sock.rx_other, s.sock.tx_frames, s.sock.tx_errors, s.loop.timer_missed, st->overruns,
            k->rejected_nan, k->rejected_range, k->switches, st->jitter_max_us, p50, p99,
-           s.lat.max_us, cansock_err_class_name(s.sock.last_err_class),
-           s.loop.rt_note);
+           s.lat.max_us, cansock_err_class_name(s.sock.last_err_class), s.bus_off ? "true" : "false",
+           s.bus_off_steps, s.loop.rt_note);
     fflush(stdout);
 }
 

@@ -25,6 +25,7 @@
 #include "lcmtypes/satmd_sensor_frame.h"
 #include "satmd/ctl.h"
 #include "satmd/ctl_app.h"
+#include "satmd/seq_window.h"
 #include "satmd_io/loop_stats.h"
 #include "satmd_io/rt_util.h"
 #include "satmd_io/udpm_direct.h"
@@ -34,7 +35,6 @@
 #include "ctrl_lcm_params.h"
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
-#include "ctrl_seq.h"
 
 #define CH_SENSOR "SATMD_SENSOR"
 #define CH_CMD "SATMD_CMD"
@@ -67,7 +67,7 @@ typedef struct {
     double cur_arrival_us;   /* lockstep: monotonic time of the tick's start */
     uint64_t tick_us;        /* lockstep: the tick's time, seq x the nominal period */
     uint64_t period_us;      /* nominal period, whole us */
-    ctrl_seq_t seq;          /* received sequence: window, resync, counters */
+    seqw_t seq;          /* received sequence: window, resync, counters */
     int64_t last_used_seq;
 
     lcm_params_t params;     /* operator requests (SATMD_PARAMS) */
@@ -140,7 +140,7 @@ static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *use
         return;
     }
     g.frames_received++;
-    if (!ctrl_seq_accept(&g.seq, f.seq))
+    if (!seqw_accept(&g.seq, f.seq))
         return; /* repeat, older, or a jump beyond the window: counted in g.seq */
 
     if (g.o->mode == CTRL_MODE_FIXED) {
@@ -380,7 +380,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     g.o = o;
     g.app = app;
     g.rx_fd = -1;
-    ctrl_seq_init(&g.seq, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
+    seqw_init(&g.seq, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     g.last_used_seq = -1;
     g.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
     g.period_us = (uint64_t)llround(1e6 / (double)cfg->rate_hz);

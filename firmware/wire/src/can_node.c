@@ -10,6 +10,17 @@ void canode_init(canode_t *n, const canode_cfg_t *cfg)
     n->cfg = *cfg;
     canc_rx_init(&n->rx, cfg->max_delta);
     canc_sample_init(&n->srx);
+    seqw_init(&n->seq, SEQW_WINDOW, SEQW_RESYNC_AFTER);
+}
+
+/* a sensor frame: kept, or (RIG_SYNC) the sample, if the sequence window takes its seq */
+static canode_rx_t sample_frame(canode_t *n, const canc_msg_data_t *m, canc_sample_t *sample)
+{
+    canode_rx_t r = CANODE_RX_PART;
+    if (canc_sample_feed(&n->srx, m, sample)) {
+        r = seqw_accept(&n->seq, (int64_t)sample->seq) ? CANODE_RX_SAMPLE : CANODE_RX_SEQ_REFUSED;
+    }
+    return r;
 }
 
 /* ---- receive ------------------------------------------------------------- */
@@ -25,7 +36,7 @@ canode_rx_t canode_receive(canode_t *n, const canc_frame_t *f, canc_sample_t *sa
     case CANC_MSG_RIG_LVDT:
     case CANC_MSG_RIG_EXC:
     case CANC_MSG_RIG_SYNC:
-        r = canc_sample_feed(&n->srx, &m, sample) ? CANODE_RX_SAMPLE : CANODE_RX_PART;
+        r = sample_frame(n, &m, sample);
         break;
     case CANC_MSG_RIG_TIME:
         n->rig_time_us = m.u.time.rig_time_us;
@@ -161,6 +172,7 @@ static uint32_t port_part(const canode_port_counters_t *pc, canc_counter_idx_t i
     case CANC_CNT_TX_DROPPED: return pc->tx_dropped;
     case CANC_CNT_SAMPLES_INCOMPLETE: return pc->samples_incomplete;
     case CANC_CNT_STEPS_MISSING: return pc->steps_missing;
+    case CANC_CNT_BUS_OFF: return pc->bus_off;
     default: return 0u;
     }
 }
@@ -184,6 +196,10 @@ static uint32_t node_part(const canode_t *n, const ctl_t *ctl, canc_counter_idx_
     case CANC_CNT_CORE_REJECTED: return k->rejected_nan + k->rejected_range;
     case CANC_CNT_PARAMS_ACCEPTED: return n->params.accepted;
     case CANC_CNT_PARAMS_REJECTED: return n->params.rejected;
+    case CANC_CNT_SEQ_OUT_OF_ORDER: return seqw_count32(n->seq.out_of_order);
+    case CANC_CNT_SEQ_JUMPS_REFUSED: return seqw_count32(n->seq.jumps_refused);
+    case CANC_CNT_SEQ_RESYNCS: return seqw_count32(n->seq.resyncs);
+    case CANC_CNT_SEQ_RESTARTS: return seqw_count32(n->seq.restarts);
     default: return 0u;
     }
 }

@@ -36,6 +36,9 @@ typedef struct {
     char iface[32];
     int tx_attempts;            /* sends tried per frame before it is dropped (>= 1) */
     int tx_wait_us;             /* wait between attempts [us] */
+    /* the send call (NULL: write(2) on fd); a test puts its own here to make the
+     * kernel's ENOBUFS / EAGAIN happen on demand */
+    long (*tx_write)(int fd, const void *buf, unsigned long len);
     /* counters, cumulative since open */
     uint64_t rx_frames;         /* data frames delivered (standard id, DLC <= 8) */
     uint64_t rx_error_frames;   /* error frames (CAN_ERR_FLAG) */

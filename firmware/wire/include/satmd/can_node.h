@@ -7,7 +7,10 @@
  *
  *   receive    E2E check and alive counters (canc_rx_accept, counted by
  *              reason), the sensor frames RIG_ACCEL/LVDT/EXC/SYNC grouped
- *              into one sample, RIG_TIME kept, OP_PARAM queued;
+ *              into one sample, its seq through the sequence window
+ *              (satmd/seq_window.h: a jump beyond 1000 samples or an older
+ *              seq ignored unless 4 consecutive samples continue from it),
+ *              RIG_TIME kept, OP_PARAM queued;
  *   parameters canode_poll_param() hands the queued requests to the loop
  *              (port_poll_param -> ctl_set_param), canode_param_result()
  *              acknowledges each with CTRL_PARAM_ACK and counts it;
@@ -27,6 +30,7 @@
 #include "satmd/can_codec.h"
 #include "satmd/ctl.h"
 #include "satmd/ctl_param_queue.h"
+#include "satmd/seq_window.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -55,6 +59,7 @@ typedef struct {
     uint32_t tx_dropped;
     uint32_t samples_incomplete; /* e.g. ADC results overwritten */
     uint32_t steps_missing;      /* e.g. ticks lost to an overrun */
+    uint32_t bus_off;            /* bus-off error frames (or controller events) */
 } canode_port_counters_t;
 
 typedef enum {
@@ -63,13 +68,16 @@ typedef enum {
     CANODE_RX_PART,         /* one of RIG_ACCEL / RIG_LVDT / RIG_EXC, kept */
     CANODE_RX_TIME,         /* RIG_TIME: rig_time_us updated */
     CANODE_RX_PARAM,        /* OP_PARAM queued (or rejected when the queue is full) */
-    CANODE_RX_IGNORED       /* a valid frame of the database this node does not take */
+    CANODE_RX_IGNORED,      /* a valid frame of the database this node does not take */
+    CANODE_RX_SEQ_REFUSED   /* a RIG_SYNC completed a sample whose seq the sequence
+                               window refused (counted in seq); do not step on it */
 } canode_rx_t;
 
 typedef struct {
     canode_cfg_t cfg;
     canc_rx_t rx;               /* E2E receiver and its counters */
     canc_sample_rx_t srx;       /* sample assembly */
+    seqw_t seq;                 /* sample seq window and its counters */
     uint8_t tx_counter[CANC_MSG_COUNT];
     ctl_param_queue_t params;   /* OP_PARAM requests (CTL_PARAM_QUEUE_LEN) and their
                                    outcomes: accepted, rejected, dropped on a full queue */

@@ -1,12 +1,12 @@
 /*
- * satmd-ctrl's sensor frame sequence check (firmware/port/linux/ctrl_seq.c), built
+ * The sequence window (firmware/wire/src/seq_window.c) as LCM and CAN use it, built
  * with -fsanitize=undefined -fno-sanitize-recover: a signed overflow aborts the test.
  */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "ctrl_seq.h"
+#include "satmd/seq_window.h"
 
 static int failures;
 
@@ -21,26 +21,26 @@ static int failures;
 /* seq 2^62 and 0 alternating: no overflow, nothing lost, the hostile frames ignored */
 static void test_alternating_huge_and_zero(void)
 {
-    ctrl_seq_t s;
-    ctrl_seq_init(&s, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
+    seqw_t s;
+    seqw_init(&s, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     for (int i = 0; i < 10; ++i) {
-        (void)ctrl_seq_accept(&s, (int64_t)1 << 62);
-        (void)ctrl_seq_accept(&s, 0);
+        (void)seqw_accept(&s, (int64_t)1 << 62);
+        (void)seqw_accept(&s, 0);
     }
-    CHECK(s.lost >= 0 && s.lost < CTRL_SEQ_WINDOW);
+    CHECK(s.lost >= 0 && s.lost < SEQW_WINDOW);
     CHECK(s.jumps_refused >= 9);
 }
 
 /* one frame with seq 2^62 amid a real sequence: every later real frame is taken */
 static void test_one_huge_frame_does_not_poison(void)
 {
-    ctrl_seq_t s;
-    ctrl_seq_init(&s, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
+    seqw_t s;
+    seqw_init(&s, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     int taken = 0;
     for (int64_t q = 0; q < 100; ++q) {
         if (q == 50)
-            CHECK(!ctrl_seq_accept(&s, (int64_t)1 << 62));
-        taken += ctrl_seq_accept(&s, q) ? 1 : 0;
+            CHECK(!seqw_accept(&s, (int64_t)1 << 62));
+        taken += seqw_accept(&s, q) ? 1 : 0;
     }
     CHECK(taken == 100);
     CHECK(s.jumps_refused == 1);
@@ -51,16 +51,16 @@ static void test_one_huge_frame_does_not_poison(void)
 /* a sequence that really moved (a rig restarted elsewhere) is followed after N frames */
 static void test_resync_after_consistent_frames(void)
 {
-    ctrl_seq_t s;
-    ctrl_seq_init(&s, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
+    seqw_t s;
+    seqw_init(&s, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     for (int64_t q = 0; q < 10; ++q)
-        CHECK(ctrl_seq_accept(&s, q));
+        CHECK(seqw_accept(&s, q));
     int taken = 0;
     for (int64_t q = 1000000; q < 1000010; ++q)
-        taken += ctrl_seq_accept(&s, q) ? 1 : 0;
+        taken += seqw_accept(&s, q) ? 1 : 0;
     CHECK(s.resyncs == 1);
-    CHECK(taken == 10 - (CTRL_SEQ_RESYNC_AFTER - 1));
-    CHECK(s.jumps_refused == CTRL_SEQ_RESYNC_AFTER - 1);
+    CHECK(taken == 10 - ((int)SEQW_RESYNC_AFTER - 1));
+    CHECK(s.jumps_refused == SEQW_RESYNC_AFTER - 1);
     CHECK(s.last == 1000009);
 }
 
@@ -68,35 +68,35 @@ static void test_resync_after_consistent_frames(void)
  * seq 0 after a run a new run */
 static void test_window_repeat_restart(void)
 {
-    ctrl_seq_t s;
-    ctrl_seq_init(&s, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
-    CHECK(ctrl_seq_accept(&s, 0));
-    CHECK(ctrl_seq_accept(&s, 5));
+    seqw_t s;
+    seqw_init(&s, SEQW_WINDOW, SEQW_RESYNC_AFTER);
+    CHECK(seqw_accept(&s, 0));
+    CHECK(seqw_accept(&s, 5));
     CHECK(s.lost == 4);
-    CHECK(!ctrl_seq_accept(&s, 4));
-    CHECK(!ctrl_seq_accept(&s, 5));
+    CHECK(!seqw_accept(&s, 4));
+    CHECK(!seqw_accept(&s, 5));
     CHECK(s.out_of_order == 2);
-    CHECK(ctrl_seq_accept(&s, 5 + CTRL_SEQ_WINDOW));
-    CHECK(!ctrl_seq_accept(&s, 5 + 3 * CTRL_SEQ_WINDOW));
-    CHECK(!ctrl_seq_accept(&s, -7));
+    CHECK(seqw_accept(&s, 5 + SEQW_WINDOW));
+    CHECK(!seqw_accept(&s, 5 + 3 * SEQW_WINDOW));
+    CHECK(!seqw_accept(&s, -7));
     CHECK(s.jumps_refused == 2);
-    CHECK(ctrl_seq_accept(&s, 0));
+    CHECK(seqw_accept(&s, 0));
     CHECK(s.restarts == 1);
 }
 
 /* the hostile frame first: the real sequence (older) takes over after N frames */
 static void test_huge_first_frame(void)
 {
-    ctrl_seq_t s;
-    ctrl_seq_init(&s, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
-    CHECK(ctrl_seq_accept(&s, (int64_t)1 << 62));
+    seqw_t s;
+    seqw_init(&s, SEQW_WINDOW, SEQW_RESYNC_AFTER);
+    CHECK(seqw_accept(&s, (int64_t)1 << 62));
     int taken = 0;
     for (int64_t q = 1; q <= 20; ++q)
-        taken += ctrl_seq_accept(&s, q) ? 1 : 0;
-    CHECK(taken == 20 - (CTRL_SEQ_RESYNC_AFTER - 1));
+        taken += seqw_accept(&s, q) ? 1 : 0;
+    CHECK(taken == 20 - ((int)SEQW_RESYNC_AFTER - 1));
     CHECK(s.resyncs == 1);
     CHECK(s.last == 20);
-    CHECK(s.out_of_order == CTRL_SEQ_RESYNC_AFTER - 1);
+    CHECK(s.out_of_order == SEQW_RESYNC_AFTER - 1);
 }
 
 int main(void)
@@ -107,6 +107,6 @@ int main(void)
     test_resync_after_consistent_frames();
     test_window_repeat_restart();
     if (failures)
-        fprintf(stderr, "test_ctrl_seq: %d checks failed\n", failures);
+        fprintf(stderr, "test_seq_window: %d checks failed\n", failures);
     return failures ? 1 : 0;
 }
