@@ -253,7 +253,8 @@ def test_hil_over_can_replay_matches_satmd_ctrl(built, tmp_path):
     once through satmd-ctrl --mode lockstep (its SocketCAN path reading the log
     through cansock's replay) and once through the Cortex-M port's
     hardware-in-the-loop path under qemu mps2-an386 (the frames read by
-    semihosting): the CTRL_CMD and CTRL_PARAM_ACK frames are the same bytes."""
+    semihosting, built with SATMD_WRITER_ID=1): the CTRL_CMD, CTRL_PARAM_ACK and
+    CTRL_PARAM_CHANGE frames are the same bytes."""
     frames = subprocess.run([str(BUILD / "bin" / "satmd-hil-frames")], capture_output=True,
                             text=True, check=True, timeout=60).stdout
     (tmp_path / "hil_frames.log").write_text(frames)
@@ -271,7 +272,7 @@ def test_hil_over_can_replay_matches_satmd_ctrl(built, tmp_path):
     assert target.returncode == 0, target.stdout[-2000:] + target.stderr[-2000:]
 
     def answers(text):
-        return [ln for ln in text.splitlines() if ln.startswith(("080#", "301#"))]
+        return [ln for ln in text.splitlines() if ln.startswith(("080#", "301#", "312#"))]
 
     host = answers((tmp_path / "ctrl.out").read_text())
     board = answers(target.stdout)
@@ -283,8 +284,11 @@ def test_hil_over_can_replay_matches_satmd_ctrl(built, tmp_path):
     # acknowledged (3 applied, 2 refused); the law switching; fail-safe entered
     assert report["ticks"] == 1500 and len(cmds) == 1500
     assert [c[1] for c in cmds] == list(range(1500))
-    assert (report["params_accepted"], report["params_rejected"]) == (3, 2)
-    assert sum(1 for ln in host if ln.startswith("301#")) == 5
+    assert (report["params_accepted"], report["params_rejected"]) == (3, 3)
+    acks = [bytes.fromhex(ln[4:]) for ln in host if ln.startswith("301#")]
+    # result (byte 1 bits 4..7) and sender (byte 3 bits 0..3): 3 applied, 2 refused by range
+    # and id, 1 from another sender than the writer
+    assert [(a[1] >> 4, a[3] & 15) for a in acks] == [(0, 1), (2, 1), (3, 1), (0, 1), (0, 1), (9, 2)]
     assert report["rx_crc"] == 1 and report["samples_incomplete"] >= 9
     assert len(set(c[0] for c in cmds)) >= 3
     assert sum(1 for c in cmds if c[2] & 0x01) > 100        # ON steps

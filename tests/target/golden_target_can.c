@@ -56,7 +56,7 @@ static void put_stat(line_t *l, const char *name, const can_stat_t *s)
 void golden_measure_can(const golden_meter_t *m, golden_write_fn write)
 {
     static canode_t node;
-    const canode_cfg_t cfg = {CANC_MAX_DELTA, CANC_MODE_LOCKSTEP, false};
+    const canode_cfg_t cfg = {CANC_MAX_DELTA, CANC_MODE_LOCKSTEP, false, 0u};
     canode_init(&node, &cfg);
     golden_sig_t sig;
     golden_sig_init(&sig, 500.0f, 15.0f, 30.0f, 1000u, 9u);

@@ -7,9 +7,12 @@
  * their CTRL_CMD and CTRL_PARAM_ACK frames must be the same, bit for bit.
  *
  * Besides the plain samples it holds what the receive paths must treat alike:
- * RIG_TIME every 100 samples; parameter requests (w = 60 at sample 200, a
- * refused w = -5 and an unknown id at 500, law = VBG at 800, cmd_on_V = 9 at
- * 1100); a sample without its RIG_LVDT (300), one with a corrupted RIG_ACCEL
+ * RIG_TIME every 100 samples; parameter requests from sender 1 (w = 60 at
+ * sample 200, a refused w = -5 and an unknown id at 500, law = VBG at 800,
+ * cmd_on_V = 9 at 1100) and one from sender 2 (1150); configuration requests
+ * (OP_CONFIG, without --silence) at 1200: a GET from sender 3, a staged SET of
+ * hp_corner_hz, a SET from sender 2, an unknown index, an out-of-range value,
+ * an online SET of w; at 1300 a REINIT (the hold runs to the end); a sample without its RIG_LVDT (300), one with a corrupted RIG_ACCEL
  * (400, CRC), eight samples with their RIG_SYNC only (1000..1007: stale,
  * fail-safe; then a counter jump the receiver refuses once, and gap filling);
  * the last sample flagged LAST. With --silence, a line "# silent 80" after
@@ -35,8 +38,9 @@ static void put(uint32_t k, const canc_frame_t *f)
 }
 
 static uint8_t param_counter;
+static uint8_t token; /* per request, as a tool chooses it */
 
-static void param(uint32_t k, ctl_param_t id, float value)
+static void param_from(uint32_t k, ctl_param_t id, float value, uint8_t sender)
 {
     canc_msg_data_t m;
     memset(&m, 0, sizeof m);
@@ -45,9 +49,17 @@ static void param(uint32_t k, ctl_param_t id, float value)
     param_counter = (uint8_t)((param_counter + 1u) % 16u);
     m.u.param.param = (uint8_t)id;
     m.u.param.value = value;
+    m.u.param.sender = sender;
+    m.u.param.token = token;
+    token = (uint8_t)((token + 1u) % 16u);
     canc_frame_t f;
     (void)canc_encode(&m, &f);
     put(k, &f);
+}
+
+static void param(uint32_t k, ctl_param_t id, float value)
+{
+    param_from(k, id, value, 1u);
 }
 
 static void rig_time(uint32_t k)
@@ -74,6 +86,8 @@ static void requests(uint32_t k)
         param(k, CTL_P_LAW, (float)CTL_LAW_VBG);
     if (k == 1100u)
         param(k, CTL_P_CMD_ON_V, 9.0f);
+    if (k == 1150u)
+        param_from(k, CTL_P_LAW, (float)CTL_LAW_PASSIVE, 2u); /* not the writer */
 }
 
 int main(int argc, char **argv)

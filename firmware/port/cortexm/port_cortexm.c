@@ -37,6 +37,10 @@
 #include "satmd/ctl_app.h"
 #include "satmd/port.h"
 
+#ifndef SATMD_WRITER_ID
+#define SATMD_WRITER_ID 0u /* writes off; a build sets -DSATMD_WRITER_ID=1..15 */
+#endif
+
 port_cm_t port_cm;
 
 static ctl_app_t app; /* the loop: main() starts it, the CAN path reads its controller */
@@ -224,7 +228,8 @@ void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out,
     /* ADC data overwritten counts as an incomplete sample, a tick lost to an
      * overrun (or, in the loop, a tick without a CAN sample) as a missing step */
     const canode_port_counters_t pc = {port_cm.rx_fifo_overruns, 0u, 0u, port_cm.tx_dropped,
-                                       adc_overruns, tick_overruns + port_cm.h.timeouts, 0u};
+                                       adc_overruns, tick_overruns + port_cm.h.timeouts, 0u,
+                                       0u, 0u, 0u, 0u, 0u, CANODE_STORE_NONE, 0u, 0u};
     canode_send_status(&port_cm.can, ctl, out);
     canode_send_counter_next(&port_cm.can, ctl, &pc); /* one index per frame, in turn */
 }
@@ -263,7 +268,8 @@ static const board_can_filter_t filt_hil[] = {
 static void start_can(void)
 {
     const canode_cfg_t can_cfg = {CANC_MAX_DELTA,
-                                  port_cm.hil ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE, false};
+                                  port_cm.hil ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE, false,
+                                  SATMD_WRITER_ID};
     canode_init(&port_cm.can, &can_cfg);
     port_cm.can_up = port_cm.hil ? board_can_init(filt_hil, 6u) : board_can_init(filt_param, 1u);
 }
