@@ -38,7 +38,7 @@ PARAM_RESULTS = {0: "ok", 2: "range", 3: "unknown", 8: "disabled", 9: "sender",
                  10: "superseded", 11: "full"}
 STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
 DONE = ("ok", "pending", "written")
-RETRY_S = 0.3  # the first frame's wait before the next counter is tried
+RETRY_S = 0.5  # the first frame's wait before the next counter is tried (a controller answers in ms)
 _FRAME = struct.Struct("=IB3x8s")
 
 
