@@ -3,7 +3,7 @@
  * result is kept in tests/fuzz/corpus/): valid traffic the fuzzer then mutates, so that
  * it starts past the checksums and fingerprints.
  *   fuzz_can_node  60 samples of a 23 Hz motion as the rig sends them (4 frames each,
- *                  E2E protected), with OP_PARAM frames between
+ *                  E2E protected), with OP_PARAM and OP_CONFIG frames between
  *   fuzz_lcm       LCM datagrams: sensor frames and a ctrl_params request
  */
 #include <math.h>
@@ -60,6 +60,22 @@ static void can_seeds(const char *dir)
             m.counter = (uint8_t)((k / 20u) & 0xFu);
             m.u.param.param = (uint8_t)(k / 20u); /* law, then w, then cmd_on_V */
             m.u.param.value = k / 20u == 1u ? 30.0f : 3.0f;
+            m.u.param.sender = 1u; /* the harness's writer */
+            m.u.param.token = (uint8_t)(k & 0xFu);
+            canc_frame_t p;
+            canc_encode(&m, &p);
+            put_frame(f, &p);
+        }
+        if (k % 20u == 15u) { /* a configuration request: set, then reinit, then get */
+            canc_msg_data_t m;
+            memset(&m, 0, sizeof m);
+            m.msg = CANC_MSG_OP_CONFIG;
+            m.counter = (uint8_t)((k / 20u) & 0xFu);
+            m.u.config.op = (uint8_t)(k / 20u == 1u ? 5u : (k / 20u == 0u ? 1u : 0u));
+            m.u.config.index = 2u; /* hp_corner_hz */
+            m.u.config.value = 2.0f;
+            m.u.config.sender = 1u;
+            m.u.config.token = (uint8_t)(k & 0xFu);
             canc_frame_t p;
             canc_encode(&m, &p);
             put_frame(f, &p);
