@@ -56,7 +56,7 @@ board_isrs   = $(word 3,$(call arm_board,$(1)))
 board_mhz    = $(word 4,$(call arm_board,$(1)))
 board_defs   = $(filter -D%,$(call arm_board,$(1)))
 board_src    = firmware/port/cortexm/startup.c firmware/port/cortexm/port_cortexm.c \
-               firmware/port/cortexm/port_cortexm_hil.c \
+               firmware/port/cortexm/port_cortexm_hil.c firmware/port/cortexm/port_cortexm_cfg.c \
                $(sort $(wildcard $(call board_dir,$(1))/*.c)) $(filter %.c,$(call arm_board,$(1)))
 board_obj    = $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(call board_src,$(1)))
 board_elf    = $(ARM_DIR)/satmd-$(1).elf

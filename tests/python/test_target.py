@@ -151,7 +151,7 @@ def test_budgets_within_limits(built, board):
 
 
 def _words(elf, start, n):
-    r = subprocess.run(["arm-none-eabi-objdump", "-s", "-j", ".text", "--start-address",
+    r = subprocess.run(["arm-none-eabi-objdump", "-s", "--start-address",
                         hex(start), "--stop-address", hex(start + 4 * n), str(elf)],
                        capture_output=True, text=True, check=True)
     hexwords = []

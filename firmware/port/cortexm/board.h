@@ -69,6 +69,30 @@ bool board_watchdog_start(uint32_t timeout_ms);
 void board_watchdog_feed(void);
 bool board_reset_was_watchdog(void);
 
+/* Non-volatile store of the configuration block (satmd/ctl_store.h): one
+ * flash sector reserved for it in the board's linker script (the qemu test
+ * board: RAM emulating the same interface, kept in a host file).
+ *   capacity  bytes the store holds (0: the board has none; then read and
+ *             write return false and the port runs the product defaults)
+ *   read      the first n bytes of the store into buf (memory-mapped flash:
+ *             a copy; an erased store reads 0xFF); false when n > capacity
+ *   write     the n bytes of buf as the new content: erase the whole sector
+ *             (every byte 0xFF), program buf (programming can only clear
+ *             bits, so a program needs the erase before it), read it back and
+ *             compare. true only when all of it succeeded; false on any error
+ *             flag, a time-out of a bounded wait, or a read-back difference
+ *             (the store then holds an erased or partly written sector, which
+ *             the next boot reports as empty or crc and runs the defaults).
+ * write runs in the loop's context and stalls the loop while the flash is
+ * busy (STM32F407: a 16 KiB sector, erase at most 0.5 s at x32 parallelism;
+ * S32K144: a 4 KiB sector, erase at most 130 ms; both well under 1 s with
+ * the programming), with interrupts masked and the watchdog refreshed by the
+ * bounded wait itself: the caller puts the damper at the fail-safe level
+ * first (port_cm_config). */
+uint32_t board_store_capacity(void);
+bool board_store_read(uint8_t *buf, uint32_t n);
+bool board_store_write(const uint8_t *buf, uint32_t n);
+
 /* Run-time choice of the sensor source, read once at boot: true = take the
  * samples from the CAN sensor frames (hardware in the loop, only in images
  * built with SATMD_HIL_CAN=1), false = the ADC. */

@@ -62,6 +62,16 @@ static inline bool cm4_wait_bits(volatile uint32_t *reg, uint32_t mask, uint32_t
     return false;
 }
 
+static inline bool cm4_wait_bits8(volatile uint8_t *reg, uint8_t mask, uint8_t want)
+{
+    for (uint32_t i = 0u; i < CM4_WAIT_LIMIT; ++i) {
+        if ((*reg & mask) == want) {
+            return true;
+        }
+    }
+    return false;
+}
+
 /* Vector table entry; slot 0 holds the initial stack pointer. */
 typedef void (*cm4_vector_t)(void);
 

@@ -13,6 +13,9 @@
 #include "satmd/can_codec.h"
 #include "satmd/can_node.h"
 #include "satmd/ctl.h"
+#include "satmd/ctl_app.h"
+#include "satmd/ctl_cfgsrv.h"
+#include "satmd/ctl_store.h"
 
 /* 1: the hardware-in-the-loop sample path is compiled in (selected at boot by
  * board_hil_strap()); 0: the ADC only. */
@@ -56,6 +59,37 @@ bool port_cm_take_tick(void);
 /* Read every frame the board holds into the CAN node; on a completed
  * sample, *smp is it and the function returns true (stops there). */
 bool port_cm_can_drain(canc_sample_t *smp);
+
+/* port_cortexm_cfg.c: the configuration block at boot and the server */
+
+#define PORT_CM_STORE_MAX 512u /* bytes of a block this port can hold (ctl_store_size) */
+
+/* What the board's telemetry reports of its store. */
+typedef struct {
+    ctl_store_status_t boot; /* status of the block found at boot (CTL_STORE_OK: it runs) */
+    uint32_t fallbacks;      /* boots on the product configuration for want of a valid block */
+    uint32_t saves;          /* blocks written (SAVE) */
+    uint32_t write_failures; /* SAVEs whose erase, program or read-back failed */
+} port_cm_store_t;
+
+extern port_cm_store_t port_cm_store;
+
+/* *cfg = the stored block when it is valid and the controller takes it, else
+ * the product configuration (counted); app initialised from it, the server
+ * set up. Returns ctl_app_init's status of the configuration that runs. */
+ctl_status_t port_cm_boot_config(ctl_app_t *app, ctl_config_t *cfg);
+
+/* One configuration request on the board's server (GET, SET, SAVE, LOAD,
+ * DEFAULTS, REINIT, REARM), from the loop's context (the CAN receive path,
+ * between steps). SAVE puts the damper at the fail-safe level and writes the
+ * block with board_store_write (the loop stalls: board.h); answered
+ * CTL_CFG_WRITE when written, CTL_CFG_STORE when the write failed or the
+ * board has no store. value_out may be NULL. */
+ctl_cfg_result_t port_cm_config(uint32_t sender, ctl_cfg_op_t op, uint32_t index, float value,
+                                float *value_out);
+
+/* The server's state (pending, counters) for the telemetry. */
+const ctl_cfgsrv_t *port_cm_config_server(void);
 
 /* port_cortexm_hil.c */
 void port_cm_hil_init(float rate_hz);

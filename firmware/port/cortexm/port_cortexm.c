@@ -30,7 +30,6 @@
 #include "board.h"
 #include "cm4.h"
 #include "port_cm.h"
-#include "satmd/ctl_product.h"
 #include "satmd/can_codec.h"
 #include "satmd/can_node.h"
 #include "satmd/ctl.h"
@@ -274,9 +273,8 @@ int main(void)
     board_analog_init();
     board_cmd_write_V(0.0f);
 
-    ctl_config_t cfg;
-    ctl_config_product(&cfg); /* the product model's configuration (satmd/ctl_product.h) */
-    if (ctl_app_init(&app, &cfg) != CTL_OK) {
+    ctl_config_t cfg; /* the stored block, else the product's (port_cortexm_cfg.c) */
+    if (port_cm_boot_config(&app, &cfg) != CTL_OK) {
         /* unreachable with the built-in defaults; no watchdog armed yet,
          * so park with the damper at the fail-safe level */
         board_cmd_write_V(cfg.cmd_failsafe_V);

@@ -19,6 +19,7 @@ SECTIONS
     .data : ALIGN(4)
     {
         __data_start = .;
+        *(.ramfunc .ramfunc.*) /* code run from RAM (flash programming waits) */
         *(.data .data.*)
         . = ALIGN(4);
         __data_end = .;

@@ -4,12 +4,14 @@
 
 enum {
     SH_SYS_OPEN = 0x01,
+    SH_SYS_CLOSE = 0x02,
     SH_SYS_WRITE = 0x05,
     SH_SYS_READ = 0x06,
     SH_SYS_EXIT = 0x18,
     SH_SYS_EXIT_EXTENDED = 0x20,
     SH_OPEN_MODE_R = 0, /* fopen "r" */
     SH_OPEN_MODE_W = 4, /* fopen "w" */
+    SH_OPEN_MODE_WB = 5, /* fopen "wb" */
     SH_ADP_STOPPED_APPLICATION_EXIT = 0x20026
 };
 
@@ -39,6 +41,24 @@ int32_t semihost_open_read(const char *path, size_t len)
 {
     const uint32_t args[3] = {(uint32_t)(uintptr_t)path, SH_OPEN_MODE_R, (uint32_t)len};
     return semihost_call(SH_SYS_OPEN, args);
+}
+
+int32_t semihost_open_write(const char *path, size_t len)
+{
+    const uint32_t args[3] = {(uint32_t)(uintptr_t)path, SH_OPEN_MODE_WB, (uint32_t)len};
+    return semihost_call(SH_SYS_OPEN, args);
+}
+
+bool semihost_write_file(int32_t handle, const void *buf, size_t len)
+{
+    const uint32_t args[3] = {(uint32_t)handle, (uint32_t)(uintptr_t)buf, (uint32_t)len};
+    return semihost_call(SH_SYS_WRITE, args) == 0; /* bytes NOT written */
+}
+
+bool semihost_close(int32_t handle)
+{
+    const uint32_t args[1] = {(uint32_t)handle};
+    return semihost_call(SH_SYS_CLOSE, args) == 0;
 }
 
 size_t semihost_read(int32_t handle, void *buf, size_t len)

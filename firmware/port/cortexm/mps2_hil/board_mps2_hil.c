@@ -11,6 +11,9 @@
  *   send     every frame as "ID#DATA" on the semihosting console
  *   end      at the end of the file the loop ends and the image exits 0;
  *            a fault exits 99
+ *   store    the configuration store, emulated in RAM and kept in a host
+ *            file, and the test entries that drive the configuration server
+ *            ("# config ...": board_mps2_store.c)
  * No ADC, no timer ticks other than those, no watchdog.
  */
 #include <stdbool.h>
@@ -20,6 +23,7 @@
 #include "../board.h"
 #include "../cm4.h"
 #include "../semihost.h"
+#include "mps2_hil.h"
 
 board_info_t board_info = {
     "mps2hil", 25000000u, 4095u,
@@ -56,6 +60,34 @@ static void out_str(const char *s, size_t n)
 }
 
 static const char hexd[] = "0123456789ABCDEF";
+
+void mps2_out(const char *s, size_t n) { out_str(s, n); }
+
+void mps2_out_str(const char *s) { out_str(s, strlen(s)); }
+
+void mps2_out_hex(uint32_t v, uint32_t digits)
+{
+    char t[8];
+    const uint32_t n = (digits > 8u) ? 8u : digits;
+    for (uint32_t i = 0u; i < n; ++i) {
+        t[i] = hexd[(v >> (4u * (n - 1u - i))) & 0xFu];
+    }
+    out_str(t, n);
+}
+
+void mps2_out_dec(uint32_t v)
+{
+    char t[10];
+    size_t n = 0u;
+    do {
+        t[sizeof t - 1u - n] = (char)('0' + (v % 10u));
+        v /= 10u;
+        n++;
+    } while (v != 0u);
+    out_str(&t[sizeof t - n], n);
+}
+
+float mps2_cmd_V;
 
 /* ---- replay input ------------------------------------------------------------- */
 typedef struct {
@@ -114,6 +146,9 @@ static bool read_frame(canc_frame_t *f)
             }
             return false;
         }
+        if ((strncmp(line, "# ", 2) == 0) && mps2_test_line(line)) {
+            continue; /* a test entry, served in the loop's context like a CAN request */
+        }
         const char *hash = strchr(line, '#');
         if ((hash == NULL) || (hash == line)) {
             continue; /* blank or comment line */
@@ -138,7 +173,7 @@ static bool read_frame(canc_frame_t *f)
 /* ---- board.h ----------------------------------------------------------------------- */
 bool board_clock_init(void) { return true; }
 void board_analog_init(void) {}
-void board_cmd_write_V(float cmd_V) { (void)cmd_V; }
+void board_cmd_write_V(float cmd_V) { mps2_cmd_V = cmd_V; }
 void board_timers_init(uint32_t period_us) { (void)period_us; }
 uint32_t board_time_us32(void) { return ++rp.us; }
 bool board_hil_strap(void) { return true; }

@@ -26,6 +26,24 @@
 #define WDOG_LPO_PER_MS 128u
 
 /* ---- RCM (reset reason) ---------------------------------------------------- */
+/* ---- FTFC (program flash commands; byte registers) ---------------------- */
+#define FTFC_BASE 0x40020000u
+#define FTFC_REG8(off) (*(volatile uint8_t *)(FTFC_BASE + (off)))
+#define FTFC_FSTAT FTFC_REG8(0x00u)
+#define FTFC_FCCOB0 FTFC_REG8(0x07u) /* command */
+#define FTFC_FCCOB1 FTFC_REG8(0x06u) /* address [23:16] */
+#define FTFC_FCCOB2 FTFC_REG8(0x05u) /* address [15:8] */
+#define FTFC_FCCOB3 FTFC_REG8(0x04u) /* address [7:0] */
+#define FTFC_DATA(j) FTFC_REG8(0x08u + (j)) /* byte j of a PGM8 phrase (FCCOB7..4, B..8) */
+#define FTFC_FSTAT_CCIF     0x80u /* command complete; write 1 to launch */
+#define FTFC_FSTAT_RDCOLERR 0x40u
+#define FTFC_FSTAT_ACCERR   0x20u
+#define FTFC_FSTAT_FPVIOL   0x10u
+#define FTFC_FSTAT_MGSTAT0  0x01u
+#define FTFC_FSTAT_ERRORS (FTFC_FSTAT_RDCOLERR | FTFC_FSTAT_ACCERR | FTFC_FSTAT_FPVIOL)
+#define FTFC_CMD_PGM8   0x07u /* program phrase: 8 bytes, 8-byte aligned */
+#define FTFC_CMD_ERSSCR 0x09u /* erase flash sector: 4 KiB */
+
 #define RCM_SRS   S32K_REG(0x4007F000u, 0x8u)
 #define RCM_SRS_WDOG (1u << 5)
 

@@ -49,6 +49,28 @@
 #define FLASH_ACR_PRFTEN (1u << 8)
 #define FLASH_ACR_ICEN   (1u << 9)
 #define FLASH_ACR_DCEN   (1u << 10)
+#define FLASH_ACR_ICRST  (1u << 11)
+#define FLASH_ACR_DCRST  (1u << 12)
+#define FLASH_KEYR STM32_REG(0x40023C00u, 0x04u)
+#define FLASH_SR   STM32_REG(0x40023C00u, 0x0Cu)
+#define FLASH_CR   STM32_REG(0x40023C00u, 0x10u)
+#define FLASH_KEY1 0x45670123u
+#define FLASH_KEY2 0xCDEF89ABu
+#define FLASH_SR_EOP    (1u << 0)
+#define FLASH_SR_OPERR  (1u << 1)
+#define FLASH_SR_WRPERR (1u << 4)
+#define FLASH_SR_PGAERR (1u << 5)
+#define FLASH_SR_PGPERR (1u << 6)
+#define FLASH_SR_PGSERR (1u << 7)
+#define FLASH_SR_BSY    (1u << 16)
+#define FLASH_SR_ERRORS (FLASH_SR_OPERR | FLASH_SR_WRPERR | FLASH_SR_PGAERR | \
+                         FLASH_SR_PGPERR | FLASH_SR_PGSERR)
+#define FLASH_CR_PG        (1u << 0)
+#define FLASH_CR_SER       (1u << 1)
+#define FLASH_CR_SNB(n)    ((uint32_t)(n) << 3)
+#define FLASH_CR_PSIZE_X32 (2u << 8) /* 32-bit parallelism: needs 2.7-3.6 V */
+#define FLASH_CR_STRT      (1u << 16)
+#define FLASH_CR_LOCK      (1u << 31)
 #define PWR_CR STM32_REG(0x40007000u, 0x00u)
 #define PWR_CR_VOS (1u << 14) /* regulator scale 1, needed above 144 MHz */
 

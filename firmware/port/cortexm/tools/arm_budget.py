@@ -50,12 +50,14 @@ def section_sizes(elf):
 
 def memory_figures(elf):
     secs = section_sizes(elf)
-    text = sum(secs.get(s, (0, 0))[0] for s in (".text", ".ARM.exidx"))
+    # .vectors: a board whose script gives the vector table a sector of its own (stm32f407)
+    text = sum(secs.get(s, (0, 0))[0] for s in (".vectors", ".text", ".ARM.exidx"))
     data = secs.get(".data", (0, 0))[0]
     bss = secs.get(".bss", (0, 0))[0]
     stack = secs.get(".stack", (0, 0))[0]
     return {"flash_bytes": text + data, "ram_static_bytes": data + bss,
-            "stack_reserved_bytes": stack, "ram_bytes": data + bss + stack}
+            "stack_reserved_bytes": stack, "ram_bytes": data + bss + stack,
+            "store_bytes": secs.get(".store", (0, 0))[0]}
 
 
 NODE_RE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
@@ -306,6 +308,7 @@ def main():
         lim_s = "-" if lim is None else str(lim)
         val_s = "?" if val is None else str(val)
         print(f"  {name:42s} {val_s:>8s} {unit:1s}  limit {lim_s:>7s}  {state}")
+    print(f"  configuration store (flash sector, outside the image) {fig['store_bytes']:8d} B")
     for cfg, s in sorted(insn.items()):
         pct = 100.0 * s["max"] * 500 / (a.core_mhz * 1e6)
         print(f"  insns/step {cfg:29s} mean {s['mean']:4d} max {s['max']:4d}"

@@ -1,0 +1,104 @@
+/*
+ * S32K144 configuration store (board.h, board_store_*): the last 4 KiB
+ * program-flash sector, 0x7F000..0x7FFFF, reserved by s32k144.ld.
+ *
+ * write: erase the sector (FTFC command ERSSCR), program the block phrase by
+ * phrase (PGM8: 8 bytes, 8-byte aligned; a partial last phrase is padded
+ * with 0xFF), read back and compare. Each command is written into FCCOB and
+ * launched by clearing CCIF; ACCERR, FPVIOL, RDCOLERR or MGSTAT0 after it, or
+ * a time-out, fails the write. The part has one program-flash block, which
+ * cannot be read while a command runs on it: the launch and the wait for
+ * CCIF run from RAM (.ramfunc) with interrupts masked, and the wait
+ * refreshes the WDOG (~10 ms, the loop's setting) itself. Datasheet: sector
+ * erase typically 12 ms, at most 130 ms; a phrase at most 225 us. The wait
+ * gives up after WAIT_POLLS polls of FSTAT (each at least 4 core cycles:
+ * over 1 s at 80 MHz).
+ */
+#include <stdbool.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "../board.h"
+#include "../cm4.h"
+#include "s32k144_regs.h"
+
+extern uint8_t __store_start[]; /* s32k144.ld */
+extern uint8_t __store_end[];
+
+#define WAIT_POLLS 20000000u
+
+/* Launch the command in FCCOB and wait for it; its FSTAT error bits (0 = done),
+ * or FTFC_FSTAT_CCIF on a time-out. Runs from RAM and touches no flash. */
+__attribute__((section(".ramfunc"), noinline, long_call)) static uint8_t ftfc_run_ram(void)
+{
+    FTFC_FSTAT = FTFC_FSTAT_CCIF;
+    for (uint32_t i = 0u; i < WAIT_POLLS; ++i) {
+        const uint8_t st = FTFC_FSTAT;
+        if ((st & FTFC_FSTAT_CCIF) != 0u) {
+            return (uint8_t)(st & (FTFC_FSTAT_ERRORS | FTFC_FSTAT_MGSTAT0));
+        }
+        WDOG_CNT = WDOG_REFRESH_KEY;
+    }
+    return FTFC_FSTAT_CCIF;
+}
+
+/* a command for address addr into FCCOB0..3, after the previous one ended */
+static bool ftfc_setup(uint8_t cmd, uint32_t addr)
+{
+    if (!cm4_wait_bits8(&FTFC_FSTAT, FTFC_FSTAT_CCIF, FTFC_FSTAT_CCIF)) {
+        return false;
+    }
+    FTFC_FSTAT = FTFC_FSTAT_ERRORS; /* write 1 to clear the previous errors */
+    FTFC_FCCOB0 = cmd;
+    FTFC_FCCOB1 = (uint8_t)(addr >> 16);
+    FTFC_FCCOB2 = (uint8_t)(addr >> 8);
+    FTFC_FCCOB3 = (uint8_t)addr;
+    return true;
+}
+
+uint32_t board_store_capacity(void)
+{
+    return (uint32_t)(__store_end - __store_start);
+}
+
+bool board_store_read(uint8_t *buf, uint32_t n)
+{
+    if (n > board_store_capacity()) {
+        return false;
+    }
+    memcpy(buf, __store_start, n);
+    return true;
+}
+
+static bool store_erase(void)
+{
+    return ftfc_setup(FTFC_CMD_ERSSCR, (uint32_t)(uintptr_t)__store_start) &&
+           (ftfc_run_ram() == 0u);
+}
+
+static bool store_program(const uint8_t *buf, uint32_t n)
+{
+    for (uint32_t i = 0u; i < n; i += 8u) {
+        if (!ftfc_setup(FTFC_CMD_PGM8, (uint32_t)(uintptr_t)&__store_start[i])) {
+            return false;
+        }
+        for (uint32_t j = 0u; j < 8u; ++j) {
+            FTFC_DATA(j) = ((i + j) < n) ? buf[i + j] : 0xFFu;
+        }
+        if (ftfc_run_ram() != 0u) {
+            return false;
+        }
+    }
+    return true;
+}
+
+bool board_store_write(const uint8_t *buf, uint32_t n)
+{
+    if ((n == 0u) || (n > board_store_capacity())) {
+        return false;
+    }
+    cm4_irq_disable(); /* the handlers and the vector table are in flash */
+    const bool ok = store_erase() && store_program(buf, n);
+    cm4_irq_enable();
+    return ok && (memcmp(__store_start, buf, n) == 0);
+}
