@@ -3,7 +3,8 @@
 #
 #   make firmware-arm   per board ELF (+ .hex/.bin) + map + size report in $(BUILD)/arm/,
 #                       budgets printed
-#   make test-target    golden vectors on host and under QEMU, bit-identical; budgets
+#   make test-target    golden vectors on host and under QEMU, bit-identical; budgets;
+#                       the configuration store across qemu runs (test_target_store.py)
 #
 # Built with plain rules (no CMake toolchain): the image is a handful of files.
 
@@ -103,7 +104,7 @@ golden-host: $(BUILD)/build.ninja
 	@cmake --build $(BUILD) --target satmd-golden-host satmd-hil-frames satmd-ctrl >/dev/null
 
 test-target: firmware-arm golden-host
-	$(PY) -m pytest -q -p no:cacheprovider tests/python/test_target.py
+	$(PY) -m pytest -q -p no:cacheprovider tests/python/test_target.py tests/python/test_target_store.py
 
 TEST_TARGETS += test-target
 

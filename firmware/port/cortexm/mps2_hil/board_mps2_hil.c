@@ -123,23 +123,32 @@ static int hexval(int c)
     return ((c >= 'a') && (c <= 'f')) ? (c - 'a' + 10) : -1;
 }
 
+/* the next line of the file into line (cut at its size); false at the end */
+static bool read_line(char *line, size_t size)
+{
+    size_t n = 0u;
+    int c = next_char();
+    if (c < 0) {
+        return false;
+    }
+    while ((c >= 0) && (c != '\n')) {
+        if (n < size - 1u) {
+            line[n++] = (char)c;
+        }
+        c = next_char();
+    }
+    line[n] = '\0';
+    return true;
+}
+
 /* one line "(...) iface ID#HEX"; false at the end of the file or at a silence */
 static bool read_frame(canc_frame_t *f)
 {
     char line[96];
     for (;;) {
-        size_t n = 0u;
-        int c = next_char();
-        if (c < 0) {
+        if (!read_line(line, sizeof line)) {
             return false;
         }
-        while ((c >= 0) && (c != '\n')) {
-            if (n < sizeof line - 1u) {
-                line[n++] = (char)c;
-            }
-            c = next_char();
-        }
-        line[n] = '\0';
         if (strncmp(line, "# silent ", 9) == 0) {
             for (const char *d = &line[9]; (*d >= '0') && (*d <= '9'); ++d) {
                 rp.silent = (rp.silent * 10u) + (uint32_t)(*d - '0');

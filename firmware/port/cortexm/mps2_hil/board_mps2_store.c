@@ -81,10 +81,11 @@ bool board_store_read(uint8_t *buf, uint32_t n)
 static bool program(const uint8_t *buf, uint32_t n)
 {
     for (uint32_t i = 0u; i < n; ++i) {
-        if ((uint8_t)(sector[i] & buf[i]) != buf[i]) {
-            return false; /* needs an erase first */
+        const bool refused = (uint8_t)(sector[i] & buf[i]) != buf[i]; /* needs an erase */
+        sector[i] &= buf[i]; /* the bits that can go to 0 do, as in a flash cell */
+        if (refused) {
+            return false; /* the program stops with an error */
         }
-        sector[i] &= buf[i];
     }
     return true;
 }
