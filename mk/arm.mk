@@ -128,7 +128,7 @@ $(call board_elf,$(1)): $(call board_obj,$(1)) $(ARM_CORE_LIB) $(call board_ld,$
 	$(ARM_CC) $(ARM_LDFLAGS) -T $(call board_ld,$(1)) -Wl,-Map=$$(@:.elf=.map) \
 	  $(call board_obj,$(1)) $(ARM_CORE_LIB) -o $$@
 	arm-none-eabi-objcopy -O ihex $$@ $$(@:.elf=.hex)
-	arm-none-eabi-objcopy -O binary $$@ $$(@:.elf=.bin)
+	arm-none-eabi-objcopy -O binary --gap-fill 0xFF $$@ $$(@:.elf=.bin)
 
 -include $(patsubst %.o,%.d,$(call board_obj,$(1)))
 endef

@@ -66,7 +66,9 @@ bool port_cm_can_drain(canc_sample_t *smp);
 
 /* What the board's telemetry reports of its store. */
 typedef struct {
-    ctl_store_status_t boot; /* status of the block found at boot (CTL_STORE_OK: it runs) */
+    bool present;            /* the board has a store that holds this table's block */
+    ctl_store_status_t boot; /* status of the block found at boot (CTL_STORE_OK: it runs;
+                                CTL_STORE_EMPTY also when !present) */
     uint32_t fallbacks;      /* boots on the product configuration for want of a valid block */
     uint32_t saves;          /* blocks written (SAVE) */
     uint32_t write_failures; /* SAVEs whose erase, program or read-back failed */

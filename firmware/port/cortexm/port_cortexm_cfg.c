@@ -53,6 +53,7 @@ static ctl_store_status_t read_block(ctl_config_t *cfg)
 
 ctl_status_t port_cm_boot_config(ctl_app_t *app, ctl_config_t *cfg)
 {
+    port_cm_store.present = store_usable();
     ctl_store_status_t st = read_block(cfg);
     ctl_status_t init = CTL_OK;
     if (st == CTL_STORE_OK) {
