@@ -97,6 +97,10 @@ bool board_store_write(const uint8_t *buf, uint32_t n)
     if ((n == 0u) || (n > board_store_capacity())) {
         return false;
     }
+    /* from the first write on, reads of the flash (the read-back below, a later
+     * LOAD) bypass the controller's speculation buffer and cache, which could
+     * still hold the sector as it was; the loop's code runs a little slower */
+    MSCM_OCMDR0 |= MSCM_OCMDR_OCM1_OFF;
     cm4_irq_disable(); /* the handlers and the vector table are in flash */
     const bool ok = store_erase() && store_program(buf, n);
     cm4_irq_enable();

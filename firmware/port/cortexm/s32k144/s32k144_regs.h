@@ -44,6 +44,12 @@
 #define FTFC_CMD_PGM8   0x07u /* program phrase: 8 bytes, 8-byte aligned */
 #define FTFC_CMD_ERSSCR 0x09u /* erase flash sector: 4 KiB */
 
+/* MSCM on-chip memory descriptor of the program flash: OCM1 = 0b11 turns the
+ * flash controller's speculation and cache off (NXP's flash examples do so
+ * before programming) */
+#define MSCM_OCMDR0 S32K_REG(0x40001000u, 0x400u)
+#define MSCM_OCMDR_OCM1_OFF (3u << 4)
+
 #define RCM_SRS   S32K_REG(0x4007F000u, 0x8u)
 #define RCM_SRS_WDOG (1u << 5)
 
