@@ -89,6 +89,9 @@ ctl_cfg_result_t port_cm_config(uint32_t sender, ctl_cfg_op_t op, uint32_t index
                                 float *value_out)
 {
     (void)sender; /* to the server once it authorises writes by sender */
+    if (srv_ctl == NULL) {
+        return CTL_CFG_INIT; /* before port_cm_boot_config */
+    }
     uint8_t *store = store_usable() ? block : NULL;
     const size_t n = ctl_store_size();
     if ((op == CTL_CFG_LOAD) && (store != NULL) && !board_store_read(block, (uint32_t)n)) {
