@@ -5,7 +5,8 @@ so a second qemu run of the same image in the same directory is a reboot.
 
 The configuration requests are test entries of the replay file ("# config SENDER OP
 INDEX VALUEBITS", "# getall", "# store": firmware/port/cortexm/mps2_hil/board_mps2_store.c)
-served between two steps through port_cm_config, the function the CAN receive path calls.
+served between two steps through port_cm_config, the function the CAN receive path calls
+(the image takes writes from sender 1 only, SATMD_WRITER_ID; GETs come as sender 0).
 
 Shown: save -> reboot -> exactly the saved configuration, every table entry, and the
 loop runs on it; a block that is corrupt, of another format version or written by a
@@ -25,7 +26,7 @@ from test_target import ARM, BUILD, QEMU, built  # noqa: F401 (fixture)
 STORE = "satmd_store.bin"
 SECTOR = 4096
 OP_GET, OP_SET, OP_SAVE, OP_LOAD, OP_DEFAULTS, OP_REINIT = 0, 1, 2, 3, 4, 5
-R_OK, R_PENDING, R_WRITE, R_UNKNOWN, R_RANGE, R_STORE = 0, 1, 2, 3, 4, 5
+R_OK, R_PENDING, R_WRITE, R_UNKNOWN, R_RANGE, R_STORE, R_SENDER = 0, 1, 2, 3, 4, 5, 9
 # changes of run 1: online entries apply at once, the others are staged until REINIT
 ONLINE = {"w_per_s": 42.5, "cmd_on_V": 8.25, "cmd_passive_V": 4.5}
 STAGED = {"stale_limit": 7.0, "auto_rc": 1.1, "hp_order": 3.0, "auto_lambda": 0.999}
@@ -87,6 +88,7 @@ def saved(table, tmp_path_factory):
     lines += [cfg_line(OP_SET, ix[k], v) for k, v in {**ONLINE, **STAGED}.items()]
     lines += [cfg_line(OP_SET, ix["w_per_s"], -1.0),      # refused: below its range
               cfg_line(OP_SET, len(keys), 1.0),          # refused: no such entry
+              cfg_line(OP_SET, ix["w_per_s"], 99.0, sender=2),  # refused: the image's writer is 1
               cfg_line(OP_REINIT), cfg_line(OP_SAVE), "# getall", "# store"]
     return d, run(d, lines), (d / STORE).read_bytes()
 
@@ -111,8 +113,9 @@ def test_first_boot_without_block_runs_product_and_saves(table, saved):
     acks = r1["acks"]
     assert [a[2] for a in acks[:len(ONLINE)]] == [R_OK] * len(ONLINE)
     assert [a[2] for a in acks[len(ONLINE):len(ONLINE) + len(STAGED)]] == [R_PENDING] * len(STAGED)
-    assert acks[-4][2] == R_RANGE and acks[-4][1] == ix["w_per_s"]
-    assert acks[-3][2] == R_UNKNOWN
+    assert acks[-5][2] == R_RANGE and acks[-5][1] == ix["w_per_s"]
+    assert acks[-4][2] == R_UNKNOWN
+    assert acks[-3][2] == R_SENDER and acks[-3][3] == f32bits(ONLINE["w_per_s"])
     assert acks[-2][:3] == (OP_REINIT, 0, R_OK)
     assert acks[-1][:3] == (OP_SAVE, 0, R_WRITE)
     # the block went out once, with the damper at the product's fail-safe level (5 V)

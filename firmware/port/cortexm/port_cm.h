@@ -62,6 +62,12 @@ bool port_cm_can_drain(canc_sample_t *smp);
 
 /* port_cortexm_cfg.c: the configuration block at boot and the server */
 
+/* the one sender id (1..15) whose configuration writes the board takes; 0 (the
+ * default): writes off, GET still answered (satmd/ctl_auth.h) */
+#ifndef SATMD_WRITER_ID
+#define SATMD_WRITER_ID 0u
+#endif
+
 #define PORT_CM_STORE_MAX 512u /* bytes of a block this port can hold (ctl_store_size) */
 
 /* What the board's telemetry reports of its store. */
@@ -82,7 +88,8 @@ extern port_cm_store_t port_cm_store;
 ctl_status_t port_cm_boot_config(ctl_app_t *app, ctl_config_t *cfg);
 
 /* One configuration request on the board's server (GET, SET, SAVE, LOAD,
- * DEFAULTS, REINIT, REARM), from the loop's context (the CAN receive path,
+ * DEFAULTS, REINIT, REARM) of sender (writes only from SATMD_WRITER_ID), from the
+ * loop's context (the CAN receive path,
  * between steps). SAVE puts the damper at the fail-safe level and writes the
  * block with board_store_write (the loop stalls: board.h); answered
  * CTL_CFG_WRITE when written, CTL_CFG_STORE when the write failed or the

@@ -70,6 +70,7 @@ ctl_status_t port_cm_boot_config(ctl_app_t *app, ctl_config_t *cfg)
     port_cm_store.boot = st;
     srv_ctl = &app->ctl;
     ctl_cfgsrv_init(&srv, cfg, st);
+    ctl_cfgsrv_allow_writes(&srv, SATMD_WRITER_ID); /* 0: every request but GET refused */
     return init;
 }
 
@@ -88,7 +89,6 @@ static ctl_cfg_result_t write_block(void)
 ctl_cfg_result_t port_cm_config(uint32_t sender, ctl_cfg_op_t op, uint32_t index, float value,
                                 float *value_out)
 {
-    (void)sender; /* to the server once it authorises writes by sender */
     if (srv_ctl == NULL) {
         return CTL_CFG_INIT; /* before port_cm_boot_config */
     }
@@ -98,7 +98,7 @@ ctl_cfg_result_t port_cm_config(uint32_t sender, ctl_cfg_op_t op, uint32_t index
         store = NULL;
     }
     ctl_cfg_result_t r =
-        ctl_cfgsrv_handle(&srv, srv_ctl, op, index, value, value_out, store, n);
+        ctl_cfgsrv_handle(&srv, srv_ctl, sender, op, index, value, value_out, store, n);
     if (r == CTL_CFG_WRITE) {
         r = write_block();
     }
