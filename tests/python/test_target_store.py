@@ -148,6 +148,11 @@ def test_reboot_loads_the_saved_configuration_and_runs_it(table, saved, tmp_path
           f"levels {sorted(set(round(v, 3) for v, _ in r2['cmds']))[:8]}")
     assert len(r2["cmds"]) == 1500
     assert on and all(abs(v - 8.25) < 1e-9 for v in on)
+    # the same replay without the block: the product's 10 V
+    (tmp_path / "none").mkdir()
+    r0 = run(tmp_path / "none", [], frames)
+    on0 = [v for v, flags in r0["cmds"] if flags & 0x01]
+    assert len(r0["cmds"]) == 1500 and on0 and all(abs(v - 10.0) < 1e-9 for v in on0)
     assert (tmp_path / STORE).read_bytes() == blob  # booting does not write
 
 
