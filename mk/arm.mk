@@ -46,7 +46,7 @@ BOARD_s32k144   := firmware/port/cortexm/s32k144 firmware/port/cortexm/s32k144/s
 # test boards: built the same way, no budgets. mps2hil: the port under qemu -M mps2-an386,
 # its CAN bus a replay of recorded frames read by semihosting (make test-target)
 TBOARD_mps2hil  := firmware/port/cortexm/mps2_hil firmware/port/cortexm/mps2/mps2_an386.ld \
-                   cm4_default_handler 25 -DSATMD_HIL_CAN=1 -DSATMD_WRITER_ID=1u \
+                   cm4_default_handler 25 -DSATMD_HIL_CAN=1 -DSATMD_WRITER_ID=1 \
                    firmware/port/cortexm/semihost.c
 
 ARM_BOARDS  := $(sort $(patsubst BOARD_%,%,$(filter BOARD_%,$(.VARIABLES))))
