@@ -3,7 +3,8 @@
 #
 #   make firmware-arm   per board ELF (+ .hex/.bin) + map + size report in $(BUILD)/arm/,
 #                       budgets printed
-#   make test-target    golden vectors on host and under QEMU, bit-identical; budgets
+#   make test-target    golden vectors on host and under QEMU, bit-identical; budgets;
+#                       the configuration store across qemu runs (test_target_store.py)
 #
 # Built with plain rules (no CMake toolchain): the image is a handful of files.
 
@@ -57,7 +58,7 @@ board_isrs   = $(word 3,$(call arm_board,$(1)))
 board_mhz    = $(word 4,$(call arm_board,$(1)))
 board_defs   = $(filter -D%,$(call arm_board,$(1)))
 board_src    = firmware/port/cortexm/startup.c firmware/port/cortexm/port_cortexm.c \
-               firmware/port/cortexm/port_cortexm_hil.c \
+               firmware/port/cortexm/port_cortexm_hil.c firmware/port/cortexm/port_cortexm_cfg.c \
                $(sort $(wildcard $(call board_dir,$(1))/*.c)) $(filter %.c,$(call arm_board,$(1)))
 board_obj    = $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(call board_src,$(1)))
 board_elf    = $(ARM_DIR)/satmd-$(1).elf
@@ -104,7 +105,7 @@ golden-host: $(BUILD)/build.ninja
 	@cmake --build $(BUILD) --target satmd-golden-host satmd-hil-frames satmd-ctrl >/dev/null
 
 test-target: firmware-arm golden-host
-	$(PY) -m pytest -q -p no:cacheprovider tests/python/test_target.py
+	$(PY) -m pytest -q -p no:cacheprovider tests/python/test_target.py tests/python/test_target_store.py
 
 TEST_TARGETS += test-target
 
@@ -128,7 +129,7 @@ $(call board_elf,$(1)): $(call board_obj,$(1)) $(ARM_CORE_LIB) $(call board_ld,$
 	$(ARM_CC) $(ARM_LDFLAGS) -T $(call board_ld,$(1)) -Wl,-Map=$$(@:.elf=.map) \
 	  $(call board_obj,$(1)) $(ARM_CORE_LIB) -o $$@
 	arm-none-eabi-objcopy -O ihex $$@ $$(@:.elf=.hex)
-	arm-none-eabi-objcopy -O binary $$@ $$(@:.elf=.bin)
+	arm-none-eabi-objcopy -O binary --gap-fill 0xFF $$@ $$(@:.elf=.bin)
 
 -include $(patsubst %.o,%.d,$(call board_obj,$(1)))
 endef
