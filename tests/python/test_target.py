@@ -10,6 +10,7 @@ import json
 import os
 import pathlib
 import re
+import struct
 import subprocess
 
 import pytest
@@ -247,48 +248,75 @@ def _cmd_fields(line):
     return (int.from_bytes(d[2:4], "little") * 1e-3, int.from_bytes(d[4:7], "little"), d[7])
 
 
-def test_hil_over_can_replay_matches_satmd_ctrl(built, tmp_path):
-    """The emulator's recorded rig motion as CAN frames (tests/target/hil_frames.c:
-    parameter requests, a lost frame, a corrupted one, samples without data),
-    once through satmd-ctrl --mode lockstep (its SocketCAN path reading the log
-    through cansock's replay) and once through the Cortex-M port's
-    hardware-in-the-loop path under qemu mps2-an386 (the frames read by
-    semihosting, built with SATMD_WRITER_ID=1): the CTRL_CMD, CTRL_PARAM_ACK and
-    CTRL_PARAM_CHANGE frames are the same bytes."""
+ANSWERS = ("080#", "301#", "311#", "312#")  # CTRL_CMD, CTRL_PARAM_ACK, CTRL_CONFIG_ACK, CHANGE
+
+
+def _hil_both(tmp_path, image, ctrl_args):
+    """The HIL frames through satmd-ctrl (ctrl_args) and through the image under qemu:
+    (host answer lines, board answer lines, satmd-ctrl's report)."""
     frames = subprocess.run([str(BUILD / "bin" / "satmd-hil-frames")], capture_output=True,
                             text=True, check=True, timeout=60).stdout
     (tmp_path / "hil_frames.log").write_text(frames)
     ctrl = subprocess.run(
         [str(BUILD / "bin" / "satmd-ctrl"), "--can",
          f"replay:{tmp_path / 'hil_frames.log'},{tmp_path / 'ctrl.out'}", "--product",
-         "--mode", "lockstep",
+         "--mode", "lockstep", *ctrl_args,
          "--exit-on-last", "--status-hz", "0", "--quiet", "--duration", "60"],
         capture_output=True, text=True, timeout=90)
     assert ctrl.returncode == 0, ctrl.stderr
     report = json.loads(ctrl.stdout.strip().splitlines()[-1])["can"]
-    target = subprocess.run(QEMU[:-3] + ["-kernel", str(ARM / "satmd-mps2hil.elf")],
+    target = subprocess.run(QEMU[:-3] + ["-kernel", str(ARM / image)],
                             cwd=tmp_path, stdin=subprocess.DEVNULL, capture_output=True,
                             text=True, timeout=120)
     assert target.returncode == 0, target.stdout[-2000:] + target.stderr[-2000:]
 
     def answers(text):
-        return [ln for ln in text.splitlines() if ln.startswith(("080#", "301#", "312#"))]
+        return [ln for ln in text.splitlines() if ln.startswith(ANSWERS)]
+    return answers((tmp_path / "ctrl.out").read_text()), answers(target.stdout), report
 
-    host = answers((tmp_path / "ctrl.out").read_text())
-    board = answers(target.stdout)
+
+def _operator(lines):
+    """(frame id, result/part, param/index, sender, token, value) of the operator answers."""
+    out = []
+    for ln in lines:
+        if ln.startswith("080#"):
+            continue
+        d = bytes.fromhex(ln.split("#", 1)[1])
+        out.append((ln[:3], d[1] >> 4, d[2], d[3] & 15, d[3] >> 4,
+                    struct.unpack("<f", d[4:8])[0]))
+    return out
+
+
+def test_hil_over_can_replay_matches_satmd_ctrl(built, tmp_path):
+    """The emulator's recorded rig motion as CAN frames (tests/target/hil_frames.c:
+    parameter and configuration requests, a lost frame, a corrupted one, samples without
+    data), once through satmd-ctrl --mode lockstep (writes from sender 1; its SocketCAN path
+    reading the log through cansock's replay) and once through the Cortex-M port's
+    hardware-in-the-loop path under qemu mps2-an386 built with SATMD_WRITER_ID=1 (the
+    frames read by semihosting): the CTRL_CMD, CTRL_PARAM_ACK, CTRL_CONFIG_ACK and
+    CTRL_PARAM_CHANGE frames are the same bytes."""
+    host, board, report = _hil_both(tmp_path, "satmd-mps2hil.elf", [])
     cmds = [_cmd_fields(ln) for ln in host if ln.startswith("080#")]
     print(f"\nHIL replay: {len(host)} answer frames from satmd-ctrl, {len(board)} from the "
           f"Cortex-M image; {len(set(c[0] for c in cmds))} distinct command levels")
     assert len(host) == len(board) and host == board, _first_difference(host, board)
     # what the comparison covered: every sample answered, in order; parameters
-    # acknowledged (3 applied, 2 refused); the law switching; fail-safe entered
+    # acknowledged (3 applied, 2 refused by range / id, 1 from another sender); the
+    # configuration requests answered with their requester; the law switching; fail-safe
     assert report["ticks"] == 1500 and len(cmds) == 1500
     assert [c[1] for c in cmds] == list(range(1500))
     assert (report["params_accepted"], report["params_rejected"]) == (3, 3)
-    acks = [bytes.fromhex(ln[4:]) for ln in host if ln.startswith("301#")]
-    # result (byte 1 bits 4..7) and sender (byte 3 bits 0..3): 3 applied, 2 refused by range
-    # and id, 1 from another sender than the writer
-    assert [(a[1] >> 4, a[3] & 15) for a in acks] == [(0, 1), (2, 1), (3, 1), (0, 1), (0, 1), (9, 2)]
+    ops = _operator(host)
+    acks = [o for o in ops if o[0] == "301"]
+    assert [(a[1], a[3]) for a in acks] == [(0, 1), (2, 1), (3, 1), (0, 1), (0, 1), (9, 2)]
+    cfg = [o for o in ops if o[0] == "311"]
+    assert [c[1] for c in cfg] == [0, 1, 9, 3, 4, 0, 0]   # ok, staged, sender, unknown, range, ok, reinit ok
+    assert [c[3] for c in cfg] == [3, 1, 2, 1, 1, 1, 1]   # the requester echoed
+    assert len({c[4] for c in cfg}) == len(cfg)           # each with its own token
+    assert cfg[0][5] == 60.0 and cfg[5][5] == 90.0        # GET w after w=60; the online SET
+    changes = [o for o in ops if o[0] == "312"]
+    assert len(changes) % 2 == 0 and len(changes) >= 2 * 5  # 3 params, w=90, hp_corner on reinit
+    assert report["writes_wrong_sender"] == 2 and report["config_refused"] == 3
     assert report["rx_crc"] == 1 and report["samples_incomplete"] >= 9
     assert len(set(c[0] for c in cmds)) >= 3
     assert sum(1 for c in cmds if c[2] & 0x01) > 100        # ON steps

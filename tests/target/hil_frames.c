@@ -27,6 +27,7 @@
 
 #include "recorded_rig.h"
 #include "satmd/can_codec.h"
+#include "satmd/ctl_cfgsrv.h"
 #include "satmd/ctl_params.h"
 
 static void put(uint32_t k, const canc_frame_t *f)
@@ -38,6 +39,7 @@ static void put(uint32_t k, const canc_frame_t *f)
 }
 
 static uint8_t param_counter;
+static uint8_t config_counter;
 static uint8_t token; /* per request, as a tool chooses it */
 
 static void param_from(uint32_t k, ctl_param_t id, float value, uint8_t sender)
@@ -60,6 +62,43 @@ static void param_from(uint32_t k, ctl_param_t id, float value, uint8_t sender)
 static void param(uint32_t k, ctl_param_t id, float value)
 {
     param_from(k, id, value, 1u);
+}
+
+static void config(uint32_t k, ctl_cfg_op_t op, uint32_t index, float value, uint8_t sender)
+{
+    canc_msg_data_t m;
+    memset(&m, 0, sizeof m);
+    m.msg = CANC_MSG_OP_CONFIG;
+    m.counter = config_counter;
+    config_counter = (uint8_t)((config_counter + 1u) % 16u);
+    m.u.config.op = (uint8_t)op;
+    m.u.config.index = (uint8_t)index;
+    m.u.config.value = value;
+    m.u.config.sender = sender;
+    m.u.config.token = token;
+    token = (uint8_t)((token + 1u) % 16u);
+    canc_frame_t f;
+    (void)canc_encode(&m, &f);
+    put(k, &f);
+}
+
+static uint32_t index_of(const char *key)
+{
+    return (uint32_t)(ctl_param_find(key) - ctl_params_table());
+}
+
+static void config_requests(uint32_t k)
+{
+    if (k == 1200u) {
+        config(k, CTL_CFG_GET, index_of("w_per_s"), 0.0f, 3u);
+        config(k, CTL_CFG_SET, index_of("hp_corner_hz"), 2.0f, 1u);
+        config(k, CTL_CFG_SET, index_of("w_per_s"), 80.0f, 2u);
+        config(k, CTL_CFG_SET, 200u, 1.0f, 1u);
+        config(k, CTL_CFG_SET, index_of("cmd_on_V"), 12.0f, 1u);
+        config(k, CTL_CFG_SET, index_of("w_per_s"), 90.0f, 1u);
+    }
+    if (k == 1300u)
+        config(k, CTL_CFG_REINIT, 0u, 0.0f, 1u);
 }
 
 static void rig_time(uint32_t k)
@@ -99,6 +138,8 @@ int main(int argc, char **argv)
         if (k % 100u == 0u)
             rig_time(k);
         requests(k);
+        if (!silence)
+            config_requests(k);
         canc_sample_t s;
         memset(&s, 0, sizeof s);
         s.seq = k;

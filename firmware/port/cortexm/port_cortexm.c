@@ -16,11 +16,15 @@
  * counts it. With hardware in the loop (SATMD_HIL_CAN, board_hil_strap) the
  * samples come from the emulator's CAN sensor frames instead
  * (port_cortexm_hil.c).
- * CAN (msgs/satmd.dbc): the node of satmd/can_node.h. OP_PARAM in (and the
- * RIG_* sensor frames with hardware in the loop), CTRL_PARAM_ACK, CTRL_CMD,
- * CTRL_STATUS and CTRL_COUNTERS out; a frame that finds no free buffer is
- * dropped and counted, never waited for, and the next frame of that message
- * reuses its alive counter.
+ * CAN (msgs/satmd.dbc): the node of satmd/can_node.h. OP_PARAM and OP_CONFIG
+ * in (and the RIG_* sensor frames with hardware in the loop), CTRL_PARAM_ACK,
+ * CTRL_CONFIG_ACK, CTRL_PARAM_CHANGE, CTRL_CMD, CTRL_STATUS and
+ * CTRL_COUNTERS out; a frame that finds no free buffer is dropped and
+ * counted, never waited for, and the next frame of that message reuses its
+ * alive counter. OP_CONFIG is served where it is received, between steps, by
+ * the board's configuration server and store (port_cm_config); writes
+ * (OP_PARAM, every OP_CONFIG but GET) only from sender SATMD_WRITER_ID, off
+ * when the image is built without it.
  */
 #include <math.h>
 #include <stdbool.h>
@@ -166,6 +170,25 @@ bool canode_port_send(const canc_frame_t *f)
     return false;
 }
 
+/* the OP_CONFIG requests received, each served on the board's server and
+ * answered: the change pairs of what it changed in force, then the ack */
+static void serve_config(void)
+{
+    /* in static storage: the path below it (server, block decode) is the deepest of
+     * the loop, and only the loop's context runs this */
+    static ctl_config_t before;
+    static ctl_config_t after;
+    static canode_config_req_t q;
+    while (canode_poll_config(&port_cm.can, &q)) {
+        float value = NAN;
+        ctl_cfgsrv_running(&app.ctl, &before);
+        const ctl_cfg_result_t r =
+            port_cm_config(q.sender, (ctl_cfg_op_t)q.op, q.index, q.value, &value);
+        ctl_cfgsrv_running(&app.ctl, &after);
+        canode_config_done(&port_cm.can, &q, r, value, port_cm_config_server(), &before, &after);
+    }
+}
+
 /* at most 8 frames per call: the receive buffers hold fewer, so this is bounded */
 bool port_cm_can_drain(canc_sample_t *smp)
 {
@@ -179,8 +202,12 @@ bool port_cm_can_drain(canc_sample_t *smp)
         if (!got) {
             break;
         }
-        if (canode_receive(&port_cm.can, &f, smp) == CANODE_RX_SAMPLE) {
+        const canode_rx_t r = canode_receive(&port_cm.can, &f, smp);
+        if (r == CANODE_RX_SAMPLE) {
             return true;
+        }
+        if (r == CANODE_RX_CONFIG) {
+            serve_config();
         }
     }
     return false;
@@ -192,7 +219,8 @@ bool port_poll_param(ctl_param_t *id, float *value)
         return false;
     }
     if (!port_cm.hil && (canode_param_pending(&port_cm.can) == 0u)) {
-        canc_sample_t unused; /* the filter passes OP_PARAM only */
+        static canc_sample_t unused; /* the filter passes OP_PARAM and OP_CONFIG only
+                                        (static: below it is the loop's deepest path) */
         (void)port_cm_can_drain(&unused);
     }
     return canode_poll_param(&port_cm.can, &app.ctl, id, value);
@@ -226,9 +254,13 @@ void port_publish_telemetry(const ctl_t *ctl, const ctl_out_t *out,
     port_cm.telemetry_div = 0u;
     /* ADC data overwritten counts as an incomplete sample, a tick lost to an
      * overrun (or, in the loop, a tick without a CAN sample) as a missing step */
-    const canode_port_counters_t pc = {port_cm.rx_fifo_overruns, 0u, 0u, port_cm.tx_dropped,
-                                       adc_overruns, tick_overruns + port_cm.h.timeouts, 0u,
-                                       0u, 0u, 0u, 0u, 0u, CANODE_STORE_NONE, 0u, 0u};
+    const ctl_cfgsrv_t *srv = port_cm_config_server();
+    const canode_port_counters_t pc = {
+        port_cm.rx_fifo_overruns, 0u, 0u, port_cm.tx_dropped, adc_overruns,
+        tick_overruns + port_cm.h.timeouts, 0u, srv->requests, srv->refused,
+        srv->auth.denied_disabled, srv->auth.denied_sender, port_cm_store.saves,
+        port_cm_store.present ? (uint32_t)port_cm_store.boot : CANODE_STORE_NONE,
+        port_cm_store.fallbacks, port_cm_store.write_failures};
     canode_send_status(&port_cm.can, ctl, out);
     canode_send_counter_next(&port_cm.can, ctl, &pc); /* one index per frame, in turn */
 }
@@ -258,11 +290,13 @@ void cm4_default_handler(void)
 
 /* ---- main ------------------------------------------------------------------------------ */
 
-/* CAN filters: OP_PARAM; with hardware in the loop also the rig's sensor frames */
-static const board_can_filter_t filt_param[] = {{CANC_ID_OP_PARAM, 0x7FFu}};
+/* CAN filters: OP_PARAM, OP_CONFIG; with hardware in the loop also the rig's sensor frames */
+static const board_can_filter_t filt_param[] = {{CANC_ID_OP_PARAM, 0x7FFu},
+                                                {CANC_ID_OP_CONFIG, 0x7FFu}};
 static const board_can_filter_t filt_hil[] = {
     {CANC_ID_RIG_ACCEL, 0x7FFu}, {CANC_ID_RIG_LVDT, 0x7FFu}, {CANC_ID_RIG_EXC, 0x7FFu},
-    {CANC_ID_RIG_SYNC, 0x7FFu},  {CANC_ID_RIG_TIME, 0x7FFu}, {CANC_ID_OP_PARAM, 0x7FFu}};
+    {CANC_ID_RIG_SYNC, 0x7FFu},  {CANC_ID_RIG_TIME, 0x7FFu}, {CANC_ID_OP_PARAM, 0x7FFu},
+    {CANC_ID_OP_CONFIG, 0x7FFu}};
 
 static void start_can(void)
 {
@@ -270,7 +304,7 @@ static void start_can(void)
                                   port_cm.hil ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE, false,
                                   SATMD_WRITER_ID};
     canode_init(&port_cm.can, &can_cfg);
-    port_cm.can_up = port_cm.hil ? board_can_init(filt_hil, 6u) : board_can_init(filt_param, 1u);
+    port_cm.can_up = port_cm.hil ? board_can_init(filt_hil, 7u) : board_can_init(filt_param, 2u);
 }
 
 int main(void)
