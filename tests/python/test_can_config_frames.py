@@ -19,7 +19,7 @@ from can_codec_lib import COUNTER_NAMES, DBC, LIB, MSG_NAMES, OK, c_decode, c_en
 
 cantools = pytest.importorskip("cantools")
 from cantools.autosar import end_to_end as e2e  # noqa: E402
-from satmd_tools import can_wire, lcm_config, paramtable  # noqa: E402
+from satmd_tools import can_config, can_wire, lcm_config, paramtable  # noqa: E402
 
 OPERATOR = ["OP_PARAM", "CTRL_PARAM_ACK", "OP_CONFIG", "CTRL_CONFIG_ACK", "CTRL_PARAM_CHANGE"]
 
@@ -75,7 +75,9 @@ def test_value_tables_name_every_index(db, table):
 
 def test_op_and_result_codes_are_the_servers(db):
     op = db.get_message_by_name("OP_CONFIG").get_signal_by_name("op")
-    assert [str(op.choices[i]) for i in sorted(op.choices)] == [o.upper() for o in lcm_config.OPS]
+    # the configuration server's ops 0 .. 6 (LCM may have more of its own after them)
+    assert [str(op.choices[i]) for i in sorted(op.choices)] == [o.upper() for o in lcm_config.OPS[:7]]
+    assert can_config.OPS == tuple(lcm_config.OPS[:7])
     res = db.get_message_by_name("CTRL_CONFIG_ACK").get_signal_by_name("result")
     names = {int(k): str(v) for k, v in res.choices.items()}
     # 0 .. 7 as ctrl_config_ack (LCM) names them, then the refusals of both answers
