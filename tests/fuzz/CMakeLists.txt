@@ -22,7 +22,8 @@ target_link_libraries(fuzz_param_text PRIVATE satmd_param_text satmd_core m)
 if(TARGET satmd_lcmtypes AND TARGET satmd_hostio)
   satmd_fuzzer(fuzz_lcm fuzz_lcm.c ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_lcm_params.c
     ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_loop.c ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_opts.c
-    ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_config.c ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_seq.c)
+    ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_config.c ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_seq.c
+    ${PROJECT_SOURCE_DIR}/firmware/port/linux/ctrl_notify.c)
   target_include_directories(fuzz_lcm PRIVATE ${PROJECT_SOURCE_DIR}/firmware/port/linux)
   target_link_libraries(fuzz_lcm PRIVATE satmd_app satmd_param_text satmd_core satmd_lcmtypes satmd_hostio m)
 endif()

@@ -12,6 +12,9 @@
 
 #include "satmd/ctl.h"
 
+/* the sender id the LCM harness allows to write; its seed request uses it */
+#define FUZZ_WRITER 1
+
 static inline void fuzz_check_out(const ctl_out_t *out)
 {
     if (!(out->cmd_V >= 0.0f && out->cmd_V <= 10.0f))

@@ -4,7 +4,9 @@
  * (udpm_parse_short: magic, sequence number, channel, payload); a SATMD_SENSOR payload
  * decoded as sensor_frame, passed through the sequence check (ctrl_seq) and stepped
  * through the controller, a SATMD_PARAMS payload
- * through the parameter path (lcm_params_take -> ctl_set_param -> lcm_params_result).
+ * through the parameter path (the write guard with writes allowed for FUZZ_WRITER,
+ * lcm_params_take -> ctl_set_param -> lcm_params_result, the answers and changes counted
+ * without an LCM instance).
  * Checks: no memory error or undefined behaviour, a command always in [0, 10] V, every
  * parameter field counted as accepted or rejected.
  */
@@ -42,6 +44,8 @@ static void on_params(ctl_t *ctl, lcm_params_t *lp, const uint8_t *p, uint32_t n
     float v;
     while (lcm_params_poll(lp, &id, &v))
         lcm_params_result(lp, id, v, ctl_set_param(ctl, id, v));
+    if (ctl_pq_pending(&lp->q) != 0u)
+        abort(); /* every queued field taken */
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -49,9 +53,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     static ctl_t ctl;
     static lcm_params_t lp;
     static ctrl_seq_t seq;
+    static ctl_auth_t auth;
+    static ctrl_notify_t nt;
     fuzz_ctl_init(&ctl);
     ctrl_seq_init(&seq, CTRL_SEQ_WINDOW, CTRL_SEQ_RESYNC_AFTER);
-    lcm_params_init(&lp, true);
+    ctl_auth_init(&auth, FUZZ_WRITER);
+    ctrl_notify_init(&nt, NULL, NULL);
+    lcm_params_init(&lp, &auth, &nt, &ctl, true);
     size_t i = 0;
     while (i + 2u <= size) {
         const size_t len = (size_t)data[i] | ((size_t)data[i + 1] << 8);

@@ -13,6 +13,7 @@
 
 #include "lcmtypes/satmd_ctrl_params.h"
 #include "lcmtypes/satmd_sensor_frame.h"
+#include "fuzz_common.h"
 #include "satmd/can_codec.h"
 
 static FILE *open_seed(const char *dir, const char *harness, const char *name)
@@ -113,6 +114,7 @@ static void lcm_seeds(const char *dir)
     satmd_ctrl_params p;
     memset(&p, 0, sizeof p);
     p.request_id = 7;
+    p.sender_id = FUZZ_WRITER;
     p.mask = SATMD_CTRL_PARAMS_SET_W_PER_S | SATMD_CTRL_PARAMS_SET_LAW;
     p.w_per_s = 30.0f;
     p.law = 3;

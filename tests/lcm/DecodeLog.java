@@ -13,7 +13,8 @@ import lcm.logging.Log;
 
 public class DecodeLog {
     public static void main(String[] args) throws Exception {
-        String[] names = {"sensor_frame", "damper_cmd", "ctrl_status", "ctrl_params", "rig_truth", "run_info"};
+        String[] names = {"sensor_frame", "damper_cmd", "ctrl_status", "ctrl_params", "rig_truth", "run_info",
+                          "ctrl_param_change", "ctrl_config_ack"};
         Map<Long, Class<?>> byFingerprint = new HashMap<>();
         for (String n : names) {
             Class<?> c = Class.forName("satmd." + n);

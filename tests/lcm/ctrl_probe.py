@@ -29,7 +29,8 @@ TABLE = json.loads(subprocess.run([sys.argv[1], "--print-config", "--json"], cap
                                   text=True, check=True).stdout)["params"]
 MASK_BIT = {p["key"]: 1 << p["online_id"] for p in TABLE if p["online"]}
 
-ctrl = subprocess.Popen([sys.argv[1], "--mode", "lockstep", "--status-hz", "500"],
+ctrl = subprocess.Popen([sys.argv[1], "--mode", "lockstep", "--status-hz", "500",
+                         "--allow-writes", "1"],
                         stderr=subprocess.PIPE, text=True)
 lc = lcm.LCM(os.environ["LCM_DEFAULT_URL"])
 status, cmds = [], []
@@ -59,7 +60,7 @@ def frame(seq, **kw):
 
 def params(rid, **kw):
     p = ctrl_params()
-    p.request_id, p.mask = rid, 0
+    p.request_id, p.sender_id, p.mask = rid, 1, 0
     for key, v in kw.items():
         p.mask |= MASK_BIT[key]
         setattr(p, key, v)

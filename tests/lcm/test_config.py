@@ -40,6 +40,7 @@ SCRIPT = textwrap.dedent("""
     ctrl, satmd, block, plan = sys.argv[1], sys.argv[2], sys.argv[3], json.loads(sys.argv[4])
     def start():
         p = subprocess.Popen([ctrl, "--mode", "fixed", "--rt", "off", "--config-file", block,
+                              "--allow-writes", "1",
                               "--duration", "30"], stderr=subprocess.PIPE, text=True)
         time.sleep(0.4)
         return p

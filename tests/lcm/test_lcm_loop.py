@@ -175,6 +175,11 @@ def test_java_decodes_each_type_by_fingerprint(tuning, tmp_path):
     assert float(got["ctrl_status"]["w_per_s"]) == W_BEST
     assert float(got["ctrl_status"]["rate_hz"]) == 500.0 and got["ctrl_status"]["mode"] == "0"
     assert got["rig_truth"]["n"] == "4" and float(got["rig_truth"]["f_exc_hz"]) == 24.8
+    # the online change, announced and logged, decoded by the same jar lcm-spy loads
+    ch = got["ctrl_param_change"]
+    assert ch["key"] == "w_per_s" and float(ch["new_value"]) == W_BEST and ch["count"] == "1"
+    assert float(ch["old_value"]) == 5000.0 and ch["sender_id"] == "1"
+    assert ch["channel"] == "SATMD_PARAM_CHANGE"
 
 
 def test_controller_counts_bad_input_and_rejects_bad_params(built):
@@ -190,7 +195,10 @@ def test_controller_counts_bad_input_and_rejects_bad_params(built):
     assert s["frames_out_of_order"] == 1      # seq 4 after 5: ignored
     assert s["cmd_seqs"] == [0, 1, 2, 5, 6]   # every accepted frame answered, bad ones too
     assert all(0.0 <= v <= 10.0 for v in s["cmd_V"])
-    assert s["params_rejected"] == 2 and s["params_accepted"] == 2
+    # w_per_s=-5 (request 11) was still queued when request 13 set w_per_s=200: replaced
+    # (superseded, answered as such), so only law=7 is refused
+    assert s["params_rejected"] == 1 and s["params_accepted"] == 2
+    assert s["params_superseded"] == 1 and s["writer_id"] == 1 and s["writes_denied"] == 0
     assert "outside 0 .. 4" in s["last_reject"] and s["last_reject"].startswith("law=7")
     assert s["w_per_s"] == 200.0 and s["cmd_on_V"] == 8.0 and s["last_request_id"] == 13
     assert s["exit"] == 0 and "stopped (SIGTERM)" in s["last_line"]

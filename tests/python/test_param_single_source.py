@@ -202,7 +202,7 @@ def test_lcm_field_and_mask(p):
 def test_lcm_has_nothing_the_table_lacks():
     fields, consts = _lcm()
     keys = {p.key for p in ONLINE}
-    assert set(fields) - {"utime", "request_id", "mask"} == keys
+    assert set(fields) - {"utime", "request_id", "sender_id", "mask"} == keys
     assert set(consts) == {"SET_" + k.upper() for k in keys}
 
 

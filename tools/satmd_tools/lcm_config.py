@@ -12,6 +12,11 @@ ctrl_config_ack on SATMD_CONFIG_ACK echoing the request id, and this prints it:
     satmd config defaults             # compiled-in defaults -> staged (then reinit)
     satmd config rearm                # release a latched fail-safe (failsafe_rearm=manual)
 
+Every request carries this tool's sender id (--sender, $SATMD_SENDER, default 1) and a
+random request id; an answer counts only when it echoes both (anything else on
+SATMD_CONFIG_ACK is ignored). `get` needs no authorisation; every other operation is
+refused unless satmd-ctrl runs with --allow-writes and this sender's id.
+
 Joins the live loop's namespace by itself (satmd_tools.live). Exit 0 when every request
 was done, 1 when one was refused or unanswered, 2 on bad input.
 """
@@ -25,12 +30,12 @@ import select
 import sys
 import time
 
-from . import lcmlog, paramtable
+from . import lcm_set, lcmlog, paramtable
 
 CHANNEL_REQ = "SATMD_CONFIG"
 CHANNEL_ACK = "SATMD_CONFIG_ACK"
 OPS = ("get", "set", "save", "load", "defaults", "reinit", "rearm")
-RESULTS = ("ok", "pending", "written", "unknown", "range", "store", "bad-op", "init")
+RESULTS = lcm_set.RESULTS
 STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
 
 
@@ -81,16 +86,25 @@ def _number(key: str, text: str) -> float:
 
 
 class Client:
-    def __init__(self, url=None, timeout_s=2.0):
+    def __init__(self, url=None, timeout_s=2.0, sender=None):
         import lcm
         self.req_t, self.ack_t = _types()
         self.lc = lcm.LCM(url or os.environ.get("LCM_DEFAULT_URL", ""))
         self.timeout_s = timeout_s
+        self.sender = lcm_set.sender_id() if sender is None else sender
         self.acks = {}
+        self.ignored = 0  # answers to other requests or senders
         self.lc.subscribe(CHANNEL_ACK, self._on_ack)
 
     def _on_ack(self, _ch, data):
-        a = self.ack_t.decode(data)
+        try:
+            a = self.ack_t.decode(data)
+        except (ValueError, IOError):
+            self.ignored += 1
+            return
+        if a.sender_id != self.sender or a.op == self.ack_t.OP_PARAMS:
+            self.ignored += 1
+            return
         self.acks[a.request_id] = a
 
     def ask(self, op: str, key: str = "", value: float = 0.0):
@@ -98,6 +112,7 @@ class Client:
         q = self.req_t()
         q.utime = int(time.time() * 1e6)
         q.request_id = random.getrandbits(62)
+        q.sender_id = self.sender
         q.op = OPS.index(op)
         q.key = key
         q.value = float(value)
@@ -112,6 +127,7 @@ class Client:
 
 def ack_dict(a) -> dict:
     return {"op": OPS[a.op] if 0 <= a.op < len(OPS) else a.op, "key": a.key,
+            "request_id": a.request_id, "sender": a.sender_id,
             "value": a.value, "unit": a.unit,
             "result": RESULTS[a.result] if 0 <= a.result < len(RESULTS) else a.result,
             "reason": a.reason, "pending": bool(a.pending),
@@ -158,6 +174,8 @@ def add_parser(sub) -> None:
     p.add_argument("--lcm-url", default=None, help="LCM provider (default: the live loop's)")
     p.add_argument("--timeout", type=float, default=2.0, help="wait per answer [s]")
     p.add_argument("--json", action="store_true", help="one JSON object per answer")
+    p.add_argument("--sender", default=None, metavar="ID",
+                   help="this tool's sender id 1..15 (default $SATMD_SENDER or 1)")
     p.set_defaults(fn=cmd_config)
 
 
@@ -165,14 +183,15 @@ def cmd_config(args) -> int:
     from . import live
     try:
         reqs = requests(args.op, args.items)
+        sender = lcm_set.sender_id(args.sender)
         live.join("config", explicit_url=bool(args.lcm_url))
-    except (ConfigError, paramtable.TableError) as e:
+    except (ConfigError, paramtable.TableError, lcm_set.SetError) as e:
         print(f"satmd: error: config {e}", file=sys.stderr)
         return 2
     except live.LiveError as e:
         print(f"satmd: error: {e}", file=sys.stderr)
         return 1
-    cl = Client(args.lcm_url, args.timeout)
+    cl = Client(args.lcm_url, args.timeout, sender)
     status = 0
     for op, key, value in reqs:
         a = cl.ask(op, key, value)

@@ -1,14 +1,20 @@
 """`./satmd set KEY=VALUE ...`: change controller parameters online over LCM.
 
 Publishes one satmd.ctrl_params message (msgs/ctrl_params.lcm) on SATMD_PARAMS with the
-mask of the fields given, then waits for the controller's ctrl_status to acknowledge it
-(its last_request_id) and reports which fields it accepted or why it rejected them.
-Keys, units and ranges are the controller's parameter table (satmd_tools.paramtable):
-its online parameters, by key or alias.
+mask of the fields given, this tool's sender id (--sender, $SATMD_SENDER, default 1) and a
+random request id, then waits for the controller's answer to each field (ctrl_config_ack
+on SATMD_CONFIG_ACK, op OP_PARAMS) matching both, and reports which fields it accepted or
+why it refused them (writes disabled, another sender authorised, out of range,
+superseded). Anything else on the bus (another tool's answers, a ctrl_status, forged or
+not) is ignored. Keys, units and ranges are the controller's parameter table
+(satmd_tools.paramtable): its online parameters, by key or alias.
 
     satmd set w_per_s=115             # DaVBG weight, 1/s (alias: w=115)
     satmd set law=dbg cmd_on_V=8.5    # law: passive|dbg|vbg|davbg (or its number); volts
     satmd set w=-3 --no-check         # send anyway: the controller rejects and says why
+    satmd set w=30 --sender 2         # as sender 2 (satmd-ctrl --allow-writes 2)
+
+Exit 0 when every field was accepted, 1 when one was refused or unanswered, 2 on bad input.
 """
 
 from __future__ import annotations
@@ -18,11 +24,16 @@ import random
 import select
 import sys
 import time
+from struct import error as struct_error
 
 from . import lcm_url, lcmlog, paramtable
 
 CHANNEL_PARAMS = "SATMD_PARAMS"
-CHANNEL_STATUS = "SATMD_STATUS"
+CHANNEL_ACK = "SATMD_CONFIG_ACK"
+SENDER_ENV = "SATMD_SENDER"
+SENDER_MAX = 15
+RESULTS = ("ok", "pending", "written", "unknown", "range", "store", "bad-op", "init",
+           "denied", "sender", "superseded")
 
 
 class SetError(ValueError):
@@ -31,9 +42,27 @@ class SetError(ValueError):
 
 def _types():
     lcmlog.load_types()  # puts build/msgs/python on sys.path, or explains why not
+    from satmd.ctrl_config_ack import ctrl_config_ack
     from satmd.ctrl_params import ctrl_params
-    from satmd.ctrl_status import ctrl_status
-    return ctrl_params, ctrl_status
+    return ctrl_params, ctrl_config_ack
+
+
+def sender_id(text=None) -> int:
+    """The sender id: text (--sender), else $SATMD_SENDER, else 1; SetError unless 1..15."""
+    src = "--sender" if text is not None else SENDER_ENV
+    if text is None:
+        text = os.environ.get(SENDER_ENV, "1")
+    try:
+        v = int(str(text).strip())
+    except ValueError:
+        v = None
+    if v is None or not 1 <= v <= SENDER_MAX:
+        raise SetError(f"{src} '{text}': a sender id is a whole number in 1 .. {SENDER_MAX}")
+    return v
+
+
+def result_name(r: int) -> str:
+    return RESULTS[r] if 0 <= r < len(RESULTS) else str(r)
 
 
 def _online() -> dict:
@@ -86,12 +115,13 @@ def parse(assignments, check=True) -> dict:
     return out
 
 
-def message(values: dict, request_id: int):
+def message(values: dict, request_id: int, sender: int = 1):
     """The ctrl_params message: field <key> = value, mask bit SET_<KEY> for each key."""
     ctrl_params, _ = _types()
     m = ctrl_params()
     m.utime = int(time.time() * 1e6)
     m.request_id = request_id
+    m.sender_id = sender
     m.mask = 0
     for key, v in values.items():
         m.mask |= getattr(ctrl_params, "SET_" + key.upper())
@@ -99,53 +129,47 @@ def message(values: dict, request_id: int):
     return m
 
 
-def publish(values: dict, url=None, timeout_s: float = 2.0) -> dict:
-    """Publish and wait for the acknowledgement. Returns
-    {"request_id", "acked": bool, "accepted": n, "rejected": n, "last_reject": str, "status": {...}}."""
+def publish(values: dict, url=None, timeout_s: float = 2.0, sender=None) -> dict:
+    """Publish and wait for the answer to each field. Returns {"request_id", "sender",
+    "acked": every field answered, "fields": {key: {"result", "value", "reason"}},
+    "accepted": n, "rejected": n, "last_reject": str, "ignored": answers not ours}."""
     import lcm
 
-    _, ctrl_status = _types()
-    lc = lcm.LCM(url or os.environ.get("LCM_DEFAULT_URL", ""))
-    seen = []
-    lc.subscribe(CHANNEL_STATUS, lambda ch, data: seen.append(ctrl_status.decode(data)))
-
-    def pump(until):
-        while time.monotonic() < until:
-            r, _, _ = select.select([lc.fileno()], [], [], max(0.0, until - time.monotonic()))
-            if r:
-                lc.handle()
-                return True
-        return False
-
-    # a baseline status first, so the counters' change tells this request's outcome
-    t_end = time.monotonic() + timeout_s
-    while not seen and pump(t_end):
-        pass
-    base = seen[-1] if seen else None
+    sender = sender_id() if sender is None else sender
+    ctrl_params, ctrl_config_ack = _types()
     rid = random.getrandbits(62)
-    lc.publish("SATMD_PARAMS", message(values, rid).encode())
-    # the id arrives with the message; the outcome one controller step later
+    lc = lcm.LCM(url or os.environ.get("LCM_DEFAULT_URL", ""))
+    fields, other, ignored = {}, [], [0]
+
+    def on_ack(_ch, data):
+        try:
+            a = ctrl_config_ack.decode(data)
+        except (ValueError, IOError, struct_error):
+            ignored[0] += 1
+            return
+        if a.request_id != rid or a.sender_id != sender or a.op != ctrl_config_ack.OP_PARAMS:
+            ignored[0] += 1  # another request's answer, or not an answer to ctrl_params
+            return
+        d = {"result": result_name(a.result), "value": a.value, "reason": a.reason}
+        if a.key in values:
+            fields[a.key] = d
+        else:
+            other.append(d)  # the message as a whole (unknown mask bits)
+
+    lc.subscribe(CHANNEL_ACK, on_ack)
+    lc.publish(CHANNEL_PARAMS, message(values, rid, sender).encode())
     t_end = time.monotonic() + timeout_s
-    first_step = None
-    done = None
-    while time.monotonic() < t_end and done is None:
-        if not pump(t_end):
-            break
-        s = seen[-1]
-        if s.last_request_id == rid:
-            if first_step is None:
-                first_step = s.step
-            elif s.step > first_step:
-                done = s
-    res = {"request_id": rid, "acked": done is not None, "values": values}
-    if done is not None:
-        a0 = base.params_accepted if base else 0
-        r0 = base.params_rejected if base else 0
-        laws = paramtable.enum_values("law")
-        res.update(accepted=done.params_accepted - a0, rejected=done.params_rejected - r0,
-                   last_reject=done.last_reject, w_per_s=done.w_per_s,
-                   law=laws[done.law] if 0 <= done.law < len(laws) else done.law)
-    return res
+    while len(fields) < len(values) and time.monotonic() < t_end:
+        r, _, _ = select.select([lc.fileno()], [], [], max(0.0, t_end - time.monotonic()))
+        if r:
+            lc.handle()
+    refused = [f"{k}: {d['reason'] or d['result']}" for k, d in fields.items()
+               if d["result"] != "ok"] + [d["reason"] for d in other]
+    return {"request_id": rid, "sender": sender, "values": values,
+            "acked": len(fields) == len(values), "fields": fields,
+            "accepted": sum(d["result"] == "ok" for d in fields.values()),
+            "rejected": len(refused), "last_reject": refused[-1] if refused else "",
+            "refusals": refused, "other": [d["reason"] for d in other], "ignored": ignored[0]}
 
 
 def add_parser(sub) -> None:
@@ -158,12 +182,16 @@ def add_parser(sub) -> None:
     p.add_argument("--lcm-url", default=None, help="LCM provider (default $LCM_DEFAULT_URL)")
     p.add_argument("--timeout", type=float, default=2.0, help="wait for the acknowledgement [s]")
     p.add_argument("--no-check", action="store_true", help="send out-of-range values anyway")
+    p.add_argument("--sender", default=None, metavar="ID",
+                   help=f"this tool's sender id 1..{SENDER_MAX} (default ${SENDER_ENV} or 1); "
+                        f"satmd-ctrl takes writes only from its --allow-writes ID")
     p.set_defaults(fn=cmd_set)
 
 
 def cmd_set(args) -> int:
     try:
         values = parse(args.assignments, check=not args.no_check)
+        sender = sender_id(args.sender)
     except SetError as e:
         print(f"satmd: error: set {e}", file=sys.stderr)
         return 2
@@ -177,17 +205,37 @@ def cmd_set(args) -> int:
     except live.LiveError as e:
         print(f"satmd: error: {e}", file=sys.stderr)
         return 1
-    res = publish(values, args.lcm_url, args.timeout)
+    res = publish(values, args.lcm_url, args.timeout, sender)
+    return report(res, args.timeout)
+
+
+def report(res: dict, timeout_s: float) -> int:
+    """Print the outcome of publish(); the exit code."""
+    values = res["values"]
     what = " ".join(f"{k}={v:g}" for k, v in values.items())
-    if not res["acked"]:
-        print(f"satmd set: published {what} (request {res['request_id']}); no controller "
-              f"acknowledged it within {args.timeout:g} s (is satmd-ctrl running on this "
-              f"LCM network?)", file=sys.stderr)
+    tag = f"request {res['request_id']}, sender {res['sender']}"
+    missing = [k for k in values if k not in res["fields"]]
+    for k, d in res["fields"].items():
+        if d["result"] != "ok":
+            print(f"satmd set: {k}={values[k]:g} refused ({d['result']}): {d['reason']}",
+                  file=sys.stderr)
+    for r in res["other"]:
+        print(f"satmd set: refused: {r}", file=sys.stderr)
+    if missing:
+        print(f"satmd set: published {what} ({tag}); no answer for {', '.join(missing)} within "
+              f"{timeout_s:g} s (is satmd-ctrl running on this LCM network?)", file=sys.stderr)
         return 1
     if res["rejected"]:
-        print(f"satmd set: {what}: {res['accepted']} accepted, {res['rejected']} rejected: "
-              f"{res['last_reject']}")
+        n = f"{res['accepted']} accepted, {res['rejected']} refused" if res["accepted"] else "refused"
+        print(f"satmd set: {what}: {n} ({tag})")
         return 1
-    print(f"satmd set: {what}: accepted (applied at the next step; law {res['law']}, "
-          f"w_per_s {res['w_per_s']:g} 1/s)")
+    now = " ".join(f"{k}={_shown(k, d['value'])}" for k, d in res["fields"].items())
+    print(f"satmd set: {what}: accepted ({tag}; applied at the next step: {now})")
     return 0
+
+
+def _shown(key: str, v: float) -> str:
+    p = paramtable.param(key)
+    if p.type == "enum" and float(v).is_integer() and 0 <= v < len(p.values):
+        return p.values[int(v)]
+    return f"{v:g}"

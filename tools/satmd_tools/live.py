@@ -164,6 +164,9 @@ def _loop_argv(a) -> list:
             "--model", a.model, "--out", a.out]
     for s in sets:
         argv += ["--set", s]
+    # `./satmd set` / `./satmd config` from another terminal write as the operator's
+    # sender id ($SATMD_SENDER, default 1): satmd-ctrl takes writes from it only
+    argv.append(f"--ctrl-arg=--allow-writes={a.writer}")
     return argv
 
 
@@ -184,6 +187,11 @@ def cmd_live(a) -> int:
     try:
         if a.stop:
             return stop(ns)
+        from .lcm_set import SetError, sender_id
+        try:
+            a.writer = sender_id(a.writer)
+        except SetError as e:
+            raise LiveError(f"--allow-writes: {e}") from None
         if not lcm_netns.available()[0]:
             raise LiveError(f"cannot create network namespaces here ({lcm_netns.available()[1]})")
         _check_free(ns)
@@ -196,7 +204,8 @@ def cmd_live(a) -> int:
     try:
         print(f"satmd live: {a.model} in real time, sine {a.freq:g} Hz for {a.duration:g} s, in "
               f"network namespace '{ns}'; from another terminal:\n"
-              f"  ./satmd set w=30             change the running loop\n"
+              f"  ./satmd set w=30             change the running loop (writes allowed "
+              f"from sender {a.writer} only)\n"
               f"  ./satmd analyze --follow     RMS per span, live\n"
               f"  ./satmd log FILE.lcm         record the bus\n"
               f"  ./satmd live --stop          end it (or Ctrl-C here)", flush=True)
@@ -250,6 +259,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--name", default=None, help=f"namespace name (default ${NAME_ENV} or "
                                                f"{DEFAULT_NAME})")
     p.add_argument("--stop", action="store_true", help="stop the running live loop")
+    p.add_argument("--allow-writes", dest="writer", default=None, metavar="ID",
+                   help="the sender id whose writes satmd-ctrl takes (default $SATMD_SENDER "
+                        "or 1, what `./satmd set` sends)")
     p.set_defaults(fn=cmd_live)
     q = sub.add_parser("log", help="record the live loop's bus (satmd-logger) until Ctrl-C")
     q.add_argument("file", help="output .lcm file")

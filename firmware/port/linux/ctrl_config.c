@@ -8,16 +8,14 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/time.h>
 #include <unistd.h>
 
 #include "lcmtypes/satmd_ctrl_config_ack.h"
 #include "lcmtypes/satmd_ctrl_config_req.h"
+#include "lcmtypes/satmd_ctrl_param_change.h"
 #include "satmd/ctl_params.h"
 #include "satmd/ctl_store.h"
 #include "satmd/param_text.h"
-
-#define CH_CONFIG_ACK "SATMD_CONFIG_ACK"
 
 /* bytes of the file (at most cap), or -1 (errno) */
 static long read_file(const char *path, uint8_t *buf, size_t cap)
@@ -67,7 +65,7 @@ int ctrl_config_boot(const char *path, ctl_config_t *cfg, bool quiet)
 }
 
 void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
-                      const ctl_config_t *running, bool quiet)
+                      const ctl_config_t *running, uint32_t writer, bool quiet)
 {
     memset(c, 0, sizeof *c);
     c->path = path;
@@ -75,8 +73,7 @@ void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
     c->quiet = quiet;
     ctl_cfgsrv_init(&c->srv, running,
                     boot_code == CTRL_STORE_NONE ? CTL_STORE_EMPTY : (ctl_store_status_t)boot_code);
-    /* for now every request writes as sender 1, the writer (as before: no guard) */
-    ctl_cfgsrv_allow_writes(&c->srv, 1u);
+    ctl_cfgsrv_allow_writes(&c->srv, writer);
 }
 
 /* the block in c->block to PATH via PATH.tmp + rename; 0 or -1 with errno */
@@ -96,13 +93,6 @@ static int write_block(const ctrl_config_t *c, size_t n)
         return -1;
     }
     return rename(tmp, c->path);
-}
-
-static int64_t now_us(void)
-{
-    struct timeval tv;
-    gettimeofday(&tv, NULL);
-    return (int64_t)tv.tv_sec * 1000000 + tv.tv_usec;
 }
 
 /* the reason text of a refusal (empty when accepted) */
@@ -142,6 +132,10 @@ static void reason(const ctrl_config_t *c, ctl_cfg_result_t r, const satmd_ctrl_
     case CTL_CFG_INIT:
         snprintf(buf, len, "the controller refused to re-initialise");
         break;
+    case CTL_CFG_DENIED:
+    case CTL_CFG_SENDER:
+        ctrl_notify_auth_reason(c->srv.auth.writer, q->sender_id, buf, len);
+        break;
     default:
         break;
     }
@@ -159,14 +153,32 @@ static ctl_cfg_result_t serve(ctrl_config_t *c, ctl_t *ctl, const satmd_ctrl_con
     long n = (long)sizeof c->block;
     if (q->op == SATMD_CTRL_CONFIG_REQ_OP_LOAD && store != NULL)
         n = read_file(c->path, c->block, sizeof c->block);
-    ctl_cfg_result_t r = ctl_cfgsrv_handle(&c->srv, ctl, 1u, (ctl_cfg_op_t)q->op, index, (float)q->value,
-                                           value, store, n < 0 ? 0u : (size_t)n);
+    const uint32_t sender = q->sender_id > 0 ? (uint32_t)q->sender_id : 0u;
+    ctl_cfg_result_t r = ctl_cfgsrv_handle(&c->srv, ctl, sender, (ctl_cfg_op_t)q->op, index,
+                                           (float)q->value, value, store, n < 0 ? 0u : (size_t)n);
     if (r == CTL_CFG_WRITE && write_block(c, ctl_store_size()) != 0)
         r = ctl_cfgsrv_write_failed(&c->srv);
     return r;
 }
 
-void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, lcm_t *lc, const void *data, uint32_t size)
+/* announce what an accepted request changed in force */
+static void announce(ctrl_config_t *c, ctrl_notify_t *nt, const satmd_ctrl_config_req *q,
+                     ctl_cfg_result_t r, const ctl_param_desc_t *d, float value,
+                     const ctl_config_t *before, const ctl_t *ctl)
+{
+    const ctrl_requester_t who = {q->request_id, q->sender_id};
+    if (q->op == SATMD_CTRL_CONFIG_REQ_OP_SET && r == CTL_CFG_OK && d != NULL) {
+        ctrl_notify_change(nt, d, (double)c->srv.old, (double)value,
+                           SATMD_CTRL_PARAM_CHANGE_SOURCE_SET, &who);
+    } else if (q->op == SATMD_CTRL_CONFIG_REQ_OP_REINIT && r == CTL_CFG_OK) {
+        ctl_config_t after;
+        ctl_cfgsrv_running(ctl, &after);
+        ctrl_notify_diff(nt, before, &after, SATMD_CTRL_PARAM_CHANGE_SOURCE_REINIT, &who);
+    }
+}
+
+void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const void *data,
+                      uint32_t size)
 {
     satmd_ctrl_config_req q;
     if (satmd_ctrl_config_req_decode(data, 0, (int)size, &q) < 0) {
@@ -179,32 +191,40 @@ void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, lcm_t *lc, const void *data,
     }
     const ctl_param_desc_t *d = NULL;
     float value = NAN;
+    ctl_config_t before;
+    ctl_cfgsrv_running(ctl, &before);
     const ctl_cfg_result_t r = serve(c, ctl, &q, &d, &value);
     char why[400], key[64];
     reason(c, r, &q, why, sizeof why);
     snprintf(key, sizeof key, "%s", d != NULL ? d->key : "");
     satmd_ctrl_config_ack a;
     memset(&a, 0, sizeof a);
-    a.utime = now_us();
     a.request_id = q.request_id;
+    a.sender_id = q.sender_id;
     a.op = q.op;
     a.key = key;
     a.value = d != NULL ? (double)value : NAN;
     a.unit = (char *)(d != NULL ? d->unit : "");
     a.result = (int8_t)(r == CTL_CFG_WRITE ? SATMD_CTRL_CONFIG_ACK_RESULT_WRITTEN : (int)r);
     a.reason = why;
-    a.pending = c->srv.pending;
-    a.store_boot = (int8_t)c->boot_code;
-    a.store_last = (int8_t)(c->path == NULL ? CTRL_STORE_NONE : (int)c->srv.last_load);
+    ctrl_config_ack_fill(c, &a);
     a.requests = (int32_t)c->srv.requests;
     a.refused = (int32_t)c->srv.refused;
-    a.saves = (int32_t)c->srv.saves;
-    a.reinits = (int32_t)c->srv.reinits;
-    satmd_ctrl_config_ack_publish(lc, CH_CONFIG_ACK, &a);
+    ctrl_notify_ack(nt, &a);
+    announce(c, nt, &q, r, d, value, &before, ctl);
     static const char *const ops[] = {"get", "set", "save", "load", "defaults", "reinit", "rearm"};
-    if (!c->quiet)
-        fprintf(stderr, "satmd-ctrl: config %s%s%s: %s%s%s\n",
-                q.op >= 0 && q.op <= 6 ? ops[q.op] : "?", key[0] ? " " : "", key,
+    if (!c->quiet || r == CTL_CFG_DENIED || r == CTL_CFG_SENDER)
+        fprintf(stderr, "satmd-ctrl: config %s%s%s (sender %d): %s%s%s\n",
+                q.op >= 0 && q.op <= 6 ? ops[q.op] : "?", key[0] ? " " : "", key, q.sender_id,
                 ctl_cfg_result_name(r), why[0] ? ": " : "", why);
     satmd_ctrl_config_req_decode_cleanup(&q);
+}
+
+void ctrl_config_ack_fill(const ctrl_config_t *c, satmd_ctrl_config_ack *a)
+{
+    a->pending = c->srv.pending;
+    a->store_boot = (int8_t)c->boot_code;
+    a->store_last = (int8_t)(c->path == NULL ? CTRL_STORE_NONE : (int)c->srv.last_load);
+    a->saves = (int32_t)c->srv.saves;
+    a->reinits = (int32_t)c->srv.reinits;
 }

@@ -3,10 +3,15 @@
  *
  *   rig --SATMD_SENSOR (sensor_frame)--> satmd-ctrl --SATMD_CMD (damper_cmd)--> rig
  *   operator --SATMD_PARAMS (ctrl_params)--> satmd-ctrl --SATMD_STATUS (ctrl_status)--> spy/log
+ *   operator --SATMD_CONFIG (ctrl_config_req)--> satmd-ctrl --SATMD_CONFIG_ACK (ctrl_config_ack)
+ *                                                satmd-ctrl --SATMD_PARAM_CHANGE (ctrl_param_change)
  *
- * Modes and signals: satmd_ctrl.c. Parameters from SATMD_PARAMS are range
- * checked and applied at the next step (ctl_set_param); each rejected field
- * is counted and described in telemetry (last_reject).
+ * Modes and signals: satmd_ctrl.c. Writes (SATMD_PARAMS, and every
+ * SATMD_CONFIG request but a read) are taken only from the sender id of
+ * --allow-writes (off by default). Parameters from SATMD_PARAMS are range
+ * checked and applied at the next step (ctl_set_param); each field is
+ * answered on SATMD_CONFIG_ACK, counted and a refusal described in telemetry
+ * (last_reject); every accepted change is announced on SATMD_PARAM_CHANGE.
  */
 #define _GNU_SOURCE
 #include <inttypes.h>
@@ -71,7 +76,8 @@ typedef struct {
     int64_t last_used_seq;
 
     lcm_params_t params;     /* operator requests (SATMD_PARAMS) */
-    ctrl_config_t config;    /* configuration requests (SATMD_CONFIG) and the store */
+    ctrl_config_t config;    /* configuration requests (SATMD_CONFIG), the store, the guard */
+    ctrl_notify_t nt;        /* answers (SATMD_CONFIG_ACK), changes (SATMD_PARAM_CHANGE) */
 
     /* counters kept by the port (the core counts its own in ctl.counters) */
     int64_t frames_received, frames_rejected_decode, frames_skipped;
@@ -173,7 +179,7 @@ static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 {
     (void)channel;
     (void)user;
-    ctrl_config_take(&g.config, &g.app->ctl, g.lcm, rbuf->data, rbuf->data_size);
+    ctrl_config_take(&g.config, &g.app->ctl, &g.nt, rbuf->data, rbuf->data_size);
 }
 
 static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st);
@@ -215,9 +221,13 @@ static bool wait_tick(uint64_t *t_us)
         if (ev < 0)
             break;
         if ((ev & CTRL_EV_IDLE) &&
-            (g.o->mode == CTRL_MODE_LOCKSTEP || ctrl_loop_align_pending(&g.loop)))
+            (g.o->mode == CTRL_MODE_LOCKSTEP || ctrl_loop_align_pending(&g.loop))) {
+            /* no step is coming: requests are taken (and answered) now, between
+             * steps as always, instead of waiting for the rig's next frame */
+            lcm_params_take_idle(&g.params, &g.app->ctl);
             /* idle heartbeat: a rig starting later sees the controller is up */
             publish_status(&g.app->ctl, &g.app->out, &g.app->stats);
+        }
         if (ev & CTRL_EV_IO)
             serve();
         if (ev & CTRL_EV_TIMER) {
@@ -325,6 +335,10 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
     m.switches = k->switches;
     m.params_accepted = g.params.q.accepted;
     m.params_rejected = g.params.q.rejected;
+    m.params_superseded = g.params.q.superseded;
+    m.writes_denied = (int64_t)g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender;
+    m.writer_id = (int8_t)g.config.srv.auth.writer;
+    m.param_changes = g.nt.changes;
     m.last_request_id = g.params.last_request_id;
     m.last_reject = g.params.last_reject;
     satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
@@ -363,12 +377,14 @@ static void report(void)
                 " out of order, %" PRId64 " seq jumps refused, %" PRId64 " resyncs, %" PRId64
                 " restarts, %" PRId64 " skipped, %" PRId64 " lost; %" PRIu32
                 " steps without a frame; params %" PRId64 " accepted, %" PRId64
-                " rejected; overruns %" PRId64 "; jitter p99 %.0f us, max %" PRIu32 " us\n",
+                " rejected (%" PRIu32 " writes refused), %" PRId64 " superseded; overruns %" PRId64 "; jitter p99 %.0f us, max %" PRIu32 " us\n",
                 ctrl_loop_stop_reason(&g.loop, g.stop_after_tick, "last frame"),
                 st->ticks, g.frames_received, g.frames_rejected_decode, k->rejected_nan,
                 k->rejected_range, g.seq.out_of_order, g.seq.jumps_refused, g.seq.resyncs,
                 g.seq.restarts, g.frames_skipped, g.seq.lost,
                 k->missing, (int64_t)g.params.q.accepted, (int64_t)g.params.q.rejected,
+                g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender,
+                (int64_t)g.params.q.superseded,
                 (int64_t)st->overruns + (int64_t)g.loop.timer_missed,
                 loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
 }
@@ -384,8 +400,10 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     g.last_used_seq = -1;
     g.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
     g.period_us = (uint64_t)llround(1e6 / (double)cfg->rate_hz);
-    lcm_params_init(&g.params, o->quiet);
-    ctrl_config_init(&g.config, o->config_file, o->store_boot, &app->ctl.cfg, o->quiet);
+    ctrl_notify_init(&g.nt, NULL, &app->stats.ticks);
+    ctrl_config_init(&g.config, o->config_file, o->store_boot, &app->ctl.cfg,
+                     (uint32_t)o->writer_id, o->quiet);
+    lcm_params_init(&g.params, &g.config.srv.auth, &g.nt, &app->ctl, o->quiet);
     loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
     /* signals, and real-time scheduling before lcm_create: LCM's receive
      * thread inherits the policy */
@@ -402,6 +420,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
                 o->lcm_url ? o->lcm_url : "(default)");
         return 1;
     }
+    g.nt.lc = g.lcm;
     lcm_subscription_t *s_sub = NULL, *p_sub = NULL, *c_sub = NULL;
     if (o->mode == CTRL_MODE_LOCKSTEP)
         g.rx_fd = udpm_direct_open(o->lcm_url, false);

@@ -1,31 +1,118 @@
 /* satmd-ctrl over LCM: operator parameter requests (ctrl_lcm_params.h). */
 #include "ctrl_lcm_params.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "lcmtypes/satmd_ctrl_params.h"
+#include "satmd/ctl_cfgsrv.h"
 #include "satmd/ctl_params.h"
 
 #include "ctrl_loop.h"
 
-void lcm_params_init(lcm_params_t *p, bool quiet)
+void lcm_params_init(lcm_params_t *p, ctl_auth_t *auth, ctrl_notify_t *nt, const ctl_t *ctl,
+                     bool quiet)
 {
     memset(p, 0, sizeof *p);
     ctl_pq_init(&p->q);
+    p->auth = auth;
+    p->nt = nt;
+    p->ctl = ctl;
     p->quiet = quiet;
 }
 
-static void queue_param(lcm_params_t *p, ctl_param_t id, float value)
+/* the online parameter's value in force (with changes accepted and not yet stepped) */
+static double in_force(const lcm_params_t *p, const ctl_param_desc_t *d)
 {
-    if (ctl_pq_push(&p->q, id, value, 0u, NULL) != CTL_PQ_FULL)
-        return;
-    /* counted by the queue */
-    const ctl_param_desc_t *pi = ctl_param_by_online_id(id);
-    snprintf(p->last_reject, sizeof p->last_reject, "%s=%g rejected: parameter queue full",
-             pi ? pi->key : "?", (double)value);
+    if (p->ctl == NULL || d == NULL)
+        return NAN;
+    ctl_config_t run;
+    ctl_cfgsrv_running(p->ctl, &run);
+    return (double)ctl_param_get(&run, d);
+}
+
+/* one answer: field d (NULL: the message as a whole) of who's request */
+static void answer(lcm_params_t *p, const ctrl_requester_t *who, const ctl_param_desc_t *d,
+                   double value, int result, const char *why)
+{
+    satmd_ctrl_config_ack a;
+    memset(&a, 0, sizeof a);
+    a.request_id = who->request_id;
+    a.sender_id = who->sender_id;
+    a.op = SATMD_CTRL_CONFIG_ACK_OP_PARAMS;
+    a.key = (char *)(d != NULL ? d->key : "");
+    a.unit = (char *)(d != NULL ? d->unit : "");
+    a.value = value;
+    a.result = (int8_t)result;
+    a.reason = (char *)why;
+    a.requests = (int32_t)(p->q.accepted + p->q.rejected + p->q.superseded);
+    a.refused = (int32_t)p->q.rejected;
+    a.store_boot = a.store_last = SATMD_CTRL_CONFIG_ACK_STORE_NONE;
+    if (p->nt != NULL)
+        ctrl_notify_ack(p->nt, &a);
+}
+
+static void refuse(lcm_params_t *p, const char *what)
+{
+    snprintf(p->last_reject, sizeof p->last_reject, "%s", what);
     if (!p->quiet)
         fprintf(stderr, "satmd-ctrl: param %s\n", p->last_reject);
+}
+
+static void queue_param(lcm_params_t *p, const ctrl_requester_t *who, ctl_param_t id, float value)
+{
+    const ctl_param_desc_t *d = ctl_param_by_online_id(id);
+    uint32_t replaced = 0u;
+    const ctl_pq_push_t r = ctl_pq_push(&p->q, id, value, (uint32_t)id, &replaced);
+    if (r == CTL_PQ_REPLACED) {
+        char why[200];
+        snprintf(why, sizeof why, "%s superseded by the newer request %lld (%s=%g) before the "
+                 "controller took it", d->key, (long long)who->request_id, d->key, (double)value);
+        answer(p, &p->who[id], d, in_force(p, d), SATMD_CTRL_CONFIG_ACK_RESULT_SUPERSEDED, why);
+    }
+    if (r != CTL_PQ_FULL) {
+        p->who[id] = *who;
+        return;
+    }
+    /* counted by the queue (it holds one per parameter: only with a smaller build) */
+    char why[200];
+    snprintf(why, sizeof why, "%s=%g rejected: parameter queue full", d->key, (double)value);
+    refuse(p, why);
+    answer(p, who, d, in_force(p, d), SATMD_CTRL_CONFIG_ACK_RESULT_RANGE, why);
+}
+
+/* the known online parameter ids as mask bits */
+static int32_t known_mask(void)
+{
+    int32_t known = 0;
+    for (size_t i = 0; i < ctl_params_count(); ++i)
+        if (ctl_params_table()[i].online)
+            known |= (int32_t)1 << ctl_params_table()[i].online_id;
+    return known;
+}
+
+/* false (each field refused and answered) unless the sender may write */
+static bool authorised(lcm_params_t *p, const ctrl_requester_t *who, int32_t fields)
+{
+    const uint32_t sender = who->sender_id > 0 ? (uint32_t)who->sender_id : 0u;
+    const ctl_auth_result_t r = ctl_auth_write(p->auth, sender);
+    if (r == CTL_AUTH_OK)
+        return true;
+    char why[200];
+    ctrl_notify_auth_reason(p->auth->writer, who->sender_id, why, sizeof why);
+    refuse(p, why);
+    const int result = r == CTL_AUTH_DISABLED ? SATMD_CTRL_CONFIG_ACK_RESULT_DENIED
+                                              : SATMD_CTRL_CONFIG_ACK_RESULT_SENDER;
+    for (int id = 0; id < (int)CTL_P_COUNT; ++id) {
+        if (!(fields & ((int32_t)1 << id)))
+            continue;
+        const ctl_param_desc_t *d = ctl_param_by_online_id((ctl_param_t)id);
+        ctl_pq_refuse(&p->q);
+        p->denied++;
+        answer(p, who, d, in_force(p, d), result, why);
+    }
+    return false;
 }
 
 void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
@@ -38,6 +125,7 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
         return;
     }
     p->last_request_id = m.request_id;
+    const ctrl_requester_t who = {m.request_id, m.sender_id};
     /* the field of each online parameter of the table, by its id; its mask bit
      * is 1 << id */
     const float value[CTL_P_COUNT] = {
@@ -47,34 +135,62 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
         [CTL_P_CMD_OFF_V] = m.cmd_off_V,
         [CTL_P_CMD_PASSIVE_V] = m.cmd_passive_V,
         [CTL_P_CMD_FAILSAFE_V] = m.cmd_failsafe_V};
-    int32_t known = 0;
-    for (size_t i = 0; i < ctl_params_count(); ++i)
-        if (ctl_params_table()[i].online)
-            known |= (int32_t)1 << ctl_params_table()[i].online_id;
+    const int32_t known = known_mask();
+    if (!authorised(p, &who, m.mask & known)) {
+        satmd_ctrl_params_decode_cleanup(&m);
+        return;
+    }
     if (m.mask & ~known) {
+        char why[200];
         ctl_pq_refuse(&p->q);
-        snprintf(p->last_reject, sizeof p->last_reject,
-                 "mask 0x%x has unknown bits 0x%x (allowed 0x%x); those ignored",
+        snprintf(why, sizeof why, "mask 0x%x has unknown bits 0x%x (allowed 0x%x); those ignored",
                  (unsigned)m.mask, (unsigned)(m.mask & ~known), (unsigned)known);
+        refuse(p, why);
+        answer(p, &who, NULL, NAN, SATMD_CTRL_CONFIG_ACK_RESULT_UNKNOWN, why);
     }
     for (int id = 0; id < (int)CTL_P_COUNT; ++id)
         if (m.mask & known & ((int32_t)1 << id))
-            queue_param(p, (ctl_param_t)id, value[id]);
+            queue_param(p, &who, (ctl_param_t)id, value[id]);
     satmd_ctrl_params_decode_cleanup(&m);
 }
 
 bool lcm_params_poll(lcm_params_t *p, ctl_param_t *id, float *value)
 {
-    return ctl_pq_pop(&p->q, id, value, NULL);
+    uint32_t tag = 0u;
+    if (!ctl_pq_pop(&p->q, id, value, &tag))
+        return false;
+    /* tag is the parameter id: at most one request per parameter waits */
+    p->cur = p->who[tag < (uint32_t)CTL_P_COUNT ? tag : 0u];
+    p->cur_old = in_force(p, ctl_param_by_online_id(*id));
+    return true;
 }
 
 void lcm_params_result(lcm_params_t *p, ctl_param_t id, float value, ctl_status_t status)
 {
+    const ctl_param_desc_t *d = ctl_param_by_online_id(id);
+    char line[200];
     ctl_pq_count(&p->q, status);
-    if (status == CTL_OK) {
-        char line[200];
+    if (status == CTL_OK)
         ctrl_param_report(id, value, status, p->quiet, line, sizeof line);
+    else
+        ctrl_param_report(id, value, status, p->quiet, p->last_reject, sizeof p->last_reject);
+    if (status == CTL_OK) {
+        answer(p, &p->cur, d, (double)value, SATMD_CTRL_CONFIG_ACK_RESULT_OK, "");
+        if (d != NULL && p->nt != NULL)
+            ctrl_notify_change(p->nt, d, p->cur_old, (double)value,
+                               SATMD_CTRL_PARAM_CHANGE_SOURCE_PARAMS, &p->cur);
         return;
     }
-    ctrl_param_report(id, value, status, p->quiet, p->last_reject, sizeof p->last_reject);
+    answer(p, &p->cur, d, in_force(p, d),
+           status == CTL_E_RANGE ? SATMD_CTRL_CONFIG_ACK_RESULT_RANGE
+                                 : SATMD_CTRL_CONFIG_ACK_RESULT_UNKNOWN,
+           p->last_reject);
+}
+
+void lcm_params_take_idle(lcm_params_t *p, ctl_t *ctl)
+{
+    ctl_param_t id;
+    float value;
+    while (lcm_params_poll(p, &id, &value))
+        lcm_params_result(p, id, value, ctl_set_param(ctl, id, value));
 }

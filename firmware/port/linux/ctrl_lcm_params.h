@@ -1,8 +1,16 @@
 /*
  * satmd-ctrl over LCM: the operator's parameter requests (ctrl_params on
- * SATMD_PARAMS). Each field whose mask bit (1 << online id) is set is queued
- * for the loop (port_poll_param -> ctl_set_param); the outcome is counted and
- * the newest refusal described for ctrl_status (last_reject).
+ * SATMD_PARAMS).
+ *
+ * A message is taken only from the authorised writer (the configuration
+ * server's guard, ctl_auth: --allow-writes ID); otherwise each field of its
+ * mask is refused at once. Each field whose mask bit (1 << online id) is set
+ * is queued for the loop (port_poll_param -> ctl_set_param), at most one per
+ * parameter: a newer request replaces the queued one, which is answered as
+ * superseded. Every field gets one answer (ctrl_config_ack, op OP_PARAMS,
+ * echoing request_id and sender_id: ctrl_notify.h), an accepted one is
+ * announced as ctrl_param_change with the value it replaced. The outcome is
+ * counted and the newest refusal described for ctrl_status (last_reject).
  */
 #ifndef SATMD_CTRL_LCM_PARAMS_H
 #define SATMD_CTRL_LCM_PARAMS_H
@@ -11,16 +19,27 @@
 #include <stdint.h>
 
 #include "satmd/ctl.h"
+#include "satmd/ctl_auth.h"
 #include "satmd/ctl_param_queue.h"
 
+#include "ctrl_notify.h"
+
 typedef struct {
-    ctl_param_queue_t q; /* fields waiting for the next tick; accepted / rejected counts */
+    ctl_param_queue_t q; /* fields waiting for the next tick; accepted / rejected / superseded */
+    ctl_auth_t *auth;    /* who may write (shared with the configuration server) */
+    ctrl_notify_t *nt;   /* answers and changes */
+    const ctl_t *ctl;    /* the controller: the value a request replaces */
+    ctrl_requester_t who[CTL_P_COUNT]; /* the requester of the queued field of each parameter */
+    ctrl_requester_t cur; /* the requester of the field the loop took last */
+    double cur_old;       /* the value in force before it */
     int64_t last_request_id;
+    uint32_t denied;      /* fields refused by the guard (also counted rejected) */
     char last_reject[200];
     bool quiet; /* no message on stderr per request */
 } lcm_params_t;
 
-void lcm_params_init(lcm_params_t *p, bool quiet);
+void lcm_params_init(lcm_params_t *p, ctl_auth_t *auth, ctrl_notify_t *nt, const ctl_t *ctl,
+                     bool quiet);
 
 /* One encoded ctrl_params message. */
 void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size);
@@ -28,7 +47,12 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size);
 /* The oldest queued request; false when none is left. */
 bool lcm_params_poll(lcm_params_t *p, ctl_param_t *id, float *value);
 
-/* Count (and describe a refusal of) a request the loop handed to ctl_set_param. */
+/* Count, answer (and describe a refusal of) a request the loop handed to ctl_set_param. */
 void lcm_params_result(lcm_params_t *p, ctl_param_t id, float value, ctl_status_t status);
+
+/* The loop is idle (lockstep without frames, a fixed-rate loop waiting for its
+ * first frame): take every queued request now (ctl_set_param, between steps),
+ * so that the sender gets its answer without waiting for the rig. */
+void lcm_params_take_idle(lcm_params_t *p, ctl_t *ctl);
 
 #endif

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "satmd/ctl_params.h"
+#include "satmd/ctl_auth.h"
 #include "satmd/ctl_product.h"
 #include "satmd/param_text.h"
 #include "satmd_io/lcm_url.h"
@@ -35,6 +36,9 @@ void ctrl_opts_usage(FILE *f)
             "  --config-file PATH      the stored configuration (read at start: a valid block\n"
             "                          replaces the defaults, --rate/--law/--w/--set apply on top;\n"
             "                          written by `satmd config save`)\n"
+            "  --allow-writes ID       take parameter writes (ctrl_params, every ctrl_config_req\n"
+            "                          but a read) from sender ID (1..15) only; default: writes\n"
+            "                          are off, reads are answered\n"
             "  --print-config          print the resolved configuration as KEY=VALUE and exit\n"
             "  --json                  with --print-config: one JSON object instead, every\n"
             "                          parameter with its unit, type, default, range and value\n"
@@ -73,6 +77,21 @@ static int parse_double(const char *opt, const char *text, double lo, double hi,
     return -1;
 }
 
+/* --allow-writes: a whole sender id 1 .. CTL_AUTH_SENDER_MAX */
+static int parse_writer(const char *text, int *id)
+{
+    char *end = NULL;
+    errno = 0;
+    const long v = strtol(text, &end, 10);
+    if (errno != 0 || end == text || *end != '\0' || v < 1 || v > (long)CTL_AUTH_SENDER_MAX) {
+        fprintf(stderr, "satmd-ctrl: error: --allow-writes '%s': expected a sender id, a whole "
+                        "number in 1 .. %u\n", text, (unsigned)CTL_AUTH_SENDER_MAX);
+        return 2;
+    }
+    *id = (int)v;
+    return -1;
+}
+
 /* one of a fixed set of words; *out = its index */
 static int parse_word(const char *opt, const char *text, const char *const *words, int n,
                       const char *allowed, int *out)
@@ -89,7 +108,7 @@ static int parse_word(const char *opt, const char *text, const char *const *word
 }
 
 enum { O_MODE = 1, O_RATE, O_LAW, O_W, O_SET, O_PRINT, O_URL, O_STATUS, O_RT, O_PRIO,
-       O_DUR, O_LAST, O_QUIET, O_HELP, O_CAN, O_ALIGN, O_JSON, O_CFGFILE, O_PRODUCT };
+       O_DUR, O_LAST, O_QUIET, O_HELP, O_CAN, O_ALIGN, O_JSON, O_CFGFILE, O_PRODUCT, O_WRITER };
 
 static const struct option k_opts[] = {
     {"mode", required_argument, 0, O_MODE},     {"rate", required_argument, 0, O_RATE},
@@ -102,6 +121,7 @@ static const struct option k_opts[] = {
     {"align-us", required_argument, 0, O_ALIGN},
     {"can", required_argument, 0, O_CAN},       {"json", no_argument, 0, O_JSON},
     {"config-file", required_argument, 0, O_CFGFILE}, {"product", no_argument, 0, O_PRODUCT},
+    {"allow-writes", required_argument, 0, O_WRITER},
     {0, 0, 0, 0}};
 
 /* --rate, --law, --w and --set all go through the configuration's text form */
@@ -163,6 +183,7 @@ static int apply(ctrl_opts_t *o, int opt, const char *arg)
             o->prio = (int)d;
         return r;
     case O_DUR: return parse_double("--duration", arg, 0.0, 1e7, &o->duration_s);
+    case O_WRITER: return parse_writer(arg, &o->writer_id);
     case O_LAST: o->exit_on_last = true; return -1;
     case O_ALIGN: return parse_double("--align-us", arg, 0.0, 1e6, &o->align_us);
     case O_QUIET: o->quiet = true; return -1;

@@ -37,6 +37,7 @@ typedef struct {
     bool quiet;            /* --quiet */
     bool print_config;     /* --print-config: print the configuration and exit */
     bool json;             /* --json: --print-config as one JSON object */
+    int writer_id;         /* --allow-writes ID: the sender (1..15) allowed to write; 0: off */
 } ctrl_opts_t;
 
 /* Parse the command line into *o (defaults first). Returns -1 when the
