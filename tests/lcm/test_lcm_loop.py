@@ -146,6 +146,20 @@ def test_online_tuning_halves_rms_velocity(tuning):
     assert 3e-3 < rms_before < 20e-3  # the thesis's order of magnitude: ~8 mm/s
 
 
+def test_tuning_log_analysed_per_parameter_span(tuning):
+    """The change `./satmd set` made is in the log (ctrl_param_change): analyze splits the
+    run there and reports the controller's w in force on each side, with its RMS."""
+    a = _satmd("analyze", tuning["log"], "--json", "--brief", "--plot", "none")
+    assert a.returncode == 0, a.stderr
+    sp = _json(a.stdout)["param_spans"]
+    assert len(sp) == 2 and sp[0]["in_force"]["w_per_s"] == 5000.0
+    assert [(c["key"], c["old"], c["new"], c["sender"]) for c in sp[1]["changed"]] == [
+        ("w_per_s", 5000.0, W_BEST, 1)]
+    assert sp[1]["in_force"]["w_per_s"] == W_BEST and abs(sp[1]["t_from_s"] - T_SET_S) < 1.0
+    assert sp[1]["xd_rms_mps"] < sp[0]["xd_rms_mps"]
+    assert sp[0]["I1"] is None and "not a sweep" in sp[0]["why"]  # a fixed sine: no FRM
+
+
 def test_java_decodes_each_type_by_fingerprint(tuning, tmp_path):
     log = tuning["log"]
     b = runner.build_dir()

@@ -55,8 +55,20 @@ def test_live_loop_joined_by_set_and_follow(built, live_env, tmp_path):
         assert again.returncode == 1 and "already running" in again.stderr
         before = follow(live_env, 4)[1:]  # the first span may hold the start-up transient
         assert all(s["w_per_s"] == 115 for s in before)
+        # a follower running across the change: the span ends at it, the next names it
+        fp = subprocess.Popen([SATMD, "analyze", "--follow", "--json", "--spans", "3",
+                               "--span", "2"], env=live_env, cwd=ROOT, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+        time.sleep(2.5)
         p = satmd("set", "w=15", env=live_env)
         assert p.returncode == 0 and "accepted" in p.stdout, p.stdout + p.stderr
+        fout, ferr = fp.communicate(timeout=60)
+        assert fp.returncode == 0, ferr
+        spans = [json.loads(ln) for ln in fout.splitlines() if ln.strip()]
+        (ch,) = [s for s in spans if s.get("changed")]
+        assert [(c["key"], c["old"], c["new"], c["sender"]) for c in ch["changed"]] == [
+            ("w_per_s", 115.0, 15.0, 1)]
+        assert ch["w_per_s"] == 15 and spans[spans.index(ch) - 1]["w_per_s"] == 115
         follow(live_env, 1)  # the response settles
         after = follow(live_env, 3)
         assert all(s["w_per_s"] == 15 for s in after)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 
-from . import frm, logcheck, rundata, runner
+from . import frm, logcheck, paramspans, rundata, runner
 from .cli_args import PROG, UsageError, add_common, check_band
 from .results import print_one, public, result, warn
 
@@ -119,6 +119,12 @@ def cmd_analyze(args) -> int:
             d["band_requested"] = list(band)
         if args.rms or d["params"].get("excitation.kind") in ("sine", "steps"):
             d["rms"] = _rms_block(run, args.settle)
+        if run.meta.get("ctrl_start") or run.meta.get("param_changes"):
+            # the controller's own parameters, split at its logged changes
+            d["controller"] = {"start": run.meta.get("ctrl_start"),
+                               "changes": len(run.meta.get("param_changes") or [])}
+            d["param_spans"] = paramspans.spans(run, d["band"], args.analysis_rate)
+            d["warnings"] += paramspans.rig_mismatch(run)
     for d in results:
         warn(d)
     png = _draw(args, runs, results, band) if args.plot != "none" else None
@@ -133,6 +139,8 @@ def cmd_analyze(args) -> int:
     else:
         for d in results:
             print_one(d)
+            if "param_spans" in d:
+                paramspans.print_spans(d["param_spans"])
             if "rms" in d:
                 _print_rms(d["rms"])
         if args.plot != "none":

@@ -31,6 +31,7 @@ import sys
 import time
 
 from . import lcm_set, lcmlog, paramtable
+from .sender import SenderError, sender_id
 
 CHANNEL_REQ = "SATMD_CONFIG"
 CHANNEL_ACK = "SATMD_CONFIG_ACK"
@@ -91,7 +92,7 @@ class Client:
         self.req_t, self.ack_t = _types()
         self.lc = lcm.LCM(url or os.environ.get("LCM_DEFAULT_URL", ""))
         self.timeout_s = timeout_s
-        self.sender = lcm_set.sender_id() if sender is None else sender
+        self.sender = sender_id() if sender is None else sender
         self.acks = {}
         self.ignored = 0  # answers to other requests or senders
         self.lc.subscribe(CHANNEL_ACK, self._on_ack)
@@ -183,9 +184,9 @@ def cmd_config(args) -> int:
     from . import live
     try:
         reqs = requests(args.op, args.items)
-        sender = lcm_set.sender_id(args.sender)
+        sender = sender_id(args.sender)
         live.join("config", explicit_url=bool(args.lcm_url))
-    except (ConfigError, paramtable.TableError, lcm_set.SetError) as e:
+    except (ConfigError, paramtable.TableError, SenderError) as e:
         print(f"satmd: error: config {e}", file=sys.stderr)
         return 2
     except live.LiveError as e:

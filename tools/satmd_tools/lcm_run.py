@@ -111,7 +111,7 @@ def _inside(model, sets, config, out_dir, realtime, ctrl_args, rig_args, at_set,
     mode, ctl_sets = ctl_config(model, sets, config)
     if at_set and not any(a.startswith("--allow-writes") for a in ctrl_args):
         # the online changes are this tool's: writes from the operator's sender id only
-        from .lcm_set import sender_id
+        from .sender import sender_id
         ctrl_args = [*ctrl_args, f"--allow-writes={sender_id()}"]
     if mode != "sampled":
         raise LoopError(f"model '{model}' has a continuous controller (evaluated at the "

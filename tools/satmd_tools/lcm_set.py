@@ -27,11 +27,10 @@ import time
 from struct import error as struct_error
 
 from . import lcm_url, lcmlog, paramtable
+from .sender import SENDER_ENV, SENDER_MAX, SenderError, sender_id
 
 CHANNEL_PARAMS = "SATMD_PARAMS"
 CHANNEL_ACK = "SATMD_CONFIG_ACK"
-SENDER_ENV = "SATMD_SENDER"
-SENDER_MAX = 15
 RESULTS = ("ok", "pending", "written", "unknown", "range", "store", "bad-op", "init",
            "denied", "sender", "superseded")
 
@@ -45,20 +44,6 @@ def _types():
     from satmd.ctrl_config_ack import ctrl_config_ack
     from satmd.ctrl_params import ctrl_params
     return ctrl_params, ctrl_config_ack
-
-
-def sender_id(text=None) -> int:
-    """The sender id: text (--sender), else $SATMD_SENDER, else 1; SetError unless 1..15."""
-    src = "--sender" if text is not None else SENDER_ENV
-    if text is None:
-        text = os.environ.get(SENDER_ENV, "1")
-    try:
-        v = int(str(text).strip())
-    except ValueError:
-        v = None
-    if v is None or not 1 <= v <= SENDER_MAX:
-        raise SetError(f"{src} '{text}': a sender id is a whole number in 1 .. {SENDER_MAX}")
-    return v
 
 
 def result_name(r: int) -> str:
@@ -192,7 +177,7 @@ def cmd_set(args) -> int:
     try:
         values = parse(args.assignments, check=not args.no_check)
         sender = sender_id(args.sender)
-    except SetError as e:
+    except (SetError, SenderError) as e:
         print(f"satmd: error: set {e}", file=sys.stderr)
         return 2
     url = args.lcm_url or os.environ.get("LCM_DEFAULT_URL", "")

@@ -28,11 +28,11 @@ import sys
 
 import numpy as np
 
-from . import binaries, eventlog, logcheck, paramtable, rundata, truthseries
+from . import binaries, eventlog, logcheck, paramspans, paramtable, rundata, truthseries
 from .rundata import RunDataError
 
 MAX_INTERP_GAP_SAMPLES = 16   # 8 ms at 2 kHz: linear interpolation is exact to < 0.01 %
-_NEEDED = ("rig_truth", "run_info", "ctrl_status")
+_NEEDED = ("rig_truth", "run_info", "ctrl_status", "ctrl_param_change")
 TRUTH_COLUMNS = rundata.COLUMNS + ("f_exc_hz",)
 
 
@@ -52,7 +52,7 @@ def load_types():
     import importlib
     out = {}
     for name in ("rig_truth", "run_info", "ctrl_status", "sensor_frame", "damper_cmd",
-                 "ctrl_params"):
+                 "ctrl_params", "ctrl_param_change", "ctrl_config_ack"):
         try:
             mod = importlib.import_module(f"satmd.{name}")
         except ImportError:
@@ -187,9 +187,10 @@ class _Events:
         self.counts = {"events": 0, "unknown_type": 0, "decode_errors": 0,
                        "by_channel": {}, "by_type": {}}
         self.truth_payloads = []
-        self.info_final = self.info_last = self.status_last = None
+        self.info_final = self.info_last = self.status_last = self.status_first = None
         self.info_start = False
         self.settings = []  # (last_seq, law, w_per_s) of each valid ctrl_status
+        self.changes = []   # (ctrl_param_change, truth batches logged before it)
         self.tally = {}
 
     def read(self, path):
@@ -219,10 +220,13 @@ class _Events:
                 self.info_final = msg
             elif msg.sim_s == 0.0:
                 self.info_start = True
+        elif cls.__name__ == "ctrl_param_change":
+            self.changes.append((msg, len(self.truth_payloads)))
         elif not _status_ok(msg):
             self.counts["status_invalid"] = self.counts.get("status_invalid", 0) + 1
         else:
             self.status_last = msg
+            self.status_first = self.status_first or msg
             self.settings.append((msg.last_seq, int(msg.law), float(msg.w_per_s)))
 
     def count(self):
@@ -307,6 +311,11 @@ def load(path: str, allow_gaps: bool = False) -> rundata.RunData:
         meta["ctrl_status"] = _status_dict(evs.status_last)
     if evs.settings:
         meta["ctrl_epochs"] = _epochs(evs.settings, series.seq, series.t_end)
+    if evs.status_first is not None:
+        meta["ctrl_start"] = paramspans.start_values(evs.status_first)
+    if evs.changes:
+        meta["param_changes"] = paramspans.changes(evs.changes, evs.truth_payloads,
+                                                   evs.truth_cls, float(series.cols["t_s"][0]))
     if long_gaps:
         meta["warnings"] = [f"{len(long_gaps)} gaps longer than {MAX_INTERP_GAP_SAMPLES} "
                             f"samples (longest {longest[1]}) interpolated: the indices are "
@@ -318,12 +327,13 @@ def load(path: str, allow_gaps: bool = False) -> rundata.RunData:
 
 
 def write_run(path: str, run: rundata.RunData, batch: int = 4, channel_prefix="SATMD_",
-              drop_batches=(), repeat_batches=(), status=None) -> None:
+              drop_batches=(), repeat_batches=(), status=None, changes=None) -> None:
     """Write a RunData as an lcm-logger-format log (run_info + rig_truth batches).
 
     For tests and for converting rig-emu .npy runs into logs; drop_batches / repeat_batches
     (batch numbers) simulate loss and duplication on the wire. status: {batch number:
-    (law, w_per_s)} writes a ctrl_status naming that batch's frame after it.
+    (law, w_per_s)} writes a ctrl_status naming that batch's frame after it. changes:
+    {batch number: [(key, old, new), ...]} writes a ctrl_param_change each after it.
     """
     import lcm
 
@@ -364,6 +374,12 @@ def write_run(path: str, run: rundata.RunData, batch: int = 4, channel_prefix="S
             st.law, st.w_per_s = status[b]
             st.rt_note = st.last_reject = ""
             ev.write_event(m.utime, channel_prefix + "STATUS", st.encode())
+        for key, old, new in (changes or {}).get(b, ()):
+            c = types["ctrl_param_change"]()
+            c.utime, c.step, c.request_id, c.sender_id = m.utime, b, 1000 + b, 1
+            c.key, c.unit, c.old_value, c.new_value = key, "", float(old), float(new)
+            c.changes = c.request_id
+            ev.write_event(m.utime, channel_prefix + "PARAM_CHANGE", c.encode())
     info.is_final = True
     info.sim_s = float(run["t_s"][-1])
     info.wall_s = float(run.meta.get("wall_s", 0.0))

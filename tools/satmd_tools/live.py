@@ -187,10 +187,10 @@ def cmd_live(a) -> int:
     try:
         if a.stop:
             return stop(ns)
-        from .lcm_set import SetError, sender_id
+        from .sender import SenderError, sender_id
         try:
             a.writer = sender_id(a.writer)
-        except SetError as e:
+        except SenderError as e:
             raise LiveError(f"--allow-writes: {e}") from None
         if not lcm_netns.available()[0]:
             raise LiveError(f"cannot create network namespaces here ({lcm_netns.available()[1]})")
