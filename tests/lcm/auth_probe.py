@@ -13,6 +13,8 @@ Prints one JSON object with what the bus and the tools showed. Scenarios:
               another request id: `./satmd set w=30`
   flood       --allow-writes 1, lockstep: 100 ctrl_params for w_per_s (1 .. 100, one
               request id each) between two frames
+  reinit      --allow-writes 1: `./satmd config set` of two staged entries, `reinit`, then
+              `defaults` + `reinit`
 
 Works with message types that have no sender_id (an older build): the field is then
 not set, so that the same scenarios can be run against it.
@@ -249,5 +251,23 @@ def run_flood():
     return out
 
 
-print(json.dumps({"anonymous": run_anonymous, "idle": run_idle, "forged": run_forged,
+def run_reinit():
+    c = start(*WRITER)
+    frames(3)
+    out = {}
+    for name, args in (("stage", ("set", "hp_corner_hz=2.5", "stale_limit=7")),
+                       ("reinit", ("reinit",)), ("defaults", ("defaults",)),
+                       ("reinit2", ("reinit",))):
+        t, res = satmd_bg("config", *args, "--json")
+        while t.is_alive():
+            pump(0.02)
+        pump(0.1)
+        out[name] = {"rc": res["rc"], "answers": [json.loads(ln) for ln in res["out"].splitlines()
+                                                  if ln.strip()],
+                     "changes": changes()}
+    stop(c)
+    return out
+
+
+print(json.dumps({"anonymous": run_anonymous, "reinit": run_reinit, "idle": run_idle, "forged": run_forged,
                   "flood": run_flood}[SCENARIO]()))

@@ -10,7 +10,8 @@ namespace (tests/lcm/auth_probe.py drives it):
 * with no controller, a forger echoing the request id in ctrl_status (and answering
   another request id) does not make `./satmd set` report "accepted";
 * 100 requests for one key between two frames: the newest is in force, 99 answered as
-  superseded, none unanswered, one change announced.
+  superseded, none unanswered, one change announced;
+* staged entries are announced when a reinit puts them in force (and back after defaults).
 Before the fix (the same probe against the previous build, AUTH_PROBE_OLD=1): the
 anonymous message set law 0 and all voltages 0; the idle set exited 1 "no controller
 acknowledged" while w_per_s became 30; the forged status gave exit 0 "accepted"; the
@@ -116,3 +117,19 @@ def test_flood_of_one_key_newest_wins_none_unanswered(built):
     assert r["ok"] == [[10099, 100.0]] and r["superseded"] == 99
     assert r["final"]["params_superseded"] == 99 and r["final"]["params_rejected"] == 0
     assert [(c["old"], c["new"], c["rid"]) for c in r["changes"]] == [(115.0, 100.0, 10099)]
+
+
+def test_reinit_announces_each_entry_it_changed(built):
+    r = probe("reinit")
+    assert r["stage"]["rc"] == 0 and [a["result"] for a in r["stage"]["answers"]] == [
+        "pending", "pending"]
+    assert r["stage"]["changes"] == []  # staged: not in force yet
+    ch = r["reinit"]["changes"]
+    rid = r["reinit"]["answers"][0]["request_id"]
+    assert sorted((c["key"], c["new"], c["source"], c["rid"]) for c in ch) == [
+        ("hp_corner_hz", 2.5, 2, rid), ("stale_limit", 7.0, 2, rid)]
+    back = r["reinit2"]["changes"][len(ch):]
+    assert sorted((c["key"], c["old"], c["source"]) for c in back) == [
+        ("hp_corner_hz", 2.5, 2), ("stale_limit", 7.0, 2)]
+    assert {c["key"]: c["new"] for c in back} == {c["key"]: c["old"] for c in ch}
+    assert [c["n"] for c in r["reinit2"]["changes"]] == [1, 2, 3, 4]

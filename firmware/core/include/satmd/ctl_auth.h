@@ -25,6 +25,12 @@ extern "C" {
 
 #define CTL_AUTH_SENDER_MAX 15u /* sender ids 1..15 on every bus; 0 = anonymous */
 
+/* The writer a board's image allows (ctl_auth_init(&a, SATMD_WRITER_ID)): 0, writes off,
+ * unless the build sets it (-DSATMD_WRITER_ID=1 for the HIL and test images). */
+#ifndef SATMD_WRITER_ID
+#define SATMD_WRITER_ID 0u
+#endif
+
 typedef enum {
     CTL_AUTH_OK = 0,       /* the authorised writer */
     CTL_AUTH_DISABLED = 1, /* writes are off on this controller */
