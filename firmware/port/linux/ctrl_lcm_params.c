@@ -9,6 +9,7 @@
 #include "satmd/ctl_cfgsrv.h"
 #include "satmd/ctl_params.h"
 
+#include "ctrl_cfgfile.h"
 #include "ctrl_loop.h"
 
 void lcm_params_init(lcm_params_t *p, ctl_auth_t *auth, ctrl_notify_t *nt, const ctl_t *ctl,
@@ -100,7 +101,7 @@ static bool authorised(lcm_params_t *p, const ctrl_requester_t *who, int32_t fie
     if (r == CTL_AUTH_OK)
         return true;
     char why[200];
-    ctrl_notify_auth_reason(p->auth->writer, who->sender_id, why, sizeof why);
+    ctrl_config_auth_reason(p->auth->writer, who->sender_id, why, sizeof why);
     refuse(p, why);
     const int result = r == CTL_AUTH_DISABLED ? SATMD_CTRL_CONFIG_ACK_RESULT_DENIED
                                               : SATMD_CTRL_CONFIG_ACK_RESULT_SENDER;

@@ -1,7 +1,6 @@
 /* satmd-ctrl: answers and change announcements on LCM (ctrl_notify.h). */
 #include "ctrl_notify.h"
 
-#include <stdio.h>
 #include <string.h>
 #include <sys/time.h>
 
@@ -60,14 +59,3 @@ void ctrl_notify_diff(ctrl_notify_t *n, const ctl_config_t *before, const ctl_co
     }
 }
 
-void ctrl_notify_auth_reason(uint32_t writer, int sender, char *buf, size_t len)
-{
-    if (writer == 0u)
-        snprintf(buf, len, "writes are disabled on this controller (start satmd-ctrl with "
-                           "--allow-writes ID)");
-    else if (sender <= 0)
-        snprintf(buf, len, "anonymous request (sender 0) refused: the authorised writer is %u",
-                 (unsigned)writer);
-    else
-        snprintf(buf, len, "sender %d is not the authorised writer (%u)", sender, (unsigned)writer);
-}

@@ -52,9 +52,6 @@ void ctrl_notify_ack(ctrl_notify_t *n, satmd_ctrl_config_ack *a);
 void ctrl_notify_change(ctrl_notify_t *n, const ctl_param_desc_t *d, double old_value,
                         double new_value, int source, const ctrl_requester_t *who);
 
-/* Why a write of sender was refused by the guard of writer (0: writes off). */
-void ctrl_notify_auth_reason(uint32_t writer, int sender, char *buf, size_t len);
-
 /* Every entry that differs between before and after (a re-initialise). */
 void ctrl_notify_diff(ctrl_notify_t *n, const ctl_config_t *before, const ctl_config_t *after,
                       int source, const ctrl_requester_t *who);
