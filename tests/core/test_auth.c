@@ -4,7 +4,9 @@
  * answers; with writes enabled for sender 1 a write from sender 3 or an
  * anonymous one (0) is refused as SENDER and changes nothing, sender 1's is
  * applied, with the old value kept; every decision counted; the change finder
- * names exactly the entries a re-initialise changed.
+ * names exactly the entries a re-initialise changed; a re-initialise keeps the
+ * online changes made outside the server (the parameter queue) and reverts
+ * them only after DEFAULTS.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -152,6 +154,42 @@ static void test_changes_of_reinit(void **state)
                 (found[1] == index_of("hp_corner_hz") && found[0] == index_of("stale_limit")));
 }
 
+static void test_reinit_keeps_changes_from_the_queue(void **state)
+{
+    (void)state;
+    static ctl_t ctl;
+    ctl_cfgsrv_t s;
+    setup(&ctl, &s);
+    ctl_cfgsrv_allow_writes(&s, 1u);
+    const float law0 = (float)ctl.cfg.law;
+    /* the queue's path (OP_PARAM, ctrl_params): not through the server */
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_LAW, (float)CTL_LAW_VBG), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_CMD_ON_V, 9.0f), CTL_OK);
+    ctl_in_t in;
+    memset(&in, 0, sizeof in);
+    in.period_s = 1.0f / ctl.cfg.rate_hz;
+    in.valid = true;
+    ctl_out_t out;
+    (void)ctl_step(&ctl, &in, &out);
+    assert_int_equal(set(&s, &ctl, 1u, "hp_corner_hz", 2.0f, NULL), CTL_CFG_PENDING);
+    /* and one more after the staging */
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 30.0f), CTL_OK);
+    ctl_config_t before;
+    ctl_cfgsrv_running(&ctl, &before);
+    assert_int_equal(op(&s, &ctl, 1u, CTL_CFG_REINIT), CTL_CFG_OK);
+    assert_true(ctl.cfg.law == CTL_LAW_VBG && ctl.cfg.cmd_on_V == 9.0f && ctl.cfg.w_per_s == 30.0f);
+    assert_true(ctl.cfg.hp_corner_hz == 2.0f);
+    ctl_config_t after;
+    ctl_cfgsrv_running(&ctl, &after);
+    assert_int_equal(ctl_cfgsrv_next_change(&before, &after, 0u), index_of("hp_corner_hz"));
+    assert_int_equal(ctl_cfgsrv_next_change(&before, &after, index_of("hp_corner_hz") + 1u),
+                     (uint32_t)ctl_params_count()); /* nothing else moved */
+    /* DEFAULTS stages everything, the online entries too */
+    assert_int_equal(op(&s, &ctl, 1u, CTL_CFG_DEFAULTS), CTL_CFG_PENDING);
+    assert_int_equal(op(&s, &ctl, 1u, CTL_CFG_REINIT), CTL_CFG_OK);
+    assert_true((float)ctl.cfg.law == law0 && ctl.cfg.cmd_on_V == 10.0f && ctl.cfg.w_per_s == 115.0f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -159,6 +197,7 @@ int main(void)
         cmocka_unit_test(test_off_by_default),
         cmocka_unit_test(test_one_writer),
         cmocka_unit_test(test_changes_of_reinit),
+        cmocka_unit_test(test_reinit_keeps_changes_from_the_queue),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

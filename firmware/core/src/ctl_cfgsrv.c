@@ -15,6 +15,7 @@ void ctl_cfgsrv_init(ctl_cfgsrv_t *s, const ctl_config_t *running, ctl_store_sta
     s->saves = 0u;
     s->loads = 0u;
     s->reinits = 0u;
+    s->whole = false;
     ctl_auth_init(&s->auth, 0u);
     s->old = 0.0f;
 }
@@ -77,9 +78,19 @@ static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc
     return r;
 }
 
+/* the running online entries into the staged configuration */
+static void follow_online(ctl_cfgsrv_t *s, const ctl_t *ctl)
+{
+    const ctl_config_t run = running_of(ctl);
+    ctl_params_apply_online(&s->staged, &run);
+}
+
 static ctl_cfg_result_t do_reinit(ctl_cfgsrv_t *s, ctl_t *ctl)
 {
     const ctl_param_desc_t *bad = NULL;
+    if (!s->whole) {
+        follow_online(s, ctl); /* changed by the parameter queue since they were staged */
+    }
     if (ctl_params_check_config(&s->staged, &bad) != CTL_OK) {
         s->bad = bad;
         return CTL_CFG_RANGE;
@@ -88,6 +99,7 @@ static ctl_cfg_result_t do_reinit(ctl_cfgsrv_t *s, ctl_t *ctl)
         return CTL_CFG_INIT;
     }
     s->pending = false;
+    s->whole = false;
     s->reinits++;
     const float hold_steps = CTL_CFG_REINIT_HOLD_S * s->staged.rate_hz;
     ctl_hold_failsafe(ctl, (uint32_t)hold_steps + 1u);
@@ -106,6 +118,7 @@ static ctl_cfg_result_t do_load(ctl_cfgsrv_t *s, const uint8_t *store, size_t st
     }
     s->staged = c;
     s->pending = true;
+    s->whole = true;
     return CTL_CFG_PENDING;
 }
 
@@ -166,6 +179,7 @@ static ctl_cfg_result_t serve(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op, uint
     case CTL_CFG_DEFAULTS:
         ctl_config_default(&s->staged);
         s->pending = true;
+        s->whole = true;
         r = CTL_CFG_PENDING;
         break;
     case CTL_CFG_REINIT:
@@ -187,6 +201,9 @@ ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, uint32_t sender,
 {
     s->requests++;
     s->bad = NULL;
+    if (!s->pending) {
+        s->staged = running_of(ctl); /* nothing staged: follow every change in force */
+    }
     ctl_cfg_result_t r = authorise(s, sender, op);
     if (r == CTL_CFG_OK) {
         r = serve(s, ctl, op, index, value, value_out, store, store_len);

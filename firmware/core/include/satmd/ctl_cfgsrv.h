@@ -25,6 +25,12 @@
  * another sender. A port that logs changes compares the running configuration
  * (ctl_cfgsrv_running) before and after a request (ctl_cfgsrv_next_change);
  * after a SET, old holds the entry's value before it.
+ *
+ * Online entries may also change outside the server (a port's parameter
+ * queue, ctl_set_param): the staged configuration follows the running one
+ * while nothing is staged, and a REINIT after SETs of staged entries keeps
+ * the online entries in force; only after LOAD or DEFAULTS does a REINIT
+ * apply the staged online entries (the whole block or the defaults).
  */
 #ifndef SATMD_CTL_CFGSRV_H
 #define SATMD_CTL_CFGSRV_H
@@ -79,6 +85,9 @@ typedef struct {
     uint32_t saves;               /* blocks written (SAVE) */
     uint32_t loads;               /* LOAD requests */
     uint32_t reinits;             /* re-initialisations done */
+    bool whole;                   /* staged holds a whole configuration (LOAD, DEFAULTS):
+                                     REINIT applies its online entries too; otherwise
+                                     they follow the running ones */
     ctl_auth_t auth;              /* who may write (off after ctl_cfgsrv_init) */
     float old;                    /* value of the entry before the newest SET */
 } ctl_cfgsrv_t;
