@@ -42,3 +42,27 @@ def test_message_mask_and_fields():
     assert (m.w_per_s, m.law, m.cmd_off_V, m.request_id) == (115.0, 2, 0.5, 7)
     # out of range passes with check=False, so the controller's own refusal can be tested
     assert lcm_set.parse(["w=-1"], check=False) == {"w_per_s": -1.0}
+
+
+def test_message_carries_the_sender():
+    m = lcm_set.message({"w_per_s": 30.0}, 9, sender=4)
+    assert (m.request_id, m.sender_id) == (9, 4)
+
+
+@pytest.mark.parametrize("cmd", [("set", "w=30"), ("config", "get", "w_per_s")])
+@pytest.mark.parametrize("sender, shown", [("0", "'0'"), ("16", "'16'"), ("x", "'x'"),
+                                            ("2.5", "'2.5'")])
+def test_sender_outside_1_to_15_is_refused(cmd, sender, shown):
+    p = run_satmd(*cmd, "--sender", sender, "--timeout", "0.1")
+    assert p.returncode == 2, p.stderr
+    line = p.stderr.strip()
+    assert "\n" not in line and f"--sender {shown}" in line and "1 .. 15" in line, line
+
+
+def test_sender_from_the_environment(monkeypatch):
+    from satmd_tools import sender
+    monkeypatch.setenv("SATMD_SENDER", "7")
+    assert sender.sender_id() == 7 and sender.sender_id("3") == 3
+    monkeypatch.setenv("SATMD_SENDER", "99")
+    with pytest.raises(sender.SenderError, match="SATMD_SENDER '99'"):
+        sender.sender_id()

@@ -60,6 +60,7 @@ def test_spans_between_the_controllers_changes(log):
     assert sp[1]["in_force"]["w_per_s"] == 30.0 and sp[1]["in_force"]["law"] == "passive"
     assert sp[2]["in_force"]["law"] == "davbg" and sp[2]["in_force"]["cmd_on_V"] == 8.0
     assert any("the controller ran law=passive" in w for w in d["warnings"])
+    assert any("the whole-run indices mix 3 settings" in w for w in d["warnings"])
     assert d["controller"]["start"]["law"] == "passive" and d["controller"]["changes"] == 3
     # per-span response
     sel = (run["t_s"] >= sp[1]["t_from_s"]) & (run["t_s"] < sp[1]["t_to_s"])

@@ -125,6 +125,11 @@ def cmd_analyze(args) -> int:
                                "changes": len(run.meta.get("param_changes") or [])}
             d["param_spans"] = paramspans.spans(run, d["band"], args.analysis_rate)
             d["warnings"] += paramspans.rig_mismatch(run)
+            if len(d["param_spans"]) > 1:
+                d["warnings"].append(
+                    f"the controller's parameters changed during the run "
+                    f"({d['controller']['changes']} changes): the whole-run indices mix "
+                    f"{len(d['param_spans'])} settings; param_spans has each span's")
     for d in results:
         warn(d)
     png = _draw(args, runs, results, band) if args.plot != "none" else None
