@@ -30,6 +30,7 @@ typedef struct {
     const char *path;          /* --config-file, or NULL */
     int boot_code;             /* ctrl_config_ack.STORE_*: the block at start */
     int save_errno;            /* errno of the newest failed block write */
+    uint32_t last_sender;      /* sender of the newest request (for the reason text) */
     uint8_t block[CTRL_CONFIG_BLOCK_MAX];
     bool quiet;
 } ctrl_config_t;
@@ -39,6 +40,8 @@ typedef struct {
  * path exists but cannot be read (a directory, no permission). */
 int ctrl_config_boot(const char *path, ctl_config_t *cfg, bool quiet);
 
+/* Writes are off (the server's guard); ctl_cfgsrv_allow_writes(&c->srv, ID)
+ * takes them from sender ID (satmd-ctrl --allow-writes). */
 void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
                       const ctl_config_t *running, bool quiet);
 
@@ -52,6 +55,9 @@ ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender
  * unknown names what was asked for (a key, "index 40"). */
 void ctrl_config_reason(const ctrl_config_t *c, ctl_cfg_result_t r, int op, double value,
                         const char *unknown, char *buf, size_t len);
+
+/* Why the guard of writer (0: writes off) refused a write of sender. */
+void ctrl_config_auth_reason(uint32_t writer, int sender, char *buf, size_t len);
 
 /* STORE_* of the newest LOAD (CTRL_STORE_NONE without a store) */
 int ctrl_config_store_last(const ctrl_config_t *c);
