@@ -44,10 +44,13 @@ BOARD_stm32f407 := firmware/port/cortexm/stm32f4 firmware/port/cortexm/stm32f4/s
 BOARD_s32k144   := firmware/port/cortexm/s32k144 firmware/port/cortexm/s32k144/s32k144.ld \
                    SysTick_Handler,ADC0_IRQHandler,cm4_default_handler 80 -DSATMD_HIL_CAN=1
 # test boards: built the same way, no budgets. mps2hil: the port under qemu -M mps2-an386,
-# its CAN bus a replay of recorded frames read by semihosting (make test-target)
+# its CAN bus a replay of recorded frames read by semihosting (make test-target), writes
+# from sender 1; mps2hilro: the same built without SATMD_WRITER_ID (writes off)
 TBOARD_mps2hil  := firmware/port/cortexm/mps2_hil firmware/port/cortexm/mps2/mps2_an386.ld \
                    cm4_default_handler 25 -DSATMD_HIL_CAN=1 -DSATMD_WRITER_ID=1 \
                    firmware/port/cortexm/semihost.c
+TBOARD_mps2hilro := firmware/port/cortexm/mps2_hil firmware/port/cortexm/mps2/mps2_an386.ld \
+                   cm4_default_handler 25 -DSATMD_HIL_CAN=1 firmware/port/cortexm/semihost.c
 
 ARM_BOARDS  := $(sort $(patsubst BOARD_%,%,$(filter BOARD_%,$(.VARIABLES))))
 ARM_TBOARDS := $(sort $(patsubst TBOARD_%,%,$(filter TBOARD_%,$(.VARIABLES))))

@@ -205,7 +205,7 @@ static void test_param_auth(const ctl_t *ctl)
     CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
     CHECK(canode_param_pending(&n) == 0u && n_sent == 1u);
     canc_msg_data_t a = decoded(0);
-    CHECK(a.msg == CANC_MSG_CTRL_PARAM_ACK && a.u.ack.result == CANC_RESULT_DISABLED &&
+    CHECK(a.msg == CANC_MSG_CTRL_PARAM_ACK && a.u.ack.result == CANC_RESULT_DENIED &&
           a.u.ack.sender == 2u && a.u.ack.token == 5u && a.u.ack.param == 1u);
     canode_allow_writes(&n, 2u);
     f = op_param_from(1u, 1u, 30.0f, 3u, 6u); /* not the writer */

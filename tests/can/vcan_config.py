@@ -194,7 +194,7 @@ def check(res):
     assert load["result"] == "store" and "crc" in load["reason"]
     assert res["report3"]["store_boot"] == 5 and res["report3"]["store_fallbacks"] == 1
     off_set, off_get = res["disabled"]
-    assert off_set["result"] == "disabled" and "writes are disabled" in off_set["reason"]
+    assert off_set["result"] == "denied" and "writes are disabled" in off_set["reason"]
     assert off_get["result"] == "ok" and res["report4"]["writes_disabled"] >= 1
     get_w, set_w, foreign = res["cli"]
     assert get_w["rc"] == 0 and get_w["answers"][0]["key"] == "w_per_s"

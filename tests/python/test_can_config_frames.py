@@ -81,11 +81,11 @@ def test_op_and_result_codes_are_the_servers(db):
     res = db.get_message_by_name("CTRL_CONFIG_ACK").get_signal_by_name("result")
     names = {int(k): str(v) for k, v in res.choices.items()}
     # 0 .. 7 as ctrl_config_ack (LCM) names them, then the refusals of both answers
-    assert [names[i] for i in range(8)] == [r.upper().replace("-", "_") for r in lcm_config.RESULTS]
-    assert (names[8], names[9], names[11]) == ("DISABLED", "SENDER", "FULL")
+    assert [names[i] for i in range(10)] == [r.upper().replace("-", "_") for r in lcm_config.RESULTS[:10]]
+    assert (names[8], names[9], names[11]) == ("DENIED", "SENDER", "FULL")
     pres = db.get_message_by_name("CTRL_PARAM_ACK").get_signal_by_name("result")
     assert {int(k): str(v) for k, v in pres.choices.items()} == {
-        0: "ACCEPTED", 2: "RANGE", 3: "UNKNOWN", 8: "DISABLED", 9: "SENDER", 10: "SUPERSEDED",
+        0: "ACCEPTED", 2: "RANGE", 3: "UNKNOWN", 8: "DENIED", 9: "SENDER", 10: "SUPERSEDED",
         11: "FULL"}
 
 

@@ -290,12 +290,12 @@ def _operator(lines):
 def test_hil_over_can_replay_matches_satmd_ctrl(built, tmp_path):
     """The emulator's recorded rig motion as CAN frames (tests/target/hil_frames.c:
     parameter and configuration requests, a lost frame, a corrupted one, samples without
-    data), once through satmd-ctrl --mode lockstep (writes from sender 1; its SocketCAN path
+    data), once through satmd-ctrl --mode lockstep --allow-writes 1 (its SocketCAN path
     reading the log through cansock's replay) and once through the Cortex-M port's
     hardware-in-the-loop path under qemu mps2-an386 built with SATMD_WRITER_ID=1 (the
     frames read by semihosting): the CTRL_CMD, CTRL_PARAM_ACK, CTRL_CONFIG_ACK and
     CTRL_PARAM_CHANGE frames are the same bytes."""
-    host, board, report = _hil_both(tmp_path, "satmd-mps2hil.elf", [])
+    host, board, report = _hil_both(tmp_path, "satmd-mps2hil.elf", ["--allow-writes", "1"])
     cmds = [_cmd_fields(ln) for ln in host if ln.startswith("080#")]
     print(f"\nHIL replay: {len(host)} answer frames from satmd-ctrl, {len(board)} from the "
           f"Cortex-M image; {len(set(c[0] for c in cmds))} distinct command levels")
@@ -321,6 +321,19 @@ def test_hil_over_can_replay_matches_satmd_ctrl(built, tmp_path):
     assert len(set(c[0] for c in cmds)) >= 3
     assert sum(1 for c in cmds if c[2] & 0x01) > 100        # ON steps
     assert any(c[2] & 0x08 for c in cmds)                   # fail-safe
+
+
+def test_hil_writes_refused_without_a_writer(built, tmp_path):
+    """The same frames to an image built without SATMD_WRITER_ID and to satmd-ctrl without
+    --allow-writes: every write refused as disabled (OP_PARAM and every OP_CONFIG but the
+    GET), nothing changed, the GET answered; both sides byte-identical."""
+    host, board, report = _hil_both(tmp_path, "satmd-mps2hilro.elf", [])
+    assert len(host) == len(board) and host == board, _first_difference(host, board)
+    ops = _operator(host)
+    assert not [o for o in ops if o[0] == "312"]            # no change in force
+    assert [a[1] for a in ops if a[0] == "301"] == [8] * 6  # DENIED
+    assert [c[1] for c in ops if c[0] == "311"] == [0, 8, 8, 8, 8, 8, 8]
+    assert report["params_accepted"] == 0 and report["writes_disabled"] == 6 + 6
 
 
 def test_hil_board_steps_on_its_own_ticks_when_the_rig_is_silent(built, tmp_path):

@@ -33,8 +33,8 @@ from . import can_wire
 
 OPS = ("get", "set", "save", "load", "defaults", "reinit", "rearm")
 RESULTS = {0: "ok", 1: "pending", 2: "written", 3: "unknown", 4: "range", 5: "store",
-           6: "bad-op", 7: "init", 8: "disabled", 9: "sender", 10: "superseded", 11: "full"}
-PARAM_RESULTS = {0: "ok", 2: "range", 3: "unknown", 8: "disabled", 9: "sender",
+           6: "bad-op", 7: "init", 8: "denied", 9: "sender", 10: "superseded", 11: "full"}
+PARAM_RESULTS = {0: "ok", 2: "range", 3: "unknown", 8: "denied", 9: "sender",
                  10: "superseded", 11: "full"}
 STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
 DONE = ("ok", "pending", "written")
@@ -248,7 +248,7 @@ def _reason(db, result: str, op: str, name: str, e, value: float, a) -> str:
         if op == "load" and a is not None and 0 <= a.value < len(STORES):
             return f"no valid stored block ({STORES[int(a.value)]})"
         return "the block could not be written" if op == "save" else "no store on this controller"
-    return {"disabled": "writes are disabled on this controller (satmd-ctrl --allow-writes ID; a "
+    return {"denied": "writes are disabled on this controller (satmd-ctrl --allow-writes ID; a "
                         "board built with SATMD_WRITER_ID)",
             "sender": "sender {s} is not the authorised writer of this controller",
             "superseded": "superseded by a newer request for the same parameter",

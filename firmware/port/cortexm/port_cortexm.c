@@ -313,7 +313,9 @@ int main(void)
     board_analog_init();
     board_cmd_write_V(0.0f);
 
-    ctl_config_t cfg; /* the stored block, else the product's (port_cortexm_cfg.c) */
+    /* the stored block, else the product's (port_cortexm_cfg.c); static: not on the stack
+     * under the loop, whose deepest path (the configuration server) needs the room */
+    static ctl_config_t cfg;
     if (port_cm_boot_config(&app, &cfg) != CTL_OK) {
         /* unreachable with the built-in defaults; no watchdog armed yet,
          * so park with the damper at the fail-safe level */

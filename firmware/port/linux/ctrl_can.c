@@ -51,8 +51,6 @@
 
 #define SAMPLE_QUEUE 64
 
-/* the sender id allowed to write (OP_PARAM, OP_CONFIG); 0: writes off */
-#define WRITER_ID(o) ((void)(o), 1u) /* until --allow-writes: sender 1, as over LCM */
 
 typedef struct {
     const ctrl_opts_t *o;
@@ -376,10 +374,10 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     s.last_seq = -1;
     s.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
     const canode_cfg_t ncfg = {CANC_MAX_DELTA, s.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
-                               true, WRITER_ID(o)};
+                               true, (uint32_t)o->writer_id};
     canode_init(&s.node, &ncfg);
     ctrl_config_init(&s.config, o->config_file, o->store_boot, cfg, o->quiet);
-    ctl_cfgsrv_allow_writes(&s.config.srv, WRITER_ID(o));
+    ctl_cfgsrv_allow_writes(&s.config.srv, (uint32_t)o->writer_id); /* 0: off */
 
     /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
     const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};

@@ -68,8 +68,6 @@ void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
     c->quiet = quiet;
     ctl_cfgsrv_init(&c->srv, running,
                     boot_code == CTRL_STORE_NONE ? CTL_STORE_EMPTY : (ctl_store_status_t)boot_code);
-    /* for now every request writes as sender 1, the writer (as before: no guard) */
-    ctl_cfgsrv_allow_writes(&c->srv, 1u);
 }
 
 /* the block in c->block to PATH via PATH.tmp + rename; 0 or -1 with errno */
@@ -149,6 +147,10 @@ void ctrl_config_reason(const ctrl_config_t *c, ctl_cfg_result_t r, int op, doub
     case CTL_CFG_INIT:
         snprintf(buf, len, "the controller refused to re-initialise");
         break;
+    case CTL_CFG_DENIED:
+    case CTL_CFG_SENDER:
+        ctrl_config_auth_reason(c->srv.auth.writer, (int)c->last_sender, buf, len);
+        break;
     default:
         break;
     }
@@ -157,6 +159,7 @@ void ctrl_config_reason(const ctrl_config_t *c, ctl_cfg_result_t r, int op, doub
 ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender, ctl_cfg_op_t op,
                                    uint32_t index, float value, float *value_out)
 {
+    c->last_sender = sender; /* the core's authorisation takes it; the reason names it */
     /* without --config-file there is no store: the server refuses SAVE and LOAD */
     uint8_t *store = c->path != NULL ? c->block : NULL;
     long n = (long)sizeof c->block;
@@ -170,4 +173,16 @@ ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender
         r = ctl_cfgsrv_write_failed(&c->srv);
     }
     return r;
+}
+
+void ctrl_config_auth_reason(uint32_t writer, int sender, char *buf, size_t len)
+{
+    if (writer == 0u)
+        snprintf(buf, len, "writes are disabled on this controller (start satmd-ctrl with "
+                           "--allow-writes ID)");
+    else if (sender <= 0)
+        snprintf(buf, len, "anonymous request (sender 0) refused: the authorised writer is %u",
+                 (unsigned)writer);
+    else
+        snprintf(buf, len, "sender %d is not the authorised writer (%u)", sender, (unsigned)writer);
 }

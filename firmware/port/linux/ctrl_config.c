@@ -4,20 +4,11 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/time.h>
 
 #include "lcmtypes/satmd_ctrl_config_ack.h"
 #include "lcmtypes/satmd_ctrl_config_req.h"
+#include "lcmtypes/satmd_ctrl_param_change.h"
 #include "satmd/ctl_params.h"
-
-#define CH_CONFIG_ACK "SATMD_CONFIG_ACK"
-
-static int64_t now_us(void)
-{
-    struct timeval tv;
-    gettimeofday(&tv, NULL);
-    return (int64_t)tv.tv_sec * 1000000 + tv.tv_usec;
-}
 
 static ctl_cfg_result_t serve(ctrl_config_t *c, ctl_t *ctl, const satmd_ctrl_config_req *q,
                               const ctl_param_desc_t **d, float *value)
@@ -26,10 +17,28 @@ static ctl_cfg_result_t serve(ctrl_config_t *c, ctl_t *ctl, const satmd_ctrl_con
     *d = entry ? ctl_param_find(q->key) : NULL;
     /* an unknown key is an index past the table: the server refuses and counts it */
     const uint32_t index = (uint32_t)(*d != NULL ? (size_t)(*d - ctl_params_table()) : ctl_params_count());
-    return ctrl_config_serve(c, ctl, 1u, (ctl_cfg_op_t)q->op, index, (float)q->value, value);
+    const uint32_t sender = q->sender_id > 0 ? (uint32_t)q->sender_id : 0u;
+    return ctrl_config_serve(c, ctl, sender, (ctl_cfg_op_t)q->op, index, (float)q->value, value);
 }
 
-void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, lcm_t *lc, const void *data, uint32_t size)
+/* announce what an accepted request changed in force */
+static void announce(const ctrl_config_t *c, ctrl_notify_t *nt, const satmd_ctrl_config_req *q,
+                     ctl_cfg_result_t r, const ctl_param_desc_t *d, float value,
+                     const ctl_config_t *before, const ctl_t *ctl)
+{
+    const ctrl_requester_t who = {q->request_id, q->sender_id};
+    if (q->op == SATMD_CTRL_CONFIG_REQ_OP_SET && r == CTL_CFG_OK && d != NULL) {
+        ctrl_notify_change(nt, d, (double)c->srv.old, (double)value,
+                           SATMD_CTRL_PARAM_CHANGE_SOURCE_SET, &who);
+    } else if (q->op == SATMD_CTRL_CONFIG_REQ_OP_REINIT && r == CTL_CFG_OK) {
+        ctl_config_t after;
+        ctl_cfgsrv_running(ctl, &after);
+        ctrl_notify_diff(nt, before, &after, SATMD_CTRL_PARAM_CHANGE_SOURCE_REINIT, &who);
+    }
+}
+
+void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const void *data,
+                      uint32_t size)
 {
     satmd_ctrl_config_req q;
     if (satmd_ctrl_config_req_decode(data, 0, (int)size, &q) < 0) {
@@ -42,6 +51,8 @@ void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, lcm_t *lc, const void *data,
     }
     const ctl_param_desc_t *d = NULL;
     float value = NAN;
+    ctl_config_t before;
+    ctl_cfgsrv_running(ctl, &before);
     const ctl_cfg_result_t r = serve(c, ctl, &q, &d, &value);
     char why[400], key[64], unknown[80];
     snprintf(unknown, sizeof unknown, "key '%.60s'", q.key);
@@ -49,8 +60,8 @@ void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, lcm_t *lc, const void *data,
     snprintf(key, sizeof key, "%s", d != NULL ? d->key : "");
     satmd_ctrl_config_ack a;
     memset(&a, 0, sizeof a);
-    a.utime = now_us();
     a.request_id = q.request_id;
+    a.sender_id = q.sender_id;
     a.op = q.op;
     a.key = key;
     a.value = d != NULL ? (double)value : NAN;
@@ -64,9 +75,11 @@ void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, lcm_t *lc, const void *data,
     a.refused = (int32_t)c->srv.refused;
     a.saves = (int32_t)c->srv.saves;
     a.reinits = (int32_t)c->srv.reinits;
-    satmd_ctrl_config_ack_publish(lc, CH_CONFIG_ACK, &a);
-    if (!c->quiet)
-        fprintf(stderr, "satmd-ctrl: config %s%s%s: %s%s%s\n", ctrl_config_op_name(q.op),
-                key[0] ? " " : "", key, ctl_cfg_result_name(r), why[0] ? ": " : "", why);
+    ctrl_notify_ack(nt, &a);
+    announce(c, nt, &q, r, d, value, &before, ctl);
+    if (!c->quiet || r == CTL_CFG_DENIED || r == CTL_CFG_SENDER)
+        fprintf(stderr, "satmd-ctrl: config %s%s%s (sender %d): %s%s%s\n",
+                ctrl_config_op_name(q.op), key[0] ? " " : "", key, q.sender_id,
+                ctl_cfg_result_name(r), why[0] ? ": " : "", why);
     satmd_ctrl_config_req_decode_cleanup(&q);
 }

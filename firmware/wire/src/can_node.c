@@ -57,7 +57,7 @@ static void take_param(canode_t *n, const canc_param_t *p)
     if (a != CTL_AUTH_OK) {
         ctl_pq_refuse(&n->params);
         send_param_ack(n, p->param,
-                       (uint8_t)((a == CTL_AUTH_DISABLED) ? CANC_RESULT_DISABLED : CANC_RESULT_SENDER),
+                       (uint8_t)((a == CTL_AUTH_DISABLED) ? CANC_RESULT_DENIED : CANC_RESULT_SENDER),
                        tag, p->value);
         return;
     }

@@ -100,7 +100,7 @@ typedef struct {
 #define CANC_PARAM_ACCEPTED 0u
 #define CANC_PARAM_RANGE 2u
 #define CANC_PARAM_UNKNOWN 3u
-#define CANC_RESULT_DISABLED 8u   /* writes are disabled on this controller */
+#define CANC_RESULT_DENIED 8u     /* writes are disabled on this controller */
 #define CANC_RESULT_SENDER 9u     /* the sender is not the authorised writer */
 #define CANC_RESULT_SUPERSEDED 10u /* OP_PARAM: a newer request for the parameter replaced it */
 #define CANC_RESULT_FULL 11u      /* the request queue was full */

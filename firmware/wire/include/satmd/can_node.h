@@ -62,7 +62,7 @@ typedef struct {
                                alive counter (the receiver then counts it lost);
                                false: the next frame reuses the counter */
     uint32_t writer;        /* OP_PARAM writes from this sender id only (1 .. 15);
-                               0: writes off (every OP_PARAM answered DISABLED) */
+                               0: writes off (every OP_PARAM answered DENIED) */
 } canode_cfg_t;
 
 /* OP_CONFIG requests waiting for the port; more are answered FULL */
