@@ -148,6 +148,18 @@ def test_set_online_over_op_param_echo_and_superseded(lib, db, monkeypatch, tmp_
     assert struct.unpack("<f", fake.sent[1][4][4:8])[0] == 1.0  # law=dbg sent as its number
 
 
+def test_set_json_answer(lib, db, monkeypatch, tmp_path, capsys):
+    import json
+
+    def reply(name, m, req):
+        return [ack("CTRL_PARAM_ACK", 0, m.u.param.param, req, m.u.param.value)]
+    fake = FakeController(lib, db, reply)
+    rc, out = run(monkeypatch, tmp_path, fake, ["set", "--can", "vcan0", "w=40", "--json"], capsys)
+    d = json.loads(out.out)
+    assert rc == 0 and (d["key"], d["value"], d["result"], d["sender"]) == ("w_per_s", 40.0, "ok", 1)
+    assert d["token"] == fake.sent[0][3]
+
+
 def test_set_refuses_offline_keys_without_sending(lib, db, monkeypatch, tmp_path, capsys):
     fake = FakeController(lib, db, lambda *a: [])
     rc, out = run(monkeypatch, tmp_path, fake, ["set", "--can", "vcan0", "rate_hz=1000"], capsys)

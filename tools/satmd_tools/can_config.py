@@ -370,6 +370,8 @@ def extend(sub) -> None:
         opts = p._option_string_actions
         p.add_argument("--can", metavar="IFACE", default=None,
                        help="over CAN (SocketCAN interface, e.g. vcan0) instead of LCM")
+        if "--json" not in opts:
+            p.add_argument("--json", action="store_true", help="with --can: one JSON object per answer")
         if "--sender" not in opts:
             p.add_argument("--sender", type=int, default=None,
                            help="this tool's sender id 1 .. 15 (default $SATMD_SENDER or 1)")
