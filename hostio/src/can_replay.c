@@ -99,6 +99,7 @@ int canreplay_send(cansock_t *s, const canc_frame_t *f)
     for (unsigned i = 0; i < f->dlc && i < 8; ++i)
         fprintf(fo, "%02X", f->data[i]);
     fputc('\n', fo);
+    fflush(fo); /* OUT may be a pipe a test reads the answers from as they come */
     if (f->id == CANC_ID_CTRL_CMD)
         s->replay_gated = false; /* the rig sends its next sample */
     s->tx_frames++;

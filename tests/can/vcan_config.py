@@ -31,6 +31,7 @@ sys.path.insert(0, os.path.join(ROOT, "tests", "lcm"))
 from satmd_tools import can_config, can_wire  # noqa: E402
 
 IFACE = "vcan0"
+OPEN = []  # the clients' buses (closed before a controller stops)
 INTEGER = ("hp_order", "stale_limit", "auto_adapt")  # the table's u8 / u32 entries
 
 
@@ -56,23 +57,46 @@ def other_value(e, d):
 
 
 class Ctrl:
+    """satmd-ctrl on vcan0 (fixed rate), or on the host over named pipes: IFACE
+    pipe:IN,OUT = satmd-ctrl --can replay:IN,OUT (lockstep, served as requests come), the
+    pipes held open here between the tool's runs."""
+
     def __init__(self, exe, block, writer):
-        args = [exe, "--can", IFACE, "--mode", "fixed", "--config-file", block, "--duration", "120"]
+        pipe = IFACE.startswith("pipe:")
+        if pipe:
+            self.inp, _, self.out = IFACE[5:].partition(",")
+            for f in (self.inp, self.out):
+                if os.path.exists(f):
+                    os.unlink(f)
+                os.mkfifo(f)
+        can = f"replay:{self.inp},{self.out}" if pipe else IFACE
+        args = [exe, "--can", can, "--mode", "lockstep" if pipe else "fixed",
+                "--config-file", block, "--duration", "120"]
         if writer:
             args += ["--allow-writes", str(writer)]
         self.p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.hold = (os.open(self.inp, os.O_WRONLY), os.open(self.out, os.O_RDONLY)) if pipe else ()
 
     def stop(self):
+        for cl in OPEN:  # a pipe's reader ends (EOF) only when every writer is gone
+            cl.bus.close()
+        OPEN.clear()
+        if self.hold:
+            os.close(self.hold[0])  # IN: EOF; OUT stays open for the last frames
         self.p.send_signal(signal.SIGTERM)
         out, err = self.p.communicate(timeout=30)
+        if self.hold:
+            os.close(self.hold[1])
         lines = [ln for ln in out.splitlines() if ln.startswith("{")]
         return (json.loads(lines[-1])["can"] if lines else {}), err[-4000:]
 
 
 def client(db, sender, timeout=3.0):
     ids = [db.ids[n] for n in ("CTRL_CONFIG_ACK", "CTRL_PARAM_ACK", "CTRL_PARAM_CHANGE")]
-    return can_config.Client(can_config.SocketBus(IFACE, ids), db, sender, timeout,
-                             can_config.Counters(can_config.state_path(IFACE, sender)))
+    cl = can_config.Client(can_config.open_bus(IFACE, ids), db, sender, timeout,
+                           can_config.Counters(can_config.state_path(IFACE, sender)))
+    OPEN.append(cl)
+    return cl
 
 
 def ask(db, cl, op, items=()):
@@ -86,6 +110,14 @@ def ask(db, cl, op, items=()):
     return out
 
 
+def reopen(db, cl):
+    """A new client of cl's sender (the pipes are new with each controller)."""
+    if cl in OPEN:
+        cl.bus.close()
+        OPEN.remove(cl)
+    return client(db, cl.sender)
+
+
 def wait_up(db, cl, tries=40):
     for _ in range(tries):
         a = ask(db, cl, "get", ["law"])
@@ -96,6 +128,8 @@ def wait_up(db, cl, tries=40):
 
 
 def run(args):
+    global IFACE
+    IFACE = args.iface
     db = can_wire.load_db()
     block = os.path.join(args.dir, "ctrl.cfg")
     os.makedirs(args.dir, exist_ok=True)
@@ -105,22 +139,26 @@ def run(args):
     c = Ctrl(args.ctrl, block, 1)
     one, two = client(db, 1), client(db, 2)
     res["up"] = wait_up(db, one)
+    res["iface"] = IFACE
     defaults = {d["key"]: d["value"] for d in ask(db, one, "get")}
     plan = {e.key: other_value(e, defaults[e.key]) for e in db.entries}
     plan["rate_hz"] = defaults["rate_hz"]  # the timer keeps its rate
-    res["plan"] = plan
+    res["plan"] = dict(plan)
     res["set_all"] = ask(db, one, "set", [f"{k}={v!r}" for k, v in plan.items()])
     res["get_all"] = ask(db, one, "get")
     res["bad"] = ask(db, one, "set", ["cmd_on_V=12", "hp_order=2.5", "gain=3", "200=1"])
     res["reinit"] = ask(db, one, "reinit")
     time.sleep(1.5)  # the fail-safe hold after a re-initialise
+    two = reopen(db, two) if IFACE.startswith("pipe:") else two
     res["wrong_sender"] = ask(db, two, "set", ["w=5"])
     res["right_sender"] = ask(db, one, "set", [f"w={plan['w_per_s'] * 1.5!r}"])
     plan["w_per_s"] = float(res["right_sender"][0].get("value", plan["w_per_s"]))
+    res["saved"] = plan
     res["save"] = ask(db, one, "save")
     res["report1"], res["stderr1"] = c.stop()
 
     c = Ctrl(args.ctrl, block, 1)
+    one = reopen(db, one)
     wait_up(db, one)
     res["restart"] = ask(db, one, "get")
     res["report2"], _ = c.stop()
@@ -131,21 +169,28 @@ def run(args):
         fh.seek(20)
         fh.write(bytes([b[0] ^ 0x04]))
     c = Ctrl(args.ctrl, block, 1)
+    one = reopen(db, one)
     wait_up(db, one)
     res["corrupt"] = ask(db, one, "get", ["w_per_s"]) + ask(db, one, "load")
     res["report3"], _ = c.stop()
 
     c = Ctrl(args.ctrl, block, 0)
+    one = reopen(db, one)
     wait_up(db, one)
     res["disabled"] = ask(db, one, "set", ["w=7"]) + ask(db, one, "get", ["w"])
     res["report4"], _ = c.stop()
 
     c = Ctrl(args.ctrl, block, 1)
+    one = reopen(db, one)
     wait_up(db, one)
+    one.bus.close()
+    OPEN.remove(one)
     res["cli"] = []
-    for argv in (["config", "--can", IFACE, "get", "w", "--json"],
-                 ["set", "--can", IFACE, "w=40", "--json"],
-                 ["config", "--can", IFACE, "--sender", "3", "set", "w=41", "--json"]):
+    cli = [["config", "--can", IFACE, "get", "w", "--json"],
+           ["config", "--can", IFACE, "--sender", "3", "set", "w=41", "--json"]]
+    if not IFACE.startswith("pipe:"):  # OP_PARAM waits for a step: the pipe has no ticks
+        cli.append(["set", "--can", IFACE, "w=40", "--json"])
+    for argv in cli:
         p = subprocess.run([args.satmd, *argv], capture_output=True, text=True, timeout=60)
         res["cli"].append({"argv": argv, "rc": p.returncode, "stderr": p.stderr[-2000:],
                            "answers": [json.loads(ln) for ln in p.stdout.splitlines()
@@ -161,6 +206,7 @@ if __name__ == "__main__":
     ap.add_argument("--satmd", required=True)
     ap.add_argument("--dir", required=True)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--iface", default=IFACE, help="vcan0 (the VM), or pipe:IN,OUT (a host test)")
     run(ap.parse_args())
 
 
@@ -187,17 +233,20 @@ def check(res):
     assert rs["result"] == "ok" and rs["sender"] == 1 and rs["changes"], rs
     assert res["save"][0]["result"] == "written"
     again = {d["key"]: d["value"] for d in res["restart"]}
-    assert all(same(again[k], v) for k, v in plan.items()), "save -> restart -> the same"
+    saved = res["saved"]
+    assert all(same(again[k], v) for k, v in saved.items()), "save -> restart -> the same"
     assert res["report2"]["store_boot"] == 0 and res["report2"]["store_fallbacks"] == 0
     w, load = res["corrupt"]
-    assert not same(w["value"], plan["w_per_s"]), "a corrupt block: the defaults run"
+    assert not same(w["value"], saved["w_per_s"]), "a corrupt block: the defaults run"
     assert load["result"] == "store" and "crc" in load["reason"]
     assert res["report3"]["store_boot"] == 5 and res["report3"]["store_fallbacks"] == 1
     off_set, off_get = res["disabled"]
     assert off_set["result"] == "denied" and "writes are disabled" in off_set["reason"]
     assert off_get["result"] == "ok" and res["report4"]["writes_disabled"] >= 1
-    get_w, set_w, foreign = res["cli"]
-    assert get_w["rc"] == 0 and get_w["answers"][0]["key"] == "w_per_s"
-    assert set_w["rc"] == 0 and set_w["answers"][0]["result"] == "ok" and \
-        set_w["answers"][0]["value"] == 40.0
-    assert foreign["rc"] == 1 and foreign["answers"][0]["result"] == "sender"
+    get_w, foreign = res["cli"][:2]
+    assert get_w["rc"] == 0 and get_w["answers"][0]["key"] == "w_per_s", get_w
+    assert foreign["rc"] == 1 and foreign["answers"][0]["result"] == "sender", foreign
+    if not res["iface"].startswith("pipe:"):
+        set_w = res["cli"][2]
+        assert set_w["rc"] == 0 and set_w["answers"][0]["result"] == "ok" and \
+            set_w["answers"][0]["value"] == 40.0, set_w

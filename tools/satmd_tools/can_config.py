@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import select
 import socket
 import struct
 import sys
@@ -84,9 +85,55 @@ class SocketBus:
         self.s.close()
 
 
+class PipeBus:
+    """`--can pipe:IN,OUT`: the other end of `satmd-ctrl --can replay:IN,OUT` when IN and
+    OUT are named pipes (a host test of the real command line without SocketCAN): frames
+    go to IN as candump lines, the controller's answers come from OUT as ID#DATA lines."""
+
+    def __init__(self, spec: str, ids):
+        inp, _, out = spec.partition(",")
+        if not inp or not out:
+            raise OSError(f"pipe:{spec}: give the controller's input and output, pipe:IN,OUT")
+        self.ids, self.buf = set(ids), b""
+        self.w = open(inp, "w")
+        self.r = os.open(out, os.O_RDONLY)
+
+    def send(self, can_id: int, data: bytes) -> None:
+        self.w.write(f"(0.000000) pipe {can_id:03X}#{data.hex().upper()}\n")
+        self.w.flush()
+
+    def recv(self, timeout_s: float):
+        end = time.monotonic() + timeout_s
+        while True:
+            while b"\n" in self.buf:
+                line, _, self.buf = self.buf.partition(b"\n")
+                can_id, _, hexdata = line.decode(errors="replace").strip().partition("#")
+                try:
+                    got = int(can_id, 16), bytes.fromhex(hexdata)
+                except ValueError:
+                    continue
+                if got[0] in self.ids:
+                    return got
+            left = end - time.monotonic()
+            if left <= 0 or not select.select([self.r], [], [], left)[0]:
+                return None
+            chunk = os.read(self.r, 4096)
+            if not chunk:
+                return None
+            self.buf += chunk
+
+    def close(self) -> None:
+        self.w.close()
+        os.close(self.r)
+
+
+def open_bus(iface: str, ids):
+    return PipeBus(iface[5:], ids) if iface.startswith("pipe:") else SocketBus(iface, ids)
+
+
 def state_path(iface: str, sender: int) -> str:
     return os.environ.get("SATMD_CAN_STATE") or os.path.join(
-        tempfile.gettempdir(), f"satmd-can-{iface}-sender{sender}.json")
+        tempfile.gettempdir(), f"satmd-can-{iface.replace('/', '_').replace(',', '_')}-sender{sender}.json")
 
 
 class Counters:
@@ -316,7 +363,7 @@ def sender_of(args) -> int:
 
 def _open(args, sender, db):
     ids = [db.ids[n] for n in ("CTRL_CONFIG_ACK", "CTRL_PARAM_ACK", "CTRL_PARAM_CHANGE")]
-    bus = SocketBus(args.can, ids)
+    bus = open_bus(args.can, ids)
     return Client(bus, db, sender, args.timeout, Counters(state_path(args.can, sender)))
 
 
