@@ -55,11 +55,26 @@ def _range(p):
     return p.range_text()
 
 
+def _dbc_text(table):
+    """What msgs/satmd.dbc must say about the table: OP_CONFIG's entry list, the VAL_ body."""
+    segs = []
+    for i, p in enumerate(table):
+        r = (f"0 .. {len(p.values) - 1} (" + ", ".join(f"{j} {v}" for j, v in enumerate(p.values))
+             + ")") if p.type == "enum" else p.range_text()
+        alias = f" (alias {p.alias})" if p.alias else ""
+        segs.append(f"{i} {p.key}{alias} [{p.unit or '-'}] {r}")
+    return "; ".join(segs), " ".join(f'{i} "{p.key}"' for i, p in enumerate(table))
+
+
 def test_entry_list_is_the_parameter_table(wire, table):
     got = [(e.index, e.key, e.alias, e.unit, e.range, e.values) for e in wire.entries]
     want = [(i, p.key, p.alias, "" if p.unit in ("", "-") else p.unit, _range(p), p.values or ())
             for i, p in enumerate(table)]
-    assert got == want
+    comment, vals = _dbc_text(table)
+    assert got == want, ("the table changed: in msgs/satmd.dbc put after 'Entries, index key "
+                         f"(alias) [unit] range: ' of OP_CONFIG's comment:\n{comment}.\nand as "
+                         f"the index value tables of 784, 785, 786 (and OP_CONFIG index's "
+                         f"maximum {len(table) - 1}):\n{vals}")
 
 
 def test_value_tables_name_every_index(db, table):
