@@ -123,30 +123,6 @@ static void test_value_out_of_range_named(void **state)
     assert_string_equal(bad->key, "cmd_on_V");
 }
 
-/* decode_into: the same answers as decode, the block straight into the scratch */
-static void test_decode_into_matches_decode(void **state)
-{
-    (void)state;
-    const ctl_config_t c = changed();
-    const size_t n = ctl_store_encode(&c, blk, sizeof blk);
-    ctl_config_t w;
-    memset(&w, 0, sizeof w);
-    assert_int_equal(ctl_store_decode_into(blk, n, &w, NULL), CTL_STORE_OK);
-    assert_true(same_cfg(&c, &w));
-    assert_int_equal(ctl_store_decode_into(blk, n, NULL, NULL), CTL_STORE_OK);
-    blk[20] ^= 0x01u;
-    assert_int_equal(ctl_store_decode_into(blk, n, &w, NULL), CTL_STORE_CRC);
-    blk[20] ^= 0x01u;
-    ctl_config_t r = changed();
-    r.cmd_on_V = 12.0f;
-    const ctl_param_desc_t *bad = NULL;
-    (void)ctl_store_encode(&r, blk, sizeof blk);
-    assert_int_equal(ctl_store_decode_into(blk, n, &w, &bad), CTL_STORE_RANGE);
-    assert_non_null(bad);
-    assert_string_equal(bad->key, "cmd_on_V");
-    assert_int_equal(ctl_store_decode_into(blk, 8u, &w, NULL), CTL_STORE_SIZE);
-}
-
 static void test_load_falls_back_to_defaults(void **state)
 {
     (void)state;
@@ -176,7 +152,6 @@ int main(void)
         cmocka_unit_test(test_version_and_layout),
         cmocka_unit_test(test_every_flipped_bit_is_detected),
         cmocka_unit_test(test_value_out_of_range_named),
-        cmocka_unit_test(test_decode_into_matches_decode),
         cmocka_unit_test(test_load_falls_back_to_defaults),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -141,8 +141,8 @@ static ctl_store_status_t read_values(const uint8_t *buf, ctl_config_t *cfg,
     return (ctl_params_check_config(cfg, bad) == CTL_OK) ? CTL_STORE_OK : CTL_STORE_RANGE;
 }
 
-ctl_store_status_t ctl_store_decode_into(const uint8_t *buf, size_t n, ctl_config_t *work,
-                                         const ctl_param_desc_t **bad)
+ctl_store_status_t ctl_store_decode(const uint8_t *buf, size_t n, ctl_config_t *out,
+                                    const ctl_param_desc_t **bad)
 {
     if (bad != NULL) {
         *bad = NULL;
@@ -152,23 +152,13 @@ ctl_store_status_t ctl_store_decode_into(const uint8_t *buf, size_t n, ctl_confi
         const size_t size = ctl_store_size();
         if (get_u32(buf, size - 4u) != ctl_store_crc32(buf, size - 4u)) {
             st = CTL_STORE_CRC;
-        } else if (work == NULL) {
+        } else {
             ctl_config_t cfg;
             st = read_values(buf, &cfg, bad);
-        } else {
-            st = read_values(buf, work, bad);
+            if ((st == CTL_STORE_OK) && (out != NULL)) {
+                *out = cfg;
+            }
         }
-    }
-    return st;
-}
-
-ctl_store_status_t ctl_store_decode(const uint8_t *buf, size_t n, ctl_config_t *out,
-                                    const ctl_param_desc_t **bad)
-{
-    ctl_config_t cfg;
-    const ctl_store_status_t st = ctl_store_decode_into(buf, n, &cfg, bad);
-    if ((st == CTL_STORE_OK) && (out != NULL)) {
-        *out = cfg;
     }
     return st;
 }

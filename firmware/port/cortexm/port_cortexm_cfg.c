@@ -48,7 +48,7 @@ static ctl_store_status_t read_block(ctl_config_t *cfg)
     if (!board_store_read(block, n)) {
         return CTL_STORE_EMPTY;
     }
-    return ctl_store_decode_into(block, n, cfg, NULL); /* replaced when refused */
+    return ctl_store_decode(block, n, cfg, NULL);
 }
 
 ctl_status_t port_cm_boot_config(ctl_app_t *app, ctl_config_t *cfg)

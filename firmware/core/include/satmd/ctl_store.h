@@ -61,13 +61,6 @@ size_t ctl_store_encode(const ctl_config_t *cfg, uint8_t *buf, size_t cap);
 ctl_store_status_t ctl_store_decode(const uint8_t *buf, size_t n, ctl_config_t *out,
                                     const ctl_param_desc_t **bad);
 
-/* ctl_store_decode without its own copy of the configuration (for a caller
- * whose stack is short and who holds a scratch one): the block is decoded
- * straight into *work, which holds it on CTL_STORE_OK and is unspecified on
- * every other status (work == NULL: check only). */
-ctl_store_status_t ctl_store_decode_into(const uint8_t *buf, size_t n, ctl_config_t *work,
-                                         const ctl_param_desc_t **bad);
-
 /* What a port does at boot: *cfg = the block when it is valid, else the
  * compiled-in defaults (ctl_config_default); returns the block's status. */
 ctl_store_status_t ctl_store_load(const uint8_t *buf, size_t n, ctl_config_t *cfg);
