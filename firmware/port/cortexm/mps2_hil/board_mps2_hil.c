@@ -65,16 +65,6 @@ void mps2_out(const char *s, size_t n) { out_str(s, n); }
 
 void mps2_out_str(const char *s) { out_str(s, strlen(s)); }
 
-void mps2_out_hex(uint32_t v, uint32_t digits)
-{
-    char t[8];
-    const uint32_t n = (digits > 8u) ? 8u : digits;
-    for (uint32_t i = 0u; i < n; ++i) {
-        t[i] = hexd[(v >> (4u * (n - 1u - i))) & 0xFu];
-    }
-    out_str(t, n);
-}
-
 void mps2_out_dec(uint32_t v)
 {
     char t[10];

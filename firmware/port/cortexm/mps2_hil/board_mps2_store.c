@@ -14,12 +14,8 @@
  * in the same directory; the test edits the file between runs.
  *
  * Test entries, lines of the replay file (hil_frames.log), each served when
- * the replay reaches it, in the loop's context between two steps, through
- * the same port_cm_config the CAN receive path calls:
- *   "# config SENDER OP INDEX VALUE"  (OP decimal ctl_cfg_op_t, VALUE the
- *        float's bits, 8 hex digits) -> "# config-ack OP INDEX RESULT VALUE"
- *   "# getall"     GET of every table entry -> "# cfg INDEX VALUE" each,
- *                  then "# cfg-end COUNT"
+ * the replay reaches it, in the loop's context between two steps (the
+ * configuration requests themselves come as OP_CONFIG frames):
  *   "# store"      -> "# store boot=S fallbacks=N saves=N failures=N"
  *   "# store-fault skip-erase"   the next write programs without erasing
  * Each write prints "# store-write bytes=N damper_mV=M ok=0|1" (the damper
@@ -113,81 +109,6 @@ bool board_store_write(const uint8_t *buf, uint32_t n)
 
 /* ---- test entries ------------------------------------------------------------------ */
 
-/* an unsigned number in base 10 or 16 at *p, which moves past it and the blanks after */
-static uint32_t number(const char **p, uint32_t base)
-{
-    uint32_t v = 0u;
-    for (;;) {
-        const char c = **p;
-        uint32_t d;
-        if ((c >= '0') && (c <= '9')) {
-            d = (uint32_t)(c - '0');
-        } else if ((base == 16u) && ((c | 0x20) >= 'a') && ((c | 0x20) <= 'f')) {
-            d = (uint32_t)((c | 0x20) - 'a') + 10u;
-        } else {
-            break;
-        }
-        v = (v * base) + d;
-        (*p)++;
-    }
-    while (**p == ' ') {
-        (*p)++;
-    }
-    return v;
-}
-
-static float from_bits(uint32_t b)
-{
-    float f;
-    memcpy(&f, &b, sizeof f);
-    return f;
-}
-
-static uint32_t to_bits(float f)
-{
-    uint32_t b;
-    memcpy(&b, &f, sizeof b);
-    return b;
-}
-
-static void config_line(const char *p)
-{
-    const uint32_t sender = number(&p, 10u);
-    const uint32_t op = number(&p, 10u);
-    const uint32_t index = number(&p, 10u);
-    const float value = from_bits(number(&p, 16u));
-    float out = 0.0f;
-    const ctl_cfg_result_t r = port_cm_config(sender, (ctl_cfg_op_t)op, index, value, &out);
-    mps2_out_str("# config-ack ");
-    mps2_out_dec(op);
-    mps2_out_str(" ");
-    mps2_out_dec(index);
-    mps2_out_str(" ");
-    mps2_out_dec((uint32_t)r);
-    mps2_out_str(" ");
-    mps2_out_hex(to_bits(out), 8u);
-    mps2_out_str("\n");
-}
-
-static void getall_line(void)
-{
-    uint32_t i = 0u;
-    for (;; ++i) {
-        float v = 0.0f;
-        if (port_cm_config(0u, CTL_CFG_GET, i, 0.0f, &v) != CTL_CFG_OK) {
-            break;
-        }
-        mps2_out_str("# cfg ");
-        mps2_out_dec(i);
-        mps2_out_str(" ");
-        mps2_out_hex(to_bits(v), 8u);
-        mps2_out_str("\n");
-    }
-    mps2_out_str("# cfg-end ");
-    mps2_out_dec(i);
-    mps2_out_str("\n");
-}
-
 static void store_line(void)
 {
     mps2_out_str("# store boot=");
@@ -203,11 +124,7 @@ static void store_line(void)
 
 bool mps2_test_line(const char *line)
 {
-    if (strncmp(line, "# config ", 9) == 0) {
-        config_line(&line[9]);
-    } else if (strcmp(line, "# getall") == 0) {
-        getall_line();
-    } else if (strcmp(line, "# store") == 0) {
+    if (strcmp(line, "# store") == 0) {
         store_line();
     } else if (strcmp(line, "# store-fault skip-erase") == 0) {
         skip_erase = true;
