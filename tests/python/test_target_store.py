@@ -258,3 +258,19 @@ def test_failed_write_is_answered_counted_and_next_boot_falls_back(table, saved,
     assert [a[0] for a in r3["acks"]] == [R_OK, R_WRITE] and r3["store"][0]["saves"] == "1"
     r4 = run(tmp_path, ["# store"] + requests(get_all(n)))
     assert r4["store"][0]["boot"] == "ok" and values(r4["acks"])[ix] == f32bits(77.0)
+
+
+def test_defaults_on_the_board_stage_the_product_configuration(table, saved, tmp_path):
+    """DEFAULTS + REINIT on a board running a stored block: the product configuration (what
+    the board runs without a block), not the parameter table's defaults; saved, it boots."""
+    keys, product = table
+    _, r1, blob = saved
+    n = len(keys)
+    (tmp_path / STORE).write_bytes(blob)
+    r = run(tmp_path, requests([(OP_DEFAULTS, 0, 0.0, WRITER), (OP_REINIT, 0, 0.0, WRITER),
+                                (OP_SAVE, 0, 0.0, WRITER)] + get_all(n)))
+    assert [a[0] for a in r["acks"][:3]] == [R_PENDING, R_OK, R_WRITE]
+    assert values(r["acks"][3:]) == values(r1["acks"][:n])  # the product, every entry
+    r2 = run(tmp_path, ["# store"] + requests(get_all(n)))
+    assert r2["store"][0]["boot"] == "ok" and r2["store"][0]["fallbacks"] == "0"
+    assert values(r2["acks"]) == values(r1["acks"][:n])

@@ -9,6 +9,8 @@
  * (ctl_config_product, as without a store) instead, and port_cm_store says
  * so: .boot is the block's status, .fallbacks counts it, both on the bus in
  * the board's telemetry.
+ * DEFAULTS stages the product configuration too (the server's own defaults are
+ * the table's, which no board runs).
  * SAVE: the damper goes to the fail-safe level of the running configuration,
  * then the board erases and programs its sector (the loop stalls for it, up
  * to about 0.5 s on the STM32F407: see board.h); a failed write is answered
@@ -101,6 +103,10 @@ ctl_cfg_result_t port_cm_config(uint32_t sender, ctl_cfg_op_t op, uint32_t index
         ctl_cfgsrv_handle(&srv, srv_ctl, sender, op, index, value, value_out, store, n);
     if (r == CTL_CFG_WRITE) {
         r = write_block();
+    } else if ((op == CTL_CFG_DEFAULTS) && (r == CTL_CFG_PENDING)) {
+        ctl_config_product(&srv.staged); /* the board's defaults: what it runs without a block */
+    } else {
+        /* answered by the server */
     }
     return r;
 }
