@@ -18,6 +18,12 @@ void ctl_cfgsrv_init(ctl_cfgsrv_t *s, const ctl_config_t *running, ctl_store_sta
     s->whole = false;
     ctl_auth_init(&s->auth, 0u);
     s->old = 0.0f;
+    s->defaults = NULL;
+}
+
+void ctl_cfgsrv_set_defaults(ctl_cfgsrv_t *s, const ctl_config_t *defaults)
+{
+    s->defaults = defaults;
 }
 
 void ctl_cfgsrv_allow_writes(ctl_cfgsrv_t *s, uint32_t writer)
@@ -25,19 +31,20 @@ void ctl_cfgsrv_allow_writes(ctl_cfgsrv_t *s, uint32_t writer)
     ctl_auth_set_writer(&s->auth, writer);
 }
 
-/* the configuration the controller runs, with accepted online changes */
-static ctl_config_t running_of(const ctl_t *ctl)
-{
-    ctl_config_t c = ctl->cfg;
-    if (ctl->pending_dirty) {
-        ctl_params_apply_online(&c, &ctl->pending);
-    }
-    return c;
-}
-
 void ctl_cfgsrv_running(const ctl_t *ctl, ctl_config_t *out)
 {
-    *out = running_of(ctl);
+    *out = ctl->cfg;
+    if (ctl->pending_dirty) {
+        ctl_params_apply_online(out, &ctl->pending);
+    }
+}
+
+/* the configuration the controller runs, with accepted online changes, in the
+ * server's scratch copy (a board's stack holds no configuration for it) */
+static const ctl_config_t *running_of(ctl_cfgsrv_t *s, const ctl_t *ctl)
+{
+    ctl_cfgsrv_running(ctl, &s->scratch);
+    return &s->scratch;
 }
 
 uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *after,
@@ -53,10 +60,10 @@ uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *
 }
 
 /* the entry's value in force: the staged one while a staged change waits */
-static float entry_value(const ctl_cfgsrv_t *s, const ctl_t *ctl, const ctl_param_desc_t *d)
+static float entry_value(ctl_cfgsrv_t *s, const ctl_t *ctl, const ctl_param_desc_t *d)
 {
-    const ctl_config_t run = running_of(ctl);
-    return (!d->online && s->pending) ? ctl_param_get(&s->staged, d) : ctl_param_get(&run, d);
+    return (!d->online && s->pending) ? ctl_param_get(&s->staged, d)
+                                      : ctl_param_get(running_of(s, ctl), d);
 }
 
 static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc_t *d, float value)
@@ -81,8 +88,7 @@ static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc
 /* the running online entries into the staged configuration */
 static void follow_online(ctl_cfgsrv_t *s, const ctl_t *ctl)
 {
-    const ctl_config_t run = running_of(ctl);
-    ctl_params_apply_online(&s->staged, &run);
+    ctl_params_apply_online(&s->staged, running_of(s, ctl));
 }
 
 static ctl_cfg_result_t do_reinit(ctl_cfgsrv_t *s, ctl_t *ctl)
@@ -108,15 +114,14 @@ static ctl_cfg_result_t do_reinit(ctl_cfgsrv_t *s, ctl_t *ctl)
 
 static ctl_cfg_result_t do_load(ctl_cfgsrv_t *s, const uint8_t *store, size_t store_len)
 {
-    ctl_config_t c;
     const ctl_param_desc_t *bad = NULL;
-    s->last_load = ctl_store_decode(store, store_len, &c, &bad);
+    /* decoded straight into the staged configuration: a refused block leaves it as it was */
+    s->last_load = ctl_store_decode(store, store_len, &s->staged, &bad);
     s->loads++;
     if (s->last_load != CTL_STORE_OK) {
         s->bad = bad;
         return CTL_CFG_STORE;
     }
-    s->staged = c;
     s->pending = true;
     s->whole = true;
     return CTL_CFG_PENDING;
@@ -167,17 +172,20 @@ static ctl_cfg_result_t serve(ctl_cfgsrv_t *s, ctl_t *ctl, ctl_cfg_op_t op, uint
     case CTL_CFG_SET:
         r = do_entry(s, ctl, op, index, value, value_out);
         break;
-    case CTL_CFG_SAVE: {
-        const ctl_config_t run = running_of(ctl);
-        r = (ctl_store_encode(&run, store, store_len) > 0u) ? CTL_CFG_WRITE : CTL_CFG_STORE;
+    case CTL_CFG_SAVE:
+        r = (ctl_store_encode(running_of(s, ctl), store, store_len) > 0u) ? CTL_CFG_WRITE
+                                                                           : CTL_CFG_STORE;
         s->saves += (r == CTL_CFG_WRITE) ? 1u : 0u;
         break;
-    }
     case CTL_CFG_LOAD:
         r = do_load(s, store, store_len);
         break;
     case CTL_CFG_DEFAULTS:
-        ctl_config_default(&s->staged);
+        if (s->defaults != NULL) {
+            s->staged = *s->defaults;
+        } else {
+            ctl_config_default(&s->staged);
+        }
         s->pending = true;
         s->whole = true;
         r = CTL_CFG_PENDING;
@@ -202,7 +210,7 @@ ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, uint32_t sender,
     s->requests++;
     s->bad = NULL;
     if (!s->pending) {
-        s->staged = running_of(ctl); /* nothing staged: follow every change in force */
+        s->staged = *running_of(s, ctl); /* nothing staged: follow every change in force */
     }
     ctl_cfg_result_t r = authorise(s, sender, op);
     if (r == CTL_CFG_OK) {

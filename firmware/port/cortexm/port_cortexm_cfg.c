@@ -9,8 +9,8 @@
  * (ctl_config_product, as without a store) instead, and port_cm_store says
  * so: .boot is the block's status, .fallbacks counts it, both on the bus in
  * the board's telemetry.
- * DEFAULTS stages the product configuration too (the server's own defaults are
- * the table's, which no board runs).
+ * DEFAULTS stages the product configuration too (the server's defaults set to
+ * it: the table's own defaults are no board's).
  * SAVE: the damper goes to the fail-safe level of the running configuration,
  * then the board erases and programs its sector (the loop stalls for it, up
  * to about 0.5 s on the STM32F407: see board.h); a failed write is answered
@@ -32,6 +32,7 @@ port_cm_store_t port_cm_store;
 
 static ctl_cfgsrv_t srv;
 static ctl_t *srv_ctl;
+static ctl_config_t product; /* what DEFAULTS stages */
 static uint8_t block[PORT_CM_STORE_MAX]; /* the store's bytes for SAVE and LOAD */
 
 /* the block's bytes, when the board has a store large enough for this table */
@@ -72,6 +73,8 @@ ctl_status_t port_cm_boot_config(ctl_app_t *app, ctl_config_t *cfg)
     port_cm_store.boot = st;
     srv_ctl = &app->ctl;
     ctl_cfgsrv_init(&srv, cfg, st);
+    ctl_config_product(&product);
+    ctl_cfgsrv_set_defaults(&srv, &product);
     ctl_cfgsrv_allow_writes(&srv, SATMD_WRITER_ID); /* 0: every request but GET refused */
     return init;
 }
@@ -103,10 +106,6 @@ ctl_cfg_result_t port_cm_config(uint32_t sender, ctl_cfg_op_t op, uint32_t index
         ctl_cfgsrv_handle(&srv, srv_ctl, sender, op, index, value, value_out, store, n);
     if (r == CTL_CFG_WRITE) {
         r = write_block();
-    } else if ((op == CTL_CFG_DEFAULTS) && (r == CTL_CFG_PENDING)) {
-        ctl_config_product(&srv.staged); /* the board's defaults: what it runs without a block */
-    } else {
-        /* answered by the server */
     }
     return r;
 }

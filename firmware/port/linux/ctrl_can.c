@@ -377,6 +377,8 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
                                true, (uint32_t)o->writer_id};
     canode_init(&s.node, &ncfg);
     ctrl_config_init(&s.config, o->config_file, o->store_boot, cfg, o->quiet);
+    if (o->product)
+        ctrl_config_use_product(&s.config);
     ctl_cfgsrv_allow_writes(&s.config.srv, (uint32_t)o->writer_id); /* 0: off */
 
     /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "satmd/ctl_params.h"
+#include "satmd/ctl_product.h"
 #include "satmd/ctl_store.h"
 #include "satmd/param_text.h"
 
@@ -68,6 +69,12 @@ void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
     c->quiet = quiet;
     ctl_cfgsrv_init(&c->srv, running,
                     boot_code == CTRL_STORE_NONE ? CTL_STORE_EMPTY : (ctl_store_status_t)boot_code);
+}
+
+void ctrl_config_use_product(ctrl_config_t *c)
+{
+    ctl_config_product(&c->product);
+    ctl_cfgsrv_set_defaults(&c->srv, &c->product);
 }
 
 /* the block in c->block to PATH via PATH.tmp + rename; 0 or -1 with errno */

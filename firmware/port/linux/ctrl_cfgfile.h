@@ -34,6 +34,7 @@ typedef struct {
     uint32_t last_sender;      /* sender of the newest request (for the reason text) */
     uint8_t block[CTRL_CONFIG_BLOCK_MAX];
     bool quiet;
+    ctl_config_t product;      /* DEFAULTS' configuration under --product */
 } ctrl_config_t;
 
 /* Read PATH's block into *cfg when it is valid. Returns the STORE_* code
@@ -45,6 +46,10 @@ int ctrl_config_boot(const char *path, ctl_config_t *cfg, bool quiet);
  * takes them from sender ID (satmd-ctrl --allow-writes). */
 void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
                       const ctl_config_t *running, bool quiet);
+
+/* DEFAULTS stages the product configuration (satmd-ctrl --product: the
+ * defaults of the board it stands in for) instead of the table's. */
+void ctrl_config_use_product(ctrl_config_t *c);
 
 /* One request on ctl: op, table index (GET, SET; ctl_params_count() or more
  * is unknown), value (SET). LOAD reads the file, SAVE writes it; *value_out

@@ -10,7 +10,8 @@
  * damper at the fail-safe level for CTL_CFG_REINIT_HOLD_S while the signal
  * chain settles (ctl_hold_failsafe). The non-volatile block (satmd/ctl_store.h)
  * is written from the running configuration (SAVE) and read into the staged
- * one (LOAD, then REINIT); DEFAULTS stages the compiled-in defaults.
+ * one (LOAD, then REINIT); DEFAULTS stages the compiled-in defaults (the
+ * table's, or the port's own: ctl_cfgsrv_set_defaults).
  *
  * The port owns the bytes of non-volatile memory: it passes a buffer of at
  * least ctl_store_size() bytes (NULL: no store, SAVE and LOAD are refused),
@@ -90,11 +91,18 @@ typedef struct {
                                      they follow the running ones */
     ctl_auth_t auth;              /* who may write (off after ctl_cfgsrv_init) */
     float old;                    /* value of the entry before the newest SET */
+    const ctl_config_t *defaults; /* what DEFAULTS stages (NULL: ctl_config_default) */
+    ctl_config_t scratch;         /* working copy of the running configuration */
 } ctl_cfgsrv_t;
 
 /* The server of a controller running cfg, whose block at boot had status boot.
  * Writes are off. */
 void ctl_cfgsrv_init(ctl_cfgsrv_t *s, const ctl_config_t *running, ctl_store_status_t boot);
+
+/* DEFAULTS stages *defaults (kept by the caller, e.g. the product
+ * configuration a board runs without a block) instead of the table's
+ * defaults; NULL restores those. */
+void ctl_cfgsrv_set_defaults(ctl_cfgsrv_t *s, const ctl_config_t *defaults);
 
 /* Allow writes from sender id writer (1 .. CTL_AUTH_SENDER_MAX) only; 0
  * switches writes off. The counts of s->auth are kept. */
