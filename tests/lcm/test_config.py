@@ -105,3 +105,37 @@ def test_every_entry_over_lcm_saved_restarted_and_corrupted(built, tmp_path):
     assert corrupt[0]["value"] == float(paramtable.param("w_per_s").default)
     assert out["load"][1][0]["result"] == "store" and "crc" in out["load"][1][0]["reason"]
     assert "stored configuration refused (crc)" in out["stderr"]
+
+
+DEFAULTS_SCRIPT = textwrap.dedent("""
+    import json, subprocess, sys, time
+    ctrl, satmd, product = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
+    p = subprocess.Popen([ctrl, "--mode", "fixed", "--rt", "off", "--allow-writes", "1",
+                          "--duration", "30"] + (["--product"] if product else []),
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(0.4)
+    def config(*args):
+        r = subprocess.run([satmd, "config", *args, "--json"], capture_output=True, text=True)
+        return r.returncode, [json.loads(l) for l in r.stdout.splitlines() if l.strip()]
+    out = {"set": config("set", "hp_order=2"), "defaults": config("defaults"),
+           "get": config("get", "law", "hp_order", "relvel_src")}
+    p.terminate(); p.wait()
+    print(json.dumps(out))
+""")
+
+
+def test_defaults_stage_the_product_under_product(built):
+    """DEFAULTS stages what the controller stands for: the product configuration under
+    --product (as on a board), the table's defaults otherwise."""
+    def staged(product):
+        p = lcm_netns.run([sys.executable, "-c", DEFAULTS_SCRIPT, lcm_run.satmd_ctrl_path(), SATMD,
+                           "1" if product else "0"], capture_output=True, text=True, timeout=60)
+        assert p.returncode == 0, p.stderr[-3000:]
+        out = json.loads(p.stdout.splitlines()[-1])
+        assert out["set"][0] == 0 and out["defaults"][1][0]["result"] == "pending", out
+        return {a["key"]: a["value"] for a in out["get"][1]}
+    prod = staged(True)
+    table = staged(False)
+    # product: automatic law (4), 4th-order high-pass, accelerometer relative velocity (1)
+    assert prod == {"law": 4.0, "hp_order": 4.0, "relvel_src": 1.0}, prod
+    assert table == {"law": 3.0, "hp_order": 3.0, "relvel_src": 0.0}, table
