@@ -9,6 +9,8 @@
  * (ctl_config_product, as without a store) instead, and port_cm_store says
  * so: .boot is the block's status, .fallbacks counts it, both on the bus in
  * the board's telemetry.
+ * DEFAULTS stages the product configuration too (the server's defaults set to
+ * it: the table's own defaults are no board's).
  * SAVE: the damper goes to the fail-safe level of the running configuration,
  * then the board erases and programs its sector (the loop stalls for it, up
  * to about 0.5 s on the STM32F407: see board.h); a failed write is answered
@@ -30,6 +32,7 @@ port_cm_store_t port_cm_store;
 
 static ctl_cfgsrv_t srv;
 static ctl_t *srv_ctl;
+static ctl_config_t product; /* what DEFAULTS stages */
 static uint8_t block[PORT_CM_STORE_MAX]; /* the store's bytes for SAVE and LOAD */
 
 /* the block's bytes, when the board has a store large enough for this table */
@@ -70,6 +73,8 @@ ctl_status_t port_cm_boot_config(ctl_app_t *app, ctl_config_t *cfg)
     port_cm_store.boot = st;
     srv_ctl = &app->ctl;
     ctl_cfgsrv_init(&srv, cfg, st);
+    ctl_config_product(&product);
+    ctl_cfgsrv_set_defaults(&srv, &product);
     ctl_cfgsrv_allow_writes(&srv, SATMD_WRITER_ID); /* 0: every request but GET refused */
     return init;
 }
