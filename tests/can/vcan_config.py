@@ -153,7 +153,7 @@ def run(args):
     res["wrong_sender"] = ask(db, two, "set", ["w=5"])
     res["right_sender"] = ask(db, one, "set", [f"w={plan['w_per_s'] * 1.5!r}"])
     plan["w_per_s"] = float(res["right_sender"][0].get("value", plan["w_per_s"]))
-    res["saved"] = plan
+    res["plan_saved"] = dict(plan)  # ... and with the right sender's w: what save stores
     res["save"] = ask(db, one, "save")
     res["report1"], res["stderr1"] = c.stop()
 
@@ -233,7 +233,7 @@ def check(res):
     assert rs["result"] == "ok" and rs["sender"] == 1 and rs["changes"], rs
     assert res["save"][0]["result"] == "written"
     again = {d["key"]: d["value"] for d in res["restart"]}
-    saved = res["saved"]
+    saved = res.get("plan_saved", plan)
     assert all(same(again[k], v) for k, v in saved.items()), "save -> restart -> the same"
     assert res["report2"]["store_boot"] == 0 and res["report2"]["store_fallbacks"] == 0
     w, load = res["corrupt"]

@@ -64,6 +64,8 @@ def ack(name, result, second, req, value, token=None, sender=None):
 
 def run(monkeypatch, tmp_path, fake, argv, capsys):
     monkeypatch.setattr(can_config, "SocketBus", lambda iface, ids: fake)
+    from satmd_tools import live  # no interface here: the live loop's namespace is not joined
+    monkeypatch.setattr(live, "join_can", lambda tool, iface: None, raising=False)
     monkeypatch.setenv("SATMD_CAN_STATE", str(tmp_path / "counters.json"))
     monkeypatch.setattr(can_config, "RETRY_S", 0.05)
     from satmd_tools import cli

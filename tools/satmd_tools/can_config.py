@@ -375,6 +375,15 @@ def _run(args, reqs_of, name, fmt) -> int:
     except (CanConfigError, can_wire.WireError) as e:
         print(f"satmd: error: {args.command} --can {e}", file=sys.stderr)
         return 2
+    if not args.can.startswith("pipe:"):
+        from . import live
+        join = getattr(live, "join_can", None)  # the live loop's namespace (live --can IFACE)
+        try:
+            if join is not None:
+                join(args.command, args.can)  # re-runs inside it when it holds IFACE
+        except live.LiveError as e:
+            print(f"satmd: error: {e}", file=sys.stderr)
+            return 1
     try:
         cl = _open(args, sender, db)
     except OSError as e:
