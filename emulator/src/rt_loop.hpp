@@ -50,11 +50,12 @@ inline int64_t frame_count(const RigConfig &rc) {
 // The counters of a real-time run; each bus reports the ones its policy uses.
 struct RtStats {
     uint64_t frames = 0;          // frames sent
+    uint64_t cmds_received = 0;   // LCM: commands from the controller during the run
     uint64_t cmds_applied = 0;    // commands applied to the plant
     uint64_t cmds_unmatched = 0;  // answers to no frame still expected
     uint64_t cmds_invalid = 0;    // answers marked invalid (not finite)
     uint64_t cmds_late = 0;       // applied after their due instant
-    uint64_t cmds_stale = 0;      // older than the command applied
+    uint64_t cmds_stale = 0;      // older than the command applied (LCM: or a repeat of it)
     uint64_t cmds_above_10V = 0;  // CAN: above 10 V (refused)
     uint64_t cmds_out_of_range = 0; // LCM: outside 0 .. 10 V (refused)
     uint64_t instants_missed = 0; // sample instants without a new command due

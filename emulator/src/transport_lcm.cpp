@@ -177,24 +177,36 @@ private:
 // ---- real time: a command is applied at the first integration step after it arrives ----
 class LcmRtPort {
 public:
-    LcmRtPort(LcmBus &bus, Recorder &rec) : bus_(bus), rec_(rec) {}
+    struct Arrived {
+        satmd::damper_cmd cmd;
+        Clock::time_point rx;
+    };
+    LcmRtPort(LcmBus &bus, Recorder &rec) : bus_(bus), rec_(rec) { arrived_.reserve(64); }
+    // every command that arrives is kept for take_commands (two in one integration step
+    // are both judged: the older one is not overwritten unseen)
     void serve_until(Clock::time_point due) {
         while (bus_.serve_until(due)) {
+            if (!bus_.have_cmd) continue;
+            bus_.have_cmd = false;
+            arrived_.push_back({bus_.cmd, bus_.cmd_rx});
         }
     }
     template <class Rig>
     void take_commands(Rig &rig, int64_t, bool, const SendTimes &sent, RtStats &rt) {
-        if (!bus_.have_cmd) return;
-        bus_.have_cmd = false;
-        const satmd::damper_cmd &c = bus_.cmd;
+        for (const Arrived &a : arrived_) take(rig, a, sent, rt);
+        arrived_.clear();
+    }
+    template <class Rig>
+    void take(Rig &rig, const Arrived &a, const SendTimes &sent, RtStats &rt) {
+        const satmd::damper_cmd &c = a.cmd;
         // applied only if it answers a frame still expected, is a voltage the amplifier
-        // takes and is not older than the command applied; else counted and dropped
+        // takes and is newer than the command applied; else counted and dropped
         const Clock::time_point *t_send = sent.match(c.seq, rt.frames);
         if (!t_send) {
             ++rt.cmds_unmatched;
             return;
         }
-        rt.rtt.add(secs(*t_send, bus_.cmd_rx) * 1e6);
+        rt.rtt.add(secs(*t_send, a.rx) * 1e6);
         if (!std::isfinite(c.cmd_V)) {
             ++rt.cmds_invalid;
             return;
@@ -203,7 +215,7 @@ public:
             ++rt.cmds_out_of_range;
             return;
         }
-        if (c.seq < cmd_seq_) {
+        if (c.seq <= cmd_seq_) { // older than the command applied, or a repeat of it
             ++rt.cmds_stale;
             return;
         }
@@ -220,11 +232,14 @@ public:
 private:
     LcmBus &bus_;
     Recorder &rec_;
+    std::vector<Arrived> arrived_; // since the previous take_commands, in arrival order
     int64_t cmd_seq_ = -1; // seq answered by the applied command
 };
 
 std::vector<std::pair<std::string, double>> realtime_counters(const RtStats &rt, const LcmBus &bus) {
     std::vector<std::pair<std::string, double>> c = {{"frames_published", static_cast<double>(rt.frames)},
+                                                      {"commands_received", static_cast<double>(rt.cmds_received)},
+                                                      {"commands_after_run", static_cast<double>(bus.cmds_rx - rt.cmds_received)},
                                                       {"commands_applied", static_cast<double>(rt.cmds_applied)},
                                                       {"commands_unmatched", static_cast<double>(rt.cmds_unmatched)},
                                                       {"commands_invalid", static_cast<double>(rt.cmds_invalid)},
@@ -313,6 +328,7 @@ RunResult run_lcm(const RigConfig &rc, const RunDescription &d, const LcmOptions
         RtStats rt;
         r = run_realtime(rc, port, RtLoopSpec{"rig-emu: " + rc.model + " lcm real time", o.progress, 1, 4096, o.loss},
                          rt);
+        rt.cmds_received = bus.cmds_rx; // judged above; the ones of the next 50 ms are not
         bus.serve_until(Clock::now() + std::chrono::milliseconds(50));
         r.link_counters = realtime_counters(rt, bus);
     }

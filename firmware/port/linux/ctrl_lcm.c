@@ -223,8 +223,11 @@ static bool wait_tick(uint64_t *t_us)
         if (ev & CTRL_EV_TIMER) {
             double now = rt_mono_us();
             /* serve what is already queued so the step sees the newest frame */
-            while (lcm_handle_timeout(g.lcm, 0) > 0) {
-            }
+            if (g.rx_fd >= 0)
+                direct_rx_drain();
+            else
+                while (lcm_handle_timeout(g.lcm, 0) > 0) {
+                }
             g.cur_valid = g.fifo_n > 0;
             if (g.cur_valid) {
                 g.cur = g.fifo[0];
@@ -403,8 +406,8 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
         return 1;
     }
     lcm_subscription_t *s_sub = NULL, *p_sub = NULL, *c_sub = NULL;
-    if (o->mode == CTRL_MODE_LOCKSTEP)
-        g.rx_fd = udpm_direct_open(o->lcm_url, false);
+    /* both modes: what is not LCM is counted (liblcm drops it unseen) */
+    g.rx_fd = udpm_direct_open(o->lcm_url, false);
     if (g.rx_fd < 0) {
         g.lcm_fd = lcm_get_fileno(g.lcm);
         s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
@@ -416,7 +419,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     snprintf(where, sizeof where, "LCM %s", o->lcm_url ? o->lcm_url : "(default)");
     ctrl_loop_banner(&g.loop, cfg, where);
     if (!o->quiet && g.rx_fd >= 0)
-        fprintf(stderr, "satmd-ctrl: lockstep frames read from the udpm socket directly "
+        fprintf(stderr, "satmd-ctrl: frames read from the udpm socket directly "
                         "(SATMD_LCM_DIRECT=0: through liblcm's receive thread)\n");
 
     ctrl_loop_start(&g.loop);
