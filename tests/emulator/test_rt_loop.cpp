@@ -88,3 +88,17 @@ TEST(RtLoop, LatencyQuantilesByNearestRank) {
     EXPECT_EQ(c[3].first, "rtt_samples");
     EXPECT_EQ(c[3].second, 100.0);
 }
+
+// a long run: beyond the exact samples the histogram keeps memory fixed, quantiles within 0.25 %
+TEST(RtLoop, LatencyOfALongRunBoundedAndWithinAQuarterPercent) {
+    Latency l;
+    const int n = 4 * static_cast<int>(Latency::kExact);
+    for (int i = 1; i <= n; ++i) l.add(0.001 * i); // 0.001 .. 262 us
+    EXPECT_EQ(l.count(), static_cast<size_t>(n));
+    EXPECT_NEAR(l.q(0.5), 0.0005 * n, 0.0025 * 0.0005 * n);
+    EXPECT_NEAR(l.q(0.99), 0.00099 * n, 0.0025 * 0.00099 * n);
+    EXPECT_DOUBLE_EQ(l.max(), 0.001 * n);
+    l.add(5e7); // beyond the last bin: counted there, the max exact
+    EXPECT_DOUBLE_EQ(l.max(), 5e7);
+    EXPECT_LE(l.q(1.0), 5e7);
+}

@@ -34,7 +34,7 @@ QUIESCE_S = {False: 0.03, True: 0.06}  # frames held back before a controller is
 
 
 def _model_sets(sim_s: float, seed: int):
-    return [f"excitation.kind=random", f"excitation.duration_s={sim_s:g}",
+    return ["excitation.kind=random", f"excitation.duration_s={sim_s:g}",
             f"excitation.seed={seed}", "sim.analysis_rate_hz=500"]
 
 
@@ -59,7 +59,8 @@ class Phase:
         n_frames = int(round(sim_s * RATE_HZ))
         self.plan = soak_plan.make_plan(seed, n_frames, sim_s / 3600.0, restarts)
         delay = 0.010 if realtime else 1.5 * LOCK_TIMEOUT_S
-        self.relay = soak_relay.Relay(self.plan, RIG_PORT, CTRL_PORT, delay)
+        self.relay = soak_relay.Relay(self.plan, RIG_PORT, CTRL_PORT, delay,
+                                      None if realtime else LOCK_TIMEOUT_S)
         self.rss_every_s = rss_every_s
         self.rss = []          # (wall s, process, pid, kB)
         self.controllers = []  # per satmd-ctrl process: its books and final status

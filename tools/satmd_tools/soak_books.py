@@ -111,13 +111,17 @@ def _lockstep(v, ck):
            v.rig.get("commands_not_finite", 0))
     _check(ck, "fault", "cmd range -> rig commands_out_of_range", v.I("cmd", "range"),
            v.rig.get("commands_out_of_range", 0))
-    _check(ck, "fault", "sensor delay + cmd delay, dup, reorder -> rig stale_answers",
-           v.I("sensor", "delay") + v.I("cmd", "delay", "dup", "reorder"), stale)
+    late = v.B("answers_late_unplanned")  # no fault: the machine's load
+    ck.append({"group": "load", "name": "answers later than --lcm-timeout to untouched frames "
+               "(load, no fault; in both rows below)", "expected": "-", "seen": late, "ok": True,
+               "relation": "info"})
+    _check(ck, "fault", "sensor delay + cmd delay, dup, reorder (+ late) -> rig stale_answers",
+           v.I("sensor", "delay") + v.I("cmd", "delay", "dup", "reorder") + late, stale)
     _check(ck, "fault", "frames unanswered (sensor loss, burst, reorder, delay; cmd loss, "
-           "burst, reorder, delay; controller down) -> rig timeouts",
+           "burst, reorder, delay; controller down; + late) -> rig timeouts",
            v.I("sensor", "loss", "burst_dropped", "reorder", "delay")
            + v.I("cmd", "loss", "burst_dropped", "reorder", "delay")
-           + v.B("sensor_dropped_ctrl_down"), to)
+           + v.B("sensor_dropped_ctrl_down") + late, to)
 
 
 def _realtime(v, ck):

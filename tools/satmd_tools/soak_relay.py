@@ -79,8 +79,10 @@ def _types():
 class Relay:
     """Datagram handling and counters; the caller owns the sockets' select loop."""
 
-    def __init__(self, plan, rig_port: int, ctrl_port: int, delay_s: float):
+    def __init__(self, plan, rig_port: int, ctrl_port: int, delay_s: float, late_s=None):
         self.plan = plan
+        self.late_us = None if late_s is None else late_s * 1e6
+        self.clean = collections.OrderedDict()  # seq -> rig's utime, frames passed untouched
         self.delay_s = delay_s
         self.tx = tx_socket()
         self.dst = {"sensor": (GROUP, ctrl_port), "cmd": (GROUP, rig_port)}
@@ -195,12 +197,29 @@ class Relay:
             return
         ev = self.events[d].pop(seq, None)
         held, self.held[d] = self.held[d], None
+        if ev is None and self.late_us is not None:
+            self._watch_late(d, seq, data, off, held)
         if ev is None:
             self._emit(d, data, now)
         else:
             self._apply(d, ev, seq, data, off, now)
         if held is not None:  # a reordered datagram, after the one that overtook it
             self._emit(d, held, now)
+
+    def _watch_late(self, d, seq, data, off, held):
+        """Lockstep: an answer to an untouched frame later than the rig's timeout (the
+        machine's load, no fault of ours) is counted: the rig saw a timeout and a stale
+        answer for it."""
+        if self.queue[d] or held is not None:
+            return
+        if d == "sensor":
+            self.clean[seq] = struct.unpack_from(">q", data, off + 8)[0]
+            while len(self.clean) > 16:
+                self.clean.popitem(last=False)
+            return
+        sent = self.clean.pop(seq, None)
+        if sent is not None and time.time() * 1e6 - sent > self.late_us:
+            self.books["answers_late_unplanned"] += 1
 
     def _apply(self, d, ev, seq, data, off, now):
         cls, p = ev
