@@ -74,8 +74,8 @@ def test_every_fault_class_injected_and_seen(report, phase):
     assert len(ph["controllers"]) == 2
     if phase == "A":
         to = ck["frames unanswered (sensor loss, burst, reorder, delay; cmd loss, burst, "
-                "reorder, delay; controller down; + late) -> rig timeouts"]
-        assert to["seen"] == to["expected"] >= 10
+                "reorder, delay; controller down; + late answers) -> rig timeouts"]
+        assert to["seen"] >= 10 and to["ok"], to
         assert ck["cmd nan -> rig commands_not_finite"]["seen"] >= 1
     else:
         assert ck["cmd dup + reorder -> rig commands_stale"]["seen"] >= 2

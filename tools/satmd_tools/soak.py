@@ -30,6 +30,7 @@ from .lcm_run import ctl_config, pin, rt_prefix, _die_with_parent
 RIG_PORT, CTRL_PORT = 7667, 7668
 RATE_HZ = 500.0
 LOCK_TIMEOUT_S = 0.05     # the lockstep rig's wait for each answer
+LOSS_PERIODS = 25         # the real-time rig's controller loss limit (50 ms)
 QUIESCE_S = {False: 0.03, True: 0.06}  # frames held back before a controller is stopped
 
 
@@ -60,7 +61,8 @@ class Phase:
         self.plan = soak_plan.make_plan(seed, n_frames, sim_s / 3600.0, restarts)
         delay = 0.010 if realtime else 1.5 * LOCK_TIMEOUT_S
         self.relay = soak_relay.Relay(self.plan, RIG_PORT, CTRL_PORT, delay,
-                                      None if realtime else LOCK_TIMEOUT_S)
+                                      None if realtime else LOCK_TIMEOUT_S,
+                                      LOSS_PERIODS / RATE_HZ if realtime else None)
         self.rss_every_s = rss_every_s
         self.rss = []          # (wall s, process, pid, kB)
         self.controllers = []  # per satmd-ctrl process: its books and final status
@@ -78,7 +80,7 @@ class Phase:
 
     def _rig_argv(self, seed):
         mode = (["--realtime", "--no-progress", "--on-controller-loss", "failsafe=0",
-                 "--controller-loss-periods", "25"] if self.realtime else
+                 "--controller-loss-periods", str(LOSS_PERIODS)] if self.realtime else
                 ["--truth-frames", "10", "--lcm-timeout", str(LOCK_TIMEOUT_S),
                  "--lcm-max-timeouts", "2000"])
         return [*pin("loop"), *rt_prefix(50), binaries.rig_emu_path(), "run", "--model", "fw-davbg",

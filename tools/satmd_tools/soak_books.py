@@ -112,16 +112,23 @@ def _lockstep(v, ck):
     _check(ck, "fault", "cmd range -> rig commands_out_of_range", v.I("cmd", "range"),
            v.rig.get("commands_out_of_range", 0))
     late = v.B("answers_late_unplanned")  # no fault: the machine's load
-    ck.append({"group": "load", "name": "answers later than --lcm-timeout to untouched frames "
-               "(load, no fault; in both rows below)", "expected": "-", "seen": late, "ok": True,
-               "relation": "info"})
-    _check(ck, "fault", "sensor delay + cmd delay, dup, reorder (+ late) -> rig stale_answers",
-           v.I("sensor", "delay") + v.I("cmd", "delay", "dup", "reorder") + late, stale)
+    border = v.B("answers_late_borderline")  # within 2 ms of the timeout
+    ck.append({"group": "load", "name": "answers to untouched frames later than --lcm-timeout "
+               "(+ within 2 ms of it) at the relay: load, no fault", "expected": "-",
+               "seen": f"{late} (+{border})", "ok": True, "relation": "info"})
+    # the rig's own wake-up decides whether a late answer is a timeout: at most late + border
+    slack = late + border
+    m = v.I("sensor", "delay") + v.I("cmd", "delay", "dup", "reorder")
+    _check(ck, "fault", "sensor delay + cmd delay, dup, reorder (+ late answers) -> rig "
+           "stale_answers", (m, m + slack) if slack else m, stale)
+    n = (v.I("sensor", "loss", "burst_dropped", "reorder", "delay")
+         + v.I("cmd", "loss", "burst_dropped", "reorder", "delay")
+         + v.B("sensor_dropped_ctrl_down"))
     _check(ck, "fault", "frames unanswered (sensor loss, burst, reorder, delay; cmd loss, "
-           "burst, reorder, delay; controller down; + late) -> rig timeouts",
-           v.I("sensor", "loss", "burst_dropped", "reorder", "delay")
-           + v.I("cmd", "loss", "burst_dropped", "reorder", "delay")
-           + v.B("sensor_dropped_ctrl_down") + late, to)
+           "burst, reorder, delay; controller down; + late answers) -> rig timeouts",
+           (n, n + slack) if slack else n, to)
+    _check(ck, "books", "rig timeouts beyond the faults = stale answers beyond them (each late "
+           "answer after its timeout)", to - n, stale - m)
 
 
 def _realtime(v, ck):
@@ -150,6 +157,10 @@ def _realtime(v, ck):
     n = v.I("cmd", "loss", "burst_dropped")
     _check(ck, "fault", "cmd loss + burst -> commands sent (steps) - received at the rig",
            (n, n + 1), lost)
+    gaps = v.B("cmd_gaps_unplanned")
+    ck.append({"group": "load", "name": "commands > 50 ms apart at the relay, not a restart "
+               "(load, no fault; losses beyond the restarts)", "expected": "-", "seen": gaps,
+               "ok": True, "relation": "info"})
     _check(ck, "fault", "controller restarts -> rig controller_losses", v.doc["restarts_done"],
            v.L("controller_losses"), ">=")
     _check(ck, "fault", "rig controller_recoveries = controller_losses",

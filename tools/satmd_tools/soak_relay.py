@@ -31,6 +31,7 @@ MAGIC = b"LC02"
 CH_SENSOR, CH_CMD, CH_STATUS, CH_RUN = b"SATMD_SENSOR", b"SATMD_CMD", b"SATMD_STATUS", b"SATMD_RUN"
 GROUP = "239.255.76.67"
 GARBAGE = b"soak: not an LCM datagram"
+LATE_MARGIN_US = 2000  # the rig's wait for an answer ends within this of its timeout
 SENSOR_FIELDS = ("accel_shaker_mps2", "accel_primary_mps2", "accel_aux_mps2", "lvdt_primary_m",
                  "lvdt_rel_m", "disp_m", "vel_mps", "relvel_mps")
 
@@ -79,8 +80,11 @@ def _types():
 class Relay:
     """Datagram handling and counters; the caller owns the sockets' select loop."""
 
-    def __init__(self, plan, rig_port: int, ctrl_port: int, delay_s: float, late_s=None):
+    def __init__(self, plan, rig_port: int, ctrl_port: int, delay_s: float, late_s=None,
+                 gap_s=None):
         self.plan = plan
+        self.gap_s = gap_s
+        self.last_cmd_t = None     # when the newest command with a frame came
         self.late_us = None if late_s is None else late_s * 1e6
         self.clean = collections.OrderedDict()  # seq -> rig's utime, frames passed untouched
         self.delay_s = delay_s
@@ -108,6 +112,7 @@ class Relay:
         self.inc = collections.Counter()
         self.status, self.status_seen = None, 0
         self.up, self.down_since = False, None
+        self.last_cmd_t = None
 
     # ---- output ----
     def _send(self, d: str, data: bytes):
@@ -190,6 +195,8 @@ class Relay:
         if seq < 0:  # a command of a step without a frame: no fault, no release
             self._emit(d, data, now)
             return
+        if d == "cmd":
+            self._watch_gap(now)
         if self.burst_left[d] > 0:
             self.burst_left[d] -= 1
             self.injected[d]["burst_dropped"] += 1
@@ -206,6 +213,14 @@ class Relay:
         if held is not None:  # a reordered datagram, after the one that overtook it
             self._emit(d, held, now)
 
+    def _watch_gap(self, now):
+        """Real time: commands of one controller further apart than the rig's controller
+        loss limit (the machine's load, no fault of ours)."""
+        if self.gap_s is not None and self.last_cmd_t is not None and \
+                now - self.last_cmd_t > self.gap_s:
+            self.books["cmd_gaps_unplanned"] += 1
+        self.last_cmd_t = now
+
     def _watch_late(self, d, seq, data, off, held):
         """Lockstep: an answer to an untouched frame later than the rig's timeout (the
         machine's load, no fault of ours) is counted: the rig saw a timeout and a stale
@@ -218,8 +233,13 @@ class Relay:
                 self.clean.popitem(last=False)
             return
         sent = self.clean.pop(seq, None)
-        if sent is not None and time.time() * 1e6 - sent > self.late_us:
+        if sent is None:
+            return
+        late = time.time() * 1e6 - sent - self.late_us
+        if late > LATE_MARGIN_US:
             self.books["answers_late_unplanned"] += 1
+        elif late > -LATE_MARGIN_US:  # the rig's own wait may end either side of this
+            self.books["answers_late_borderline"] += 1
 
     def _apply(self, d, ev, seq, data, off, now):
         cls, p = ev
