@@ -209,3 +209,5 @@ def test_writes_off_by_default_wrong_sender_refused_writer_acknowledged(lib, wir
     assert on[3][1].value == 70.0
     assert r.report["writes_wrong_sender"] == 2 and r.report["params_accepted"] == 1
     assert "sender 2" in r.stderr and not math.isnan(a.value)
+    # the node's refusal of an OP_PARAM is told on stderr too, with its requester
+    assert "param (CAN sender 0 token 7) id 1 refused: anonymous request" in r.stderr

@@ -132,6 +132,17 @@ static void error_frame(uint32_t cls)
                 cansock_err_class_name(cls));
 }
 
+/* an OP_PARAM the node refused for its sender (answered on the bus): told on stderr,
+ * even with --quiet, as the other refusals */
+static void param_refused(const canc_frame_t *f)
+{
+    char why[160];
+    const int sender = (int)(f->data[3] & 0x0Fu);
+    ctrl_config_auth_reason(s.node.auth.writer, sender, why, sizeof why);
+    fprintf(stderr, "satmd-ctrl: param (CAN sender %d token %u) id %u refused: %s\n", sender,
+            (unsigned)(f->data[3] >> 4), (unsigned)f->data[2], why);
+}
+
 /* the OP_CONFIG requests received: served at once (between steps), answered
  * with the change pairs and CTRL_CONFIG_ACK, told on stderr */
 static void serve_config(void)
@@ -185,11 +196,14 @@ static void drain(void)
             continue;
         }
         canc_sample_t smp;
+        const uint32_t denied = s.node.auth.denied_disabled + s.node.auth.denied_sender;
         const canode_rx_t r = canode_receive(&s.node, &f, &smp);
         if (r == CANODE_RX_SAMPLE)
             enqueue_sample(&smp, t_ns);
         else if (r == CANODE_RX_CONFIG)
             serve_config();
+        else if (r == CANODE_RX_PARAM && s.node.auth.denied_disabled + s.node.auth.denied_sender != denied)
+            param_refused(&f);
     }
 }
 
