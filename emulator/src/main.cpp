@@ -163,7 +163,7 @@ int cmd_run(const std::string &model, const std::string &config, const std::vect
     // one if / else-if chain: each transport's branch is the statement after the previous `else`
 #ifdef SATMD_HAVE_CAN
     if (can_selected(g_can, transport)) { // SocketCAN transport
-        r = run_can(rc, g_can, transport, link_name);
+        r = run_can(rc, RunDescription{model, params_json(ps).dump()}, g_can, transport, link_name);
     } else
 #endif
 #ifdef SATMD_HAVE_LCM

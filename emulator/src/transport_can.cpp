@@ -13,6 +13,9 @@
 #include "rt_loop.hpp"
 #include "satmd_emu/link.hpp"
 #include "satmd_emu/params.hpp"
+#ifdef SATMD_HAVE_LCM
+#include "truth_recorder.hpp"
+#endif
 
 namespace satmd::emu {
 
@@ -98,6 +101,48 @@ private:
     uint64_t warnings_ = 0;
 };
 
+// ---- the rows of a real-time run, also on LCM (--can-lcm) -------------------------------
+class RowSink {
+public:
+    virtual ~RowSink() = default;
+    virtual void row(const double *r) = 0;
+    virtual void finish(const RunResult &) {}
+};
+
+#ifdef SATMD_HAVE_LCM
+// run_info and rig_truth on LCM beside the CAN loop, as the LCM transport publishes
+// them: `./satmd analyze --follow` and satmd-logger see the CAN run like an LCM one
+class LcmTelemetry final : public RowSink {
+public:
+    LcmTelemetry(const std::string &url, const RigConfig &rc, const RunDescription &d)
+        : lcm_(url), sink_(&lcm_, ""), rec_(rc, d, "can-realtime", sink_, 10) { // 50 Hz batches at 500 Hz
+        if (!lcm_.good()) throw std::runtime_error("--can-lcm " + url + ": cannot open the LCM provider");
+    }
+    void row(const double *r) override { rec_.row(r); }
+    void finish(const RunResult &r) override {
+        rec_.finish(r.sim_s, "{}");
+        sink_.close();
+    }
+
+private:
+    lcm::LCM lcm_;
+    Sink sink_;
+    Recorder rec_;
+};
+#endif
+
+std::unique_ptr<RowSink> make_telemetry(const CanOptions &o, const RigConfig &rc, const RunDescription &d) {
+    if (o.lcm_url.empty()) return nullptr;
+    if (!o.realtime) throw ConfigError("--can-lcm " + o.lcm_url + ": only with --can-realtime");
+#ifdef SATMD_HAVE_LCM
+    return std::make_unique<LcmTelemetry>(o.lcm_url, rc, d);
+#else
+    (void)rc;
+    (void)d;
+    throw ConfigError("--can-lcm: this rig-emu was built without LCM");
+#endif
+}
+
 // ---- real time over CAN ----------------------------------------------------------------
 // controller.delay_samples = D >= 1: the command answering sample j is due at
 // sample instant j + D, as in lockstep (sample-synchronous output, CANopen SYNC
@@ -105,7 +150,8 @@ private:
 // late (counted). D = 0: every command is applied when it arrives.
 class CanRtPort {
 public:
-    CanRtPort(const RigConfig &rc, CanBus &bus, SampleLog &log) : bus_(bus), log_(log), delay_(rc.ctl.delay_samples) {}
+    CanRtPort(const RigConfig &rc, CanBus &bus, SampleLog &log, RowSink *rows)
+        : bus_(bus), log_(log), rows_(rows), delay_(rc.ctl.delay_samples) {}
 
     void serve_until(Clock::time_point due) { bus_.serve_until(due); }
 
@@ -169,7 +215,9 @@ public:
             log_.row(quantise(f, w), cmd_V, cmd_seq_);
         }
     }
-    void on_row(const double *) {}
+    void on_row(const double *row) {
+        if (rows_) rows_->row(row);
+    }
 
 private:
     // seq travels mod 2^24: the frame it names, counting back from the newest of `frames` sent
@@ -183,6 +231,7 @@ private:
     };
     CanBus &bus_;
     SampleLog &log_;
+    RowSink *rows_;
     const int64_t delay_;
     int64_t cmd_seq_ = -1; // seq answered by the applied command
     std::vector<Held> held_;
@@ -230,13 +279,16 @@ void add_can_options(CLI::App *cmd, CanOptions &o) {
     cmd->add_option("--can-sync-us", o.rt_sync_us, "can real time: meet the wall clock every this many us of rig time")
         ->check(CLI::Range(1.0, 100000.0));
     cmd->add_option("--can-log", o.log_path, "can: write every sample as sent (quantised) and its command to this CSV");
+    cmd->add_option("--can-lcm", o.lcm_url, "can real time: also publish run_info and rig_truth on this LCM URL "
+                                            "(./satmd live --can: analyze --follow, satmd-logger)");
 }
 
 bool can_selected(const CanOptions &o, const std::string &transport) {
     return !o.iface.empty() || transport == "can-inproc";
 }
 
-RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &transport, std::string &link_name) {
+RunResult run_can(const RigConfig &rc, const RunDescription &d, const CanOptions &o, const std::string &transport,
+                  std::string &link_name) {
     require_measured_sensing(rc);
     SampleLog log(o.log_path);
     if (o.iface.empty()) {
@@ -250,6 +302,7 @@ RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &t
     }
     if (transport != "inproc" && transport != "can")
         throw ConfigError("--can " + o.iface + " with --transport " + transport + ": the CAN transport replaces it");
+    std::unique_ptr<RowSink> telemetry = make_telemetry(o, rc, d);
     CanBus bus(o.iface);
     if (!bus.wait_controller(o.wait_ctrl_s))
         throw std::runtime_error("can: no CTRL_STATUS from a controller on " + o.iface + " within " + fmt_num(o.wait_ctrl_s) +
@@ -273,13 +326,14 @@ RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &t
         // meanwhile is applied there): 1 = every step; coarser where wake-ups are expensive
         const auto sync_steps =
             static_cast<uint64_t>(std::max(1.0, std::round(o.rt_sync_us * 1e-6 * rc.sim_rate_hz)));
-        CanRtPort port(rc, bus, log);
+        CanRtPort port(rc, bus, log, telemetry.get());
         RtStats rt;
         r = run_realtime(rc, port,
                          RtLoopSpec{"rig-emu: " + rc.model + " can real time", o.progress, sync_steps, 8192, o.loss}, rt);
         bus.serve_until(Clock::now() + std::chrono::milliseconds(300));
         r.link_counters = realtime_counters(rt, rc, o);
         bus.add_counters(r.link_counters);
+        if (telemetry) telemetry->finish(r);
     }
     log.close();
     return r;

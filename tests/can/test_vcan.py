@@ -14,7 +14,11 @@ qemu TCG) leaves its results in a directory; these tests read them:
   the values the emulator logged, every frame passing the E2E Profile 2 check;
 * a corrupted CRC, a stale counter, a short frame, an unknown identifier, an
   INVALID sensor value and bad parameters sent with cansend are rejected and
-  counted by the controller, in its exit report and in its CTRL_COUNTERS frames.
+  counted by the controller, in its exit report and in its CTRL_COUNTERS frames;
+  so are a sample whose RIG_SYNC says seq 2^31 (ignored, the real samples after it
+  answered) and error frames sent from a raw socket (bus-off: the damper at the
+  fail-safe level until the restarted frame);
+* python3 and ./satmd run in the guest (a stdlib AF_CAN socket on vcan0).
 
 SATMD_VCAN_RESULTS=DIR reuses the results of an earlier run instead of booting.
 """
@@ -151,6 +155,10 @@ def test_lockstep_over_vcan_equals_in_process(res, prefix):
     assert i_ls == i_ref
     c = ls_meta["counters"]["controller"]
     assert c["timeouts"] == 0 and c["stale_answers"] == 0 and c["invalid_answers"] == 0
+    if prefix == "product_":  # an error frame went over the bus during this run: both ends counted it
+        k = ctrl_report(res, "product_lockstep")
+        assert (c["rig_rx_error_frames"], k["rx_error_frames"], k["last_err_class"]) == (1, 1, "controller"), \
+            (c["rig_rx_error_frames"], k["rx_error_frames"], k["last_err_class"])
     n_on = int((np.diff((ref[:, 7] > 5).astype(int)) == 1).sum())
     print(f"\nvcan lockstep {ls_meta['model']}: {len(ls_rows)} samples, {n_on} OFF->ON switches identical to in process; "
           f"I1 {i_ls[0]:.4f} I2 {i_ls[1]:.4f} (in process {i_ref[0]:.4f} / {i_ref[1]:.4f}); "
@@ -265,18 +273,82 @@ def test_injected_faults_are_rejected_and_counted(res, db):
     cnt_msg = db.get_message_by_name("CTRL_COUNTERS")
     cmd_msg = db.get_message_by_name("CTRL_CMD")
     ack_msg = db.get_message_by_name("CTRL_PARAM_ACK")
-    wire, answered, acks = {}, [], []
+    wire, answered, acks, cmds = {}, [], [], {}
     for _, fid, data in frames:
         if fid == cnt_msg.frame_id:
             d = cnt_msg.decode(data, decode_choices=False)
             wire.update({n: v for n, v in d.items() if n not in ("CRC", "Counter", "index")})
         elif fid == cmd_msg.frame_id:
-            answered.append(cmd_msg.decode(data)["seq"])
+            d = cmd_msg.decode(data, decode_choices=False)
+            answered.append(d["seq"])
+            cmds[d["seq"]] = (d["cmd_V"], int(d["flags"]))
         elif fid == ack_msg.frame_id:
             d = ack_msg.decode(data, decode_choices=False)
             acks.append((d["param"], d["result"]))
     assert {n: wire[n] for n in expect} == expect
-    assert answered == [0, 1, 2, 3, 4]
+    # the sample with seq 2^31 was not answered; 7 and 8 after it were
+    assert answered == [0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12]
     assert acks == [(1, 0), (1, 2), (9, 3)]
+    # bus-off: samples 9 and 10 answered at the fail-safe level, flagged; after the restart not
+    with open(os.path.join(res, "inject_more.json")) as f:
+        failsafe_V = json.load(f)["failsafe_V"]
+    FAILSAFE = 0x08
+    assert [s for s in (7, 8, 9, 10, 11, 12) if cmds[s][1] & FAILSAFE] == [9, 10], cmds
+    assert all(f32(cmds[s][0]) == f32(failsafe_V) for s in (9, 10)), (cmds, failsafe_V)
+    assert k["bus_off_steps"] == 2 and k["bus_off_now"] is False
     print(f"\nvcan injection: controller counted {got}; the same in its CTRL_COUNTERS frames; "
-          f"answers to seq {answered}; parameter acks {acks}")
+          f"answers to seq {answered}; parameter acks {acks}; bus-off: seq 9, 10 answered "
+          f"{[cmds[s][0] for s in (9, 10)]} V (fail-safe {failsafe_V} V), then {[cmds[s][0] for s in (11, 12)]} V")
+
+
+def test_live_loop_over_can_changed_over_the_bus(res, db):
+    """./satmd live --can vcan0 in the guest: rig-emu in real time against satmd-ctrl over vcan0
+    in the live namespace (vcan0 moved in, and back at the end), ./satmd analyze --follow on the
+    rig's LCM telemetry beside it, and half-way an OP_PARAM w = 15 sent with cansend: the
+    controller's CTRL_STATUS says w 115 before and 15 after, and the RMS of the primary
+    displacement drops (as in the LCM live loop: about 27 -> 20 um at 24 Hz)."""
+    with open(os.path.join(res, "steps.txt")) as f:
+        steps = dict(ln.split() for ln in f if ln.strip())
+    assert [steps.get(k) for k in ("live_set", "live", "live_vcan0_back")] == ["0", "0", "0"], steps
+    with open(os.path.join(res, "run.json")) as f:
+        run = json.load(f)
+    w0, w1 = run["live_w"]
+    trace, meta = load_run(res, "live/" + meta_model(res))
+    assert meta["transport"] == "can-realtime"
+    assert meta["sim_s"] == pytest.approx(run["live_s"], abs=0.01)
+    # when the change took effect, in rig time: the newest RIG_SYNC seq before the first
+    # CTRL_STATUS with the new w
+    status, sync = db.get_message_by_name("CTRL_STATUS"), db.get_message_by_name("RIG_SYNC")
+    seq, t_change, ws = None, None, []
+    for _, fid, data in read_candump(os.path.join(res, "live.candump")):
+        if fid == sync.frame_id:
+            seq = sync.decode(data)["seq"]
+        elif fid == status.frame_id:
+            w = status.decode(data)["w_per_s"]
+            ws.append(w)
+            if t_change is None and w == pytest.approx(w1) and seq is not None:
+                t_change = seq / meta["controller_rate_hz"]
+    assert t_change is not None, f"no CTRL_STATUS with w {w1}: {sorted(set(ws))}"
+    assert ws[0] == pytest.approx(w0) and ws[-1] == pytest.approx(w1)
+    t, x = trace[:, 0], trace[:, 2]
+
+    def rms(t0, t1):
+        sel = (t >= t0) & (t < t1)
+        xs = x[sel] - x[sel].mean()
+        return float(np.sqrt(np.mean(xs * xs))) * 1e6
+
+    before, after = rms(max(2.0, t_change - 6.0), t_change), rms(t_change + 2.0, meta["sim_s"])
+    follow = [json.loads(ln) for ln in open(os.path.join(res, "live_follow.json")) if ln.startswith("{")]
+    spans = ", ".join("%.1f" % s["x_rms_um"] for s in follow)
+    print(f"\nvcan live --can vcan0: w {w0:g} -> {w1:g} at rig time {t_change:.2f} s; x rms {before:.1f} um "
+          f"-> {after:.1f} um; analyze --follow printed {len(follow)} spans "
+          f"({spans} um)")
+    assert after < 0.9 * before, (before, after)
+    assert len(follow) >= 3 and all("x_rms_um" in s for s in follow)
+    with open(os.path.join(res, "live_vcan0_after.txt")) as f:
+        assert "vcan0" in f.read()  # back in the initial namespace
+
+
+def meta_model(res):
+    with open(os.path.join(res, "run.json")) as f:
+        return json.load(f)["model"]

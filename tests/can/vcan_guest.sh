@@ -29,6 +29,8 @@ pair() {
   step $1inproc $?
   $CTRL --can vcan0 --mode lockstep --exit-on-last $3 > /share/$1lockstep_ctrl.json 2> /share/$1lockstep_ctrl.err &
   ctrl=$!
+  # $4: error frame class sent from a raw socket a few seconds into the run (both ends count it)
+  if [ -n "${4:-}" ]; then (sleep 3; python3 /share/errframe.py "$4" > /share/$1errframe.out 2>&1) & fi
   $EMU run --model "$2" $EMU_SETS --can vcan0 --can-log /share/$1lockstep.csv \
       --out /share/$1lockstep --quiet > /share/$1lockstep.out 2> /share/$1lockstep.err
   step $1lockstep_emu $?
@@ -45,8 +47,9 @@ sleep 0.2
 kill $dump; wait $dump 2>/dev/null
 cp /tmp/lockstep.candump /share/lockstep.candump; rm -f /tmp/lockstep.candump
 
-# 2b. the product model in lockstep over vcan0 against its own in-process reference
-pair product_ "$PRODUCT" "$CTRL_SETS_PRODUCT"
+# 2b. the product model in lockstep over vcan0 against its own in-process reference, with an
+#     error frame (class controller problem) on the bus during the run
+pair product_ "$PRODUCT" "$CTRL_SETS_PRODUCT" 0x04
 
 # 3. real time over vcan0 at the RT_SETS rate: first its lockstep reference, then the rig on the
 #    wall clock (commands due one sample after the one they answer, as in lockstep) with the
@@ -91,4 +94,29 @@ sleep 0.2
 kill $dump; wait $dump 2>/dev/null
 
 /usr/bin/ip -s -d link show vcan0 > /share/vcan0_stats.txt 2>&1
+
+# 5. ./satmd live --can vcan0: the live loop over CAN in its namespace (vcan0 moved in and back),
+#    ./satmd analyze --follow beside it, w changed half-way by an OP_PARAM sent over vcan0
+mkdir -p /run
+(cd "$ROOT" && exec ./satmd live --can vcan0 --duration "$LIVE_S" --spy off --out /share/live \
+    --set controller.w_per_s="$LIVE_W0" > /share/live.out 2> /share/live.err) &
+live=$!
+NS="/usr/bin/ip netns exec satmd-live"   # iproute2 (busybox sh prefers its own ip applet)
+for i in $(seq 1 200); do $NS /usr/bin/ip link show vcan0 > /dev/null 2>&1 && break; sleep 0.1; done
+$NS candump -r 16777216 -L vcan0 > /tmp/live.candump &
+dump=$!
+(cd "$ROOT" && PYTHONUNBUFFERED=1 exec ./satmd analyze --follow --json --span 2 > /share/live_follow.json 2> /share/live_follow.err) &
+follow=$!
+# half-way in rig time: the rig starts after the controller (python start-up), RIG_SYNC tells
+for i in $(seq 1 600); do grep -q ' 104#' /tmp/live.candump && break; sleep 0.1; done
+sleep $(awk -v s="$LIVE_S" 'BEGIN { print s / 2 }')
+$NS cansend vcan0 "$LIVE_SET_FRAME"
+step live_set $?
+wait $live
+step live $?
+sleep 0.5
+kill $follow $dump 2>/dev/null; wait $follow $dump 2>/dev/null
+cp /tmp/live.candump /share/live.candump
+/usr/bin/ip link show vcan0 > /share/live_vcan0_after.txt 2>&1
+step live_vcan0_back $?
 exit 0

@@ -55,12 +55,12 @@ def inject_lines(db):
     def send(fid, data):
         return f"cansend vcan0 {fid:03X}#{data.hex().upper()}"
 
-    def sample(seq, **over):
-        c = seq & 15
-        acc = dict(accel_primary_mps2=0.01 * seq, accel_aux_mps2=-0.02 * seq)
+    def sample(seq, counter=None, **over):
+        c = (seq if counter is None else counter) & 15
+        acc = dict(accel_primary_mps2=0.01 * (seq % 1000), accel_aux_mps2=-0.02 * (seq % 1000))
         acc.update({k: v for k, v in over.items() if k in acc})
         return [send(*frame("RIG_ACCEL", c, **acc)),
-                send(*frame("RIG_LVDT", c, lvdt_primary_m=1e-5 * seq, lvdt_rel_m=-2e-5 * seq)),
+                send(*frame("RIG_LVDT", c, lvdt_primary_m=1e-5 * (seq % 1000), lvdt_rel_m=-2e-5 * (seq % 1000))),
                 send(*frame("RIG_EXC", c, accel_shaker_mps2=1.0, force_N=2.943)),
                 send(*frame("RIG_SYNC", c, seq=seq, sync_flags=1))]
 
@@ -82,10 +82,43 @@ def inject_lines(db):
               send(*frame("OP_PARAM", 2, strict=False, param=9, value=1.0))]  # outside the DBC range
     lines += ["# sample 4 with the primary accelerometer INVALID (NaN for the core)"]
     lines += sample(4, accel_primary_mps2="INVALID")
-    expect = {"steps": 5, "rx_crc": 1, "rx_repeated": 1, "rx_dlc": 1, "rx_unknown_id": 1,
+    lines += ["# valid sample 5, then one whose RIG_SYNC says seq 2^31 (CRC and alive counter 6 valid):",
+              "# ignored by the sequence window; the real samples 7 and 8 still drive the loop"]
+    lines += sample(5) + sample(2 ** 31, counter=6) + sample(7) + sample(8)
+    err = "python3 /share/errframe.py "
+    lines += ["# error frames from a raw socket (CAN_ERR_FLAG): a controller problem (class 0x04), then",
+              "# bus-off (0x40): samples 9, 10 answered at the fail-safe level; restarted (0x100): 11, 12 normal",
+              err + "0x04", err + "0x40"] + sample(9) + sample(10) + [err + "0x100"] + sample(11) + sample(12)
+    expect = {"steps": 12, "rx_crc": 1, "rx_repeated": 1, "rx_dlc": 1, "rx_unknown_id": 1,
               "rx_invalid": 1, "core_rejected": 1, "params_accepted": 1, "params_rejected": 2,
-              "rx_ok": 5 * 4 + 3, "rx_sequence": 0, "samples_incomplete": 0}
+              "rx_ok": 13 * 4 + 3, "rx_sequence": 0, "samples_incomplete": 0, "rx_lost": 0,
+              "seq_jumps_refused": 1, "seq_out_of_order": 0, "seq_resyncs": 0, "seq_restarts": 0,
+              "rx_error_frames": 3, "bus_off": 1}
     return lines, expect
+
+
+# the guest's error-frame sender: one CAN_ERR_FLAG frame of the classes given (linux/can/error.h)
+ERRFRAME_PY = """import socket, struct, sys
+s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+s.bind(("vcan0",))
+s.send(struct.pack("=IB3x8s", socket.CAN_ERR_FLAG | int(sys.argv[1], 0), 8, bytes(8)))
+print("errframe: sent class", sys.argv[1])
+"""
+
+
+# ./satmd live --can vcan0 step: w before, and the w sent half-way (OP_PARAM over vcan0)
+LIVE_W = (115.0, 15.0)
+
+
+def live_set_frame(db, w):
+    """cansend argument of an OP_PARAM w_per_s = w (E2E counter 0: a fresh controller takes any)."""
+    from cantools.autosar import end_to_end as e2e
+    m = db.get_message_by_name("OP_PARAM")
+    vals = {s.name: 0 for s in m.signals if s.multiplexer_ids is None}
+    vals.update(CRC=0, Counter=0, param=1, value=w)
+    base = m.dbc.attributes["E2EDataIDBase"].value
+    data = e2e.apply_profile2_crc(m.encode(vals), base & 0xFF)
+    return f"{m.frame_id:03X}#{bytes(data).hex().upper()}"
 
 
 def ctl_sets(emu, emu_sets, model=MODEL):
@@ -112,6 +145,8 @@ def main(argv=None):
     ap.add_argument("--rt-sync-us", type=float, default=1000.0,
                     help="real time: rig meets the wall clock every this much rig time [us]")
     ap.add_argument("--timeout", type=float, default=420.0, help="hard limit for the VM [s]")
+    ap.add_argument("--live-s", type=float, default=20.0,
+                    help="./satmd live --can vcan0 step: run length [s] (w changed half-way)")
     a = ap.parse_args(argv)
     import cantools
 
@@ -130,19 +165,29 @@ def main(argv=None):
     emu_sets = ["--set", f"excitation.duration_s={a.duration:g}"]
     rt_sets = [] if a.rt_rate == 500.0 else ["--set", f"controller.rate_hz={a.rt_rate:g}"]
     status = ["--status-hz", f"{a.status_hz:g}"]
-    lines, expect = inject_lines(cantools.database.load_file(DBC))
+    db = cantools.database.load_file(DBC)
+    lines, expect = inject_lines(db)
+    ctrl_sets = ctl_sets(emu, emu_sets)
+    failsafe = [x.split("=", 1)[1] for x in ctrl_sets if x.startswith("cmd_failsafe_V=")]
+    expect_more = {"failsafe_V": float(failsafe[0]) if failsafe else None}
     with open(os.path.join(out, "inject.sh"), "w") as f:
         f.write("\n".join(lines) + "\n")
     with open(os.path.join(out, "inject_expect.json"), "w") as f:
         json.dump(expect, f)
+    with open(os.path.join(out, "errframe.py"), "w") as f:
+        f.write(ERRFRAME_PY)
+    with open(os.path.join(out, "inject_more.json"), "w") as f:
+        json.dump(expect_more, f)
     env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL, "ROOT": ROOT, "DBC": DBC,
            "EMU_SETS": " ".join(shlex.quote(x) for x in emu_sets),
-           "CTRL_SETS": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets) + status),
+           "CTRL_SETS": " ".join(shlex.quote(x) for x in ctrl_sets + status),
            "RT_SETS": " ".join(shlex.quote(x) for x in rt_sets),
            "CTRL_SETS_RT": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets + rt_sets) + status),
            "PRODUCT": PRODUCT,
            "CTRL_SETS_PRODUCT": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets, PRODUCT) + status),
-           "RT_SYNC_US": f"{a.rt_sync_us:g}", "RT_ALIGN_US": f"{a.rt_align_us:g}"}
+           "RT_SYNC_US": f"{a.rt_sync_us:g}", "RT_ALIGN_US": f"{a.rt_align_us:g}",
+           "LIVE_S": f"{a.live_s:g}", "LIVE_W0": f"{LIVE_W[0]:g}",
+           "LIVE_SET_FRAME": live_set_frame(db, LIVE_W[1])}
     with open(os.path.join(out, "env.sh"), "w") as f:
         for k, v in env.items():
             f.write(f"{k}={shlex.quote(v)}\n")
@@ -150,16 +195,18 @@ def main(argv=None):
         json.dump({"duration_s": a.duration, "model": MODEL, "product": PRODUCT, "rt_sync_us": a.rt_sync_us,
                    "rt_rate_hz": a.rt_rate, "rt_align_us": a.rt_align_us,
                    "rt_ref": "rtref" if rt_sets else "lockstep", "status_hz": a.status_hz, "emu_sets": emu_sets,
-                   "rt_sets": rt_sets}, f)
+                   "rt_sets": rt_sets, "live_s": a.live_s, "live_w": LIVE_W}, f)
     shutil.copy(GUEST, os.path.join(out, "vcan_guest.sh"))
 
     t0 = time.monotonic()
     # one cached image per build directory (the binaries sit at their absolute paths in it)
     image = os.path.join(ROOT, ".cache", "vm", f"initramfs-{os.path.basename(build)}.cpio.gz")
     os.makedirs(os.path.dirname(image), exist_ok=True)
-    py, trees, _ = vm_python.guest_trees(ROOT)
+    py, trees, _ = vm_python.guest_trees(ROOT, build=build)
     img_args = ["--python", py] + [x for t in trees for x in ("--tree", t)]
-    img = subprocess.run([VM, "image", "-o", image, *img_args, ctrl, emu], capture_output=True, text=True)
+    logger = os.path.join(build, "bin", "satmd-logger")  # ./satmd live's recorder
+    extra = [logger] if os.access(logger, os.X_OK) else []
+    img = subprocess.run([VM, "image", "-o", image, *img_args, ctrl, emu, *extra], capture_output=True, text=True)
     if img.returncode != 0:
         print(img.stderr, file=sys.stderr)
         return img.returncode

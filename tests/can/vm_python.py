@@ -7,8 +7,8 @@ its libraries and a trimmed standard library, and makes it the guest's python3).
 (pyvenv.cfg, bin/python*) with only the site-packages entries that the guest's modules
 import: found by importing GUEST_MODULES in that venv and keeping the top-level package of
 every loaded file under site-packages (plus its `X.libs` directory of bundled shared
-libraries and its dist-info, which importlib.metadata reads). Then tools/, the DBC and the
-./satmd script, at their paths in the repository.
+libraries and its dist-info, which importlib.metadata reads). Then tools/, the DBC, the
+./satmd script and the build's generated LCM Python types, at their own paths.
 """
 
 import json
@@ -16,9 +16,10 @@ import os
 import subprocess
 
 # what the guest runs: the CLI (it imports numpy at the top), cantools with python-can (the
-# DBC), and the CAN tools that exist on this branch
-GUEST_MODULES = ["satmd_tools.cli", "cantools", "can", "socket", "satmd_tools.can_config",
-                 "satmd_tools.can_set", "satmd_tools.can_bus", "satmd_tools.can_link"]
+# DBC), LCM's Python module (analyze --follow), and the CAN tools that exist on this branch
+GUEST_MODULES = ["satmd_tools.cli", "cantools", "can", "socket", "lcm", "satmd_tools.lcm_follow",
+                 "satmd_tools.live_can", "satmd_tools.can_config", "satmd_tools.can_set",
+                 "satmd_tools.can_bus", "satmd_tools.can_link"]
 
 _PROBE = r"""
 import importlib, json, sys, sysconfig
@@ -58,7 +59,7 @@ def probe(root, modules=GUEST_MODULES):
     return json.loads(out)
 
 
-def guest_trees(root, modules=GUEST_MODULES):
+def guest_trees(root, modules=GUEST_MODULES, build=None):
     info = probe(root, modules)
     site = info["purelib"]
     tops = set()
@@ -75,6 +76,9 @@ def guest_trees(root, modules=GUEST_MODULES):
     trees += [os.path.join(site, d) for d in _dist_infos(site, tops)]
     trees += [os.path.join(root, "tools", "satmd_tools"), os.path.join(root, "msgs", "satmd.dbc"),
               os.path.join(root, "satmd")]
+    lcmtypes = os.path.join(build or os.path.join(root, "build"), "msgs", "python")
+    if os.path.isdir(lcmtypes):  # the generated LCM types (analyze --follow decodes with them)
+        trees.append(lcmtypes)
     return os.path.join(venv, "bin", "python3"), trees, info["missing"]
 
 

@@ -2,7 +2,7 @@
 network namespace that the other commands join by themselves.
 
     ./satmd live [--model fw-davbg] [--freq 24] [--duration 600] [--spy auto|on|off]
-                 [--set KEY=VALUE ...] [--out DIR]
+                 [--set KEY=VALUE ...] [--out DIR] [--can IFACE]
     ./satmd live --stop
 
 The loop is rig-emu in real time against satmd-ctrl's fixed-rate loop over LCM, with
@@ -14,6 +14,13 @@ parameter change shows as a change of the steady RMS. It runs in the network nam
 loop and outside a namespace they refuse rather than multicast on the host's network.
 lcm-spy opens beside the loop when a display is there ($DISPLAY; on a machine without one,
 run the command under `xvfb-run -a`).
+
+With --can IFACE the loop runs over SocketCAN instead (satmd_tools.live_can: rig-emu
+--can-realtime against satmd-ctrl --can, the rig's run_info / rig_truth still on the
+namespace's LCM for analyze --follow and the logger). IFACE (vcan0, or an adapter's can0) is
+moved into the namespace for the loop's lifetime and back afterwards, so CAN tools from
+another terminal reach it through `ip netns exec satmd-live ...`; `./satmd set --can IFACE`
+joins by itself (join_can()).
 """
 
 from __future__ import annotations
@@ -121,6 +128,38 @@ def join(tool: str, explicit_url: bool = False) -> None:
                     f"namespace satmd sends nothing (LCM multicast must stay on loopback)")
 
 
+def join_can(tool: str, iface: str) -> None:
+    """For the CAN tools: return when IFACE is visible here; re-run the command inside the
+    live namespace when the live loop there holds IFACE (does not return); else LiveError."""
+    if os.path.exists(os.path.join("/sys/class/net", iface)):
+        return
+    ns = name()
+    st = _state(ns) if exists(ns) else None
+    if st and st.get("can") == iface and not lcm_netns.inside():
+        argv = [sys.executable, "-m", "satmd_tools.cli", *sys.argv[1:]]
+        sys.stdout.flush()
+        os.execvpe("ip", inside_argv(ns, argv), child_env(ns))
+    raise LiveError(f"{tool}: no CAN interface '{iface}' here (create one: ip link add dev {iface} "
+                    f"type vcan && ip link set {iface} up), and no live loop holds it")
+
+
+def _can_in(ns: str, iface: str) -> None:
+    """IFACE into the namespace, up (a vcan keeps its txqueuelen)."""
+    if not os.path.exists(os.path.join("/sys/class/net", iface)):
+        raise LiveError(f"--can {iface}: no such interface (create it: ip link add dev {iface} type vcan; "
+                        f"ip link set {iface} txqueuelen 1000; ip link set {iface} up)")
+    _ip("link", "set", iface, "netns", ns)
+    _ip("netns", "exec", ns, "ip", "link", "set", iface, "up")
+
+
+def _can_out(ns: str, iface: str) -> None:
+    """IFACE back to the initial namespace (a vcan would vanish with the namespace), up."""
+    if exists(ns):
+        subprocess.run(["ip", "netns", "exec", ns, "ip", "link", "set", iface, "netns", "1"],
+                       capture_output=True)
+    subprocess.run(["ip", "link", "set", iface, "up"], capture_output=True)
+
+
 def _check_free(ns: str) -> None:
     if not exists(ns):
         return
@@ -143,6 +182,8 @@ def stop(ns: str) -> int:
             if not _alive(st["pid"]):
                 break
             time.sleep(0.1)
+    if st and st.get("can"):
+        _can_out(ns, st["can"])
     delete(ns)
     print(f"satmd live: stopped the loop in namespace '{ns}'")
     return 0
@@ -160,8 +201,12 @@ def _spy(ns: str, mode: str):
 def _loop_argv(a) -> list:
     sets = [f"excitation.kind=sine", f"excitation.freq_hz={a.freq!r}",
             f"excitation.duration_s={a.duration!r}", *a.set]
-    argv = [sys.executable, "-m", "satmd_tools.lcm_run", "--realtime", "--verbose",
-            "--model", a.model, "--out", a.out]
+    if a.can:
+        argv = [sys.executable, "-m", "satmd_tools.live_can", "--iface", a.can, "--model", a.model,
+                "--out", a.out]
+    else:
+        argv = [sys.executable, "-m", "satmd_tools.lcm_run", "--realtime", "--verbose",
+                "--model", a.model, "--out", a.out]
     for s in sets:
         argv += ["--set", s]
     return argv
@@ -187,16 +232,24 @@ def cmd_live(a) -> int:
         if not lcm_netns.available()[0]:
             raise LiveError(f"cannot create network namespaces here ({lcm_netns.available()[1]})")
         _check_free(ns)
-        create(ns, {"pid": os.getpid(), "model": a.model, "out": a.out,
+        create(ns, {"pid": os.getpid(), "model": a.model, "out": a.out, "can": a.can,
                     "started": time.strftime("%Y-%m-%d %H:%M:%S")})
+        if a.can:
+            try:
+                _can_in(ns, a.can)
+            except LiveError:
+                delete(ns)
+                raise
     except LiveError as e:
         print(f"satmd: error: live: {e}", file=sys.stderr)
         return 1
     spy = None
     try:
-        print(f"satmd live: {a.model} in real time, sine {a.freq:g} Hz for {a.duration:g} s, in "
+        over = f" over CAN {a.can}" if a.can else ""
+        setcmd = f"./satmd set --can {a.can} w=30" if a.can else "./satmd set w=30"
+        print(f"satmd live: {a.model} in real time{over}, sine {a.freq:g} Hz for {a.duration:g} s, in "
               f"network namespace '{ns}'; from another terminal:\n"
-              f"  ./satmd set w=30             change the running loop\n"
+              f"  {setcmd:<28} change the running loop\n"
               f"  ./satmd analyze --follow     RMS per span, live\n"
               f"  ./satmd log FILE.lcm         record the bus\n"
               f"  ./satmd live --stop          end it (or Ctrl-C here)", flush=True)
@@ -217,6 +270,8 @@ def cmd_live(a) -> int:
     finally:
         if spy is not None:
             spy.terminate()
+        if a.can:
+            _can_out(ns, a.can)
         delete(ns)
 
 
@@ -249,6 +304,8 @@ def add_parsers(sub) -> None:
                    help="lcm-spy beside the loop (auto: when $DISPLAY is set)")
     p.add_argument("--name", default=None, help=f"namespace name (default ${NAME_ENV} or "
                                                f"{DEFAULT_NAME})")
+    p.add_argument("--can", default=None, metavar="IFACE",
+                   help="run the loop over SocketCAN on IFACE (e.g. vcan0) instead of LCM")
     p.add_argument("--stop", action="store_true", help="stop the running live loop")
     p.set_defaults(fn=cmd_live)
     q = sub.add_parser("log", help="record the live loop's bus (satmd-logger) until Ctrl-C")

@@ -38,6 +38,7 @@
 #include "satmd_emu/config.hpp"
 #include "satmd_emu/ctrl_loss.hpp"
 #include "satmd_emu/sim.hpp"
+#include "satmd_emu/transport_lcm.hpp" // RunDescription
 
 namespace CLI {
 class App;
@@ -55,6 +56,7 @@ struct CanOptions {
     std::string log_path;     // --can-log FILE.csv: every sample as sent + the command applied
     int progress = -1;        // -1 auto (tty), 0 off, 1 on
     LossPolicy loss{};        // real time: a controller that stops answering (ctrl_loss.hpp)
+    std::string lcm_url;      // --can-lcm URL: real time also publishes run_info + rig_truth on LCM
 };
 
 // --can, --can-realtime, --can-timeout, --can-max-timeouts, --can-wait, --can-log.
@@ -65,8 +67,8 @@ bool can_selected(const CanOptions &o, const std::string &transport);
 
 // One run. Throws ConfigError (bad options, ideal sensing) or
 // std::runtime_error (no CAN in the kernel, interface missing, controller silent).
-RunResult run_can(const RigConfig &rc, const CanOptions &o, const std::string &transport,
-                  std::string &link_name);
+RunResult run_can(const RigConfig &rc, const RunDescription &d, const CanOptions &o,
+                  const std::string &transport, std::string &link_name);
 
 } // namespace satmd::emu
 
