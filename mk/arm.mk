@@ -3,7 +3,8 @@
 #
 #   make firmware-arm   per board ELF (+ .hex/.bin) + map + size report in $(BUILD)/arm/,
 #                       budgets printed
-#   make test-target    golden vectors on host and under QEMU, bit-identical; budgets
+#   make test-target    golden vectors on host and under QEMU, bit-identical; budgets;
+#                       the configuration store across qemu runs (test_target_store.py)
 #
 # Built with plain rules (no CMake toolchain): the image is a handful of files.
 
@@ -24,7 +25,7 @@ ARM_COMMON := $(ARM_ARCH) -std=c99 -ffp-contract=off $(ARM_OPT) -g \
               -Wall -Wextra -Wdouble-promotion -Wshadow -Werror -MMD -MP
 # the core and the CAN wire get the same warnings as their host build; the board
 # refills the CAN node's parameter queue only when it is empty, 3 frames at most
-ARM_INC        := -Ifirmware/core/include -Ifirmware/wire/include -DCTL_PARAM_QUEUE_LEN=4u
+ARM_INC        := -Ifirmware/core/include -Ifirmware/wire/include -DCTL_PARAM_QUEUE_LEN=8u
 ARM_CORE_FLAGS := $(ARM_COMMON) -Wpedantic -Wconversion $(ARM_INC)
 ARM_PORT_FLAGS := $(ARM_COMMON) $(ARM_INC) -Ifirmware/port/cortexm
 ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles --specs=nano.specs -Wl,--gc-sections \
@@ -45,7 +46,8 @@ BOARD_s32k144   := firmware/port/cortexm/s32k144 firmware/port/cortexm/s32k144/s
 # test boards: built the same way, no budgets. mps2hil: the port under qemu -M mps2-an386,
 # its CAN bus a replay of recorded frames read by semihosting (make test-target)
 TBOARD_mps2hil  := firmware/port/cortexm/mps2_hil firmware/port/cortexm/mps2/mps2_an386.ld \
-                   cm4_default_handler 25 -DSATMD_HIL_CAN=1 firmware/port/cortexm/semihost.c
+                   cm4_default_handler 25 -DSATMD_HIL_CAN=1 -DSATMD_WRITER_ID=1 \
+                   firmware/port/cortexm/semihost.c
 
 ARM_BOARDS  := $(sort $(patsubst BOARD_%,%,$(filter BOARD_%,$(.VARIABLES))))
 ARM_TBOARDS := $(sort $(patsubst TBOARD_%,%,$(filter TBOARD_%,$(.VARIABLES))))
@@ -56,7 +58,7 @@ board_isrs   = $(word 3,$(call arm_board,$(1)))
 board_mhz    = $(word 4,$(call arm_board,$(1)))
 board_defs   = $(filter -D%,$(call arm_board,$(1)))
 board_src    = firmware/port/cortexm/startup.c firmware/port/cortexm/port_cortexm.c \
-               firmware/port/cortexm/port_cortexm_hil.c \
+               firmware/port/cortexm/port_cortexm_hil.c firmware/port/cortexm/port_cortexm_cfg.c \
                $(sort $(wildcard $(call board_dir,$(1))/*.c)) $(filter %.c,$(call arm_board,$(1)))
 board_obj    = $(patsubst %.c,$(ARM_DIR)/$(1)/obj/%.o,$(call board_src,$(1)))
 board_elf    = $(ARM_DIR)/satmd-$(1).elf
@@ -103,7 +105,7 @@ golden-host: $(BUILD)/build.ninja
 	@cmake --build $(BUILD) --target satmd-golden-host satmd-hil-frames satmd-ctrl >/dev/null
 
 test-target: firmware-arm golden-host
-	$(PY) -m pytest -q -p no:cacheprovider tests/python/test_target.py
+	$(PY) -m pytest -q -p no:cacheprovider tests/python/test_target.py tests/python/test_target_store.py
 
 TEST_TARGETS += test-target
 
@@ -127,7 +129,7 @@ $(call board_elf,$(1)): $(call board_obj,$(1)) $(ARM_CORE_LIB) $(call board_ld,$
 	$(ARM_CC) $(ARM_LDFLAGS) -T $(call board_ld,$(1)) -Wl,-Map=$$(@:.elf=.map) \
 	  $(call board_obj,$(1)) $(ARM_CORE_LIB) -o $$@
 	arm-none-eabi-objcopy -O ihex $$@ $$(@:.elf=.hex)
-	arm-none-eabi-objcopy -O binary $$@ $$(@:.elf=.bin)
+	arm-none-eabi-objcopy -O binary --gap-fill 0xFF $$@ $$(@:.elf=.bin)
 
 -include $(patsubst %.o,%.d,$(call board_obj,$(1)))
 endef

@@ -47,6 +47,8 @@ def inject_lines(db):
     def frame(name, counter, strict=True, **sig):
         m = db.get_message_by_name(name)
         vals = {s.name: 0 for s in m.signals if s.multiplexer_ids is None}
+        if "sender" in vals:  # the requester byte: sender WRITER, token 0
+            vals["sender"] = WRITER
         vals.update(sig, CRC=0, Counter=counter)
         base = m.dbc.attributes["E2EDataIDBase"].value
         data = e2e.apply_profile2_crc(m.encode(vals, strict=strict), (base + counter) & 0xFF)
@@ -106,6 +108,9 @@ print("errframe: sent class", sys.argv[1])
 """
 
 
+# the sender id of every parameter write in the VM (satmd-ctrl --allow-writes WRITER)
+WRITER = 1
+
 # ./satmd live --can vcan0 step: w before, and the w sent half-way (OP_PARAM over vcan0)
 LIVE_W = (115.0, 15.0)
 
@@ -115,10 +120,18 @@ def live_set_frame(db, w):
     from cantools.autosar import end_to_end as e2e
     m = db.get_message_by_name("OP_PARAM")
     vals = {s.name: 0 for s in m.signals if s.multiplexer_ids is None}
+    if "sender" in vals:
+        vals["sender"] = WRITER
     vals.update(CRC=0, Counter=0, param=1, value=w)
     base = m.dbc.attributes["E2EDataIDBase"].value
     data = e2e.apply_profile2_crc(m.encode(vals), base & 0xFF)
     return f"{m.frame_id:03X}#{bytes(data).hex().upper()}"
+
+
+def allow_writes(ctrl):
+    """satmd-ctrl's option that lets WRITER's parameter writes in (writes are off by default)."""
+    h = subprocess.run([ctrl, "--help"], capture_output=True, text=True)
+    return ["--allow-writes", str(WRITER)] if "--allow-writes" in h.stdout + h.stderr else []
 
 
 def ctl_sets(emu, emu_sets, model=MODEL):
@@ -168,6 +181,7 @@ def main(argv=None):
     db = cantools.database.load_file(DBC)
     lines, expect = inject_lines(db)
     ctrl_sets = ctl_sets(emu, emu_sets)
+    writes = allow_writes(ctrl)
     failsafe = [x.split("=", 1)[1] for x in ctrl_sets if x.startswith("cmd_failsafe_V=")]
     expect_more = {"failsafe_V": float(failsafe[0]) if failsafe else None}
     with open(os.path.join(out, "inject.sh"), "w") as f:
@@ -180,7 +194,7 @@ def main(argv=None):
         json.dump(expect_more, f)
     env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL, "ROOT": ROOT, "DBC": DBC,
            "EMU_SETS": " ".join(shlex.quote(x) for x in emu_sets),
-           "CTRL_SETS": " ".join(shlex.quote(x) for x in ctrl_sets + status),
+           "CTRL_SETS": " ".join(shlex.quote(x) for x in ctrl_sets + status + writes),
            "RT_SETS": " ".join(shlex.quote(x) for x in rt_sets),
            "CTRL_SETS_RT": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets + rt_sets) + status),
            "PRODUCT": PRODUCT,

@@ -1,6 +1,7 @@
 """`./satmd live --can IFACE`: the live loop over SocketCAN, run inside the live namespace.
 
     python -m satmd_tools.live_can --iface vcan0 --model fw-davbg --out DIR [--set K=V]...
+           [--ctrl-arg ARG]...
 
 rig-emu in real time on IFACE (--can-realtime) against satmd-ctrl --can IFACE stepping on
 each RIG_SYNC (--mode lockstep --rt on: the configuration whose real-time run equals its
@@ -33,7 +34,7 @@ def _tail(f, n=400) -> str:
     return f.read().strip()[-n:]
 
 
-def run(iface: str, model: str, sets, out_dir: str) -> dict:
+def run(iface: str, model: str, sets, out_dir: str, ctrl_args=()) -> dict:
     os.makedirs(out_dir, exist_ok=True)
     prefix = os.path.join(out_dir, model)
     log = prefix + ".lcm"
@@ -46,7 +47,7 @@ def run(iface: str, model: str, sets, out_dir: str) -> dict:
     # is FIFO 55 (--rt on) either way
     rt = rt_prefix if (os.cpu_count() or 1) > 1 else (lambda prio: [])
     ctrl = [satmd_ctrl_path(), "--can", iface, "--mode", "lockstep", "--rt", "on", "--prio", "55",
-            "--exit-on-last", *ctl_sets]
+            "--exit-on-last", *ctl_sets, *ctrl_args]
     rig = [*rt(50), binaries.rig_emu_path(), "run", *binaries.emu_args(model, sets, None),
            "--out", prefix, "--quiet", "--can", iface, "--can-realtime", "--can-sync-us", "1000",
            "--can-lcm", os.environ.get("LCM_DEFAULT_URL", lcm_netns.URL)]
@@ -91,9 +92,10 @@ def main(argv=None) -> int:
     ap.add_argument("--model", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--ctrl-arg", action="append", default=[], help="one more satmd-ctrl argument")
     a = ap.parse_args(argv)
     try:
-        doc = run(a.iface, a.model, a.set, a.out)
+        doc = run(a.iface, a.model, a.set, a.out, a.ctrl_arg)
     except (LoopError, binaries.EmuError) as e:
         print(f"live_can: error: {e}", file=sys.stderr)
         return 1
