@@ -105,11 +105,12 @@ NS="/usr/bin/ip netns exec satmd-live"   # iproute2 (busybox sh prefers its own 
 for i in $(seq 1 200); do $NS /usr/bin/ip link show vcan0 > /dev/null 2>&1 && break; sleep 0.1; done
 $NS candump -r 16777216 -L vcan0 > /tmp/live.candump &
 dump=$!
-(cd "$ROOT" && PYTHONUNBUFFERED=1 exec ./satmd analyze --follow --json --span 2 > /share/live_follow.json 2> /share/live_follow.err) &
-follow=$!
-# half-way in rig time: the rig starts after the controller (python start-up), RIG_SYNC tells
+# the rig starts after the controller (python start-up): its first RIG_SYNC tells
 for i in $(seq 1 600); do grep -q ' 104#' /tmp/live.candump && break; sleep 0.1; done
-sleep $(awk -v s="$LIVE_S" 'BEGIN { print s / 2 }')
+(cd "$ROOT" && export PYTHONUNBUFFERED=1 && ./satmd analyze --follow --json --span 2 --idle 30 \
+    > /share/live_follow.json 2> /share/live_follow.err; echo "live_follow $?" >> /share/steps.txt) &
+follow=$!
+sleep $(awk -v s="$LIVE_S" 'BEGIN { print s / 2 }')  # about half-way (the guest's rig may lag the wall clock)
 $NS cansend vcan0 "$LIVE_SET_FRAME"
 step live_set $?
 wait $live
