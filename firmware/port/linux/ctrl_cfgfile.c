@@ -95,6 +95,11 @@ int ctrl_config_store_last(const ctrl_config_t *c)
     return c->path == NULL ? CTRL_STORE_NONE : (int)c->srv.last_load;
 }
 
+uint32_t ctrl_config_fallbacks(const ctrl_config_t *c)
+{
+    return (c->boot_code != CTRL_STORE_NONE && c->boot_code != (int)CTL_STORE_OK) ? 1u : 0u;
+}
+
 const char *ctrl_config_op_name(int op)
 {
     static const char *const ops[] = {"get", "set", "save", "load", "defaults", "reinit", "rearm"};
@@ -164,6 +169,7 @@ ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender
                                            n < 0 ? 0u : (size_t)n);
     if (r == CTL_CFG_WRITE && write_block(c, ctl_store_size()) != 0) {
         c->save_errno = errno;
+        c->write_failures++;
         r = ctl_cfgsrv_write_failed(&c->srv);
     }
     return r;
