@@ -100,7 +100,10 @@ TREE_EXCLUDES=(--exclude=__pycache__/*.opt-1.pyc --exclude=__pycache__/*.opt-2.p
 copy_tree() { # path dest_root: PATH at its absolute path (symlinks kept), without tests and -O bytecode
   local p; p=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
   [ -e "$p" ] || [ -L "$p" ] || die "--tree: no such file or directory: $1"
-  tar -C / -cf - "${TREE_EXCLUDES[@]}" "${p#/}" | tar -C "$2" -xf - || die "cannot copy $p"
+  # from its parent: the excludes apply inside the tree, not to the path leading to it
+  local parent; parent=$(dirname "$p")
+  mkdir -p "$2$parent"
+  tar -C "$parent" -cf - "${TREE_EXCLUDES[@]}" "$(basename "$p")" | tar -C "$2$parent" -xf - || die "cannot copy $p"
 }
 copy_python() { # interpreter dest_root: binary + libraries, trimmed stdlib, its extension modules' libraries
   local given=$1 dst=$2 std f p=$1 t py

@@ -361,3 +361,25 @@ def test_live_loop_over_can_changed_over_the_bus(res, db):
 def meta_model(res):
     with open(os.path.join(res, "run.json")) as f:
         return json.load(f)["model"]
+
+
+def test_configuration_over_vcan(res):
+    """The configuration over CAN against the real kernel (tests/can/vcan_config.py in the guest,
+    its assertions in vcan_config.check): every entry of the table written and read back over
+    vcan0, out-of-range and unknown ones refused with the reason, save -> satmd-ctrl restart ->
+    the same configuration, a corrupted block -> the defaults with store_boot 5 and one
+    fallback, writes off / from another sender refused, the right sender answered with its
+    token, and the real ./satmd config --can / ./satmd set --can command lines."""
+    path = os.path.join(res, "config.json")
+    if not os.path.exists(os.path.join(HERE, "vcan_config.py")):
+        pytest.skip("no configuration over CAN on this branch")
+    with open(os.path.join(res, "steps.txt")) as f:
+        steps = dict(ln.split() for ln in f if ln.strip())
+    assert steps.get("config") == "0", open(os.path.join(res, "config.out")).read()[-3000:]
+    import vcan_config
+    with open(path) as f:
+        got = json.load(f)
+    vcan_config.check(got)
+    print(f"\nvcan configuration: {len(got['set_all'])} entries set and read back over vcan0; refusals "
+          f"{[d['result'] for d in got['bad']]}; restart store_boot {got['report2']['store_boot']}, corrupt "
+          f"store_boot {got['report3']['store_boot']}; CLI exits {[c['rc'] for c in got['cli']]}")

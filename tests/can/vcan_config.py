@@ -108,7 +108,7 @@ def run(args):
     defaults = {d["key"]: d["value"] for d in ask(db, one, "get")}
     plan = {e.key: other_value(e, defaults[e.key]) for e in db.entries}
     plan["rate_hz"] = defaults["rate_hz"]  # the timer keeps its rate
-    res["plan"] = plan
+    res["plan"] = dict(plan)  # what set_all wrote (get_all must read it back)
     res["set_all"] = ask(db, one, "set", [f"{k}={v!r}" for k, v in plan.items()])
     res["get_all"] = ask(db, one, "get")
     res["bad"] = ask(db, one, "set", ["cmd_on_V=12", "hp_order=2.5", "gain=3", "200=1"])
@@ -117,6 +117,7 @@ def run(args):
     res["wrong_sender"] = ask(db, two, "set", ["w=5"])
     res["right_sender"] = ask(db, one, "set", [f"w={plan['w_per_s'] * 1.5!r}"])
     plan["w_per_s"] = float(res["right_sender"][0].get("value", plan["w_per_s"]))
+    res["plan_saved"] = dict(plan)  # ... and with the right sender's w: what save stores
     res["save"] = ask(db, one, "save")
     res["report1"], res["stderr1"] = c.stop()
 
@@ -187,10 +188,12 @@ def check(res):
     assert rs["result"] == "ok" and rs["sender"] == 1 and rs["changes"], rs
     assert res["save"][0]["result"] == "written"
     again = {d["key"]: d["value"] for d in res["restart"]}
-    assert all(same(again[k], v) for k, v in plan.items()), "save -> restart -> the same"
+    saved = res.get("plan_saved", plan)
+    assert all(same(again[k], v) for k, v in saved.items()), \
+        {k: (again[k], v) for k, v in saved.items() if not same(again[k], v)}  # save -> restart -> the same
     assert res["report2"]["store_boot"] == 0 and res["report2"]["store_fallbacks"] == 0
     w, load = res["corrupt"]
-    assert not same(w["value"], plan["w_per_s"]), "a corrupt block: the defaults run"
+    assert not same(w["value"], saved["w_per_s"]), "a corrupt block: the defaults run"
     assert load["result"] == "store" and "crc" in load["reason"]
     assert res["report3"]["store_boot"] == 5 and res["report3"]["store_fallbacks"] == 1
     off_set, off_get = res["disabled"]

@@ -95,6 +95,15 @@ kill $dump; wait $dump 2>/dev/null
 
 /usr/bin/ip -s -d link show vcan0 > /share/vcan0_stats.txt 2>&1
 
+# 4b. the configuration over vcan0 (tests/can/vcan_config.py: its own satmd-ctrl, five times):
+#     every table entry written and read back, refusals, save -> restart -> same, corrupt ->
+#     defaults, writes off / wrong sender refused, and ./satmd config|set --can command lines
+if [ -f "$ROOT/tests/can/vcan_config.py" ]; then
+  (cd "$ROOT" && python3 tests/can/vcan_config.py --ctrl "$CTRL" --satmd ./satmd --dir /tmp/cfg \
+      --out /share/config.json) > /share/config.out 2>&1
+  step config $?
+fi
+
 # 5. ./satmd live --can vcan0: the live loop over CAN in its namespace (vcan0 moved in and back),
 #    ./satmd analyze --follow beside it, w changed half-way by an OP_PARAM sent over vcan0
 mkdir -p /run

@@ -18,7 +18,8 @@ import subprocess
 # what the guest runs: the CLI (it imports numpy at the top), cantools with python-can (the
 # DBC), LCM's Python module (analyze --follow), and the CAN tools that exist on this branch
 GUEST_MODULES = ["satmd_tools.cli", "cantools", "can", "socket", "lcm", "satmd_tools.lcm_follow",
-                 "satmd_tools.live_can", "satmd_tools.can_config", "satmd_tools.can_set",
+                 "satmd_tools.live_can", "satmd_tools.can_config", "satmd_tools.can_wire",
+                 "satmd_tools.can_set",
                  "satmd_tools.can_bus", "satmd_tools.can_link"]
 
 _PROBE = r"""
@@ -76,6 +77,9 @@ def guest_trees(root, modules=GUEST_MODULES, build=None):
     trees += [os.path.join(site, d) for d in _dist_infos(site, tops)]
     trees += [os.path.join(root, "tools", "satmd_tools"), os.path.join(root, "msgs", "satmd.dbc"),
               os.path.join(root, "satmd")]
+    config_steps = os.path.join(root, "tests", "can", "vcan_config.py")  # the configuration over vcan0
+    if os.path.exists(config_steps):
+        trees.append(config_steps)
     lcmtypes = os.path.join(build or os.path.join(root, "build"), "msgs", "python")
     if os.path.isdir(lcmtypes):  # the generated LCM types (analyze --follow decodes with them)
         trees.append(lcmtypes)
