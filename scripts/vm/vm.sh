@@ -100,7 +100,10 @@ TREE_EXCLUDES=(--exclude=__pycache__/*.opt-1.pyc --exclude=__pycache__/*.opt-2.p
 copy_tree() { # path dest_root: PATH at its absolute path (symlinks kept), without tests and -O bytecode
   local p; p=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
   [ -e "$p" ] || [ -L "$p" ] || die "--tree: no such file or directory: $1"
-  tar -C / -cf - "${TREE_EXCLUDES[@]}" "${p#/}" | tar -C "$2" -xf - || die "cannot copy $p"
+  # from its parent: the excludes apply inside the tree, not to the path leading to it
+  local parent; parent=$(dirname "$p")
+  mkdir -p "$2$parent"
+  tar -C "$parent" -cf - "${TREE_EXCLUDES[@]}" "$(basename "$p")" | tar -C "$2$parent" -xf - || die "cannot copy $p"
 }
 copy_python() { # interpreter dest_root: binary + libraries, trimmed stdlib, its extension modules' libraries
   local given=$1 dst=$2 std f p=$1 t py
@@ -140,7 +143,7 @@ cmd_image() {
   if [ -n "$py" ]; then
     [ -x "$py" ] || die "--python: not an executable: $py"
     py=$(cd "$(dirname "$py")" && pwd)/$(basename "$py")   # absolute, symlinks kept
-    tools+=(bash)
+    tools+=(bash unshare chrt)   # ./satmd; satmd_tools.lcm_netns / live; SCHED_FIFO
   fi
   for t in "${tools[@]}"; do
     full=$(command -v "$t" || true); [ -n "$full" ] || die "$t not found (apt: can-utils, iproute2)"
