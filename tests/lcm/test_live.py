@@ -56,10 +56,11 @@ def test_live_loop_joined_by_set_and_follow(built, live_env, tmp_path):
         before = follow(live_env, 4)[1:]  # the first span may hold the start-up transient
         assert all(s["w_per_s"] == 115 for s in before)
         # a follower running across the change: the span ends at it, the next names it
-        fp = subprocess.Popen([SATMD, "analyze", "--follow", "--json", "--spans", "3",
+        # (5 spans of 2 s, the change after 4.5 s: room for a slow start of either tool)
+        fp = subprocess.Popen([SATMD, "analyze", "--follow", "--json", "--spans", "5",
                                "--span", "2"], env=live_env, cwd=ROOT, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
-        time.sleep(2.5)
+        time.sleep(4.5)
         p = satmd("set", "w=15", env=live_env)
         assert p.returncode == 0 and "accepted" in p.stdout, p.stdout + p.stderr
         fout, ferr = fp.communicate(timeout=60)
