@@ -143,7 +143,7 @@ def run(args):
     defaults = {d["key"]: d["value"] for d in ask(db, one, "get")}
     plan = {e.key: other_value(e, defaults[e.key]) for e in db.entries}
     plan["rate_hz"] = defaults["rate_hz"]  # the timer keeps its rate
-    res["plan"] = dict(plan)
+    res["plan"] = dict(plan)  # what set_all wrote (get_all must read it back)
     res["set_all"] = ask(db, one, "set", [f"{k}={v!r}" for k, v in plan.items()])
     res["get_all"] = ask(db, one, "get")
     res["bad"] = ask(db, one, "set", ["cmd_on_V=12", "hp_order=2.5", "gain=3", "200=1"])
@@ -234,7 +234,8 @@ def check(res):
     assert res["save"][0]["result"] == "written"
     again = {d["key"]: d["value"] for d in res["restart"]}
     saved = res.get("plan_saved", plan)
-    assert all(same(again[k], v) for k, v in saved.items()), "save -> restart -> the same"
+    assert all(same(again[k], v) for k, v in saved.items()), \
+        {k: (again[k], v) for k, v in saved.items() if not same(again[k], v)}  # save -> restart -> the same
     assert res["report2"]["store_boot"] == 0 and res["report2"]["store_fallbacks"] == 0
     w, load = res["corrupt"]
     assert not same(w["value"], saved["w_per_s"]), "a corrupt block: the defaults run"
