@@ -377,10 +377,8 @@ def _run(args, reqs_of, name, fmt) -> int:
         return 2
     if not args.can.startswith("pipe:"):
         from . import live
-        join = getattr(live, "join_can", None)  # the live loop's namespace (live --can IFACE)
-        try:
-            if join is not None:
-                join(args.command, args.can)  # re-runs inside it when it holds IFACE
+        try:  # the live loop's namespace when it holds IFACE (live --can): re-runs inside it
+            live.join_can(args.command, args.can)
         except live.LiveError as e:
             print(f"satmd: error: {e}", file=sys.stderr)
             return 1
