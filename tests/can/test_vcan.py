@@ -306,9 +306,10 @@ def test_live_loop_over_can_changed_over_the_bus(res, db):
     in the live namespace (vcan0 moved in, and back at the end), and half-way an OP_PARAM
     w = 15 sent with cansend: the controller's CTRL_STATUS says w 115 before and 15 after, the
     RMS of the primary displacement drops (as in the LCM live loop at 24 Hz), and the rig's
-    LCM telemetry recorded beside it is a complete run for ./satmd analyze. ./satmd analyze
-    --follow runs beside the loop in the guest; its spans are reported, not asserted (on the
-    guest's one loaded vCPU it has printed none so far: the loop takes the CPU)."""
+    LCM telemetry recorded beside it (satmd-logger) is a complete run for ./satmd analyze.
+    ./satmd analyze --follow runs beside the loop and is reported, not asserted: in the guest it
+    has received no SATMD_TRUTH message so far (the same batches satmd-logger records; the
+    follow code gives 9 spans from that log on the host) - an open point."""
     with open(os.path.join(res, "steps.txt")) as f:
         steps = dict(ln.split() for ln in f if ln.strip())
     assert [steps.get(k) for k in ("live_set", "live", "live_vcan0_back")] == ["0", "0", "0"], steps
@@ -354,6 +355,9 @@ def test_live_loop_over_can_changed_over_the_bus(res, db):
           f"analyze --follow in the guest printed {len(follow)} spans ({spans} um)")
     assert after < 0.9 * before, (before, after)
     assert logged["sim_s"] == pytest.approx(run["live_s"], abs=0.01)
+    # analyze --follow beside the loop: reported (see the docstring)
+    with open(os.path.join(res, "live_follow.err")) as f:
+        print(f"vcan live: analyze --follow exit {steps.get('live_follow')}: {f.read().strip()[-300:]}")
     with open(os.path.join(res, "live_vcan0_after.txt")) as f:
         assert "vcan0" in f.read()  # back in the initial namespace
 

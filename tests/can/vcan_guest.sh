@@ -116,16 +116,20 @@ $NS candump -r 16777216 -L vcan0 > /tmp/live.candump &
 dump=$!
 # the rig starts after the controller (python start-up): its first RIG_SYNC tells
 for i in $(seq 1 600); do grep -q ' 104#' /tmp/live.candump && break; sleep 0.1; done
-(cd "$ROOT" && export PYTHONUNBUFFERED=1 && ./satmd analyze --follow --json --span 2 --idle 30 \
-    > /share/live_follow.json 2> /share/live_follow.err; echo "live_follow $?" >> /share/steps.txt) &
+# (reported, not asserted: in the guest it has received no SATMD_TRUTH so far, while
+#  satmd-logger beside it records every batch; to be found)
+(cd "$ROOT" && export PYTHONUNBUFFERED=1 && exec ./satmd analyze --follow --json --span 2 --spans 3 \
+    --idle 8 > /share/live_follow.json 2> /share/live_follow.err) &
 follow=$!
 sleep $(awk -v s="$LIVE_S" 'BEGIN { print s / 2 }')  # about half-way (the guest's rig may lag the wall clock)
 $NS cansend vcan0 "$LIVE_SET_FRAME"
 step live_set $?
 wait $live
 step live $?
-sleep 0.5
-kill $follow $dump 2>/dev/null; wait $follow $dump 2>/dev/null
+for i in $(seq 1 100); do kill -0 $follow 2>/dev/null || break; sleep 0.1; done  # follow: up to 10 s more
+kill $follow 2>/dev/null; wait $follow
+step live_follow $?
+kill $dump 2>/dev/null; wait $dump 2>/dev/null
 cp /tmp/live.candump /share/live.candump
 /usr/bin/ip link show vcan0 > /share/live_vcan0_after.txt 2>&1
 step live_vcan0_back $?
