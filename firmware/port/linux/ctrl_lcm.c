@@ -233,8 +233,11 @@ static bool wait_tick(uint64_t *t_us)
         if (ev & CTRL_EV_TIMER) {
             double now = rt_mono_us();
             /* serve what is already queued so the step sees the newest frame */
-            while (lcm_handle_timeout(g.lcm, 0) > 0) {
-            }
+            if (g.rx_fd >= 0)
+                direct_rx_drain();
+            else
+                while (lcm_handle_timeout(g.lcm, 0) > 0) {
+                }
             g.cur_valid = g.fifo_n > 0;
             if (g.cur_valid) {
                 g.cur = g.fifo[0];
@@ -402,6 +405,8 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     g.period_us = (uint64_t)llround(1e6 / (double)cfg->rate_hz);
     ctrl_notify_init(&g.nt, NULL, &app->stats.ticks);
     ctrl_config_init(&g.config, o->config_file, o->store_boot, &app->ctl.cfg, o->quiet);
+    if (o->product)
+        ctrl_config_use_product(&g.config);
     ctl_cfgsrv_allow_writes(&g.config.srv, (uint32_t)o->writer_id); /* 0: off */
     lcm_params_init(&g.params, &g.config.srv.auth, &g.nt, &app->ctl, o->quiet);
     loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
@@ -422,8 +427,8 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     }
     g.nt.lc = g.lcm;
     lcm_subscription_t *s_sub = NULL, *p_sub = NULL, *c_sub = NULL;
-    if (o->mode == CTRL_MODE_LOCKSTEP)
-        g.rx_fd = udpm_direct_open(o->lcm_url, false);
+    /* both modes: what is not LCM is counted (liblcm drops it unseen) */
+    g.rx_fd = udpm_direct_open(o->lcm_url, false);
     if (g.rx_fd < 0) {
         g.lcm_fd = lcm_get_fileno(g.lcm);
         s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
@@ -435,7 +440,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     snprintf(where, sizeof where, "LCM %s", o->lcm_url ? o->lcm_url : "(default)");
     ctrl_loop_banner(&g.loop, cfg, where);
     if (!o->quiet && g.rx_fd >= 0)
-        fprintf(stderr, "satmd-ctrl: lockstep frames read from the udpm socket directly "
+        fprintf(stderr, "satmd-ctrl: frames read from the udpm socket directly "
                         "(SATMD_LCM_DIRECT=0: through liblcm's receive thread)\n");
 
     ctrl_loop_start(&g.loop);
