@@ -303,13 +303,14 @@ def test_injected_faults_are_rejected_and_counted(res, db):
 
 def test_live_loop_over_can_changed_over_the_bus(res, db):
     """./satmd live --can vcan0 in the guest: rig-emu in real time against satmd-ctrl over vcan0
-    in the live namespace (vcan0 moved in, and back at the end), and half-way an OP_PARAM
+    in the live namespace (vcan0 moved in, and back at the end), and once analyze --follow has
+    printed its first span an OP_PARAM
     w = 15 sent with cansend: the controller's CTRL_STATUS says w 115 before and 15 after, the
     RMS of the primary displacement drops (as in the LCM live loop at 24 Hz), and the rig's
     LCM telemetry recorded beside it (satmd-logger) is a complete run for ./satmd analyze.
-    ./satmd analyze --follow runs beside the loop and is reported, not asserted: in the guest it
-    has received no SATMD_TRUTH message so far (the same batches satmd-logger records; the
-    follow code gives 9 spans from that log on the host) - an open point."""
+    ./satmd analyze --follow joins the live namespace beside the loop and prints the RMS per
+    2 s span: the drop after the change shows there too (the rig's telemetry; the controller's
+    parameters travel on CAN, so its spans carry no w)."""
     with open(os.path.join(res, "steps.txt")) as f:
         steps = dict(ln.split() for ln in f if ln.strip())
     assert [steps.get(k) for k in ("live_set", "live", "live_vcan0_back")] == ["0", "0", "0"], steps
@@ -355,9 +356,12 @@ def test_live_loop_over_can_changed_over_the_bus(res, db):
           f"analyze --follow in the guest printed {len(follow)} spans ({spans} um)")
     assert after < 0.9 * before, (before, after)
     assert logged["sim_s"] == pytest.approx(run["live_s"], abs=0.01)
-    # analyze --follow beside the loop: reported (see the docstring)
+    # analyze --follow beside the loop: spans printed, the last after the change below them
     with open(os.path.join(res, "live_follow.err")) as f:
-        print(f"vcan live: analyze --follow exit {steps.get('live_follow')}: {f.read().strip()[-300:]}")
+        ferr = f.read().strip()[-300:]
+    assert len(follow) >= 3, f"analyze --follow exit {steps.get('live_follow')}: {ferr}"
+    # the change is sent once the first span is out: that span ran w0, the last runs w1
+    assert follow[-1]["x_rms_um"] < 0.9 * follow[0]["x_rms_um"], spans
     with open(os.path.join(res, "live_vcan0_after.txt")) as f:
         assert "vcan0" in f.read()  # back in the initial namespace
 

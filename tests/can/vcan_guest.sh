@@ -111,17 +111,26 @@ mkdir -p /run
     --set controller.w_per_s="$LIVE_W0" > /share/live.out 2> /share/live.err) &
 live=$!
 NS="/usr/bin/ip netns exec satmd-live"   # iproute2 (busybox sh prefers its own ip applet)
-for i in $(seq 1 200); do $NS /usr/bin/ip link show vcan0 > /dev/null 2>&1 && break; sleep 0.1; done
+# vcan0 up in the namespace (moved in, it is down until live sets it up: candump on a down
+# link ends at once with "Network is down")
+for i in $(seq 1 200); do $NS /usr/bin/ip link show vcan0 2>/dev/null | grep -q ',UP' && break; sleep 0.1; done
 $NS candump -r 16777216 -L vcan0 > /tmp/live.candump &
 dump=$!
 # the rig starts after the controller (python start-up): its first RIG_SYNC tells
 for i in $(seq 1 600); do grep -q ' 104#' /tmp/live.candump && break; sleep 0.1; done
-# (reported, not asserted: in the guest it has received no SATMD_TRUTH so far, while
-#  satmd-logger beside it records every batch; to be found)
-(cd "$ROOT" && export PYTHONUNBUFFERED=1 && exec ./satmd analyze --follow --json --span 2 --spans 3 \
-    --idle 8 > /share/live_follow.json 2> /share/live_follow.err) &
+# The follower runs at nice -10: on the guest's one emulated CPU the real-time rig leaves a
+# process at the default priority too little time to start (its imports took > 12 s, and it
+# missed the run), which no real machine sees; busybox has no nice, so python sets it
+(cd "$ROOT" && export PYTHONUNBUFFERED=1 && exec python3 -c \
+    'import os, sys; os.nice(-10); os.execvp(sys.argv[1], sys.argv[1:])' \
+    ./satmd analyze --follow --json --span 2 --spans 5 --idle 8 \
+    > /share/live_follow.json 2> /share/live_follow.err) &
 follow=$!
-sleep $(awk -v s="$LIVE_S" 'BEGIN { print s / 2 }')  # about half-way (the guest's rig may lag the wall clock)
+# the change once the follower has printed its first span (its start-up under the guest's
+# emulated CPU takes 5-15 s), at the latest 0.6 of the way through the run
+wait_s=$(awk -v s="$LIVE_S" 'BEGIN { print int(s * 6) }')
+for i in $(seq 1 "$wait_s"); do [ -s /share/live_follow.json ] && break; sleep 0.1; done
+sleep 0.5
 $NS cansend vcan0 "$LIVE_SET_FRAME"
 step live_set $?
 wait $live

@@ -159,8 +159,8 @@ def main(argv=None):
     ap.add_argument("--rt-sync-us", type=float, default=1000.0,
                     help="real time: rig meets the wall clock every this much rig time [us]")
     ap.add_argument("--timeout", type=float, default=420.0, help="hard limit for the VM [s]")
-    ap.add_argument("--live-s", type=float, default=20.0,
-                    help="./satmd live --can vcan0 step: run length [s] (w changed half-way)")
+    ap.add_argument("--live-s", type=float, default=40.0,
+                    help="./satmd live --can vcan0 step: run length [s] (w changed once analyze --follow has printed its first span)")
     a = ap.parse_args(argv)
     import cantools
 
