@@ -34,10 +34,22 @@ def test_table_defaults_are_not_the_product():
     assert "law=davbg" in default and "failsafe_rearm=auto" in default
 
 
+def _body(src, head):
+    body = src[src.index(head):]
+    return body[: body.index("\n}\n")]
+
+
 def test_every_board_main_starts_from_the_product():
-    for path in ("firmware/port/cortexm/port_cortexm.c", "firmware/port/template/port_template.c"):
-        src = open(os.path.join(ROOT, path)).read()
-        main = src[src.index("int main(void)"):]
-        main = main[: main.index("\n}\n")]
-        assert re.search(r"ctl_config_product\(&cfg\)", main), path
-        assert "ctl_config_default" not in main, path
+    # the template's main() runs the product; a Cortex-M board's main() boots through
+    # port_cm_boot_config, which runs a valid stored block or else the product (what a board
+    # with an empty store runs is checked in qemu: tests/python/test_target_store.py)
+    tmpl = _body(open(os.path.join(ROOT, "firmware/port/template/port_template.c")).read(),
+                 "int main(void)")
+    assert re.search(r"ctl_config_product\(&cfg\)", tmpl)
+    cm = open(os.path.join(ROOT, "firmware/port/cortexm/port_cortexm.c")).read()
+    assert re.search(r"port_cm_boot_config\(&app, &cfg\)", _body(cm, "int main(void)"))
+    boot = _body(open(os.path.join(ROOT, "firmware/port/cortexm/port_cortexm_cfg.c")).read(),
+                 "ctl_status_t port_cm_boot_config(")
+    assert re.search(r"if \(st != CTL_STORE_OK\) \{\s*ctl_config_product\(cfg\);", boot)
+    for body in (tmpl, _body(cm, "int main(void)"), boot):
+        assert "ctl_config_default" not in body
