@@ -40,9 +40,11 @@ ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles --specs=nano.specs -Wl,--gc-sections \
 # (board.h implemented, vector table, registers, linker script) and one line here.
 # SATMD_HIL_CAN=1: the sensor samples can come from the CAN sensor frames (strap at boot).
 BOARD_stm32f407 := firmware/port/cortexm/stm32f4 firmware/port/cortexm/stm32f4/stm32f407.ld \
-                   ADC_IRQHandler,cm4_default_handler 168 -DSATMD_HIL_CAN=1
+                   ADC_IRQHandler,cm4_default_handler 168 -DSATMD_HIL_CAN=1 \
+                   firmware/port/cortexm/store_mapped.c
 BOARD_s32k144   := firmware/port/cortexm/s32k144 firmware/port/cortexm/s32k144/s32k144.ld \
-                   SysTick_Handler,ADC0_IRQHandler,cm4_default_handler 80 -DSATMD_HIL_CAN=1
+                   SysTick_Handler,ADC0_IRQHandler,cm4_default_handler 80 -DSATMD_HIL_CAN=1 \
+                   firmware/port/cortexm/store_mapped.c
 # test boards: built the same way, no budgets. mps2hil: the port under qemu -M mps2-an386,
 # its CAN bus a replay of recorded frames read by semihosting (make test-target), writes
 # from sender 1; mps2hilro: the same built without SATMD_WRITER_ID (writes off)

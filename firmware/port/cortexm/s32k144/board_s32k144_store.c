@@ -20,10 +20,9 @@
 
 #include "../board.h"
 #include "../cm4.h"
+#include "../store_mapped.h"
 #include "s32k144_regs.h"
 
-extern uint8_t __store_start[]; /* s32k144.ld */
-extern uint8_t __store_end[];
 
 #define WAIT_POLLS 20000000u
 
@@ -53,20 +52,6 @@ static bool ftfc_setup(uint8_t cmd, uint32_t addr)
     FTFC_FCCOB1 = (uint8_t)(addr >> 16);
     FTFC_FCCOB2 = (uint8_t)(addr >> 8);
     FTFC_FCCOB3 = (uint8_t)addr;
-    return true;
-}
-
-uint32_t board_store_capacity(void)
-{
-    return (uint32_t)(__store_end - __store_start);
-}
-
-bool board_store_read(uint8_t *buf, uint32_t n)
-{
-    if (n > board_store_capacity()) {
-        return false;
-    }
-    memcpy(buf, __store_start, n);
     return true;
 }
 

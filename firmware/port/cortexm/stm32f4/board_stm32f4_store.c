@@ -21,10 +21,9 @@
 
 #include "../board.h"
 #include "../cm4.h"
+#include "../store_mapped.h"
 #include "stm32f4_regs.h"
 
-extern uint8_t __store_start[]; /* stm32f407.ld */
-extern uint8_t __store_end[];
 
 #define STORE_SECTOR 1u
 #define ERASE_LIMIT_US 2000000u /* 4 x the datasheet's maximum */
@@ -48,20 +47,6 @@ flash_op_ram(volatile uint32_t *target, uint32_t value, uint32_t limit_us)
         }
     }
     return false;
-}
-
-uint32_t board_store_capacity(void)
-{
-    return (uint32_t)(__store_end - __store_start);
-}
-
-bool board_store_read(uint8_t *buf, uint32_t n)
-{
-    if (n > board_store_capacity()) {
-        return false;
-    }
-    memcpy(buf, __store_start, n);
-    return true;
 }
 
 static bool flash_unlock(void)
