@@ -1,7 +1,8 @@
 # Fuzzing and sanitizers: one instrumented build in build-fuzz/ (clang-14, ASan + UBSan on
 # every target, the libFuzzer harnesses of tests/fuzz).
 #
-#   make fuzz           every harness for FUZZ_SECONDS (default 240) from the seed corpora
+#   make fuzz           every harness for FUZZ_SECONDS (default 360), JOBS of them at a time
+#                       (one core each; 4 harnesses on 2 cores: 12 min), from the seed corpora
 #                       (tests/fuzz/corpus/<harness>, new inputs kept in build-fuzz/corpus/),
 #                       then the log reader's hypothesis harness with FUZZ_EXAMPLES mutants;
 #                       prints executions, coverage and the corpus per harness
@@ -10,7 +11,7 @@
 #                       lockstep loop over LCM with its satmd-ctrl and rig-emu (part of make test)
 #   make fuzz-seeds     rewrite the generated seed corpora (fuzz_seeds)
 FUZZ_BUILD    := build-fuzz
-FUZZ_SECONDS  ?= 240
+FUZZ_SECONDS  ?= 360
 FUZZ_EXAMPLES ?= 3000
 FUZZ_SMOKE_S  ?= 4
 FUZZERS       := fuzz_can_node fuzz_lcm fuzz_param_text fuzz_emu_params
@@ -25,11 +26,11 @@ fuzz-build: build $(FUZZ_BUILD)/build.ninja
 	@cmake --build $(FUZZ_BUILD) -j $(JOBS)
 
 fuzz: fuzz-build
-	$(FUZZ_RUN) --corpus $(FUZZ_BUILD)/corpus --seconds $(FUZZ_SECONDS) $(FUZZERS)
+	$(FUZZ_RUN) --corpus $(FUZZ_BUILD)/corpus --seconds $(FUZZ_SECONDS) --jobs $(JOBS) $(FUZZERS)
 	SATMD_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(PY) -m pytest -q tests/python/test_fuzz_logs.py
 
 test-fuzz: fuzz-build
-	$(FUZZ_RUN) --corpus $(FUZZ_BUILD)/corpus-smoke --seconds $(FUZZ_SMOKE_S) $(FUZZERS)
+	$(FUZZ_RUN) --corpus $(FUZZ_BUILD)/corpus-smoke --seconds $(FUZZ_SMOKE_S) --jobs $(JOBS) $(FUZZERS)
 
 # ASan/UBSan: every CTest case of the instrumented build, then one 5 s lockstep loop over LCM
 # (satmd-ctrl and rig-emu of the instrumented build) whose indices must equal in-process

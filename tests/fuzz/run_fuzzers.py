@@ -1,7 +1,9 @@
 """Run libFuzzer harnesses for a bounded time each and print what they did.
 
     python tests/fuzz/run_fuzzers.py --bin build-fuzz/bin --seeds tests/fuzz/corpus \
-        --corpus build-fuzz/corpus --seconds 150 fuzz_can_node fuzz_lcm ...
+        --corpus build-fuzz/corpus --seconds 150 [--jobs 2] fuzz_can_node fuzz_lcm ...
+
+--jobs N runs N harnesses at a time (one process each: a core each), in the order given.
 
 Each harness starts from its kept seeds (SEEDS/<harness>, read only) and its working corpus
 (CORPUS/<harness>, new inputs land there). A crash, leak, sanitizer report or timeout makes
@@ -13,6 +15,7 @@ per second, edge coverage (cov), features (ft) and the corpus size, then the tot
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import os
 import re
 import subprocess
@@ -52,25 +55,29 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", required=True)
     ap.add_argument("--corpus", required=True)
     ap.add_argument("--seconds", type=float, default=60)
+    ap.add_argument("--jobs", type=int, default=1, help="harnesses run at a time")
     ap.add_argument("harness", nargs="+")
     a = ap.parse_args(argv)
     artifacts = os.path.join(os.path.dirname(os.path.abspath(a.corpus)), "artifacts")
     total, failed = 0, []
-    print(f"fuzz: {len(a.harness)} harnesses, {a.seconds:g} s each")
+    print(f"fuzz: {len(a.harness)} harnesses, {a.seconds:g} s each, {a.jobs} at a time")
     for h in a.harness:
-        exe = os.path.join(a.bin, h)
-        if not os.access(exe, os.X_OK):
-            print(f"fuzz: {h}: not built at {exe} (make fuzz-build)", file=sys.stderr)
+        if not os.access(os.path.join(a.bin, h), os.X_OK):
+            print(f"fuzz: {h}: not built at {os.path.join(a.bin, h)} (make fuzz-build)",
+                  file=sys.stderr)
             return 2
-        r = run_one(exe, os.path.join(a.seeds, h), os.path.join(a.corpus, h), artifacts,
-                    a.seconds)
-        total += r["execs"]
-        print(f"  {h:<18} {r['execs']:>10} execs  {r['per_s']:>7}/s  cov {r.get('cov', '-'):>5}"
-              f"  ft {r.get('ft', '-'):>6}  corpus {r.get('corpus', '-')}"
-              f"{'' if r['status'] == 0 else '  FAILED'}", flush=True)
-        if r["status"] != 0:
-            failed.append(h)
-            print(r["report"])
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+        runs = [pool.submit(run_one, os.path.join(a.bin, h), os.path.join(a.seeds, h),
+                            os.path.join(a.corpus, h), artifacts, a.seconds) for h in a.harness]
+        for h, fut in zip(a.harness, runs):
+            r = fut.result()
+            total += r["execs"]
+            print(f"  {h:<18} {r['execs']:>10} execs  {r['per_s']:>7}/s  cov {r.get('cov', '-'):>5}"
+                  f"  ft {r.get('ft', '-'):>6}  corpus {r.get('corpus', '-')}"
+                  f"{'' if r['status'] == 0 else '  FAILED'}", flush=True)
+            if r["status"] != 0:
+                failed.append(h)
+                print(r["report"])
     print(f"fuzz: {total} executions in total; "
           f"{'no crash, leak or sanitizer report' if not failed else 'FAILED: ' + ', '.join(failed)}")
     return 1 if failed else 0
