@@ -39,6 +39,12 @@ void ctl_cfgsrv_running(const ctl_t *ctl, ctl_config_t *out)
     }
 }
 
+float ctl_cfgsrv_in_force(const ctl_t *ctl, const ctl_param_desc_t *d)
+{
+    /* ctl->pending holds every online entry (set from the configuration by ctl_init) */
+    return ctl_param_get((d->online && ctl->pending_dirty) ? &ctl->pending : &ctl->cfg, d);
+}
+
 /* the configuration the controller runs, with accepted online changes, in the
  * server's scratch copy (a board's stack holds no configuration for it) */
 static const ctl_config_t *running_of(ctl_cfgsrv_t *s, const ctl_t *ctl)
@@ -60,10 +66,9 @@ uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *
 }
 
 /* the entry's value in force: the staged one while a staged change waits */
-static float entry_value(ctl_cfgsrv_t *s, const ctl_t *ctl, const ctl_param_desc_t *d)
+static float entry_value(const ctl_cfgsrv_t *s, const ctl_t *ctl, const ctl_param_desc_t *d)
 {
-    return (!d->online && s->pending) ? ctl_param_get(&s->staged, d)
-                                      : ctl_param_get(running_of(s, ctl), d);
+    return (!d->online && s->pending) ? ctl_param_get(&s->staged, d) : ctl_cfgsrv_in_force(ctl, d);
 }
 
 static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc_t *d, float value)

@@ -28,9 +28,7 @@ static double in_force(const lcm_params_t *p, const ctl_param_desc_t *d)
 {
     if (p->ctl == NULL || d == NULL)
         return NAN;
-    ctl_config_t run;
-    ctl_cfgsrv_running(p->ctl, &run);
-    return (double)ctl_param_get(&run, d);
+    return (double)ctl_cfgsrv_in_force(p->ctl, d);
 }
 
 /* one answer: field d (NULL: the message as a whole) of who's request */

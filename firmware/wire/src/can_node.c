@@ -160,12 +160,7 @@ bool canode_poll_param(canode_t *n, const ctl_t *ctl, ctl_param_t *id, float *va
         return false;
     }
     const ctl_param_desc_t *d = ctl_param_by_online_id(*id);
-    n->param_old = NAN;
-    if (d != NULL) {
-        ctl_config_t run;
-        ctl_cfgsrv_running(ctl, &run);
-        n->param_old = ctl_param_get(&run, d);
-    }
+    n->param_old = (d != NULL) ? ctl_cfgsrv_in_force(ctl, d) : NAN;
     return true;
 }
 

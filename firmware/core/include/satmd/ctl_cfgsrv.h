@@ -121,6 +121,11 @@ ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, uint32_t sender,
  * not yet stepped. */
 void ctl_cfgsrv_running(const ctl_t *ctl, ctl_config_t *out);
 
+/* The value in force of entry d: the running configuration's, with an
+ * accepted online change that the next step applies (ctl_cfgsrv_running,
+ * without copying the configuration). */
+float ctl_cfgsrv_in_force(const ctl_t *ctl, const ctl_param_desc_t *d);
+
 /* The first table index >= from whose entry differs between before and
  * after; ctl_params_count() when none does. */
 uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *after,
