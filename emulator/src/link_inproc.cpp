@@ -69,8 +69,9 @@ public:
                 {"rejected_stuck", c.rejected_stuck},
                 {"missing", c.missing},
                 {"failsafe_steps", c.failsafe_steps},
-                {"params_rejected", c.params_rejected},
-                {"params_accepted", c.params_accepted},
+                // this link takes no parameter requests (counted by a controller's queue)
+                {"params_rejected", 0.0},
+                {"params_accepted", 0.0},
                 {"period_faults", c.period_faults},
                 {"switches", c.switches}};
         if (ctl_.cfg.law == CTL_LAW_AUTO || a.updates != 0u) {

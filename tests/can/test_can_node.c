@@ -46,6 +46,15 @@ ctl_cfg_result_t canode_port_config(const canode_config_req_t *q, float *value_o
                              value_out, NULL, 0u);
 }
 
+/* ---- the application's parameter queue, its answers to the node under test */
+static ctl_param_queue_t pq;
+static canode_t *pr_node;
+
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
+{
+    canode_param_result(pr_node, req, old, status);
+}
+
 /* the write guard of a node without a configuration server: writes from writer only */
 static ctl_auth_t guard_off, guard_w1, guard_auth;
 
@@ -128,18 +137,20 @@ static void test_sample_assembly(canode_t *n)
 
 static void test_params(canode_t *n, const ctl_t *ctl)
 {
+    static ctl_t c; /* a copy: the requests wait in its pending changes, not in ctl's */
+    c = *ctl;
     canc_sample_t unused;
-    ctl_param_t id;
-    float v;
+    ctl_param_req_t r;
     canc_frame_t f = op_param(0u, 1u, 200.0f);
     CHECK(canode_receive(n, &f, &unused) == CANODE_RX_PARAM);
-    CHECK(canode_poll_param(n, ctl, &id, &v) && id == CTL_P_W_PER_S && v == 200.0f);
-    CHECK(!canode_poll_param(n, ctl, &id, &v));
+    f = op_param(1u, 2u, -1.0f);
+    CHECK(canode_receive(n, &f, &unused) == CANODE_RX_PARAM);
+    CHECK(ctl_pq_push(&pq, (ctl_param_t)12, 1.0f, 1u, NULL) == CTL_PQ_QUEUED);
+    CHECK(ctl_pq_pending(&pq) == 3u);
 
     n_sent = 0;
-    canode_param_result(n, CTL_P_W_PER_S, 200.0f, CTL_OK);
-    canode_param_result(n, CTL_P_W_PER_S, -1.0f, CTL_E_RANGE);
-    canode_param_result(n, (ctl_param_t)9, 1.0f, CTL_E_UNKNOWN);
+    pr_node = n;
+    CHECK(ctl_pq_take(&pq, &c, UINT32_MAX) == 3u);
     CHECK(n_sent == 5u); /* the accepted one: its change pair (old, new), then the ack */
     canc_msg_data_t a = decoded(0);
     CHECK(a.msg == CANC_MSG_CTRL_PARAM_CHANGE && a.u.change.part == CANC_CHANGE_OLD &&
@@ -151,19 +162,18 @@ static void test_params(canode_t *n, const ctl_t *ctl)
     a = decoded(3);
     CHECK(a.u.ack.result == CANC_PARAM_RANGE && a.counter == 1u);
     a = decoded(4);
-    CHECK(a.u.ack.param == 9u && a.u.ack.result == CANC_PARAM_UNKNOWN && a.counter == 2u);
-    CHECK(n->params.accepted == 1u && n->params.rejected == 2u);
+    CHECK(a.u.ack.param == 12u && a.u.ack.result == CANC_PARAM_UNKNOWN && a.counter == 2u);
+    CHECK(pq.accepted == 1u && pq.rejected == 2u);
 
     /* more requests for one parameter than the queue holds: the newest replaces
      * the queued one (counted superseded), nothing is dropped */
     for (unsigned i = 0; i <= CTL_PARAM_QUEUE_LEN; ++i) {
-        f = op_param((uint8_t)((i + 1u) & 0xFu), 2u, (float)i);
+        f = op_param((uint8_t)((i + 2u) & 0xFu), 2u, (float)i);
         CHECK(canode_receive(n, &f, &unused) == CANODE_RX_PARAM);
     }
-    CHECK(n->params.dropped == 0u && n->params.rejected == 2u &&
-          n->params.superseded == CTL_PARAM_QUEUE_LEN);
-    CHECK(canode_poll_param(n, ctl, &id, &v) && id == (ctl_param_t)2u && v == (float)CTL_PARAM_QUEUE_LEN);
-    CHECK(!canode_poll_param(n, ctl, &id, &v));
+    CHECK(pq.dropped == 0u && pq.rejected == 2u && pq.superseded == CTL_PARAM_QUEUE_LEN);
+    CHECK(ctl_pq_pop(&pq, &r) && r.id == (ctl_param_t)2u && r.value == (float)CTL_PARAM_QUEUE_LEN);
+    CHECK(!ctl_pq_pop(&pq, &r));
 }
 
 static void test_telemetry(canode_t *n, const ctl_t *ctl)
@@ -210,16 +220,17 @@ static void test_telemetry(canode_t *n, const ctl_t *ctl)
 static void test_param_auth(const ctl_t *ctl)
 {
     static canode_t n;
+    static ctl_t c;
+    c = *ctl;
     ctl_auth_init(&guard_auth, 0u);
-    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, &guard_auth};
+    ctl_pq_init(&pq);
+    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, &guard_auth, &pq};
     canc_sample_t unused;
-    ctl_param_t id;
-    float v;
     canode_init(&n, &cfg);
     n_sent = 0;
     canc_frame_t f = op_param_from(0u, 1u, 30.0f, 2u, 5u);
     CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
-    CHECK(canode_param_pending(&n) == 0u && n_sent == 1u);
+    CHECK(ctl_pq_pending(&pq) == 0u && n_sent == 1u);
     canc_msg_data_t a = decoded(0);
     CHECK(a.msg == CANC_MSG_CTRL_PARAM_ACK && a.u.ack.result == CANC_RESULT_DENIED &&
           a.u.ack.sender == 2u && a.u.ack.token == 5u && a.u.ack.param == 1u);
@@ -230,19 +241,18 @@ static void test_param_auth(const ctl_t *ctl)
     f = op_param_from(2u, 1u, 30.0f, 0u, 7u); /* anonymous */
     CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
     CHECK(decoded(2).u.ack.result == CANC_RESULT_SENDER);
-    CHECK(n_sent == 3u && canode_param_pending(&n) == 0u);
+    CHECK(n_sent == 3u && ctl_pq_pending(&pq) == 0u);
     f = op_param_from(3u, 1u, 30.0f, 2u, 9u);
     CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
-    CHECK(n_sent == 3u && canode_param_pending(&n) == 1u);
+    CHECK(n_sent == 3u && ctl_pq_pending(&pq) == 1u);
     /* a newer request of the same parameter replaces it: the older answered SUPERSEDED */
     f = op_param_from(4u, 1u, 40.0f, 2u, 10u);
     CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_PARAM);
     a = decoded(3);
     CHECK(a.u.ack.result == CANC_RESULT_SUPERSEDED && a.u.ack.token == 9u && a.u.ack.value == 40.0f);
-    CHECK(canode_poll_param(&n, ctl, &id, &v) && id == CTL_P_W_PER_S && v == 40.0f);
-    CHECK(!canode_poll_param(&n, ctl, &id, &v));
     n_sent = 0;
-    canode_param_result(&n, id, v, CTL_OK);
+    pr_node = &n;
+    CHECK(ctl_pq_take(&pq, &c, UINT32_MAX) == 1u && c.pending.value[CTL_P_W_PER_S] == 40.0f);
     CHECK(n_sent == 3u);
     const uint8_t w_index = (uint8_t)(ctl_param_by_online_id(CTL_P_W_PER_S) - ctl_params_table());
     a = decoded(0);
@@ -270,10 +280,11 @@ static void test_config(void)
     static ctl_t ctl;
     static ctl_cfgsrv_t srv;
     /* one write guard: the server's */
-    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, &srv.auth};
+    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, &srv.auth, &pq};
     canc_sample_t unused;
     canode_config_req_t q;
     ctl_config_t cc, before, after;
+    ctl_pq_init(&pq);
     ctl_config_default(&cc);
     CHECK(ctl_init(&ctl, &cc) == CTL_OK);
     ctl_cfgsrv_init(&srv, &cc, CTL_STORE_EMPTY);
@@ -358,7 +369,7 @@ static void test_config(void)
 }
 
 /* OP_PARAM w=200, then OP_CONFIG SET w=900 before the next step: the node's serving
- * loop applies the queued parameter first (canode_take_params), so 900 is in force after
+ * loop applies the queued parameter first (ctl_pq_take), so 900 is in force after
  * the step, and the change pairs say 115 -> 200, then 200 -> 900 (issue 17, row 5, on
  * CAN); an OP_PARAM of another sender is refused by the server's guard, counted once */
 static void test_param_then_config_in_arrival_order(void)
@@ -366,10 +377,12 @@ static void test_param_then_config_in_arrival_order(void)
     static canode_t n;
     static ctl_t ctl;
     static ctl_cfgsrv_t srv;
-    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, &srv.auth};
+    const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, &srv.auth, &pq};
     canc_sample_t unused;
     canode_config_req_t q;
     ctl_config_t cc;
+    ctl_pq_init(&pq);
+    pr_node = &n;
     ctl_config_default(&cc);
     CHECK(ctl_init(&ctl, &cc) == CTL_OK);
     ctl_cfgsrv_init(&srv, &cc, CTL_STORE_EMPTY);
@@ -386,7 +399,7 @@ static void test_param_then_config_in_arrival_order(void)
     ctl_cfg_result_t r = CTL_CFG_BAD_OP;
     CHECK(canode_serve_config(&n, &ctl, &q, &r));
     CHECK(!canode_serve_config(&n, &ctl, &q, &r)); /* one was queued */
-    CHECK(n.params_early == 1u && canode_param_pending(&n) == 0u);
+    CHECK(n.params_early == 1u && ctl_pq_pending(&pq) == 0u && pq.accepted == 1u);
     CHECK(r == CTL_CFG_OK && q.index == w && q.token == 3u);
     /* the param's pair 115 -> 200 and its ack, then the SET's pair 200 -> 900 and its ack */
     CHECK(n_sent == 6u);
@@ -394,9 +407,7 @@ static void test_param_then_config_in_arrival_order(void)
     CHECK(decoded(2).msg == CANC_MSG_CTRL_PARAM_ACK);
     CHECK(decoded(3).u.change.value == 200.0f && decoded(4).u.change.value == 900.0f);
     /* the next step: nothing left in the parameter queue, 900 in force */
-    ctl_param_t id;
-    float v;
-    CHECK(!canode_poll_param(&n, &ctl, &id, &v));
+    CHECK(ctl_pq_pending(&pq) == 0u);
     ctl_in_t in;
     memset(&in, 0, sizeof in);
     in.valid = true;
@@ -473,7 +484,7 @@ static void test_seq_jump_cannot_poison(void)
     ctl_config_t cc;
     ctl_config_default(&cc);
     CHECK(ctl_init(&ctl, &cc) == CTL_OK);
-    const canode_cfg_t cfg = {3u, CANC_MODE_LOCKSTEP, true, &guard_off};
+    const canode_cfg_t cfg = {3u, CANC_MODE_LOCKSTEP, true, &guard_off, &pq};
     canode_init(&n, &cfg);
     unsigned taken = 0u, refused = 0u;
     for (uint32_t q = 0u; q < 48u; ++q) { /* ends on alive counter 15 */
@@ -511,7 +522,7 @@ int main(void)
     CHECK(ctl_init(&ctl, &cc) == CTL_OK);
     ctl_auth_init(&guard_off, 0u);
     ctl_auth_init(&guard_w1, 1u);
-    const canode_cfg_t cfg = {3u, CANC_MODE_LOCKSTEP, true, &guard_w1};
+    const canode_cfg_t cfg = {3u, CANC_MODE_LOCKSTEP, true, &guard_w1, &pq};
     canode_init(&n, &cfg);
     test_sample_assembly(&n);
     test_params(&n, &ctl);
@@ -519,7 +530,7 @@ int main(void)
     test_param_auth(&ctl);
     test_config();
     test_param_then_config_in_arrival_order();
-    const canode_cfg_t fixed = {3u, CANC_MODE_FIXED_RATE, true, &guard_off};
+    const canode_cfg_t fixed = {3u, CANC_MODE_FIXED_RATE, true, &guard_off, &pq};
     test_drops(&fixed, true);
     test_drops(&fixed, false);
     test_seq_jump_cannot_poison();

@@ -16,6 +16,7 @@
 
 #include "satmd/ctl.h"
 #include "satmd/ctl_app.h"
+#include "satmd/ctl_params.h"
 #include "satmd/port.h"
 
 /* ---- scripted port ---- */
@@ -26,10 +27,7 @@ static struct {
     uint32_t exec_us[64];     /* how long the "work" takes per tick */
     uint32_t tick;
     int reads_in_tick;        /* port_time_us calls within the tick */
-    /* parameters queue */
-    ctl_param_t q_id[32];
-    float q_val[32];
-    int q_head, q_len;
+    /* the outcomes of the parameter requests */
     ctl_status_t results[32];
     int n_results;
     /* observations */
@@ -79,23 +77,11 @@ bool port_wait_tick(uint64_t *t_us)
     return true;
 }
 
-bool port_poll_param(ctl_param_t *id, float *value)
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
+    (void)req;
+    (void)old;
     trace('P');
-    if (P.q_len == 0) {
-        return false;
-    }
-    *id = P.q_id[P.q_head];
-    *value = P.q_val[P.q_head];
-    P.q_head++;
-    P.q_len--;
-    return true;
-}
-
-void port_param_result(ctl_param_t id, float value, ctl_status_t status)
-{
-    (void)id;
-    (void)value;
     P.results[P.n_results++ % 32] = status;
 }
 
@@ -158,9 +144,9 @@ static void test_call_order_and_command(void **state)
         P.exec_us[i] = 100u;
     }
     assert_true(ctl_app_step(&app));
-    /* tick (the sample up into the FIFO), poll params (queue empty), write, telemetry, kick */
+    /* tick (the sample up into the FIFO), no parameter request, write, telemetry, kick */
     P.trace[P.trace_len] = '\0';
-    assert_string_equal(P.trace, "TRPWYK");
+    assert_string_equal(P.trace, "TRWYK");
     assert_true(P.last_cmd_V == 10.0f); /* DaVBG ON for this sample */
     assert_int_equal(ctl_app_run(&app), 2u);
     assert_false(ctl_app_step(&app)); /* port ended the loop */
@@ -179,27 +165,28 @@ static void test_params_drained_bounded_and_applied_same_tick(void **state)
     static ctl_app_t app;
     init_app(&app);
     P.ticks_left = 3u;
-    /* 10 requests: 8 handled in tick 1 (bound), 2 in tick 2 */
-    for (int i = 0; i < 9; ++i) {
-        P.q_id[i] = CTL_P_W_PER_S;
-        P.q_val[i] = (i == 3) ? -5.0f : 10.0f; /* one out of range */
+    /* 10 requests (one per online id 1 .. 10, one out of range), pushed up by the
+     * driver: 8 handled in tick 1 (bound), 2 in tick 2 with a new one */
+    for (uint32_t id = 1u; id <= 10u; ++id) {
+        const ctl_param_desc_t *d = ctl_param_by_online_id((ctl_param_t)id);
+        float v = ctl_params_value(&app.ctl.cfg, &app.ctl.pending, d); /* in force: valid */
+        v = (id == CTL_P_W_PER_S) ? 10.0f : (id == 4u) ? -5.0f : v;
+        assert_int_equal(ctl_pq_push(&app.params, (ctl_param_t)id, v, id, NULL), CTL_PQ_QUEUED);
     }
-    P.q_id[9] = CTL_P_W_PER_S;
-    P.q_val[9] = 115.0f;
-    P.q_len = 10;
     assert_true(ctl_app_step(&app));
-    assert_int_equal(P.q_len, 2);
-    assert_int_equal(app.ctl.counters.params_accepted, 7u);
-    assert_int_equal(app.ctl.counters.params_rejected, 1u);
+    assert_int_equal(ctl_pq_pending(&app.params), 2u);
+    assert_int_equal(app.params.accepted, 7u);
+    assert_int_equal(app.params.rejected, 1u);
     assert_int_equal(P.results[3], CTL_E_RANGE);
     /* w = 10 applied in this very tick: s = 2e-4 - 1e-3 < 0, relvel > 0 -> OFF */
     assert_true(P.last_cmd_V == 0.0f);
     assert_true(app.out.flags & CTL_F_PARAM_REJECTED);
+    assert_int_equal(ctl_pq_push(&app.params, CTL_P_W_PER_S, 115.0f, 11u, NULL), CTL_PQ_QUEUED);
     assert_true(ctl_app_step(&app));
-    assert_int_equal(P.q_len, 0);
+    assert_int_equal(ctl_pq_pending(&app.params), 0u);
     assert_true(app.ctl.cfg.w_per_s == 115.0f);
     assert_true(P.last_cmd_V == 10.0f);
-    assert_int_equal(app.ctl.counters.params_accepted, 9u);
+    assert_int_equal(app.params.accepted, 10u);
 }
 
 static void test_stats_jitter_overrun_watchdog(void **state)

@@ -222,10 +222,9 @@ static void test_fuzz_never_out_of_range(void **state)
         const ctl_counters_t *c = &ctl.counters;
         assert_int_equal(c->steps, (uint32_t)n);
         print_message("mode %d: %d garbage steps: %u NaN/Inf, %u range, %u missing, %u fail-safe, "
-                      "%u period faults, %u/%u params accepted/rejected\n",
+                      "%u period faults\n",
                       mode, n, (unsigned)c->rejected_nan, (unsigned)c->rejected_range, (unsigned)c->missing,
-                      (unsigned)c->failsafe_steps, (unsigned)c->period_faults, (unsigned)c->params_accepted,
-                      (unsigned)c->params_rejected);
+                      (unsigned)c->failsafe_steps, (unsigned)c->period_faults);
         /* every step is either good or rejected/missing exactly once */
         assert_true(c->rejected_nan + c->rejected_range + c->missing <= c->steps);
     }

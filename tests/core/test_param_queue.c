@@ -17,6 +17,18 @@
 #include <cmocka.h>
 
 #include "satmd/ctl_param_queue.h"
+#include "satmd/port.h"
+
+/* the loop's answers (satmd/port.h): recorded */
+static ctl_param_req_t taken[64];
+static uint32_t n_taken, n_ok;
+
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
+{
+    (void)old;
+    taken[n_taken++ % 64u] = *req;
+    n_ok += (status == CTL_OK) ? 1u : 0u;
+}
 
 static void test_newest_wins(void **state)
 {
@@ -39,17 +51,15 @@ static void test_newest_wins(void **state)
     assert_int_equal(ctl_pq_pending(&q), 1u);
     assert_int_equal(q.superseded, 99u);
     assert_int_equal(q.dropped, 0u);
-    ctl_param_t id;
-    float v;
-    uint32_t tag;
-    assert_true(ctl_pq_pop(&q, &id, &v, &tag));
-    assert_int_equal(id, CTL_P_W_PER_S);
-    assert_true(v == 109.0f);
-    assert_int_equal(tag, 1099u);
-    seen[tag - 1000u]++;
+    ctl_param_req_t r;
+    assert_true(ctl_pq_pop(&q, &r));
+    assert_int_equal(r.id, CTL_P_W_PER_S);
+    assert_true(r.value == 109.0f);
+    assert_int_equal(r.tag, 1099u);
+    seen[r.tag - 1000u]++;
     for (uint32_t i = 0u; i < 100u; ++i)
         assert_int_equal(seen[i], 1u); /* every request answered once: none lost */
-    assert_false(ctl_pq_pop(&q, &id, &v, NULL));
+    assert_false(ctl_pq_pop(&q, &r));
 }
 
 static void test_every_parameter_fits(void **state)
@@ -66,18 +76,22 @@ static void test_every_parameter_fits(void **state)
         }
     }
     assert_int_equal(ctl_pq_pending(&q), (uint32_t)CTL_P_COUNT);
-    /* order of first arrival is kept, each with its newest value */
-    ctl_param_t id;
-    float v;
-    uint32_t tag;
+    /* taken by the controller in the order of first arrival, each with its newest
+     * value, each outcome counted once and handed to port_param_result */
+    static ctl_t ctl;
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
+    n_taken = 0u;
+    assert_int_equal(ctl_pq_take(&q, &ctl, UINT32_MAX), (uint32_t)CTL_P_COUNT);
+    assert_int_equal(n_taken, (uint32_t)CTL_P_COUNT);
     for (uint32_t p = 0u; p < (uint32_t)CTL_P_COUNT; ++p) {
-        assert_true(ctl_pq_pop(&q, &id, &v, &tag));
-        assert_int_equal(id, p);
-        assert_true(v == 49.0f && tag == 49u);
-        ctl_pq_count(&q, (p == 0u) ? CTL_E_RANGE : CTL_OK);
+        assert_int_equal(taken[p].id, p);
+        assert_true(taken[p].value == 49.0f && taken[p].tag == 49u);
     }
-    assert_int_equal(q.accepted, (uint32_t)CTL_P_COUNT - 1u);
-    assert_int_equal(q.rejected, 1u);
+    assert_int_equal(q.accepted, n_ok);
+    assert_int_equal(q.accepted + q.rejected, (uint32_t)CTL_P_COUNT);
+    assert_true(q.accepted > 0u && q.rejected > 0u); /* w = 49 is taken, law = 49 is not */
     assert_int_equal(q.accepted + q.rejected + q.superseded + ctl_pq_pending(&q), pushed);
 }
 
@@ -94,11 +108,9 @@ static void test_full_of_distinct_ids(void **state)
     uint32_t replaced = 0u;
     assert_int_equal(ctl_pq_push(&q, (ctl_param_t)100u, 2.0f, 88u, &replaced), CTL_PQ_REPLACED);
     assert_int_equal(replaced, 0u);
-    ctl_param_t id;
-    float v;
-    uint32_t tag;
-    assert_true(ctl_pq_pop(&q, &id, &v, &tag));
-    assert_true(id == (ctl_param_t)100u && v == 2.0f && tag == 88u);
+    ctl_param_req_t r;
+    assert_true(ctl_pq_pop(&q, &r));
+    assert_true(r.id == (ctl_param_t)100u && r.value == 2.0f && r.tag == 88u);
     /* wrap-around: the slot is reused, ids stay unique */
     assert_int_equal(ctl_pq_push(&q, CTL_P_LAW, 3.0f, 9u, NULL), CTL_PQ_QUEUED);
     assert_int_equal(ctl_pq_push(&q, CTL_P_LAW, 4.0f, 10u, NULL), CTL_PQ_REPLACED);

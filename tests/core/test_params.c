@@ -218,8 +218,6 @@ static void test_online_ids(void **state)
     assert_null(ctl_param_by_online_id(CTL_P_COUNT));
     assert_null(ctl_param_by_online_id((ctl_param_t)99));
     assert_int_equal(ctl_set_param(&ctl, CTL_P_COUNT, 1.0f), CTL_E_UNKNOWN);
-    assert_int_equal(ctl.counters.params_accepted, (uint32_t)CTL_P_COUNT);
-    assert_int_equal(ctl.counters.params_rejected, 2u * (uint32_t)CTL_P_COUNT + 1u);
 }
 
 static void test_defaults_and_config_check(void **state)
@@ -293,7 +291,6 @@ static void test_online_w_change_next_step(void **state)
     assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 10.0f), CTL_OK);
     /* not before the next step: the active configuration is unchanged */
     assert_true(ctl.cfg.w_per_s == 115.0f);
-    assert_int_equal(ctl.counters.params_accepted, 1u);
 
     assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
     assert_true(ctl.cfg.w_per_s == 10.0f);
@@ -312,8 +309,6 @@ static void test_online_w_change_next_step(void **state)
     assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);
     assert_int_equal(ctl.cfg.law, CTL_LAW_VBG);
     assert_true(out.cmd_V == 0.0f);
-    assert_int_equal(ctl.counters.params_accepted, 5u);
-    assert_int_equal(ctl.counters.params_rejected, 0u);
     assert_int_equal(out.flags & CTL_F_PARAM_REJECTED, 0u);
 }
 
@@ -334,9 +329,7 @@ static void test_param_rejection_counted_and_flagged(void **state)
     for (size_t i = 0; i < n; ++i) {
         assert_int_equal(ctl_set_param(&ctl, cases[i].id, cases[i].v), cases[i].st);
     }
-    assert_int_equal(ctl.counters.params_rejected, (uint32_t)n);
-    assert_int_equal(ctl.counters.params_accepted, 0u);
-    assert_int_equal(ctl.pending.mask, 0u);
+    assert_int_equal(ctl.pending.mask, 0u); /* counted by the caller (the app's queue) */
     ctl_out_t out;
     const ctl_in_t in = ideal_in(2e-5f, -1e-3f, 1e-2f);
     assert_int_equal(ctl_step(&ctl, &in, &out), CTL_OK);

@@ -20,21 +20,26 @@ bool canode_port_send(const canc_frame_t *f)
     return true;
 }
 
-static void step_sample(ctl_t *ctl, canode_t *node, const canc_sample_t *s)
+static canode_t node;
+static ctl_param_queue_t pq; /* the application's parameter queue */
+
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
+{
+    canode_param_result(&node, req, old, status);
+}
+
+static void step_sample(ctl_t *ctl, const canc_sample_t *s)
 {
     ctl_app_sample_t smp;
     canode_sample_slot(s, 0u, &smp);
     ctl_in_t in = smp.in;
     in.period_s = 0.002f;
-    ctl_param_t id;
-    float v;
-    while (canode_poll_param(node, ctl, &id, &v))
-        canode_param_result(node, id, v, ctl_set_param(ctl, id, v));
+    (void)ctl_pq_take(&pq, ctl, UINT32_MAX);
     ctl_out_t out;
     ctl_step(ctl, &in, &out);
     fuzz_check_out(&out);
-    canode_send_cmd(node, &out, s->seq);
-    canode_send_status(node, ctl, &out);
+    canode_send_cmd(&node, &out, s->seq);
+    canode_send_status(&node, ctl, &out);
 }
 
 static ctl_t ctl;
@@ -49,20 +54,20 @@ ctl_cfg_result_t canode_port_config(const canode_config_req_t *q, float *value_o
                              value_out, NULL, 0u);
 }
 
-static void serve_config(canode_t *node)
+static void serve_config(void)
 {
     canode_config_req_t q;
     ctl_cfg_result_t r;
-    while (canode_serve_config(node, &ctl, &q, &r)) {
+    while (canode_serve_config(&node, &ctl, &q, &r)) {
     }
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static canode_t node;
     /* OP_PARAM and OP_CONFIG through the server's one write guard */
-    const canode_cfg_t cfg = {CANC_MAX_DELTA, 0u, true, &srv.auth};
+    const canode_cfg_t cfg = {CANC_MAX_DELTA, 0u, true, &srv.auth, &pq};
     fuzz_ctl_init(&ctl);
+    ctl_pq_init(&pq);
     canode_init(&node, &cfg);
     ctl_cfgsrv_init(&srv, &ctl.cfg, CTL_STORE_EMPTY);
     ctl_cfgsrv_allow_writes(&srv, 1u);
@@ -74,9 +79,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         canc_sample_t s;
         const canode_rx_t r = canode_receive(&node, &f, &s);
         if (r == CANODE_RX_SAMPLE)
-            step_sample(&ctl, &node, &s);
+            step_sample(&ctl, &s);
         else if (r == CANODE_RX_CONFIG)
-            serve_config(&node);
+            serve_config();
     }
     const canode_port_counters_t pc = {0};
     canode_send_counters(&node, &ctl, &pc);

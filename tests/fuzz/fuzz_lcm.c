@@ -5,7 +5,8 @@
  * decoded as sensor_frame, passed through the sequence check (satmd/seq_window.h) and stepped
  * through the controller, a SATMD_PARAMS payload
  * through the parameter path (the write guard with writes allowed for FUZZ_WRITER,
- * lcm_params_take -> ctl_set_param -> lcm_params_result, the answers and changes counted
+ * lcm_params_take -> the queue -> ctl_set_param -> lcm_params_result, the answers and
+ * changes counted
  * without an LCM instance).
  * Checks: no memory error or undefined behaviour, a command always in [0, 10] V, every
  * parameter field counted as accepted or rejected.
@@ -37,21 +38,25 @@ static void on_sensor(ctl_t *ctl, seqw_t *seq, const uint8_t *p, uint32_t n)
     fuzz_check_out(&out);
 }
 
-static void on_params(ctl_t *ctl, lcm_params_t *lp, const uint8_t *p, uint32_t n)
+static lcm_params_t lp;
+static ctl_param_queue_t pq; /* the application's parameter queue */
+
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
-    lcm_params_take(lp, p, n);
-    ctl_param_t id;
-    float v;
-    while (lcm_params_poll(lp, &id, &v))
-        lcm_params_result(lp, id, v, ctl_set_param(ctl, id, v));
-    if (ctl_pq_pending(&lp->q) != 0u)
+    lcm_params_result(&lp, req, old, status);
+}
+
+static void on_params(ctl_t *ctl, const uint8_t *p, uint32_t n)
+{
+    lcm_params_take(&lp, p, n);
+    (void)ctl_pq_take(&pq, ctl, UINT32_MAX);
+    if (ctl_pq_pending(&pq) != 0u)
         abort(); /* every queued field taken */
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static ctl_t ctl;
-    static lcm_params_t lp;
     static seqw_t seq;
     static ctl_auth_t auth;
     static ctrl_notify_t nt;
@@ -59,7 +64,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     seqw_init(&seq, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     ctl_auth_init(&auth, FUZZ_WRITER);
     ctrl_notify_init(&nt, NULL, NULL);
-    lcm_params_init(&lp, &auth, &nt, &ctl, true);
+    ctl_pq_init(&pq);
+    lcm_params_init(&lp, &pq, &auth, &nt, &ctl, true);
     size_t i = 0;
     while (i + 2u <= size) {
         const size_t len = (size_t)data[i] | ((size_t)data[i + 1] << 8);
@@ -73,7 +79,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             if (strcmp(channel, "SATMD_SENSOR") == 0)
                 on_sensor(&ctl, &seq, payload, psize);
             else if (strcmp(channel, "SATMD_PARAMS") == 0)
-                on_params(&ctl, &lp, payload, psize);
+                on_params(&ctl, payload, psize);
         }
         i += n;
     }

@@ -6,7 +6,8 @@
  *   time stamps with +-2 us jitter, one tick 3 ms late (tick 400);
  *   one tick whose work takes 2.5 ms (tick 700): overrun, no watchdog kick;
  *   parameters: w = 300 (tick 200); w = -5 refused, law = VBG, unknown id 99
- *   refused (tick 500); 10 requests at once (tick 800): 8 this tick, 2 next;
+ *   refused (tick 500); 10 requests at once (tick 800), delivered one at a
+ *   time as each is answered: 8 this tick (the bound), 2 next;
  *   samples missing for ticks 1000..1009 (fail-safe after 5).
  */
 #include <string.h>
@@ -39,6 +40,40 @@ static void hash_u32(uint32_t w) { gp.h = fnv_u32(gp.h, w); }
 
 static void hash_f32(float f) { gp.h = fnv_f32(gp.h, f); }
 
+typedef struct {
+    uint32_t tick;
+    ctl_param_t id;
+    float value;
+} request_t;
+
+static const request_t requests[] = {
+    {200u, CTL_P_W_PER_S, 300.0f},
+    {500u, CTL_P_W_PER_S, -5.0f},
+    {500u, CTL_P_LAW, 2.0f},
+    {500u, (ctl_param_t)99, 0.0f},
+    {800u, CTL_P_CMD_ON_V, 9.0f}, {800u, CTL_P_CMD_ON_V, 9.1f}, {800u, CTL_P_CMD_ON_V, 9.2f},
+    {800u, CTL_P_CMD_ON_V, 9.3f}, {800u, CTL_P_CMD_ON_V, 9.4f}, {800u, CTL_P_CMD_ON_V, 9.5f},
+    {800u, CTL_P_CMD_ON_V, 9.6f}, {800u, CTL_P_CMD_ON_V, 9.7f}, {800u, CTL_P_CMD_ON_V, 9.8f},
+    {800u, CTL_P_CMD_ON_V, 9.9f},
+};
+
+#define N_REQUESTS (sizeof requests / sizeof requests[0])
+
+/* The host link delivers the next request that is due once the queue is
+ * empty or the previous one is answered (port_param_result): one at a time,
+ * so that the bound per tick, not the queue's newest-wins rule, spreads the
+ * burst of tick 800 over two ticks. */
+static void push_due(void)
+{
+    const uint32_t k = gp.tick - 1u;
+    if ((gp.q_pos < N_REQUESTS) && (requests[gp.q_pos].tick <= k) &&
+        (ctl_pq_pending(&gp.app->params) == 0u)) {
+        (void)ctl_pq_push(&gp.app->params, requests[gp.q_pos].id, requests[gp.q_pos].value,
+                          gp.q_pos, NULL);
+        gp.q_pos++;
+    }
+}
+
 bool port_wait_tick(uint64_t *t_us)
 {
     if (gp.tick >= APP_TICKS) {
@@ -63,6 +98,7 @@ bool port_wait_tick(uint64_t *t_us)
     smp->seq = (int64_t)k;
     smp->stamp = gp.t_tick_us;
     smp->last = false;
+    push_due(); /* a parameter request up into the application's queue */
     return true;
 }
 
@@ -77,45 +113,15 @@ uint64_t port_time_us(void)
     return gp.t_tick_us + 5u + work_us;
 }
 
-typedef struct {
-    uint32_t tick;
-    ctl_param_t id;
-    float value;
-} request_t;
-
-static const request_t requests[] = {
-    {200u, CTL_P_W_PER_S, 300.0f},
-    {500u, CTL_P_W_PER_S, -5.0f},
-    {500u, CTL_P_LAW, 2.0f},
-    {500u, (ctl_param_t)99, 0.0f},
-    {800u, CTL_P_CMD_ON_V, 9.0f}, {800u, CTL_P_CMD_ON_V, 9.1f}, {800u, CTL_P_CMD_ON_V, 9.2f},
-    {800u, CTL_P_CMD_ON_V, 9.3f}, {800u, CTL_P_CMD_ON_V, 9.4f}, {800u, CTL_P_CMD_ON_V, 9.5f},
-    {800u, CTL_P_CMD_ON_V, 9.6f}, {800u, CTL_P_CMD_ON_V, 9.7f}, {800u, CTL_P_CMD_ON_V, 9.8f},
-    {800u, CTL_P_CMD_ON_V, 9.9f},
-};
-
-#define N_REQUESTS (sizeof requests / sizeof requests[0])
-
-bool port_poll_param(ctl_param_t *id, float *value)
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
-    /* requests become visible at their tick and stay queued until taken */
-    const uint32_t k = gp.tick - 1u;
-    if ((gp.q_pos < N_REQUESTS) && (requests[gp.q_pos].tick <= k)) {
-        *id = requests[gp.q_pos].id;
-        *value = requests[gp.q_pos].value;
-        gp.q_pos++;
-        return true;
-    }
-    return false;
-}
-
-void port_param_result(ctl_param_t id, float value, ctl_status_t status)
-{
+    (void)old;
     hash_u32(gp.tick);
-    hash_u32((uint32_t)id);
-    hash_f32(value);
+    hash_u32((uint32_t)req->id);
+    hash_f32(req->value);
     hash_u32((uint32_t)status);
     gp.results++;
+    push_due();
 }
 
 void port_write_command(const ctl_out_t *out, const ctl_app_sample_t *smp)
@@ -160,9 +166,9 @@ bool golden_run_app(golden_write_fn write)
     ln_ku(&l, "ticks", ran);
     ln_ku(&l, "kicks", gp.kicks);
     ln_ku(&l, "overruns", st->overruns);
-    /* every ctl_set_param of this vector is the loop's: the core's count */
-    ln_ku(&l, "applied", app.ctl.counters.params_accepted);
-    ln_ku(&l, "refused", app.ctl.counters.params_rejected);
+    /* the application's count of the requests' outcomes */
+    ln_ku(&l, "applied", app.params.accepted);
+    ln_ku(&l, "refused", app.params.rejected);
     ln_ku(&l, "period_min_us", st->period_min_us);
     ln_ku(&l, "period_max_us", st->period_max_us);
     ln_ku(&l, "jitter_max_us", st->jitter_max_us);
@@ -170,8 +176,8 @@ bool golden_run_app(golden_write_fn write)
     ln_ku(&l, "failsafe", app.ctl.counters.failsafe_steps);
     ln_kx(&l, "hash", gp.h);
     const bool ok = init_ok && (ran == APP_TICKS) && (st->overruns == 1u) &&
-                    (gp.kicks == APP_TICKS - 1u) && (app.ctl.counters.params_accepted == 12u) &&
-                    (app.ctl.counters.params_rejected == 2u) && (gp.results == N_REQUESTS) &&
+                    (gp.kicks == APP_TICKS - 1u) && (app.params.accepted == 12u) &&
+                    (app.params.rejected == 2u) && (gp.results == N_REQUESTS) &&
                     (app.ctl.counters.failsafe_steps > 0u) && (st->period_max_us >= 4998u);
     ln_str(&l, ok ? " ok" : " FAIL");
     ln_emit(&l, write);

@@ -67,8 +67,10 @@ void golden_measure_can(const golden_meter_t *m, golden_write_fn write)
 {
     static canode_t node;
     static ctl_auth_t writes_off;
+    static ctl_param_queue_t params; /* no OP_PARAM in this figure */
     ctl_auth_init(&writes_off, 0u);
-    const canode_cfg_t cfg = {CANC_MAX_DELTA, CANC_MODE_LOCKSTEP, false, &writes_off};
+    ctl_pq_init(&params);
+    const canode_cfg_t cfg = {CANC_MAX_DELTA, CANC_MODE_LOCKSTEP, false, &writes_off, &params};
     canode_init(&node, &cfg);
     golden_sig_t sig;
     golden_sig_init(&sig, 500.0f, 15.0f, 30.0f, 1000u, 9u);

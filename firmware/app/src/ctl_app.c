@@ -31,6 +31,7 @@ ctl_status_t ctl_app_init(ctl_app_t *app, const ctl_config_t *cfg)
     app->fifo_head = 0u;
     app->fifo_n = 0u;
     (void)memset(&app->missing, 0, sizeof app->missing); /* valid false */
+    ctl_pq_init(&app->params);
     return CTL_OK;
 }
 
@@ -88,15 +89,7 @@ static float measure_period(ctl_app_t *app, uint64_t t_tick)
 
 uint32_t ctl_app_take_params(ctl_app_t *app, uint32_t max)
 {
-    ctl_param_t id;
-    float value;
-    uint32_t i = 0u;
-    while ((i < max) && port_poll_param(&id, &value)) {
-        /* counted by the core (ctl_counters_t) and, as a request, by the port's queue */
-        port_param_result(id, value, ctl_set_param(&app->ctl, id, value));
-        ++i;
-    }
-    return i;
+    return ctl_pq_take(&app->params, &app->ctl, max);
 }
 
 bool ctl_app_step(ctl_app_t *app)

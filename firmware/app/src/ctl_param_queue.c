@@ -1,7 +1,11 @@
-/* satmd firmware core: online parameter request queue; see satmd/ctl_param_queue.h. */
+/* satmd application layer: online parameter request queue; see satmd/ctl_param_queue.h. */
 #include "satmd/ctl_param_queue.h"
 
+#include <math.h>
 #include <string.h>
+
+#include "satmd/ctl_params.h"
+#include "satmd/port.h"
 
 void ctl_pq_init(ctl_param_queue_t *q)
 {
@@ -48,33 +52,39 @@ ctl_pq_push_t ctl_pq_push(ctl_param_queue_t *q, ctl_param_t id, float value, uin
     return r;
 }
 
-bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_t *id, float *value, uint32_t *tag)
+bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_req_t *req)
 {
     if (q->n == 0u) {
         return false;
     }
-    *id = q->q[q->head].id;
-    *value = q->q[q->head].value;
-    if (tag != NULL) {
-        *tag = q->q[q->head].tag;
-    }
+    *req = q->q[q->head];
     q->head = (q->head + 1u) % CTL_PARAM_QUEUE_LEN;
     q->n--;
     return true;
 }
 
+uint32_t ctl_pq_take(ctl_param_queue_t *q, ctl_t *ctl, uint32_t max)
+{
+    ctl_param_req_t req;
+    uint32_t i = 0u;
+    while ((i < max) && ctl_pq_pop(q, &req)) {
+        const ctl_param_desc_t *d = ctl_param_by_online_id(req.id);
+        const float old = (d != NULL) ? ctl_params_value(&ctl->cfg, &ctl->pending, d) : NAN;
+        const ctl_status_t st = ctl_set_param(ctl, req.id, req.value);
+        if (st == CTL_OK) {
+            q->accepted++;
+        } else {
+            q->rejected++;
+        }
+        port_param_result(&req, old, st);
+        ++i;
+    }
+    return i;
+}
+
 uint32_t ctl_pq_pending(const ctl_param_queue_t *q)
 {
     return q->n;
-}
-
-void ctl_pq_count(ctl_param_queue_t *q, ctl_status_t status)
-{
-    if (status == CTL_OK) {
-        q->accepted++;
-    } else {
-        q->rejected++;
-    }
 }
 
 void ctl_pq_refuse(ctl_param_queue_t *q)

@@ -33,12 +33,9 @@ ctl_status_t ctl_set_param(ctl_t *ctl, ctl_param_t id, float value)
 {
     const ctl_status_t st = ctl_params_request(&ctl->pending, id, value, ctl->cfg.rate_hz);
     if (st != CTL_OK) {
-        ctl->counters.params_rejected++;
-        ctl->param_rejected_flag = true;
-        return st;
+        ctl->param_rejected_flag = true; /* counted by the caller: the app's queue */
     }
-    ctl->counters.params_accepted++;
-    return CTL_OK;
+    return st;
 }
 
 /* the waiting online changes into the configuration; what the laws derive
@@ -85,7 +82,7 @@ void ctl_reset(ctl_t *ctl)
     ctl->last.vel_est_mps = 0.0f;
     ctl->last.relvel_est_mps = 0.0f;
     ctl->last.s = 0.0f;
-    const ctl_counters_t zero = {0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u};
+    const ctl_counters_t zero = {0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u};
     ctl->counters = zero;
     ctl->ran = false;
     ctl->latched = false;

@@ -2,7 +2,8 @@
  * satmd/port.h on a Cortex-M4F board, over the board layer of board.h, and
  * main(). One implementation for every board directory (stm32f4/, s32k144/,
  * mps2/ for the qemu replay). Each tick's sample goes up into the
- * application's FIFO (satmd/ctl_app.h, one slot on a board).
+ * application's FIFO (satmd/ctl_app.h, one slot on a board), each OP_PARAM
+ * into its parameter queue (through the CAN node).
  *
  * Timing: the board's timer starts the ADC conversions; their interrupt calls
  * port_cm_tick(), which latches the results and a 1 MHz time stamp and marks
@@ -112,6 +113,8 @@ static float adc_to_unit(const board_scale_t *sc, uint16_t count)
     return ((float)count - sc->zero_count) * sc->per_count;
 }
 
+static bool can_drain(void);
+
 static bool adc_wait_tick(uint64_t *t_us)
 {
     /* test and sleep with interrupts masked: WFI still wakes on the pending
@@ -144,10 +147,11 @@ static bool adc_wait_tick(uint64_t *t_us)
     slot->seq = (int64_t)port_cm.cur.seq;
     slot->stamp = 0u;
     slot->last = false;
+    if (port_cm.can_up) {
+        (void)can_drain(); /* the filter passes OP_PARAM and OP_CONFIG only: up before the step */
+    }
     return true; /* the controller never ends its loop */
 }
-
-static bool can_drain(void);
 
 /* hardware in the loop: the next sample from the rig's frames, or a board tick
  * long after the last one (port_cortexm_hil.c's rules); false when a replay ends */
@@ -221,20 +225,9 @@ static bool can_drain(void)
     return false;
 }
 
-bool port_poll_param(ctl_param_t *id, float *value)
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
-    if (!port_cm.can_up) {
-        return false;
-    }
-    if (!port_cm.hil && (canode_param_pending(&port_cm.can) == 0u)) {
-        (void)can_drain(); /* the filter passes OP_PARAM and OP_CONFIG only */
-    }
-    return canode_poll_param(&port_cm.can, &app.ctl, id, value);
-}
-
-void port_param_result(ctl_param_t id, float value, ctl_status_t status)
-{
-    canode_param_result(&port_cm.can, id, value, status);
+    canode_param_result(&port_cm.can, req, old, status);
 }
 
 void port_write_command(const ctl_out_t *out, const ctl_app_sample_t *smp)
@@ -308,7 +301,7 @@ static void start_can(void)
     /* OP_PARAM through the configuration server's write guard (SATMD_WRITER_ID) */
     const canode_cfg_t can_cfg = {CANC_MAX_DELTA,
                                   port_cm.hil ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE, false,
-                                  &port_cm_config_server()->auth};
+                                  &port_cm_config_server()->auth, &app.params};
     canode_init(&port_cm.can, &can_cfg);
     port_cm.can_up = port_cm.hil ? board_can_init(filt_hil, 7u) : board_can_init(filt_param, 2u);
 }

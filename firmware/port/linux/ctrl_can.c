@@ -1,7 +1,8 @@
 /*
  * satmd-ctrl over SocketCAN (--can IFACE): the driver for port.h on a raw
  * CAN socket instead of LCM. The bus logic is the CAN node (satmd/can_node.h),
- * the samples wait in the application's FIFO (satmd/ctl_app.h); this file is
+ * the samples and parameter requests wait in the application's FIFO and queue
+ * (satmd/ctl_app.h); this file is
  * the socket, the timing and the budget of OP_CONFIG requests.
  *
  * Frames (msgs/satmd.dbc, codec in firmware/wire/):
@@ -309,18 +310,14 @@ static bool wait_tick(uint64_t *t_us)
     return false;
 }
 
-static bool poll_param(ctl_param_t *id, float *value)
-{
-    return canode_poll_param(&s.node, &s.app->ctl, id, value);
-}
-
-static void param_result(ctl_param_t id, float value, ctl_status_t status)
+static void param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
     char line[200];
-    canode_param_result(&s.node, id, value, status);
+    canode_param_result(&s.node, req, old, status);
     /* the acknowledgement frame carries the outcome; refusals are also
      * told on stderr, even with --quiet */
-    ctrl_param_report(id, value, status, s.o->quiet && status == CTL_OK, line, sizeof line);
+    ctrl_param_report(req->id, req->value, status, s.o->quiet && status == CTL_OK, line,
+                      sizeof line);
 }
 
 static void write_command(const ctl_out_t *out, const ctl_app_sample_t *smp)
@@ -402,7 +399,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     s.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
     /* OP_PARAM and OP_CONFIG through the configuration server's one write guard */
     const canode_cfg_t ncfg = {CANC_MAX_DELTA, s.lockstep ? CANC_MODE_LOCKSTEP : CANC_MODE_FIXED_RATE,
-                               true, &s.config.srv.auth};
+                               true, &s.config.srv.auth, &app->params};
     canode_init(&s.node, &ncfg);
     ctl_app_keep_newest(app, !s.lockstep);
     s.cfg_budget = CONFIG_PER_STEP;
@@ -441,4 +438,4 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
 
 const ctrl_transport_t ctrl_can_transport = {
     "can", run,
-    {wait_tick, poll_param, param_result, write_command, publish_telemetry, time_us}};
+    {wait_tick, param_result, write_command, publish_telemetry, time_us}};

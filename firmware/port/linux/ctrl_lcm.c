@@ -1,6 +1,7 @@
 /*
  * satmd-ctrl over LCM (the default transport): the driver for port.h on LCM
- * messages; the frames wait in the application's FIFO (satmd/ctl_app.h).
+ * messages; the frames and parameter requests wait in the application's FIFO
+ * and queue (satmd/ctl_app.h).
  *
  *   rig --SATMD_SENSOR (sensor_frame)--> satmd-ctrl --SATMD_CMD (damper_cmd)--> rig
  *   operator --SATMD_PARAMS (ctrl_params)--> satmd-ctrl --SATMD_STATUS (ctrl_status)--> spy/log
@@ -402,14 +403,9 @@ static bool wait_tick(uint64_t *t_us)
     return false;
 }
 
-static bool poll_param(ctl_param_t *id, float *value)
+static void param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
-    return lcm_params_poll(&g.params, id, value);
-}
-
-static void param_result(ctl_param_t id, float value, ctl_status_t status)
-{
-    lcm_params_result(&g.params, id, value, status);
+    lcm_params_result(&g.params, req, old, status);
 }
 
 /* A rig follows the session whose statuses it has heard; a command from a sender it
@@ -492,9 +488,9 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
     m.steps_missing = k->missing;
     m.steps_failsafe = k->failsafe_steps;
     m.switches = k->switches;
-    m.params_accepted = g.params.q.accepted;
-    m.params_rejected = g.params.q.rejected;
-    m.params_superseded = g.params.q.superseded;
+    m.params_accepted = g.app->params.accepted;
+    m.params_rejected = g.app->params.rejected;
+    m.params_superseded = g.app->params.superseded;
     m.writes_denied = (int64_t)g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender;
     m.writer_id = (int8_t)g.config.srv.auth.writer;
     m.param_changes = g.nt.changes;
@@ -552,9 +548,9 @@ static void report(void)
                 k->rejected_range, k->rejected_stuck, g.seq.out_of_order, g.seq.jumps_refused,
                 g.seq.resyncs,
                 g.seq.restarts, frames_skipped(), g.seq.lost,
-                k->missing, (int64_t)g.params.q.accepted, (int64_t)g.params.q.rejected,
+                k->missing, (int64_t)g.app->params.accepted, (int64_t)g.app->params.rejected,
                 g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender,
-                (int64_t)g.params.q.superseded, g.req_served, g.req_deferred, g.req_dropped,
+                (int64_t)g.app->params.superseded, g.req_served, g.req_deferred, g.req_dropped,
                 g.req_limited, ctrl_log_dropped(),
                 (int64_t)st->overruns + (int64_t)g.loop.timer_missed,
                 loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
@@ -597,7 +593,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     if (o->product)
         ctrl_config_use_product(&g.config);
     ctl_cfgsrv_allow_writes(&g.config.srv, (uint32_t)o->writer_id); /* 0: off */
-    lcm_params_init(&g.params, &g.config.srv.auth, &g.nt, &app->ctl, o->quiet);
+    lcm_params_init(&g.params, &app->params, &g.config.srv.auth, &g.nt, &app->ctl, o->quiet);
     loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
     /* signals, and real-time scheduling before lcm_create: LCM's receive
      * thread inherits the policy */
@@ -656,4 +652,4 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
 
 const ctrl_transport_t ctrl_lcm_transport = {
     "lcm", run,
-    {wait_tick, poll_param, param_result, write_command, publish_telemetry, time_us}};
+    {wait_tick, param_result, write_command, publish_telemetry, time_us}};

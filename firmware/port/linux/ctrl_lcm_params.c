@@ -12,11 +12,11 @@
 #include "ctrl_cfgfile.h"
 #include "ctrl_loop.h"
 
-void lcm_params_init(lcm_params_t *p, ctl_auth_t *auth, ctrl_notify_t *nt, const ctl_t *ctl,
-                     bool quiet)
+void lcm_params_init(lcm_params_t *p, ctl_param_queue_t *q, ctl_auth_t *auth, ctrl_notify_t *nt,
+                     const ctl_t *ctl, bool quiet)
 {
     memset(p, 0, sizeof *p);
-    ctl_pq_init(&p->q);
+    p->q = q;
     p->auth = auth;
     p->nt = nt;
     p->ctl = ctl;
@@ -45,8 +45,8 @@ static void answer(lcm_params_t *p, const ctrl_requester_t *who, const ctl_param
     a.value = value;
     a.result = (int8_t)result;
     a.reason = (char *)why;
-    a.requests = (int32_t)(p->q.accepted + p->q.rejected + p->q.superseded);
-    a.refused = (int32_t)p->q.rejected;
+    a.requests = (int32_t)(p->q->accepted + p->q->rejected + p->q->superseded);
+    a.refused = (int32_t)p->q->rejected;
     a.store_boot = a.store_last = SATMD_CTRL_CONFIG_ACK_STORE_NONE;
     if (p->nt != NULL)
         ctrl_notify_ack(p->nt, &a);
@@ -63,7 +63,7 @@ static void queue_param(lcm_params_t *p, const ctrl_requester_t *who, ctl_param_
 {
     const ctl_param_desc_t *d = ctl_param_by_online_id(id);
     uint32_t replaced = 0u;
-    const ctl_pq_push_t r = ctl_pq_push(&p->q, id, value, (uint32_t)id, &replaced);
+    const ctl_pq_push_t r = ctl_pq_push(p->q, id, value, (uint32_t)id, &replaced);
     if (r == CTL_PQ_REPLACED) {
         char why[200];
         snprintf(why, sizeof why, "%s superseded by the newer request %lld (%s=%g) before the "
@@ -107,7 +107,7 @@ static bool authorised(lcm_params_t *p, const ctrl_requester_t *who, int32_t fie
         if (!(fields & ((int32_t)1 << id)))
             continue;
         const ctl_param_desc_t *d = ctl_param_by_online_id((ctl_param_t)id);
-        ctl_pq_refuse(&p->q); /* the guard counted the write refused */
+        ctl_pq_refuse(p->q); /* the guard counted the write refused */
         answer(p, who, d, in_force(p, d), result, why);
     }
     return false;
@@ -117,7 +117,7 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
 {
     satmd_ctrl_params m;
     if (satmd_ctrl_params_decode(data, 0, (int)size, &m) < 0) {
-        ctl_pq_refuse(&p->q);
+        ctl_pq_refuse(p->q);
         snprintf(p->last_reject, sizeof p->last_reject,
                  "ctrl_params message of %u bytes failed to decode", (unsigned)size);
         return;
@@ -145,7 +145,7 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
     }
     if (m.mask & ~known) {
         char why[200];
-        ctl_pq_refuse(&p->q);
+        ctl_pq_refuse(p->q);
         snprintf(why, sizeof why, "mask 0x%x has unknown bits 0x%x (allowed 0x%x); those ignored",
                  (unsigned)m.mask, (unsigned)(m.mask & ~known), (unsigned)known);
         refuse(p, why);
@@ -157,34 +157,26 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
     satmd_ctrl_params_decode_cleanup(&m);
 }
 
-bool lcm_params_poll(lcm_params_t *p, ctl_param_t *id, float *value)
+void lcm_params_result(lcm_params_t *p, const ctl_param_req_t *req, float old,
+                       ctl_status_t status)
 {
-    uint32_t tag = 0u;
-    if (!ctl_pq_pop(&p->q, id, value, &tag))
-        return false;
+    const ctl_param_desc_t *d = ctl_param_by_online_id(req->id);
     /* tag is the parameter id: at most one request per parameter waits */
-    p->cur = p->who[tag < (uint32_t)CTL_P_COUNT ? tag : 0u];
-    p->cur_old = in_force(p, ctl_param_by_online_id(*id));
-    return true;
-}
-
-void lcm_params_result(lcm_params_t *p, ctl_param_t id, float value, ctl_status_t status)
-{
-    const ctl_param_desc_t *d = ctl_param_by_online_id(id);
+    const ctrl_requester_t *who = &p->who[req->tag < (uint32_t)CTL_P_COUNT ? req->tag : 0u];
     char line[200];
-    ctl_pq_count(&p->q, status);
     if (status == CTL_OK)
-        ctrl_param_report(id, value, status, p->quiet, line, sizeof line);
+        ctrl_param_report(req->id, req->value, status, p->quiet, line, sizeof line);
     else
-        ctrl_param_report(id, value, status, p->quiet, p->last_reject, sizeof p->last_reject);
+        ctrl_param_report(req->id, req->value, status, p->quiet, p->last_reject,
+                          sizeof p->last_reject);
     if (status == CTL_OK) {
-        answer(p, &p->cur, d, (double)value, SATMD_CTRL_CONFIG_ACK_RESULT_OK, "");
+        answer(p, who, d, (double)req->value, SATMD_CTRL_CONFIG_ACK_RESULT_OK, "");
         if (d != NULL && p->nt != NULL)
-            ctrl_notify_change(p->nt, d, p->cur_old, (double)value,
-                               SATMD_CTRL_PARAM_CHANGE_SOURCE_PARAMS, &p->cur);
+            ctrl_notify_change(p->nt, d, (double)old, (double)req->value,
+                               SATMD_CTRL_PARAM_CHANGE_SOURCE_PARAMS, who);
         return;
     }
-    answer(p, &p->cur, d, in_force(p, d),
+    answer(p, who, d, in_force(p, d),
            status == CTL_E_RANGE ? SATMD_CTRL_CONFIG_ACK_RESULT_RANGE
                                  : SATMD_CTRL_CONFIG_ACK_RESULT_UNKNOWN,
            p->last_reject);

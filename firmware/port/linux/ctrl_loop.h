@@ -102,8 +102,7 @@ uint64_t ctrl_log_written(void);
 /* The port.h functions of one transport (ctrl_port.c forwards to them). */
 typedef struct {
     bool (*wait_tick)(uint64_t *t_us);
-    bool (*poll_param)(ctl_param_t *id, float *value);
-    void (*param_result)(ctl_param_t id, float value, ctl_status_t status);
+    void (*param_result)(const ctl_param_req_t *req, float old, ctl_status_t status);
     void (*write_command)(const ctl_out_t *out, const ctl_app_sample_t *smp);
     void (*publish_telemetry)(const ctl_t *ctl, const ctl_out_t *out,
                               const ctl_loop_stats_t *stats);

@@ -14,11 +14,9 @@ void ctrl_port_use(const ctrl_port_ops_t *ops) { g_ops = ops; }
 
 bool port_wait_tick(uint64_t *t_us) { return g_ops->wait_tick(t_us); }
 
-bool port_poll_param(ctl_param_t *id, float *value) { return g_ops->poll_param(id, value); }
-
-void port_param_result(ctl_param_t id, float value, ctl_status_t status)
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
-    g_ops->param_result(id, value, status);
+    g_ops->param_result(req, old, status);
 }
 
 void port_write_command(const ctl_out_t *out, const ctl_app_sample_t *smp)

@@ -53,19 +53,13 @@ bool port_wait_tick(uint64_t *t_us)
     return true;
 }
 
-bool port_poll_param(ctl_param_t *id, float *value)
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status)
 {
-    /* real target: pop one request from the host link's queue */
-    (void)id;
-    (void)value;
-    return false;
-}
-
-void port_param_result(ctl_param_t id, float value, ctl_status_t status)
-{
-    /* real target: acknowledge the request to the host (status, value) */
-    (void)id;
-    (void)value;
+    /* real target: acknowledge the request to the host (status, its value, the
+     * value it replaced); the driver pushed it (ctl_pq_push(&app.params, ...),
+     * from port_wait_tick) when the host link received it */
+    (void)req;
+    (void)old;
     (void)status;
 }
 

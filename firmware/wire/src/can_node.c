@@ -54,14 +54,14 @@ static void take_param(canode_t *n, const canc_param_t *p)
     const uint32_t tag = requester_tag(p->sender, p->token);
     const ctl_auth_result_t a = ctl_auth_write(n->cfg.auth, p->sender);
     if (a != CTL_AUTH_OK) {
-        ctl_pq_refuse(&n->params);
+        ctl_pq_refuse(n->cfg.params);
         send_param_ack(n, p->param,
                        (uint8_t)((a == CTL_AUTH_DISABLED) ? CANC_RESULT_DENIED : CANC_RESULT_SENDER),
                        tag, p->value);
         return;
     }
     uint32_t replaced = 0u;
-    const ctl_pq_push_t r = ctl_pq_push(&n->params, (ctl_param_t)p->param, p->value, tag, &replaced);
+    const ctl_pq_push_t r = ctl_pq_push(n->cfg.params, (ctl_param_t)p->param, p->value, tag, &replaced);
     if (r == CTL_PQ_REPLACED) {
         send_param_ack(n, p->param, (uint8_t)CANC_RESULT_SUPERSEDED, replaced, p->value);
     } else if (r == CTL_PQ_FULL) {
@@ -151,22 +151,6 @@ void canode_count_foreign(canode_t *n)
     n->rx.counters.rx_unknown_id++;
 }
 
-/* ---- parameters ---------------------------------------------------------- */
-bool canode_poll_param(canode_t *n, const ctl_t *ctl, ctl_param_t *id, float *value)
-{
-    if (!ctl_pq_pop(&n->params, id, value, &n->param_tag)) {
-        return false;
-    }
-    const ctl_param_desc_t *d = ctl_param_by_online_id(*id);
-    n->param_old = (d != NULL) ? ctl_cfgsrv_in_force(ctl, d) : NAN;
-    return true;
-}
-
-uint32_t canode_param_pending(const canode_t *n)
-{
-    return ctl_pq_pending(&n->params);
-}
-
 /* ---- transmit ------------------------------------------------------------ */
 static void send_msg(canode_t *n, canc_msg_data_t *m)
 {
@@ -205,33 +189,20 @@ static void send_change(canode_t *n, uint8_t part, uint32_t index, uint32_t tag,
     send_msg(n, &m);
 }
 
-void canode_param_result(canode_t *n, ctl_param_t id, float value, ctl_status_t status)
+void canode_param_result(canode_t *n, const ctl_param_req_t *req, float old, ctl_status_t status)
 {
     uint8_t result = (uint8_t)CANC_PARAM_ACCEPTED;
     if (status == CTL_OK) {
-        const ctl_param_desc_t *d = ctl_param_by_online_id(id);
+        const ctl_param_desc_t *d = ctl_param_by_online_id(req->id);
         if (d != NULL) {
             const uint32_t index = table_index(d);
-            send_change(n, (uint8_t)CANC_CHANGE_OLD, index, n->param_tag, n->param_old);
-            send_change(n, (uint8_t)CANC_CHANGE_NEW, index, n->param_tag, value);
+            send_change(n, (uint8_t)CANC_CHANGE_OLD, index, req->tag, old);
+            send_change(n, (uint8_t)CANC_CHANGE_NEW, index, req->tag, req->value);
         }
     } else {
         result = (uint8_t)((status == CTL_E_RANGE) ? CANC_PARAM_RANGE : CANC_PARAM_UNKNOWN);
     }
-    ctl_pq_count(&n->params, status);
-    send_param_ack(n, (uint8_t)id, result, n->param_tag, value);
-}
-
-uint32_t canode_take_params(canode_t *n, ctl_t *ctl)
-{
-    uint32_t taken = 0u;
-    ctl_param_t id;
-    float value;
-    while (canode_poll_param(n, ctl, &id, &value)) {
-        canode_param_result(n, id, value, ctl_set_param(ctl, id, value));
-        taken++;
-    }
-    return taken;
+    send_param_ack(n, (uint8_t)req->id, result, req->tag, req->value);
 }
 
 /* ---- configuration ------------------------------------------------------- */
@@ -258,7 +229,7 @@ bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_
     float value = NAN;
     const ctl_cfgsrv_t *srv; /* set by the port */
     /* the parameter requests that came before it first: arrival order */
-    n->params_early += canode_take_params(n, ctl);
+    n->params_early += ctl_pq_take(n->cfg.params, ctl, UINT32_MAX);
     ctl_cfgsrv_running(ctl, &before);
     *r = canode_port_config(req, &value, &srv);
     ctl_cfgsrv_running(ctl, &after);
@@ -407,8 +378,8 @@ static uint32_t node_part(const canode_t *n, const ctl_t *ctl, canc_counter_idx_
     case CANC_CNT_STEPS: return k->steps;
     case CANC_CNT_STEPS_MISSING: return k->missing;
     case CANC_CNT_CORE_REJECTED: return k->rejected_nan + k->rejected_range + k->rejected_stuck;
-    case CANC_CNT_PARAMS_ACCEPTED: return n->params.accepted;
-    case CANC_CNT_PARAMS_REJECTED: return n->params.rejected;
+    case CANC_CNT_PARAMS_ACCEPTED: return n->cfg.params->accepted;
+    case CANC_CNT_PARAMS_REJECTED: return n->cfg.params->rejected;
     case CANC_CNT_SEQ_OUT_OF_ORDER: return seqw_count32(n->seq.out_of_order);
     case CANC_CNT_SEQ_JUMPS_REFUSED: return seqw_count32(n->seq.jumps_refused);
     case CANC_CNT_SEQ_RESYNCS: return seqw_count32(n->seq.resyncs);
@@ -417,8 +388,8 @@ static uint32_t node_part(const canode_t *n, const ctl_t *ctl, canc_counter_idx_
     case CANC_CNT_CONFIG_REFUSED: return n->config_dropped;
     case CANC_CNT_WRITES_DISABLED: return n->cfg.auth->denied_disabled;
     case CANC_CNT_WRITES_WRONG_SENDER: return n->cfg.auth->denied_sender;
-    case CANC_CNT_PARAMS_SUPERSEDED: return n->params.superseded;
-    case CANC_CNT_PARAMS_DROPPED: return n->params.dropped + n->config_dropped;
+    case CANC_CNT_PARAMS_SUPERSEDED: return n->cfg.params->superseded;
+    case CANC_CNT_PARAMS_DROPPED: return n->cfg.params->dropped + n->config_dropped;
     default: return 0u;
     }
 }

@@ -1,9 +1,10 @@
 /*
  * satmd application layer: the control loop body over the port contract
- * (satmd/port.h) and the sample FIFO its driver fills (events upward: see
- * port.h). One ctl_app_step() is one loop period:
- *   port_wait_tick -> drain port_poll_param into ctl_set_param
- *   -> the oldest sample of the FIFO (none: a missing sample) -> ctl_step
+ * (satmd/port.h), the sample FIFO and the parameter queue its drivers fill
+ * (events upward: see port.h). One ctl_app_step() is one loop period:
+ *   port_wait_tick -> the queued parameter requests into ctl_set_param
+ *   (port_param_result) -> the oldest sample of the FIFO (none: a missing
+ *   sample) -> ctl_step
  *   -> port_write_command -> port_publish_telemetry
  *   -> port_watchdog_kick (only if on time)
  * The caller owns the ctl_app_t (static storage on a microcontroller).
@@ -15,6 +16,7 @@
 #include <stdint.h>
 
 #include "satmd/ctl.h"
+#include "satmd/ctl_param_queue.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -66,6 +68,8 @@ typedef struct {
     uint32_t fifo_n;
     ctl_in_t missing;          /* a step without a sample (valid false; not on the stack,
                                   the loop's deepest path runs below ctl_app_step) */
+    ctl_param_queue_t params;  /* online requests the drivers pushed (ctl_pq_push, while
+                                  port_wait_tick waits), and the count of their outcomes */
 } ctl_app_t;
 
 /* Initialise the controller from cfg (validated) and clear the stats. */
@@ -87,8 +91,8 @@ ctl_app_sample_t *ctl_app_push_sample(ctl_app_t *app);
 /* The oldest waiting sample (the one the next step takes), or NULL. */
 const ctl_app_sample_t *ctl_app_next_sample(const ctl_app_t *app);
 
-/* Hand up to max queued parameter requests (port_poll_param) to
- * ctl_set_param, each outcome to port_param_result; the number taken. Each
+/* Hand up to max queued parameter requests (app->params) to ctl_set_param,
+ * each outcome to port_param_result (ctl_pq_take); the number taken. Each
  * step takes up to CTL_APP_MAX_PARAMS_PER_TICK; a port whose loop is idle
  * (no step coming) takes them all, between steps, so that each is answered. */
 uint32_t ctl_app_take_params(ctl_app_t *app, uint32_t max);

@@ -1,11 +1,13 @@
 /*
- * satmd firmware core: the online parameter requests a port has received and
- * the loop has not yet taken (port_poll_param -> ctl_set_param ->
- * port_param_result), with the count of their outcomes.
+ * satmd application layer: the online parameter requests the port's drivers
+ * have received and the loop has not yet taken (ctl_app_t.params: pushed
+ * upward by the driver, ctl_pq_take -> ctl_set_param -> port_param_result),
+ * with the one count of their outcomes (CTRL_COUNTERS and ctrl_status
+ * params_*; the core counts none).
  *
- * Shared by every transport that receives requests between ticks (the CAN
- * node, satmd-ctrl over LCM). Pure C99: no heap, the caller owns the queue.
- * Not re-entrant: push, pop and count from the loop's context only.
+ * One queue per controller, the application's, whatever the transport (the
+ * CAN node, satmd-ctrl over LCM). Pure C99: no heap. Not re-entrant: push,
+ * take and count from the loop's context only (port_param_result may push).
  *
  * At most one request per parameter waits: a newer request for a parameter
  * still queued replaces it in place (its value and tag; counted superseded,
@@ -13,12 +15,12 @@
  * ticks the newest value of each parameter wins and, with
  * CTL_PARAM_QUEUE_LEN >= CTL_P_COUNT, requests naming known parameters never
  * find the queue full. Each request carries the port's tag (who asked: the
- * requester's sender id and token), handed back by ctl_pq_pop and with a
+ * requester's sender id and token), handed back with the request and with a
  * replaced request, so that the answer can echo it.
  *
  * Counts: every request pushed ends as exactly one of accepted, rejected
- * (ctl_set_param refused it, the queue was full: dropped, or the port refused
- * it) or superseded, or is still pending.
+ * (ctl_set_param refused it, the queue was full: dropped, or the driver
+ * refused it: ctl_pq_refuse) or superseded, or is still pending.
  */
 #ifndef SATMD_CTL_PARAM_QUEUE_H
 #define SATMD_CTL_PARAM_QUEUE_H
@@ -26,7 +28,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "satmd/ctl_types.h"
+#include "satmd/ctl.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -67,16 +69,18 @@ void ctl_pq_init(ctl_param_queue_t *q);
 ctl_pq_push_t ctl_pq_push(ctl_param_queue_t *q, ctl_param_t id, float value, uint32_t tag,
                           uint32_t *replaced_tag);
 
-/* The oldest request and its tag (tag may be NULL); false when none is left. */
-bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_t *id, float *value, uint32_t *tag);
+/* The oldest request; false when none is left. */
+bool ctl_pq_pop(ctl_param_queue_t *q, ctl_param_req_t *req);
+
+/* Hand up to max queued requests to ctl_set_param on ctl, oldest first, each
+ * counted and its outcome to port_param_result (satmd/port.h) with the value
+ * in force before it; the number taken. */
+uint32_t ctl_pq_take(ctl_param_queue_t *q, ctl_t *ctl, uint32_t max);
 
 /* Requests waiting. */
 uint32_t ctl_pq_pending(const ctl_param_queue_t *q);
 
-/* Count the loop's answer to a request: accepted (CTL_OK) or rejected. */
-void ctl_pq_count(ctl_param_queue_t *q, ctl_status_t status);
-
-/* Count a request the port refused before queueing it (e.g. undecodable). */
+/* Count a request the driver refused before queueing it (sender, undecodable). */
 void ctl_pq_refuse(ctl_param_queue_t *q);
 
 #ifdef __cplusplus

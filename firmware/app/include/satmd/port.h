@@ -4,10 +4,13 @@
  * no-op template), linked with satmd_app + satmd_core. The core never calls
  * these: ctl_step() stays pure and testable without any port.
  *
- * Events upward: the port keeps no samples. Each one its driver receives goes
- * at once into the application's FIFO (ctl_app_push_sample: the driver fills
- * the slot, the one copy before ctl_step, which runs on it in place); the loop
- * hands it back to port_write_command.
+ * Events upward: the port keeps no samples and no requests. Each sample its
+ * driver receives goes at once into the application's FIFO
+ * (ctl_app_push_sample: the driver fills the slot, the one copy before
+ * ctl_step, which runs on it in place), each online parameter request into
+ * the application's queue (ctl_pq_push(&app->params, ...)); the loop hands
+ * the sample back to port_write_command, the request's outcome to
+ * port_param_result.
  *
  * Timing: port_wait_tick() defines the loop period: the next period boundary
  * of the port's clock, or in lockstep (an emulator owning time) a sample
@@ -31,19 +34,17 @@ extern "C" {
 #endif
 
 /* Block until the next loop period (or next sample in lockstep), handing
- * every sample received meanwhile to ctl_app_push_sample, and store the
+ * every sample and parameter request received meanwhile up to the
+ * application (ctl_app_push_sample, ctl_pq_push), and store the
  * tick's time stamp [us, monotonic, port's time base] in *t_us. Return false
  * to end the loop (shutdown requested, end of a lockstep run). */
 bool port_wait_tick(uint64_t *t_us);
 
-/* Dequeue one pending parameter request (from the host link); return false
- * when none is left. Called repeatedly each tick, at most
- * CTL_APP_MAX_PARAMS_PER_TICK times. Never blocks. */
-bool port_poll_param(ctl_param_t *id, float *value);
-
-/* Optional: the outcome of a dequeued parameter request, for the host to
- * acknowledge (status CTL_OK, CTL_E_RANGE or CTL_E_UNKNOWN). */
-void port_param_result(ctl_param_t id, float value, ctl_status_t status);
+/* The outcome of a queued parameter request (id, value and the driver's tag
+ * as pushed), for the host to acknowledge: status CTL_OK, CTL_E_RANGE or
+ * CTL_E_UNKNOWN; old is the parameter's value in force before it (NaN for an
+ * unknown id). May push the next request. Never blocks. */
+void port_param_result(const ctl_param_req_t *req, float old, ctl_status_t status);
 
 /* Put the damper command on the actuator (DAC, CAN frame, LCM message).
  * out->cmd_V is within [0, 10] V; smp is the sample the step used (its seq,

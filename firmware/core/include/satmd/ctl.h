@@ -102,7 +102,9 @@ void ctl_hold_failsafe(ctl_t *ctl, uint32_t steps);
 /* Reset filter states and counters, keep configuration. */
 void ctl_reset(ctl_t *ctl);
 
-/* Request a parameter change; range checked now, applied at the next step. */
+/* Request a parameter change; range checked now, applied at the next step. A
+ * refusal is flagged on the next output; the caller counts the outcome (the
+ * application's queue, satmd/ctl_param_queue.h). */
 ctl_status_t ctl_set_param(ctl_t *ctl, ctl_param_t id, float value);
 
 /* One loop period. Always writes a valid *out. */

@@ -184,8 +184,6 @@ typedef struct {
     uint32_t rejected_range;  /* samples outside accel_max/disp_max/vel_max */
     uint32_t missing;         /* steps with valid == false */
     uint32_t failsafe_steps;  /* steps spent in fail-safe */
-    uint32_t params_rejected; /* ctl_set_param() refusals */
-    uint32_t params_accepted; /* ctl_set_param() acceptances */
     uint32_t period_faults;   /* period_s off nominal by > 50 % */
     uint32_t switches;        /* OFF->ON transitions */
     uint32_t rejected_stuck;  /* accel samples rejected as a stuck channel (stuck_limit) */

@@ -15,14 +15,15 @@
  *              the sample into the application's FIFO (satmd/ctl_app.h),
  *              RIG_TIME kept, OP_PARAM authorised by the controller's one
  *              write guard (cfg.auth, the configuration server's; a refusal
- *              is answered at once) and queued, OP_CONFIG queued;
- *   parameters canode_poll_param() hands the queued requests to the loop
- *              (port_poll_param -> ctl_set_param), canode_param_result()
- *              acknowledges each with CTRL_PARAM_ACK, after the change pair
- *              CTRL_PARAM_CHANGE (old, new) when accepted, and counts it; a
+ *              is answered at once) and pushed up into the application's
+ *              parameter queue (cfg.params), OP_CONFIG queued;
+ *   parameters canode_param_result() acknowledges each request the loop
+ *              took (port_param_result) with CTRL_PARAM_ACK, after the
+ *              change pair CTRL_PARAM_CHANGE (old, new) when accepted; a
  *              request replaced in the queue by a newer one for the same
  *              parameter is answered SUPERSEDED, one the queue had no room
  *              for FULL; every answer echoes the requester (sender, token);
+ *              the outcomes are counted by the queue;
  *   configuration canode_serve_config() serves the oldest queued OP_CONFIG
  *              on the port's server and store (canode_port_config) after the
  *              OP_PARAMs that came before it, and answers: the change pairs
@@ -76,6 +77,9 @@ typedef struct {
     ctl_auth_t *auth;       /* the controller's one write guard, which OP_PARAM is
                                checked (and counted) against: the configuration
                                server's (ctl_cfgsrv_t.auth), kept by the caller */
+    ctl_param_queue_t *params; /* the application's parameter queue (ctl_app_t.params):
+                               OP_PARAM goes up into it, and it counts the outcomes;
+                               tag = the requester byte */
 } canode_cfg_t;
 
 /* OP_CONFIG requests waiting for the port; more are answered FULL */
@@ -133,11 +137,6 @@ typedef struct {
     canc_sample_rx_t srx;       /* sample assembly */
     seqw_t seq;                 /* sample seq window and its counters */
     uint8_t tx_counter[CANC_MSG_COUNT];
-    ctl_param_queue_t params;   /* OP_PARAM requests (CTL_PARAM_QUEUE_LEN) and their
-                                   outcomes: accepted, rejected, dropped on a full queue,
-                                   superseded; tag = the requester byte */
-    uint32_t param_tag;         /* requester of the request polled last */
-    float param_old;            /* its parameter's value in force when polled */
     canode_config_req_t cfgq[CANODE_CONFIG_QUEUE_LEN]; /* OP_CONFIG waiting */
     uint32_t cfgq_head;
     uint32_t cfgq_n;
@@ -166,34 +165,23 @@ void canode_sample_slot(const canc_sample_t *sample, uint64_t stamp, ctl_app_sam
  * counted as an unknown identifier. */
 void canode_count_foreign(canode_t *n);
 
-/* Oldest queued parameter request; false when none is left. Keeps its
- * requester and the parameter's value in force on ctl for the answer. */
-bool canode_poll_param(canode_t *n, const ctl_t *ctl, ctl_param_t *id, float *value);
-
-/* Parameter requests queued and not yet polled. */
-uint32_t canode_param_pending(const canode_t *n);
-
-/* CTRL_PARAM_ACK for the request canode_poll_param() gave last, which the
- * loop handed to ctl_set_param, counted as accepted (CTL_OK, after its
- * CTRL_PARAM_CHANGE pair) or rejected. */
-void canode_param_result(canode_t *n, ctl_param_t id, float value, ctl_status_t status);
+/* CTRL_PARAM_ACK for a request the loop handed to ctl_set_param
+ * (port_param_result: old is the value in force before it), after its
+ * CTRL_PARAM_CHANGE pair when accepted (CTL_OK). */
+void canode_param_result(canode_t *n, const ctl_param_req_t *req, float old, ctl_status_t status);
 
 /* Oldest queued OP_CONFIG request; false when none is left. */
 bool canode_poll_config(canode_t *n, canode_config_req_t *req);
 
-/* Serve the oldest queued OP_CONFIG: the OP_PARAMs queued before it first
- * (canode_take_params, counted params_early), then canode_port_config on ctl,
+/* Serve the oldest queued OP_CONFIG: the parameter requests queued before it
+ * first (ctl_pq_take of cfg.params, counted params_early: so that requests on
+ * both take effect in the order they arrived; a parameter queued for the next
+ * step would otherwise overwrite a SET of the same entry that came after it),
+ * then canode_port_config on ctl,
  * then canode_config_done with the running configurations around it. *req
  * and *r are the request and its result (for the port's log); false when
  * none was queued. */
 bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_cfg_result_t *r);
-
-/* Apply every queued OP_PARAM now (ctl_set_param, answered and announced as
- * canode_param_result does); the number applied. A port calls it before it
- * serves an OP_CONFIG, so that requests on both take effect in the order they
- * arrived (a parameter queued for the next step would otherwise overwrite a
- * SET of the same entry that came after it). */
-uint32_t canode_take_params(canode_t *n, ctl_t *ctl);
 
 /* Answer req, which the port served on srv with result r (*value_out of
  * ctl_cfgsrv_handle in value): a CTRL_PARAM_CHANGE pair for every entry that
