@@ -283,7 +283,7 @@ static void test_config(void)
     const canode_cfg_t cfg = {3u, CANC_MODE_FIXED_RATE, true, &srv.auth, &pq};
     canc_sample_t unused;
     canode_config_req_t q;
-    ctl_config_t cc, before, after;
+    ctl_config_t cc;
     ctl_pq_init(&pq);
     ctl_config_default(&cc);
     CHECK(ctl_init(&ctl, &cc) == CTL_OK);
@@ -309,11 +309,9 @@ static void test_config(void)
     CHECK(canode_receive(&n, &f, &unused) == CANODE_RX_CONFIG && canode_poll_config(&n, &q));
     float value = NAN;
     n_sent = 0;
-    ctl_cfgsrv_running(&ctl, &before);
     ctl_cfg_result_t r = ctl_cfgsrv_handle(&srv, &ctl, q.sender, (ctl_cfg_op_t)q.op, q.index,
                                            q.value, &value, NULL, 0u);
-    ctl_cfgsrv_running(&ctl, &after);
-    canode_config_done(&n, &q, r, value, &srv, &before, &after);
+    canode_config_done(&n, &q, r, value, &srv, &ctl);
     CHECK(r == CTL_CFG_OK && n_sent == 3u);
     CHECK(decoded(0).u.change.part == CANC_CHANGE_OLD && decoded(0).u.change.index == w &&
           decoded(0).u.change.value == cc.w_per_s && decoded(0).u.change.token == 12u);
@@ -322,21 +320,24 @@ static void test_config(void)
     CHECK(a.u.config_ack.result == CTL_CFG_OK && a.u.config_ack.index == w &&
           a.u.config_ack.value == 33.0f && a.u.config_ack.sender == 4u && a.u.config_ack.token == 12u);
 
-    /* two entries differ: two pairs, in table order */
-    after = before;
-    after.hp_order = 4u;
-    after.cmd_on_V = 7.5f;
+    /* a REINIT that changes two staged entries: two pairs, in table order */
+    const uint32_t i_hp = (uint32_t)(ctl_param_find("hp_order") - ctl_params_table());
+    const uint32_t i_st = (uint32_t)(ctl_param_find("stale_limit") - ctl_params_table());
+    CHECK(ctl_cfgsrv_handle(&srv, &ctl, 4u, CTL_CFG_SET, i_st, 7.0f, NULL, NULL, 0u) == CTL_CFG_PENDING);
+    CHECK(ctl_cfgsrv_handle(&srv, &ctl, 4u, CTL_CFG_SET, i_hp, 4.0f, NULL, NULL, 0u) == CTL_CFG_PENDING);
+    CHECK(ctl_cfgsrv_handle(&srv, &ctl, 4u, CTL_CFG_REINIT, 0u, 0.0f, NULL, NULL, 0u) == CTL_CFG_OK);
     n_sent = 0;
-    CHECK(canode_send_changes(&n, &before, &after, 4u, 1u) == 2u && n_sent == 4u);
-    CHECK(decoded(0).u.change.index == (uint8_t)(ctl_param_find("hp_order") - ctl_params_table()));
-    CHECK(decoded(2).u.change.index == (uint8_t)(ctl_param_find("cmd_on_V") - ctl_params_table()));
-    CHECK(decoded(3).u.change.value == 7.5f);
+    CHECK(canode_send_changes(&n, &srv, &ctl, 4u, 1u) == 2u && n_sent == 4u);
+    CHECK(decoded(0).u.change.index == (i_hp < i_st ? i_hp : i_st));
+    CHECK(decoded(2).u.change.index == (i_hp < i_st ? i_st : i_hp));
+    CHECK(decoded(i_hp < i_st ? 0u : 2u).u.change.value == (float)cc.hp_order);
+    CHECK(decoded(i_hp < i_st ? 1u : 3u).u.change.value == 4.0f);
 
     /* LOAD without a store: result store, the value is the block's status */
     q.op = (uint8_t)CTL_CFG_LOAD;
     r = ctl_cfgsrv_handle(&srv, &ctl, 4u, CTL_CFG_LOAD, 0u, 0.0f, &value, NULL, 0u);
     n_sent = 0;
-    canode_config_done(&n, &q, r, NAN, &srv, NULL, NULL);
+    canode_config_done(&n, &q, r, NAN, &srv, &ctl);
     a = decoded(0);
     CHECK(n_sent == 1u && a.u.config_ack.result == CTL_CFG_STORE &&
           a.u.config_ack.index == CANC_INDEX_NONE && a.u.config_ack.value == (float)srv.last_load);
@@ -347,9 +348,9 @@ static void test_config(void)
     q.op = (uint8_t)CTL_CFG_REINIT;
     r = ctl_cfgsrv_handle(&srv, &ctl, 4u, CTL_CFG_REINIT, 0u, 0.0f, &value, NULL, 0u);
     n_sent = 0;
-    canode_config_done(&n, &q, r, NAN, &srv, NULL, NULL);
+    canode_config_done(&n, &q, r, NAN, &srv, &ctl);
     a = decoded(0);
-    CHECK(r == CTL_CFG_RANGE && a.u.config_ack.result == CTL_CFG_RANGE &&
+    CHECK(n_sent == 1u && r == CTL_CFG_RANGE && a.u.config_ack.result == CTL_CFG_RANGE &&
           a.u.config_ack.index == (uint8_t)(hp - ctl_params_table()) && a.u.config_ack.value == 1.0f);
     /* a write from another sender: refused by the server, answered with its code */
     r = ctl_cfgsrv_handle(&srv, &ctl, 5u, CTL_CFG_SAVE, 0u, 0.0f, &value, NULL, 0u);

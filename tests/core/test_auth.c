@@ -79,11 +79,11 @@ static void test_off_by_default(void **state)
     assert_int_equal(set(&s, &ctl, 1u, "hp_corner_hz", 2.5f, NULL), CTL_CFG_DENIED);
     for (int o = (int)CTL_CFG_SAVE; o < (int)CTL_CFG_OP_COUNT; ++o)
         assert_int_equal(op(&s, &ctl, 1u, (ctl_cfg_op_t)o), CTL_CFG_DENIED);
-    ctl_config_t run;
-    ctl_cfgsrv_running(&ctl, &run);
     ctl_config_t def;
     ctl_config_default(&def);
-    assert_int_equal(ctl_cfgsrv_next_change(&def, &run, 0u), (uint32_t)ctl_params_count());
+    for (size_t i = 0u; i < ctl_params_count(); ++i) /* nothing changed in force */
+        assert_true(ctl_cfgsrv_in_force(&ctl, &ctl_params_table()[i]) ==
+                    ctl_param_get(&def, &ctl_params_table()[i]));
     assert_false(s.pending);
     assert_int_equal(s.saves + s.reinits + s.loads, 0u);
     /* reading needs no authorisation */
@@ -112,14 +112,17 @@ static void test_one_writer(void **state)
     assert_int_equal(set(&s, &ctl, 0u, "w_per_s", 30.0f, NULL), CTL_CFG_SENDER);
     assert_int_equal(op(&s, &ctl, 3u, CTL_CFG_DEFAULTS), CTL_CFG_SENDER);
     assert_int_equal(op(&s, &ctl, 3u, CTL_CFG_REARM), CTL_CFG_SENDER);
-    ctl_config_t run;
-    ctl_cfgsrv_running(&ctl, &run);
-    assert_true(run.w_per_s == w0 && !s.pending);
+    const ctl_param_desc_t *w = ctl_param_find("w_per_s");
+    assert_true(ctl_cfgsrv_in_force(&ctl, w) == w0 && !s.pending);
     /* the authorised writer: applied, old value kept */
     assert_int_equal(set(&s, &ctl, 1u, "w_per_s", 30.0f, &v), CTL_CFG_OK);
     assert_true(v == 30.0f && s.old == w0);
-    ctl_cfgsrv_running(&ctl, &run);
-    assert_true(run.w_per_s == 30.0f);
+    assert_true(ctl_cfgsrv_in_force(&ctl, w) == 30.0f);
+    float old = 0.0f, now = 0.0f; /* the one change of the SET, as the server tells it */
+    assert_int_equal(ctl_cfgsrv_next_change(&s, &ctl, 0u, &old, &now), index_of("w_per_s"));
+    assert_true(old == w0 && now == 30.0f);
+    assert_int_equal(ctl_cfgsrv_next_change(&s, &ctl, index_of("w_per_s") + 1u, &old, &now),
+                     (uint32_t)ctl_params_count());
     assert_true(s.auth.allowed == 1u && s.auth.denied_sender == 4u && s.refused == 4u);
     /* writes switched off again */
     ctl_cfgsrv_allow_writes(&s, 0u);
@@ -138,20 +141,30 @@ static void test_changes_of_reinit(void **state)
     assert_int_equal(set(&s, &ctl, 2u, "hp_corner_hz", 2.5f, NULL), CTL_CFG_PENDING);
     assert_true(s.old == hp0);
     assert_int_equal(set(&s, &ctl, 2u, "stale_limit", 7.0f, NULL), CTL_CFG_PENDING);
-    ctl_config_t before;
-    ctl_cfgsrv_running(&ctl, &before);
+    const float stale0 = (float)ctl.cfg.stale_limit;
     assert_int_equal(op(&s, &ctl, 2u, CTL_CFG_REINIT), CTL_CFG_OK);
-    ctl_config_t after;
-    ctl_cfgsrv_running(&ctl, &after);
+    /* the server tells what the REINIT replaced, with no copy of the configuration */
     const uint32_t n = (uint32_t)ctl_params_count();
     uint32_t found[4];
+    float olds[4], nows[4];
     uint32_t k = 0u;
-    for (uint32_t i = ctl_cfgsrv_next_change(&before, &after, 0u); i < n && k < 4u;
-         i = ctl_cfgsrv_next_change(&before, &after, i + 1u))
+    float old = 0.0f, now = 0.0f;
+    for (uint32_t i = ctl_cfgsrv_next_change(&s, &ctl, 0u, &old, &now); i < n && k < 4u;
+         i = ctl_cfgsrv_next_change(&s, &ctl, i + 1u, &old, &now)) {
+        olds[k] = old;
+        nows[k] = now;
         found[k++] = i;
+    }
     assert_int_equal(k, 2u);
-    assert_true((found[0] == index_of("hp_corner_hz") && found[1] == index_of("stale_limit")) ||
-                (found[1] == index_of("hp_corner_hz") && found[0] == index_of("stale_limit")));
+    const uint32_t hp = (found[0] == index_of("hp_corner_hz")) ? 0u : 1u;
+    assert_int_equal(found[hp], index_of("hp_corner_hz"));
+    assert_int_equal(found[1u - hp], index_of("stale_limit"));
+    assert_true(olds[hp] == hp0 && nows[hp] == 2.5f);
+    assert_true(olds[1u - hp] == stale0 && nows[1u - hp] == 7.0f);
+    /* the next request: nothing changed, staged follows the running configuration */
+    assert_int_equal(op(&s, &ctl, 2u, CTL_CFG_REARM), CTL_CFG_RANGE);
+    assert_int_equal(ctl_cfgsrv_next_change(&s, &ctl, 0u, &old, &now), n);
+    assert_true(s.staged.hp_corner_hz == 2.5f && s.staged.stale_limit == 7u);
 }
 
 static void test_reinit_keeps_changes_from_the_queue(void **state)
@@ -174,15 +187,12 @@ static void test_reinit_keeps_changes_from_the_queue(void **state)
     assert_int_equal(set(&s, &ctl, 1u, "hp_corner_hz", 2.0f, NULL), CTL_CFG_PENDING);
     /* and one more after the staging */
     assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 30.0f), CTL_OK);
-    ctl_config_t before;
-    ctl_cfgsrv_running(&ctl, &before);
     assert_int_equal(op(&s, &ctl, 1u, CTL_CFG_REINIT), CTL_CFG_OK);
     assert_true(ctl.cfg.law == CTL_LAW_VBG && ctl.cfg.cmd_on_V == 9.0f && ctl.cfg.w_per_s == 30.0f);
     assert_true(ctl.cfg.hp_corner_hz == 2.0f);
-    ctl_config_t after;
-    ctl_cfgsrv_running(&ctl, &after);
-    assert_int_equal(ctl_cfgsrv_next_change(&before, &after, 0u), index_of("hp_corner_hz"));
-    assert_int_equal(ctl_cfgsrv_next_change(&before, &after, index_of("hp_corner_hz") + 1u),
+    float old = 0.0f, now = 0.0f;
+    assert_int_equal(ctl_cfgsrv_next_change(&s, &ctl, 0u, &old, &now), index_of("hp_corner_hz"));
+    assert_int_equal(ctl_cfgsrv_next_change(&s, &ctl, index_of("hp_corner_hz") + 1u, &old, &now),
                      (uint32_t)ctl_params_count()); /* nothing else moved */
     /* DEFAULTS stages everything, the online entries too */
     assert_int_equal(op(&s, &ctl, 1u, CTL_CFG_DEFAULTS), CTL_CFG_PENDING);

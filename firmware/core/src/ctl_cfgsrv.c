@@ -6,6 +6,8 @@
 void ctl_cfgsrv_init(ctl_cfgsrv_t *s, const ctl_config_t *running, ctl_store_status_t boot)
 {
     s->staged = *running;
+    s->replaced = false;
+    s->set = NULL;
     s->pending = false;
     s->boot = boot;
     s->last_load = boot;
@@ -31,27 +33,33 @@ void ctl_cfgsrv_allow_writes(ctl_cfgsrv_t *s, uint32_t writer)
     ctl_auth_set_writer(&s->auth, writer);
 }
 
-void ctl_cfgsrv_running(const ctl_t *ctl, ctl_config_t *out)
-{
-    *out = ctl->cfg;
-    ctl_params_apply(out, &ctl->pending);
-}
-
 float ctl_cfgsrv_in_force(const ctl_t *ctl, const ctl_param_desc_t *d)
 {
     return ctl_params_value(&ctl->cfg, &ctl->pending, d);
 }
 
-uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *after,
-                                uint32_t from)
+uint32_t ctl_cfgsrv_next_change(const ctl_cfgsrv_t *s, const ctl_t *ctl, uint32_t from,
+                                float *old, float *now)
 {
     const uint32_t n = (uint32_t)ctl_params_count();
     uint32_t i = from;
-    while ((i < n) &&
-           (ctl_param_get(before, &ctl_params_table()[i]) == ctl_param_get(after, &ctl_params_table()[i]))) {
-        ++i;
+    bool changed = false;
+    while ((i < n) && !changed) {
+        const ctl_param_desc_t *d = &ctl_params_table()[i];
+        if (s->replaced) {
+            *old = ctl_param_get(&s->staged, d);
+            *now = ctl_param_get(&ctl->cfg, d);
+            changed = *old != *now;
+        } else if (d == s->set) {
+            *old = s->old;
+            *now = ctl_cfgsrv_in_force(ctl, d);
+            changed = *old != *now;
+        } else {
+            changed = false;
+        }
+        i += changed ? 0u : 1u;
     }
-    return (i < n) ? i : n;
+    return i;
 }
 
 /* the entry's value in force: the staged one while a staged change waits */
@@ -76,6 +84,7 @@ static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc
     }
     if (r != CTL_CFG_RANGE) {
         ctl_param_put(&s->staged, d, value);
+        s->set = d->online ? d : NULL;
     } else {
         s->bad = d;
     }
@@ -93,6 +102,18 @@ static void follow_online(ctl_cfgsrv_t *s, const ctl_t *ctl)
     }
 }
 
+/* a and b exchanged in place (no third configuration on the stack) */
+static void swap_config(ctl_config_t *a, ctl_config_t *b)
+{
+    unsigned char *pa = (unsigned char *)a;
+    unsigned char *pb = (unsigned char *)b;
+    for (size_t i = 0u; i < sizeof *a; ++i) {
+        const unsigned char t = pa[i];
+        pa[i] = pb[i];
+        pb[i] = t;
+    }
+}
+
 static ctl_cfg_result_t do_reinit(ctl_cfgsrv_t *s, ctl_t *ctl)
 {
     const ctl_param_desc_t *bad = NULL;
@@ -103,13 +124,21 @@ static ctl_cfg_result_t do_reinit(ctl_cfgsrv_t *s, ctl_t *ctl)
         s->bad = bad;
         return CTL_CFG_RANGE;
     }
-    if (ctl_init(ctl, &s->staged) != CTL_OK) {
+    if (ctl_config_check(&s->staged, NULL) != CTL_OK) {
+        return CTL_CFG_INIT; /* the controller keeps running as it was */
+    }
+    /* the controller takes staged, staged keeps the configuration in force it
+     * replaced: what changed, for ctl_cfgsrv_next_change */
+    ctl_params_apply(&ctl->cfg, &ctl->pending);
+    swap_config(&ctl->cfg, &s->staged);
+    s->replaced = true;
+    if (ctl_init(ctl, &ctl->cfg) != CTL_OK) {
         return CTL_CFG_INIT;
     }
     s->pending = false;
     s->whole = false;
     s->reinits++;
-    const float hold_steps = CTL_CFG_REINIT_HOLD_S * s->staged.rate_hz;
+    const float hold_steps = CTL_CFG_REINIT_HOLD_S * ctl->cfg.rate_hz;
     ctl_hold_failsafe(ctl, (uint32_t)hold_steps + 1u);
     return CTL_CFG_OK;
 }
@@ -211,6 +240,11 @@ ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, uint32_t sender,
 {
     s->requests++;
     s->bad = NULL;
+    s->set = NULL;
+    if (s->replaced) {
+        s->staged = ctl->cfg; /* staged follows the running configuration again */
+        s->replaced = false;
+    }
     ctl_cfg_result_t r = authorise(s, sender, op);
     if (r == CTL_CFG_OK) {
         r = serve(s, ctl, op, index, value, value_out, store, store_len);

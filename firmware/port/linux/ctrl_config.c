@@ -62,17 +62,14 @@ static ctl_cfg_result_t serve(ctrl_config_t *c, ctl_t *ctl, const satmd_ctrl_con
 
 /* announce what an accepted request changed in force */
 static void announce(const ctrl_config_t *c, ctrl_notify_t *nt, const satmd_ctrl_config_req *q,
-                     ctl_cfg_result_t r, const ctl_param_desc_t *d, float value,
-                     const ctl_config_t *before, const ctl_t *ctl)
+                     ctl_cfg_result_t r, const ctl_param_desc_t *d, float value, const ctl_t *ctl)
 {
     const ctrl_requester_t who = {q->request_id, q->sender_id};
     if (q->op == SATMD_CTRL_CONFIG_REQ_OP_SET && r == CTL_CFG_OK && d != NULL) {
         ctrl_notify_change(nt, d, (double)c->srv.old, (double)value,
                            SATMD_CTRL_PARAM_CHANGE_SOURCE_SET, &who);
     } else if (q->op == SATMD_CTRL_CONFIG_REQ_OP_REINIT && r == CTL_CFG_OK) {
-        ctl_config_t after;
-        ctl_cfgsrv_running(ctl, &after);
-        ctrl_notify_diff(nt, before, &after, SATMD_CTRL_PARAM_CHANGE_SOURCE_REINIT, &who);
+        ctrl_notify_changes(nt, &c->srv, ctl, SATMD_CTRL_PARAM_CHANGE_SOURCE_REINIT, &who);
     }
 }
 
@@ -90,8 +87,6 @@ void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const voi
     }
     const ctl_param_desc_t *d = NULL;
     float value = NAN;
-    ctl_config_t before;
-    ctl_cfgsrv_running(ctl, &before);
     char why[400], key[64], unknown[80];
     const ctl_cfg_result_t r = serve(c, ctl, &q, &d, &value, why, sizeof why);
     snprintf(unknown, sizeof unknown, "key '%.60s'", q.key);
@@ -116,7 +111,7 @@ void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const voi
     a.saves = (int32_t)c->srv.saves;
     a.reinits = (int32_t)c->srv.reinits;
     ctrl_notify_ack(nt, &a);
-    announce(c, nt, &q, r, d, value, &before, ctl);
+    announce(c, nt, &q, r, d, value, ctl);
     if (!c->quiet) /* --quiet: no line per request, refusals included (counted, answered) */
         ctrl_log("satmd-ctrl: config %s%s%s (sender %d): %s%s%s",
                 ctrl_config_op_name(q.op), key[0] ? " " : "", key, q.sender_id,

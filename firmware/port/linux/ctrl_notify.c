@@ -47,15 +47,13 @@ void ctrl_notify_change(ctrl_notify_t *n, const ctl_param_desc_t *d, double old_
         satmd_ctrl_param_change_publish(n->lc, CTRL_CH_PARAM_CHANGE, &m);
 }
 
-void ctrl_notify_diff(ctrl_notify_t *n, const ctl_config_t *before, const ctl_config_t *after,
-                      int source, const ctrl_requester_t *who)
+void ctrl_notify_changes(ctrl_notify_t *n, const ctl_cfgsrv_t *srv, const ctl_t *ctl, int source,
+                         const ctrl_requester_t *who)
 {
     const uint32_t count = (uint32_t)ctl_params_count();
-    for (uint32_t i = ctl_cfgsrv_next_change(before, after, 0u); i < count;
-         i = ctl_cfgsrv_next_change(before, after, i + 1u)) {
-        const ctl_param_desc_t *d = &ctl_params_table()[i];
-        ctrl_notify_change(n, d, (double)ctl_param_get(before, d), (double)ctl_param_get(after, d),
-                           source, who);
-    }
+    float old = 0.0f, now = 0.0f;
+    for (uint32_t i = ctl_cfgsrv_next_change(srv, ctl, 0u, &old, &now); i < count;
+         i = ctl_cfgsrv_next_change(srv, ctl, i + 1u, &old, &now))
+        ctrl_notify_change(n, &ctl_params_table()[i], (double)old, (double)now, source, who);
 }
 

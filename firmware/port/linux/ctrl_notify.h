@@ -25,6 +25,7 @@
 #include "lcmtypes/satmd_ctrl_config_ack.h"
 #include "lcmtypes/satmd_ctrl_param_change.h"
 #include "satmd/ctl.h"
+#include "satmd/ctl_cfgsrv.h"
 #include "satmd/ctl_params.h"
 
 #define CTRL_CH_CONFIG_ACK "SATMD_CONFIG_ACK"
@@ -52,8 +53,9 @@ void ctrl_notify_ack(ctrl_notify_t *n, satmd_ctrl_config_ack *a);
 void ctrl_notify_change(ctrl_notify_t *n, const ctl_param_desc_t *d, double old_value,
                         double new_value, int source, const ctrl_requester_t *who);
 
-/* Every entry that differs between before and after (a re-initialise). */
-void ctrl_notify_diff(ctrl_notify_t *n, const ctl_config_t *before, const ctl_config_t *after,
-                      int source, const ctrl_requester_t *who);
+/* Every entry the newest request of srv changed in force (a re-initialise:
+ * ctl_cfgsrv_next_change). */
+void ctrl_notify_changes(ctrl_notify_t *n, const ctl_cfgsrv_t *srv, const ctl_t *ctl, int source,
+                         const ctrl_requester_t *who);
 
 #endif

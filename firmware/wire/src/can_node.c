@@ -219,10 +219,6 @@ bool canode_poll_config(canode_t *n, canode_config_req_t *req)
 
 bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_cfg_result_t *r)
 {
-    /* in static storage: the path below it (server, block decode) is the deepest of
-     * a board's loop, and only the loop's context runs this */
-    static ctl_config_t before;
-    static ctl_config_t after;
     if (!canode_poll_config(n, req)) {
         return false;
     }
@@ -230,26 +226,24 @@ bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_
     const ctl_cfgsrv_t *srv; /* set by the port */
     /* the parameter requests that came before it first: arrival order */
     n->params_early += ctl_pq_take(n->cfg.params, ctl, UINT32_MAX);
-    ctl_cfgsrv_running(ctl, &before);
     *r = canode_port_config(req, &value, &srv);
-    ctl_cfgsrv_running(ctl, &after);
-    canode_config_done(n, req, *r, value, srv, &before, &after);
+    canode_config_done(n, req, *r, value, srv, ctl);
     return true;
 }
 
-uint32_t canode_send_changes(canode_t *n, const ctl_config_t *before, const ctl_config_t *after,
+uint32_t canode_send_changes(canode_t *n, const ctl_cfgsrv_t *srv, const ctl_t *ctl,
                              uint8_t sender, uint8_t token)
 {
     const uint32_t count = (uint32_t)ctl_params_count();
     const uint32_t tag = requester_tag(sender, token);
     uint32_t sent = 0u;
-    uint32_t i = ctl_cfgsrv_next_change(before, after, 0u);
-    while (i < count) {
-        const ctl_param_desc_t *d = &ctl_params_table()[i];
-        send_change(n, (uint8_t)CANC_CHANGE_OLD, i, tag, ctl_param_get(before, d));
-        send_change(n, (uint8_t)CANC_CHANGE_NEW, i, tag, ctl_param_get(after, d));
+    float old = 0.0f;
+    float now = 0.0f;
+    for (uint32_t i = ctl_cfgsrv_next_change(srv, ctl, 0u, &old, &now); i < count;
+         i = ctl_cfgsrv_next_change(srv, ctl, i + 1u, &old, &now)) {
+        send_change(n, (uint8_t)CANC_CHANGE_OLD, i, tag, old);
+        send_change(n, (uint8_t)CANC_CHANGE_NEW, i, tag, now);
         sent++;
-        i = ctl_cfgsrv_next_change(before, after, i + 1u);
     }
     return sent;
 }
@@ -275,12 +269,11 @@ static void ack_fields(const canode_config_req_t *req, ctl_cfg_result_t r, float
 }
 
 void canode_config_done(canode_t *n, const canode_config_req_t *req, ctl_cfg_result_t r,
-                        float value, const ctl_cfgsrv_t *srv, const ctl_config_t *before,
-                        const ctl_config_t *after)
+                        float value, const ctl_cfgsrv_t *srv, const ctl_t *ctl)
 {
     canc_msg_data_t m;
-    if ((before != NULL) && (after != NULL)) {
-        (void)canode_send_changes(n, before, after, req->sender, req->token);
+    if ((srv != NULL) && (ctl != NULL)) {
+        (void)canode_send_changes(n, srv, ctl, req->sender, req->token);
     }
     (void)memset(&m, 0, sizeof m);
     m.msg = CANC_MSG_CTRL_CONFIG_ACK;

@@ -23,15 +23,20 @@
  * authorisation; every other operation is refused unless the port enabled
  * writes for that sender (ctl_cfgsrv_allow_writes): CTL_CFG_DENIED while
  * writes are off (the state after ctl_cfgsrv_init), CTL_CFG_SENDER from
- * another sender. A port that logs changes compares the running configuration
- * (ctl_cfgsrv_running) before and after a request (ctl_cfgsrv_next_change);
- * after a SET, old holds the entry's value before it.
+ * another sender. The server says what a request changed in force
+ * (ctl_cfgsrv_next_change: the entry of an online SET, every entry a REINIT
+ * replaced, with old and new value), so that a port announces the changes
+ * without a copy of the configuration; after a SET, old holds the entry's
+ * value before it.
  *
  * The server stages into one structure, staged: SETs write their entry into
  * it, LOAD and DEFAULTS the whole of it. Its entries that are not online equal
  * the running ones while nothing is staged (the server initialised with the
  * running configuration, and only a REINIT from staged changes them), so no
- * request copies the configuration. Online entries may also change outside
+ * request copies the configuration. A REINIT exchanges staged with the
+ * configuration in force (the controller runs staged, staged keeps what it
+ * replaced until the next request, for ctl_cfgsrv_next_change, which then
+ * takes the running configuration into it again). Online entries may also change outside
  * the server (a port's parameter queue, ctl_set_param): a REINIT after SETs
  * of staged entries (or with nothing staged) takes the online entries in
  * force; only after LOAD or DEFAULTS does a REINIT apply the staged online
@@ -81,7 +86,10 @@ typedef enum {
 
 typedef struct {
     ctl_config_t staged;          /* what CTL_CFG_REINIT applies (its online entries
-                                     only after LOAD or DEFAULTS: whole) */
+                                     only after LOAD or DEFAULTS: whole); after a
+                                     REINIT (replaced) the configuration it replaced */
+    bool replaced;                /* staged holds what the newest REINIT replaced */
+    const ctl_param_desc_t *set;  /* the online entry the newest request SET, or NULL */
     bool pending;                 /* staged differs from the running configuration */
     ctl_store_status_t boot;      /* status of the block found at boot */
     ctl_store_status_t last_load; /* status of the newest LOAD */
@@ -121,19 +129,17 @@ ctl_cfg_result_t ctl_cfgsrv_handle(ctl_cfgsrv_t *s, ctl_t *ctl, uint32_t sender,
                                    ctl_cfg_op_t op, uint32_t index, float value,
                                    float *value_out, uint8_t *store, size_t store_len);
 
-/* The configuration the controller runs, with online changes accepted and
- * not yet stepped (a copy: for a port that compares before and after). */
-void ctl_cfgsrv_running(const ctl_t *ctl, ctl_config_t *out);
-
 /* The value in force of entry d: the running configuration's, with an
- * accepted online change that the next step applies (ctl_cfgsrv_running,
- * without copying the configuration). */
+ * accepted online change that the next step applies. */
 float ctl_cfgsrv_in_force(const ctl_t *ctl, const ctl_param_desc_t *d);
 
-/* The first table index >= from whose entry differs between before and
- * after; ctl_params_count() when none does. */
-uint32_t ctl_cfgsrv_next_change(const ctl_config_t *before, const ctl_config_t *after,
-                                uint32_t from);
+/* The first table index >= from whose entry's value in force the newest
+ * request of s changed, with its value before (*old) and now (*now);
+ * ctl_params_count() when none is left. A SET of an online entry changes that
+ * entry, a REINIT every entry whose value it replaced (also one that failed
+ * in ctl_init); no other request changes one. */
+uint32_t ctl_cfgsrv_next_change(const ctl_cfgsrv_t *s, const ctl_t *ctl, uint32_t from,
+                                float *old, float *now);
 
 /* The port could not write the block of a CTL_CFG_WRITE: the save is counted
  * as refused instead; returns CTL_CFG_STORE. */

@@ -178,22 +178,21 @@ bool canode_poll_config(canode_t *n, canode_config_req_t *req);
  * both take effect in the order they arrived; a parameter queued for the next
  * step would otherwise overwrite a SET of the same entry that came after it),
  * then canode_port_config on ctl,
- * then canode_config_done with the running configurations around it. *req
+ * then canode_config_done with what the server says it changed. *req
  * and *r are the request and its result (for the port's log); false when
  * none was queued. */
 bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_cfg_result_t *r);
 
 /* Answer req, which the port served on srv with result r (*value_out of
- * ctl_cfgsrv_handle in value): a CTRL_PARAM_CHANGE pair for every entry that
- * differs between before and after (the running configurations around the
- * request, ctl_cfgsrv_running; NULL: none), then CTRL_CONFIG_ACK. */
+ * ctl_cfgsrv_handle in value): a CTRL_PARAM_CHANGE pair for every entry in
+ * force of ctl the request changed (canode_send_changes; srv or ctl NULL:
+ * none), then CTRL_CONFIG_ACK. */
 void canode_config_done(canode_t *n, const canode_config_req_t *req, ctl_cfg_result_t r,
-                        float value, const ctl_cfgsrv_t *srv, const ctl_config_t *before,
-                        const ctl_config_t *after);
+                        float value, const ctl_cfgsrv_t *srv, const ctl_t *ctl);
 
-/* CTRL_PARAM_CHANGE pairs (old, new) of every table entry that differs
- * between before and after, from sender/token; returns how many. */
-uint32_t canode_send_changes(canode_t *n, const ctl_config_t *before, const ctl_config_t *after,
+/* CTRL_PARAM_CHANGE pairs (old, new) of every entry the newest request of srv
+ * changed in force (ctl_cfgsrv_next_change), from sender/token; how many. */
+uint32_t canode_send_changes(canode_t *n, const ctl_cfgsrv_t *srv, const ctl_t *ctl,
                              uint8_t sender, uint8_t token);
 
 /* CTRL_CMD: the step's command, answering sample seq (mod 2^24). */
