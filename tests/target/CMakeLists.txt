@@ -18,3 +18,14 @@ if(TARGET satmd_wire)
   target_link_libraries(satmd-hil-frames PRIVATE satmd_wire satmd_core)
   target_compile_options(satmd-hil-frames PRIVATE -std=c99 -Wall -Wextra -Werror)
 endif()
+
+# no circular calls between the C files of firmware/ and hostio/ (call_cycles.py: the
+# host build's files through gcc's -fcallgraph-info; the Cortex-M images when built)
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_FOUND)
+    add_test(NAME firmware.no_call_cycles
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/call_cycles.py ${CMAKE_BINARY_DIR})
+    set_tests_properties(firmware.no_call_cycles PROPERTIES TIMEOUT 120)
+  endif()
+endif()

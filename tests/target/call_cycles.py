@@ -1,0 +1,116 @@
+"""No circular calls between the C files of firmware/ and hostio/ (the host build and,
+when built, the Cortex-M images): every file of build/compile_commands.json under those
+folders is compiled again with gcc's -fcallgraph-info into a scratch folder, the calls
+between files are read from the .ci files, and any circle (a file that reaches itself) is
+printed. Calls to the contracts an upper layer implements for a lower one (satmd/port.h,
+canode_port_send / canode_port_config, the board's port_cm_* upcalls) are the designed
+way up and are left out, as in tests/python/test_target.py.
+
+    python3 tests/target/call_cycles.py [BUILD]     exit 0: none, 1: circles (listed)
+"""
+import concurrent.futures
+import json
+import pathlib
+import re
+import shlex
+import subprocess
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"([^}]*)\}')
+EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+
+
+def contract_names():
+    names = {"canode_port_send", "canode_port_config"}
+    port_h = (ROOT / "firmware/app/include/satmd/port.h").read_text()
+    names |= set(re.findall(r"^\w[\w\s\*]*?\b(port_\w+)\(", port_h, re.M))
+    names |= set(re.findall(r"\b(port_cm_\w+)\(", (ROOT / "firmware/port/cortexm/board.h").read_text()))
+    return names
+
+
+def callgraph(build, scratch):
+    """compile each firmware/hostio C file of the host build with -fcallgraph-info"""
+    units = json.loads((build / "compile_commands.json").read_text())
+    seen, jobs = set(), []
+    for k, u in enumerate(units):
+        src = pathlib.Path(u["file"]).resolve()
+        rel = src.relative_to(ROOT) if ROOT in src.parents else None
+        if rel is None or rel.suffix != ".c" or rel.parts[0] not in ("firmware", "hostio") or rel in seen:
+            continue
+        seen.add(rel)
+        args = shlex.split(u["command"]) if "command" in u else u["arguments"]
+        out = scratch / f"u{k}.o"
+        i = args.index("-o")
+        args = args[:i] + ["-o", str(out)] + args[i + 2:]
+        args = [a for a in args if a != "ccache"] + ["-fcallgraph-info", "-Wno-error"]
+        jobs.append((args, u["directory"]))
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        list(pool.map(lambda j: subprocess.run(j[0], cwd=j[1], check=True, capture_output=True),
+                      jobs))
+    return [scratch]
+
+
+def file_calls(dirs):
+    defined, edges = {}, []
+    for d in dirs:
+        for ci in pathlib.Path(d).rglob("*.ci"):
+            t = ci.read_text()
+            for title, label, rest in NODE.findall(t):
+                if "ellipse" not in rest:
+                    f = label.split("\\n")[1].rsplit(":", 2)[0]
+                    defined[title] = str(pathlib.Path(f).resolve().relative_to(ROOT)) \
+                        if pathlib.Path(f).is_absolute() or (ROOT / f).exists() else f
+            edges += EDGE.findall(t)
+    contract, calls = contract_names(), {}
+    for a, b in edges:
+        fa, fb = defined.get(a), defined.get(b)
+        if fa and fb and fa != fb and b not in contract:
+            calls.setdefault(fa, set()).add(fb)
+    return calls
+
+
+def circles(calls):
+    found = []
+    for start in sorted(calls):
+        path, todo, seen = {}, [(f, start) for f in calls[start]], set()
+        while todo:
+            f, via = todo.pop()
+            if f in seen:
+                continue
+            seen.add(f)
+            path[f] = via
+            if f == start:
+                chain, g = [start], via
+                while g != start:
+                    chain.append(g)
+                    g = path[g]
+                found.append(" -> ".join([start] + chain[::-1][:-1] + [start]))
+                break
+            todo += [(g, f) for g in calls.get(f, ())]
+    return found
+
+
+def main():
+    build = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "build").resolve()
+    with tempfile.TemporaryDirectory() as tmp:
+        dirs = callgraph(build, pathlib.Path(tmp))
+        arm = build / "arm"
+        images = [arm / b / "obj" for b in ("s32k144", "stm32f407", "mps2hil") if (arm / b).exists()]
+        graphs = {"host": file_calls(dirs)}
+        for img in images:
+            graphs[img.parent.name] = file_calls([img, arm / "obj" / "firmware"])
+    bad = 0
+    for name, calls in graphs.items():
+        c = circles(calls)
+        n_edges = sum(len(v) for v in calls.values())
+        print(f"{name}: {len(calls)} files calling {n_edges} others, {len(c)} circles")
+        for line in c:
+            print("  " + line)
+        bad += len(c)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
