@@ -272,9 +272,7 @@ void canode_config_done(canode_t *n, const canode_config_req_t *req, ctl_cfg_res
                         float value, const ctl_cfgsrv_t *srv, const ctl_t *ctl)
 {
     canc_msg_data_t m;
-    if ((srv != NULL) && (ctl != NULL)) {
-        (void)canode_send_changes(n, srv, ctl, req->sender, req->token);
-    }
+    (void)canode_send_changes(n, srv, ctl, req->sender, req->token);
     (void)memset(&m, 0, sizeof m);
     m.msg = CANC_MSG_CTRL_CONFIG_ACK;
     m.u.config_ack.result = (uint8_t)r;

@@ -185,8 +185,8 @@ bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_
 
 /* Answer req, which the port served on srv with result r (*value_out of
  * ctl_cfgsrv_handle in value): a CTRL_PARAM_CHANGE pair for every entry in
- * force of ctl the request changed (canode_send_changes; srv or ctl NULL:
- * none), then CTRL_CONFIG_ACK. */
+ * force of ctl the request changed (canode_send_changes), then
+ * CTRL_CONFIG_ACK. */
 void canode_config_done(canode_t *n, const canode_config_req_t *req, ctl_cfg_result_t r,
                         float value, const ctl_cfgsrv_t *srv, const ctl_t *ctl);
 
