@@ -24,7 +24,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import executors
 from . import fastpath as _fastpath

@@ -373,9 +373,12 @@ def cmd_set(args) -> int:
 
 def extend(sub) -> None:
     """Give `config` and `set` their --can IFACE form (and --sender when the LCM side has
-    none), keeping each one's LCM behaviour without --can."""
+    none), keeping each one's LCM behaviour without --can. A parser built for one command
+    (cli.make_parser) has only that one."""
     for name, fn in (("config", cmd_config), ("set", cmd_set)):
-        p = sub.choices[name]
+        p = sub.choices.get(name)
+        if p is None:
+            continue
         opts = p._option_string_actions
         p.add_argument("--can", metavar="IFACE", default=None,
                        help="over CAN (SocketCAN interface, e.g. vcan0) instead of LCM")

@@ -21,9 +21,13 @@ import sys
 
 from .cli_args import PROG, Parser, UsageError
 
-# the multi-run commands (the fast path): their parser alone is built for them, so ./satmd
-# sweep does not import the modules of the other commands (LCM, CAN, the dashboard, the
-# study and suite layers); every other command line gets the whole parser
+# A command line builds only its command's parser, with that module's imports: ./satmd
+# sweep does not import LCM, CAN or the dashboard, ./satmd set not the analysis, and numpy
+# comes at its first use (satmd_tools._lazy). `./satmd --help`, an option first or an
+# unknown command build the whole parser. Every command, in the order --help lists them:
+COMMANDS = ("eval", "run-all", "sweep", "analyze", "plot", "study", "suite", "set", "live",
+            "log", "config", "dashboard", "params", "models")
+# the multi-run commands (the fast path, satmd_tools.multirun)
 RUN_COMMANDS = ("eval", "run-all", "sweep")
 
 
@@ -41,27 +45,47 @@ def _command(argv) -> str | None:
 
 
 def make_parser(command: str | None = None) -> argparse.ArgumentParser:
-    from . import cli_runs
+    """The parser of `command` alone when it is one of COMMANDS, else the whole parser."""
     ap = Parser(prog=PROG, description="satmd: evaluate the semi-active TMD against the "
                                        "thesis's indices I1/I2 (see tools/README.md)")
     sub = ap.add_subparsers(dest="cmd", metavar="COMMAND", required=True, parser_class=Parser)
-    cli_runs.add_parsers(sub)
-    if command in RUN_COMMANDS:
-        return ap
-    from . import can_config, cli_analyze, cli_study, cli_suite, lcm_config, lcm_set, live
-    cli_analyze.add_parsers(sub)
-    cli_study.add_parser(sub)  # `study`: grids, optimisations, Monte Carlo
-    cli_suite.add_parser(sub)  # `suite`: the scenario suite, every model side by side
-    lcm_set.add_parser(sub)  # `set`: online parameters over LCM
-    live.add_parsers(sub)  # `live`, `log`: a real-time loop to tune by hand
-    lcm_config.add_parser(sub)  # `config`: the controller's whole configuration over LCM
-    from . import dashboard
-    dashboard.add_parser(sub)  # `dashboard`: the live loop in a browser (127.0.0.1)
-    can_config.extend(sub)  # `config --can IFACE`, `set --can IFACE`: the same over CAN
+    known = command in COMMANDS
+
+    def want(*names):
+        return not known or command in names
+
+    if want("eval", "run-all", "sweep"):
+        from . import cli_runs
+        cli_runs.add_parsers(sub)
+    if want("analyze", "plot"):
+        from . import cli_analyze
+        cli_analyze.add_parsers(sub)
+    if want("study"):
+        from . import cli_study
+        cli_study.add_parser(sub)  # grids, optimisations, Monte Carlo
+    if want("suite"):
+        from . import cli_suite
+        cli_suite.add_parser(sub)  # the scenario suite, every model side by side
+    if want("set"):
+        from . import lcm_set
+        lcm_set.add_parser(sub)  # online parameters over LCM
+    if want("live", "log"):
+        from . import live
+        live.add_parsers(sub)  # a real-time loop to tune by hand
+    if want("config"):
+        from . import lcm_config
+        lcm_config.add_parser(sub)  # the controller's whole configuration over LCM
+    if want("dashboard"):
+        from . import dashboard
+        dashboard.add_parser(sub)  # the live loop in a browser (127.0.0.1)
+    if want("config", "set"):
+        from . import can_config
+        can_config.extend(sub)  # `config --can IFACE`, `set --can IFACE`: the same over CAN
     for name in ("params", "models"):
-        p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")
-        p.add_argument("--json", action="store_true")
-        p.set_defaults(fn=cmd_passthrough)
+        if want(name):
+            p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")
+            p.add_argument("--json", action="store_true")
+            p.set_defaults(fn=cmd_passthrough)
     return ap
 
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import os
 
-from . import frm, runner
-
 DEFAULT_MODEL = "fw-davbg"
 PROG = "satmd"
 
@@ -22,6 +20,7 @@ class Parser(argparse.ArgumentParser):
 
 
 def check_band(values):
+    from . import frm
     lo, hi = values
     try:
         return frm._check_band((float(lo), float(hi)))
@@ -53,6 +52,7 @@ def check_config(path):
 
 
 def add_common(p, sweep=True):
+    from . import frm, runner  # the commands that run or analyse: not every command's start-up
     p.add_argument("--band", nargs=2, metavar=("R_LO", "R_HI"), default=frm.DEFAULT_BAND,
                    help="index band in r = f/f_primary (default 0.5 1.5; the rig used 0.6 1.4)")
     p.add_argument("--analysis-rate", type=float, default=None, metavar="HZ",

@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 FORMATS = (".csv", ".parquet")
 COLUMNS = ("model", "r", "f_hz", "H", "coherence")

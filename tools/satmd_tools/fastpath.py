@@ -30,7 +30,7 @@ import os
 import subprocess
 import threading
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import binaries, indices, rundata
 
@@ -64,6 +64,11 @@ class Worker:
         self.proc = subprocess.Popen([self.exe, "serve"], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, bufsize=0)
         self.starts += 1
+
+    def start(self):
+        """Start the rig-emu serve process now (else at the first request)."""
+        if not self.alive():
+            self._start()
 
     def alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
@@ -123,9 +128,7 @@ class Worker:
                         raise FastpathError(f"rig-emu serve failed: {e}", 1) from None
         if not head.get("ok"):
             raise FastpathError(f"rig-emu: error: {head.get('error', 'request refused')}", 2)
-        rows = int(head["rows"])
-        data = np.frombuffer(raw, dtype="<f8").reshape(len(head["series"]), rows)
-        return head["meta"], {name: data[i] for i, name in enumerate(head["series"])}
+        return head["meta"], _columns(head, raw)
 
 
     def request_batch(self, items: list, series=NEEDED, analysis=False) -> list:
@@ -172,10 +175,17 @@ class Worker:
             if not head.get("ok"):
                 out.append(FastpathError(f"rig-emu: error: {head.get('error', 'request refused')}", 2))
                 continue
-            rows = int(head["rows"])
-            data = np.frombuffer(raw, dtype="<f8").reshape(len(head["series"]), rows)
-            out.append((head["meta"], {name: data[i] for i, name in enumerate(head["series"])}))
+            out.append((head["meta"], _columns(head, raw)))
         return out
+
+
+def _columns(head: dict, raw) -> dict:
+    """{name: float64 array} of an answer's series (none for a chirp the worker analysed:
+    numpy is not needed then)."""
+    if not head["series"]:
+        return {}
+    data = np.frombuffer(raw, dtype="<f8").reshape(len(head["series"]), int(head["rows"]))
+    return {name: data[i] for i, name in enumerate(head["series"])}
 
 
 _worker: Worker | None = None

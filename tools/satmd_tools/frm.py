@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 NPERSEG = 8192
 OVERLAP = 0.75

@@ -20,7 +20,7 @@ import select
 import sys
 import time
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import lcm_url, lcmlog, paramtable
 

@@ -27,9 +27,9 @@ import os
 import sys
 import zlib
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
-from . import binaries, eventlog, logcheck, paramspans, paramtable, rundata, truthseries
+from . import binaries, eventlog, logcheck, paramtable, rundata
 from .rundata import RunDataError
 
 MAX_INTERP_GAP_SAMPLES = 16   # 8 ms at 2 kHz: linear interpolation is exact to < 0.01 %
@@ -332,6 +332,7 @@ def _check_truth_crc(path, evs, allow_partial) -> list:
 def _fill_gaps(path, series, rate0, allow_gaps) -> tuple:
     """Interpolate the short gaps; (gaps, long gaps, longest). Long gaps are an error
     unless allow_gaps."""
+    from . import truthseries
     cols, have = series.cols, series.have
     missing, n_total = int((~have).sum()), have.size
     gaps = truthseries.gaps(have)
@@ -354,6 +355,7 @@ def _fill_gaps(path, series, rate0, allow_gaps) -> tuple:
 
 
 def load(path: str, allow_gaps: bool = False, allow_partial: bool = False) -> rundata.RunData:
+    from . import paramspans, truthseries  # a log's reading: not the LCM tools' start-up
     evs = _read_events(path)
     counts = evs.counts
     info = evs.info_final or evs.info_last

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from .errors import RunDataError
 

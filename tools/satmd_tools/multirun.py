@@ -25,7 +25,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import ProcessPoolExecutor
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import fastpath, indices, logcheck, rundata
 
@@ -47,11 +47,13 @@ def run_data(meta: dict, cols: dict, source: str | None = None) -> rundata.RunDa
                            source=src)
 
 
-def _run_chunk(job):
-    """(points, analyse, pre) in this process's worker: one batch, then analyse each run."""
+def _run_chunk(job, worker=None):
+    """(points, analyse, pre) in this process's worker (or `worker`): one batch, then
+    analyse each run."""
     points, analyse, pre = job
     out = []
-    answers = fastpath.worker().request_batch(points, rundata.COLUMNS, analysis=pre is not None)
+    answers = (worker or fastpath.worker()).request_batch(points, rundata.COLUMNS,
+                                                          analysis=pre is not None)
     for pt, r in zip(points, answers):
         if isinstance(r, Exception):
             out.append({"model": pt["model"], "error": str(r)})
@@ -78,7 +80,10 @@ def chunks(n: int, jobs: int, lanes: int = LANES) -> list:
 def run_points(points: list, analyse, jobs: int = 2, lanes: int = LANES, pre=None) -> list:
     """analyse(run) (or pre(meta)) per point, in order (see the module doc)."""
     jobs = max(1, int(jobs))
-    parts = [(points[a:b], analyse, pre) for a, b in chunks(len(points), jobs, lanes)]
+    ranges = chunks(len(points), jobs, lanes)
+    if pre is not None and jobs > 1 and len(ranges) > 1:
+        return _run_threads(points, analyse, pre, ranges, jobs)
+    parts = [(points[a:b], analyse, pre) for a, b in ranges]
     if jobs == 1 or len(parts) <= 1:
         res = [_run_chunk(p) for p in parts]
     else:
@@ -87,3 +92,28 @@ def run_points(points: list, analyse, jobs: int = 2, lanes: int = LANES, pre=Non
         with ProcessPoolExecutor(max_workers=min(jobs, len(parts)), mp_context=ctx) as ex:
             res = list(ex.map(_run_chunk, parts))
     return [d for part in res for d in part]
+
+
+def _run_threads(points: list, analyse, pre, ranges: list, jobs: int) -> list:
+    """run_points where the workers analyse (pre): this process drives `jobs` rig-emu serve
+    workers from as many threads, each one batch of its share of the lane groups (ranges
+    j, j + jobs, ...), so the sweep costs no forked Python process and no numpy here (only
+    a run the worker could not analyse is analysed in this process)."""
+    from concurrent.futures import ThreadPoolExecutor
+    n = min(jobs, len(ranges))
+    shares = [[i for a, b in ranges[j::n] for i in range(a, b)] for j in range(n)]
+    workers = [fastpath.Worker() for _ in range(n)]
+    try:
+        for w in workers:
+            w.start()  # all of them before the first request
+        with ThreadPoolExecutor(max_workers=n) as ex:
+            res = list(ex.map(lambda j: _run_chunk(([points[i] for i in shares[j]], analyse, pre),
+                                                   workers[j]), range(n)))
+    finally:
+        for w in workers:
+            w.close()
+    out = [None] * len(points)
+    for share, part in zip(shares, res):
+        for i, d in zip(share, part):
+            out[i] = d
+    return out

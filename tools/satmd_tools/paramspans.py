@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import frm, logcheck, paramtable
 

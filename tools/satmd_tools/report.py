@@ -31,7 +31,7 @@ import os
 import re
 import sys
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 INDEX_COLUMNS = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2",
                  "damper_power_W", "on_fraction")

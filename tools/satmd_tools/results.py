@@ -7,7 +7,7 @@ import math
 import sys
 import time
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import curves, excited, frm, indices, reference, rundata, runner
 from .cli_args import PROG

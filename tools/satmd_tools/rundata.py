@@ -12,7 +12,7 @@ import math
 import os
 from dataclasses import dataclass, field
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from .errors import RunDataError  # noqa: F401 (defined there for logcheck; used as rundata's)
 

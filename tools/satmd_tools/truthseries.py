@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import logcheck
 from .errors import RunDataError
