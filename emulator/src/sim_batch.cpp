@@ -2,8 +2,11 @@
 #define SATMD_BATCH_NS base
 #include "sim_batch_impl.hpp"
 
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
+
+#include <sys/mman.h>
 
 #include "satmd_emu/sim_batch.hpp"
 
@@ -30,6 +33,28 @@ std::vector<double> reuse_trace() {
     if (pool.empty()) return {};
     std::vector<double> v = std::move(pool.back());
     pool.pop_back();
+    return v;
+}
+
+std::vector<double> trace_storage(size_t n) {
+    std::vector<double> v = reuse_trace();
+    if (v.capacity() >= n) {
+        v.assign(n, 0.0);  // rows are written before they are read: only its size matters
+        return v;
+    }
+    v = {};
+    v.reserve(n);
+    // a fresh trace (26 MB for a 200 s run) in transparent huge pages where the kernel
+    // gives them on request (THP "madvise"): its first writes take ~13 page faults, not
+    // ~6000 (a fresh `rig-emu serve`'s first batch spent ~17 % of its CPU in the kernel).
+    // Only the 2 MB-aligned interior of the block; a kernel without THP ignores it.
+    constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+    const uintptr_t a = (reinterpret_cast<uintptr_t>(v.data()) + kHuge - 1) & ~(kHuge - 1);
+    const uintptr_t e = (reinterpret_cast<uintptr_t>(v.data() + n)) & ~(kHuge - 1);
+#ifdef MADV_HUGEPAGE
+    if (n && e > a) (void)madvise(reinterpret_cast<void *>(a), e - a, MADV_HUGEPAGE);
+#endif
+    v.assign(n, 0.0);
     return v;
 }
 

@@ -75,6 +75,9 @@ struct LaneStepper {
     // per-step frozen quantities
     V cmd_cache, req{}, cnspm{}, a{}, zh{}, z1{}, v_prev{};
     bool have_prev = false;
+#ifdef SATMD_BATCH_EXP4
+    const bool exp4 = exp_lanes::exp_lanes_ok(); // once per batch, not a guard test per step
+#endif
     V k1q0{}, k1q1{}, k1q2{}, k1q3{}, k1y{}, k1yd{};
     // step info (stage 1)
     V fd0{}, xdd{}, xadd{};
@@ -148,7 +151,7 @@ struct LaneStepper {
             const VM near = (u > splat(-6.0)) & (u < splat(6.0));
             if (any(near)) {
 #ifdef SATMD_BATCH_EXP4
-                if (exp_lanes::exp_lanes_ok()) {
+                if (exp4) {
                     // std::exp's bits for 4 lanes at once (exp_lanes.hpp)
                     const V mu2 = -u * u;
                     V e;
@@ -347,8 +350,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
             // a previous answer's storage (sim_batch.hpp); every row is written before it
             // is read (a failed lane's trace is not returned), so one of the same size is
             // not cleared first
-            L.res.trace = reuse_trace();
-            if (L.res.trace.size() != L.res.rows * kTraceCols) L.res.trace.assign(L.res.rows * kTraceCols, 0.0);
+            L.res.trace = trace_storage(L.res.rows * kTraceCols);
         }
         L.row = L.res.trace.data();
         cmd[l] = L.rc->ctl.cmd_off_V;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstring>
 #include <vector>
 
 
@@ -227,11 +228,38 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
             }
         }
     };
+    // The force's spectra per segment (the band's bins) and S_ff are kept for the next run
+    // of this thread whose force series and bins are the same: the sweeps of a batch share
+    // one excitation, so their force is analysed once (the same numbers as computing it
+    // again: the same operations on the same bytes; S_ff adds them up as before). Half
+    // the FFTs of a batch.
+    struct ForceSpectra {
+        std::vector<double> f, fr, fi;
+        int b0 = -1, b1 = -1, step = 0;
+    };
+    static thread_local ForceSpectra fc;
+    const int nk = b1 - b0 + 1;
+    const bool same_force = fc.b0 == b0 && fc.b1 == b1 && fc.step == step && fc.f.size() == n &&
+                            fc.fr.size() == n_seg * static_cast<size_t>(nk) &&
+                            std::memcmp(fc.f.data(), f.data(), n * sizeof(double)) == 0;
+    if (!same_force) {
+        fc.b0 = -1; // filled below
+        fc.fr.resize(n_seg * static_cast<size_t>(nk)), fc.fi.resize(n_seg * static_cast<size_t>(nk));
+    }
     for (size_t s = 0; s < n_seg; ++s) {
         const size_t a = s * static_cast<size_t>(step);
-        const double mf = seg_mean(f.data() + a), mx = seg_mean(x.data() + a);
-        half_spectrum(f, a, mf, true);
-        half_spectrum(x, a, mx, false);
+        double *cr = &fc.fr[s * static_cast<size_t>(nk)], *ci = &fc.fi[s * static_cast<size_t>(nk)];
+        if (same_force) {
+            for (int k = b0; k <= b1; ++k) fr[k] = cr[k - b0], fi[k] = ci[k - b0];
+        } else {
+            half_spectrum(f, a, seg_mean(f.data() + a), true);
+            for (int k = b0; k <= b1; ++k) cr[k - b0] = fr[k], ci[k - b0] = fi[k];
+        }
+        half_spectrum(x, a, seg_mean(x.data() + a), false);
+    }
+    if (!same_force) {
+        fc.f.assign(f.begin(), f.end());
+        fc.b0 = b0, fc.b1 = b1, fc.step = step;
     }
     out.n_segments = static_cast<int>(n_seg);
     auto H = [&](int k) { return s_ff[k] > 0 ? std::abs(s_fx[k] / s_ff[k]) * p.k_Npm : NAN; };

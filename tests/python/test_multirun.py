@@ -137,6 +137,31 @@ def test_worker_analysis_equals_numpy_on_the_same_run(rig_emu, model, p):
     assert set(indices.WORKER_KEYS) <= set(got) and got["I1"] > 1.0
 
 
+def test_worker_analysis_of_a_batch_equals_each_run_alone_exactly(rig_emu):
+    """The worker analyses a force it has seen once (the sweeps of a batch share their
+    excitation; sweep_indices.cpp keeps its spectra): every figure of every run of a batch,
+    the same force or not, the same band bins or not, is bit for bit the one of that run
+    analysed alone in a fresh worker."""
+    base = {"excitation.duration_s": 20}
+    plist = [{"controller.w_per_s": 0}, {"controller.w_per_s": 115}, {"tmd.beta": 0.9},
+             {"primary.detune": 0.05}, {"excitation.amplitude_n": 30.0}, {"controller.w_per_s": 60},
+             {"tmd.beta": 0.9}]
+    items = [{"model": "fw-davbg", "sets": binaries.set_args(dict(base, **p))} for p in plist]
+    w = fastpath.Worker()
+    try:
+        batch = [m["analysis"] for m, _ in w.request_batch(items, (), analysis=True)]
+        again = [m["analysis"] for m, _ in w.request_batch(items[::-1], (), analysis=True)][::-1]
+    finally:
+        w.close()
+    for it, a, b in zip(items, batch, again):
+        alone = fastpath.Worker()
+        try:
+            ref = alone.request("fw-davbg", it["sets"], (), analysis=True)[0]["analysis"]
+        finally:
+            alone.close()
+        assert "I1" in ref and a == ref and b == ref, (it["sets"], a, ref)
+
+
 def test_worker_analysis_falls_back_to_the_series(rig_emu):
     """Where the worker does not analyse (a sine, a run shorter than a segment) it says why
     and sends the series: the same dict, or the same error, as the single-run path."""

@@ -37,6 +37,9 @@ void simulate_batch(const std::vector<RigConfig> &rcs, const BatchDone &done);
 // costs ~6000 page faults). At most a few are kept.
 void recycle_trace(std::vector<double> &&trace);
 std::vector<double> reuse_trace();
+// n doubles for a trace: a recycled one of that size, else fresh storage (in huge pages
+// where the kernel gives them: sim_batch.cpp)
+std::vector<double> trace_storage(size_t n);
 
 // "avx2", "sse2" or "off" (SATMD_EMU_LANES, else what the CPU has)
 std::string batch_lanes_kind();
