@@ -6,7 +6,9 @@ bench_lanes_grid      the 200-point beta x w grid of fw-davbg (200 s sweeps) in 
                       against the same lanes with the series and numpy's analysis (the path
                       before the worker's own analysis) on every 5th point: wall, sweeps/s,
                       CPU per sweep of every process, and the indices agree to 1e-12
-bench_cli_sweep       ./satmd sweep of 16 points, process start included: worker vs single runs
+bench_cli_startup     ./satmd's start-up per command line (set, sweep, --help), min of 5
+bench_cli_sweep       ./satmd sweep of 16 points, process start included: worker vs single runs,
+                      and the idle-machine estimate from its CPU (start-up, then 2 cores)
 bench_montecarlo      1000-run Monte Carlo of the product model (fw-auto) through api.study
                       (local executor, 2 workers), and the single-run path on 40 of its runs
 The machine is shared: wall figures move with its load, CPU per sweep much less.
@@ -100,6 +102,38 @@ def bench_lanes_grid():
                  f"{len(sample)} common points, to 1e-12 relative")
 
 
+STARTUP_LINES = (["set", "--help"], ["set", "w=115", "--lcm-url", "memq://", "--timeout", "0.01"],
+                 ["sweep", "--help"], ["--help"])
+
+
+def _timed(cmd, env=None):
+    """(wall, CPU of the process and its children) of one command line."""
+    c0, t0 = os.times(), time.perf_counter()
+    subprocess.run(cmd, capture_output=True, env=dict(os.environ, **(env or {})), timeout=120)
+    wall, c1 = time.perf_counter() - t0, os.times()
+    return wall, c1.children_user + c1.children_system - c0.children_user - c0.children_system
+
+
+def _min_of(cmd, n=5):
+    runs = [_timed(cmd) for _ in range(n)]
+    return min(w for w, _ in runs), min(c for _, c in runs)
+
+
+def bench_cli_startup():
+    """./satmd's start-up per command (min of 5): each command builds only its own parser,
+    numpy at its first use; against the interpreter alone and numpy's import alone."""
+    import sys
+    satmd = os.path.join(binaries.ROOT, "satmd")
+    bare_w, bare_c = _min_of([sys.executable, "-c", "pass"])
+    np_w, np_c = _min_of([sys.executable, "-c", "import numpy"])
+    yield Figure("start-up: python alone / + import numpy", bare_c, "s CPU",
+                 f"numpy's import alone {np_c - bare_c:.3f} s CPU (what each command paid before)")
+    for argv in STARTUP_LINES:
+        w, c = _min_of([satmd, *argv])
+        yield Figure(f"start-up: ./satmd {' '.join(argv[:2])}", w, "s wall",
+                     f"CPU {c:.3f} s; without numpy: {c - bare_c:.3f} s over the interpreter's")
+
+
 SWEEP_VALUES = ["0", "2", "4", "6", "8", "10", "12", "15", "20", "25", "30", "40", "60", "80",
                 "100", "115"]
 
@@ -131,9 +165,14 @@ def bench_cli_sweep():
             for a, b in zip(rows, rows_old))
     except (ValueError, KeyError, TypeError):
         same = f"no JSON: {out[:80]!r}"
+    start = _min_of([os.path.join(binaries.ROOT, "satmd"), "sweep", "--help"], 3)[1]
+    idle = start + (cpu - start) / 2
     yield Figure("./satmd sweep, 16 points: worker + lanes", wall, "s",
                  f"target <= {TARGET_SWEEP16_S:g} s on an idle machine; CPU {cpu:.2f} s, every "
                  f"process (2-core floor {cpu / 2:.2f} s)")
+    yield Figure("./satmd sweep, 16 points: idle-machine estimate", idle, "s",
+                 f"start-up CPU {start:.2f} s, then the rest on 2 cores; target <= "
+                 f"{TARGET_SWEEP16_S:g} s: {'met' if idle <= TARGET_SWEEP16_S else 'NOT met'}")
     yield Figure("./satmd sweep, 16 points: single runs (before)", wall_old, "s",
                  f"x{wall_old / wall:.2f}; CPU {cpu_old:.2f} s (x{cpu_old / max(cpu, 1e-9):.2f})")
     yield Figure("./satmd sweep: rows equal (to 1e-12 relative)", str(same), "")
