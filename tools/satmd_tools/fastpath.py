@@ -25,6 +25,7 @@ want_series=True also "series": {column: numpy array} of all eight columns.
 from __future__ import annotations
 
 import atexit
+import io
 import json
 import os
 import subprocess
@@ -63,6 +64,10 @@ class Worker:
                                 f"or set SATMD_RIG_EMU)", 2)
         self.proc = subprocess.Popen([self.exe, "serve"], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, bufsize=0)
+        # requests unbuffered (each goes out whole at once); answers read through a buffer:
+        # readline on the raw pipe took one read(2) per byte, ~4 500 for an answer's head
+        # (5 ms of CPU per run)
+        self.out = io.BufferedReader(self.proc.stdout, 1 << 16)
         self.starts += 1
 
     def start(self):
@@ -82,12 +87,14 @@ class Worker:
             except (OSError, subprocess.TimeoutExpired):
                 p.kill()
                 p.wait()
+        if p is not None:
+            self.out.close()  # and the pipe under it
 
     def _read_exact(self, n: int) -> bytearray:
         buf = bytearray(n)
         view, got = memoryview(buf), 0
         while got < n:
-            k = self.proc.stdout.readinto(view[got:])
+            k = self.out.readinto(view[got:])
             if not k:
                 raise EOFError(f"rig-emu serve ended after {got} of {n} bytes")
             got += k
@@ -95,7 +102,7 @@ class Worker:
 
     def _exchange(self, req: dict):
         self.proc.stdin.write((json.dumps(req) + "\n").encode())
-        line = self.proc.stdout.readline()
+        line = self.out.readline()
         if not line:
             raise EOFError("rig-emu serve ended without an answer")
         head = json.loads(line)
@@ -159,7 +166,7 @@ class Worker:
                     self.proc.stdin.write((json.dumps(line) + "\n").encode())
                     answers = []
                     for _ in reqs:
-                        head = self.proc.stdout.readline()
+                        head = self.out.readline()
                         if not head:
                             raise EOFError("rig-emu serve ended without an answer")
                         head = json.loads(head)
