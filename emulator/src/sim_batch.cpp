@@ -38,8 +38,9 @@ std::vector<double> reuse_trace() {
 
 std::vector<double> trace_storage(size_t n) {
     std::vector<double> v = reuse_trace();
+    if (v.size() == n) return v; // rows are written before they are read: not cleared
     if (v.capacity() >= n) {
-        v.assign(n, 0.0);  // rows are written before they are read: only its size matters
+        v.assign(n, 0.0);
         return v;
     }
     v = {};

@@ -106,15 +106,24 @@ STARTUP_LINES = (["set", "--help"], ["set", "w=115", "--lcm-url", "memq://", "--
                  ["sweep", "--help"], ["--help"])
 
 
+def _user_env(extra=None) -> dict:
+    """The environment of a user's ./satmd: Python's bytecode cache on (a session with
+    PYTHONDONTWRITEBYTECODE set would compile every module at each start, ~0.05-0.1 s)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(extra or {})
+    return env
+
+
 def _timed(cmd, env=None):
     """(wall, CPU of the process and its children) of one command line."""
     c0, t0 = os.times(), time.perf_counter()
-    subprocess.run(cmd, capture_output=True, env=dict(os.environ, **(env or {})), timeout=120)
+    subprocess.run(cmd, capture_output=True, env=_user_env(env), timeout=120)
     wall, c1 = time.perf_counter() - t0, os.times()
     return wall, c1.children_user + c1.children_system - c0.children_user - c0.children_system
 
 
 def _min_of(cmd, n=5):
+    _timed(cmd)  # the bytecode cache written
     runs = [_timed(cmd) for _ in range(n)]
     return min(w for w, _ in runs), min(c for _, c in runs)
 
@@ -131,7 +140,8 @@ def bench_cli_startup():
     for argv in STARTUP_LINES:
         w, c = _min_of([satmd, *argv])
         yield Figure(f"start-up: ./satmd {' '.join(argv[:2])}", w, "s wall",
-                     f"CPU {c:.3f} s; without numpy: {c - bare_c:.3f} s over the interpreter's")
+                     f"CPU {c:.3f} s ({c - bare_c:.3f} s over the bare interpreter's; bytecode "
+                     f"cached)")
 
 
 SWEEP_VALUES = ["0", "2", "4", "6", "8", "10", "12", "15", "20", "25", "30", "40", "60", "80",
@@ -142,8 +152,7 @@ def _sweep(env):
     cmd = [os.path.join(binaries.ROOT, "satmd"), "sweep", "controller.w_per_s", *SWEEP_VALUES,
            "--model", MODEL, "--json"]
     t0 = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, **env),
-                       timeout=600)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=_user_env(env), timeout=600)
     wall = time.perf_counter() - t0
     cpu = os.times()
     return wall, p.stdout.splitlines()[-1] if p.stdout else p.stderr, cpu
@@ -151,6 +160,7 @@ def _sweep(env):
 
 def bench_cli_sweep():
     """./satmd sweep of 16 fw-davbg points (200 s each), process start included."""
+    _timed([os.path.join(binaries.ROOT, "satmd"), "sweep", "--help"])  # the bytecode cache
     t0 = os.times()
     wall, out, t1 = _sweep({})
     cpu = t1.children_user + t1.children_system - t0.children_user - t0.children_system
