@@ -116,10 +116,14 @@ def _user_env(extra=None) -> dict:
 
 def _timed(cmd, env=None):
     """(wall, CPU of the process and its children) of one command line."""
-    c0, t0 = os.times(), time.perf_counter()
+    import resource  # microseconds (os.times counts 10 ms ticks)
+
+    def used():
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
+    c0, t0 = used(), time.perf_counter()
     subprocess.run(cmd, capture_output=True, env=_user_env(env), timeout=120)
-    wall, c1 = time.perf_counter() - t0, os.times()
-    return wall, c1.children_user + c1.children_system - c0.children_user - c0.children_system
+    return time.perf_counter() - t0, used() - c0
 
 
 def _min_of(cmd, n=5):
