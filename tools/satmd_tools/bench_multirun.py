@@ -6,7 +6,9 @@ bench_lanes_grid      the 200-point beta x w grid of fw-davbg (200 s sweeps) in 
                       against the same lanes with the series and numpy's analysis (the path
                       before the worker's own analysis) on every 5th point: wall, sweeps/s,
                       CPU per sweep of every process, and the indices agree to 1e-12
-bench_cli_sweep       ./satmd sweep of 16 points, process start included: worker vs single runs
+bench_cli_startup     ./satmd's start-up per command line (set, sweep, --help), min of 5
+bench_cli_sweep       ./satmd sweep of 16 points, process start included: worker vs single runs,
+                      and the idle-machine estimate from its CPU (start-up, then 2 cores)
 bench_montecarlo      1000-run Monte Carlo of the product model (fw-auto) through api.study
                       (local executor, 2 workers), and the single-run path on 40 of its runs
 The machine is shared: wall figures move with its load, CPU per sweep much less.
@@ -100,6 +102,52 @@ def bench_lanes_grid():
                  f"{len(sample)} common points, to 1e-12 relative")
 
 
+STARTUP_LINES = (["set", "--help"], ["set", "w=115", "--lcm-url", "memq://", "--timeout", "0.01"],
+                 ["sweep", "--help"], ["--help"])
+
+
+def _user_env(extra=None) -> dict:
+    """The environment of a user's ./satmd: Python's bytecode cache on (a session with
+    PYTHONDONTWRITEBYTECODE set would compile every module at each start, ~0.05-0.1 s)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(extra or {})
+    return env
+
+
+def _timed(cmd, env=None):
+    """(wall, CPU of the process and its children) of one command line."""
+    import resource  # microseconds (os.times counts 10 ms ticks)
+
+    def used():
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
+    c0, t0 = used(), time.perf_counter()
+    subprocess.run(cmd, capture_output=True, env=_user_env(env), timeout=120)
+    return time.perf_counter() - t0, used() - c0
+
+
+def _min_of(cmd, n=5):
+    _timed(cmd)  # the bytecode cache written
+    runs = [_timed(cmd) for _ in range(n)]
+    return min(w for w, _ in runs), min(c for _, c in runs)
+
+
+def bench_cli_startup():
+    """./satmd's start-up per command (min of 5): each command builds only its own parser,
+    numpy at its first use; against the interpreter alone and numpy's import alone."""
+    import sys
+    satmd = os.path.join(binaries.ROOT, "satmd")
+    bare_w, bare_c = _min_of([sys.executable, "-c", "pass"])
+    np_w, np_c = _min_of([sys.executable, "-c", "import numpy"])
+    yield Figure("start-up: python alone / + import numpy", bare_c, "s CPU",
+                 f"numpy's import alone {np_c - bare_c:.3f} s CPU (what each command paid before)")
+    for argv in STARTUP_LINES:
+        w, c = _min_of([satmd, *argv])
+        yield Figure(f"start-up: ./satmd {' '.join(argv[:2])}", w, "s wall",
+                     f"CPU {c:.3f} s ({c - bare_c:.3f} s over the bare interpreter's; bytecode "
+                     f"cached)")
+
+
 SWEEP_VALUES = ["0", "2", "4", "6", "8", "10", "12", "15", "20", "25", "30", "40", "60", "80",
                 "100", "115"]
 
@@ -108,8 +156,7 @@ def _sweep(env):
     cmd = [os.path.join(binaries.ROOT, "satmd"), "sweep", "controller.w_per_s", *SWEEP_VALUES,
            "--model", MODEL, "--json"]
     t0 = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, **env),
-                       timeout=600)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=_user_env(env), timeout=600)
     wall = time.perf_counter() - t0
     cpu = os.times()
     return wall, p.stdout.splitlines()[-1] if p.stdout else p.stderr, cpu
@@ -117,6 +164,7 @@ def _sweep(env):
 
 def bench_cli_sweep():
     """./satmd sweep of 16 fw-davbg points (200 s each), process start included."""
+    _timed([os.path.join(binaries.ROOT, "satmd"), "sweep", "--help"])  # the bytecode cache
     t0 = os.times()
     wall, out, t1 = _sweep({})
     cpu = t1.children_user + t1.children_system - t0.children_user - t0.children_system
@@ -131,9 +179,14 @@ def bench_cli_sweep():
             for a, b in zip(rows, rows_old))
     except (ValueError, KeyError, TypeError):
         same = f"no JSON: {out[:80]!r}"
+    start = _min_of([os.path.join(binaries.ROOT, "satmd"), "sweep", "--help"], 3)[1]
+    idle = start + (cpu - start) / 2
     yield Figure("./satmd sweep, 16 points: worker + lanes", wall, "s",
                  f"target <= {TARGET_SWEEP16_S:g} s on an idle machine; CPU {cpu:.2f} s, every "
                  f"process (2-core floor {cpu / 2:.2f} s)")
+    yield Figure("./satmd sweep, 16 points: idle-machine estimate", idle, "s",
+                 f"start-up CPU {start:.2f} s, then the rest on 2 cores; target <= "
+                 f"{TARGET_SWEEP16_S:g} s: {'met' if idle <= TARGET_SWEEP16_S else 'NOT met'}")
     yield Figure("./satmd sweep, 16 points: single runs (before)", wall_old, "s",
                  f"x{wall_old / wall:.2f}; CPU {cpu_old:.2f} s (x{cpu_old / max(cpu, 1e-9):.2f})")
     yield Figure("./satmd sweep: rows equal (to 1e-12 relative)", str(same), "")

@@ -25,12 +25,13 @@ want_series=True also "series": {column: numpy array} of all eight columns.
 from __future__ import annotations
 
 import atexit
+import io
 import json
 import os
 import subprocess
 import threading
 
-import numpy as np
+from satmd_tools._lazy import numpy as np
 
 from . import binaries, indices, rundata
 
@@ -63,7 +64,16 @@ class Worker:
                                 f"or set SATMD_RIG_EMU)", 2)
         self.proc = subprocess.Popen([self.exe, "serve"], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, bufsize=0)
+        # requests unbuffered (each goes out whole at once); answers read through a buffer:
+        # readline on the raw pipe took one read(2) per byte, ~4 500 for an answer's head
+        # (5 ms of CPU per run)
+        self.out = io.BufferedReader(self.proc.stdout, 1 << 16)
         self.starts += 1
+
+    def start(self):
+        """Start the rig-emu serve process now (else at the first request)."""
+        if not self.alive():
+            self._start()
 
     def alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
@@ -77,12 +87,14 @@ class Worker:
             except (OSError, subprocess.TimeoutExpired):
                 p.kill()
                 p.wait()
+        if p is not None:
+            self.out.close()  # and the pipe under it
 
     def _read_exact(self, n: int) -> bytearray:
         buf = bytearray(n)
         view, got = memoryview(buf), 0
         while got < n:
-            k = self.proc.stdout.readinto(view[got:])
+            k = self.out.readinto(view[got:])
             if not k:
                 raise EOFError(f"rig-emu serve ended after {got} of {n} bytes")
             got += k
@@ -90,7 +102,7 @@ class Worker:
 
     def _exchange(self, req: dict):
         self.proc.stdin.write((json.dumps(req) + "\n").encode())
-        line = self.proc.stdout.readline()
+        line = self.out.readline()
         if not line:
             raise EOFError("rig-emu serve ended without an answer")
         head = json.loads(line)
@@ -123,9 +135,7 @@ class Worker:
                         raise FastpathError(f"rig-emu serve failed: {e}", 1) from None
         if not head.get("ok"):
             raise FastpathError(f"rig-emu: error: {head.get('error', 'request refused')}", 2)
-        rows = int(head["rows"])
-        data = np.frombuffer(raw, dtype="<f8").reshape(len(head["series"]), rows)
-        return head["meta"], {name: data[i] for i, name in enumerate(head["series"])}
+        return head["meta"], _columns(head, raw)
 
 
     def request_batch(self, items: list, series=NEEDED, analysis=False) -> list:
@@ -156,7 +166,7 @@ class Worker:
                     self.proc.stdin.write((json.dumps(line) + "\n").encode())
                     answers = []
                     for _ in reqs:
-                        head = self.proc.stdout.readline()
+                        head = self.out.readline()
                         if not head:
                             raise EOFError("rig-emu serve ended without an answer")
                         head = json.loads(head)
@@ -172,10 +182,17 @@ class Worker:
             if not head.get("ok"):
                 out.append(FastpathError(f"rig-emu: error: {head.get('error', 'request refused')}", 2))
                 continue
-            rows = int(head["rows"])
-            data = np.frombuffer(raw, dtype="<f8").reshape(len(head["series"]), rows)
-            out.append((head["meta"], {name: data[i] for i, name in enumerate(head["series"])}))
+            out.append((head["meta"], _columns(head, raw)))
         return out
+
+
+def _columns(head: dict, raw) -> dict:
+    """{name: float64 array} of an answer's series (none for a chirp the worker analysed:
+    numpy is not needed then)."""
+    if not head["series"]:
+        return {}
+    data = np.frombuffer(raw, dtype="<f8").reshape(len(head["series"]), int(head["rows"]))
+    return {name: data[i] for i, name in enumerate(head["series"])}
 
 
 _worker: Worker | None = None
