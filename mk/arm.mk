@@ -123,8 +123,8 @@ test-target: firmware-arm golden-host
 
 TEST_TARGETS += test-target
 
-$(ARM_WIRE_DB): msgs/satmd.dbc tools/satmd_tools/gen_wire.py tools/satmd_tools/can_wire.py
-	python3 tools/satmd_tools/gen_wire.py msgs/satmd.dbc $@
+$(ARM_WIRE_DB): msgs/satmd.dbc tools/satmd_tools/bus/gen_wire.py tools/satmd_tools/bus/can_wire.py
+	python3 tools/satmd_tools/bus/gen_wire.py msgs/satmd.dbc $@
 
 # the core and the wire with the core's flags; ports and the golden vectors with the port's
 # (every object after the generated header: the first build has no .d files yet)

@@ -26,7 +26,7 @@ def run(cmd):
 
 def main():
     with tempfile.TemporaryDirectory() as gen:  # the CAN database, generated from the DBC
-        subprocess.run([sys.executable, "tools/satmd_tools/gen_wire.py", "msgs/satmd.dbc",
+        subprocess.run([sys.executable, "tools/satmd_tools/bus/gen_wire.py", "msgs/satmd.dbc",
                         f"{gen}/satmd/can_wire_db.h"], cwd=ROOT, check=True)
         return lint(gen)
 

@@ -1,5 +1,5 @@
 # The wire of msgs/satmd.dbc in C, built like the core (satmd_core_library).
-#   satmd_wire_db   satmd/can_wire_db.h, generated from the DBC (tools/satmd_tools/gen_wire.py,
+#   satmd_wire_db   satmd/can_wire_db.h, generated from the DBC (tools/satmd_tools/bus/gen_wire.py,
 #                   the Python codec's reader): identifiers, enums, database rows, every
 #                   signal's place and scaling; an interface library (its include dirs)
 #   satmd_wire      the CAN codec and the sequence window (satmd/seq_window.h): pure C99,
@@ -11,10 +11,10 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(_gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(_db_h ${_gen}/satmd/can_wire_db.h)
 add_custom_command(OUTPUT ${_db_h}
-  COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/satmd_tools/gen_wire.py
+  COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/satmd_tools/bus/gen_wire.py
           ${PROJECT_SOURCE_DIR}/msgs/satmd.dbc ${_db_h}
-  DEPENDS ${PROJECT_SOURCE_DIR}/msgs/satmd.dbc ${PROJECT_SOURCE_DIR}/tools/satmd_tools/gen_wire.py
-          ${PROJECT_SOURCE_DIR}/tools/satmd_tools/can_wire.py
+  DEPENDS ${PROJECT_SOURCE_DIR}/msgs/satmd.dbc ${PROJECT_SOURCE_DIR}/tools/satmd_tools/bus/gen_wire.py
+          ${PROJECT_SOURCE_DIR}/tools/satmd_tools/bus/can_wire.py
   COMMENT "msgs/satmd.dbc -> satmd/can_wire_db.h" VERBATIM)
 add_custom_target(satmd_wire_db_gen DEPENDS ${_db_h})
 add_library(satmd_wire_db INTERFACE)

@@ -50,7 +50,7 @@ patch(B + '/s32k144/board_s32k144_can.c', [(
 PY
 T=tests/boards
 # the CAN database of this tree's DBC (a commit since it is generated: satmd/can_wire_db.h)
-python3 tools/satmd_tools/gen_wire.py msgs/satmd.dbc "$W/gen/satmd/can_wire_db.h"
+python3 tools/satmd_tools/bus/gen_wire.py msgs/satmd.dbc "$W/gen/satmd/can_wire_db.h"
 F="-std=c99 -ffp-contract=off -w -DSATMD_BOARD_HOST -I$B -I$W/firmware/core/include -I$W/firmware/wire/include -I$W/gen -I$T"
 cc $F -I$B/stm32f4 $T/test_board_stm32f4.c $T/host_regs.c $B/stm32f4/*.c $B/clock_tree.c -lm \
   -o "$W/stm32" 2>/dev/null || cc $F -I$B/stm32f4 $T/test_board_stm32f4.c $T/host_regs.c \

@@ -1,32 +1,100 @@
 """satmd analysis tools: FRM estimation, performance indices, plots, sweeps and the CLI.
 
-Modules, bottom layer first (a module imports only from layers below it; the test
-tests/python/test_imports.py checks the graph has no cycle):
-    binaries   where the built programs are; calling rig-emu
-    opreq      an operator's config / set command line, for LCM and CAN alike
-    frm        Welch H1 frequency-response estimate, normalisation, I1/I2 indices, RMS helpers
-    reference  the thesis table (docs/physics.md, reference results) and its ordering
-    errors     RunDataError
-    logcheck   type and range of a run file's fields; completeness; the band a partial run covers
-    rundata    a run's columns and the rig-emu .npy + .json pair
-    eventlog, truthseries   an lcm-logger file's records, checked; the series from its batches
-    excited    which indices a run's excitation supports; a stepped sine's H per dwell
-    indices    the index dict of one run that every path shares (summarise)
-    lcmlog     an lcm-logger log <-> RunData
-    lcm_url    an LCM URL checked before liblcm sees it
-    launcher   the closed loop's three processes: started, torn down, none left (LCM and CAN)
-    lcm_netns, lcm_run, lcm_transport   the closed loop over LCM in a private namespace
-    runner     running sweeps through a transport (in-process rig-emu, or LCM); load any run
-    results    one run's indices as eval / analyze print them
-    fastpath   one persistent `rig-emu serve` per process: a run's series over a pipe, no files;
-               batches of runs side by side in the worker's vector lanes
-    multirun   many runs through workers (one per job process), analysed where they are
-    plot       FRM comparison plot (PNG)
-    api        the Python API: evaluate / evaluate_point (one sweep), study (a DataFrame)
-    executors  where study points run: embedded Dask cluster, existing cluster, pool, serial
-    report     plots of a study table: lines, 2-D maps, Pareto front, histograms, history
-    study/     study files (spec, tomllines), the kinds (kinds, kind_*: one module each),
-               grids and Monte Carlo draws (spaces), optimisers (optimize), the Parquet store with resume (store), progress, runner
-    cli_args, cli_runs, cli_analyze, cli_study, lcm_set, cli   ./satmd
-    bench, bench_lcm, bench_study, bench_multirun   make bench
+Packages by concern, bottom layer first (a package imports only from the layers below it;
+tests/python/test_imports.py checks that neither the packages nor the modules inside one
+import each other in a circle; the graph is in docs/design.md, "The tools' packages"):
+
+    binaries, errors   where the built programs are and calling rig-emu; RunDataError
+    params/    what the programs say about their parameters: the controller's table
+               (paramtable), the emulator's (emu), an operator's config / set request for
+               both buses (opreq), sender ids (sender), the stored configuration (ctrl_store)
+    analysis/  a run's data and what is computed from it: frm (Welch H1, I1/I2), curves,
+               reference (the thesis table), logcheck, rundata, eventlog, truthseries,
+               lcmlog (an lcm-logger log <-> RunData), excited, indices, paramspans,
+               compact, figures, plot
+    bus/       the buses: can_wire and gen_wire (the DBC), lcm_url, lcm_netns, launcher (the
+               closed loop's three processes), lcm_run and lcm_transport (the loop over LCM),
+               lcm_flood
+    run/       running sweeps: runner (one run through a transport; load any run), fastpath
+               (one persistent `rig-emu serve`, batches in vector lanes), multirun
+    live/      the real-time loop (the package itself: ./satmd live, log, join), live_can,
+               lcm_spy, and what talks to it: lcm_set, lcm_config, can_config, lcm_follow,
+               dashboard, dash_bridge, dash_probe
+    soak/      make soak (the package itself), soak_books, soak_plan, soak_relay
+    study/     study files, kinds (one module each), spaces, optimisers, the store, runner,
+               executors (where points run), report (plots of a study table)
+    api, suite the Python API: evaluate / evaluate_point / study; the scenario suite
+    cli/       ./satmd (the package itself: the parser), cli_args, cli_runs, cli_analyze,
+               cli_study, cli_suite, results, doctest_shell
+    bench/     make bench (the package itself: the runner), bench_*
+
+The modules' names before the packages (satmd_tools.frm, satmd_tools.dash_bridge, ...)
+still import, as the very same module objects (MOVED below; `python -m` of them runs too).
 """
+
+import importlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import sys
+
+# a module's name before the packages -> its name now (both below satmd_tools)
+MOVED = {
+    **{m: f"params.{m}" for m in ("paramtable", "opreq", "sender", "ctrl_store")},
+    "study.emu": "params.emu",
+    **{m: f"analysis.{m}" for m in (
+        "frm", "curves", "reference", "excited", "indices", "rundata", "logcheck",
+        "truthseries", "eventlog", "lcmlog", "paramspans", "compact", "plot", "figures")},
+    **{m: f"bus.{m}" for m in ("can_wire", "gen_wire", "lcm_url", "lcm_netns", "launcher",
+                               "lcm_run", "lcm_transport", "lcm_flood")},
+    **{m: f"run.{m}" for m in ("runner", "fastpath", "multirun")},
+    **{m: f"live.{m}" for m in ("live_can", "lcm_spy", "lcm_set", "lcm_config", "can_config",
+                                "lcm_follow", "dashboard", "dash_bridge", "dash_probe")},
+    **{m: f"soak.{m}" for m in ("soak_books", "soak_plan", "soak_relay")},
+    **{m: f"study.{m}" for m in ("executors", "report")},
+    **{m: f"cli.{m}" for m in ("cli_args", "cli_runs", "cli_analyze", "cli_study", "cli_suite",
+                               "results", "doctest_shell")},
+    **{m: f"bench.{m}" for m in ("bench_dashboard", "bench_executors", "bench_lcm",
+                                 "bench_multirun", "bench_study")},
+}
+
+
+class _OldSpec(importlib.machinery.ModuleSpec):
+    """An old name's spec: its package is the new module's (`python -m OLD` runs the new
+    file with the relative imports it was written with)."""
+
+    @property
+    def parent(self):
+        return self.loader.new.rpartition(".")[0]
+
+
+class _OldName(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Finds satmd_tools.OLD for every OLD in MOVED: importing it imports the new module
+    and binds the same object under the old name (monkeypatching either patches both);
+    `python -m satmd_tools.OLD` runs the new module's file as __main__."""
+
+    def __init__(self, new: str = ""):
+        self.new = new
+
+    def find_spec(self, name, path=None, target=None):
+        new = MOVED.get(name.removeprefix(__name__ + ".")) if name.startswith(__name__ + ".") \
+            else None
+        if new is None:
+            return None
+        new = f"{__name__}.{new}"
+        real = importlib.util.find_spec(new)
+        return _OldSpec(name, _OldName(new), origin=real.origin if real else None)
+
+    def create_module(self, spec):
+        module = importlib.import_module(self.new)
+        self.spec = module.__spec__
+        return module
+
+    def exec_module(self, module):
+        module.__spec__ = self.spec  # the import system set it to the old name's spec
+
+    def get_code(self, name):  # runpy: `python -m satmd_tools.OLD`
+        return importlib.util.find_spec(self.new).loader.get_code(self.new)
+
+
+sys.meta_path.append(_OldName())

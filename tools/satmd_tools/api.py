@@ -26,11 +26,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import executors
-from . import fastpath as _fastpath
+from .study import executors
+from .run import fastpath as _fastpath
 from . import study as study_pkg
-from . import curves as curves_mod
-from . import frm, indices, rundata, runner
+from .analysis import curves as curves_mod
+from .analysis import frm, indices, rundata
+from .run import runner
 from . import binaries
 from .binaries import EmuError
 

@@ -43,8 +43,9 @@ import time
 import tomllib
 from dataclasses import dataclass, field
 
-from . import binaries, reference
-from .study import emu
+from . import binaries
+from .analysis import reference
+from .params import emu
 from .study import store as store_mod
 
 DEFAULT_MODELS = reference.SUITE_MODELS
@@ -343,7 +344,7 @@ def run_suite(families=None, models=DEFAULT_MODELS, split: str = "all", quick: b
     (default out/suite). reuse: models whose stored runs are taken whatever rig-emu binary
     made them (their key leaves out the binary's hash: the references while only another
     law's code changes)."""
-    from .executors import Executor, make_executor
+    from .study.executors import Executor, make_executor
     from .study.evaluate import evaluate_task
     from .study.progress import Progress
     families = load_families() if families is None else families

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import time
 
-from .. import fastpath, frm, runner
+from ..run import fastpath, runner
+from ..analysis import frm
 
 
 def local_evaluate_point(model: str, params: dict) -> dict:
@@ -23,7 +24,7 @@ def local_evaluate_point(model: str, params: dict) -> dict:
 def local_evaluate_with_frm(model: str, params: dict) -> dict:
     """local_evaluate_point's indices plus "_frm": the run's FRM curve (r, f_hz, H,
     coherence as numpy arrays) for a study with [study] keep = ["frm"]."""
-    from .. import indices, rundata
+    from ..analysis import indices, rundata
     meta, cols = fastpath.run_columns(model, params)
     d = dict(indices.summarise(cols, meta))
     a = indices.analysis(cols, meta)

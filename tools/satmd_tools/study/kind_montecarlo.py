@@ -22,7 +22,7 @@ class MonteCarloSpec:
 
 
 def parse(ctx, d, spec) -> None:
-    from . import emu
+    from ..params import emu
     t = ctx.table(d, TABLE, NAME, "montecarlo.toml", KEYS)
     runs = ctx.int(("montecarlo", "runs"), t.get("runs", 100), 1)
     seed = ctx.int(("montecarlo", "seed"), t.get("seed", 0), 0)

@@ -69,7 +69,7 @@ def _num(v) -> bool:
 
 def parse_optimise(ctx, t: dict):
     """[optimise] -> OptimiseSpec (kind_optimise.py calls this; errors through ctx.fail)."""
-    from . import emu
+    from ..params import emu
     raw_method = t.get("method", "nelder-mead")
     method = METHOD_ALIASES.get(str(raw_method).lower()) if isinstance(raw_method, str) else None
     if method is None:

@@ -25,11 +25,12 @@ import time
 
 import pandas as pd
 
-from . import emu, kinds, store as store_mod
+from ..params import emu
+from . import kinds, store as store_mod
 from . import spec as spec_mod
-from .. import multirun
+from ..run import multirun
 from .evaluate import evaluate_batch_task, evaluate_task, local_evaluate_point
-from ..executors import make_executor
+from .executors import make_executor
 from .progress import Progress
 
 TIMING_COLUMNS = ("wall_s", "total_wall_s")

@@ -128,7 +128,7 @@ def parse_tol(v):
 
 def _vary_one(ctx, path, key, raw, nominal):
     """One [montecarlo.vary] entry -> {"dist", and low/high/mode/mean/sd}; errors via ctx."""
-    from . import emu
+    from ..params import emu
     shown = raw
     if isinstance(raw, (str, int, float)) and not isinstance(raw, bool):
         raw = {"tol": raw}

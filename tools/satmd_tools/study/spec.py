@@ -27,7 +27,8 @@ import re
 import tomllib
 from dataclasses import dataclass, field
 
-from . import emu, kinds
+from ..params import emu
+from . import kinds
 from .kind_montecarlo import MonteCarloSpec  # noqa: F401 (the API's names)
 from .tomllines import KeyLines
 from .vocab import INDEX_NAMES, METHODS, OptimiseSpec  # noqa: F401 (the API's names)

@@ -1,0 +1,7 @@
+"""`python -m satmd_tools.bench`."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

@@ -1,0 +1,109 @@
+"""make bench: the executor table, one 40-point study grid on every executor.
+
+bench_executor_table  fw-davbg, tmd.beta over 4 values x controller.w_per_s over 10
+                      (200 s sweeps, 40 points) through satmd_tools.study.run_study on:
+                      serial, local (process pool, 2 workers), dask (embedded LocalCluster,
+                      2 workers) and an external `dask scheduler` + two `dask worker`
+                      processes on 127.0.0.1 (--scheduler). Wall time of each (cluster
+                      start included) and whether its table's indices equal serial's.
+
+    python -m satmd_tools.bench_executors          # the table alone (a few minutes)
+
+Prints figures, asserts nothing (bench.py discovers this module). Timings depend on the
+machine's load: run it on an idle machine to compare executors.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+from . import Figure
+
+WORKERS = 2
+GRID = {"study": {"name": "executor table", "model": "fw-davbg", "kind": "grid"},
+        "set": {"excitation.duration_s": 200},
+        "grid": {"tmd.beta": {"list": [0.83, 0.86, 0.89, 0.92]},
+                 "controller.w_per_s": {"list": [0, 5, 10, 15, 20, 30, 40, 60, 80, 115]}}}
+COMPARED = ["key", "I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class ExternalCluster:
+    """`dask scheduler` + WORKERS `dask worker` processes on 127.0.0.1, no dashboards."""
+
+    def __init__(self, workers: int = WORKERS):
+        self.port = _free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        dask = os.path.join(os.path.dirname(sys.executable), "dask")
+        env = dict(os.environ)
+        tools = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        env["PYTHONPATH"] = os.pathsep.join([tools] + [p for p in env.get(
+            "PYTHONPATH", "").split(os.pathsep) if p and p != tools])
+        quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                     start_new_session=True)
+        self.procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port",
+                                        str(self.port), "--no-dashboard"], **quiet)]
+        for i in range(workers):
+            self.procs.append(subprocess.Popen(
+                [dask, "worker", self.address, "--host", "127.0.0.1", "--nworkers", "1",
+                 "--nthreads", "1", "--no-dashboard", "--name", f"w{i}"], **quiet))
+        from distributed import Client
+        with Client(self.address, timeout=60) as c:
+            c.wait_for_workers(workers, timeout=120)
+
+    def close(self):
+        for p in self.procs[::-1]:
+            p.terminate()
+        for p in self.procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def executor_table(workers: int = WORKERS):
+    """[(name, wall_s, identical to serial)] for the 40-point grid."""
+    from ..study import load, run_study
+    spec = load(GRID)
+    rows, ref = [], None
+    for name in ("serial", "local", "dask", "external"):
+        with tempfile.TemporaryDirectory(prefix="satmd-bench-ex-") as tmp:
+            t0 = time.perf_counter()
+            cluster = ExternalCluster(workers) if name == "external" else None
+            try:
+                df = run_study(spec, "dask" if cluster else name, out=tmp,
+                               workers=None if name == "serial" or cluster else workers,
+                               scheduler=cluster.address if cluster else None,
+                               progress=False)
+            finally:
+                if cluster:
+                    cluster.close()
+            wall = time.perf_counter() - t0
+        table = df[COMPARED].reset_index(drop=True)
+        if ref is None:
+            ref = table
+        rows.append((name, wall, bool(table.equals(ref))))
+    return rows
+
+
+def bench_executor_table():
+    rows = executor_table()
+    local = next(w for n, w, _ in rows if n == "local")
+    for name, wall, same in rows:
+        yield Figure(f"40-point grid, {name}", wall, "s",
+                     f"x{wall / local:.2f} of local; indices {'identical' if same else 'DIFFER'}")
+
+
+if __name__ == "__main__":
+    for f in bench_executor_table():
+        print(f.line())

@@ -1,0 +1,104 @@
+"""LCM benchmarks (discovered by satmd_tools.bench; `make bench-lcm` runs only these).
+
+* lockstep: satmd-ctrl against rig-emu over udpm in a private namespace, fw-davbg sweep:
+  simulated seconds per wall second (target >= 50x for the 500 Hz loop) and the
+  frame -> command round trip as the rig measures it;
+* real time, sample-triggered controller (satmd-ctrl --mode lockstep against the
+  free-running rig): frame -> command round trip median / p99 (target p99 < 1 ms);
+* real time, fixed-rate controller (timerfd 500 Hz, ticks phase-locked 150 us after the
+  rig's frames): the controller's period jitter p99 / max and overruns, as it reports them
+  in ctrl_status, and the frame -> command latency (150 us of it is the chosen phase);
+  and once unaligned (free-running timer: the frame waits 0..2 ms for the next tick).
+* real time under a flood of operator requests (satmd_tools.lcm_flood): the same loop
+  quiet and while ~5000 requests per second arrive; requests per second reached,
+  overruns, jitter p99 / max, fail-safe steps, requests answered / over their sender's
+  rate / dropped with a full queue.
+Figures only; the machine's load is printed beside them because it moves them a lot.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+
+from ..bus import lcm_run
+from . import Figure
+
+SWEEP_S = 100.0
+
+
+def _load():
+    try:
+        return "load avg %.1f" % os.getloadavg()[0]
+    except OSError:
+        return ""
+
+
+def _run(**kw):
+    with tempfile.TemporaryDirectory(prefix="satmd-bench-lcm-") as d:
+        return lcm_run.run_loop("fw-davbg", out_dir=d, **kw)
+
+
+def bench_lcm_lockstep():
+    """Lockstep over LCM: a fw-davbg sweep, simulated s per wall s."""
+    doc = _run(sets=[f"excitation.duration_s={SWEEP_S:g}"])
+    c = doc["counters"]["controller"]
+    ratio = doc["sim_s"] / doc["wall_s"]
+    yield Figure("lcm lockstep: simulated s per wall s", ratio, "x",
+                 f"target >= 50x: {ratio / 50:.2f} of it; {SWEEP_S:g} s sweep in "
+                 f"{doc['wall_s']:.2f} s; {_load()}")
+    yield Figure("lcm lockstep: frame->command round trip median", c["rtt_median_us"], "us")
+    yield Figure("lcm lockstep: frame->command round trip p99", c["rtt_p99_us"], "us")
+    yield Figure("lcm lockstep: timeouts", c["timeouts"], "", "must be 0")
+
+
+def bench_lcm_realtime_latency():
+    """Real time, controller stepping on each frame: round trip as the rig measures it."""
+    doc = _run(sets=["excitation.duration_s=10"], realtime=True, ctrl_args=["--mode=lockstep"])
+    c = doc["counters"]["controller"]
+    yield Figure("lcm real time: round trip median", c["rtt_median_us"], "us",
+                 f"{int(c['rtt_samples'])} frames; {_load()}")
+    yield Figure("lcm real time: round trip p99", c["rtt_p99_us"], "us",
+                 f"target < 1000 us: {'met' if c['rtt_p99_us'] < 1000 else 'NOT met'}")
+    yield Figure("lcm real time: round trip max", c["rtt_max_us"], "us")
+    yield Figure("lcm real time: rig steps late (> 1 step)", c["late_steps"], "",
+                 f"of {int(doc['counters']['steps'])}; max lag {c['max_lag_us']:.0f} us")
+
+
+def bench_lcm_fixed_rate_jitter():
+    """Real time, controller on its own 500 Hz timerfd: its period jitter."""
+    doc = _run(sets=["excitation.duration_s=10"], realtime=True)
+    c = doc["counters"]["controller"]
+    yield Figure("lcm fixed-rate ctrl: period jitter p99", c["ctrl_jitter_p99_us"], "us",
+                 f"{_load()}; {doc['controller'].split(';')[-1].strip()}")
+    yield Figure("lcm fixed-rate ctrl: period jitter max", c["ctrl_jitter_max_us"], "us")
+    yield Figure("lcm fixed-rate ctrl: overruns", c["ctrl_overruns"], "",
+                 "late ticks + missed timer expirations")
+    yield Figure("lcm fixed-rate ctrl: frame->command median", c["rtt_median_us"], "us",
+                 "includes the 150 us tick phase")
+    yield Figure("lcm fixed-rate ctrl: frame->command p99", c["rtt_p99_us"], "us")
+    doc = _run(sets=["excitation.duration_s=5"], realtime=True, ctrl_args=["--align-us=0"])
+    c = doc["counters"]["controller"]
+    yield Figure("lcm fixed-rate ctrl, timer unaligned: frame->command median",
+                 c["rtt_median_us"], "us", "the frame waits for the next tick (0..2 ms)")
+    yield Figure("lcm fixed-rate ctrl, timer unaligned: period jitter p99",
+                 c["ctrl_jitter_p99_us"], "us")
+
+
+def bench_lcm_request_flood():
+    """Real time, fixed rate: the loop quiet and under a flood of requests (8 s each)."""
+    from ..bus import lcm_flood
+    with tempfile.TemporaryDirectory(prefix="satmd-bench-flood-") as d:
+        r = lcm_flood.run_flood(d, seconds=8.0, rate=5000.0)
+    q, f = r["quiet"], r["flood"]
+    yield Figure("lcm flood: requests per second sent", f["sent_per_s"], "/s",
+                 f"{f['sent']} requests; {_load()}")
+    for key, name, unit in (("overruns", "overruns", ""), ("jitter_p99_us", "jitter p99", "us"),
+                            ("jitter_max_us", "jitter max", "us"),
+                            ("steps_failsafe", "fail-safe steps", "")):
+        yield Figure(f"lcm flood: {name}", f[key], unit, f"quiet run: {q[key]:g}")
+    books = (f["served"] or 0) + f["requests_limited"] + f["requests_dropped"]
+    yield Figure("lcm flood: requests served (answered)", f["served"], "",
+                 f"answers seen {f['answered']}; over their sender's rate "
+                 f"{f['requests_limited']}, queue full {f['requests_dropped']}; "
+                 f"{f['sent'] - books} of {f['sent']} never reached the controller")

@@ -1,0 +1,192 @@
+"""make bench: the multi-run fast path (vector lanes in rig-emu serve, satmd_tools.multirun)
+against today's path, in one run. Prints figures and ratios, asserts nothing.
+
+bench_lanes_grid      the 200-point beta x w grid of fw-davbg (200 s sweeps) in batches of 4
+                      on 2 processes, each chirp analysed in rig-emu serve (no series sent),
+                      against the same lanes with the series and numpy's analysis (the path
+                      before the worker's own analysis) on every 5th point: wall, sweeps/s,
+                      CPU per sweep of every process, and the indices agree to 1e-12
+bench_cli_sweep       ./satmd sweep of 16 points, process start included: worker vs single runs
+bench_montecarlo      1000-run Monte Carlo of the product model (fw-auto) through api.study
+                      (local executor, 2 workers), and the single-run path on 40 of its runs
+The machine is shared: wall figures move with its load, CPU per sweep much less.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from .. import binaries
+from ..run import fastpath, multirun
+from . import Figure
+from .bench_study import MODEL, WORKERS, _proc_cpu_s, grid_points
+
+TARGET_GRID_S = 7.0
+TARGET_CPU_PER_SWEEP_S = 0.06
+TARGET_SWEEP16_S = 1.0
+TARGET_MC_S = 40.0
+
+
+def _cpu_of_worker(fn, arg):
+    """fn(arg) and the CPU it took in this process and in its rig-emu serve."""
+    w = fastpath.worker()
+    if not w.alive():
+        w._start()
+    c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
+    r = fn(arg)
+    return r, time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0
+
+
+def _batch(plist):
+    res = fastpath.evaluate_batch(MODEL, plist)
+    return [(d["I1"], d["I2"]) for d in res]
+
+
+def _batch_numpy(plist):
+    """The lanes with the series over the pipe and numpy's analysis (before the worker's)."""
+    items = [{"model": MODEL, "sets": binaries.set_args(p)} for p in plist]
+    res = fastpath.worker().request_batch(items, fastpath.NEEDED)
+    return [(d["I1"], d["I2"]) for d in (fastpath.summarise(c, m) for m, c in res)]
+
+
+def _lanes_chunk(plist):
+    return _cpu_of_worker(_batch, plist)
+
+
+def _numpy_chunk(plist):
+    return _cpu_of_worker(_batch_numpy, plist)
+
+
+def _grid(fn, jobs):
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=WORKERS) as ex:
+        out = list(ex.map(fn, jobs))
+    return out, time.perf_counter() - t0
+
+
+def _close(a, b, rel=1e-12):
+    return all(abs(x - y) <= rel * abs(y) for x, y in zip(a, b))
+
+
+def bench_lanes_grid():
+    """200-point grid of fw-davbg: lanes + the worker's analysis vs lanes + numpy's."""
+    pts = grid_points()
+    new, wall = _grid(_lanes_chunk, [pts[a:b] for a, b in multirun.chunks(len(pts), WORKERS)])
+    vals = [v for r, _ in new for v in r]
+    cpu = sum(c for _, c in new) / len(pts)
+    sample = list(range(0, len(pts), 5))
+    spts = [pts[j] for j in sample]
+    old, wall_old = _grid(_numpy_chunk, [spts[a:b] for a, b in multirun.chunks(len(spts), WORKERS)])
+    old_vals = [v for r, _ in old for v in r]
+    same = all(_close(vals[j], old_vals[n]) for n, j in enumerate(sample))
+    cpu_old = sum(c for _, c in old) / len(sample)
+    rate, rate_old = len(pts) / wall, len(sample) / wall_old
+    yield Figure("lanes grid: 200 points, 4 lanes, 2 processes", wall, "s",
+                 f"target <= {TARGET_GRID_S:g} s: {'met' if wall <= TARGET_GRID_S else 'NOT met'}"
+                 f" (ratio {wall / TARGET_GRID_S:.2f})")
+    yield Figure("lanes grid: sweeps per second", rate, "1/s",
+                 f"target >= 30; lanes + numpy {rate_old:.2f} 1/s ({len(sample)} of the points): "
+                 f"x{rate / rate_old:.2f}")
+    yield Figure("lanes grid: CPU per sweep, every process", cpu, "s",
+                 f"target <= {TARGET_CPU_PER_SWEEP_S:g} (ratio {cpu / TARGET_CPU_PER_SWEEP_S:.2f}); "
+                 f"lanes + numpy {cpu_old:.3f} s: x{cpu_old / cpu:.2f} less")
+    yield Figure("lanes grid: 2-core ceiling from CPU per sweep", 2.0 / cpu, "1/s",
+                 f"200 points in {len(pts) * cpu / 2:.1f} s on an otherwise idle machine")
+    yield Figure("lanes grid: I1, I2 of the worker's analysis = numpy's", str(same), "",
+                 f"{len(sample)} common points, to 1e-12 relative")
+
+
+SWEEP_VALUES = ["0", "2", "4", "6", "8", "10", "12", "15", "20", "25", "30", "40", "60", "80",
+                "100", "115"]
+
+
+def _sweep(env):
+    cmd = [os.path.join(binaries.ROOT, "satmd"), "sweep", "controller.w_per_s", *SWEEP_VALUES,
+           "--model", MODEL, "--json"]
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, **env),
+                       timeout=600)
+    wall = time.perf_counter() - t0
+    cpu = os.times()
+    return wall, p.stdout.splitlines()[-1] if p.stdout else p.stderr, cpu
+
+
+def bench_cli_sweep():
+    """./satmd sweep of 16 fw-davbg points (200 s each), process start included."""
+    t0 = os.times()
+    wall, out, t1 = _sweep({})
+    cpu = t1.children_user + t1.children_system - t0.children_user - t0.children_system
+    wall_old, out_old, t2 = _sweep({"SATMD_MULTIRUN": "off"})
+    cpu_old = t2.children_user + t2.children_system - t1.children_user - t1.children_system
+    import json
+    try:
+        rows, rows_old = json.loads(out)["rows"], json.loads(out_old)["rows"]
+        same = len(rows) == len(rows_old) == len(SWEEP_VALUES) and all(
+            a["value"] == b["value"] and _close((a["I1"], a["I2"], a["r_peak"]),
+                                                (b["I1"], b["I2"], b["r_peak"]))
+            for a, b in zip(rows, rows_old))
+    except (ValueError, KeyError, TypeError):
+        same = f"no JSON: {out[:80]!r}"
+    yield Figure("./satmd sweep, 16 points: worker + lanes", wall, "s",
+                 f"target <= {TARGET_SWEEP16_S:g} s on an idle machine; CPU {cpu:.2f} s, every "
+                 f"process (2-core floor {cpu / 2:.2f} s)")
+    yield Figure("./satmd sweep, 16 points: single runs (before)", wall_old, "s",
+                 f"x{wall_old / wall:.2f}; CPU {cpu_old:.2f} s (x{cpu_old / max(cpu, 1e-9):.2f})")
+    yield Figure("./satmd sweep: rows equal (to 1e-12 relative)", str(same), "")
+
+
+MC_RUNS = 1000
+
+
+def mc_spec(runs=MC_RUNS):
+    return {"study": {"name": "product monte carlo", "model": "fw-auto", "kind": "montecarlo",
+                      "indices": ["I1", "I2"]},
+            "montecarlo": {"runs": runs, "seed": 7,
+                           "vary": {"damper.f_max": {"tol": 0.2}, "damper.sigma0": {"tol": 0.5},
+                                    "primary.zeta": {"tol": 0.5}, "sim.seed": {"dist": "seed"}}}}
+
+
+def _single(params):
+    d = fastpath.evaluate_indices_single("fw-auto", params)
+    return d["I1"], d["I2"]
+
+
+def bench_montecarlo():
+    """1000 runs of fw-auto under tolerances through api.study, vs the single-run path."""
+    import tempfile
+
+    from .. import api
+    with tempfile.TemporaryDirectory(prefix="satmd-bench-mc-") as tmp:
+        t0 = time.perf_counter()
+        c0 = os.times()
+        df = api.study(mc_spec(), executor="local", workers=WORKERS, out=tmp, progress=False)
+        wall = time.perf_counter() - t0
+        c1 = os.times()
+    cpu = (c1.user + c1.system + c1.children_user + c1.children_system
+           - c0.user - c0.system - c0.children_user - c0.children_system)
+    keys = [k for k in ("damper.f_max", "damper.sigma0", "primary.zeta", "sim.seed")]
+    sample = list(range(0, len(df), max(1, len(df) // 40)))[:40]
+    pts = [{k: (int(df[k].iloc[i]) if k == "sim.seed" else float(df[k].iloc[i])) for k in keys}
+           for i in sample]
+    with ProcessPoolExecutor(max_workers=WORKERS) as ex:
+        t1 = time.perf_counter()
+        single = list(ex.map(_single, pts))
+        wall_single = time.perf_counter() - t1
+    same = all(_close((df["I1"].iloc[i], df["I2"].iloc[i]), single[n]) for n, i in enumerate(sample))
+    i1 = df["I1"].to_numpy(float)
+    yield Figure(f"monte carlo: {len(df)} runs of fw-auto, lanes, 2 workers", wall, "s",
+                 f"target <= {TARGET_MC_S:g} s: {'met' if wall <= TARGET_MC_S else 'NOT met'}; "
+                 f"CPU of this process, its pool and their rig-emu workers {cpu:.1f} s "
+                 f"({cpu / max(1, len(df)):.3f} s per run, 2-core floor {cpu / 2:.1f} s)")
+    yield Figure(f"monte carlo: single-run path, {len(sample)} of the runs", wall_single, "s",
+                 f"1000 would take {wall_single * len(df) / len(sample):.0f} s: "
+                 f"x{wall_single * len(df) / len(sample) / wall:.2f}")
+    yield Figure(f"monte carlo: those {len(sample)} runs equal on both paths (1e-12)", str(same), "",
+                 f"I1 mean {np.mean(i1):.4f}, sd {np.std(i1):.4f}, 5-95 % "
+                 f"{np.percentile(i1, 5):.3f}-{np.percentile(i1, 95):.3f}; "
+                 f"errors {int(df['error'].notna().sum())}")

@@ -1,0 +1,184 @@
+"""The closed loop's three processes, started and torn down in one place: satmd-logger,
+satmd-ctrl and rig-emu (lcm_run over LCM, live_can over SocketCAN; soak starts its own
+controller and rig with the same pieces).
+
+    ran = run_three(logger_argv, ctrl_argv, rig_argv, what="over CAN")
+    ran.doc          rig-emu's run JSON (its last stdout line)
+    ran.ctrl_err     satmd-ctrl's stderr, ran.ctrl_out its stdout ("" unless asked for)
+
+Start order: logger, controller, 0.3 s for both to be on the bus (rig-emu waits for the
+controller itself), then the rig. The children's stdout and stderr go to files, never to
+a pipe read only at the end (a full pipe blocks its writer: a controller blocked on stderr
+stops answering); only rig-emu's, which ends when it does, is a pipe. Every child gets
+PR_SET_PDEATHSIG, so none outlives an interrupted launcher. Teardown, whatever happened:
+rig and controller SIGTERM, 0.3 s for the last messages to reach the logger, the logger
+SIGINT; each one SIGKILLed after 5 s, and waited for: when run_three returns or raises,
+no child of it runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+
+from .. import binaries
+
+SETTLE_S = 0.3     # logger subscribed and controller on the bus before the rig starts
+
+
+class LoopError(RuntimeError):
+    """A process of the loop failed; the message says which and why."""
+
+
+def ctl_config(model, sets=(), config=None):
+    """('sampled'|'continuous', ['--set', 'k=v', ...]) for satmd-ctrl, from rig-emu."""
+    p = binaries.rig_emu(["ctl-config", *binaries.emu_args(model, sets, config)], timeout_s=30)
+    mode, args = "sampled", []
+    for ln in p.stdout.splitlines():
+        ln = ln.strip()
+        if ln.startswith("# controller.mode="):
+            mode = ln.split("=", 1)[1]
+        elif ln and not ln.startswith("#"):
+            args += ["--set", ln]
+    return mode, args
+
+
+def controller_sets(model, sets, ctrl_args, config=None, over="as a separate process"):
+    """satmd-ctrl's --set arguments for the model (none when it boots a stored
+    configuration, which boots as it was saved); LoopError for a continuous controller."""
+    mode, ctl_sets = ctl_config(model, sets, config)
+    from ..params.ctrl_store import boots_stored
+    if mode != "sampled":
+        raise LoopError(f"model '{model}' has a continuous controller (evaluated at the "
+                        f"integration rate): it cannot run {over}")
+    return [] if boots_stored(ctrl_args) else ctl_sets
+
+
+_rt = None
+
+
+def rt_prefix(prio: int) -> list:
+    """["chrt", "-f", prio] when SCHED_FIFO is permitted here (SATMD_LCM_RT=0: never), else []."""
+    global _rt
+    if os.environ.get("SATMD_LCM_RT", "1") == "0":
+        return []
+    if _rt is None:
+        try:
+            _rt = subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode == 0
+        except OSError:
+            _rt = False
+    return ["chrt", "-f", str(prio)] if _rt else []
+
+
+def pin(role: str) -> list:
+    """CPU placement: rig and controller share one CPU, the logger gets another.
+
+    A lockstep round trip is two wake-ups (rig and controller read the udpm socket
+    themselves, not through liblcm's receive thread and pipe); on this VM a wake-up on
+    the same CPU is a context switch, across CPUs an inter-processor interrupt: measured
+    78x vs 54x real time (round trip 17 vs 30 us; with liblcm's receive path 62 vs
+    114 us). The logger never sleeps on the socket (it drains it every millisecond), so
+    the loop's sends raise no interrupt on its CPU. SATMD_LCM_PIN=0 turns placement off."""
+    n = os.cpu_count() or 1
+    if n < 2 or os.environ.get("SATMD_LCM_PIN", "1") == "0" or shutil.which("taskset") is None:
+        return []
+    return ["taskset", "-c", str(n - 1 if role == "loop" else 0)]
+
+
+def die_with_parent():
+    """preexec_fn: SIGTERM the child when this launcher dies, so no loop process outlives
+    an interrupted run (Linux PR_SET_PDEATHSIG)."""
+    import ctypes
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def stop(p, sig, timeout_s=5.0):
+    """Signal a child and wait for it; SIGKILL when it has not ended after timeout_s."""
+    if p is None or p.poll() is not None:
+        return
+    p.send_signal(sig)
+    try:
+        p.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+
+
+def start(argv, stdout=subprocess.DEVNULL, stderr=None, **kw):
+    """One child of the loop: dies with this process (PR_SET_PDEATHSIG)."""
+    return subprocess.Popen(argv, stdout=stdout, stderr=stderr, preexec_fn=die_with_parent, **kw)
+
+
+@dataclass
+class Ran:
+    doc: dict
+    ctrl_err: str
+    ctrl_out: str
+    ctrl_status: int | None
+
+
+def _error_of(err: str, status: int) -> str:
+    msg = [ln for ln in err.splitlines() if ln.startswith("rig-emu: error")]
+    return msg[-1] if msg else f"rig-emu exited {status}: {err.strip()[-400:]}"
+
+
+def run_three(logger_argv, ctrl_argv, rig_argv, *, ctrl_err_path=None, ctrl_stdout=False,
+              started=None, where="") -> Ran:
+    """Run the loop to the rig's end (module docstring). ctrl_err_path: satmd-ctrl's stderr
+    into that file (kept), else a temporary one; ctrl_stdout: keep its stdout too.
+    started(): called once the rig runs; what it returns is called after the rig ended
+    well. where: appended to a rig failure's message (e.g. where the controller's log is)."""
+    for exe in (binaries.satmd_ctrl_path(), binaries.rig_emu_path(), binaries.logger_path()):
+        if not os.access(exe, os.X_OK):
+            raise LoopError(f"'{exe}' not found (run `make build`)")
+    procs = {}
+    logger_err, ctrl_out_f = binaries.spool(), binaries.spool() if ctrl_stdout else None
+    ctrl_err_f = open(ctrl_err_path, "w+") if ctrl_err_path else binaries.spool()
+    try:
+        procs["logger"] = start(logger_argv, stderr=logger_err)
+        procs["ctrl"] = start(ctrl_argv, stdout=ctrl_out_f or subprocess.DEVNULL,
+                              stderr=ctrl_err_f)
+        time.sleep(SETTLE_S)
+        for name, p, f in (("satmd-logger", procs["logger"], logger_err),
+                           ("satmd-ctrl", procs["ctrl"], ctrl_err_f)):
+            if p.poll() is not None:
+                raise LoopError(f"{name} exited: {binaries.spooled(f).strip()[-400:]}")
+        procs["rig"] = start(rig_argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+        after = started() if started else None
+        out, err = procs["rig"].communicate(timeout=binaries.RUN_TIMEOUT_S)
+        if after:
+            after()
+        if procs["rig"].returncode != 0:
+            raise LoopError(_error_of(err, procs["rig"].returncode) + where)
+        doc = json.loads([ln for ln in out.splitlines() if ln.strip()][-1])
+    finally:
+        stop(procs.get("rig"), signal.SIGTERM)
+        stop(procs.get("ctrl"), signal.SIGTERM)
+        time.sleep(SETTLE_S)  # the last messages reach the logger
+        stop(procs.get("logger"), signal.SIGINT)
+        running = [f"{n} (pid {p.pid})" for n, p in procs.items() if p.poll() is None]
+        if running:  # stop() waits for each one: this is a bug, not a slow child
+            raise LoopError(f"still running after the teardown: {', '.join(running)}")
+    logger = procs["logger"]
+    if logger.returncode != 0:  # a write error (disk full ...): the log is incomplete
+        msg = [ln for ln in binaries.spooled(logger_err).splitlines() if "error" in ln]
+        raise LoopError(msg[-1] if msg else f"satmd-logger exited {logger.returncode}")
+    ran = Ran(doc, binaries.spooled(ctrl_err_f), binaries.spooled(ctrl_out_f),
+              procs["ctrl"].returncode)
+    ctrl_err_f.close()
+    return ran
+
+
+def controller_summary(ctrl_err: str) -> str:
+    """satmd-ctrl's exit summary line ("... stopped ..."), else the end of its stderr."""
+    summary = [ln for ln in ctrl_err.splitlines() if "stopped" in ln]
+    return summary[-1] if summary else ctrl_err.strip()[-400:]

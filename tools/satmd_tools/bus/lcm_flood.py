@@ -1,0 +1,180 @@
+"""A real-time loop under a flood of operator requests, against the same loop without.
+
+    python -m satmd_tools.lcm_flood OUT_DIR [SECONDS] [RATE]   (inside a private namespace)
+    run_flood(out_dir, seconds, rate) -> dict                   (enters one itself)
+
+Runs the fw-davbg loop over LCM in real time (rig-emu --realtime, satmd-ctrl fixed rate,
+500 Hz) twice in this process: once quiet, once while a flooder publishes RATE requests
+per second (default 5000) from sender ids -1 .. 15 in turn: configuration reads, refused
+configuration writes and refused LOADs (writes are off; --config-file given), and refused
+ctrl_params. Prints one JSON object: for each run the loop's figures (overruns, jitter
+p99 / max, fail-safe steps, steps without a controller, controller losses: the rig's
+and the controller's own counts) and, for the flood, requests sent, answers seen, the
+controller's counts of requests over their sender's rate and dropped with a full queue.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import sys
+import threading
+import time
+
+from . import lcm_netns, lcm_run
+from ..analysis import lcmlog
+
+RATE_HZ = 500.0
+FIRST_ID = 1 << 40
+
+
+@functools.lru_cache(maxsize=None)
+def _types():
+    return lcmlog.lcm_types("ctrl_config_ack", "ctrl_config_req", "ctrl_params", "ctrl_status")
+
+
+class Bus:
+    """Status and answers, on a thread of its own."""
+
+    def __init__(self):
+        import lcm
+        self.lc = lcm.LCM(os.environ.get("LCM_DEFAULT_URL", lcm_netns.URL))
+        self.status = None
+        self.acks = set()
+        self.stop = threading.Event()
+        self.lc.subscribe("SATMD_STATUS", self._on_status)
+        self.lc.subscribe("SATMD_CONFIG_ACK", self._on_ack).set_queue_capacity(100000)
+        self.t = threading.Thread(target=self._run, daemon=True)
+        self.t.start()
+
+    def _on_status(self, _c, d):
+        self.status = _types()[3].decode(d)
+
+    def _on_ack(self, _c, d):
+        a = _types()[0].decode(d)
+        if a.request_id >= FIRST_ID:
+            self.acks.add(a.request_id)
+
+    def _run(self):
+        while not self.stop.is_set():
+            self.lc.handle_timeout(20)
+
+
+def flooder(bus, done, sent, seconds, rate):
+    """rate requests per second in batches every 5 ms, from the loop's first steps
+    until 1.5 s before its end."""
+    import lcm
+    _, ctrl_config_req, ctrl_params, _ = _types()
+    lc = lcm.LCM(os.environ.get("LCM_DEFAULT_URL", lcm_netns.URL))
+    # from the loop's first steps (the rig has started: an older build, whose idle
+    # heartbeat a flood silences, is then measured too)
+    while (bus.status is None or bus.status.step < 1) and not done.is_set():
+        time.sleep(0.005)
+    t0 = time.monotonic()
+    rid = FIRST_ID
+    # by the wall clock (statuses may reach this busy process late): the loop starts
+    # after the controller's first status and runs `seconds`
+    end = t0 + seconds - 1.5
+    k = 0
+    while not done.is_set() and time.monotonic() < end:
+        due = int((time.monotonic() - t0) * rate) - (rid - FIRST_ID)
+        for _ in range(max(0, due)):
+            sender = (k % 17) - 1
+            kind = k % 4
+            k += 1
+            if kind == 3:
+                p = ctrl_params()
+                p.utime, p.request_id, p.sender_id, p.mask, p.w_per_s = 0, rid, sender, 2, 1.0
+                lc.publish("SATMD_PARAMS", p.encode())
+            else:
+                q = ctrl_config_req()
+                q.utime, q.request_id, q.sender_id = 0, rid, sender
+                q.op, q.key, q.value = ((0, "w_per_s", 0.0), (1, "w_per_s", 1.0),
+                                        (3, "", 0.0))[kind]
+                lc.publish("SATMD_CONFIG", q.encode())
+            rid += 1
+        time.sleep(0.005)
+    sent["n"] = rid - FIRST_ID
+    sent["s"] = time.monotonic() - t0
+
+
+def stalls(log_path: str, rate_hz: float = RATE_HZ, min_periods: float = 3.0) -> list:
+    """The loop's stalls as the log holds them: gaps between consecutive damper commands
+    (their publish times) of more than min_periods periods, in ms, longest first."""
+    import lcm
+    damper_cmd, = lcmlog.lcm_types("damper_cmd")
+    t = [damper_cmd.decode(e.data).utime for e in lcm.EventLog(log_path, "r")
+         if e.channel == "SATMD_CMD"]
+    gaps = [(b - a) / 1e3 for a, b in zip(t, t[1:]) if b - a > min_periods * 1e6 / rate_hz]
+    return sorted(gaps, reverse=True)
+
+
+def _one(out_dir, seconds, rate, flood):
+    bus = Bus()
+    done, sent = threading.Event(), {"n": 0, "s": 0.0}
+    ft = threading.Thread(target=flooder, args=(bus, done, sent, seconds, rate),
+                          daemon=True) if flood else None
+    if ft:
+        ft.start()
+    out = os.path.join(out_dir, "flood" if flood else "quiet")
+    doc = lcm_run.run_loop("fw-davbg", sets=[f"excitation.duration_s={seconds:g}"],
+                           out_dir=out, realtime=True,
+                           ctrl_args=[f"--config-file={os.path.join(out, 'cfg.blk')}"])
+    done.set()
+    if ft:
+        ft.join()
+    time.sleep(0.2)
+    bus.stop.set()
+    bus.t.join()
+    c = doc["counters"]["controller"]
+    st = bus.status
+    r = {"overruns": c["ctrl_overruns"], "jitter_p99_us": c["ctrl_jitter_p99_us"],
+         "jitter_max_us": c["ctrl_jitter_max_us"], "steps": c["ctrl_steps"],
+         "steps_failsafe": st.steps_failsafe if st else None,
+         "steps_without_controller": c["steps_without_controller"],
+         "controller_losses": c["controller_losses"],
+         "commands_applied": c["commands_applied"], "frames": doc["counters"]["frames"],
+         "controller": doc["controller"]}
+    gaps = stalls(os.path.join(out, "fw-davbg.lcm"))
+    # periods lost in the longest stall: one stall of the whole machine (a hypervisor, the
+    # kernel's real-time throttling) costs many overruns at once, a starved loop many stalls
+    r.update(stalls=len(gaps), stall_max_ms=gaps[0] if gaps else 0.0,
+             stall_second_ms=gaps[1] if len(gaps) > 1 else 0.0,
+             overruns_in_longest_stall=max(0, round(gaps[0] * RATE_HZ / 1e3) - 1) if gaps else 0)
+    if flood:
+        import re
+        m = re.search(r"requests (\d+) served", doc["controller"] or "")
+        r.update(sent=sent["n"], sent_per_s=sent["n"] / max(sent["s"], 1e-9),
+                 answered=len(bus.acks),  # as this (busy) process saw them
+                 served=int(m.group(1)) if m else None,  # as the controller counted them
+                 **{k: getattr(st, k, None) for k in (  # None: a build without them
+                     "requests_limited", "requests_dropped", "requests_deferred",
+                     "log_dropped")})
+    return r
+
+
+def run_flood(out_dir: str, seconds: float = 8.0, rate: float = 5000.0) -> dict:
+    """Both runs, the quiet one first; in a fresh namespace unless already in one."""
+    if lcm_netns.inside():
+        return {"seconds": seconds, "rate": rate,
+                "quiet": _one(out_dir, seconds, rate, False),
+                "flood": _one(out_dir, seconds, rate, True)}
+    p = lcm_netns.run([sys.executable, "-m", "satmd_tools.lcm_flood", out_dir, str(seconds),
+                       str(rate)], capture_output=True, text=True, timeout=60 + 4 * seconds)
+    lines = [ln for ln in p.stdout.splitlines() if ln.strip()]
+    if p.returncode != 0 or not lines:
+        raise lcm_run.LoopError((p.stderr.strip().splitlines() or [f"exit {p.returncode}"])[-1])
+    return json.loads(lines[-1])
+
+
+def main(argv=None) -> int:
+    a = sys.argv[1:] if argv is None else argv
+    seconds = float(a[1]) if len(a) > 1 else 8.0
+    rate = float(a[2]) if len(a) > 2 else 5000.0
+    print(json.dumps(run_flood(a[0], seconds, rate)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,98 @@
+"""./satmd: evaluate, sweep, analyse and list (tools/README.md).
+
+    satmd eval [--model NAME] [--config FILE.toml] [--set KEY=VALUE]... [--json]
+    satmd run-all --out DIR [--models M ...] [--transport inproc|lcm]
+    satmd sweep KEY V1 V2 ... [--model NAME]
+    satmd study FILE.toml [--out DIR] [--executor dask|local|serial] [--workers N] [--csv]
+    satmd analyze LOG [LOG ...] [--json] [--plot PNG]
+    satmd plot RUN [RUN ...] --out PNG
+    satmd set KEY=VALUE ...  (online, over LCM)
+    satmd params [--json] | satmd models [--json]
+
+Exit status: 0 success, 2 bad input (one line on stderr naming what), 1 other failure.
+The subcommands live in cli_runs (eval, run-all, sweep), cli_analyze (analyze, plot) and
+lcm_set (set); this module only puts the parser together and maps errors to exit codes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .cli_args import PROG, Parser, UsageError
+
+# the multi-run commands (the fast path): their parser alone is built for them, so ./satmd
+# sweep does not import the modules of the other commands (LCM, CAN, the dashboard, the
+# study and suite layers); every other command line gets the whole parser
+RUN_COMMANDS = ("eval", "run-all", "sweep")
+
+
+def cmd_passthrough(args) -> int:
+    from ..run import runner
+    p = runner.rig_emu([args.cmd] + (["--json"] if args.json else []))
+    sys.stdout.write(p.stdout)
+    return 0
+
+
+def _command(argv) -> str | None:
+    """The subcommand of argv (its first word), or None when an option comes first."""
+    argv = sys.argv[1:] if argv is None else argv
+    return argv[0] if argv and not argv[0].startswith("-") else None
+
+
+def make_parser(command: str | None = None) -> argparse.ArgumentParser:
+    from . import cli_runs
+    ap = Parser(prog=PROG, description="satmd: evaluate the semi-active TMD against the "
+                                       "thesis's indices I1/I2 (see tools/README.md)")
+    sub = ap.add_subparsers(dest="cmd", metavar="COMMAND", required=True, parser_class=Parser)
+    cli_runs.add_parsers(sub)
+    if command in RUN_COMMANDS:
+        return ap
+    from ..live import can_config, lcm_config, lcm_set
+    from . import cli_analyze, cli_study, cli_suite
+    from .. import live
+    cli_analyze.add_parsers(sub)
+    cli_study.add_parser(sub)  # `study`: grids, optimisations, Monte Carlo
+    cli_suite.add_parser(sub)  # `suite`: the scenario suite, every model side by side
+    lcm_set.add_parser(sub)  # `set`: online parameters over LCM
+    live.add_parsers(sub)  # `live`, `log`: a real-time loop to tune by hand
+    lcm_config.add_parser(sub)  # `config`: the controller's whole configuration over LCM
+    from ..live import dashboard
+    dashboard.add_parser(sub)  # `dashboard`: the live loop in a browser (127.0.0.1)
+    can_config.extend(sub)  # `config --can IFACE`, `set --can IFACE`: the same over CAN
+    for name in ("params", "models"):
+        p = sub.add_parser(name, help=f"list the emulator's {name} (rig-emu {name})")
+        p.add_argument("--json", action="store_true")
+        p.set_defaults(fn=cmd_passthrough)
+    return ap
+
+
+def main(argv=None) -> int:
+    try:
+        args = make_parser(_command(argv)).parse_args(argv)
+        return args.fn(args)
+    except UsageError as e:
+        print(str(e), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    except Exception as e:
+        from ..analysis import frm, rundata
+        from ..run import runner  # already imported by any command that raises these
+        if isinstance(e, runner.EmuError):
+            print(str(e), file=sys.stderr)
+            return 2 if e.status == 2 else 1
+        if isinstance(e, (frm.AnalysisError, rundata.RunDataError)):
+            print(f"{PROG}: error: {e}", file=sys.stderr)
+            return 2
+        if isinstance(e, BrokenPipeError):
+            return 0
+        if isinstance(e, OSError):  # a write error (disk full, read-only, ...): the output is incomplete
+            where = f"'{e.filename}'" if e.filename else "output"
+            print(f"{PROG}: error: cannot write {where}: {e.strerror or e}", file=sys.stderr)
+            return 1
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

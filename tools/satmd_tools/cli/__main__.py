@@ -1,0 +1,7 @@
+"""`python -m satmd_tools.cli`."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

@@ -1,0 +1,575 @@
+"""The dashboard's bridge: runs inside the live loop's namespace, talks to the loop over its
+LCM (and CAN, for a `live --can` loop), and to the dashboard's web server over its own
+stdin / stdout, one JSON object per line (satmd_tools.dashboard starts it with `ip netns
+exec`; nothing of the namespace's multicast leaves it, and the web server outside binds
+127.0.0.1 only).
+
+    python -m satmd_tools.dash_bridge [--can IFACE] [--sender ID] [--span S]
+
+Out (stdout), at most every 50 ms:
+    {"ev": "samples", "t": [...], "x_um": [...], "a_mps2": [...], "cmd_V": [...], "on_pct": [...]}
+    {"ev": "status", ...ctrl_status: law, w_per_s, auto_f_hz, auto_w_per_s, counters}
+    {"ev": "span", ...the figures `analyze --follow` prints for one span}
+    {"ev": "spectrum", "f_hz": [...], "x_asd": [...], "frm_f_hz": [...], "frm": [...]}
+    {"ev": "change", key, old, new, sender, request_id, step, source}
+    {"ev": "ack", "cmd": id, ...the controller's answer (lcm_config.ack_dict), "ms": latency}
+    {"ev": "config", "entries": [{key, value, unit, ...}], "pending": bool, "ms": ...}
+In (stdin): {"cmd": id, "op": "get"|"set"|"save"|"load"|"defaults"|"reinit"|"rearm",
+             "key": KEY, "value": V} ("get" without a key: the whole table).
+Requests are sent as the authorised sender (--sender, $SATMD_SENDER or 1), one at a time,
+from a worker thread: the telemetry never waits for an answer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import math
+import os
+import queue
+import select
+import sys
+import threading
+import time
+
+import numpy as np
+
+from . import lcm_follow
+from ..analysis import lcmlog
+from ..params import paramtable
+from ..analysis.frm import welch_densities
+
+PLOT_HZ = 250.0      # samples per second sent for the scrolling plots
+FLUSH_S = 0.05       # 20 updates a second
+ON_WINDOW_S = 0.5    # the ON share: fraction of the last 0.5 s commanded above 5 V
+
+
+class Out:
+    """One JSON line per event on stdout, from any thread."""
+
+    def __init__(self, fh=sys.stdout):
+        self.fh, self.lock = fh, threading.Lock()
+
+    def __call__(self, **ev):
+        line = json.dumps(ev, allow_nan=False, default=float)
+        with self.lock:
+            try:
+                self.fh.write(line + "\n")
+                self.fh.flush()
+            except OSError:  # a broken pipe, or a reset connection (--serve-bridge)
+                os._exit(0)  # the server is gone
+
+
+def _clean(v):
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def spectrum(t, x, force, k_Npm=None):
+    """Amplitude spectral density of x [um/sqrt(Hz)] and, where the force has power, the
+    frequency response |X/F| (normalised by k when known) of one span."""
+    if len(t) < 64:
+        return None
+    fs = (len(t) - 1) / (t[-1] - t[0])
+    n = int(min(len(t), 2 ** int(math.log2(len(t)))))
+    nseg = min(n, 4096)
+    # one pass over the segments for the three spectra (numpy only: the bridge runs where
+    # scipy is not, the test VM's guest)
+    f, pff, pxx, pfx = welch_densities(force, x, fs, nseg)
+    keep = (f > 0) & (f <= 100.0)
+    sel = keep & (pff > 5e-2 * pff.max()) if pff.max() > 0 else keep & False
+    h = np.abs(pfx[sel] / pff[sel]) * (k_Npm or 1.0)
+    return {"f_hz": f[keep].round(3).tolist(),
+            "x_asd": (1e6 * np.sqrt(pxx[keep])).tolist(),
+            "frm_f_hz": f[sel].round(3).tolist(), "frm": h.tolist(),
+            "frm_unit": "x k / F" if k_Npm else "m/N", "fs_hz": fs}
+
+
+# rig_truth's encoding (msgs/rig_truth.lcm, big-endian after the 8-byte fingerprint):
+# utime, seq, first_index (int64), analysis_rate_hz (double), n (int32), nine columns of n
+# doubles in this order, crc32 (int32): 48 + 72 n bytes
+TRUTH_COLS = ("t_s", "force_N", "x_m", "xd_mps", "xa_m", "xad_mps", "damper_force_N", "cmd_V",
+              "f_exc_hz")
+_TRUTH_HEAD = 44
+
+
+def decode_truths(raws, fingerprint, decode_one=None) -> list:
+    """Raw rig_truth messages -> batches {"first_index": (M,), "rate": Hz, "n": n, column:
+    (M, n)} with numpy, one per run of messages of the same size (all of them, normally):
+    the same values as the generated decoder, without its per-message cost. A message
+    whose fingerprint or size does not fit goes through decode_one (the generated
+    decoder, which raises on it) or is dropped."""
+    out, i = [], 0
+    while i < len(raws):
+        size = len(raws[i])
+        j = i
+        while j < len(raws) and len(raws[j]) == size:
+            j += 1
+        group = raws[i:j]
+        i = j
+        n = (size - 48) // 72
+        a = np.frombuffer(b"".join(group), dtype=np.uint8).reshape(len(group), size)
+        ok = (size - 48) % 72 == 0 and n > 0 and bool((a[:, :8] == np.frombuffer(fingerprint, np.uint8)).all()) \
+            and bool((np.ascontiguousarray(a[:, 40:44]).view(">i4").ravel() == n).all())
+        if not ok:
+            for raw in group:  # one by one: what does decode, as the generated code would
+                try:
+                    m = decode_one(raw) if decode_one else None
+                except Exception:
+                    m = None
+                if m is not None and m.n > 0:
+                    out.append(_batch_of(m))
+            continue
+        body = np.ascontiguousarray(a[:, _TRUTH_HEAD:_TRUTH_HEAD + 72 * n]).view(">f8")
+        body = body.astype(float).reshape(len(group), 9, n)
+        b = {k: body[:, c, :] for c, k in enumerate(TRUTH_COLS)}
+        b.update(first_index=np.ascontiguousarray(a[:, 24:32]).view(">i8").ravel().astype(np.int64),
+                 rate=float(np.ascontiguousarray(a[-1, 32:40]).view(">f8")[0]), n=n)
+        out.append(b)
+    return out
+
+
+def _batch_of(m) -> dict:
+    """One decoded rig_truth (or anything with its fields) as a batch of one message."""
+    b = {k: np.asarray(getattr(m, k), dtype=float).reshape(1, m.n)
+         for k in ("t_s", "force_N", "x_m", "xd_mps", "cmd_V", "f_exc_hz")}
+    b.update(first_index=np.array([m.first_index], dtype=np.int64),
+             rate=float(m.analysis_rate_hz), n=int(m.n))
+    return b
+
+
+class Telemetry:
+    """rig_truth -> decimated plot samples and spans; ctrl_status; ctrl_param_change.
+
+    Per rig_truth message (500 a second) the bridge only keeps its bytes (truth_raw); every
+    FLUSH_S (drain()) the messages since the last one are decoded together with numpy, the
+    span's columns appended as `analyze --follow` collects them (a span ends after the same
+    message as there), and the plot samples, the acceleration and the ON share computed:
+    the bridge's cost per message is one list append, so it keeps up on a loaded machine
+    and beside the real-time loop on the test VM's one emulated CPU."""
+
+    def __init__(self, out: Out, span_s: float):
+        self.out, self.span_s = out, span_s
+        self.spans = lcm_follow.Spans(span_s)
+        self.force = []  # beside Spans' columns, for the spectrum / FRM
+        self.pending = []       # rig_truth messages not yet turned into plot samples
+        self.buf = {k: [] for k in ("t", "x_um", "a_mps2", "cmd_V", "on_pct")}
+        self.prev = None        # (t, xd) of the last sample: the acceleration across batches
+        self.on_t = np.zeros(0)  # (t, on) of the last ON_WINDOW_S, for the ON share
+        self.on_v = np.zeros(0)
+        self.raw = []           # rig_truth messages as received, not yet decoded
+        self.fingerprint = b""  # rig_truth's (main() sets it)
+        self.decode_one = None  # the generated decoder, for a message that does not fit
+        self.status = None      # (law name, w) of the newest status
+        self.in_force = {}
+        self.changed = []
+        self.n_spans = 0
+        self.last_status_t = 0.0
+        self.k_Npm = None
+
+    def truth_raw(self, data: bytes):
+        self.raw.append(data)
+
+    def truth(self, m):
+        """One decoded rig_truth message (or an object with its fields)."""
+        if m.n <= 0:
+            return
+        self._batch(_batch_of(m))
+
+    def _decode(self):
+        raws, self.raw = self.raw, []
+        for b in decode_truths(raws, self.fingerprint, self.decode_one) if raws else ():
+            self._batch(b)
+
+    def _batch(self, b):
+        """A batch of M messages of n samples: Spans.add's bookkeeping message by message
+        (gaps, and a span ends after the first message that makes it span_s long), with
+        the force kept beside for the spectrum / FRM."""
+        sp, n = self.spans, b["n"]
+        fi = b["first_index"]
+        m = fi.size
+        prev = np.concatenate(([fi[0] if sp.last_index is None else sp.last_index], fi[:-1] + n))
+        sp.gaps += int(np.count_nonzero(fi != prev))
+        sp.last_index = int(fi[-1]) + n
+        self.pending.append(b)
+        t_end = b["t_s"][:, -1]
+        i = 0
+        while i < m:
+            tt = sp.cols["t_s"]
+            t0 = tt[0] if tt else b["t_s"][i, 0]
+            k = np.arange(i, m)
+            due = np.nonzero((t_end[i:] - t0 >= self.span_s) & (len(tt) + (k - i + 1) * n >= 3))[0]
+            stop = m if due.size == 0 else i + int(due[0]) + 1
+            for key, v in sp.cols.items():
+                v.extend(b[key][i:stop].ravel().tolist())
+            self.force.extend(b["force_N"][i:stop].ravel().tolist())
+            if due.size:
+                fig = self._cut()
+                if fig is not None:
+                    self._finish(fig)
+            i = stop
+
+    def drain(self):
+        """The pending messages -> plot samples in buf (every PLOT_HZ-th sample of the run's
+        analysis series; acceleration = d(velocity)/dt; ON share of the last ON_WINDOW_S)."""
+        self._decode()
+        bs, self.pending = self.pending, []
+        if not bs:
+            return
+        col = lambda k: np.concatenate([b[k].ravel() for b in bs])
+        t, xd, cmd, x = col("t_s"), col("xd_mps"), col("cmd_V"), col("x_m")
+        if t.size == 0:
+            return
+        index = np.concatenate([(b["first_index"][:, None] + np.arange(b["n"])).ravel() for b in bs])
+        rate = bs[-1]["rate"]
+        step = max(1, int(round(rate / PLOT_HZ))) if rate > 0 else 1
+        t_all = np.concatenate(([self.prev[0]], t)) if self.prev else t
+        xd_all = np.concatenate(([self.prev[1]], xd)) if self.prev else xd
+        dt = np.diff(t_all)
+        acc = np.diff(xd_all) / np.where(dt > 0, dt, np.inf)
+        if not self.prev:
+            acc = np.concatenate(([0.0], acc))
+        self.prev = (float(t[-1]), float(xd[-1]))
+        # ON share at each sample: commanded above 5 V in the ON_WINDOW_S before it
+        on_t = np.concatenate((self.on_t, t))
+        on_v = np.concatenate((self.on_v, (cmd > 5.0).astype(float)))
+        cs = np.concatenate(([0.0], np.cumsum(on_v)))
+        idx = np.nonzero(index % step == 0)[0]
+        if idx.size:
+            j = idx + self.on_t.size
+            lo = np.searchsorted(on_t, on_t[j] - ON_WINDOW_S, side="left")
+            share = 100.0 * (cs[j + 1] - cs[lo]) / np.maximum(1, j + 1 - lo)
+            self.buf["t"].extend(np.round(t[idx], 5).tolist())
+            self.buf["x_um"].extend(np.round(1e6 * x[idx], 4).tolist())
+            self.buf["a_mps2"].extend(np.round(acc[idx], 5).tolist())
+            self.buf["cmd_V"].extend(np.round(cmd[idx], 3).tolist())
+            self.buf["on_pct"].extend(np.round(share, 2).tolist())
+        keep = on_t >= t[-1] - ON_WINDOW_S
+        self.on_t, self.on_v = on_t[keep], on_v[keep]
+
+    def _cut(self):
+        cols = {k: np.asarray(v, dtype=float) for k, v in self.spans.cols.items()}
+        force = np.asarray(self.force, dtype=float)
+        self.force = []
+        fig = self.spans.cut()
+        # the spectrum of a span long enough for a few Hz of resolution
+        if fig is not None and force.size == cols["t_s"].size and \
+                fig["t_to_s"] - fig["t_from_s"] >= 1.0:
+            sp = spectrum(cols["t_s"], cols["x_m"], force, self.k_Npm)
+            if sp is not None:
+                self.out(ev="spectrum", t_from_s=fig["t_from_s"], t_to_s=fig["t_to_s"], **sp)
+        return fig
+
+    def _finish(self, fig):
+        if self.status is not None:
+            fig.update(law=self.status[0], w_per_s=self.status[1])
+        fig.update(self.in_force)
+        fig["gaps"] = self.spans.gaps
+        if self.changed:
+            fig["changed"], self.changed = self.changed, []
+        self.n_spans += 1
+        fig["n"] = self.n_spans
+        self.out(ev="span", **{k: _clean(v) for k, v in fig.items()})
+
+    def change(self, m):
+        self.changed_to(lcm_follow._change(m))
+
+    def changed_to(self, c: dict):
+        """A change the controller made: the span so far ran with the old value (as
+        analyze --follow cuts it)."""
+        self.drain()
+        fig = self._cut()
+        if fig is not None:
+            self._finish(fig)
+        if c["key"] in ("law", "w_per_s"):
+            self.in_force[c["key"]] = c["new"]
+        self.changed.append(c)
+        self.out(ev="change", **c)
+
+    def _status_due(self) -> bool:
+        now = time.monotonic()
+        if now - self.last_status_t < 0.1:
+            return False
+        self.last_status_t = now
+        return True
+
+    def ctrl_status(self, m):
+        self.status = (lcm_follow._law_name(m.law), float(m.w_per_s))
+        self.in_force.clear()
+        if not self._status_due():
+            return
+        self.out(ev="status", law=lcm_follow._law_name(m.law), w_per_s=float(m.w_per_s),
+                 auto_f_hz=float(getattr(m, "auto_f_hz", 0.0)),
+                 auto_w_per_s=float(getattr(m, "auto_w_per_s", 0.0)),
+                 cmd_on_V=float(m.cmd_on_V), step=int(m.step), on=bool(m.on),
+                 failsafe_latched=bool(m.failsafe_latched), writer_id=int(m.writer_id),
+                 params_accepted=int(m.params_accepted), params_rejected=int(m.params_rejected),
+                 writes_denied=int(m.writes_denied), param_changes=int(m.param_changes),
+                 frames_lost=int(m.frames_lost), steps_failsafe=int(m.steps_failsafe),
+                 overruns=int(m.overruns), jitter_p99_us=_clean(float(m.jitter_p99_us)),
+                 rt_note=m.rt_note, last_reject=m.last_reject)
+
+    def can_status(self, law: str, w: float, flags: int, changes: int):
+        """CTRL_STATUS of a loop over CAN (law, w and the step's flags: the automatic law's
+        estimate, the step and the counters are not on that frame)."""
+        self.status = (law, w)
+        self.in_force.clear()
+        if not self._status_due():
+            return
+        self.out(ev="status", law=law, w_per_s=w, auto_f_hz=None, auto_w_per_s=None,
+                 step=None, on=bool(flags & 0x01), failsafe_latched=bool(flags & 0x08),
+                 writer_id=None, param_changes=changes, steps_failsafe=None, bus="CAN")
+
+    def flush(self):
+        self.drain()
+        if self.buf["t"]:
+            self.out(ev="samples", **self.buf)
+            self.buf = {k: [] for k in self.buf}
+
+
+class CanTelemetry:
+    """A `live --can` loop's controller side from its CAN interface: CTRL_STATUS (law, w,
+    flags) and the CTRL_PARAM_CHANGE pairs (old, new) of every change, from any sender. A
+    raw socket of its own (every socket gets every frame), read without blocking from the
+    bridge's select loop; frames that fail their E2E check are counted and skipped."""
+
+    def __init__(self, iface: str, tel: Telemetry):
+        from . import can_config
+        from ..bus import can_wire
+        self.db, self.tel, self.cw = can_wire.load_db(), tel, can_wire
+        for n in ("CTRL_STATUS",):
+            if n not in self.db.ids or n not in self.db.data_ids:
+                raise can_wire.WireError(f"{can_wire.dbc_path()}: no {n}")
+        self.status_id, self.change_id = self.db.ids["CTRL_STATUS"], self.db.ids["CTRL_PARAM_CHANGE"]
+        self.bus = can_config.open_bus(iface, [self.status_id, self.change_id])
+        self.bus.s.setblocking(False)
+        self.laws = self.db.tables.get(("CTRL_STATUS", "law"), {})
+        self.half = {}           # (index, sender, token) -> old value
+        self.n_changes = 0
+        self.bad = 0
+
+    def fileno(self) -> int:
+        return self.bus.s.fileno()
+
+    def handle(self):
+        import socket
+        import struct
+        while True:
+            try:
+                raw = self.bus.s.recv(16)
+            except (BlockingIOError, socket.timeout):
+                return
+            can_id, dlc, data = struct.unpack("=IB3x8s", raw[:16])
+            can_id &= 0x1FFFFFFF
+            data = data[:dlc]
+            if can_id == self.status_id:
+                if len(data) != 8 or self.cw.crc8_p2(
+                        data, self.db.data_ids["CTRL_STATUS"] + (data[1] & 0xF)) != data[0]:
+                    self.bad += 1
+                    continue
+                law = self.laws.get(data[2], str(data[2]))
+                w = struct.unpack("<f", data[4:8])[0]
+                self.tel.can_status(law, float(w), data[3], self.n_changes)
+            elif can_id == self.change_id:
+                f = self.cw.decode(self.db, can_id, data)
+                if f is None:
+                    self.bad += 1
+                    continue
+                k = (f.second, f.sender, f.token)
+                if f.first & 1 == 0:
+                    self.half[k] = f.value
+                    continue
+                old = self.half.pop(k, None)
+                e = next((x for x in self.db.entries if x.index == f.second), None)
+                key = e.key if e else str(f.second)
+                shown = lambda v: e.values[int(v)] if e and e.values and v is not None and \
+                    float(v).is_integer() and 0 <= v < len(e.values) else v
+                self.n_changes += 1
+                self.tel.changed_to({"key": key, "old": shown(old), "new": shown(f.value),
+                                     "sender": f.sender, "request_id": f"token {f.token}",
+                                     "step": None, "source": "CAN"})
+
+
+class LcmConfig:
+    """Configuration requests over LCM (ctrl_config_req / ctrl_config_ack)."""
+
+    def __init__(self, sender, timeout_s=2.0):
+        from .lcm_config import Client
+        self.cl = Client(None, timeout_s, sender)
+
+    def ask(self, op, key="", value=0.0):
+        from .lcm_config import ack_dict
+        a = self.cl.ask(op, key, value)
+        return None if a is None else ack_dict(a)
+
+
+class CanConfig:
+    """The same over CAN (satmd_tools.can_config: OP_CONFIG / CTRL_CONFIG_ACK)."""
+
+    def __init__(self, iface, sender, timeout_s=2.0):
+        from . import can_config
+        from ..bus import can_wire
+        self.cc, self.db = can_config, can_wire.load_db()
+        ids = [self.db.ids[n] for n in ("CTRL_CONFIG_ACK", "CTRL_PARAM_ACK", "CTRL_PARAM_CHANGE")]
+        self.cl = can_config.Client(can_config.open_bus(iface, ids), self.db, sender, timeout_s,
+                                    can_config.Counters(can_config.state_path(iface, sender)))
+        self.sender = sender
+
+    def ask(self, op, key="", value=0.0):
+        import satmd_tools.bus.can_wire as cw
+        i, e = self.cc._entry_of(self.db, key) if key else (cw.INDEX_NONE, None)
+        d = self.cc.answer_dict(self.db, self.sender, op, i, key, value,
+                                self.cl.ask("OP_CONFIG", self.cc.OPS.index(op), i, value))
+        self.cl.counters.save()
+        if not d.get("answered"):
+            return None
+        d.setdefault("pending", False)
+        return d
+
+
+def worker(cfg, cmds: queue.Queue, out: Out):
+    keys = [p.key for p in paramtable.params()]
+    while True:
+        c = cmds.get()
+        try:
+            _request(cfg, c, keys, out)
+        except Exception as e:  # one request failed: say so, and the next ones still go
+            import traceback
+            traceback.print_exc(file=sys.stderr)
+            sys.stderr.flush()
+            out(ev="ack", cmd=c.get("cmd"), op=c.get("op"), key=c.get("key"), result="error",
+                reason=f"{type(e).__name__}: {e}")
+
+
+def _request(cfg, c: dict, keys, out: Out) -> None:
+    """One request from the page, answered on out."""
+    op = c.get("op")
+    t0 = time.monotonic()
+    if op == "get" and not c.get("key"):
+        entries, pending = [], False
+        for k in keys:
+            d = cfg.ask("get", k)
+            if d is None:
+                out(ev="config", cmd=c.get("cmd"), error=f"no answer to get {k} within 2 s")
+                break
+            pending = pending or bool(d.get("pending"))
+            entries.append({"key": k, "value": d.get("value"), "unit": d.get("unit")})
+        else:
+            out(ev="config", cmd=c.get("cmd"), entries=entries, pending=pending,
+                ms=round(1e3 * (time.monotonic() - t0), 1))
+        return
+    try:
+        d = cfg.ask(op, c.get("key") or "", float(c.get("value") or 0.0))
+    except (ValueError, TypeError) as e:
+        out(ev="ack", cmd=c.get("cmd"), op=op, key=c.get("key"), result="bad-input",
+            reason=str(e))
+        return
+    if d is None:
+        out(ev="ack", cmd=c.get("cmd"), op=op, key=c.get("key"), result="timeout",
+            reason="no answer within 2 s (is satmd-ctrl running?)")
+        return
+    d = {k: v for k, v in d.items() if k not in ("ev", "cmd")}
+    out(ev="ack", cmd=c.get("cmd"), ms=round(1e3 * (time.monotonic() - t0), 1),
+        **{k: _clean(v) for k, v in d.items()})
+
+
+def preload() -> None:
+    """Everything main() imports, ahead of time (`dashboard --serve-bridge` does it before a
+    loop runs and forks the bridge from there: on a slow machine the imports take longer
+    than the rest of the bridge's start)."""
+    import lcm  # noqa: F401
+    from . import can_config
+    from ..bus import can_wire
+    from ..params import sender  # noqa: F401
+    lcmlog.load_types()
+    from satmd import ctrl_param_change, ctrl_status, rig_truth, run_info  # noqa: F401
+    paramtable.params()
+    can_wire.load_db()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m satmd_tools.dash_bridge")
+    ap.add_argument("--can", default=None, metavar="IFACE")
+    ap.add_argument("--sender", default=None)
+    ap.add_argument("--span", type=float, default=2.0)
+    a = ap.parse_args(argv)
+    import lcm
+    from ..params.sender import sender_id
+    lcmlog.load_types()
+    from satmd.ctrl_param_change import ctrl_param_change
+    from satmd.ctrl_status import ctrl_status
+    from satmd.rig_truth import rig_truth
+    from satmd.run_info import run_info
+    out = Out()
+    tel = Telemetry(out, a.span)
+    sender = sender_id(a.sender)
+    cfg = CanConfig(a.can, sender) if a.can else LcmConfig(sender)
+    cmds = queue.Queue()
+    threading.Thread(target=worker, args=(cfg, cmds, out), daemon=True).start()
+
+    def reader():
+        try:
+            for line in sys.stdin:
+                try:
+                    cmds.put(json.loads(line))
+                except ValueError:
+                    out(ev="error", what=f"not a JSON command: {line[:80]!r}")
+        except (OSError, UnicodeDecodeError):  # a connection (--serve-bridge) reset
+            pass
+        os._exit(0)  # the server closed our stdin: it is gone
+    threading.Thread(target=reader, daemon=True).start()
+
+    lc = lcm.LCM(os.environ.get("LCM_DEFAULT_URL", ""))
+
+    def on_info(_ch, data):
+        try:
+            m = run_info.decode(data)
+            tel.k_Npm = float(getattr(m, "k_Npm", 0.0)) or None
+        except Exception:
+            pass
+
+    # rig_truth kept as bytes and decoded per flush (Telemetry.drain)
+    tel.fingerprint, tel.decode_one = rig_truth._get_packed_fingerprint(), rig_truth.decode
+    lc.subscribe(lcm_follow.CHANNEL_TRUTH, lambda _c, d: tel.truth_raw(d))
+    lc.subscribe(lcm_follow.CHANNEL_STATUS, lambda _c, d: tel.ctrl_status(ctrl_status.decode(d)))
+    lc.subscribe(lcm_follow.CHANNEL_CHANGE,
+                 lambda _c, d: tel.change(ctrl_param_change.decode(d)))
+    lc.subscribe("SATMD_RUN", on_info)
+    # a loop over CAN: the controller's status and changes are on the bus, not on LCM
+    can = CanTelemetry(a.can, tel) if a.can else None
+    fds = [lc.fileno()] + ([can.fileno()] if can else [])
+    out(ev="hello", sender=sender, bus=f"CAN {a.can}" if a.can else "LCM",
+        span_s=a.span, pid=os.getpid())
+    next_flush = time.monotonic() + FLUSH_S
+    last_truth = time.monotonic()
+    quiet_said = False
+    while True:
+        # once per FLUSH_S: everything that queued meanwhile (the sockets hold it), not one
+        # wake-up per message (500 rig_truth a second: on the test VM's emulated CPU each
+        # wake-up is costly, and nothing here is sooner than the flush anyway)
+        time.sleep(max(0.0, next_flush - time.monotonic()))
+        # drain for one flush period at most: where taking a message costs more than the
+        # time between two (a slow machine, a backlog after a stall) an unbounded drain
+        # never reached the flush and the page's telemetry stopped for good
+        drain_end = time.monotonic() + FLUSH_S
+        while time.monotonic() < drain_end:
+            r, _, _ = select.select(fds, [], [], 0)
+            if not r:
+                break
+            if lc.fileno() in r:
+                lc.handle()
+            if can is not None and can.fileno() in r:
+                can.handle()
+        now = time.monotonic()
+        if tel.raw or tel.pending:
+            last_truth, quiet_said = now, False
+        if now >= next_flush:
+            tel.flush()
+            next_flush = now + FLUSH_S
+        if now - last_truth > 3.0 and not quiet_said:
+            out(ev="quiet", s=round(now - last_truth, 1))
+            quiet_said = True
+
+
+if __name__ == "__main__":
+    sys.exit(main())

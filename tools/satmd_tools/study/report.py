@@ -1,0 +1,454 @@
+"""Plots of a study's table (`./satmd study FILE --report`, api.study + make_report).
+
+    paths = make_report(df, spec, out_dir, fmt="pdf")   # the files written (pdf|svg|png)
+
+What is drawn depends on the study (spec.kind, spec.varied; without a spec: every column
+that varies and is not an index):
+  grid, one key      each index against the key, the best point marked   (line_<key>.png)
+  grid, two or more  a map of each index over the first two keys, the best point marked;
+                     with more keys, the best over the others at each cell  (map_<I>_<k1>_<k2>.png)
+                     and a line plot per key of the best over the others
+  optimise           objective and best-so-far against the evaluation number (history.png),
+                     the path over the first two keys (path_<k1>_<k2>.png)
+  montecarlo         histogram of I1 (and I2) with mean, std and 5/50/95 % percentiles
+                     (hist_<I>.png), and each index against each varied key (mc_scatter.png)
+  every kind         I1 against I2 with the non-dominated (Pareto) points highlighted and
+                     numbered, their settings listed beside the axes (pareto_I1_I2.png);
+                     with two or more varied keys and 8 or more runs, Optuna's
+                     parallel-coordinate plot and parameter importance (main effect) of the
+                     first index (parallel_<I>.png, importance_<I>.png)
+  keep = ["frm"]     the FRM curves of the best runs overlaid (frm_best.png)
+Files are named .png above; the format is fmt's (pdf by default: vector, for papers;
+`./satmd study --report --format svg|png`). Axis labels come from the parameter table
+(satmd_tools.figures.param_label); the project style (figures.STYLE) throughout.
+Indices are minimised (smaller I1/I2 is better). matplotlib with the Agg backend, no display.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+
+import numpy as np
+
+INDEX_COLUMNS = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2",
+                 "damper_power_W", "on_fraction")
+LABELS = {"I1": "I1 = max H (peak of the normalised FRM)",
+          "I2": "I2 = integral of H dr",
+          "x_rms_m": "primary x RMS (m)", "x_peak_m": "primary |x| peak (m)",
+          "a_rms_mps2": "primary x'' RMS (m/s²)", "a_peak_mps2": "primary |x''| peak (m/s²)",
+          "r_peak": "r at the peak", "damper_power_W": "damper power (W)",
+          "on_fraction": "fraction of time ON"}
+NOT_PARAMS = {"seed", "model", "version", "commit", "git_commit", "git_describe", "point",
+              "wall_s", "total_wall_s", "sim_s",
+              "key", "hash", "run", "eval", "study", "kind", "error", "status", "batch"}
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+
+
+def _label(col: str) -> str:
+    from ..analysis.figures import param_label
+    return LABELS.get(col) or param_label(col)
+
+
+def pareto_mask(a, b) -> np.ndarray:
+    """Non-dominated points when minimising both a and b: True where no other point is
+    <= in both and < in one. NaNs are never on the front. O(n log n)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    ok = np.isfinite(a) & np.isfinite(b)
+    mask = np.zeros(len(a), dtype=bool)
+    idx = np.flatnonzero(ok)
+    order = idx[np.lexsort((b[idx], a[idx]))]  # by a, then b
+    best_b = math.inf
+    last = None
+    for i in order:
+        if b[i] < best_b:
+            mask[i] = True
+            best_b = b[i]
+            last = (a[i], b[i])
+        elif last is not None and (a[i], b[i]) == last:
+            mask[i] = True  # an exact duplicate of a front point is not dominated by it
+    return mask
+
+
+def pareto_front(df, x: str = "I1", y: str = "I2"):
+    """The rows of df on the (x, y) Pareto front, sorted by x."""
+    return df[pareto_mask(df[x], df[y])].sort_values(x)
+
+
+def _param_column(df, key: str):
+    for c in (key, f"param.{key}", f"params.{key}", f"p.{key}"):
+        if c in df.columns:
+            return c
+    return None
+
+
+def _varied(df, spec) -> list:
+    """Column names of the varied keys, in the spec's order."""
+    keys = list(getattr(spec, "varied", None) or []) if spec is not None else []
+    if keys:
+        return [c for c in (_param_column(df, k) for k in keys) if c is not None]
+    out = []
+    for c in df.columns:
+        if c in INDEX_COLUMNS or c in NOT_PARAMS or c.startswith("_"):
+            continue
+        s = df[c]
+        if s.dtype.kind in "fiu" and s.nunique(dropna=True) > 1:
+            out.append(c)
+    return out
+
+
+def _indices(df, spec) -> list:
+    want = list(getattr(spec, "indices", None) or []) if spec is not None else []
+    for k in ("I1", "I2"):
+        if k not in want:
+            want.append(k)
+    return [k for k in want if k in df.columns and df[k].notna().any()]
+
+
+def _best(df, col):
+    s = df[col]
+    return df.loc[s.idxmin()] if s.notna().any() else None
+
+
+_FORMAT = ["png"]  # make_report's fmt while it runs
+
+
+def _save(fig, path, written):
+    from ..analysis.figures import save
+    fig.tight_layout()
+    written.append(save(fig, path, _FORMAT[0]))
+
+
+def _title(spec, df, extra=""):
+    name = getattr(spec, "name", None) or "study"
+    model = getattr(spec, "model", None)
+    if model is None and "model" in df.columns and df["model"].nunique() == 1:
+        model = df["model"].iloc[0]
+    t = f"{name} ({model})" if model else name
+    return f"{t}: {extra}" if extra else t
+
+
+def line_plots(df, keys, indices, out_dir, spec=None) -> list:
+    """Each index against each key (the best over the other keys at each value), one PNG
+    per key with one panel per index; the best point of each index marked."""
+    plt = _plt()
+    written = []
+    for key in keys:
+        fig, axes = plt.subplots(len(indices), 1, figsize=(6.4, 2.6 * len(indices)),
+                                 sharex=True, squeeze=False)
+        for ax, idx in zip(axes[:, 0], indices):
+            g = df.groupby(key)[idx].min().sort_index()
+            ax.plot(g.index.values, g.values, "o-", ms=3.5, lw=1.4)
+            if len(g):
+                kbest = g.idxmin()
+                ax.plot([kbest], [g[kbest]], "r*", ms=13,
+                        label=f"best {idx} {g[kbest]:.4g} at {key} = {kbest:.4g}")
+                ax.legend(fontsize=8, loc="best")
+            ax.set_ylabel(_label(idx) if len(indices) == 1 else idx)
+            ax.grid(True, alpha=0.35)
+        axes[-1, 0].set_xlabel(_label(key))
+        if len(keys) > 1:
+            axes[0, 0].set_title(_title(spec, df, f"best over the other keys at each {key}"),
+                                 fontsize=9)
+        else:
+            axes[0, 0].set_title(_title(spec, df), fontsize=10)
+        _save(fig, os.path.join(out_dir, f"line_{_safe(key)}.png"), written)
+    return written
+
+
+def map_plots(df, kx, ky, indices, out_dir, spec=None) -> list:
+    """A map of each index over (kx, ky), the best cell marked (the minimum over any
+    further keys at each cell)."""
+    plt = _plt()
+    written = []
+    for idx in indices:
+        tab = df.groupby([ky, kx])[idx].min().unstack(kx).sort_index().sort_index(axis=1)
+        xs, ys, z = tab.columns.values.astype(float), tab.index.values.astype(float), tab.values
+        fig, ax = plt.subplots(figsize=(6.6, 5.0))
+        if len(xs) >= 2 and len(ys) >= 2:
+            m = ax.pcolormesh(_edges(xs), _edges(ys), z, shading="flat", cmap="viridis_r")
+            if np.isfinite(z).sum() >= 4:
+                cs = ax.contour(xs, ys, z, colors="w", linewidths=0.6, alpha=0.7)
+                ax.clabel(cs, fontsize=7, fmt="%.3g")
+        else:
+            m = ax.scatter(df[kx], df[ky], c=df[idx], cmap="viridis_r", s=50)
+        fig.colorbar(m, ax=ax, label=_label(idx))
+        b = _best(df, idx)
+        if b is not None:
+            ax.plot([b[kx]], [b[ky]], "r*", ms=16, mec="k",
+                    label=f"best {idx} {b[idx]:.4g}: {kx} = {b[kx]:.4g}, {ky} = {b[ky]:.4g}")
+            ax.legend(fontsize=8, loc="upper right")
+        ax.set_xlabel(_label(kx))
+        ax.set_ylabel(_label(ky))
+        ax.set_title(_title(spec, df, f"{idx} over {kx} x {ky}"), fontsize=10)
+        _save(fig, os.path.join(out_dir, f"map_{idx}_{_safe(kx)}_{_safe(ky)}.png"), written)
+    return written
+
+
+def _edges(v):
+    v = np.asarray(v, dtype=float)
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+def pareto_plot(df, out_dir, spec=None, x="I1", y="I2") -> list:
+    """All points in the (x, y) plane, the non-dominated ones highlighted and joined; when
+    the front fills a small corner of the cloud a second panel zooms on it. The front's
+    points (distinct values only) are numbered and their settings listed beside the axes."""
+    if x not in df.columns or y not in df.columns or df[[x, y]].dropna().empty:
+        return []
+    plt = _plt()
+    mask = pareto_mask(df[x], df[y])
+    front = df[mask].sort_values(x).drop_duplicates([x, y])
+    span = lambda d, c: float(d[c].max() - d[c].min()) or 1.0  # noqa: E731
+    zoom = len(front) >= 2 and (span(front, x) < 0.3 * span(df, x) or
+                                span(front, y) < 0.3 * span(df, y))
+    fig, axes = plt.subplots(1, 2 if zoom else 1, figsize=(7.6 if zoom else 5.6, 4.0),
+                             squeeze=False)
+    for ax in axes[0]:
+        ax.scatter(df[x], df[y], s=12, c="0.6", label=f"all runs ({len(df)})")
+        ax.plot(front[x], front[y], "o-", color="C3", ms=5, lw=1.3,
+                label=f"non-dominated ({len(front)})")
+        ax.set_xlabel(_label(x))
+        ax.grid(True, alpha=0.35)
+    axes[0, 0].set_ylabel(_label(y))
+    axes[0, 0].legend(loc="upper left")
+    last = axes[0, -1]
+    if zoom:
+        mx, my = 0.08 * span(front, x), 0.08 * span(front, y)
+        last.set_xlim(front[x].min() - mx, front[x].max() + mx)
+        last.set_ylim(front[y].min() - my, front[y].max() + my)
+        last.set_title("the front", loc="left")
+    keys = _varied(df, spec)
+    from ..analysis.figures import numbered_points, short_label
+    shown = front.head(12)
+    texts = [", ".join(f"{short_label(k)} {r[k]:.3g}" for k in keys[:2]) for _, r in
+             shown.iterrows()]
+    if any(texts):
+        numbered_points(last, shown[x], shown[y], texts, title="front:")
+    fig.suptitle(_title(spec, df, f"{x}-{y} Pareto front"), fontsize=10)
+    written = []
+    _save(fig, os.path.join(out_dir, f"pareto_{x}_{y}.png"), written)
+    return written
+
+
+def mc_stats(values) -> dict:
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not len(v):
+        return {"n": 0}
+    p5, p50, p95 = np.percentile(v, [5, 50, 95])
+    return {"n": int(len(v)), "mean": float(v.mean()), "std": float(v.std(ddof=1)) if
+            len(v) > 1 else 0.0, "min": float(v.min()), "p5": float(p5), "p50": float(p50),
+            "p95": float(p95), "max": float(v.max())}
+
+
+def histograms(df, indices, out_dir, spec=None) -> list:
+    plt = _plt()
+    written = []
+    for idx in indices:
+        st = mc_stats(df[idx])
+        if st["n"] == 0:
+            continue
+        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        ax.hist(df[idx].dropna(), bins=max(8, min(40, int(math.sqrt(st["n"]) * 2))),
+                color="C0", alpha=0.75, edgecolor="w")
+        ax.axvline(st["mean"], color="k", lw=1.6, label=f"mean {st['mean']:.4g}")
+        ax.axvspan(st["mean"] - st["std"], st["mean"] + st["std"], color="k", alpha=0.08,
+                   label=f"± std {st['std']:.3g}")
+        for p, ls in (("p5", ":"), ("p50", "--"), ("p95", ":")):
+            ax.axvline(st[p], color="C3", ls=ls, lw=1.2, label=f"{p[1:]} % {st[p]:.4g}")
+        ax.set_xlabel(_label(idx))
+        ax.set_ylabel("runs")
+        ax.legend(fontsize=8)
+        ax.set_title(_title(spec, df, f"{idx} over {st['n']} runs"), fontsize=10)
+        _save(fig, os.path.join(out_dir, f"hist_{idx}.png"), written)
+    return written
+
+
+def mc_scatter(df, keys, indices, out_dir, spec=None) -> list:
+    if not keys:
+        return []
+    plt = _plt()
+    fig, axes = plt.subplots(len(indices), len(keys), squeeze=False,
+                             figsize=(3.0 * len(keys) + 0.8, 2.6 * len(indices)))
+    for i, idx in enumerate(indices):
+        for j, k in enumerate(keys):
+            ax = axes[i, j]
+            ax.scatter(df[k], df[idx], s=8, alpha=0.7)
+            ax.grid(True, alpha=0.3)
+            if i == len(indices) - 1:
+                ax.set_xlabel(_label(k), fontsize=8)
+            if j == 0:
+                ax.set_ylabel(idx)
+    axes[0, 0].set_title(_title(spec, df), fontsize=9, loc="left")
+    written = []
+    _save(fig, os.path.join(out_dir, "mc_scatter.png"), written)
+    return written
+
+
+def _objective(df, spec):
+    obj = getattr(spec, "objective", None) if spec is not None else None
+    if isinstance(obj, str):
+        obj = {obj: 1.0}
+    if not obj:
+        obj = {"I1": 1.0}
+    if "objective" in df.columns:
+        return df["objective"].to_numpy(dtype=float), obj
+    return sum(w * df[k].to_numpy(dtype=float) for k, w in obj.items()), obj
+
+
+def history_plot(df, out_dir, spec=None) -> list:
+    """Objective per evaluation (in evaluation order) and the best so far."""
+    order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
+                  if c in df.columns), None)
+    d = df.sort_values(order) if order else df
+    f, obj = _objective(d, spec)
+    n = np.arange(1, len(f) + 1)
+    best = np.fmin.accumulate(np.where(np.isfinite(f), f, np.inf))
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.plot(n, f, "o", ms=3.5, color="0.5", label="evaluation")
+    ax.plot(n, best, "-", color="C3", lw=1.8, label=f"best so far {best[-1]:.4g}")
+    name = " + ".join(f"{w:g} {k}" if w != 1 else k for k, w in obj.items())
+    ax.set_xlabel("evaluation")
+    ax.set_ylabel(f"objective ({name})")
+    ax.grid(True, alpha=0.35)
+    ax.legend(fontsize=8)
+    ax.set_title(_title(spec, d, f"{len(f)} evaluations"), fontsize=10)
+    written = []
+    _save(fig, os.path.join(out_dir, "history.png"), written)
+    return written
+
+
+def trajectory_plot(df, kx, ky, out_dir, spec=None) -> list:
+    """An optimiser's path over two keys: the evaluations in order, coloured by the
+    objective, the start and the best marked (path_<k1>_<k2>.png)."""
+    order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
+                  if c in df.columns), None)
+    d = df.sort_values(order) if order else df
+    f, obj = _objective(d, spec)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 5.0))
+    ax.plot(d[kx], d[ky], "-", color="0.75", lw=0.8, zorder=1)
+    m = ax.scatter(d[kx], d[ky], c=f, cmap="viridis_r", s=28, zorder=2)
+    name = " + ".join(f"{w:g} {k}" if w != 1 else k for k, w in obj.items())
+    fig.colorbar(m, ax=ax, label=f"objective ({name})")
+    ax.plot([d[kx].iloc[0]], [d[ky].iloc[0]], "ks", ms=8, mfc="none", label="start")
+    if np.isfinite(f).any():
+        i = int(np.nanargmin(f))
+        ax.plot([d[kx].iloc[i]], [d[ky].iloc[i]], "r*", ms=16, mec="k",
+                label=f"best {f[i]:.4g}: {kx} = {d[kx].iloc[i]:.4g}, {ky} = {d[ky].iloc[i]:.4g}")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.35)
+    ax.set_xlabel(_label(kx))
+    ax.set_ylabel(_label(ky))
+    ax.set_title(_title(spec, d, f"optimiser path, {len(d)} evaluations"), fontsize=10)
+    written = []
+    _save(fig, os.path.join(out_dir, f"path_{_safe(kx)}_{_safe(ky)}.png"), written)
+    return written
+
+
+def optuna_plots(df, keys, indices, out_dir, spec=None) -> list:
+    """Optuna's parallel-coordinate plot and fANOVA importance of the first index, from
+    the table (satmd_tools.study.insight.as_optuna: one trial per run)."""
+    keys = [k for k in keys if k in df and df[k].nunique() > 1]
+    if len(keys) < 2 or len(df) < 8 or not indices:
+        return []
+    import warnings
+    from optuna.visualization import matplotlib as ovm
+    from . import insight
+    plt = _plt()
+    target = indices[0]
+    study = insight.as_optuna(df, keys, [target])
+    written = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from ..analysis.figures import style
+        with style():
+            ax = ovm.plot_parallel_coordinate(study, target_name=target)
+            fig = ax.figure
+            fig.set_size_inches(6.3, 3.6)
+            from ..analysis.figures import short_label
+            ax.set_xticklabels([short_label(t.get_text()) for t in ax.get_xticklabels()],
+                               rotation=0)
+            ax.set_title(_title(spec, df, f"parallel coordinates, coloured by {target}"))
+            _save(fig, os.path.join(out_dir, f"parallel_{target}.png"), written)
+            imp = insight.importances(df, keys, target)
+            fig, ax = plt.subplots(figsize=(5.0, 0.5 + 0.45 * len(imp)))
+            names = list(imp)[::-1]
+            ax.barh([_label(k) for k in names], [100 * imp[k] for k in names], color="C0")
+            for i, k in enumerate(names):
+                ax.text(100 * imp[k], i, f" {100 * imp[k]:.1f} %", va="center", fontsize=7)
+            ax.set_xlabel(f"main-effect share of the variance of {target} (%)")
+            ax.set_xlim(0, 115)
+            ax.set_title(_title(spec, df, "parameter importance"))
+            _save(fig, os.path.join(out_dir, f"importance_{target}.png"), written)
+    plt.close("all")
+    return written
+
+
+def frm_overlay(df, spec, out_dir, n: int = 5) -> list:
+    """The stored FRM curves (keep = ["frm"]: OUT/frm/<key>.parquet) of the n best runs."""
+    from ..analysis import curves
+    from ..analysis.figures import short_label
+    from ..analysis.plot import frm_figure
+    frm_dir = os.path.join(out_dir, "frm")
+    if not os.path.isdir(frm_dir) or df.empty:
+        return []
+    obj, _ = _objective(df, spec)
+    order = np.argsort(np.where(np.isfinite(obj), obj, np.inf))[:n]
+    keys = _varied(df, spec)
+    cs, labels = [], []
+    for i in order:
+        row = df.iloc[int(i)]
+        path = os.path.join(frm_dir, f"{row['key']}.parquet")
+        if not os.path.exists(path):
+            continue
+        c = curves.read(path)
+        cs.append((str(row["model"]), c["r"].to_numpy(), c["H"].to_numpy(),
+                   row.get("I1"), row.get("I2")))
+        labels.append(f"point {int(row['point'])}: " +
+                      ", ".join(f"{short_label(k)} {row[k]:.4g}" for k in keys[:3]))
+    if not cs:
+        return []
+    path = os.path.join(out_dir, "frm_best.png")
+    return [frm_figure(cs, path, labels=labels, fmt=_FORMAT[0],
+                       title=_title(spec, df, f"FRM of the {len(cs)} best runs"))]
+
+
+def make_report(df, spec=None, out_dir: str = ".", fmt: str = "pdf") -> list:
+    """Write the study's plots (see the module docstring) into out_dir (created if needed)
+    in fmt (pdf, svg or png); returns the paths written."""
+    from ..analysis.figures import check_format, style
+    _FORMAT[0] = check_format(fmt)
+    os.makedirs(out_dir, exist_ok=True)
+    with style():
+        return _make_report(df, spec, out_dir)
+
+
+def _make_report(df, spec, out_dir) -> list:
+    if "error" in df.columns:
+        df = df[df["error"].isna()]
+    if df.empty:
+        return []
+    keys = _varied(df, spec)
+    indices = _indices(df, spec)
+    from . import kinds  # without a spec: drawn as a grid
+    kind = kinds.KIND[getattr(spec, "kind", None) or "grid"]
+    written = kind.report(sys.modules[__name__], df, keys, indices, out_dir, spec)
+    written += frm_overlay(df, spec, out_dir)
+    return written
