@@ -21,7 +21,8 @@ import argparse
 import itertools
 from concurrent.futures import ProcessPoolExecutor
 
-from satmd_tools import fastpath, indices
+from satmd_tools.run import fastpath
+from satmd_tools.analysis import indices
 
 MODELS = ("fw-auto", "fw-davbg")
 REF = {}  # the reference sweep: fw-auto's preset

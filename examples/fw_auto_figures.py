@@ -18,7 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from satmd_tools import api, binaries, frm, rundata  # noqa: E402
+from satmd_tools import api, binaries  # noqa: E402
+from satmd_tools.analysis import frm, rundata  # noqa: E402
 
 
 def frm_of(model, params=None):

@@ -12,7 +12,9 @@ import tempfile
 
 import numpy as np
 
-from satmd_tools import binaries, fastpath, frm, rundata
+from satmd_tools import binaries
+from satmd_tools.run import fastpath
+from satmd_tools.analysis import frm, rundata
 
 EMU = binaries.rig_emu_path()
 TMP = tempfile.mkdtemp(prefix="fw-auto-measure-")

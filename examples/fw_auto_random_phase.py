@@ -9,7 +9,7 @@ A study over the DaVBG family's phase on the random-force scenarios of the suite
 and the same fixed-phase scan with the damper's force limit raised (damper.f_max x2, x4):
 the friction damper is force-limited on random force when its best phase gains much
 more from a larger F_max than from any choice of phase.
-Each figure: x RMS over the steady part (satmd_tools.indices), as the mean over seeds of
+Each figure: x RMS over the steady part (satmd_tools.analysis.indices), as the mean over seeds of
 the ratio to fw-davbg on the same seed (fw-davbg: the suite's baseline model).
 
     PYTHONPATH=tools nice -n 10 .venv/bin/python examples/fw_auto_random_phase.py [--split tuning|test]
@@ -22,7 +22,8 @@ import sys
 
 import numpy as np
 
-from satmd_tools import fastpath, indices
+from satmd_tools.run import fastpath
+from satmd_tools.analysis import indices
 
 SCEN = {
     "tuning": {

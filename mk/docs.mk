@@ -2,5 +2,5 @@
 # <!-- doctest: skip REASON --> and not a synopsis); prints how many it ran. docs/studies.md.
 .PHONY: test-docs
 test-docs: build
-	$(PY) -m satmd_tools.doctest_shell
+	$(PY) -m satmd_tools.cli.doctest_shell
 TEST_TARGETS += test-docs

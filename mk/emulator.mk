@@ -1,6 +1,6 @@
 # Emulator (rig physics): benchmark of full reference sweeps, firmware in the loop.
 #   make bench-emu     best-of-5 wall time per model, M steps/s, ratio to the 0.5 s target
-#   make emu-reference the thesis models through rig-emu + the index table (tools/satmd_tools/frm.py)
+#   make emu-reference the thesis models through rig-emu + the index table (tools/satmd_tools/analysis/frm.py)
 .PHONY: bench-emu emu-reference
 bench-emu: build
 	@$(BUILD)/bin/emu-bench 5

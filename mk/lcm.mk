@@ -5,7 +5,7 @@
 #                   namespace; SPY_DEMO=0 for the spy alone, SPY_MODEL=... for another model
 #   make test-lcm   tests/lcm: lockstep bit-identity and indices, online tuning in real
 #                   time, Java decode of a log, bad input / silent controller (part of make test)
-#   make bench-lcm  only the LCM benchmarks (make bench runs them too: satmd_tools/bench_lcm.py
+#   make bench-lcm  only the LCM benchmarks (make bench runs them too: satmd_tools/bench/bench_lcm.py
 #                   is discovered by satmd_tools.bench)
 LCM_JAR   := $(BUILD)/satmd-lcmtypes.jar
 SPY_DEMO  ?= 1
@@ -13,7 +13,7 @@ SPY_MODEL ?= fw-davbg
 
 .PHONY: spy live test-lcm bench-lcm
 spy: build
-	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m satmd_tools.lcm_spy --jar $(LCM_JAR) \
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m satmd_tools.live.lcm_spy --jar $(LCM_JAR) \
 	  $(if $(filter 0,$(SPY_DEMO)),--no-demo,--demo $(SPY_MODEL))
 
 # `make live`: ./satmd live (a real-time loop to tune by hand; LIVE_ARGS="--model ... --freq ...")

@@ -3,7 +3,7 @@
 #   make soak    phase A: SOAK_SIM_S (default 3600) s of rig time in lockstep, phase B:
 #                SOAK_RT_S (default 600) s in real time at 500 Hz; fw-davbg under a
 #                band-limited random force, rig-emu and satmd-ctrl on two LCM URLs with
-#                the fault relay between them (tools/satmd_tools/soak_relay.py: loss,
+#                the fault relay between them (tools/satmd_tools/soak/soak_relay.py: loss,
 #                bursts, duplicates, reordering, NaN, out of range, delays, forged seq
 #                jumps, non-LCM datagrams, controller restarts; seeded by SOAK_SEED).
 #                Prints RSS start/end/max, the books and every fault class injected vs

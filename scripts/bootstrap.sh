@@ -63,7 +63,7 @@ if [ ! -f "$pth" ] || [ ! -d "$(cat "$pth")/satmd_tools" ]; then
 fi
 
 # the dashboard page's JavaScript (tools/web/package.json, pinned; served from
-# tools/web/node_modules by satmd_tools.dashboard: the page fetches nothing at run time)
+# tools/web/node_modules by satmd_tools.live.dashboard: the page fetches nothing at run time)
 web=tools/web
 wstamp=$web/node_modules/.lock.sha
 wwant=$(sha256sum $web/package-lock.json | cut -d' ' -f1)

@@ -52,7 +52,7 @@ satmd::sensor_frame to_msg(const SensorFrame &f, int32_t flags) {
 LcmBus::LcmBus(const LcmOptions &o) : url_(url_of(o)), lcm_(url_) {
     if (!lcm_.good())
         throw std::runtime_error("cannot open LCM on '" + (url_.empty() ? std::string("(default)") : url_) +
-                                 "' (a udpm:// URL needs multicast on lo: see tools/satmd_tools/lcm_netns.py)");
+                                 "' (a udpm:// URL needs multicast on lo: see tools/satmd_tools/bus/lcm_netns.py)");
     rx_fd_ = udpm_direct_open(url_.c_str(), false);
     if (rx_fd_ < 0) {
         lcm_.subscribe(kChCmd, &LcmBus::on_cmd, this);

@@ -11,7 +11,7 @@ namespace satmd::emu {
 
 namespace {
 
-constexpr int kNperseg = 8192; // satmd_tools.frm.NPERSEG
+constexpr int kNperseg = 8192; // satmd_tools.analysis.frm.NPERSEG
 constexpr double kOverlap = 0.75;
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kHalf = kNperseg / 2; // the complex FFT's length: 4096 = 4^6

@@ -2,16 +2,16 @@
 
     python emulator/tools/index_table.py PREFIX...      (PREFIX.npy + PREFIX.json from rig-emu run)
 
-Uses the project's estimator (satmd_tools.frm: Welch H1, 8192 points, Hann, 75 %) at the
+Uses the project's estimator (satmd_tools.analysis.frm: Welch H1, 8192 points, Hann, 75 %) at the
 rate the run was written at (sim.analysis_rate_hz, 2 kHz by default), and the thesis table
-of satmd_tools.reference (the check against it is tests/python/test_reference.py).
+of satmd_tools.analysis.reference (the check against it is tests/python/test_reference.py).
 """
 import json
 import sys
 
 import numpy as np
 
-from satmd_tools import frm, reference
+from satmd_tools.analysis import frm, reference
 
 
 def main(prefixes):

@@ -20,7 +20,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from satmd_tools import api, binaries, fastpath, frm, rundata  # noqa: E402
+from satmd_tools import api, binaries  # noqa: E402
+from satmd_tools.run import fastpath  # noqa: E402
+from satmd_tools.analysis import frm, rundata  # noqa: E402
 
 OFF = {"controller.law": "passive", "controller.cmd_passive_V": 0}
 ROWS = [  # device, law, model, overrides

@@ -152,7 +152,7 @@ cmd_image() {
   if [ -n "$py" ]; then
     [ -x "$py" ] || die "--python: not an executable: $py"
     py=$(cd "$(dirname "$py")" && pwd)/$(basename "$py")   # absolute, symlinks kept
-    tools+=(bash unshare chrt)   # ./satmd; satmd_tools.lcm_netns / live; SCHED_FIFO
+    tools+=(bash unshare chrt)   # ./satmd; satmd_tools.bus.lcm_netns / live; SCHED_FIFO
   fi
   for t in "${tools[@]}"; do
     full=$(command -v "$t" || true); [ -n "$full" ] || die "$t not found (apt: can-utils, iproute2)"

@@ -46,7 +46,7 @@ sys.path.insert(0, HERE)
 DBC = os.path.join(ROOT, "msgs", "satmd.dbc")
 BUILD = os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build"))
 
-from satmd_tools import frm  # noqa: E402
+from satmd_tools.analysis import frm  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,6 @@
 """Guest side of the configuration over vcan0 (run inside the VM by tests/can/vcan_guest.sh;
 asserted by tests/can/test_vcan.py): satmd-ctrl --can vcan0 with a --config-file, driven by
-the real tool's code (satmd_tools.can_config, one python process: each ./satmd start costs
+the real tool's code (satmd_tools.live.can_config, one python process: each ./satmd start costs
 seconds under TCG) plus a few real `./satmd config --can` / `./satmd set --can` command lines.
 
     python3 tests/can/vcan_config.py --ctrl build/bin/satmd-ctrl --satmd ./satmd --dir /share/cfg --out /share/config.json
@@ -28,7 +28,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 sys.path.insert(0, os.path.join(ROOT, "tests", "lcm"))
 
-from satmd_tools import can_config, can_wire  # noqa: E402
+from satmd_tools.live import can_config  # noqa: E402
+from satmd_tools.bus import can_wire  # noqa: E402
 
 IFACE = "vcan0"
 OPEN = []  # the clients' buses (closed before a controller stops)

@@ -3,7 +3,7 @@
 bench PC); this machine runs the page's server, `./satmd dashboard --remote` to the bridge
 through qemu's forwarded loopback port (scripts/vm/vm.sh run --hostfwd; restrict=on: nothing
 else goes in or out), and a real browser on it (headless chromium through selenium,
-satmd_tools.dash_probe).
+satmd_tools.live.dash_probe).
 
     drive(host_port, share, artifact) -> writes share/dashboard.json, touches share/dash_done
 
@@ -71,7 +71,7 @@ def drive(host_port, share, artifact, reach_s=400.0, vm_alive=lambda: True):
         t0 = time.monotonic()
         _wait(lambda: _serves(url), 60, f"the page at {url}")
         out["serve_s"] = time.monotonic() - t0
-        from satmd_tools import dash_probe as dp
+        from satmd_tools.live import dash_probe as dp
         with dp.browser() as d:
             out["page_after_s"] = time.monotonic() - t0  # from the guest's loop start (seen here)
             page = dp.open_page(d, url, timeout_s=180)

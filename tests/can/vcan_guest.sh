@@ -179,9 +179,9 @@ step live_vcan0_back $?
 #    emulated CPU the real-time loop leaves too little for the web server as well (that
 #    layout starved the rig at nice -10 and took over 90 s to connect at 0)
 if [ -n "${DASH_PORT:-}" ]; then
-  # (python -m satmd_tools.dashboard: `./satmd dashboard` without the CLI's other imports,
+  # (python -m satmd_tools.live.dashboard: `./satmd dashboard` without the CLI's other imports,
   # whose start costs the emulated CPU tens of seconds)
-  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -m satmd_tools.dashboard \
+  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -m satmd_tools.live.dashboard \
       --serve-bridge "10.0.2.15:$DASH_PORT" > /share/dash_bridge.out 2> /share/dash_bridge.err) &
   dserver=$!
   for i in $(seq 1 1200); do grep -q 'bridge for a remote page' /share/dash_bridge.out 2>/dev/null && break; sleep 0.1; done

@@ -226,7 +226,7 @@ def main(argv=None):
     # 153 s where it passed), and in both full runs at load 2-4 the page's telemetry stopped
     # after a quiet spell (the step alone passed 4 times of 5)
     import vcan_dashboard
-    from satmd_tools import dash_probe
+    from satmd_tools.live import dash_probe
     dash_s = a.dash_s if a.dash_s is not None else (DASH_S if os.environ.get("SATMD_VCAN_DASH") == "1" else 0)
     dash = dash_s > 0 and dash_probe.available() is None
     host_port = vcan_dashboard._free_port() if dash else None

@@ -17,13 +17,13 @@ import subprocess
 
 # what the guest runs: the CLI (it imports numpy at the top), cantools with python-can (the
 # DBC), LCM's Python module (analyze --follow), and the CAN tools that exist on this branch
-GUEST_MODULES = ["satmd_tools.cli", "cantools", "can", "socket", "lcm", "satmd_tools.lcm_follow",
-                 "satmd_tools.live_can", "satmd_tools.can_config", "satmd_tools.can_wire",
+GUEST_MODULES = ["satmd_tools.cli", "cantools", "can", "socket", "lcm", "satmd_tools.live.lcm_follow",
+                 "satmd_tools.live.live_can", "satmd_tools.live.can_config", "satmd_tools.bus.can_wire",
                  "satmd_tools.can_set",
                  "satmd_tools.can_bus", "satmd_tools.can_link"]
 # with the dashboard step (vcan_run): the bridge and `./satmd dashboard --serve-bridge` (the
 # page's server, tornado, runs on the host)
-DASH_MODULES = ["satmd_tools.dashboard", "satmd_tools.dash_bridge"]
+DASH_MODULES = ["satmd_tools.live.dashboard", "satmd_tools.live.dash_bridge"]
 
 _PROBE = r"""
 import importlib, json, sys, sysconfig
@@ -84,7 +84,7 @@ def guest_trees(root, modules=GUEST_MODULES, build=None):
     if os.path.exists(config_steps):
         trees.append(config_steps)
     uplot = os.path.join(root, "tools", "web", "node_modules", "uplot", "dist")  # the page's plots
-    if os.path.isdir(uplot) and "satmd_tools.dashboard" in modules:
+    if os.path.isdir(uplot) and "satmd_tools.live.dashboard" in modules:
         trees.append(uplot)
     lcmtypes = os.path.join(build or os.path.join(root, "build"), "msgs", "python")
     if os.path.isdir(lcmtypes):  # the generated LCM types (analyze --follow decodes with them)

@@ -8,7 +8,8 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 
-from satmd_tools import lcm_netns, lcm_run, runner  # noqa: E402
+from satmd_tools.bus import lcm_netns, lcm_run  # noqa: E402
+from satmd_tools.run import runner  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -7,7 +7,9 @@ import os
 
 import numpy as np
 
-from satmd_tools import lcm_run, lcmlog, runner
+from satmd_tools.bus import lcm_run
+from satmd_tools.analysis import lcmlog
+from satmd_tools.run import runner
 
 SWEEP = ["excitation.duration_s=5"]
 

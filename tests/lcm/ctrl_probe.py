@@ -1,6 +1,6 @@
 """Drive satmd-ctrl (lockstep) with good and bad input over LCM; print what it reported.
 
-Run inside a private network namespace (python -m satmd_tools.lcm_netns -- python THIS
+Run inside a private network namespace (python -m satmd_tools.bus.lcm_netns -- python THIS
 SATMD_CTRL). Prints one JSON object: the last ctrl_status fields, the commands answered,
 the controller's exit status and its last stderr line.
 """
@@ -15,7 +15,8 @@ import time
 
 import lcm
 
-from satmd_tools import binaries, lcmlog
+from satmd_tools import binaries
+from satmd_tools.analysis import lcmlog
 
 ERR = binaries.spool()
 

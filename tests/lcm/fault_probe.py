@@ -1,6 +1,6 @@
 """Drive satmd-ctrl (lockstep) with hostile sensor frames over LCM; print what it reported.
 
-Run inside a private network namespace (python -m satmd_tools.lcm_netns -- python THIS
+Run inside a private network namespace (python -m satmd_tools.bus.lcm_netns -- python THIS
 SATMD_CTRL SCENARIO). Prints one JSON object: the last ctrl_status fields, the seqs the
 commands answered, the controller's exit status and its last stderr line.
 
@@ -22,7 +22,8 @@ import time
 
 import lcm
 
-from satmd_tools import binaries, lcmlog
+from satmd_tools import binaries
+from satmd_tools.analysis import lcmlog
 
 ERR = binaries.spool()
 

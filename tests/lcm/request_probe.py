@@ -27,7 +27,8 @@ import time
 
 import lcm
 
-from satmd_tools import binaries, lcmlog
+from satmd_tools import binaries
+from satmd_tools.analysis import lcmlog
 
 lcmlog.load_types()
 from satmd.ctrl_config_ack import ctrl_config_ack  # noqa: E402

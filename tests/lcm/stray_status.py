@@ -9,7 +9,7 @@ import time
 
 import lcm
 
-from satmd_tools import lcmlog
+from satmd_tools.analysis import lcmlog
 
 lcmlog.load_types()
 from satmd.ctrl_status import ctrl_status  # noqa: E402

@@ -25,7 +25,7 @@ import sys
 import pytest
 
 from conftest import ROOT
-from satmd_tools import lcm_netns, lcm_run
+from satmd_tools.bus import lcm_netns, lcm_run
 
 SATMD = os.path.join(ROOT, "satmd")
 PROBE = os.path.join(os.path.dirname(__file__), "auth_probe.py")

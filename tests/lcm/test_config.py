@@ -12,7 +12,8 @@ import sys
 import textwrap
 
 from conftest import ROOT
-from satmd_tools import lcm_netns, lcm_run, paramtable
+from satmd_tools.bus import lcm_netns, lcm_run
+from satmd_tools.params import paramtable
 
 SATMD = os.path.join(ROOT, "satmd")
 

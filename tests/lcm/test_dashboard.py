@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from satmd_tools import dash_probe
+from satmd_tools.live import dash_probe
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SATMD = os.path.join(ROOT, "satmd")
@@ -47,7 +47,7 @@ def _listens_only_on_loopback(port) -> bool:
 
 @pytest.fixture
 def browser():
-    from satmd_tools import dash_probe
+    from satmd_tools.live import dash_probe
     if dash_probe.available():
         pytest.fail(dash_probe.available())
     with dash_probe.browser() as d:

@@ -4,7 +4,7 @@ fw-davbg over LCM in real time (rig-emu --realtime against satmd-ctrl at 500 Hz,
 rate), 8 s, in one process: once without requests, once while a flooder publishes
 requests at up to 5000 per second (1600 .. 3700 reached from Python on a loaded machine:
 configuration reads, refused writes, refused LOADs, refused ctrl_params, sender ids -1 ..
-15; satmd_tools/lcm_flood.py). Asserted with generous bounds (a loaded 2-core machine):
+15; satmd_tools/bus/lcm_flood.py). Asserted with generous bounds (a loaded 2-core machine):
 no controller loss, no step without a controller, at most 3 fail-safe steps, 97 % of the
 commands applied, overruns within max(10, 0.5 % of the steps) of the quiet run, jitter p99
 within max(500 us, 4x quiet) and max within max(20 ms, 3x quiet), the longest stall of the
@@ -23,7 +23,7 @@ second, 34 overruns (quiet 1), jitter max 27.7 ms (3.9), 5 fail-safe steps.
 
 import json
 
-from satmd_tools import lcm_flood
+from satmd_tools.bus import lcm_flood
 
 
 def test_flood_of_requests_keeps_the_real_time_loop(built, tmp_path):

@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 from conftest import ROOT
-from satmd_tools import lcm_netns, lcm_run
+from satmd_tools.bus import lcm_netns, lcm_run
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -54,7 +54,7 @@ def test_lockstep_period_and_jitter_not_taken_from_the_wire_t_s(built):
 
 
 def _rig_against_fake(tmp_path, scenario, rig_args, fake_s=20):
-    from satmd_tools import runner
+    from satmd_tools.run import runner
     fake = os.path.join(HERE, "fake_ctrl.py")
     prefix = tmp_path / "r"
     script = (f"'{sys.executable}' '{fake}' {scenario} {fake_s} & F=$!; "
@@ -85,7 +85,7 @@ def test_lockstep_rig_refuses_nan_out_of_range_and_foreign_commands(built, tmp_p
 
 def _rt_with_ctrl_dying(tmp_path, rig_args):
     """satmd-ctrl (fixed rate) stops after 1 s of a 3 s real-time run."""
-    from satmd_tools import runner
+    from satmd_tools.run import runner
     prefix = tmp_path / "rt"
     script = (f"'{lcm_run.satmd_ctrl_path()}' --quiet --rt off --duration 1 & "
               f"'{runner.rig_emu_path()}' run --model fw-davbg --set excitation.duration_s=3 "
@@ -128,7 +128,7 @@ def test_realtime_rig_goes_to_failsafe_when_told(built, tmp_path):
 
 
 def test_bad_loss_policy_is_a_usage_error(built, tmp_path):
-    from satmd_tools import runner
+    from satmd_tools.run import runner
     p = subprocess.run([runner.rig_emu_path(), "run", "--model", "fw-davbg", "--out",
                         str(tmp_path / "x"), "--on-controller-loss", "failsafe=12"],
                        capture_output=True, text=True, timeout=30)

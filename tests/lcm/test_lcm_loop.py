@@ -18,7 +18,9 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from satmd_tools import frm, lcm_netns, lcm_run, lcmlog, runner
+from satmd_tools.analysis import frm, lcmlog
+from satmd_tools.bus import lcm_netns, lcm_run
+from satmd_tools.run import runner
 
 SATMD = os.path.join(ROOT, "satmd")
 SWEEP = ["excitation.duration_s=60"]      # a shorter sweep: identity does not need 200 s

@@ -27,7 +27,7 @@ import sys
 import pytest
 
 from conftest import ROOT  # noqa: F401
-from satmd_tools import lcm_netns, lcm_run
+from satmd_tools.bus import lcm_netns, lcm_run
 
 PROBE = os.path.join(os.path.dirname(__file__), "request_probe.py")
 OK, RANGE, STORE, DENIED, SENDER = 0, 4, 5, 8, 9

@@ -16,7 +16,8 @@ import os
 import sys
 
 from conftest import ROOT
-from satmd_tools import lcm_netns, lcm_run, runner
+from satmd_tools.bus import lcm_netns, lcm_run
+from satmd_tools.run import runner
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 STRAY = f"'{sys.executable}' '{os.path.join(HERE, 'stray_status.py')}'"

@@ -3,7 +3,7 @@
 60 s of rig time in lockstep and 20 s in real time, rig-emu and satmd-ctrl on two LCM URLs
 with the fault relay between them: every fault class injected at least once per direction,
 one controller restart per phase; the books must balance and every fault must show in the
-telemetry counters (satmd_tools.soak_books)."""
+telemetry counters (satmd_tools.soak.soak_books)."""
 
 import json
 import os
@@ -13,7 +13,7 @@ import sys
 import pytest
 
 from conftest import ROOT
-from satmd_tools import soak_plan
+from satmd_tools.soak import soak_plan
 
 SENSOR = set(soak_plan.SENSOR_PER_H)
 CMD = set(soak_plan.CMD_PER_H)

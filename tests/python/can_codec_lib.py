@@ -6,7 +6,7 @@ import ctypes
 import os
 import struct
 
-from satmd_tools import can_wire
+from satmd_tools.bus import can_wire
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DBC = os.path.join(ROOT, "msgs", "satmd.dbc")

@@ -9,7 +9,8 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from satmd_tools import reference, runner  # noqa: E402
+from satmd_tools.analysis import reference  # noqa: E402
+from satmd_tools.run import runner  # noqa: E402
 
 SATMD = os.path.join(ROOT, "satmd")
 

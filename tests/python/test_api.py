@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from satmd_tools import api, frm, indices, study
+from satmd_tools import api, study
+from satmd_tools.analysis import frm, indices
 from satmd_tools.binaries import EmuError
 
 from conftest import last_json, run_satmd

@@ -3,7 +3,7 @@ the requester byte of OP_PARAM / CTRL_PARAM_ACK, the new CTRL_COUNTERS indices):
 
 * the DBC's value tables and OP_CONFIG's entry list are the controller's parameter table
   (satmd-ctrl --print-config --json), key, alias, unit and range, entry by entry;
-* the C codec (firmware/wire), the tools' codec (satmd_tools.can_wire) and cantools on the
+* the C codec (firmware/wire), the tools' codec (satmd_tools.bus.can_wire) and cantools on the
   DBC give the same bytes and the same fields for random frames of all five messages;
 * the result and op value tables are the configuration server's codes.
 """
@@ -19,7 +19,9 @@ from can_codec_lib import COUNTER_NAMES, DBC, LIB, MSG_NAMES, OK, c_decode, c_en
 
 cantools = pytest.importorskip("cantools")
 from cantools.autosar import end_to_end as e2e  # noqa: E402
-from satmd_tools import can_config, can_wire, lcm_config, paramtable  # noqa: E402
+from satmd_tools.live import can_config, lcm_config  # noqa: E402
+from satmd_tools.bus import can_wire  # noqa: E402
+from satmd_tools.params import paramtable  # noqa: E402
 
 OPERATOR = ["OP_PARAM", "CTRL_PARAM_ACK", "OP_CONFIG", "CTRL_CONFIG_ACK", "CTRL_PARAM_CHANGE"]
 

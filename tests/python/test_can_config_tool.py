@@ -1,4 +1,4 @@
-"""`./satmd config --can` / `./satmd set --can` (satmd_tools.can_config) against a fake
+"""`./satmd config --can` / `./satmd set --can` (satmd_tools.live.can_config) against a fake
 controller at the byte level: the tool's frames are decoded by the C codec (the one the
 controller runs), the fake answers with E2E-protected frames, and the tool must take only
 the answer carrying its own sender and token. No AF_CAN needed here; the real bus is the
@@ -14,7 +14,8 @@ import sys
 import pytest
 
 from can_codec_lib import LIB, MSG_NAMES, OK, c_decode, f32, load
-from satmd_tools import can_config, can_wire
+from satmd_tools.live import can_config
+from satmd_tools.bus import can_wire
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

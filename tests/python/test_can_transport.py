@@ -22,7 +22,7 @@ BUILD = os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build"))
 EMU = os.path.join(BUILD, "bin", "rig-emu")
 CTRL = os.path.join(BUILD, "bin", "satmd-ctrl")
 
-from satmd_tools import frm  # noqa: E402
+from satmd_tools.analysis import frm  # noqa: E402
 
 
 def need(exe):

@@ -1,6 +1,6 @@
-"""msgs/satmd.dbc as the wire's one description: the tools' reader (satmd_tools.can_wire)
+"""msgs/satmd.dbc as the wire's one description: the tools' reader (satmd_tools.bus.can_wire)
 sees every message and signal as cantools does and packs / unpacks every message like it;
-the C codec's database generated from it (tools/satmd_tools/gen_wire.py ->
+the C codec's database generated from it (tools/satmd_tools/bus/gen_wire.py ->
 satmd/can_wire_db.h) holds the DBC's numbers; a DBC the C codec cannot pack is refused
 with a one-line error naming the signal. (The C codec's frames against cantools:
 test_can_codec.py, test_can_config_frames.py.)"""
@@ -16,9 +16,9 @@ import pytest
 from can_codec_lib import BUILD, DBC, ROOT
 
 cantools = pytest.importorskip("cantools")
-from satmd_tools import can_wire, gen_wire  # noqa: E402
+from satmd_tools.bus import can_wire, gen_wire  # noqa: E402
 
-GEN = os.path.join(ROOT, "tools", "satmd_tools", "gen_wire.py")
+GEN = os.path.join(ROOT, "tools", "satmd_tools", "bus", "gen_wire.py")
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ import tomllib
 
 import pytest
 
-from satmd_tools import reference
+from satmd_tools.analysis import reference
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 STUDIES = sorted((ROOT / "examples" / "thesis").glob("*.toml"))

@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from satmd_tools import reference
+from satmd_tools.analysis import reference
 
 from conftest import last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep

@@ -11,7 +11,7 @@ import pytest
 from conftest import ROOT, last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep
 
-from satmd_tools import frm, lcmlog, rundata
+from satmd_tools.analysis import frm, lcmlog, rundata
 
 
 @pytest.fixture(scope="module")

@@ -22,7 +22,8 @@ import sys
 import pytest
 
 from can_codec_lib import LIB, Frame, Sample, load
-from satmd_tools import can_wire, paramtable
+from satmd_tools.bus import can_wire
+from satmd_tools.params import paramtable
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "tests", "lcm"))

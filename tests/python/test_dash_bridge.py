@@ -7,7 +7,8 @@ import types
 import numpy as np
 import pytest
 
-from satmd_tools import dash_bridge, frm
+from satmd_tools.live import dash_bridge
+from satmd_tools.analysis import frm
 
 
 @pytest.mark.parametrize("nseg", [256, 1000, 4096])
@@ -50,7 +51,7 @@ def test_batched_plot_samples_and_on_share():
 
 def _truth_messages(n_msgs=1600, n=4, rate=2000.0, gap_at=700):
     """Encoded rig_truth messages of a 0.8 s-period signal (one index gap at gap_at)."""
-    from satmd_tools import lcmlog
+    from satmd_tools.analysis import lcmlog
     lcmlog.load_types()
     from satmd.rig_truth import rig_truth
     out = []

@@ -4,7 +4,8 @@ indices are normalised with the detuned k and r = f / f0' (docs/physics.md, off-
 import numpy as np
 import pytest
 
-from satmd_tools import fastpath, frm
+from satmd_tools.run import fastpath
+from satmd_tools.analysis import frm
 
 F0_HZ = 23.0
 
@@ -48,8 +49,8 @@ def test_ideal_actuator_off_tuned_as_the_independent_model(rig_emu, d, want):
 
 def test_lcm_log_of_a_detuned_run_normalises_with_the_detuned_structure(rig_emu, tmp_path):
     """A log carries the params and k'; the analysis reads f0' from primary.detune."""
-    lcmlog = pytest.importorskip("satmd_tools.lcmlog")
-    from satmd_tools import rundata
+    lcmlog = pytest.importorskip("satmd_tools.analysis.lcmlog")
+    from satmd_tools.analysis import rundata
     sets = {"primary.detune": 0.04, "excitation.duration_s": 30}
     r = fastpath.evaluate_indices("ref-op", sets, want_series=True)
     meta, _ = fastpath.run_columns("ref-op", sets, series=())

@@ -4,7 +4,7 @@ docs hold no unmarked line it cannot run (the list, not the run: make test-docs 
 
 import io
 
-from satmd_tools import doctest_shell as dt
+from satmd_tools.cli import doctest_shell as dt
 
 DOC = """# A page
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from conftest import last_json, run_satmd
 
-from satmd_tools import fastpath
+from satmd_tools.run import fastpath
 
 RANDOM = {"excitation.kind": "random", "excitation.band_lo_hz": 11, "excitation.band_hi_hz": 35,
           "excitation.rms_n": 113}
@@ -62,7 +62,7 @@ def test_steps_give_the_sweep_response_per_dwell(rig_emu, up_op):
     assert "I1" not in d and "I2" not in d and "no FRM" in d["indices_reason"]
     s = up_op["series"]
     # the sweep's FRM at the dwell frequencies, from the same analysis
-    from satmd_tools import frm
+    from satmd_tools.analysis import frm
     meta, _ = fastpath.run_columns("ref-op", {"excitation.duration_s": 0.01}, series=())
     a = frm.analyse(s["force_N"], s["x_m"], 2000.0, meta["k_Npm"], 23.0)
     for st in d["steps"]:

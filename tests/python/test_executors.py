@@ -1,4 +1,4 @@
-"""satmd_tools.executors: the embedded Dask cluster, the local process pool and the serial
+"""satmd_tools.study.executors: the embedded Dask cluster, the local process pool and the serial
 executor return the same results for the same points; bad options are clear errors.
 One Dask cluster (2 workers) for the whole module: starting one costs seconds."""
 
@@ -7,7 +7,8 @@ import time
 
 import pytest
 
-from satmd_tools import api, executors
+from satmd_tools import api
+from satmd_tools.study import executors
 
 POINTS = [("ref-dbg", {"excitation.duration_s": 12.0, "tmd.beta": b})
           for b in (0.90, 0.94, 0.965, 1.0)]

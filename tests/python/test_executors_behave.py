@@ -14,7 +14,7 @@ import time
 import pandas as pd
 import pytest
 
-from satmd_tools import executors
+from satmd_tools.study import executors
 
 from conftest import ROOT, SATMD, run_satmd
 

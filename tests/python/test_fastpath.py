@@ -1,4 +1,4 @@
-"""The persistent rig-emu serve worker (satmd_tools.fastpath): the same series bit for bit and
+"""The persistent rig-emu serve worker (satmd_tools.run.fastpath): the same series bit for bit and
 the same indices (to 1e-12 where the worker analysed a chirp itself, else bit for bit)
 as the single-run path (rig-emu run into files + frm.analyse, and ./satmd eval --json), clear
 errors for bad requests, and a worker that keeps serving after them or restarts when it dies."""
@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 from conftest import last_json, run_satmd
 
-from satmd_tools import binaries, fastpath, rundata
+from satmd_tools import binaries
+from satmd_tools.run import fastpath
+from satmd_tools.analysis import rundata
 
 KEYS = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2", "wall_s",
         "sim_s", "damper_power_W", "on_fraction")

@@ -4,7 +4,7 @@ value, what was wrong and what is allowed (each test injects one fault)."""
 import os
 import subprocess
 
-from satmd_tools import lcm_run
+from satmd_tools.bus import lcm_run
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -41,7 +41,7 @@ BLOCKING_URL = "udpm://239.255.76.67:0?ttl=0"   # liblcm's self test waits for g
 
 
 def _emu():
-    from satmd_tools import runner
+    from satmd_tools.run import runner
     return runner.rig_emu_path()
 
 
@@ -75,9 +75,9 @@ def test_lcm_url_refusals_name_the_part():
                       ("pigeon://x", "provider 'pigeon'; allowed: udpm, tcpq, memq, file")]:
         p = _ctrl("--lcm-url", url, "--duration", "0.2", "--rt", "off")
         assert p.returncode == 2 and part in p.stderr, (url, p.stderr)
-        from satmd_tools import lcm_url
+        from satmd_tools.bus import lcm_url
         assert part in lcm_url.check(url), url
-    from satmd_tools import lcm_url, lcm_netns
+    from satmd_tools.bus import lcm_url, lcm_netns
     assert lcm_url.check(lcm_netns.URL) is None and lcm_url.check("memq://") is None
 
 

@@ -14,7 +14,7 @@ import pytest
 from conftest import last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep
 
-from satmd_tools import lcmlog, rundata
+from satmd_tools.analysis import lcmlog, rundata
 
 DUR = 40.0
 PARAMS = {"primary.mass": M_KG, "primary.freq_hz": FN_HZ, "excitation.kind": "chirp",

@@ -13,7 +13,8 @@ import lcm
 import pytest
 from conftest import last_json, run_satmd
 
-from satmd_tools import lcmlog, runner
+from satmd_tools.analysis import lcmlog
+from satmd_tools.run import runner
 
 DUR = 10
 

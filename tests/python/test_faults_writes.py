@@ -9,7 +9,8 @@ import subprocess
 import pytest
 
 from conftest import ROOT
-from satmd_tools import lcm_netns, lcm_run, lcmlog, rundata
+from satmd_tools.bus import lcm_netns, lcm_run
+from satmd_tools.analysis import lcmlog, rundata
 
 SHORT = ["--set", "excitation.duration_s=5"]
 LOGGER = os.path.join(os.path.dirname(lcm_run.satmd_ctrl_path()), "satmd-logger")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from satmd_tools import frm
+from satmd_tools.analysis import frm
 
 M_KG, FN_HZ = 950.0, 23.0
 

@@ -10,7 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from satmd_tools import api, curves, figures
+from satmd_tools import api
+from satmd_tools.analysis import curves, figures
 
 from conftest import ROOT, last_json, run_satmd
 

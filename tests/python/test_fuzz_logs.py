@@ -16,7 +16,8 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from satmd_tools import fastpath, lcmlog, rundata  # noqa: E402
+from satmd_tools.run import fastpath  # noqa: E402
+from satmd_tools.analysis import lcmlog, rundata  # noqa: E402
 
 EXAMPLES = int(os.environ.get("SATMD_FUZZ_EXAMPLES", "60"))
 # make test's smoke run is repeatable (the same mutants every time); make fuzz explores
@@ -102,7 +103,7 @@ FLIPS = {"executions": 0, "refused": 0, "same": 0, "changed": 0}
 
 @pytest.fixture(scope="module")
 def baseline(valid_log, tmp_path_factory):
-    from satmd_tools import runner
+    from satmd_tools.run import runner
     path = tmp_path_factory.mktemp("flipbase") / "valid.lcm"
     path.write_bytes(valid_log)
     return runner.load(str(path))
@@ -117,7 +118,7 @@ def _same_run(a, b) -> bool:
 def check_flipped(data: bytes, baseline, path) -> str:
     """'refused', or 'same' (read, the same run); raises AssertionError if read as
     another run."""
-    from satmd_tools import runner
+    from satmd_tools.run import runner
     path.write_bytes(data)
     FLIPS["executions"] += 1
     try:

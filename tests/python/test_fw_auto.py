@@ -9,7 +9,7 @@ change I1 by < 2 % with the frequency estimator running (before: 0 estimates, I1
 
 import pytest
 
-from satmd_tools import fastpath
+from satmd_tools.run import fastpath
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import last_json, run_satmd
 
-from satmd_tools import fastpath
+from satmd_tools.run import fastpath
 
 
 def _eval(*sets, model="ref-op"):
@@ -101,7 +101,7 @@ def test_analyze_of_a_sine_log_prints_no_indices(rig_emu, tmp_path):
     import contextlib
     import io
 
-    from satmd_tools import results
+    from satmd_tools.cli import results
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         results.print_one(d)  # the text form analyze and eval print

@@ -127,7 +127,7 @@ def test_no_cycle_inside_a_subpackage(sub):
 def test_cycle_finder_sees_a_function_level_cycle():
     # the finder itself: imports inside functions count, and a cycle through them is reported
     src = ("import os\nfrom . import frm\n\ndef f():\n    from . import runner\n"
-           "    from satmd_tools.lcmlog import load\n    import satmd_tools.rundata\n")
+           "    from satmd_tools.analysis.lcmlog import load\n    import satmd_tools.analysis.rundata\n")
     assert _imports_in(src, "x") == {"frm", "runner", "lcmlog", "rundata"}
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set()}) is None
@@ -161,7 +161,7 @@ def test_the_run_commands_parser_loads_no_other_commands_modules():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, env=dict(os.environ, PYTHONPATH=os.path.dirname(PKG_DIR)))
     loaded = set(out.stdout.split())
-    other = {"satmd_tools.lcm_transport", "satmd_tools.lcmlog", "satmd_tools.can_config",
-             "satmd_tools.can_wire", "satmd_tools.dashboard", "satmd_tools.study",
-             "satmd_tools.cli_suite", "satmd_tools.cli_analyze", "satmd_tools.live", "pandas"}
+    other = {"satmd_tools.bus.lcm_transport", "satmd_tools.analysis.lcmlog", "satmd_tools.live.can_config",
+             "satmd_tools.bus.can_wire", "satmd_tools.live.dashboard", "satmd_tools.study",
+             "satmd_tools.cli.cli_suite", "satmd_tools.cli.cli_analyze", "satmd_tools.live", "pandas"}
     assert not loaded & other, f"the sweep parser imports {sorted(loaded & other)}"

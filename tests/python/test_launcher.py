@@ -1,4 +1,4 @@
-"""The closed loop's launcher (satmd_tools.launcher.run_three, used by lcm_run and
+"""The closed loop's launcher (satmd_tools.bus.launcher.run_three, used by lcm_run and
 live_can): start order, failures named by process, and no child left when it returns or
 raises, whatever the children do on the way out."""
 
@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from satmd_tools import launcher
-from satmd_tools.launcher import LoopError, run_three
+from satmd_tools.bus import launcher
+from satmd_tools.bus.launcher import LoopError, run_three
 
 # sh, not python: a child ready in milliseconds on a loaded machine (the launcher gives
 # logger and controller 0.3 s before it looks)

@@ -1,12 +1,12 @@
 """`./satmd set`: bad input is a one-line error naming key, value and range (exit 2),
 before anything is published; a good one builds the ctrl_params message with its mask.
-Keys and ranges come from the controller's parameter table (satmd_tools.paramtable)."""
+Keys and ranges come from the controller's parameter table (satmd_tools.params.paramtable)."""
 
 import pytest
 
 from conftest import run_satmd
 
-from satmd_tools import lcm_set
+from satmd_tools.live import lcm_set
 
 
 @pytest.mark.parametrize("arg, words", [
@@ -61,7 +61,7 @@ def test_sender_outside_1_to_15_is_refused(cmd, sender, shown):
 
 
 def test_sender_from_the_environment(monkeypatch):
-    from satmd_tools import sender
+    from satmd_tools.params import sender
     monkeypatch.setenv("SATMD_SENDER", "7")
     assert sender.sender_id() == 7 and sender.sender_id("3") == 3
     monkeypatch.setenv("SATMD_SENDER", "99")

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 from conftest import last_json, run_satmd
 
-from satmd_tools import binaries, fastpath, frm, indices, multirun, rundata
+from satmd_tools import binaries
+from satmd_tools.run import fastpath, multirun
+from satmd_tools.analysis import frm, indices, rundata
 
 SHORT = {"excitation.duration_s": 10}
 POINTS = {

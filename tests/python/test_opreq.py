@@ -1,11 +1,12 @@
-"""One parser of operator requests for both buses (satmd_tools.opreq): the same bad
+"""One parser of operator requests for both buses (satmd_tools.params.opreq): the same bad
 command line gets the same one-line error over LCM (the table from satmd-ctrl) and over
 CAN (the table in the DBC), naming the key, the value and what is allowed."""
 
 import pytest
 
-from satmd_tools import can_config, can_wire, lcm_config, lcm_set
-from satmd_tools.opreq import RequestError
+from satmd_tools.live import can_config, lcm_config, lcm_set
+from satmd_tools.bus import can_wire
+from satmd_tools.params.opreq import RequestError
 
 
 @pytest.fixture(scope="module")

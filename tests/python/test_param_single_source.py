@@ -1,6 +1,6 @@
 """One source for every controller parameter: the core's descriptor table.
 
-The table is read from `satmd-ctrl --print-config --json` (satmd_tools.paramtable). For
+The table is read from `satmd-ctrl --print-config --json` (satmd_tools.params.paramtable). For
 every parameter in it, each other place that names the parameter must agree with it on
 name, unit and range:
 
@@ -32,7 +32,8 @@ import subprocess
 
 import pytest
 
-from satmd_tools import binaries, paramtable
+from satmd_tools import binaries
+from satmd_tools.params import paramtable
 
 ROOT = binaries.ROOT
 LCM = os.path.join(ROOT, "msgs", "ctrl_params.lcm")

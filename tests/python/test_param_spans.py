@@ -12,7 +12,7 @@ import pytest
 from conftest import last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep
 
-from satmd_tools import frm, lcmlog, rundata
+from satmd_tools.analysis import frm, lcmlog, rundata
 
 BATCH = 40  # samples per rig_truth batch (20 ms at 2000 Hz)
 

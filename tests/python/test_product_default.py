@@ -11,7 +11,8 @@ import subprocess
 
 from conftest import ROOT
 
-from satmd_tools import binaries, lcm_run
+from satmd_tools import binaries
+from satmd_tools.bus import lcm_run
 
 
 def lines(cmd):

@@ -3,7 +3,7 @@ indices do not hang on one noise realisation or on the exact offset."""
 
 import pytest
 
-from satmd_tools import fastpath
+from satmd_tools.run import fastpath
 
 
 @pytest.fixture(scope="module")

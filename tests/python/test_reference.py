@@ -2,12 +2,12 @@
 through the user-facing command `./satmd eval --model M --json`: full 200 s sweeps,
 analysed at the emulator's default 2 kHz analysis rate, band 0.5 <= r <= 1.5.
 
-The one check of the thesis table: the values come from satmd_tools.reference (the only
+The one check of the thesis table: the values come from satmd_tools.analysis.reference (the only
 copy in code); rig-emu's own CTest suite does not repeat it."""
 
 import pytest
 
-from satmd_tools import reference
+from satmd_tools.analysis import reference
 
 I2_TOL = 0.03   # relative
 I1_TOL = 0.06

@@ -1,4 +1,4 @@
-"""satmd_tools.report: the Pareto helper finds exactly the non-dominated points; every
+"""satmd_tools.study.report: the Pareto helper finds exactly the non-dominated points; every
 kind of study writes its PNGs (a synthetic table, no emulator)."""
 
 import os
@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from satmd_tools import report
+from satmd_tools.study import report
 
 
 def test_pareto_mask_known_set():

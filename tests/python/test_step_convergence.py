@@ -5,7 +5,7 @@ sweep (200 s, 11 -> 35 Hz) at the default step (sim.rate_hz = 10 kHz) stay withi
 
 import pytest
 
-from satmd_tools import fastpath
+from satmd_tools.run import fastpath
 
 MODELS = ("ref-op", "ref-isa", "ref-dbg", "ref-vbg", "davbg", "fw-davbg", "ref-mr-dbg", "mr-davbg", "fw-mr-auto")
 

@@ -74,7 +74,7 @@ def report(r, df, keys, indices, out_dir, spec):
 SCRIPT = '''
 import io, sys
 from satmd_tools.study import load, run_study, SpecError
-from satmd_tools.cli_study import summarise
+from satmd_tools.cli.cli_study import summarise
 
 def fake(model, params):
     return {"I1": 3.0 + params["tmd.beta"] + 0.01 * params["sim.seed"], "I2": 1.0}

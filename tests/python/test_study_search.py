@@ -9,9 +9,9 @@ import os
 import numpy as np
 import pytest
 
-from satmd_tools import curves
-from satmd_tools.cli_study import summarise
-from satmd_tools.report import pareto_mask
+from satmd_tools.analysis import curves
+from satmd_tools.cli.cli_study import summarise
+from satmd_tools.study.report import pareto_mask
 from satmd_tools.study import insight, load, optimize, run_study
 from satmd_tools.study.spec import OptimiseSpec, SpecError
 
@@ -100,7 +100,7 @@ def test_inert_key_is_named_and_duplicates_collapsed(rig_emu, tmp_path):
         band = c[(c.r >= 0.5) & (c.r <= 1.5)]
         assert band.H.max() == row["I1"]
     assert "_frm" not in df.columns
-    from satmd_tools import report
+    from satmd_tools.study import report
     paths = report.make_report(df, spec, out, fmt="svg")
     best = [p for p in paths if p.endswith("frm_best.svg")]
     assert best and "point 3: β 0.95" in open(best[0]).read()  # the best run, labelled

@@ -4,7 +4,7 @@ only clears bits) and kept in satmd_store.bin in qemu's working directory betwee
 so a second qemu run of the same image in the same directory is a reboot.
 
 The configuration requests reach the image as OP_CONFIG frames in the replay (encoded
-with the DBC by satmd_tools.can_wire), answered CTRL_CONFIG_ACK (msgs/satmd.dbc); the
+with the DBC by satmd_tools.bus.can_wire), answered CTRL_CONFIG_ACK (msgs/satmd.dbc); the
 image takes writes from sender 1 only (SATMD_WRITER_ID), GETs come from sender 3. The
 store's state is read from CTRL_COUNTERS (store_boot, store_fallbacks, config_saves,
 store_write_failures) and from the replay board's "# store" test entry
@@ -23,7 +23,7 @@ import zlib
 
 import pytest
 
-from satmd_tools import can_wire
+from satmd_tools.bus import can_wire
 from test_target import ARM, BUILD, QEMU, ROOT, built  # noqa: F401 (fixture)
 
 STORE = "satmd_store.bin"

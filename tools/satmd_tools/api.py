@@ -3,7 +3,7 @@
     from satmd_tools import api
     r = api.evaluate("fw-davbg", **{"tmd.beta": 0.87})   # or tmd__beta=0.87
     r.indices["I1"], r.series["x_m"]                      # floats, numpy arrays
-    r.frm.r, r.frm.H, r.to_frame()                        # the FRM curve (satmd_tools.curves)
+    r.frm.r, r.frm.H, r.to_frame()                        # the FRM curve (satmd_tools.analysis.curves)
     api.frames([r1, r2]).to_csv("curves.csv")             # several runs' curves, one table
     d = api.evaluate_point("fw-davbg", {"tmd.beta": 0.87}) # indices only (what studies call)
     df = api.study("examples/grid_beta_w.toml")            # a pandas DataFrame, one row per run
@@ -13,9 +13,9 @@ arguments cannot, so `evaluate` also takes a double underscore for each dot:
 `tmd__beta=0.87` is `tmd.beta=0.87`. A dict passed positionally works too.
 
 The indices are exactly what `./satmd eval --model M --set k=v ... --json` prints (the same
-run and the same satmd_tools.frm.analyse call, so I1/I2 agree to the last digit). For the default
-band and analysis rate evaluate_point runs on satmd_tools.fastpath (a persistent emulator
-worker, no files per point); the indices are satmd_tools.indices.summarise on every path.
+run and the same satmd_tools.analysis.frm.analyse call, so I1/I2 agree to the last digit). For the default
+band and analysis rate evaluate_point runs on satmd_tools.run.fastpath (a persistent emulator
+worker, no files per point); the indices are satmd_tools.analysis.indices.summarise on every path.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class EvalResult:
     """One sweep: `indices` (floats, see INDEX_KEYS), `series` (name -> 1-D numpy array,
     all the same length: t_s, force_N, x_m, xd_mps, xa_m, xad_mps, damper_force_N, cmd_V,
     a_mps2), `meta` (the run's JSON: resolved params, counters, k_Npm, ...) and `frm`, the
-    frequency-response curve (satmd_tools.curves.FrmCurve: r, f_hz, H, coherence; None for
+    frequency-response curve (satmd_tools.analysis.curves.FrmCurve: r, f_hz, H, coherence; None for
     a stepped sine, which has none)."""
 
     model: str
@@ -79,7 +79,7 @@ def key_of(name: str) -> str:
 
 
 def primary_accel(run: rundata.RunData) -> np.ndarray:
-    """Primary acceleration x'' (m/s^2) of a loaded run (satmd_tools.indices.primary_accel)."""
+    """Primary acceleration x'' (m/s^2) of a loaded run (satmd_tools.analysis.indices.primary_accel)."""
     try:
         return indices.primary_accel(run.columns, run.meta)
     except KeyError:
@@ -118,7 +118,7 @@ def evaluate_point(model: str, params: dict | None = None, *, config: str | None
 
 def evaluate_item(item) -> dict:
     """evaluate_point(*item) for item = (model, params): a top-level, picklable function for
-    executors (satmd_tools.executors) to send to worker processes."""
+    executors (satmd_tools.study.executors) to send to worker processes."""
     model, params = item
     return evaluate_point(model, params)
 
@@ -199,7 +199,7 @@ def study(path_or_dict, executor=None, workers: int | None = None,
     executor: None (the default: "local" on one machine, "dask" with scheduler=), "dask"
     (an embedded LocalCluster on 127.0.0.1, or the existing cluster at
     scheduler="tcp://HOST:PORT"), "local" (a process pool), "serial", or an Executor from
-    satmd_tools.executors.make_executor (kept open: reuse one cluster for many studies).
+    satmd_tools.study.executors.make_executor (kept open: reuse one cluster for many studies).
     workers: processes (default: the CPU count). out: the result folder (Parquet parts and
     a CSV; a rerun resumes and runs no point twice). Built on satmd_tools.study.runner."""
     spec = study_pkg.load(path_or_dict)

@@ -18,14 +18,14 @@ A family file (one per scenario family, examples/suite/NAME.toml):
                  set = { "key" = value, ... }
 
 Criteria: frm -> I1, I2 (a sweep: the excitation covers the band); rms -> x_rms_m and
-a_rms_mps2 over the steady part (satmd_tools.indices.response); failsafe -> whether the
+a_rms_mps2 over the steady part (satmd_tools.analysis.indices.response); failsafe -> whether the
 controller went to its fail-safe level (a dead sensor channel: the outcome, not a number).
 Every figure is also given as a ratio to ref-op (the optimal passive TMD) and to fw-davbg
 (the fixed-w product law) on the same scenario, seed by seed.
 
-The runs go to an executor of satmd_tools.executors (dask, local, serial) as (model, params)
+The runs go to an executor of satmd_tools.study.executors (dask, local, serial) as (model, params)
 tasks of satmd_tools.study.evaluate.evaluate_task, through satmd_tools.api.evaluate_point (the
-persistent worker of satmd_tools.fastpath); each finished run is a row of a
+persistent worker of satmd_tools.run.fastpath); each finished run is a row of a
 satmd_tools.study.store.Store (OUT/parts/*.parquet), keyed by the model, the run's keys and a
 hash of the rig-emu binary: a rerun resumes and reruns only what a rebuilt emulator changed.
 """

@@ -1,7 +1,7 @@
 // satmd emulator: the indices of a sweep from its trace, in the worker (rig-emu serve
 // "analysis": true), so the series need not cross the pipe.
 //
-// The same chain as satmd_tools.frm.analyse + satmd_tools.indices.response at the data's
+// The same chain as satmd_tools.analysis.frm.analyse + satmd_tools.analysis.indices.response at the data's
 // own rate (docs/physics.md, indices): Welch H1 = S_fx / S_ff of the primary displacement
 // x_m to the force force_N, 8192-point segments, periodic Hann window, 75 % overlap, mean
 // removed per segment; H = |H1| k against r = f / f_primary; I1 = max H over the band,

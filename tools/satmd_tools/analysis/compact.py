@@ -4,7 +4,7 @@ A full run-all over LCM leaves ~450 MB: per model its LCM log (37-51 MB) and rig
 side copy of the series (<model>.npy, 25.6 MB). With --compact, after the analysis:
 
   kept        indices.json, frm.png, every <model>.json (the run's metadata), and every
-              model's FRM curve as data, <model>.frm.csv (satmd_tools.curves, ~0.3 MB)
+              model's FRM curve as data, <model>.frm.csv (satmd_tools.analysis.curves, ~0.3 MB)
   compressed  the logs of --keep-logs (default fw-davbg: the firmware over LCM) as
               <model>.lcm.gz (gzip: ~58 % of the log); `./satmd analyze out/fw-davbg.lcm.gz`
               reads it and gives the indices run-all printed, to the last digit;

@@ -1,11 +1,11 @@
 """The indices of one run, from its columns and its rig-emu JSON: the one definition that
 `./satmd eval`, the Python API (satmd_tools.api), the persistent worker
-(satmd_tools.fastpath) and the studies share.
+(satmd_tools.run.fastpath) and the studies share.
 
     summarise(cols, meta, band=frm.DEFAULT_BAND, analysis_rate_hz=None) -> dict
 
 I1, I2, r_peak (frm.analyse: docs/physics.md, indices) only where the excitation covers the
-band (a sweep, a broadband random force or file; satmd_tools.excited): otherwise the three are
+band (a sweep, a broadband random force or file; satmd_tools.analysis.excited): otherwise the three are
 absent and indices_reason says why (a stepped sine adds Hs_max, Hs_r); x_rms_m, x_peak_m
 (primary displacement: RMS about its mean, largest |x|), a_rms_mps2, a_peak_mps2 (primary
 acceleration from the equation of motion, when the columns and plant constants are there):

@@ -32,7 +32,7 @@ def frm_plot(curves, path: str, title: str | None = None, yscale: str = "auto",
     """curves: list of (label, r, H, I1, I2). Writes the figure at path (its format from
     fmt or the extension: pdf, svg, png) and returns the path.
 
-    Thesis style (satmd_tools.figures): r on x over the band, the normalised amplitude H on
+    Thesis style (satmd_tools.analysis.figures): r on x over the band, the normalised amplitude H on
     y, each curve named in the legend with its I1 / I2 (and the thesis's values where it
     has them), the legend under the axes so it covers no curve. labels replace the names
     in order. yscale 'auto' is linear (reads best for the TMD curves, peaks 3-10) unless

@@ -2,7 +2,7 @@
 
 Sources:
   * the rig-emu pair PREFIX.npy (float64 (N, 8)) + PREFIX.json (docs/design.md);
-  * an lcm-logger log (PREFIX.lcm), read by satmd_tools.lcmlog (runner.load picks).
+  * an lcm-logger log (PREFIX.lcm), read by satmd_tools.analysis.lcmlog (runner.load picks).
 """
 
 from __future__ import annotations

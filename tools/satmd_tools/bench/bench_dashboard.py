@@ -1,5 +1,5 @@
 """The dashboard in a real browser (discovered by satmd_tools.bench): `./satmd live --web`
-over LCM in a namespace of its own, the page in headless chromium (satmd_tools.dash_probe).
+over LCM in a namespace of its own, the page in headless chromium (satmd_tools.live.dash_probe).
 
 Figures: page load to the first plot update, plot updates per second on the page's clock
 (target >= 10/s) beside the server's frame messages (20/s by design) and a 50 ms timer's

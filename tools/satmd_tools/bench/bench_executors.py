@@ -7,7 +7,7 @@ bench_executor_table  fw-davbg, tmd.beta over 4 values x controller.w_per_s over
                       processes on 127.0.0.1 (--scheduler). Wall time of each (cluster
                       start included) and whether its table's indices equal serial's.
 
-    python -m satmd_tools.bench_executors          # the table alone (a few minutes)
+    python -m satmd_tools.bench.bench_executors          # the table alone (a few minutes)
 
 Prints figures, asserts nothing (bench.py discovers this module). Timings depend on the
 machine's load: run it on an idle machine to compare executors.

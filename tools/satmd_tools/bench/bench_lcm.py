@@ -9,7 +9,7 @@
   rig's frames): the controller's period jitter p99 / max and overruns, as it reports them
   in ctrl_status, and the frame -> command latency (150 us of it is the chosen phase);
   and once unaligned (free-running timer: the frame waits 0..2 ms for the next tick).
-* real time under a flood of operator requests (satmd_tools.lcm_flood): the same loop
+* real time under a flood of operator requests (satmd_tools.bus.lcm_flood): the same loop
   quiet and while ~5000 requests per second arrive; requests per second reached,
   overruns, jitter p99 / max, fail-safe steps, requests answered / over their sender's
   rate / dropped with a full queue.

@@ -1,4 +1,4 @@
-"""make bench: the multi-run fast path (vector lanes in rig-emu serve, satmd_tools.multirun)
+"""make bench: the multi-run fast path (vector lanes in rig-emu serve, satmd_tools.run.multirun)
 against today's path, in one run. Prints figures and ratios, asserts nothing.
 
 bench_lanes_grid      the 200-point beta x w grid of fw-davbg (200 s sweeps) in batches of 4

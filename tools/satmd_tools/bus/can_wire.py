@@ -7,7 +7,7 @@ The DBC is the wire's one description. This module reads it when a tool loads it
 (start bit, length, sign, float), scale, offset, range and value table, and the parameter
 table of OP_CONFIG's comment (index, key, alias, unit, range). Frames are packed and
 unpacked by those signals (`Db.pack`, `Db.unpack`): no layout is written here. The C
-codec's tables are generated from the same reading at build time (satmd_tools.gen_wire ->
+codec's tables are generated from the same reading at build time (satmd_tools.bus.gen_wire ->
 satmd/can_wire_db.h); tests/python/test_can_codec.py and test_can_config_frames.py check
 both against cantools.
 

@@ -1,6 +1,6 @@
 """A real-time loop under a flood of operator requests, against the same loop without.
 
-    python -m satmd_tools.lcm_flood OUT_DIR [SECONDS] [RATE]   (inside a private namespace)
+    python -m satmd_tools.bus.lcm_flood OUT_DIR [SECONDS] [RATE]   (inside a private namespace)
     run_flood(out_dir, seconds, rate) -> dict                   (enters one itself)
 
 Runs the fw-davbg loop over LCM in real time (rig-emu --realtime, satmd-ctrl fixed rate,
@@ -160,7 +160,7 @@ def run_flood(out_dir: str, seconds: float = 8.0, rate: float = 5000.0) -> dict:
         return {"seconds": seconds, "rate": rate,
                 "quiet": _one(out_dir, seconds, rate, False),
                 "flood": _one(out_dir, seconds, rate, True)}
-    p = lcm_netns.run([sys.executable, "-m", "satmd_tools.lcm_flood", out_dir, str(seconds),
+    p = lcm_netns.run([sys.executable, "-m", "satmd_tools.bus.lcm_flood", out_dir, str(seconds),
                        str(rate)], capture_output=True, text=True, timeout=60 + 4 * seconds)
     lines = [ln for ln in p.stdout.splitlines() if ln.strip()]
     if p.returncode != 0 or not lines:

@@ -4,7 +4,7 @@ LCM's udpm provider multicasts; between two processes it needs a network. Every 
 run and test puts its processes in a fresh namespace (`unshare -n`) whose only
 interface is lo with multicast on and a route for 224.0.0.0/4, and uses URL (ttl=0).
 
-    python -m satmd_tools.lcm_netns -- CMD [ARG...]    # run CMD inside a fresh namespace
+    python -m satmd_tools.bus.lcm_netns -- CMD [ARG...]    # run CMD inside a fresh namespace
 
 `available()` says whether this machine lets us create one (root or CAP_SYS_ADMIN); callers
 fall back to the in-process memq:// provider or an in-process run when it does not.
@@ -56,7 +56,7 @@ def setup_lo() -> None:
 
 def command(argv) -> list:
     """The argv that runs `argv` inside a fresh namespace."""
-    return ["unshare", "-n", sys.executable, "-m", "satmd_tools.lcm_netns", "--fresh-netns",
+    return ["unshare", "-n", sys.executable, "-m", "satmd_tools.bus.lcm_netns", "--fresh-netns",
             "--", *argv]
 
 
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     if argv and argv[0] == "--":
         argv = argv[1:]
     if not argv:
-        print("usage: python -m satmd_tools.lcm_netns -- CMD [ARG...]", file=sys.stderr)
+        print("usage: python -m satmd_tools.bus.lcm_netns -- CMD [ARG...]", file=sys.stderr)
         return 2
     if not fresh:
         # never touch the network of the namespace we were started in: make a new one

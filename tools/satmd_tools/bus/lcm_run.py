@@ -1,13 +1,13 @@
 """One closed loop over LCM: a logger, satmd-ctrl and rig-emu as three processes.
 
-Run inside a private network namespace (satmd_tools.lcm_netns); `run_loop()` re-enters
+Run inside a private network namespace (satmd_tools.bus.lcm_netns); `run_loop()` re-enters
 one by itself when called outside. The controller is configured from the model exactly
 as the emulator's in-process link configures the core (`rig-emu ctl-config`), the log of
 everything on the bus is written in lcm-logger's format by satmd-logger (lcm-logger itself
 drops messages under load: its dispatch queue holds 30) to OUT/<model>.lcm beside
 rig-emu's OUT/<model>.npy/.json.
 
-    python -m satmd_tools.lcm_run --model fw-davbg --out out [--set K=V]... [--realtime]
+    python -m satmd_tools.bus.lcm_run --model fw-davbg --out out [--set K=V]... [--realtime]
            [--ctrl-arg ARG]... [--rig-arg ARG]... [--at-set SECONDS KEY=VALUE[,KEY=VALUE]]
 
 The last stdout line is one JSON object: rig-emu's run JSON plus "log", "controller"
@@ -104,7 +104,7 @@ def run_loop(model, sets=(), config=None, out_dir=".", realtime=False, ctrl_args
     if not ok:
         raise LoopError(f"cannot create a private network namespace for LCM ({why}); "
                         f"two processes over LCM need one (no packet may leave loopback)")
-    argv = [sys.executable, "-m", "satmd_tools.lcm_run", "--model", model, "--out", out_dir]
+    argv = [sys.executable, "-m", "satmd_tools.bus.lcm_run", "--model", model, "--out", out_dir]
     for s in sets:
         argv += ["--set", s]
     if config:
@@ -126,7 +126,7 @@ def run_loop(model, sets=(), config=None, out_dir=".", realtime=False, ctrl_args
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m satmd_tools.lcm_run")
+    ap = argparse.ArgumentParser(prog="python -m satmd_tools.bus.lcm_run")
     ap.add_argument("--model", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--set", action="append", default=[])

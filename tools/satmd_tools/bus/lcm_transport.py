@@ -2,7 +2,7 @@
 
 * Sampled controllers (fw-davbg: the firmware at its loop rate) run as two processes over
   LCM in lockstep, satmd-ctrl against rig-emu, in a private network namespace, logged
-  by lcm-logger (satmd_tools.lcm_run).
+  by lcm-logger (satmd_tools.bus.lcm_run).
 * The thesis reference models evaluate their controller at every integration step (the
   continuous-control idealisation): that cannot be a separate process, so rig-emu runs
   them in process and writes the same log itself (`rig-emu run --lcm-log`); run_info's

@@ -1,7 +1,7 @@
 """./satmd eval, run-all and sweep: closed-loop sweeps through a transport, then indices.
 
 With --transport inproc (the default) the runs go through the persistent rig-emu serve
-workers (satmd_tools.multirun: no process start or files per point, the runs of a sweep
+workers (satmd_tools.run.multirun: no process start or files per point, the runs of a sweep
 side by side in vector lanes, the analysis in the worker's process; sweep's chirps at the
 default band and rate analysed in rig-emu serve itself, equal to numpy's to ~1e-13
 relative, no series sent); the other indices are bit-identical to the single-run path (rig-emu run into files, then load), which the other
@@ -259,7 +259,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--compact", action="store_true",
                    help="keep DIR small (make run): each model's curve as DIR/MODEL.frm.csv, "
                         "the --keep-logs logs gzipped, the other logs and the .npy copies "
-                        "dropped (satmd_tools.compact)")
+                        "dropped (satmd_tools.analysis.compact)")
     p.add_argument("--keep-logs", nargs="*", default=["fw-davbg"], metavar="MODEL",
                    help="--compact: the models whose LCM log is kept, gzipped "
                         "(default fw-davbg)")

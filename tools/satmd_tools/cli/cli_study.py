@@ -177,7 +177,7 @@ def add_parser(sub) -> None:
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="an existing Dask "
                                                                    "scheduler to run on")
     p.add_argument("--report", action="store_true", help="draw the study's plots "
-                                                         "(satmd_tools.report)")
+                                                         "(satmd_tools.study.report)")
     p.add_argument("--format", choices=("pdf", "svg", "png"), default="pdf",
                    help="--report's figure format (default pdf: vector, for papers)")
     p.add_argument("--csv", action="store_true", help="also write results.csv")

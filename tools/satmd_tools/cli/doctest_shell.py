@@ -1,6 +1,6 @@
 """The doc-test: run every shell line of README.md and docs/*.md that is safe to run.
 
-    python -m satmd_tools.doctest_shell [--list] [--timeout S] [FILE.md ...]   (make test-docs)
+    python -m satmd_tools.cli.doctest_shell [--list] [--timeout S] [FILE.md ...]   (make test-docs)
 
 A shell line is a line of a code block (indented by four spaces after a blank line, or
 fenced with ``` / ```sh / ```bash / ```shell / ```console) that starts with a command of
@@ -180,7 +180,7 @@ def run(lines, timeout: float = 300.0, out=sys.stdout) -> int:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m satmd_tools.doctest_shell",
+    ap = argparse.ArgumentParser(prog="python -m satmd_tools.cli.doctest_shell",
                                  description="run the safe shell lines of the docs")
     ap.add_argument("files", nargs="*", metavar="FILE.md", help="default README.md docs/*.md")
     ap.add_argument("--list", action="store_true", help="list the lines, run nothing")

@@ -27,7 +27,7 @@ def result(run: rundata.RunData, band, analysis_rate_hz, total_wall_s=None,
     """Indices of one run as the JSON object eval / analyze print."""
     params = run.meta.get("params", {})
     kind = params.get("excitation.kind", "chirp")
-    a = None  # tones and dwells have no FRM (satmd_tools.excited)
+    a = None  # tones and dwells have no FRM (satmd_tools.analysis.excited)
     if excited.no_frm_reason(params) is None:
         try:
             a = frm.analyse(run["force_N"], run["x_m"], run.rate_hz, run.k_Npm, run.f_primary_hz,
@@ -83,7 +83,7 @@ def _num(v):
 
 def _response(run: rundata.RunData) -> dict:
     """RMS and peak of the primary displacement and acceleration, over the steady part of a
-    stationary force (satmd_tools.indices.response)."""
+    stationary force (satmd_tools.analysis.indices.response)."""
     meta = dict(run.meta)
     meta.setdefault("analysis_rate_hz", run.rate_hz)
     return indices.response(run.columns, meta)
@@ -161,7 +161,7 @@ def run_and_analyse(run_fn, model, sets, config, out_dir, band, rate):
 
 
 def write_frm(path, results) -> str:
-    """--frm FILE: the runs' curves as .csv or .parquet (satmd_tools.curves); a one-line
+    """--frm FILE: the runs' curves as .csv or .parquet (satmd_tools.analysis.curves); a one-line
     error for a bad path or a run without a curve (a stepped sine)."""
     cs = [d["_frm"] for d in results if d.get("_frm") is not None]
     if not cs:

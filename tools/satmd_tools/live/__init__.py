@@ -6,16 +6,16 @@ network namespace that the other commands join by themselves.
     ./satmd live --stop
 
 The loop is rig-emu in real time against satmd-ctrl's fixed-rate loop over LCM, with
-satmd-logger recording it (satmd_tools.lcm_run), excited by a fixed sine (--freq) so that a
+satmd-logger recording it (satmd_tools.bus.lcm_run), excited by a fixed sine (--freq) so that a
 parameter change shows as a change of the steady RMS. It runs in the network namespace
 `satmd-live` ($SATMD_LIVE_NS): lo only, multicast on lo, nothing routed
-(satmd_tools.lcm_netns). While it exists, `./satmd set`, `./satmd analyze --follow` and
+(satmd_tools.bus.lcm_netns). While it exists, `./satmd set`, `./satmd analyze --follow` and
 `./satmd log` started from any terminal re-run themselves inside it (join()); without a live
 loop and outside a namespace they refuse rather than multicast on the host's network.
 lcm-spy opens beside the loop when a display is there ($DISPLAY; on a machine without one,
 run the command under `xvfb-run -a`).
 
-With --can IFACE the loop runs over SocketCAN instead (satmd_tools.live_can: rig-emu
+With --can IFACE the loop runs over SocketCAN instead (satmd_tools.live.live_can: rig-emu
 --can-realtime against satmd-ctrl --can, the rig's run_info / rig_truth still on the
 namespace's LCM for analyze --follow and the logger). IFACE (vcan0, or an adapter's can0) is
 moved into the namespace for the loop's lifetime and back afterwards, so CAN tools from
@@ -273,10 +273,10 @@ def _loop_argv(a) -> list:
     sets = [f"excitation.kind=sine", f"excitation.freq_hz={a.freq!r}",
             f"excitation.duration_s={a.duration!r}", *a.set]
     if a.can:
-        argv = [sys.executable, "-m", "satmd_tools.live_can", "--iface", a.can, "--model", a.model,
+        argv = [sys.executable, "-m", "satmd_tools.live.live_can", "--iface", a.can, "--model", a.model,
                 "--out", a.out]
     else:
-        argv = [sys.executable, "-m", "satmd_tools.lcm_run", "--realtime", "--verbose",
+        argv = [sys.executable, "-m", "satmd_tools.bus.lcm_run", "--realtime", "--verbose",
                 "--model", a.model, "--out", a.out]
     for s in sets:
         argv += ["--set", s]
@@ -399,7 +399,7 @@ def _end(p, sig=signal.SIGINT, timeout_s=10.0) -> None:
 
 
 def _web(ns: str, a):
-    """`./satmd live --web [PORT]`: the dashboard beside the loop (satmd_tools.dashboard)."""
+    """`./satmd live --web [PORT]`: the dashboard beside the loop (satmd_tools.live.dashboard)."""
     argv = [sys.executable, "-m", "satmd_tools.cli", "dashboard", "--port", str(a.web),
             "--name", ns]
     if a.can:

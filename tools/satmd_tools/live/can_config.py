@@ -13,7 +13,7 @@ pair (old, new) for every value in force it changed. Only an answer with our sen
 token counts. The alive counter of the E2E protection continues from this tool's last
 run (a small state file); when the first frame of a run is refused for its counter, the
 request goes once more with the next counter. Standard library only: a raw
-socket.AF_CAN socket, the DBC read by satmd_tools.can_wire.
+socket.AF_CAN socket, the DBC read by satmd_tools.bus.can_wire.
 
 Exit 0 when every request was done, 1 when one was refused or unanswered, 2 on bad input.
 """

@@ -1,10 +1,10 @@
 """The dashboard's bridge: runs inside the live loop's namespace, talks to the loop over its
 LCM (and CAN, for a `live --can` loop), and to the dashboard's web server over its own
-stdin / stdout, one JSON object per line (satmd_tools.dashboard starts it with `ip netns
+stdin / stdout, one JSON object per line (satmd_tools.live.dashboard starts it with `ip netns
 exec`; nothing of the namespace's multicast leaves it, and the web server outside binds
 127.0.0.1 only).
 
-    python -m satmd_tools.dash_bridge [--can IFACE] [--sender ID] [--span S]
+    python -m satmd_tools.live.dash_bridge [--can IFACE] [--sender ID] [--span S]
 
 Out (stdout), at most every 50 ms:
     {"ev": "samples", "t": [...], "x_um": [...], "a_mps2": [...], "cmd_V": [...], "on_pct": [...]}
@@ -404,7 +404,7 @@ class LcmConfig:
 
 
 class CanConfig:
-    """The same over CAN (satmd_tools.can_config: OP_CONFIG / CTRL_CONFIG_ACK)."""
+    """The same over CAN (satmd_tools.live.can_config: OP_CONFIG / CTRL_CONFIG_ACK)."""
 
     def __init__(self, iface, sender, timeout_s=2.0):
         from . import can_config
@@ -488,7 +488,7 @@ def preload() -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m satmd_tools.dash_bridge")
+    ap = argparse.ArgumentParser(prog="python -m satmd_tools.live.dash_bridge")
     ap.add_argument("--can", default=None, metavar="IFACE")
     ap.add_argument("--sender", default=None)
     ap.add_argument("--span", type=float, default=2.0)

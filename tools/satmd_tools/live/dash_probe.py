@@ -1,7 +1,7 @@
 """The dashboard measured in a real browser: Debian's chromium, headless, driven by selenium
 through chromium-driver. Used by tests/lcm/test_dashboard.py, the VM's CAN step
 (tests/can/vcan_dashboard.py, on the host against the page served in the guest) and `make
-bench` (satmd_tools.bench_dashboard).
+bench` (satmd_tools.bench.bench_dashboard).
 
     with browser() as d:
         m = open_page(d, url)              # page load to the first plot update

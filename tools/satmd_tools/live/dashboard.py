@@ -14,7 +14,7 @@ its reason when refused, the reinit / save / load / defaults / rearm operations 
 of changes.
 
 The loop's LCM is in the live namespace (satmd_tools.live); this server stays outside it and
-runs a bridge inside (`ip netns exec NS python -m satmd_tools.dash_bridge`), talking to it
+runs a bridge inside (`ip netns exec NS python -m satmd_tools.live.dash_bridge`), talking to it
 over the bridge's stdin / stdout. Without a live loop the page says so and the server looks
 for one every second.
 
@@ -113,7 +113,7 @@ class Hub:
                                         f"(start one with `./satmd live`)")
                 time.sleep(1.0)
                 continue
-            argv = [sys.executable, "-m", "satmd_tools.dash_bridge"]
+            argv = [sys.executable, "-m", "satmd_tools.live.dash_bridge"]
             can = self.can or (live._state(self.ns) or {}).get("can")  # a `live --can` loop
             if can:
                 argv += ["--can", can]
@@ -571,10 +571,10 @@ def add_parser(sub) -> None:
 
 
 def main(argv=None) -> int:
-    """`python -m satmd_tools.dashboard ...`: the same command without the rest of the CLI's
+    """`python -m satmd_tools.live.dashboard ...`: the same command without the rest of the CLI's
     imports (what the test VM's guest runs beside its real-time loop)."""
     import argparse
-    ap = argparse.ArgumentParser(prog="python -m satmd_tools.dashboard")
+    ap = argparse.ArgumentParser(prog="python -m satmd_tools.live.dashboard")
     add_parser(ap.add_subparsers(dest="cmd", required=True))
     a = ap.parse_args(["dashboard", *(sys.argv[1:] if argv is None else argv)])
     return a.fn(a)

@@ -7,7 +7,7 @@ on SATMD_CONFIG_ACK, op OP_PARAMS) matching both, and reports which fields it ac
 why it refused them (writes disabled, another sender authorised, out of range,
 superseded). Anything else on the bus (another tool's answers, a ctrl_status, forged or
 not) is ignored. Keys, units and ranges are the controller's parameter table
-(satmd_tools.paramtable): its online parameters, by key or alias.
+(satmd_tools.params.paramtable): its online parameters, by key or alias.
 
     satmd set w_per_s=115             # DaVBG weight, 1/s (alias: w=115)
     satmd set law=dbg cmd_on_V=8.5    # law: passive|dbg|vbg|davbg (or its number); volts

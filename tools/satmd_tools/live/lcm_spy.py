@@ -1,6 +1,6 @@
 """`make spy`: lcm-spy with the satmd types, watching a live loop (no packet leaves lo).
 
-    python -m satmd_tools.lcm_spy [--jar build/satmd-lcmtypes.jar] [--demo MODEL | --no-demo]
+    python -m satmd_tools.live.lcm_spy [--jar build/satmd-lcmtypes.jar] [--demo MODEL | --no-demo]
                                   [--duration S] [--screenshot PNG --after S]
 
 Inside a fresh private network namespace: lcm-spy (java, -Djava.net.preferIPv4Stack=true,
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
             print(f"satmd spy: error: no private network namespace ({why})", file=sys.stderr)
             return 1
         args = sys.argv[1:] if argv is None else list(argv)
-        return lcm_netns.run([sys.executable, "-m", "satmd_tools.lcm_spy", *args]).returncode
+        return lcm_netns.run([sys.executable, "-m", "satmd_tools.live.lcm_spy", *args]).returncode
     spy = subprocess.Popen(spy_command(a.jar))
     demo = None
     if not a.no_demo:

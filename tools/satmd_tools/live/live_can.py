@@ -1,6 +1,6 @@
 """`./satmd live --can IFACE`: the live loop over SocketCAN, run inside the live namespace.
 
-    python -m satmd_tools.live_can --iface vcan0 --model fw-davbg --out DIR [--set K=V]...
+    python -m satmd_tools.live.live_can --iface vcan0 --model fw-davbg --out DIR [--set K=V]...
            [--ctrl-arg ARG]...
 
 rig-emu in real time on IFACE (--can-realtime) against satmd-ctrl --can IFACE stepping on
@@ -54,7 +54,7 @@ def run(iface: str, model: str, sets, out_dir: str, ctrl_args=()) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m satmd_tools.live_can")
+    ap = argparse.ArgumentParser(prog="python -m satmd_tools.live.live_can")
     ap.add_argument("--iface", required=True)
     ap.add_argument("--model", required=True)
     ap.add_argument("--out", required=True)

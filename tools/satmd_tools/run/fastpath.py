@@ -7,14 +7,14 @@ runs one closed-loop sweep of `model` with the overrides `params` ({key: value},
 subprocess (started on first use, restarted if it died): no process start, no temporary
 files and no .npy/.json per point. A chirp (every sweep) is analysed in the worker itself
 (rig-emu serve "analysis": true, satmd_emu/sweep_indices.hpp: the same Welch H1, I1/I2,
-RMS and peaks as satmd_tools.indices.summarise, equal to numpy's to ~1e-13 relative,
+RMS and peaks as satmd_tools.analysis.indices.summarise, equal to numpy's to ~1e-13 relative,
 held to 1e-12 by tests/python/test_multirun.py) and no series cross the pipe; any other
 run sends the series the analysis needs as raw float64 and indices.summarise runs on the
 same arrays as the single-run path (`./satmd eval --json`, runner.run_inproc +
 frm.analyse), bit-for-bit identical to it. want_series also sends a chirp's series (bit
 for bit those of the single-run path) and keeps the worker's indices.
 
-Returned keys (satmd_tools.indices): I1, I2, r_peak (frm.analyse, default
+Returned keys (satmd_tools.analysis.indices): I1, I2, r_peak (frm.analyse, default
 band 0.5..1.5, at the data's 2 kHz), x_rms_m, x_peak_m (primary displacement: RMS about
 its mean, largest |x|), a_rms_mps2, a_peak_mps2 (primary acceleration from the equation of
 motion), wall_s, sim_s (the emulator loop's), damper_power_W, on_fraction; with

@@ -3,7 +3,7 @@
     run_points(points, analyse, jobs=2, lanes=4) -> [analyse(run) or {"error": msg}, ...]
 
 points are dicts {"model", "sets": [KEY=VALUE, ...], "config"?, "out"?}. They go in
-batches of up to `lanes` to `rig-emu serve` workers (satmd_tools.fastpath), one per job
+batches of up to `lanes` to `rig-emu serve` workers (satmd_tools.run.fastpath), one per job
 process: no process start and no files per point (unless "out" asks for PREFIX.npy/.json,
 the files of `rig-emu run --out`), the runs of one shape integrated side by side in vector
 lanes, each bit-identical to its run alone. Each run becomes the RunData the single-run

@@ -5,7 +5,7 @@ out_dir named after the model. Transports:
 
   inproc  rig-emu alone, closed loop in one process: out_dir/<model>.npy + .json
   lcm     emulator and firmware as two processes over LCM, logged by satmd-logger:
-          out_dir/<model>.lcm (satmd_tools.lcm_transport)
+          out_dir/<model>.lcm (satmd_tools.bus.lcm_transport)
 
 `register_runner` lets another module add or replace a transport without touching the CLI.
 `load` reads a run back from either kind of file.
@@ -64,7 +64,7 @@ def load(path: str, allow_gaps: bool = False, allow_partial: bool = False) -> ru
     An incomplete run (logcheck.completeness) is a RunDataError naming why, unless
     allow_partial: then meta["incomplete"] lists why."""
     from ..analysis import lcmlog
-    if path.endswith(".lcm.gz"):  # run-all --compact's log (satmd_tools.compact)
+    if path.endswith(".lcm.gz"):  # run-all --compact's log (satmd_tools.analysis.compact)
         from ..analysis.compact import open_log
         with open_log(path) as plain:
             run = lcmlog.load(plain, allow_gaps=allow_gaps, allow_partial=allow_partial)

@@ -2,7 +2,7 @@
 several points as one task: evaluate_batch_task([(model, params), ...]) -> [dict, ...].
 
 The evaluation is the callable run_study hands in (satmd_tools.api.study passes
-api.evaluate_point); by default the persistent worker of satmd_tools.fastpath, whose
+api.evaluate_point); by default the persistent worker of satmd_tools.run.fastpath, whose
 indices are bit-identical to `./satmd eval`. A failed run (rig-emu refusing a value, an analysis error) is a row too: its
 "error" holds the one-line message.
 """
@@ -16,7 +16,7 @@ from ..analysis import frm
 
 
 def local_evaluate_point(model: str, params: dict) -> dict:
-    """The default evaluation: the persistent worker's indices (satmd_tools.fastpath,
+    """The default evaluation: the persistent worker's indices (satmd_tools.run.fastpath,
     bit-identical to `./satmd eval`), without the series."""
     return dict(fastpath.evaluate_indices(model, params))
 

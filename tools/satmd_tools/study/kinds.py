@@ -9,7 +9,7 @@ here, found by its file name; nothing else names it. A kind module defines
     objective(spec)                optional: index -> weight (default: the first index)
     run(spec, study, out_dir, workers) -> attrs of the result frame (study: runner._Study)
     summary(s)                     `./satmd study`'s table after the best point (cli_study)
-    report(r, df, keys, indices, out_dir, spec) -> paths (r: satmd_tools.report)
+    report(r, df, keys, indices, out_dir, spec) -> paths (r: satmd_tools.study.report)
 """
 
 from __future__ import annotations

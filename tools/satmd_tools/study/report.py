@@ -20,7 +20,7 @@ that varies and is not an index):
   keep = ["frm"]     the FRM curves of the best runs overlaid (frm_best.png)
 Files are named .png above; the format is fmt's (pdf by default: vector, for papers;
 `./satmd study --report --format svg|png`). Axis labels come from the parameter table
-(satmd_tools.figures.param_label); the project style (figures.STYLE) throughout.
+(satmd_tools.analysis.figures.param_label); the project style (figures.STYLE) throughout.
 Indices are minimised (smaller I1/I2 is better). matplotlib with the Agg backend, no display.
 """
 

@@ -204,11 +204,11 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
     """Run (or resume) a study and return its table.
 
     spec: a StudySpec, a study file's path or a dict of its content. executor: an object
-    with submit_all(fn, items) (satmd_tools.executors), or "dask" | "local" | "serial"
+    with submit_all(fn, items) (satmd_tools.study.executors), or "dask" | "local" | "serial"
     (made here with workers / scheduler, and closed at the end), or None for the default.
     evaluate: (model, params) -> dict of indices, a top-level function (it is pickled by
     name to the workers); default study.evaluate.local_evaluate_point (the persistent
-    worker of satmd_tools.fastpath).
+    worker of satmd_tools.run.fastpath).
     out_dir (or out): the result folder, default out/study/<name>. The frame's attrs hold
     n_points, n_evaluated, n_skipped, wall_s, out_dir, paths and, for an optimisation,
     the optimiser's message."""

@@ -37,7 +37,7 @@ extern "C" {
 #endif
 
 /* the identifiers, CANC_DLC, canc_msg_t, canc_counter_idx_t and every signal's place and
- * scaling, generated from msgs/satmd.dbc at build time (tools/satmd_tools/gen_wire.py) */
+ * scaling, generated from msgs/satmd.dbc at build time (tools/satmd_tools/bus/gen_wire.py) */
 #include "satmd/can_wire_db.h"
 
 #define CANC_COUNTER_MOD 16u
