@@ -9,7 +9,7 @@ bench_executor_table  fw-davbg, tmd.beta over 4 values x controller.w_per_s over
 
     python -m satmd_tools.bench.bench_executors          # the table alone (a few minutes)
 
-Prints figures, asserts nothing (bench.py discovers this module). Timings depend on the
+Prints figures, asserts nothing (bench/__init__.py discovers this module). Timings depend on the
 machine's load: run it on an idle machine to compare executors.
 """
 

@@ -6,7 +6,7 @@ bench_grid_fastpath    the 200-point beta x w grid of fw-davbg through satmd_too
 bench_study_executors  examples/grid_beta_w.toml (the same 200 points) through
                        satmd_tools.api.study with executor local and dask, 2 workers each:
                        wall times, their ratio (target dask <= 1.2 x local), same table?
-Prints figures, asserts nothing (bench.py discovers this module).
+Prints figures, asserts nothing (bench/__init__.py discovers this module).
 """
 
 from __future__ import annotations
