@@ -33,9 +33,7 @@ still import, as the very same module objects (MOVED below; `python -m` of them 
 """
 
 import importlib
-import importlib.abc
 import importlib.machinery
-import importlib.util
 import sys
 
 # a module's name before the packages -> its name now (both below satmd_tools)
@@ -68,10 +66,11 @@ class _OldSpec(importlib.machinery.ModuleSpec):
         return self.loader.new.rpartition(".")[0]
 
 
-class _OldName(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+class _OldName:
     """Finds satmd_tools.OLD for every OLD in MOVED: importing it imports the new module
     and binds the same object under the old name (monkeypatching either patches both);
-    `python -m satmd_tools.OLD` runs the new module's file as __main__."""
+    `python -m satmd_tools.OLD` runs the new module's file as __main__. (A meta-path finder
+    and loader without importlib.abc, which costs an import of typing and tempfile.)"""
 
     def __init__(self, new: str = ""):
         self.new = new
@@ -81,6 +80,7 @@ class _OldName(importlib.abc.MetaPathFinder, importlib.abc.Loader):
             else None
         if new is None:
             return None
+        import importlib.util
         new = f"{__name__}.{new}"
         real = importlib.util.find_spec(new)
         return _OldSpec(name, _OldName(new), origin=real.origin if real else None)
@@ -94,6 +94,7 @@ class _OldName(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         module.__spec__ = self.spec  # the import system set it to the old name's spec
 
     def get_code(self, name):  # runpy: `python -m satmd_tools.OLD`
+        import importlib.util
         return importlib.util.find_spec(self.new).loader.get_code(self.new)
 
 
