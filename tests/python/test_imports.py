@@ -161,6 +161,46 @@ def test_no_cycle_inside_a_package(sub):
         assert not {s + "spec", s + "kinds"} & kinds
 
 
+def _from_imports(name: str, path: str, is_pkg: bool):
+    """(line, BASE, NAME) of every `from BASE import NAME` of satmd_tools in a module,
+    relative ones resolved, those inside functions included."""
+    context = name if is_pkg else name.rpartition(".")[0]
+    with open(path) as fh:
+        tree = ast.parse(fh.read(), filename=path)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = context.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1] + ([node.module] if
+                                                                        node.module else []))
+            elif (node.module or "").split(".")[0] == PKG:
+                base = node.module
+            else:
+                continue
+            for a in node.names:
+                yield node.lineno, base, a.name
+
+
+def test_every_import_in_a_function_resolves_too():
+    """A lazy `from . import x` names a module or an attribute that exists: after a module
+    moved into a package, an import left as written before would fail only when its
+    function runs (a `from . import runner` in cli/ means satmd_tools.cli.runner). The
+    package itself uses the new names only."""
+    bad = []
+    for name, (path, is_pkg) in sorted(MODULES.items()):
+        for line, base, attr in _from_imports(name, path, is_pkg):
+            short = f"{base}.{attr}".removeprefix(PKG + ".")
+            if short in satmd_tools.MOVED or base.removeprefix(PKG + ".") in satmd_tools.MOVED:
+                bad.append(f"{os.path.relpath(path, ROOT)}:{line}: {PKG}.{short}: a name "
+                           "from before the packages")
+                continue
+            if f"{base}.{attr}" in MODULES:
+                continue
+            if base not in MODULES or not hasattr(importlib.import_module(base), attr):
+                bad.append(f"{os.path.relpath(path, ROOT)}:{line}: from {base} import {attr}")
+    assert not bad, "imports that do not resolve:\n" + "\n".join(bad)
+
+
 def test_cycle_finder_sees_a_function_level_cycle():
     # the finder itself: imports inside functions count, relative ones resolved from the
     # module's package, and a cycle through them is reported
