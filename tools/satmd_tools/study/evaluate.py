@@ -2,7 +2,7 @@
 several points as one task: evaluate_batch_task([(model, params), ...]) -> [dict, ...].
 
 The evaluation is the callable run_study hands in (satmd_tools.api.study passes
-api.evaluate_point); by default the persistent worker of satmd_tools.fastpath, whose
+api.evaluate_point); by default the persistent worker of satmd_tools.run.fastpath, whose
 indices are bit-identical to `./satmd eval`. A failed run (rig-emu refusing a value, an analysis error) is a row too: its
 "error" holds the one-line message.
 """
@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import time
 
-from .. import fastpath, frm, runner
+from ..run import fastpath, runner
+from ..analysis import frm
 
 
 def local_evaluate_point(model: str, params: dict) -> dict:
-    """The default evaluation: the persistent worker's indices (satmd_tools.fastpath,
+    """The default evaluation: the persistent worker's indices (satmd_tools.run.fastpath,
     bit-identical to `./satmd eval`), without the series."""
     return dict(fastpath.evaluate_indices(model, params))
 
@@ -23,7 +24,7 @@ def local_evaluate_point(model: str, params: dict) -> dict:
 def local_evaluate_with_frm(model: str, params: dict) -> dict:
     """local_evaluate_point's indices plus "_frm": the run's FRM curve (r, f_hz, H,
     coherence as numpy arrays) for a study with [study] keep = ["frm"]."""
-    from .. import indices, rundata
+    from ..analysis import indices, rundata
     meta, cols = fastpath.run_columns(model, params)
     d = dict(indices.summarise(cols, meta))
     a = indices.analysis(cols, meta)
