@@ -163,6 +163,9 @@ class Counters:
             pass  # only a later run's first frame may then need its retry
 
 
+_ENTRY_OPS = (0, 1)  # OP_CONFIG's GET and SET: their answer carries the entry's index
+
+
 # ---- one request --------------------------------------------------------------------------
 
 class Client:
@@ -199,7 +202,10 @@ class Client:
                     continue
                 if a.name == "CTRL_PARAM_CHANGE":
                     changes.setdefault(a.second, [None, None])[a.first & 1] = a.value
-                elif a.name == ack_name and (name == "OP_CONFIG" or a.second == second):
+                elif a.name == ack_name and (a.second == second or (
+                        name == "OP_CONFIG" and first not in _ENTRY_OPS)):
+                    # (GET and SET answers echo the index: a late answer to an earlier
+                    # request whose token came round again is not this one's)
                     return a, [(i, o, n) for i, (o, n) in changes.items()], attempt
             if attempt > 1 or time.monotonic() >= t_end:
                 return None, [(i, o, n) for i, (o, n) in changes.items()], attempt

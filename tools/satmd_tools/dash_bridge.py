@@ -27,7 +27,6 @@ import collections
 import json
 import math
 import os
-import queue
 import select
 import sys
 import threading
@@ -50,7 +49,10 @@ class Out:
         self.fh, self.lock = fh, threading.Lock()
 
     def __call__(self, **ev):
-        line = json.dumps(ev, allow_nan=False, default=float)
+        try:
+            line = json.dumps(ev, allow_nan=False, default=float)
+        except ValueError:  # a NaN or an infinity somewhere (a diverged rig, a bad frame):
+            line = json.dumps(_finite(ev), allow_nan=False, default=float)  # as null
         with self.lock:
             try:
                 self.fh.write(line + "\n")
@@ -61,6 +63,17 @@ class Out:
 
 def _clean(v):
     return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def _finite(v):
+    """v with every non-finite float (also inside lists, dicts and numpy values) as None."""
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_finite(x) for x in v]
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
 
 
 def spectrum(t, x, force, k_Npm=None):
@@ -156,6 +169,7 @@ class Telemetry:
         self.on_t = np.zeros(0)  # (t, on) of the last ON_WINDOW_S, for the ON share
         self.on_v = np.zeros(0)
         self.raw = []           # rig_truth messages as received, not yet decoded
+        self.n_raw = 0          # rig_truth messages received (the heartbeat's count)
         self.fingerprint = b""  # rig_truth's (main() sets it)
         self.decode_one = None  # the generated decoder, for a message that does not fit
         self.status = None      # (law name, w) of the newest status
@@ -167,6 +181,7 @@ class Telemetry:
 
     def truth_raw(self, data: bytes):
         self.raw.append(data)
+        self.n_raw += 1
 
     def truth(self, m):
         """One decoded rig_truth message (or an object with its fields)."""
@@ -314,7 +329,7 @@ class Telemetry:
         self.in_force.clear()
         if not self._status_due():
             return
-        self.out(ev="status", law=law, w_per_s=w, auto_f_hz=None, auto_w_per_s=None,
+        self.out(ev="status", law=law, w_per_s=_clean(w), auto_f_hz=None, auto_w_per_s=None,
                  step=None, on=bool(flags & 0x01), failsafe_latched=bool(flags & 0x08),
                  writer_id=None, param_changes=changes, steps_failsafe=None, bus="CAN")
 
@@ -423,36 +438,122 @@ class CanConfig:
         return d
 
 
-def worker(cfg, cmds: queue.Queue, out: Out):
+class Requests:
+    """The page's requests waiting for the worker, in order, with two exceptions: while a
+    read of the whole table runs (one round trip per entry: over CAN in the test VM's guest
+    that is tens of seconds when answers need their retry), a write or an operation that
+    comes is served between two entries, not after the read; and a read of the whole table
+    asked for while another waits is answered by that one (one `config` event)."""
+
+    def __init__(self):
+        self.items = collections.deque()
+        self.cv = threading.Condition()
+
+    @staticmethod
+    def whole_read(c) -> bool:
+        return isinstance(c, dict) and c.get("op") == "get" and not c.get("key")
+
+    def put(self, c):
+        with self.cv:
+            if self.whole_read(c) and any(self.whole_read(x) for x in self.items):
+                return  # the waiting read answers it
+            self.items.append(c)
+            self.cv.notify()
+
+    def get(self):
+        with self.cv:
+            while not self.items:
+                self.cv.wait()
+            return self.items.popleft()
+
+    def urgent(self):
+        """The oldest waiting request that is not a read of the whole table, or None."""
+        with self.cv:
+            for c in self.items:
+                if not self.whole_read(c):
+                    self.items.remove(c)
+                    return c
+            return None
+
+    def __len__(self):
+        return len(self.items)
+
+
+def worker(cfg, cmds: Requests, out: Out, alive=None):
+    """The request thread: every request answered on out, whatever it raises (a CAN socket
+    error, a timeout, a value JSON cannot carry, a line that is not a request object), and
+    the thread goes on to the next one. alive: a list whose first item is set to the
+    monotonic time of the request being served (0 between requests), for the heartbeat."""
     keys = [p.key for p in paramtable.params()]
     while True:
         c = cmds.get()
+        serve(cfg, c, keys, out, cmds, alive)
+
+
+def serve(cfg, c, keys, out: Out, cmds=None, alive=None) -> None:
+    """One request answered on out: its answer, or `error` with the reason. Never raises
+    (Out ends the process itself when the server is gone)."""
+    if alive is not None:
+        alive[0] = time.monotonic()
+    try:
+        if not isinstance(c, dict):
+            raise BadRequest(f"a request is a JSON object {{\"cmd\": ID, \"op\": ...}}, not "
+                            f"{json.dumps(c)[:80]}")
+        if c.get("op") not in OPS:
+            raise BadRequest(f"op {c.get('op')!r} unknown: one of {', '.join(OPS)}")
+        _request(cfg, c, keys, out, cmds, alive)
+    except BaseException as e:  # noqa: BLE001 (a thread's end is no one's answer)
+        if not isinstance(e, BadRequest):  # (a bad line: the answer says it all)
+            try:
+                import traceback
+                traceback.print_exc(file=sys.stderr)
+                sys.stderr.flush()
+            except Exception:  # noqa: BLE001
+                pass
+        d = c if isinstance(c, dict) else {}
+        what = "bad-input" if isinstance(e, BadRequest) else "error"
+        ev = {"ev": "ack", "cmd": d.get("cmd"), "op": d.get("op"), "key": d.get("key"),
+              "result": what, "reason": str(e) if what == "bad-input" else f"{type(e).__name__}: {e}"}
+        if Requests.whole_read(d):
+            ev.update(ev="config", error=f"reading the configuration failed: {ev['reason']}")
         try:
-            _request(cfg, c, keys, out)
-        except Exception as e:  # one request failed: say so, and the next ones still go
-            import traceback
-            traceback.print_exc(file=sys.stderr)
-            sys.stderr.flush()
-            out(ev="ack", cmd=c.get("cmd"), op=c.get("op"), key=c.get("key"), result="error",
-                reason=f"{type(e).__name__}: {e}")
+            out(**ev)
+        except Exception:  # noqa: BLE001 (an answer JSON cannot carry: the reason as text)
+            out(ev="ack", cmd=repr(d.get("cmd"))[:40], op=repr(d.get("op"))[:40],
+                key=repr(d.get("key"))[:80], result="error", reason=repr(ev["reason"])[:300])
+    finally:
+        if alive is not None:
+            alive[0] = 0.0
 
 
-def _request(cfg, c: dict, keys, out: Out) -> None:
+OPS = ("get", "set", "save", "load", "defaults", "reinit", "rearm")
+
+
+class BadRequest(ValueError):
+    """A line from the server that is not a request (answered bad-input, no traceback)."""
+
+
+def _request(cfg, c: dict, keys, out: Out, cmds=None, alive=None) -> None:
     """One request from the page, answered on out."""
     op = c.get("op")
     t0 = time.monotonic()
     if op == "get" and not c.get("key"):
         entries, pending = [], False
         for k in keys:
+            # a write or an operation the page sent meanwhile goes first (this read is
+            # long over CAN; a get that follows its answer reads what it left)
+            while cmds is not None and (u := cmds.urgent()) is not None:
+                serve(cfg, u, keys, out, None, alive)
+                if alive is not None:
+                    alive[0] = time.monotonic()
             d = cfg.ask("get", k)
             if d is None:
                 out(ev="config", cmd=c.get("cmd"), error=f"no answer to get {k} within 2 s")
-                break
+                return
             pending = pending or bool(d.get("pending"))
-            entries.append({"key": k, "value": d.get("value"), "unit": d.get("unit")})
-        else:
-            out(ev="config", cmd=c.get("cmd"), entries=entries, pending=pending,
-                ms=round(1e3 * (time.monotonic() - t0), 1))
+            entries.append({"key": k, "value": _clean(d.get("value")), "unit": d.get("unit")})
+        out(ev="config", cmd=c.get("cmd"), entries=entries, pending=pending,
+            ms=round(1e3 * (time.monotonic() - t0), 1))
         return
     try:
         d = cfg.ask(op, c.get("key") or "", float(c.get("value") or 0.0))
@@ -481,6 +582,126 @@ def preload() -> None:
     can_wire.load_db()
 
 
+HEARTBEAT_S = 1.0    # the bridge's own figures ({"ev": "bridge"}), whatever the bus does
+QUIET_S = 3.0        # no rig_truth this long: {"ev": "quiet"} (again every QUIET_AGAIN_S)
+QUIET_AGAIN_S = 5.0
+
+
+class Pump:
+    """The bridge's main loop, one pass per FLUSH_S: take what the sockets hold (LCM, and
+    the CAN interface for a loop over CAN), flush the telemetry, and say what the bridge
+    itself does: a heartbeat every HEARTBEAT_S with its figures (flushes and rig_truth per
+    second, the time a flush costs, its CPU share, the request being served), `quiet` while
+    no rig_truth comes, `error` when taking or flushing failed (the loop goes on). A bridge
+    that runs therefore never goes silent; one that sends nothing at all is stuck, and the
+    page's server says so (dashboard.Hub)."""
+
+    def __init__(self, out, tel, sources, cmds=None, worker_start=None, clock=time.monotonic):
+        self.out, self.tel, self.sources, self.cmds = out, tel, sources, cmds
+        self.worker_start = worker_start  # () -> Thread: (re)starts the request thread
+        self.worker = worker_start() if worker_start else None
+        self.busy = [0.0]                 # set by the worker: when the current request began
+        self.clock = clock
+        now = clock()
+        self.next_flush = now + FLUSH_S
+        self.last_truth = now
+        self.quiet_at = None
+        self.beat_at = now + HEARTBEAT_S
+        self.n_flush = self.n_truth = self.n_err = 0
+        self.work_s = self.work_max_s = 0.0
+        self.cpu0 = os.times()
+        self.wall0 = now
+        self.err_said = 0.0
+
+    def once(self):
+        clock = self.clock
+        # once per FLUSH_S: everything that queued meanwhile (the sockets hold it), not one
+        # wake-up per message (on the test VM's emulated CPU each wake-up is costly, and
+        # nothing here is sooner than the flush anyway)
+        time.sleep(max(0.0, self.next_flush - clock()))
+        t0 = clock()
+        # drain for half a flush period at most: where taking a message costs more than
+        # the time between two (a slow machine, a backlog after a stall) an unbounded drain
+        # never reached the flush and the page's telemetry stopped for good; what is left
+        # stays in the sockets for the next pass
+        drain_end = t0 + 0.5 * FLUSH_S
+        n0 = self.tel.n_raw
+        try:
+            while clock() < drain_end:
+                r, _, _ = select.select([s.fileno() for s in self.sources], [], [], 0)
+                if not r:
+                    break
+                for s in self.sources:
+                    if s.fileno() in r:
+                        s.handle()
+        except Exception as e:  # noqa: BLE001 (a message that does not decode: said, and on)
+            self._error("taking a message", e)
+        now = clock()
+        if self.tel.n_raw != n0 or self.tel.raw or self.tel.pending:
+            self.last_truth, self.quiet_at = now, None
+        if now >= self.next_flush:
+            try:
+                self.tel.flush()
+            except Exception as e:  # noqa: BLE001 (that batch is dropped, the next ones go)
+                self.tel.raw, self.tel.pending = [], []
+                self._error("a flush", e)
+            self.n_flush += 1
+            w = clock() - t0
+            self.work_s += w
+            self.work_max_s = max(self.work_max_s, w)
+            # at a fixed rate (a pass that cost W leaves FLUSH_S - W of sleep, not
+            # FLUSH_S: 8.6 flushes a second where a pass cost 66 ms in the VM's guest);
+            # one that fell behind does not catch up, and leaves a fifth of a period to
+            # the rest of its machine
+            self.next_flush = max(self.next_flush + FLUSH_S, clock() + 0.2 * FLUSH_S)
+        now = clock()
+        if now - self.last_truth > QUIET_S and (self.quiet_at is None or now >= self.quiet_at):
+            self.out(ev="quiet", s=round(now - self.last_truth, 1))
+            self.quiet_at = now + QUIET_AGAIN_S
+        if now >= self.beat_at:
+            self.heartbeat(now)
+
+    def _error(self, what, e):
+        self.n_err += 1
+        if self.clock() - self.err_said > 1.0:  # at most one line a second
+            self.err_said = self.clock()
+            self.out(ev="error", what=f"{what}: {type(e).__name__}: {e} ({self.n_err} so far; "
+                                      f"the bridge goes on)")
+
+    def heartbeat(self, now):
+        if self.worker is not None and not self.worker.is_alive():  # (serve() never raises)
+            self.out(ev="error", what="the bridge's request thread had ended: started again")
+            self.worker = self.worker_start()
+        cpu = os.times()
+        wall = max(1e-6, now - self.wall0)
+        n_truth = self.tel.n_raw - self.n_truth
+        busy = self.busy[0]
+        self.out(ev="bridge", s=round(wall, 2), flushes_per_s=round(self.n_flush / wall, 2),
+                 truth_per_s=round(n_truth / wall, 1),
+                 flush_ms=round(1e3 * self.work_s / max(1, self.n_flush), 1),
+                 flush_ms_max=round(1e3 * self.work_max_s, 1),
+                 cpu_pct=round(100.0 * (cpu.user + cpu.system - self.cpu0.user - self.cpu0.system)
+                               / wall, 1),
+                 request_s=round(now - busy, 1) if busy else 0.0,
+                 queued=len(self.cmds) if self.cmds is not None else 0, errors=self.n_err)
+        self.n_truth, self.n_flush, self.work_s, self.work_max_s = self.tel.n_raw, 0, 0.0, 0.0
+        self.cpu0, self.wall0 = cpu, now
+        self.beat_at = now + HEARTBEAT_S
+
+
+class _Lcm:
+    """An lcm.LCM as one of Pump's sources."""
+
+    def __init__(self, lc):
+        self.lc = lc
+
+    def fileno(self):
+        return self.lc.fileno()
+
+    def handle(self):
+        self.lc.handle()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m satmd_tools.dash_bridge")
     ap.add_argument("--can", default=None, metavar="IFACE")
@@ -498,8 +719,14 @@ def main(argv=None) -> int:
     tel = Telemetry(out, a.span)
     sender = sender_id(a.sender)
     cfg = CanConfig(a.can, sender) if a.can else LcmConfig(sender)
-    cmds = queue.Queue()
-    threading.Thread(target=worker, args=(cfg, cmds, out), daemon=True).start()
+    cmds = Requests()
+    pump = None
+
+    def start_worker():
+        t = threading.Thread(target=worker, args=(cfg, cmds, out, pump.busy if pump else None),
+                             daemon=True)
+        t.start()
+        return t
 
     def reader():
         try:
@@ -511,7 +738,6 @@ def main(argv=None) -> int:
         except (OSError, UnicodeDecodeError):  # a connection (--serve-bridge) reset
             pass
         os._exit(0)  # the server closed our stdin: it is gone
-    threading.Thread(target=reader, daemon=True).start()
 
     lc = lcm.LCM(os.environ.get("LCM_DEFAULT_URL", ""))
 
@@ -531,38 +757,14 @@ def main(argv=None) -> int:
     lc.subscribe("SATMD_RUN", on_info)
     # a loop over CAN: the controller's status and changes are on the bus, not on LCM
     can = CanTelemetry(a.can, tel) if a.can else None
-    fds = [lc.fileno()] + ([can.fileno()] if can else [])
     out(ev="hello", sender=sender, bus=f"CAN {a.can}" if a.can else "LCM",
         span_s=a.span, pid=os.getpid())
-    next_flush = time.monotonic() + FLUSH_S
-    last_truth = time.monotonic()
-    quiet_said = False
+    pump = Pump(out, tel, [_Lcm(lc)] + ([can] if can else []), cmds)
+    pump.worker_start = start_worker
+    pump.worker = start_worker()
+    threading.Thread(target=reader, daemon=True).start()
     while True:
-        # once per FLUSH_S: everything that queued meanwhile (the sockets hold it), not one
-        # wake-up per message (500 rig_truth a second: on the test VM's emulated CPU each
-        # wake-up is costly, and nothing here is sooner than the flush anyway)
-        time.sleep(max(0.0, next_flush - time.monotonic()))
-        # drain for one flush period at most: where taking a message costs more than the
-        # time between two (a slow machine, a backlog after a stall) an unbounded drain
-        # never reached the flush and the page's telemetry stopped for good
-        drain_end = time.monotonic() + FLUSH_S
-        while time.monotonic() < drain_end:
-            r, _, _ = select.select(fds, [], [], 0)
-            if not r:
-                break
-            if lc.fileno() in r:
-                lc.handle()
-            if can is not None and can.fileno() in r:
-                can.handle()
-        now = time.monotonic()
-        if tel.raw or tel.pending:
-            last_truth, quiet_said = now, False
-        if now >= next_flush:
-            tel.flush()
-            next_flush = now + FLUSH_S
-        if now - last_truth > 3.0 and not quiet_said:
-            out(ev="quiet", s=round(now - last_truth, 1))
-            quiet_said = True
+        pump.once()
 
 
 if __name__ == "__main__":

@@ -45,6 +45,9 @@ HISTORY_S = 60.0
 # (20 a second, whatever the bridge's own rhythm: a bridge that fell behind and sent three
 # batches at once still gives the pages an even stream); every other event goes at once.
 PUSH_S = 0.05
+# A bridge sends its heartbeat ({"ev": "bridge"}) every second, even when the loop's bus is
+# silent: nothing at all from it for STALL_S and the page says the bridge is stuck.
+STALL_S = 5.0
 
 
 def _table() -> list:
@@ -94,6 +97,8 @@ class Hub:
         self.lock = threading.Lock()
         self._new_frame()
         self.pushed = 0           # frame messages sent (the bench's count)
+        self.last_rx = None       # monotonic time of the bridge's last line (None: no bridge)
+        self.bridge = None        # the bridge's last heartbeat (its own figures)
 
     def _new_frame(self):
         self.frame_samples = {k: [] for k in ("t", "x_um", "a_mps2", "cmd_V", "on_pct")}
@@ -127,11 +132,13 @@ class Hub:
             threading.Thread(target=lambda: err.extend(self.proc.stderr), daemon=True).start()
             self.send({"op": "get"})
             for line in self.proc.stdout:
+                self.last_rx = time.monotonic()
                 try:
                     ev = json.loads(line)
                 except ValueError:
                     continue
                 self._event(ev)
+            self.last_rx = None
             self.proc.wait()
             tail = "".join(err).strip().splitlines()[-1:] if err else []
             self._set_state("none", "the live loop ended" + (f" ({tail[0]})" if tail else "")
@@ -158,6 +165,7 @@ class Hub:
         self.send({"op": "get"})
         try:
             for line in self.proc.stdout:
+                self.last_rx = time.monotonic()
                 try:
                     ev = json.loads(line)
                 except ValueError:
@@ -168,6 +176,7 @@ class Hub:
                 self._event(ev)
         except OSError:  # reset by the other side (a forward with nothing behind it yet)
             pass
+        self.last_rx = None
         self.proc.close()
         self.proc = None
         self._set_state("none", f"the bridge at {host}:{port} closed the connection (the loop "
@@ -258,8 +267,13 @@ class Hub:
                 self.config = ev
             elif kind == "quiet":
                 self.state = "quiet"
-                self.why = f"the loop's bus has been silent for {ev.get('s')} s"
+                self.why = f"the loop's bus has been silent for {ev.get('s')} s (the bridge runs)"
                 self.broadcast({"ev": "state", "state": "quiet", "why": self.why})
+            elif kind == "bridge":
+                self.bridge = ev
+                if self.state == "stalled":  # it runs again
+                    self.state, self.why = "up", getattr(self, "up_why", self.why)
+                    self.broadcast({"ev": "state", "state": "up", "why": self.why})
         if kind not in ("hello", "quiet"):
             self.broadcast(ev)
 
@@ -273,6 +287,7 @@ class Hub:
             await asyncio.sleep(max(0.0, due - loop.time()))
             if due < loop.time() - PUSH_S:  # this process was starved: no catching up
                 due = loop.time()
+            self.check_stall()
             with self.lock:
                 samples, status = self.frame_samples, self.frame_status
                 if not samples["t"] and not status:
@@ -282,6 +297,20 @@ class Hub:
                 self._send_all(json.dumps({"ev": "frame", "samples": samples, "status": status}))
                 self.pushed += 1
 
+    def check_stall(self, now=None):
+        """A bridge connected and running says something every second (its heartbeat, even
+        while the loop's bus is silent): nothing for STALL_S, and the page says it is stuck
+        instead of showing the last plots as if they were live."""
+        last = self.last_rx
+        now = time.monotonic() if now is None else now
+        if last is None or self.state not in ("up", "quiet") or now - last < STALL_S:
+            return
+        with self.lock:
+            self.state = "stalled"
+            self.why = (f"the bridge has sent nothing for {now - last:.0f} s: it is stuck, or "
+                        f"the machine with the loop is starved (its heartbeat comes every second)")
+        self.broadcast({"ev": "state", "state": "stalled", "why": self.why})
+
     def snapshot(self) -> dict:
         with self.lock:
             return {"ev": "init", "state": self.state, "why": self.why,
@@ -289,7 +318,8 @@ class Hub:
                     "last_status": self.last_status,
                     "spans": list(self.spans), "changes": list(self.changes),
                     "acks": list(self.acks), "spectrum": self.spectrum,
-                    "config": self.config, "ns": self.ns, "can": self.can}
+                    "config": self.config, "ns": self.ns, "can": self.can,
+                    "bridge": self.bridge}
 
     def broadcast(self, ev: dict):
         if self.loop is None or not self.clients:
