@@ -77,12 +77,14 @@ def drive(host_port, share, artifact, reach_s=400.0, vm_alive=lambda: True):
             page = dp.open_page(d, url, timeout_s=180)
             out.update(load_s=page["load_s"], setup_ms=page["setup_ms"])
             out["rates"] = dp.rates(d, 3.0)
-            out["bus"] = d.execute_script("return document.getElementById('state').title || "
-                                          "document.getElementById('banner').textContent")
+            out["state"] = d.execute_script("return window.satmd.state")
+            # the guest's bridge's own figures (its heartbeat: batches/s, ms per batch, CPU)
+            out["bridge"] = d.execute_script("return window.satmd.bridge || null")
             dp.wait_spans(d, 115, 2, 60)
             before = [x for w, x, _ in dp.spans(d)[1:] if w == 115]
             ack = dp.set_value(d, "w_per_s", 15, timeout_s=20)
             out["ack"] = ack
+            out["config_note"] = d.find_element("id", "cfg-note").text  # the table's read time
             dp.wait_spans(d, 15, 3, 60)
             spans = dp.spans(d)
             first15 = next(i for i, s in enumerate(spans) if s[0] == 15)
@@ -97,6 +99,7 @@ def drive(host_port, share, artifact, reach_s=400.0, vm_alive=lambda: True):
             os.makedirs(os.path.dirname(artifact), exist_ok=True)
             shutil.copy(shot, artifact)
             out["screenshot"] = artifact
+            out["bridge_end"] = d.execute_script("return window.satmd.bridge || null")
         out["ok"] = True
     except Exception as e:  # everything into the results: the test names it
         out["error"] = f"{type(e).__name__}: {e}"

@@ -179,6 +179,7 @@ step live_vcan0_back $?
 #    emulated CPU the real-time loop leaves too little for the web server as well (that
 #    layout starved the rig at nice -10 and took over 90 s to connect at 0)
 if [ -n "${DASH_PORT:-}" ]; then
+  mkdir -p /run   # (ip netns add: /run/netns)
   # (python -m satmd_tools.dashboard: `./satmd dashboard` without the CLI's other imports,
   # whose start costs the emulated CPU tens of seconds)
   (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -m satmd_tools.dashboard \

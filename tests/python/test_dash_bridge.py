@@ -90,7 +90,8 @@ def _run(feed, raws, rig_truth):
 
 
 def test_raw_truth_batches_give_what_message_by_message_decoding_gives():
-    """The bridge keeps rig_truth's bytes and decodes each 50 ms batch with numpy: the spans
+    """The bridge keeps rig_truth's bytes and decodes them per 50 ms flush (one struct.unpack
+    per message, the plot samples in one pass): the spans
     (cut after the same messages, gaps counted), the spectrum and the plot samples equal
     those of the generated decoder called per message, as before."""
     raws, rig_truth = _truth_messages()
@@ -118,8 +119,9 @@ def test_raw_truth_batches_give_what_message_by_message_decoding_gives():
 
 
 def test_raw_truth_costs_less_than_decoding_each_message():
-    """Generous bound (the figure is in the printout): keeping the bytes and decoding per batch
-    costs at most half of the generated decoder per message (measured ~x4-x6 less)."""
+    """Generous bound (the figure is in the printout): keeping the bytes and decoding them per
+    flush costs less than the generated decoder per message (measured x1.7 less in all, the
+    rest of the work per flush being the same for both)."""
     import time
     raws, rig_truth = _truth_messages(n_msgs=2000, gap_at=-1)
     best = {}
@@ -133,4 +135,4 @@ def test_raw_truth_costs_less_than_decoding_each_message():
         best[name] = min(ts)
     print(f"\ndash_bridge: 2000 rig_truth messages (4 s of a 500 Hz loop): {1e3 * best['raw']:.1f} ms "
           f"as raw batches, {1e3 * best['decoded']:.1f} ms decoded one by one")
-    assert best["raw"] < 0.5 * best["decoded"], best
+    assert best["raw"] < 0.8 * best["decoded"], best

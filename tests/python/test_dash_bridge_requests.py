@@ -263,3 +263,12 @@ def test_out_sends_non_finite_values_as_null():
         dash_bridge.Out(fh)(ev="samples", t=[0.0, 1.0], x_um=[float("nan"), float("inf")])
     with os.fdopen(r) as fh:
         assert json.loads(fh.readline()) == {"ev": "samples", "t": [0.0, 1.0], "x_um": [None, None]}
+
+
+def test_the_bridges_table_crc_is_the_wires():
+    import random
+    from satmd_tools import can_wire
+    rng = random.Random(3)
+    for _ in range(2000):
+        data, did = bytes(rng.randrange(256) for _ in range(8)), rng.randrange(256)
+        assert dash_bridge.crc8_p2(data, did) == can_wire.crc8_p2(data, did)

@@ -23,11 +23,15 @@ from a worker thread: the telemetry never waits for an answer.
 from __future__ import annotations
 
 import argparse
+import bisect
 import collections
+import itertools
 import json
 import math
 import os
 import select
+import socket
+import struct
 import sys
 import threading
 import time
@@ -42,6 +46,23 @@ FLUSH_S = 0.05       # 20 updates a second
 ON_WINDOW_S = 0.5    # the ON share: fraction of the last 0.5 s commanded above 5 V
 
 
+# the plot samples' decimals (t in s, x in um, a in m/s^2, command in V, ON share in %)
+SAMPLE_DIGITS = {"t": 5, "x_um": 4, "a_mps2": 5, "cmd_V": 3, "on_pct": 2}
+_SAMPLE_FMT = {k: f"%.{d}f".__mod__ for k, d in SAMPLE_DIGITS.items()}
+
+
+def samples_line(buf: dict) -> str:
+    """The samples event as one JSON line, each value with its SAMPLE_DIGITS decimals:
+    string formatting in C instead of round() per value and the JSON encoder (half the
+    flush's cost on the VM's emulated CPU). A NaN or an infinity goes as null."""
+    parts = [",".join(map(_SAMPLE_FMT[k], vs)) for k, vs in buf.items()]
+    if any("n" in p for p in parts):  # "nan", "inf" (a digit never formats an n): null
+        return json.dumps({"ev": "samples", **{
+            k: [round(v, SAMPLE_DIGITS[k]) if math.isfinite(v) else None for v in vs]
+            for k, vs in buf.items()}})
+    return '{"ev": "samples", ' + ", ".join(f'"{k}": [{p}]' for k, p in zip(buf, parts)) + "}"
+
+
 class Out:
     """One JSON line per event on stdout, from any thread."""
 
@@ -53,6 +74,10 @@ class Out:
             line = json.dumps(ev, allow_nan=False, default=float)
         except ValueError:  # a NaN or an infinity somewhere (a diverged rig, a bad frame):
             line = json.dumps(_finite(ev), allow_nan=False, default=float)  # as null
+        self.line(line)
+
+    def line(self, line: str):
+        """One event already encoded (Telemetry.flush's samples)."""
         with self.lock:
             try:
                 self.fh.write(line + "\n")
@@ -101,63 +126,60 @@ def spectrum(t, x, force, k_Npm=None):
 # doubles in this order, crc32 (int32): 48 + 72 n bytes
 TRUTH_COLS = ("t_s", "force_N", "x_m", "xd_mps", "xa_m", "xad_mps", "damper_force_N", "cmd_V",
               "f_exc_hz")
-_TRUTH_HEAD = 44
+_TRUTH_STRUCTS = {}
+# the columns the bridge uses, in message order (xa_m, xad_mps, damper_force_N skipped)
+_TRUTH_USED = ("t_s", "force_N", "x_m", "xd_mps", "cmd_V", "f_exc_hz")
+
+
+def _truth_struct(n: int) -> struct.Struct:
+    s = _TRUTH_STRUCTS.get(n)
+    if s is None:
+        s = _TRUTH_STRUCTS[n] = struct.Struct(f">8s3qdi{4 * n}d{24 * n}x{2 * n}di")
+    return s
 
 
 def decode_truths(raws, fingerprint, decode_one=None) -> list:
-    """Raw rig_truth messages -> batches {"first_index": (M,), "rate": Hz, "n": n, column:
-    (M, n)} with numpy, one per run of messages of the same size (all of them, normally):
-    the same values as the generated decoder, without its per-message cost. A message
-    whose fingerprint or size does not fit goes through decode_one (the generated
-    decoder, which raises on it) or is dropped."""
-    out, i = [], 0
-    while i < len(raws):
-        size = len(raws[i])
-        j = i
-        while j < len(raws) and len(raws[j]) == size:
-            j += 1
-        group = raws[i:j]
-        i = j
+    """Raw rig_truth messages -> one batch each, {"first_index": int, "rate": Hz, "n": n,
+    column: n values}: one struct.unpack per message (the same values as the generated
+    decoder, without its per-field cost). A message whose fingerprint or size does not fit
+    goes through decode_one (the generated decoder, which raises on it) or is dropped."""
+    out = []
+    for raw in raws:
+        size = len(raw)
         n = (size - 48) // 72
-        a = np.frombuffer(b"".join(group), dtype=np.uint8).reshape(len(group), size)
-        ok = (size - 48) % 72 == 0 and n > 0 and bool((a[:, :8] == np.frombuffer(fingerprint, np.uint8)).all()) \
-            and bool((np.ascontiguousarray(a[:, 40:44]).view(">i4").ravel() == n).all())
-        if not ok:
-            for raw in group:  # one by one: what does decode, as the generated code would
-                try:
-                    m = decode_one(raw) if decode_one else None
-                except Exception:
-                    m = None
-                if m is not None and m.n > 0:
-                    out.append(_batch_of(m))
-            continue
-        body = np.ascontiguousarray(a[:, _TRUTH_HEAD:_TRUTH_HEAD + 72 * n]).view(">f8")
-        body = body.astype(float).reshape(len(group), 9, n)
-        b = {k: body[:, c, :] for c, k in enumerate(TRUTH_COLS)}
-        b.update(first_index=np.ascontiguousarray(a[:, 24:32]).view(">i8").ravel().astype(np.int64),
-                 rate=float(np.ascontiguousarray(a[-1, 32:40]).view(">f8")[0]), n=n)
-        out.append(b)
+        if n > 0 and (size - 48) % 72 == 0 and raw[:8] == fingerprint:
+            v = _truth_struct(n).unpack(raw)
+            if v[5] == n:
+                b = {k: v[6 + c * n:6 + (c + 1) * n] for c, k in enumerate(_TRUTH_USED)}
+                b.update(first_index=v[3], rate=v[4], n=n)
+                out.append(b)
+                continue
+        try:  # what does decode, as the generated code would
+            m = decode_one(raw) if decode_one else None
+        except Exception:
+            m = None
+        if m is not None and m.n > 0:
+            out.append(_batch_of(m))
     return out
 
 
 def _batch_of(m) -> dict:
-    """One decoded rig_truth (or anything with its fields) as a batch of one message."""
-    b = {k: np.asarray(getattr(m, k), dtype=float).reshape(1, m.n)
-         for k in ("t_s", "force_N", "x_m", "xd_mps", "cmd_V", "f_exc_hz")}
-    b.update(first_index=np.array([m.first_index], dtype=np.int64),
-             rate=float(m.analysis_rate_hz), n=int(m.n))
+    """One decoded rig_truth (or anything with its fields) as a batch."""
+    b = {k: [float(x) for x in getattr(m, k)] for k in ("t_s", "force_N", "x_m", "xd_mps", "cmd_V", "f_exc_hz")}
+    b.update(first_index=int(m.first_index), rate=float(m.analysis_rate_hz), n=int(m.n))
     return b
 
 
 class Telemetry:
     """rig_truth -> decimated plot samples and spans; ctrl_status; ctrl_param_change.
 
-    Per rig_truth message (500 a second) the bridge only keeps its bytes (truth_raw); every
-    FLUSH_S (drain()) the messages since the last one are decoded together with numpy, the
+    Per rig_truth message the bridge only keeps its bytes (truth_raw); every FLUSH_S
+    (drain()) the messages since the last one are decoded (one struct.unpack each), the
     span's columns appended as `analyze --follow` collects them (a span ends after the same
-    message as there), and the plot samples, the acceleration and the ON share computed:
-    the bridge's cost per message is one list append, so it keeps up on a loaded machine
-    and beside the real-time loop on the test VM's one emulated CPU."""
+    message as there), and the plot samples, the acceleration and the ON share computed in
+    one pass over the samples. Plain Python, no numpy, on this path: a batch is tens to
+    hundreds of samples, where numpy's cost per call is most of the work (on the test VM's
+    emulated CPU, beside the real-time loop, a flush cost 67 ms of CPU with numpy)."""
 
     def __init__(self, out: Out, span_s: float):
         self.out, self.span_s = out, span_s
@@ -166,8 +188,8 @@ class Telemetry:
         self.pending = []       # rig_truth messages not yet turned into plot samples
         self.buf = {k: [] for k in ("t", "x_um", "a_mps2", "cmd_V", "on_pct")}
         self.prev = None        # (t, xd) of the last sample: the acceleration across batches
-        self.on_t = np.zeros(0)  # (t, on) of the last ON_WINDOW_S, for the ON share
-        self.on_v = np.zeros(0)
+        self.on_t = []          # times of the samples of the last ON_WINDOW_S (ON share)
+        self.on_c = [0]         # on_c[i + 1] - on_c[i]: sample i ON (commanded above 5 V)
         self.raw = []           # rig_truth messages as received, not yet decoded
         self.n_raw = 0          # rig_truth messages received (the heartbeat's count)
         self.fingerprint = b""  # rig_truth's (main() sets it)
@@ -195,70 +217,62 @@ class Telemetry:
             self._batch(b)
 
     def _batch(self, b):
-        """A batch of M messages of n samples: Spans.add's bookkeeping message by message
-        (gaps, and a span ends after the first message that makes it span_s long), with
-        the force kept beside for the spectrum / FRM."""
-        sp, n = self.spans, b["n"]
-        fi = b["first_index"]
-        m = fi.size
-        prev = np.concatenate(([fi[0] if sp.last_index is None else sp.last_index], fi[:-1] + n))
-        sp.gaps += int(np.count_nonzero(fi != prev))
-        sp.last_index = int(fi[-1]) + n
+        """One message: Spans.add's bookkeeping (gaps, and a span ends after the first
+        message that makes it span_s long), with the force kept beside for the spectrum /
+        FRM."""
+        sp = self.spans
+        if sp.last_index is not None and b["first_index"] != sp.last_index:
+            sp.gaps += 1
+        sp.last_index = b["first_index"] + b["n"]
         self.pending.append(b)
-        t_end = b["t_s"][:, -1]
-        i = 0
-        while i < m:
-            tt = sp.cols["t_s"]
-            t0 = tt[0] if tt else b["t_s"][i, 0]
-            k = np.arange(i, m)
-            due = np.nonzero((t_end[i:] - t0 >= self.span_s) & (len(tt) + (k - i + 1) * n >= 3))[0]
-            stop = m if due.size == 0 else i + int(due[0]) + 1
-            for key, v in sp.cols.items():
-                v.extend(b[key][i:stop].ravel().tolist())
-            self.force.extend(b["force_N"][i:stop].ravel().tolist())
-            if due.size:
-                fig = self._cut()
-                if fig is not None:
-                    self._finish(fig)
-            i = stop
+        for key, v in sp.cols.items():
+            v.extend(b[key])
+        self.force.extend(b["force_N"])
+        tt = sp.cols["t_s"]
+        if len(tt) >= 3 and tt[-1] - tt[0] >= self.span_s:
+            fig = self._cut()
+            if fig is not None:
+                self._finish(fig)
 
     def drain(self):
         """The pending messages -> plot samples in buf (every PLOT_HZ-th sample of the run's
-        analysis series; acceleration = d(velocity)/dt; ON share of the last ON_WINDOW_S)."""
+        analysis series; acceleration = d(velocity)/dt; ON share of the last ON_WINDOW_S).
+        Per sample only list work done in C (the ON flags, their running count); the rest
+        per plotted sample, a few in each message."""
         self._decode()
         bs, self.pending = self.pending, []
         if not bs:
             return
-        col = lambda k: np.concatenate([b[k].ravel() for b in bs])
-        t, xd, cmd, x = col("t_s"), col("xd_mps"), col("cmd_V"), col("x_m")
-        if t.size == 0:
-            return
-        index = np.concatenate([(b["first_index"][:, None] + np.arange(b["n"])).ravel() for b in bs])
         rate = bs[-1]["rate"]
         step = max(1, int(round(rate / PLOT_HZ))) if rate > 0 else 1
-        t_all = np.concatenate(([self.prev[0]], t)) if self.prev else t
-        xd_all = np.concatenate(([self.prev[1]], xd)) if self.prev else xd
-        dt = np.diff(t_all)
-        acc = np.diff(xd_all) / np.where(dt > 0, dt, np.inf)
-        if not self.prev:
-            acc = np.concatenate(([0.0], acc))
-        self.prev = (float(t[-1]), float(xd[-1]))
-        # ON share at each sample: commanded above 5 V in the ON_WINDOW_S before it
-        on_t = np.concatenate((self.on_t, t))
-        on_v = np.concatenate((self.on_v, (cmd > 5.0).astype(float)))
-        cs = np.concatenate(([0.0], np.cumsum(on_v)))
-        idx = np.nonzero(index % step == 0)[0]
-        if idx.size:
-            j = idx + self.on_t.size
-            lo = np.searchsorted(on_t, on_t[j] - ON_WINDOW_S, side="left")
-            share = 100.0 * (cs[j + 1] - cs[lo]) / np.maximum(1, j + 1 - lo)
-            self.buf["t"].extend(np.round(t[idx], 5).tolist())
-            self.buf["x_um"].extend(np.round(1e6 * x[idx], 4).tolist())
-            self.buf["a_mps2"].extend(np.round(acc[idx], 5).tolist())
-            self.buf["cmd_V"].extend(np.round(cmd[idx], 3).tolist())
-            self.buf["on_pct"].extend(np.round(share, 2).tolist())
-        keep = on_t >= t[-1] - ON_WINDOW_S
-        self.on_t, self.on_v = on_t[keep], on_v[keep]
+        bt, bx, ba, bc, bo = (self.buf[k] for k in ("t", "x_um", "a_mps2", "cmd_V", "on_pct"))
+        on_t, on_c = self.on_t, self.on_c  # the ON window's times and running count of ON
+        prev = self.prev
+        for b in bs:
+            ts, xd, cmd, x = b["t_s"], b["xd_mps"], b["cmd_V"], b["x_m"]
+            base = len(on_t)
+            on_t.extend(ts)
+            on_c.extend(itertools.accumulate((c > 5.0 for c in cmd), initial=on_c[-1]))
+            on_c.pop(base)  # (accumulate's initial value is the last count already there)
+            for j in range((-b["first_index"]) % step, len(ts), step):
+                t = ts[j]
+                p = base + j
+                # ON share: commanded above 5 V in the ON_WINDOW_S up to this sample
+                lo = bisect.bisect_left(on_t, t - ON_WINDOW_S)
+                share = 100.0 * (on_c[p + 1] - on_c[lo]) / max(1, p + 1 - lo)
+                pt, pxd = (ts[j - 1], xd[j - 1]) if j else (prev if prev else (t, xd[j]))
+                dt = t - pt
+                bt.append(t)
+                bx.append(1e6 * x[j])
+                ba.append((xd[j] - pxd) / dt if dt > 0 else 0.0)
+                bc.append(cmd[j])
+                bo.append(share)
+            prev = (ts[-1], xd[-1])
+        self.prev = prev
+        lo = bisect.bisect_left(on_t, on_t[-1] - ON_WINDOW_S)
+        if lo > 0:  # the window only (the counts stay absolute: differences are what count)
+            del on_t[:lo]
+            del on_c[:lo]
 
     def _cut(self):
         cols = {k: np.asarray(v, dtype=float) for k, v in self.spans.cols.items()}
@@ -336,8 +350,36 @@ class Telemetry:
     def flush(self):
         self.drain()
         if self.buf["t"]:
-            self.out(ev="samples", **self.buf)
+            line = getattr(self.out, "line", None)
+            if line is not None:  # the samples written out at their precision, in one go
+                line(samples_line(self.buf))
+            else:
+                self.out(ev="samples", **{k: [round(v, SAMPLE_DIGITS[k]) for v in vs]
+                                          for k, vs in self.buf.items()})
             self.buf = {k: [] for k in self.buf}
+
+
+def _crc8_table() -> bytes:
+    """CRC-8/AUTOSAR (polynomial 0x2F) of every byte value: can_wire.crc8_p2 bit by bit is
+    72 steps of Python per frame, which the VM's emulated CPU pays 20 times a second."""
+    t = []
+    for b in range(256):
+        c = b
+        for _ in range(8):
+            c = ((c << 1) ^ 0x2F) & 0xFF if c & 0x80 else (c << 1) & 0xFF
+        t.append(c)
+    return bytes(t)
+
+
+_CRC8 = _crc8_table()
+
+
+def crc8_p2(data: bytes, data_id: int) -> int:
+    """can_wire.crc8_p2 by table: E2E Profile 2 CRC of data[1:] and the Data ID."""
+    crc = 0xFF
+    for b in bytes(data[1:]) + bytes([data_id & 0xFF]):
+        crc = _CRC8[crc ^ b]
+    return crc ^ 0xFF
 
 
 class CanTelemetry:
@@ -364,8 +406,6 @@ class CanTelemetry:
         return self.bus.s.fileno()
 
     def handle(self):
-        import socket
-        import struct
         while True:
             try:
                 raw = self.bus.s.recv(16)
@@ -375,7 +415,7 @@ class CanTelemetry:
             can_id &= 0x1FFFFFFF
             data = data[:dlc]
             if can_id == self.status_id:
-                if len(data) != 8 or self.cw.crc8_p2(
+                if len(data) != 8 or crc8_p2(
                         data, self.db.data_ids["CTRL_STATUS"] + (data[1] & 0xF)) != data[0]:
                     self.bad += 1
                     continue
