@@ -182,7 +182,10 @@ if [ -n "${DASH_PORT:-}" ]; then
   mkdir -p /run   # (ip netns add: /run/netns)
   # (python -m satmd_tools.dashboard: `./satmd dashboard` without the CLI's other imports,
   # whose start costs the emulated CPU tens of seconds)
-  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -m satmd_tools.dashboard \
+  # (at nice 5: on the one CPU the rig, a normal process, comes before the page's bridge;
+  # busybox has no nice)
+  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -c \
+      'import os, sys; os.nice(5); os.execvp(sys.argv[1], sys.argv[1:])' python3 -m satmd_tools.dashboard \
       --serve-bridge "10.0.2.15:$DASH_PORT" > /share/dash_bridge.out 2> /share/dash_bridge.err) &
   dserver=$!
   for i in $(seq 1 1200); do grep -q 'bridge for a remote page' /share/dash_bridge.out 2>/dev/null && break; sleep 0.1; done
