@@ -431,6 +431,12 @@ def test_dashboard_over_can_in_a_browser_on_the_host(res):
           f"rig {r['rig_s_per_s']:.2f} s/s (host load {r['load']:.1f}); set w_per_s=15 -> "
           f"'{got['ack']['text']}' shown after {got['ack']['ms']:.0f} ms (page's clock); x rms "
           f"{got['x_rms_before_um']:.1f} -> {got['x_rms_after_um']:.1f} um; screenshot {got['screenshot']}")
+    b = got.get("bridge") or {}
+    print(f"vcan dashboard: the guest's bridge {b.get('flushes_per_s')} batches/s, {b.get('flush_ms')} ms "
+          f"per batch (max {b.get('flush_ms_max')}), CPU {b.get('cpu_pct')} %, rig_truth "
+          f"{b.get('truth_per_s')}/s; {got.get('config_note')}")
+    # the bridge's heartbeat came, and nothing on its path failed
+    assert b.get("flushes_per_s", 0) > 0 and b.get("errors") == 0, b
     # the plots move on. Not the >= 10 updates/s of tests/lcm/test_dashboard.py: here the
     # page shows what the guest's bridge sends, and on a loaded host the one emulated CPU
     # runs the real-time rig behind the wall clock (measured at host load 11.5: rig 0.14 s
