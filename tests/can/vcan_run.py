@@ -170,7 +170,10 @@ def main(argv=None):
                     help="fixed-rate real-time run: controller ticks this long after the samples [us]")
     ap.add_argument("--rt-sync-us", type=float, default=1000.0,
                     help="real time: rig meets the wall clock every this much rig time [us]")
-    ap.add_argument("--timeout", type=float, default=420.0, help=f"hard limit for the VM [s] (plus {DASH_BUDGET_S} with the dashboard step)")
+    ap.add_argument("--timeout", type=float, default=float(os.environ.get("SATMD_VCAN_TIMEOUT") or 420.0),
+                    help=f"hard limit for the VM [s] (plus {DASH_BUDGET_S} with the dashboard step; default "
+                         f"$SATMD_VCAN_TIMEOUT or 420: on a host shared with other loads every guest step "
+                         f"takes 2-3x its idle time)")
     ap.add_argument("--dash-s", type=int, default=None,
                     help="dashboard step (live --can vcan0 and its bridge in the guest, ./satmd dashboard --remote "
                          "and the browser on this machine): longest loop [s]; it ends when the browser is done; "
