@@ -272,3 +272,30 @@ def test_the_bridges_table_crc_is_the_wires():
     for _ in range(2000):
         data, did = bytes(rng.randrange(256) for _ in range(8)), rng.randrange(256)
         assert dash_bridge.crc8_p2(data, did) == can_wire.crc8_p2(data, did)
+
+
+def test_the_plots_come_back_after_a_quiet_spell_of_the_bus(monkeypatch):
+    """rig_truth for 0.3 s, none for 0.6 s (the bridge says quiet), then again: the samples
+    come back (in both full opt-in VM runs of the last stop they never did), and the page's
+    server goes from silent back to running."""
+    monkeypatch.setattr(dash_bridge, "QUIET_S", 0.2)
+    out = []
+    tel = dash_bridge.Telemetry(lambda **ev: out.append(ev), span_s=100.0)
+    raws, rig_truth = _truths(n_msgs=400)
+    tel.fingerprint, tel.decode_one = rig_truth._get_packed_fingerprint(), rig_truth.decode
+    t0 = time.monotonic()
+    src = _Busy(tel, raws, 0.002)
+    src.handle_busy = src.handle
+    src.handle = lambda: src.handle_busy() if not 0.3 < time.monotonic() - t0 < 0.9 else time.sleep(0.001)
+    pump = dash_bridge.Pump(lambda **ev: out.append(ev), tel, [src])
+    while time.monotonic() - t0 < 1.5:
+        pump.once()
+    kinds = [e["ev"] for e in out if e["ev"] in ("samples", "quiet")]
+    q = kinds.index("quiet")
+    assert "samples" in kinds[:q] and kinds[q + 1:].count("samples") >= 5, kinds
+    hub = dashboard.Hub("ns", None, None)
+    hub._event({"ev": "hello", "bus": "LCM"})
+    hub._event({"ev": "quiet", "s": 3.0})
+    assert hub.state == "quiet" and "the bridge runs" in hub.why
+    hub._event(next(e for e in out[::-1] if e["ev"] == "samples"))
+    assert hub.state == "up"
