@@ -80,12 +80,17 @@ def drive(host_port, share, artifact, reach_s=400.0, vm_alive=lambda: True):
             out["state"] = d.execute_script("return window.satmd.state")
             # the guest's bridge's own figures (its heartbeat: batches/s, ms per batch, CPU)
             out["bridge"] = d.execute_script("return window.satmd.bridge || null")
-            dp.wait_spans(d, 115, 2, 60)
+            # the waits for spans scale with the guest's rig speed (2 s spans; on a host shared
+            # with other loads the guest's rig ran at 0.15-0.5 s per s, where 60 s held 2-3
+            # spans): they bound a hang, not the VM's speed
+            span_wall = 2.0 / max(0.05, out["rates"]["rig_s_per_s"])
+            wait = lambda n: min(240.0, max(60.0, 1.5 * (n + 1) * span_wall))
+            dp.wait_spans(d, 115, 2, wait(2))
             before = [x for w, x, _ in dp.spans(d)[1:] if w == 115]
             ack = dp.set_value(d, "w_per_s", 15, timeout_s=20)
             out["ack"] = ack
             out["config_note"] = d.find_element("id", "cfg-note").text  # the table's read time
-            dp.wait_spans(d, 15, 3, 60)
+            dp.wait_spans(d, 15, 3, wait(3))
             spans = dp.spans(d)
             first15 = next(i for i, s in enumerate(spans) if s[0] == 15)
             after = [x for w, x, _ in spans[first15 + 1:] if w == 15]

@@ -199,6 +199,7 @@ if [ -n "${DASH_PORT:-}" ]; then
     sleep 0.1
   done
   cut -d' ' -f1 /proc/uptime > /share/dash_ended
+  (cat /proc/loadavg; top -bn1) > /share/dash_top.txt 2>&1  # what else ran in the guest
   # SIGTERM to the loop's owner, as `live --stop` sends it (without a second CLI start, which
   # costs the starved guest tens of seconds); live --stop only for what is left after 60 s
   kill -TERM $dlive 2>/dev/null

@@ -148,9 +148,10 @@ def ctl_sets(emu, emu_sets, model=MODEL):
 
 
 # the dashboard step: its loop's longest run, and what it adds to the VM's hard limit (it
-# ends as soon as the browser has seen what it needs: ~60-90 s on a quiet machine)
+# ends as soon as the browser has seen what it needs: ~60-90 s on a quiet machine, 100-150 s
+# in the guest where other loads on this host slowed its rig to 0.2-0.5 s per s)
 DASH_S = 240
-DASH_BUDGET_S = 180
+DASH_BUDGET_S = 240
 # its loop at 250 Hz (the real-time fallback rate, --rt-rate): what this step checks is the
 # page over CAN, and half the frames leave the guest's one emulated CPU room for the bridge
 # (at 500 Hz on a host at load 9-10 the rig lost the controller at rig time 13 s, running at
