@@ -15,7 +15,7 @@
 # and its CPU time (user + system of the step's whole process tree, from bash's `times`:
 # independent of how loaded the machine is), the sums per lane, and the count line.
 # The VM is the longest step and its guest runs real-time steps under a hard timeout
-# (tests/can/vcan_run.py, 420 s, + 240 s with its dashboard step, on unless SATMD_VCAN_DASH=0): the CPU-bound steps beside it (TEST_NICE_STEPS: the
+# (tests/can/vcan_run.py, 420 s, + 240 s with its opt-in dashboard step, SATMD_VCAN_DASH=1): the CPU-bound steps beside it (TEST_NICE_STEPS: the
 # sanitizer build and its tests, the unit tests, the ARM images, the doc-test) run at nice
 # TEST_LANE_NICE (10) so that the VM keeps its core; test-lcm's real-time steps keep their
 # priority (one clean-clone run with every step at the same priority on a loaded machine

@@ -409,8 +409,9 @@ def test_dashboard_over_can_in_a_browser_on_the_host(res):
     and the screenshot is kept (out/test-artifacts/dashboard-can.png)."""
     path = os.path.join(res, "dashboard.json")
     if not os.path.exists(path):
-        pytest.skip("no dashboard step in this VM run: SATMD_VCAN_DASH=0 skips it, and it needs "
-                    "chromium, chromium-driver and selenium on this machine")
+        pytest.skip("no dashboard step in this VM run: SATMD_VCAN_DASH=1 make test-vcan runs it "
+                    "(opt-in: on a loaded host the guest's real-time loop runs far behind the wall "
+                    "clock), with chromium, chromium-driver and selenium")
     with open(path) as f:
         got = json.load(f)
     with open(os.path.join(res, "steps.txt")) as f:

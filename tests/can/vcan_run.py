@@ -178,7 +178,7 @@ def main(argv=None):
     ap.add_argument("--dash-s", type=int, default=None,
                     help="dashboard step (live --can vcan0 and its bridge in the guest, ./satmd dashboard --remote "
                          "and the browser on this machine): longest loop [s]; it ends when the browser is done; "
-                         f"0 skips it (default: {DASH_S}; 0 with SATMD_VCAN_DASH=0)")
+                         f"0 skips it (default: {DASH_S} with SATMD_VCAN_DASH=1, else skipped)")
     ap.add_argument("--live-s", type=float, default=40.0,
                     help="./satmd live --can vcan0 step: run length [s] (w changed once analyze --follow has printed its first span)")
     a = ap.parse_args(argv)
@@ -225,11 +225,14 @@ def main(argv=None):
            "LIVE_SET_FRAME": live_set_frame(db, LIVE_W[1])}
     # the dashboard step: the loop's bridge served on the guest's eth0 port DASH_PORT, which
     # qemu forwards from this machine's 127.0.0.1:host_port; the page's server and the browser
-    # here (vcan_dashboard). On by default, with chromium (SATMD_VCAN_DASH=0 or --dash-s 0
-    # skips it)
+    # here (vcan_dashboard). Opt-in (SATMD_VCAN_DASH=1 or --dash-s N) and only with chromium:
+    # on this shared host at load 6-10 (other engineers' loops, qemu at nice 10) the guest's
+    # rig ran at 0.12-0.21 s per s with the guest's CPU saturated by rig, controller and
+    # logger, and the browser saw too few spans in 60-75 s (the bridge and page alive, no
+    # error); at load 1 it passed (rig 1.1 s per s)
     import vcan_dashboard
     from satmd_tools import dash_probe
-    dash_s = a.dash_s if a.dash_s is not None else (0 if os.environ.get("SATMD_VCAN_DASH") == "0" else DASH_S)
+    dash_s = a.dash_s if a.dash_s is not None else (DASH_S if os.environ.get("SATMD_VCAN_DASH") == "1" else 0)
     dash = dash_s > 0 and dash_probe.available() is None
     host_port = vcan_dashboard._free_port() if dash else None
     if dash:
