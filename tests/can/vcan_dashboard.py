@@ -77,13 +77,20 @@ def drive(host_port, share, artifact, reach_s=400.0, vm_alive=lambda: True):
             page = dp.open_page(d, url, timeout_s=180)
             out.update(load_s=page["load_s"], setup_ms=page["setup_ms"])
             out["rates"] = dp.rates(d, 3.0)
-            out["bus"] = d.execute_script("return document.getElementById('state').title || "
-                                          "document.getElementById('banner').textContent")
-            dp.wait_spans(d, 115, 2, 60)
+            out["state"] = d.execute_script("return window.satmd.state")
+            # the guest's bridge's own figures (its heartbeat: batches/s, ms per batch, CPU)
+            out["bridge"] = d.execute_script("return window.satmd.bridge || null")
+            # the waits for spans scale with the guest's rig speed (2 s spans; on a host shared
+            # with other loads the guest's rig ran at 0.15-0.5 s per s, where 60 s held 2-3
+            # spans): they bound a hang, not the VM's speed
+            span_wall = 2.0 / max(0.05, out["rates"]["rig_s_per_s"])
+            wait = lambda n: min(240.0, max(60.0, 1.5 * (n + 1) * span_wall))
+            dp.wait_spans(d, 115, 2, wait(2))
             before = [x for w, x, _ in dp.spans(d)[1:] if w == 115]
             ack = dp.set_value(d, "w_per_s", 15, timeout_s=20)
             out["ack"] = ack
-            dp.wait_spans(d, 15, 3, 60)
+            out["config_note"] = d.find_element("id", "cfg-note").text  # the table's read time
+            dp.wait_spans(d, 15, 3, wait(3))
             spans = dp.spans(d)
             first15 = next(i for i, s in enumerate(spans) if s[0] == 15)
             after = [x for w, x, _ in spans[first15 + 1:] if w == 15]
@@ -97,6 +104,7 @@ def drive(host_port, share, artifact, reach_s=400.0, vm_alive=lambda: True):
             os.makedirs(os.path.dirname(artifact), exist_ok=True)
             shutil.copy(shot, artifact)
             out["screenshot"] = artifact
+            out["bridge_end"] = d.execute_script("return window.satmd.bridge || null")
         out["ok"] = True
     except Exception as e:  # everything into the results: the test names it
         out["error"] = f"{type(e).__name__}: {e}"

@@ -179,9 +179,13 @@ step live_vcan0_back $?
 #    emulated CPU the real-time loop leaves too little for the web server as well (that
 #    layout starved the rig at nice -10 and took over 90 s to connect at 0)
 if [ -n "${DASH_PORT:-}" ]; then
+  mkdir -p /run   # (ip netns add: /run/netns)
   # (python -m satmd_tools.live.dashboard: `./satmd dashboard` without the CLI's other imports,
   # whose start costs the emulated CPU tens of seconds)
-  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -m satmd_tools.live.dashboard \
+  # (at nice 5: on the one CPU the rig, a normal process, comes before the page's bridge;
+  # busybox has no nice)
+  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -c \
+      'import os, sys; os.nice(5); os.execvp(sys.argv[1], sys.argv[1:])' python3 -m satmd_tools.live.dashboard \
       --serve-bridge "10.0.2.15:$DASH_PORT" > /share/dash_bridge.out 2> /share/dash_bridge.err) &
   dserver=$!
   for i in $(seq 1 1200); do grep -q 'bridge for a remote page' /share/dash_bridge.out 2>/dev/null && break; sleep 0.1; done
@@ -195,6 +199,7 @@ if [ -n "${DASH_PORT:-}" ]; then
     sleep 0.1
   done
   cut -d' ' -f1 /proc/uptime > /share/dash_ended
+  (cat /proc/loadavg; top -bn1) > /share/dash_top.txt 2>&1  # what else ran in the guest
   # SIGTERM to the loop's owner, as `live --stop` sends it (without a second CLI start, which
   # costs the starved guest tens of seconds); live --stop only for what is left after 60 s
   kill -TERM $dlive 2>/dev/null

@@ -148,9 +148,10 @@ def ctl_sets(emu, emu_sets, model=MODEL):
 
 
 # the dashboard step: its loop's longest run, and what it adds to the VM's hard limit (it
-# ends as soon as the browser has seen what it needs: ~60-90 s on a quiet machine)
+# ends as soon as the browser has seen what it needs: ~60-90 s on a quiet machine, 100-150 s
+# in the guest where other loads on this host slowed its rig to 0.2-0.5 s per s)
 DASH_S = 240
-DASH_BUDGET_S = 180
+DASH_BUDGET_S = 240
 # its loop at 250 Hz (the real-time fallback rate, --rt-rate): what this step checks is the
 # page over CAN, and half the frames leave the guest's one emulated CPU room for the bridge
 # (at 500 Hz on a host at load 9-10 the rig lost the controller at rig time 13 s, running at
@@ -170,7 +171,10 @@ def main(argv=None):
                     help="fixed-rate real-time run: controller ticks this long after the samples [us]")
     ap.add_argument("--rt-sync-us", type=float, default=1000.0,
                     help="real time: rig meets the wall clock every this much rig time [us]")
-    ap.add_argument("--timeout", type=float, default=420.0, help=f"hard limit for the VM [s] (plus {DASH_BUDGET_S} with the dashboard step)")
+    ap.add_argument("--timeout", type=float, default=float(os.environ.get("SATMD_VCAN_TIMEOUT") or 420.0),
+                    help=f"hard limit for the VM [s] (plus {DASH_BUDGET_S} with the dashboard step; default "
+                         f"$SATMD_VCAN_TIMEOUT or 420: on a host shared with other loads every guest step "
+                         f"takes 2-3x its idle time)")
     ap.add_argument("--dash-s", type=int, default=None,
                     help="dashboard step (live --can vcan0 and its bridge in the guest, ./satmd dashboard --remote "
                          "and the browser on this machine): longest loop [s]; it ends when the browser is done; "
@@ -222,9 +226,10 @@ def main(argv=None):
     # the dashboard step: the loop's bridge served on the guest's eth0 port DASH_PORT, which
     # qemu forwards from this machine's 127.0.0.1:host_port; the page's server and the browser
     # here (vcan_dashboard). Opt-in (SATMD_VCAN_DASH=1 or --dash-s N) and only with chromium:
-    # on this shared host at load 9-12 the guest's loop ran at 0.12-0.26 s per s (the step took
-    # 153 s where it passed), and in both full runs at load 2-4 the page's telemetry stopped
-    # after a quiet spell (the step alone passed 4 times of 5)
+    # on this shared host at load 6-10 (other engineers' loops, qemu at nice 10) the guest's
+    # rig ran at 0.12-0.21 s per s with the guest's CPU saturated by rig, controller and
+    # logger, and the browser saw too few spans in 60-75 s (the bridge and page alive, no
+    # error); at load 1 it passed (rig 1.1 s per s)
     import vcan_dashboard
     from satmd_tools.live import dash_probe
     dash_s = a.dash_s if a.dash_s is not None else (DASH_S if os.environ.get("SATMD_VCAN_DASH") == "1" else 0)

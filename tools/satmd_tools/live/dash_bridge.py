@@ -23,12 +23,15 @@ from a worker thread: the telemetry never waits for an answer.
 from __future__ import annotations
 
 import argparse
+import bisect
 import collections
+import itertools
 import json
 import math
 import os
-import queue
 import select
+import socket
+import struct
 import sys
 import threading
 import time
@@ -45,6 +48,23 @@ FLUSH_S = 0.05       # 20 updates a second
 ON_WINDOW_S = 0.5    # the ON share: fraction of the last 0.5 s commanded above 5 V
 
 
+# the plot samples' decimals (t in s, x in um, a in m/s^2, command in V, ON share in %)
+SAMPLE_DIGITS = {"t": 5, "x_um": 4, "a_mps2": 5, "cmd_V": 3, "on_pct": 2}
+_SAMPLE_FMT = {k: f"%.{d}f".__mod__ for k, d in SAMPLE_DIGITS.items()}
+
+
+def samples_line(buf: dict) -> str:
+    """The samples event as one JSON line, each value with its SAMPLE_DIGITS decimals:
+    string formatting in C instead of round() per value and the JSON encoder (half the
+    flush's cost on the VM's emulated CPU). A NaN or an infinity goes as null."""
+    parts = [",".join(map(_SAMPLE_FMT[k], vs)) for k, vs in buf.items()]
+    if any("n" in p for p in parts):  # "nan", "inf" (a digit never formats an n): null
+        return json.dumps({"ev": "samples", **{
+            k: [round(v, SAMPLE_DIGITS[k]) if math.isfinite(v) else None for v in vs]
+            for k, vs in buf.items()}})
+    return '{"ev": "samples", ' + ", ".join(f'"{k}": [{p}]' for k, p in zip(buf, parts)) + "}"
+
+
 class Out:
     """One JSON line per event on stdout, from any thread."""
 
@@ -52,7 +72,14 @@ class Out:
         self.fh, self.lock = fh, threading.Lock()
 
     def __call__(self, **ev):
-        line = json.dumps(ev, allow_nan=False, default=float)
+        try:
+            line = json.dumps(ev, allow_nan=False, default=float)
+        except ValueError:  # a NaN or an infinity somewhere (a diverged rig, a bad frame):
+            line = json.dumps(_finite(ev), allow_nan=False, default=float)  # as null
+        self.line(line)
+
+    def line(self, line: str):
+        """One event already encoded (Telemetry.flush's samples)."""
         with self.lock:
             try:
                 self.fh.write(line + "\n")
@@ -63,6 +90,17 @@ class Out:
 
 def _clean(v):
     return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def _finite(v):
+    """v with every non-finite float (also inside lists, dicts and numpy values) as None."""
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_finite(x) for x in v]
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
 
 
 def spectrum(t, x, force, k_Npm=None):
@@ -90,63 +128,60 @@ def spectrum(t, x, force, k_Npm=None):
 # doubles in this order, crc32 (int32): 48 + 72 n bytes
 TRUTH_COLS = ("t_s", "force_N", "x_m", "xd_mps", "xa_m", "xad_mps", "damper_force_N", "cmd_V",
               "f_exc_hz")
-_TRUTH_HEAD = 44
+_TRUTH_STRUCTS = {}
+# the columns the bridge uses, in message order (xa_m, xad_mps, damper_force_N skipped)
+_TRUTH_USED = ("t_s", "force_N", "x_m", "xd_mps", "cmd_V", "f_exc_hz")
+
+
+def _truth_struct(n: int) -> struct.Struct:
+    s = _TRUTH_STRUCTS.get(n)
+    if s is None:
+        s = _TRUTH_STRUCTS[n] = struct.Struct(f">8s3qdi{4 * n}d{24 * n}x{2 * n}di")
+    return s
 
 
 def decode_truths(raws, fingerprint, decode_one=None) -> list:
-    """Raw rig_truth messages -> batches {"first_index": (M,), "rate": Hz, "n": n, column:
-    (M, n)} with numpy, one per run of messages of the same size (all of them, normally):
-    the same values as the generated decoder, without its per-message cost. A message
-    whose fingerprint or size does not fit goes through decode_one (the generated
-    decoder, which raises on it) or is dropped."""
-    out, i = [], 0
-    while i < len(raws):
-        size = len(raws[i])
-        j = i
-        while j < len(raws) and len(raws[j]) == size:
-            j += 1
-        group = raws[i:j]
-        i = j
+    """Raw rig_truth messages -> one batch each, {"first_index": int, "rate": Hz, "n": n,
+    column: n values}: one struct.unpack per message (the same values as the generated
+    decoder, without its per-field cost). A message whose fingerprint or size does not fit
+    goes through decode_one (the generated decoder, which raises on it) or is dropped."""
+    out = []
+    for raw in raws:
+        size = len(raw)
         n = (size - 48) // 72
-        a = np.frombuffer(b"".join(group), dtype=np.uint8).reshape(len(group), size)
-        ok = (size - 48) % 72 == 0 and n > 0 and bool((a[:, :8] == np.frombuffer(fingerprint, np.uint8)).all()) \
-            and bool((np.ascontiguousarray(a[:, 40:44]).view(">i4").ravel() == n).all())
-        if not ok:
-            for raw in group:  # one by one: what does decode, as the generated code would
-                try:
-                    m = decode_one(raw) if decode_one else None
-                except Exception:
-                    m = None
-                if m is not None and m.n > 0:
-                    out.append(_batch_of(m))
-            continue
-        body = np.ascontiguousarray(a[:, _TRUTH_HEAD:_TRUTH_HEAD + 72 * n]).view(">f8")
-        body = body.astype(float).reshape(len(group), 9, n)
-        b = {k: body[:, c, :] for c, k in enumerate(TRUTH_COLS)}
-        b.update(first_index=np.ascontiguousarray(a[:, 24:32]).view(">i8").ravel().astype(np.int64),
-                 rate=float(np.ascontiguousarray(a[-1, 32:40]).view(">f8")[0]), n=n)
-        out.append(b)
+        if n > 0 and (size - 48) % 72 == 0 and raw[:8] == fingerprint:
+            v = _truth_struct(n).unpack(raw)
+            if v[5] == n:
+                b = {k: v[6 + c * n:6 + (c + 1) * n] for c, k in enumerate(_TRUTH_USED)}
+                b.update(first_index=v[3], rate=v[4], n=n)
+                out.append(b)
+                continue
+        try:  # what does decode, as the generated code would
+            m = decode_one(raw) if decode_one else None
+        except Exception:
+            m = None
+        if m is not None and m.n > 0:
+            out.append(_batch_of(m))
     return out
 
 
 def _batch_of(m) -> dict:
-    """One decoded rig_truth (or anything with its fields) as a batch of one message."""
-    b = {k: np.asarray(getattr(m, k), dtype=float).reshape(1, m.n)
-         for k in ("t_s", "force_N", "x_m", "xd_mps", "cmd_V", "f_exc_hz")}
-    b.update(first_index=np.array([m.first_index], dtype=np.int64),
-             rate=float(m.analysis_rate_hz), n=int(m.n))
+    """One decoded rig_truth (or anything with its fields) as a batch."""
+    b = {k: [float(x) for x in getattr(m, k)] for k in ("t_s", "force_N", "x_m", "xd_mps", "cmd_V", "f_exc_hz")}
+    b.update(first_index=int(m.first_index), rate=float(m.analysis_rate_hz), n=int(m.n))
     return b
 
 
 class Telemetry:
     """rig_truth -> decimated plot samples and spans; ctrl_status; ctrl_param_change.
 
-    Per rig_truth message (500 a second) the bridge only keeps its bytes (truth_raw); every
-    FLUSH_S (drain()) the messages since the last one are decoded together with numpy, the
+    Per rig_truth message the bridge only keeps its bytes (truth_raw); every FLUSH_S
+    (drain()) the messages since the last one are decoded (one struct.unpack each), the
     span's columns appended as `analyze --follow` collects them (a span ends after the same
-    message as there), and the plot samples, the acceleration and the ON share computed:
-    the bridge's cost per message is one list append, so it keeps up on a loaded machine
-    and beside the real-time loop on the test VM's one emulated CPU."""
+    message as there), and the plot samples, the acceleration and the ON share computed in
+    one pass over the samples. Plain Python, no numpy, on this path: a batch is tens to
+    hundreds of samples, where numpy's cost per call is most of the work (on the test VM's
+    emulated CPU, beside the real-time loop, a flush cost 67 ms of CPU with numpy)."""
 
     def __init__(self, out: Out, span_s: float):
         self.out, self.span_s = out, span_s
@@ -155,9 +190,10 @@ class Telemetry:
         self.pending = []       # rig_truth messages not yet turned into plot samples
         self.buf = {k: [] for k in ("t", "x_um", "a_mps2", "cmd_V", "on_pct")}
         self.prev = None        # (t, xd) of the last sample: the acceleration across batches
-        self.on_t = np.zeros(0)  # (t, on) of the last ON_WINDOW_S, for the ON share
-        self.on_v = np.zeros(0)
+        self.on_t = []          # times of the samples of the last ON_WINDOW_S (ON share)
+        self.on_c = [0]         # on_c[i + 1] - on_c[i]: sample i ON (commanded above 5 V)
         self.raw = []           # rig_truth messages as received, not yet decoded
+        self.n_raw = 0          # rig_truth messages received (the heartbeat's count)
         self.fingerprint = b""  # rig_truth's (main() sets it)
         self.decode_one = None  # the generated decoder, for a message that does not fit
         self.status = None      # (law name, w) of the newest status
@@ -169,6 +205,7 @@ class Telemetry:
 
     def truth_raw(self, data: bytes):
         self.raw.append(data)
+        self.n_raw += 1
 
     def truth(self, m):
         """One decoded rig_truth message (or an object with its fields)."""
@@ -182,70 +219,62 @@ class Telemetry:
             self._batch(b)
 
     def _batch(self, b):
-        """A batch of M messages of n samples: Spans.add's bookkeeping message by message
-        (gaps, and a span ends after the first message that makes it span_s long), with
-        the force kept beside for the spectrum / FRM."""
-        sp, n = self.spans, b["n"]
-        fi = b["first_index"]
-        m = fi.size
-        prev = np.concatenate(([fi[0] if sp.last_index is None else sp.last_index], fi[:-1] + n))
-        sp.gaps += int(np.count_nonzero(fi != prev))
-        sp.last_index = int(fi[-1]) + n
+        """One message: Spans.add's bookkeeping (gaps, and a span ends after the first
+        message that makes it span_s long), with the force kept beside for the spectrum /
+        FRM."""
+        sp = self.spans
+        if sp.last_index is not None and b["first_index"] != sp.last_index:
+            sp.gaps += 1
+        sp.last_index = b["first_index"] + b["n"]
         self.pending.append(b)
-        t_end = b["t_s"][:, -1]
-        i = 0
-        while i < m:
-            tt = sp.cols["t_s"]
-            t0 = tt[0] if tt else b["t_s"][i, 0]
-            k = np.arange(i, m)
-            due = np.nonzero((t_end[i:] - t0 >= self.span_s) & (len(tt) + (k - i + 1) * n >= 3))[0]
-            stop = m if due.size == 0 else i + int(due[0]) + 1
-            for key, v in sp.cols.items():
-                v.extend(b[key][i:stop].ravel().tolist())
-            self.force.extend(b["force_N"][i:stop].ravel().tolist())
-            if due.size:
-                fig = self._cut()
-                if fig is not None:
-                    self._finish(fig)
-            i = stop
+        for key, v in sp.cols.items():
+            v.extend(b[key])
+        self.force.extend(b["force_N"])
+        tt = sp.cols["t_s"]
+        if len(tt) >= 3 and tt[-1] - tt[0] >= self.span_s:
+            fig = self._cut()
+            if fig is not None:
+                self._finish(fig)
 
     def drain(self):
         """The pending messages -> plot samples in buf (every PLOT_HZ-th sample of the run's
-        analysis series; acceleration = d(velocity)/dt; ON share of the last ON_WINDOW_S)."""
+        analysis series; acceleration = d(velocity)/dt; ON share of the last ON_WINDOW_S).
+        Per sample only list work done in C (the ON flags, their running count); the rest
+        per plotted sample, a few in each message."""
         self._decode()
         bs, self.pending = self.pending, []
         if not bs:
             return
-        col = lambda k: np.concatenate([b[k].ravel() for b in bs])
-        t, xd, cmd, x = col("t_s"), col("xd_mps"), col("cmd_V"), col("x_m")
-        if t.size == 0:
-            return
-        index = np.concatenate([(b["first_index"][:, None] + np.arange(b["n"])).ravel() for b in bs])
         rate = bs[-1]["rate"]
         step = max(1, int(round(rate / PLOT_HZ))) if rate > 0 else 1
-        t_all = np.concatenate(([self.prev[0]], t)) if self.prev else t
-        xd_all = np.concatenate(([self.prev[1]], xd)) if self.prev else xd
-        dt = np.diff(t_all)
-        acc = np.diff(xd_all) / np.where(dt > 0, dt, np.inf)
-        if not self.prev:
-            acc = np.concatenate(([0.0], acc))
-        self.prev = (float(t[-1]), float(xd[-1]))
-        # ON share at each sample: commanded above 5 V in the ON_WINDOW_S before it
-        on_t = np.concatenate((self.on_t, t))
-        on_v = np.concatenate((self.on_v, (cmd > 5.0).astype(float)))
-        cs = np.concatenate(([0.0], np.cumsum(on_v)))
-        idx = np.nonzero(index % step == 0)[0]
-        if idx.size:
-            j = idx + self.on_t.size
-            lo = np.searchsorted(on_t, on_t[j] - ON_WINDOW_S, side="left")
-            share = 100.0 * (cs[j + 1] - cs[lo]) / np.maximum(1, j + 1 - lo)
-            self.buf["t"].extend(np.round(t[idx], 5).tolist())
-            self.buf["x_um"].extend(np.round(1e6 * x[idx], 4).tolist())
-            self.buf["a_mps2"].extend(np.round(acc[idx], 5).tolist())
-            self.buf["cmd_V"].extend(np.round(cmd[idx], 3).tolist())
-            self.buf["on_pct"].extend(np.round(share, 2).tolist())
-        keep = on_t >= t[-1] - ON_WINDOW_S
-        self.on_t, self.on_v = on_t[keep], on_v[keep]
+        bt, bx, ba, bc, bo = (self.buf[k] for k in ("t", "x_um", "a_mps2", "cmd_V", "on_pct"))
+        on_t, on_c = self.on_t, self.on_c  # the ON window's times and running count of ON
+        prev = self.prev
+        for b in bs:
+            ts, xd, cmd, x = b["t_s"], b["xd_mps"], b["cmd_V"], b["x_m"]
+            base = len(on_t)
+            on_t.extend(ts)
+            on_c.extend(itertools.accumulate((c > 5.0 for c in cmd), initial=on_c[-1]))
+            on_c.pop(base)  # (accumulate's initial value is the last count already there)
+            for j in range((-b["first_index"]) % step, len(ts), step):
+                t = ts[j]
+                p = base + j
+                # ON share: commanded above 5 V in the ON_WINDOW_S up to this sample
+                lo = bisect.bisect_left(on_t, t - ON_WINDOW_S)
+                share = 100.0 * (on_c[p + 1] - on_c[lo]) / max(1, p + 1 - lo)
+                pt, pxd = (ts[j - 1], xd[j - 1]) if j else (prev if prev else (t, xd[j]))
+                dt = t - pt
+                bt.append(t)
+                bx.append(1e6 * x[j])
+                ba.append((xd[j] - pxd) / dt if dt > 0 else 0.0)
+                bc.append(cmd[j])
+                bo.append(share)
+            prev = (ts[-1], xd[-1])
+        self.prev = prev
+        lo = bisect.bisect_left(on_t, on_t[-1] - ON_WINDOW_S)
+        if lo > 0:  # the window only (the counts stay absolute: differences are what count)
+            del on_t[:lo]
+            del on_c[:lo]
 
     def _cut(self):
         cols = {k: np.asarray(v, dtype=float) for k, v in self.spans.cols.items()}
@@ -316,15 +345,43 @@ class Telemetry:
         self.in_force.clear()
         if not self._status_due():
             return
-        self.out(ev="status", law=law, w_per_s=w, auto_f_hz=None, auto_w_per_s=None,
+        self.out(ev="status", law=law, w_per_s=_clean(w), auto_f_hz=None, auto_w_per_s=None,
                  step=None, on=bool(flags & 0x01), failsafe_latched=bool(flags & 0x08),
                  writer_id=None, param_changes=changes, steps_failsafe=None, bus="CAN")
 
     def flush(self):
         self.drain()
         if self.buf["t"]:
-            self.out(ev="samples", **self.buf)
+            line = getattr(self.out, "line", None)
+            if line is not None:  # the samples written out at their precision, in one go
+                line(samples_line(self.buf))
+            else:
+                self.out(ev="samples", **{k: [round(v, SAMPLE_DIGITS[k]) for v in vs]
+                                          for k, vs in self.buf.items()})
             self.buf = {k: [] for k in self.buf}
+
+
+def _crc8_table() -> bytes:
+    """CRC-8/AUTOSAR (polynomial 0x2F) of every byte value: can_wire.crc8_p2 bit by bit is
+    72 steps of Python per frame, which the VM's emulated CPU pays 20 times a second."""
+    t = []
+    for b in range(256):
+        c = b
+        for _ in range(8):
+            c = ((c << 1) ^ 0x2F) & 0xFF if c & 0x80 else (c << 1) & 0xFF
+        t.append(c)
+    return bytes(t)
+
+
+_CRC8 = _crc8_table()
+
+
+def crc8_p2(data: bytes, data_id: int) -> int:
+    """can_wire.crc8_p2 by table: E2E Profile 2 CRC of data[1:] and the Data ID."""
+    crc = 0xFF
+    for b in bytes(data[1:]) + bytes([data_id & 0xFF]):
+        crc = _CRC8[crc ^ b]
+    return crc ^ 0xFF
 
 
 class CanTelemetry:
@@ -352,8 +409,6 @@ class CanTelemetry:
         return self.bus.s.fileno()
 
     def handle(self):
-        import socket
-        import struct
         while True:
             try:
                 raw = self.bus.s.recv(16)
@@ -363,7 +418,7 @@ class CanTelemetry:
             can_id &= 0x1FFFFFFF
             data = data[:dlc]
             if can_id == self.status_id:
-                if len(data) != 8 or self.cw.crc8_p2(
+                if len(data) != 8 or crc8_p2(
                         data, self.db.data_ids["CTRL_STATUS"] + (data[1] & 0xF)) != data[0]:
                     self.bad += 1
                     continue
@@ -427,36 +482,122 @@ class CanConfig:
         return d
 
 
-def worker(cfg, cmds: queue.Queue, out: Out):
+class Requests:
+    """The page's requests waiting for the worker, in order, with two exceptions: while a
+    read of the whole table runs (one round trip per entry: over CAN in the test VM's guest
+    that is tens of seconds when answers need their retry), a write or an operation that
+    comes is served between two entries, not after the read; and a read of the whole table
+    asked for while another waits is answered by that one (one `config` event)."""
+
+    def __init__(self):
+        self.items = collections.deque()
+        self.cv = threading.Condition()
+
+    @staticmethod
+    def whole_read(c) -> bool:
+        return isinstance(c, dict) and c.get("op") == "get" and not c.get("key")
+
+    def put(self, c):
+        with self.cv:
+            if self.whole_read(c) and any(self.whole_read(x) for x in self.items):
+                return  # the waiting read answers it
+            self.items.append(c)
+            self.cv.notify()
+
+    def get(self):
+        with self.cv:
+            while not self.items:
+                self.cv.wait()
+            return self.items.popleft()
+
+    def urgent(self):
+        """The oldest waiting request that is not a read of the whole table, or None."""
+        with self.cv:
+            for c in self.items:
+                if not self.whole_read(c):
+                    self.items.remove(c)
+                    return c
+            return None
+
+    def __len__(self):
+        return len(self.items)
+
+
+def worker(cfg, cmds: Requests, out: Out, alive=None):
+    """The request thread: every request answered on out, whatever it raises (a CAN socket
+    error, a timeout, a value JSON cannot carry, a line that is not a request object), and
+    the thread goes on to the next one. alive: a list whose first item is set to the
+    monotonic time of the request being served (0 between requests), for the heartbeat."""
     keys = [p.key for p in paramtable.params()]
     while True:
         c = cmds.get()
+        serve(cfg, c, keys, out, cmds, alive)
+
+
+def serve(cfg, c, keys, out: Out, cmds=None, alive=None) -> None:
+    """One request answered on out: its answer, or `error` with the reason. Never raises
+    (Out ends the process itself when the server is gone)."""
+    if alive is not None:
+        alive[0] = time.monotonic()
+    try:
+        if not isinstance(c, dict):
+            raise BadRequest(f"a request is a JSON object {{\"cmd\": ID, \"op\": ...}}, not "
+                            f"{json.dumps(c)[:80]}")
+        if c.get("op") not in OPS:
+            raise BadRequest(f"op {c.get('op')!r} unknown: one of {', '.join(OPS)}")
+        _request(cfg, c, keys, out, cmds, alive)
+    except BaseException as e:  # noqa: BLE001 (a thread's end is no one's answer)
+        if not isinstance(e, BadRequest):  # (a bad line: the answer says it all)
+            try:
+                import traceback
+                traceback.print_exc(file=sys.stderr)
+                sys.stderr.flush()
+            except Exception:  # noqa: BLE001
+                pass
+        d = c if isinstance(c, dict) else {}
+        what = "bad-input" if isinstance(e, BadRequest) else "error"
+        ev = {"ev": "ack", "cmd": d.get("cmd"), "op": d.get("op"), "key": d.get("key"),
+              "result": what, "reason": str(e) if what == "bad-input" else f"{type(e).__name__}: {e}"}
+        if Requests.whole_read(d):
+            ev.update(ev="config", error=f"reading the configuration failed: {ev['reason']}")
         try:
-            _request(cfg, c, keys, out)
-        except Exception as e:  # one request failed: say so, and the next ones still go
-            import traceback
-            traceback.print_exc(file=sys.stderr)
-            sys.stderr.flush()
-            out(ev="ack", cmd=c.get("cmd"), op=c.get("op"), key=c.get("key"), result="error",
-                reason=f"{type(e).__name__}: {e}")
+            out(**ev)
+        except Exception:  # noqa: BLE001 (an answer JSON cannot carry: the reason as text)
+            out(ev="ack", cmd=repr(d.get("cmd"))[:40], op=repr(d.get("op"))[:40],
+                key=repr(d.get("key"))[:80], result="error", reason=repr(ev["reason"])[:300])
+    finally:
+        if alive is not None:
+            alive[0] = 0.0
 
 
-def _request(cfg, c: dict, keys, out: Out) -> None:
+OPS = ("get", "set", "save", "load", "defaults", "reinit", "rearm")
+
+
+class BadRequest(ValueError):
+    """A line from the server that is not a request (answered bad-input, no traceback)."""
+
+
+def _request(cfg, c: dict, keys, out: Out, cmds=None, alive=None) -> None:
     """One request from the page, answered on out."""
     op = c.get("op")
     t0 = time.monotonic()
     if op == "get" and not c.get("key"):
         entries, pending = [], False
         for k in keys:
+            # a write or an operation the page sent meanwhile goes first (this read is
+            # long over CAN; a get that follows its answer reads what it left)
+            while cmds is not None and (u := cmds.urgent()) is not None:
+                serve(cfg, u, keys, out, None, alive)
+                if alive is not None:
+                    alive[0] = time.monotonic()
             d = cfg.ask("get", k)
             if d is None:
                 out(ev="config", cmd=c.get("cmd"), error=f"no answer to get {k} within 2 s")
-                break
+                return
             pending = pending or bool(d.get("pending"))
-            entries.append({"key": k, "value": d.get("value"), "unit": d.get("unit")})
-        else:
-            out(ev="config", cmd=c.get("cmd"), entries=entries, pending=pending,
-                ms=round(1e3 * (time.monotonic() - t0), 1))
+            entries.append({"key": k, "value": _clean(d.get("value")), "unit": d.get("unit")})
+        out(ev="config", cmd=c.get("cmd"), entries=entries, pending=pending,
+            ms=round(1e3 * (time.monotonic() - t0), 1))
         return
     try:
         d = cfg.ask(op, c.get("key") or "", float(c.get("value") or 0.0))
@@ -487,6 +628,126 @@ def preload() -> None:
     can_wire.load_db()
 
 
+HEARTBEAT_S = 1.0    # the bridge's own figures ({"ev": "bridge"}), whatever the bus does
+QUIET_S = 3.0        # no rig_truth this long: {"ev": "quiet"} (again every QUIET_AGAIN_S)
+QUIET_AGAIN_S = 5.0
+
+
+class Pump:
+    """The bridge's main loop, one pass per FLUSH_S: take what the sockets hold (LCM, and
+    the CAN interface for a loop over CAN), flush the telemetry, and say what the bridge
+    itself does: a heartbeat every HEARTBEAT_S with its figures (flushes and rig_truth per
+    second, the time a flush costs, its CPU share, the request being served), `quiet` while
+    no rig_truth comes, `error` when taking or flushing failed (the loop goes on). A bridge
+    that runs therefore never goes silent; one that sends nothing at all is stuck, and the
+    page's server says so (dashboard.Hub)."""
+
+    def __init__(self, out, tel, sources, cmds=None, worker_start=None, clock=time.monotonic):
+        self.out, self.tel, self.sources, self.cmds = out, tel, sources, cmds
+        self.worker_start = worker_start  # () -> Thread: (re)starts the request thread
+        self.worker = worker_start() if worker_start else None
+        self.busy = [0.0]                 # set by the worker: when the current request began
+        self.clock = clock
+        now = clock()
+        self.next_flush = now + FLUSH_S
+        self.last_truth = now
+        self.quiet_at = None
+        self.beat_at = now + HEARTBEAT_S
+        self.n_flush = self.n_truth = self.n_err = 0
+        self.work_s = self.work_max_s = 0.0
+        self.cpu0 = os.times()
+        self.wall0 = now
+        self.err_said = 0.0
+
+    def once(self):
+        clock = self.clock
+        # once per FLUSH_S: everything that queued meanwhile (the sockets hold it), not one
+        # wake-up per message (on the test VM's emulated CPU each wake-up is costly, and
+        # nothing here is sooner than the flush anyway)
+        time.sleep(max(0.0, self.next_flush - clock()))
+        t0 = clock()
+        # drain for half a flush period at most: where taking a message costs more than
+        # the time between two (a slow machine, a backlog after a stall) an unbounded drain
+        # never reached the flush and the page's telemetry stopped for good; what is left
+        # stays in the sockets for the next pass
+        drain_end = t0 + 0.5 * FLUSH_S
+        n0 = self.tel.n_raw
+        try:
+            while clock() < drain_end:
+                r, _, _ = select.select([s.fileno() for s in self.sources], [], [], 0)
+                if not r:
+                    break
+                for s in self.sources:
+                    if s.fileno() in r:
+                        s.handle()
+        except Exception as e:  # noqa: BLE001 (a message that does not decode: said, and on)
+            self._error("taking a message", e)
+        now = clock()
+        if self.tel.n_raw != n0 or self.tel.raw or self.tel.pending:
+            self.last_truth, self.quiet_at = now, None
+        if now >= self.next_flush:
+            try:
+                self.tel.flush()
+            except Exception as e:  # noqa: BLE001 (that batch is dropped, the next ones go)
+                self.tel.raw, self.tel.pending = [], []
+                self._error("a flush", e)
+            self.n_flush += 1
+            w = clock() - t0
+            self.work_s += w
+            self.work_max_s = max(self.work_max_s, w)
+            # at a fixed rate (a pass that cost W leaves FLUSH_S - W of sleep, not
+            # FLUSH_S: 8.6 flushes a second where a pass cost 66 ms in the VM's guest);
+            # one that fell behind does not catch up, and leaves a fifth of a period to
+            # the rest of its machine
+            self.next_flush = max(self.next_flush + FLUSH_S, clock() + 0.2 * FLUSH_S)
+        now = clock()
+        if now - self.last_truth > QUIET_S and (self.quiet_at is None or now >= self.quiet_at):
+            self.out(ev="quiet", s=round(now - self.last_truth, 1))
+            self.quiet_at = now + QUIET_AGAIN_S
+        if now >= self.beat_at:
+            self.heartbeat(now)
+
+    def _error(self, what, e):
+        self.n_err += 1
+        if self.clock() - self.err_said > 1.0:  # at most one line a second
+            self.err_said = self.clock()
+            self.out(ev="error", what=f"{what}: {type(e).__name__}: {e} ({self.n_err} so far; "
+                                      f"the bridge goes on)")
+
+    def heartbeat(self, now):
+        if self.worker is not None and not self.worker.is_alive():  # (serve() never raises)
+            self.out(ev="error", what="the bridge's request thread had ended: started again")
+            self.worker = self.worker_start()
+        cpu = os.times()
+        wall = max(1e-6, now - self.wall0)
+        n_truth = self.tel.n_raw - self.n_truth
+        busy = self.busy[0]
+        self.out(ev="bridge", s=round(wall, 2), flushes_per_s=round(self.n_flush / wall, 2),
+                 truth_per_s=round(n_truth / wall, 1),
+                 flush_ms=round(1e3 * self.work_s / max(1, self.n_flush), 1),
+                 flush_ms_max=round(1e3 * self.work_max_s, 1),
+                 cpu_pct=round(100.0 * (cpu.user + cpu.system - self.cpu0.user - self.cpu0.system)
+                               / wall, 1),
+                 request_s=round(now - busy, 1) if busy else 0.0,
+                 queued=len(self.cmds) if self.cmds is not None else 0, errors=self.n_err)
+        self.n_truth, self.n_flush, self.work_s, self.work_max_s = self.tel.n_raw, 0, 0.0, 0.0
+        self.cpu0, self.wall0 = cpu, now
+        self.beat_at = now + HEARTBEAT_S
+
+
+class _Lcm:
+    """An lcm.LCM as one of Pump's sources."""
+
+    def __init__(self, lc):
+        self.lc = lc
+
+    def fileno(self):
+        return self.lc.fileno()
+
+    def handle(self):
+        self.lc.handle()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m satmd_tools.live.dash_bridge")
     ap.add_argument("--can", default=None, metavar="IFACE")
@@ -504,8 +765,14 @@ def main(argv=None) -> int:
     tel = Telemetry(out, a.span)
     sender = sender_id(a.sender)
     cfg = CanConfig(a.can, sender) if a.can else LcmConfig(sender)
-    cmds = queue.Queue()
-    threading.Thread(target=worker, args=(cfg, cmds, out), daemon=True).start()
+    cmds = Requests()
+    pump = None
+
+    def start_worker():
+        t = threading.Thread(target=worker, args=(cfg, cmds, out, pump.busy if pump else None),
+                             daemon=True)
+        t.start()
+        return t
 
     def reader():
         try:
@@ -517,7 +784,6 @@ def main(argv=None) -> int:
         except (OSError, UnicodeDecodeError):  # a connection (--serve-bridge) reset
             pass
         os._exit(0)  # the server closed our stdin: it is gone
-    threading.Thread(target=reader, daemon=True).start()
 
     lc = lcm.LCM(os.environ.get("LCM_DEFAULT_URL", ""))
 
@@ -537,38 +803,14 @@ def main(argv=None) -> int:
     lc.subscribe("SATMD_RUN", on_info)
     # a loop over CAN: the controller's status and changes are on the bus, not on LCM
     can = CanTelemetry(a.can, tel) if a.can else None
-    fds = [lc.fileno()] + ([can.fileno()] if can else [])
     out(ev="hello", sender=sender, bus=f"CAN {a.can}" if a.can else "LCM",
         span_s=a.span, pid=os.getpid())
-    next_flush = time.monotonic() + FLUSH_S
-    last_truth = time.monotonic()
-    quiet_said = False
+    pump = Pump(out, tel, [_Lcm(lc)] + ([can] if can else []), cmds)
+    pump.worker_start = start_worker
+    pump.worker = start_worker()
+    threading.Thread(target=reader, daemon=True).start()
     while True:
-        # once per FLUSH_S: everything that queued meanwhile (the sockets hold it), not one
-        # wake-up per message (500 rig_truth a second: on the test VM's emulated CPU each
-        # wake-up is costly, and nothing here is sooner than the flush anyway)
-        time.sleep(max(0.0, next_flush - time.monotonic()))
-        # drain for one flush period at most: where taking a message costs more than the
-        # time between two (a slow machine, a backlog after a stall) an unbounded drain
-        # never reached the flush and the page's telemetry stopped for good
-        drain_end = time.monotonic() + FLUSH_S
-        while time.monotonic() < drain_end:
-            r, _, _ = select.select(fds, [], [], 0)
-            if not r:
-                break
-            if lc.fileno() in r:
-                lc.handle()
-            if can is not None and can.fileno() in r:
-                can.handle()
-        now = time.monotonic()
-        if tel.raw or tel.pending:
-            last_truth, quiet_said = now, False
-        if now >= next_flush:
-            tel.flush()
-            next_flush = now + FLUSH_S
-        if now - last_truth > 3.0 and not quiet_said:
-            out(ev="quiet", s=round(now - last_truth, 1))
-            quiet_said = True
+        pump.once()
 
 
 if __name__ == "__main__":
