@@ -36,6 +36,17 @@ foreach(sub msgs firmware hostio emulator tests)
   endif()
 endforeach()
 
+# The Release build's command line (main.cpp: CLI11 and nlohmann-json; `rig-emu run` calls
+# simulate() of sim.cpp, no loop runs in it) and force-file reader at -O1, not -O3: 5 s less
+# CPU in a clean build (main.cpp 21 -> 17 s). Not serve.cpp (the fast path's worker answers
+# every sweep through it), the transports (their TUs inline the real-time loop), config.cpp
+# (DamperConfig::request_N) nor excitation_config.cpp (the random force's FFT).
+if(NOT SATMD_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release" AND TARGET satmd_emu)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/main.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/force_file.cpp
+               DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O1)
+endif()
+
 # The sanitizer build (build-fuzz: make test-sanitize, make test-fuzz, make fuzz) compiles what
 # its tests run, and cheaply (mk/fuzz.mk configures it at -O1 with line tables only, enough for
 # ASan/UBSan reports with file:line): no benchmark (emu-bench, bench_core) and no Java jar

@@ -39,12 +39,18 @@ if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
       "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 1-3 minutes, ~600 MB)"
   [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
   log=$(mktemp -t satmd-pip.XXXXXX)
-  if ! .venv/bin/python -m pip install --disable-pip-version-check -r tools/requirements.txt \
+  # bytecode for every module but the packages' own test suites (2 100 of the 6 800 files,
+  # never imported here): pip's compile of all of them cost 28 s of CPU, half the install;
+  # compileall without tests/ dirs 15 s, on both cores. Explicit rather than left to the
+  # first import: with PYTHONDONTWRITEBYTECODE set, nothing would ever be written
+  if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile -r tools/requirements.txt \
       >"$log" 2>&1; then
     tail -n 20 "$log" >&2
     say "error: pip install failed (full log: $log)" >&2
     exit 1
   fi
+  .venv/bin/python -m compileall -q -j 0 -x '/tests?/' \
+    "$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null || true
   { grep -E '^Successfully installed' "$log" || true; } | tr ' ' '\n' | tail -n +3 |
     awk '{printf "%s%s", (NR > 1 ? ", " : "bootstrap:   installed "), $0} END {if (NR) print ""}'
   rm -f "$log"

@@ -17,6 +17,13 @@ target_link_libraries(emu_tests PRIVATE satmd_emu GTest::gtest_main)
 # the transports' shared real-time loop is a private header of the emulator
 target_include_directories(emu_tests PRIVATE ${PROJECT_SOURCE_DIR}/emulator/src)
 target_compile_options(emu_tests PRIVATE -Wall -Wextra)
+# Test code only, built as one translation unit at -O1 (the library under test keeps its own
+# -O3): each test file instantiated gtest, Eigen and the physics' header code again, 45 s of
+# CPU at -O3 as 8 files, 12 s as one file at -O1 (clean build, gcc 12). Every case still runs;
+# a test file's file-local helpers must have names of their own (one TU: no two alike).
+# The results do not depend on -O: no -ffast-math, and no FMA on the baseline x86-64 target.
+set_target_properties(emu_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+target_compile_options(emu_tests PRIVATE $<$<CONFIG:Release>:-O1>)
 include(GoogleTest)
 gtest_discover_tests(emu_tests PROPERTIES LABELS emulator)
 

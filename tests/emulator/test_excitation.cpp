@@ -79,7 +79,7 @@ double crossings_per_s(const RunResult &r, double t0, double t1) {
     return n / (t1 - t0);
 }
 
-std::string write_file(const std::string &name, const std::string &text) {
+std::string write_text_file(const std::string &name, const std::string &text) {
     const std::string path = testing::TempDir() + name;
     std::FILE *f = std::fopen(path.c_str(), "w");
     std::fputs(text.c_str(), f);
@@ -185,7 +185,7 @@ TEST(Excitation, FileForceIsReproduced) {
     std::vector<double> fs;
     for (int i = 0; i < 300; ++i) fs.push_back(50.0 * std::sin(0.37 * i) + (i % 7) - 3.0);
     for (double f : fs) csv += std::to_string(f) + "\n";
-    const std::string path = write_file("force.csv", csv);
+    const std::string path = write_text_file("force.csv", csv);
     RigConfig rc = config("ref-op", {"excitation.kind=file", "excitation.file=" + path, "excitation.file_rate_hz=100",
                                      "excitation.duration_s=3.5"});
     RunResult r = run(rc);
@@ -202,7 +202,7 @@ TEST(Excitation, FileForceIsReproduced) {
     // the same series with a time column starting at 0.5 s
     std::string tcsv;
     for (int i = 0; i < 300; ++i) tcsv += std::to_string(0.5 + 0.01 * i) + "," + std::to_string(fs[i]) + "\n";
-    RigConfig rt = config("ref-op", {"excitation.kind=file", "excitation.file=" + write_file("tforce.csv", tcsv)});
+    RigConfig rt = config("ref-op", {"excitation.kind=file", "excitation.file=" + write_text_file("tforce.csv", tcsv)});
     EXPECT_NEAR(rt.exc.table->rate_hz, 100.0, 1e-9);
     EXPECT_DOUBLE_EQ(rt.exc.table->t0_s, 0.5);
     EXPECT_NEAR(table_force_N(*rt.exc.table, 0.5 + 0.01 * 17), std::stod(std::to_string(fs[17])), 1e-9);
@@ -213,15 +213,15 @@ TEST(Excitation, BadFilesNameTheKeyAndTheProblem) {
     const std::string dir = testing::TempDir();
     EXPECT_EQ(error_of({"excitation.kind=file", "excitation.file=" + dir + "none.csv"}),
               "excitation.file=" + dir + "none.csv: cannot read: No such file or directory");
-    const std::string bad = write_file("bad.csv", "1\n2\nx3\n");
+    const std::string bad = write_text_file("bad.csv", "1\n2\nx3\n");
     EXPECT_EQ(error_of({"excitation.kind=file", "excitation.file=" + bad, "excitation.file_rate_hz=100"}),
               "excitation.file=" + bad + ": line 3: 'x3' is not numbers");
-    const std::string one = write_file("one.csv", "1\n2\n3\n");
+    const std::string one = write_text_file("one.csv", "1\n2\n3\n");
     EXPECT_EQ(error_of({"excitation.kind=file", "excitation.file=" + one}),
               "excitation.file=" + one +
                   ": one column and excitation.file_rate_hz=0: give the sample rate (excitation.file_rate_hz) or a "
                   "time column first");
-    const std::string two = write_file("two.csv", "0,1\n0.1,2\n0.25,3\n");
+    const std::string two = write_text_file("two.csv", "0,1\n0.1,2\n0.25,3\n");
     EXPECT_EQ(error_of({"excitation.kind=file", "excitation.file=" + two}),
               "excitation.file=" + two +
                   ": time column not uniform at sample 1 (t = 0.1 s, expected 0.125 s for a step of 0.125 s)");
@@ -229,7 +229,7 @@ TEST(Excitation, BadFilesNameTheKeyAndTheProblem) {
               "excitation.file=" + two +
                   ": 2 columns (time, force) but excitation.file_rate_hz=10: give one force column, or "
                   "excitation.file_rate_hz=0 to use the time column");
-    const std::string npy = write_file("bad.npy", "not numpy");
+    const std::string npy = write_text_file("bad.npy", "not numpy");
     EXPECT_EQ(error_of({"excitation.kind=file", "excitation.file=" + npy}), "excitation.file=" + npy + ": not a .npy file");
 }
 
