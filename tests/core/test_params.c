@@ -346,6 +346,44 @@ static void test_param_rejection_counted_and_flagged(void **state)
     print_message("%zu bad parameter requests refused and counted; boundaries accepted\n", n);
 }
 
+/* The visitor (ctl_params_visit) hands every entry once, in table order, with
+ * the value in force: a waiting online change over the configuration, the
+ * configuration's own value without a delta, 0 without a configuration; it
+ * stops past the table and from an index past it. ctl_param_index is the
+ * inverse of the table's order. */
+static void test_visitor_walks_the_table_with_values_in_force(void **state)
+{
+    (void)state;
+    ctl_t ctl;
+    ctl_config_t cfg;
+    ctl_config_default(&cfg);
+    assert_int_equal(ctl_init(&ctl, &cfg), CTL_OK);
+    assert_int_equal(ctl_set_param(&ctl, CTL_P_W_PER_S, 42.0f), CTL_OK); /* waits for the step */
+    const ctl_param_desc_t *t = ctl_params_table();
+    uint32_t n = 0u;
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(&ctl.cfg, &ctl.pending, &e);
+         e.index++) {
+        assert_int_equal(e.index, n);
+        assert_ptr_equal(e.d, &t[n]);
+        assert_int_equal(ctl_param_index(e.d), n);
+        const float want = (e.d->online && e.d->online_id == CTL_P_W_PER_S) ? 42.0f
+                                                                             : ctl_param_get(&ctl.cfg, e.d);
+        assert_true(e.value == want);
+        ctl_param_entry_t own = {e.index, NULL, -1.0f};
+        assert_true(ctl_params_visit(&ctl.cfg, NULL, &own) && own.value == ctl_param_get(&ctl.cfg, e.d));
+        ctl_param_entry_t bare = {e.index, NULL, -1.0f};
+        assert_true(ctl_params_visit(NULL, NULL, &bare) && bare.d == e.d && bare.value == 0.0f);
+        n++;
+    }
+    assert_int_equal(n, ctl_params_count());
+    assert_true(ctl.cfg.w_per_s == 115.0f); /* the visitor changes nothing */
+    ctl_param_entry_t past = {n + 5u, NULL, 7.0f};
+    assert_false(ctl_params_visit(&ctl.cfg, &ctl.pending, &past));
+    assert_null(past.d);
+    assert_true(past.value == 7.0f);
+    assert_int_equal(ctl_param_index(NULL), ctl_params_count());
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -356,6 +394,7 @@ int main(void)
         cmocka_unit_test(test_range_edges),
         cmocka_unit_test(test_lookup),
         cmocka_unit_test(test_online_ids),
+        cmocka_unit_test(test_visitor_walks_the_table_with_values_in_force),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -41,25 +41,16 @@ float ctl_cfgsrv_in_force(const ctl_t *ctl, const ctl_param_desc_t *d)
 uint32_t ctl_cfgsrv_next_change(const ctl_cfgsrv_t *s, const ctl_t *ctl, uint32_t from,
                                 float *old, float *now)
 {
-    const uint32_t n = (uint32_t)ctl_params_count();
-    uint32_t i = from;
+    /* after a REINIT the running configuration, else the value in force */
+    ctl_param_entry_t e = {from, NULL, 0.0f};
     bool changed = false;
-    while ((i < n) && !changed) {
-        const ctl_param_desc_t *d = &ctl_params_table()[i];
-        if (s->replaced) {
-            *old = ctl_param_get(&s->staged, d);
-            *now = ctl_param_get(&ctl->cfg, d);
-            changed = *old != *now;
-        } else if (d == s->set) {
-            *old = s->old;
-            *now = ctl_cfgsrv_in_force(ctl, d);
-            changed = *old != *now;
-        } else {
-            changed = false;
-        }
-        i += changed ? 0u : 1u;
+    while (!changed && ctl_params_visit(&ctl->cfg, s->replaced ? NULL : &ctl->pending, &e)) {
+        *old = s->replaced ? ctl_param_get(&s->staged, e.d) : s->old;
+        *now = e.value;
+        changed = (s->replaced || (e.d == s->set)) && (*old != *now);
+        e.index += changed ? 0u : 1u;
     }
-    return i;
+    return e.index;
 }
 
 /* the entry's value in force: the staged one while a staged change waits */
@@ -94,10 +85,10 @@ static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc
 /* the online entries in force into the staged configuration */
 static void follow_online(ctl_cfgsrv_t *s, const ctl_t *ctl)
 {
-    const ctl_param_desc_t *t = ctl_params_table();
-    for (size_t i = 0u; i < ctl_params_count(); ++i) {
-        if (t[i].online) {
-            ctl_param_put(&s->staged, &t[i], ctl_cfgsrv_in_force(ctl, &t[i]));
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(&ctl->cfg, &ctl->pending, &e);
+         e.index++) {
+        if (e.d->online) {
+            ctl_param_put(&s->staged, e.d, e.value);
         }
     }
 }

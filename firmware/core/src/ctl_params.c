@@ -267,6 +267,11 @@ size_t ctl_params_count(void)
     return N_PARAMS;
 }
 
+uint32_t ctl_param_index(const ctl_param_desc_t *d)
+{
+    return (uint32_t)((d != NULL) ? (size_t)(d - k_table) : N_PARAMS);
+}
+
 /* name[0 .. len) equals the terminated string s */
 static bool name_is(const char *name, size_t len, const char *s)
 {
@@ -404,11 +409,9 @@ ctl_status_t ctl_param_check(const ctl_param_desc_t *d, float value, float rate_
 ctl_status_t ctl_params_check_config(const ctl_config_t *cfg, const ctl_param_desc_t **bad)
 {
     const ctl_param_desc_t *first_bad = NULL;
-    for (size_t i = 0u; i < N_PARAMS && first_bad == NULL; ++i) {
-        const ctl_param_desc_t *d = &k_table[i];
-        if (ctl_param_check(d, ctl_param_get(cfg, d), cfg->rate_hz) != CTL_OK) {
-            first_bad = d;
-        }
+    ctl_param_entry_t e = {0u, NULL, 0.0f};
+    for (; (first_bad == NULL) && ctl_params_visit(cfg, NULL, &e); e.index++) {
+        first_bad = (ctl_param_check(e.d, e.value, cfg->rate_hz) != CTL_OK) ? e.d : NULL;
     }
     if (bad != NULL) {
         *bad = first_bad;

@@ -60,14 +60,11 @@ static uint32_t fnv1a(uint32_t h, uint32_t b)
 uint32_t ctl_store_layout(void)
 {
     uint32_t h = 2166136261u;
-    const ctl_param_desc_t *t = ctl_params_table();
-    for (size_t i = 0u; i < ctl_params_count(); ++i) {
-        const char *key = t[i].key;
-        for (size_t c = 0u; key[c] != '\0'; ++c) {
-            h = fnv1a(h, (uint32_t)(uint8_t)key[c]);
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(NULL, NULL, &e); e.index++) {
+        for (const char *c = e.d->key; *c != '\0'; ++c) {
+            h = fnv1a(h, (uint32_t)(uint8_t)*c);
         }
-        h = fnv1a(h, (uint32_t)t[i].type);
-        h = fnv1a(h, 0u);
+        h = fnv1a(fnv1a(h, (uint32_t)e.d->type), 0u);
     }
     return h;
 }
@@ -95,9 +92,8 @@ size_t ctl_store_encode(const ctl_config_t *cfg, const ctl_param_delta_t *online
     put_u32(buf, 0u, CTL_STORE_MAGIC);
     put_u32(buf, 4u, CTL_STORE_VERSION | (n << 16));
     put_u32(buf, 8u, ctl_store_layout());
-    const ctl_param_desc_t *t = ctl_params_table();
-    for (size_t i = 0u; i < (size_t)n; ++i) {
-        put_u32(buf, HEADER_BYTES + (4u * i), float_bits(ctl_params_value(cfg, online, &t[i])));
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(cfg, online, &e); e.index++) {
+        put_u32(buf, HEADER_BYTES + (4u * e.index), float_bits(e.value));
     }
     put_u32(buf, size - 4u, ctl_store_crc32(buf, size - 4u));
     return size;
@@ -144,16 +140,15 @@ static ctl_store_status_t read_values(const uint8_t *buf, ctl_config_t *cfg,
                                       const ctl_param_desc_t **bad)
 {
     ctl_config_default(cfg);
-    const ctl_param_desc_t *t = ctl_params_table();
-    for (size_t i = 0u; i < ctl_params_count(); ++i) {
-        const float v = bits_float(get_u32(buf, HEADER_BYTES + (4u * i)));
-        if (ctl_param_check(&t[i], v, 0.0f) != CTL_OK) {
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(NULL, NULL, &e); e.index++) {
+        const float v = bits_float(get_u32(buf, HEADER_BYTES + (4u * e.index)));
+        if (ctl_param_check(e.d, v, 0.0f) != CTL_OK) {
             if (bad != NULL) {
-                *bad = &t[i];
+                *bad = e.d;
             }
             return CTL_STORE_RANGE;
         }
-        ctl_param_put(cfg, &t[i], v);
+        ctl_param_put(cfg, e.d, v);
     }
     return (ctl_params_check_config(cfg, bad) == CTL_OK) ? CTL_STORE_OK : CTL_STORE_RANGE;
 }

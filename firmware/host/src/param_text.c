@@ -203,12 +203,10 @@ int satmd_param_parse_value(const ctl_param_desc_t *d, const char *text, float *
 
 static void list_keys(char *buf, size_t len)
 {
-    const ctl_param_desc_t *t = ctl_params_table();
-    const size_t n = ctl_params_count();
     buf[0] = '\0';
-    for (size_t i = 0u; i < n; ++i) {
-        append(buf, len, t[i].key);
-        append(buf, len, (i + 1u < n) ? ", " : "");
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(NULL, NULL, &e); e.index++) {
+        append(buf, len, (e.index > 0u) ? ", " : "");
+        append(buf, len, e.d->key);
     }
 }
 
@@ -268,11 +266,10 @@ void satmd_param_format(const ctl_param_desc_t *d, const ctl_config_t *cfg, char
 
 void satmd_param_print(FILE *f, const ctl_config_t *cfg)
 {
-    const ctl_param_desc_t *t = ctl_params_table();
-    for (size_t i = 0u; i < ctl_params_count(); ++i) {
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(cfg, NULL, &e); e.index++) {
         char val[64];
-        satmd_param_format(&t[i], cfg, val, sizeof val);
-        fprintf(f, "%s=%s\n", t[i].key, val);
+        satmd_param_format(e.d, cfg, val, sizeof val);
+        fprintf(f, "%s=%s\n", e.d->key, val);
     }
 }
 
@@ -396,13 +393,10 @@ static void json_entry(FILE *f, const ctl_param_desc_t *d, const ctl_config_t *c
 
 void satmd_param_print_json(FILE *f, const ctl_config_t *cfg)
 {
-    const ctl_param_desc_t *t = ctl_params_table();
-    const size_t n = ctl_params_count();
-    fputs("{\"params\":[\n", f);
-    for (size_t i = 0u; i < n; ++i) {
-        fputs(" ", f);
-        json_entry(f, &t[i], cfg);
-        fputs((i + 1u < n) ? ",\n" : "\n", f);
+    fputs("{\"params\":[", f);
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(cfg, NULL, &e); e.index++) {
+        fputs((e.index > 0u) ? ",\n " : "\n ", f);
+        json_entry(f, e.d, cfg);
     }
-    fputs("]}\n", f);
+    fputs("\n]}\n", f);
 }

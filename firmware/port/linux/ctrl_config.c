@@ -42,7 +42,7 @@ static ctl_cfg_result_t serve(ctrl_config_t *c, ctl_t *ctl, const satmd_ctrl_con
     const bool entry = q->op == SATMD_CTRL_CONFIG_REQ_OP_GET || q->op == SATMD_CTRL_CONFIG_REQ_OP_SET;
     *d = entry ? ctl_param_find(q->key) : NULL;
     /* an unknown key is an index past the table: the server refuses and counts it */
-    const uint32_t index = (uint32_t)(*d != NULL ? (size_t)(*d - ctl_params_table()) : ctl_params_count());
+    const uint32_t index = ctl_param_index(*d);
     const uint32_t sender = q->sender_id > 0 ? (uint32_t)q->sender_id : 0u;
     why[0] = '\0';
     if (value_refused(c, q, *d, sender, why, len)) {

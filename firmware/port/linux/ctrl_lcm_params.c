@@ -85,9 +85,8 @@ static void queue_param(lcm_params_t *p, const ctrl_requester_t *who, ctl_param_
 static int32_t known_mask(void)
 {
     int32_t known = 0;
-    for (size_t i = 0; i < ctl_params_count(); ++i)
-        if (ctl_params_table()[i].online)
-            known |= (int32_t)1 << ctl_params_table()[i].online_id;
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(NULL, NULL, &e); e.index++)
+        known |= e.d->online ? (int32_t)1 << e.d->online_id : 0;
     return known;
 }
 

@@ -165,17 +165,6 @@ static void send_msg(canode_t *n, canc_msg_data_t *m)
     }
 }
 
-/* the table index of an entry of ctl_params_table() (the count when not one) */
-static uint32_t table_index(const ctl_param_desc_t *d)
-{
-    const uint32_t count = (uint32_t)ctl_params_count();
-    uint32_t i = 0u;
-    while ((i < count) && (&ctl_params_table()[i] != d)) {
-        i++;
-    }
-    return i;
-}
-
 static void send_change(canode_t *n, uint8_t part, uint32_t index, uint32_t tag, float value)
 {
     canc_msg_data_t m;
@@ -195,7 +184,7 @@ void canode_param_result(canode_t *n, const ctl_param_req_t *req, float old, ctl
     if (status == CTL_OK) {
         const ctl_param_desc_t *d = ctl_param_by_online_id(req->id);
         if (d != NULL) {
-            const uint32_t index = table_index(d);
+            const uint32_t index = ctl_param_index(d);
             send_change(n, (uint8_t)CANC_CHANGE_OLD, index, req->tag, old);
             send_change(n, (uint8_t)CANC_CHANGE_NEW, index, req->tag, req->value);
         }
@@ -258,7 +247,7 @@ static void ack_fields(const canode_config_req_t *req, ctl_cfg_result_t r, float
     a->value = value;
     if (!entry) {
         if ((r == CTL_CFG_RANGE) && (srv->bad != NULL)) {
-            a->index = (uint8_t)table_index(srv->bad);
+            a->index = (uint8_t)ctl_param_index(srv->bad);
         }
         if (req->op == (uint8_t)CTL_CFG_LOAD) {
             a->value = (float)srv->last_load;

@@ -63,6 +63,22 @@ typedef struct {
 const ctl_param_desc_t *ctl_params_table(void);
 size_t ctl_params_count(void);
 
+/* The one walk over the table, for persistence (ctl_store: save, load, its
+ * fingerprint) and telemetry (the server's change announcements over CAN and
+ * LCM, --print-config): entry e->index into *e with its value (cfg's, delta's
+ * waiting one over it; delta may be NULL, cfg NULL gives 0) and true; false
+ * past the table (below). An iterator, not a callback: arm_budget.py refuses
+ * indirect calls; inline, so that a walk without values calls nothing deeper.
+ *   for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(cfg, delta, &e); e.index++) */
+typedef struct {
+    uint32_t index; /* table index: the store's slot, the index on a bus */
+    const ctl_param_desc_t *d;
+    float value;
+} ctl_param_entry_t;
+
+/* The table index of d (an entry of the table), ctl_params_count() for NULL. */
+uint32_t ctl_param_index(const ctl_param_desc_t *d);
+
 /* By key or alias; NULL if none. The _n form compares the first len
  * characters of name (no terminator needed: "w_per_s=3" with len 7). */
 const ctl_param_desc_t *ctl_param_find(const char *name);
@@ -102,6 +118,17 @@ void ctl_params_apply(ctl_config_t *cfg, const ctl_param_delta_t *delta);
  * (delta may be NULL: cfg's). */
 float ctl_params_value(const ctl_config_t *cfg, const ctl_param_delta_t *delta,
                        const ctl_param_desc_t *d);
+
+static inline bool ctl_params_visit(const ctl_config_t *cfg, const ctl_param_delta_t *delta,
+                                    ctl_param_entry_t *e)
+{
+    const bool in = e->index < (uint32_t)ctl_params_count();
+    if (in) {
+        e->d = &ctl_params_table()[e->index];
+        e->value = (cfg != NULL) ? ctl_params_value(cfg, delta, e->d) : 0.0f;
+    }
+    return in;
+}
 
 #ifdef __cplusplus
 }
