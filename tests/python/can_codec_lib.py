@@ -1,5 +1,6 @@
 """ctypes mirror of satmd/can_codec.h for the codec tests (test_can_codec.py,
-test_can_config_frames.py): the structures, the message and counter names in codec
+test_can_config_frames.py): the structures (the payloads as satmd/can_wire_db.h generates
+them: widest field first, otherwise in DBC order), the message and counter names in codec
 order (read from the DBC), the C payload field of every DBC signal, and encode/decode helpers."""
 
 import ctypes
@@ -27,7 +28,7 @@ class TwoF(ctypes.Structure):  # accel / lvdt / exc: two floats in DBC order
 
 
 class Sync(ctypes.Structure):
-    _fields_ = [("seq", ctypes.c_uint32), ("flags", ctypes.c_uint8)]
+    _fields_ = [("seq", ctypes.c_uint32), ("sync_flags", ctypes.c_uint8)]
 
 
 class Time(ctypes.Structure):
@@ -35,27 +36,27 @@ class Time(ctypes.Structure):
 
 
 class Status(ctypes.Structure):
-    _fields_ = [("mode", ctypes.c_uint8), ("law", ctypes.c_uint8), ("flags", ctypes.c_uint8),
-                ("w_per_s", ctypes.c_float)]
+    _fields_ = [("w_per_s", ctypes.c_float), ("mode", ctypes.c_uint8), ("law", ctypes.c_uint8),
+                ("flags", ctypes.c_uint8)]
 
 
 class Counter(ctypes.Structure):
-    _fields_ = [("index", ctypes.c_uint8), ("value", ctypes.c_uint32)]
+    _fields_ = [("value", ctypes.c_uint32), ("index", ctypes.c_uint8)]
 
 
 class Param(ctypes.Structure):
-    _fields_ = [("param", ctypes.c_uint8), ("sender", ctypes.c_uint8), ("token", ctypes.c_uint8),
-                ("value", ctypes.c_float)]
+    _fields_ = [("value", ctypes.c_float), ("param", ctypes.c_uint8), ("sender", ctypes.c_uint8),
+                ("token", ctypes.c_uint8)]
 
 
 class Ack(ctypes.Structure):
-    _fields_ = [("param", ctypes.c_uint8), ("result", ctypes.c_uint8), ("sender", ctypes.c_uint8),
-                ("token", ctypes.c_uint8), ("value", ctypes.c_float)]
+    _fields_ = [("value", ctypes.c_float), ("result", ctypes.c_uint8), ("param", ctypes.c_uint8),
+                ("sender", ctypes.c_uint8), ("token", ctypes.c_uint8)]
 
 
 class Config(ctypes.Structure):  # canc_config_t, canc_config_ack_t, canc_change_t alike
-    _fields_ = [("first", ctypes.c_uint8), ("index", ctypes.c_uint8), ("sender", ctypes.c_uint8),
-                ("token", ctypes.c_uint8), ("value", ctypes.c_float)]
+    _fields_ = [("value", ctypes.c_float), ("first", ctypes.c_uint8), ("index", ctypes.c_uint8),
+                ("sender", ctypes.c_uint8), ("token", ctypes.c_uint8)]
 
 
 class U(ctypes.Union):
@@ -113,7 +114,7 @@ FIELDS = {
     "RIG_ACCEL": [("two", "a", "accel_primary_mps2"), ("two", "b", "accel_aux_mps2")],
     "RIG_LVDT": [("two", "a", "lvdt_primary_m"), ("two", "b", "lvdt_rel_m")],
     "RIG_EXC": [("two", "a", "accel_shaker_mps2"), ("two", "b", "force_N")],
-    "RIG_SYNC": [("sync", "seq", "seq"), ("sync", "flags", "sync_flags")],
+    "RIG_SYNC": [("sync", "seq", "seq"), ("sync", "sync_flags", "sync_flags")],
     "RIG_TIME": [("time", "rig_time_us", "rig_time_us")],
     "CTRL_STATUS": [("status", "mode", "mode"), ("status", "law", "law"),
                     ("status", "flags", "flags"), ("status", "w_per_s", "w_per_s")],

@@ -5,7 +5,8 @@
 Run by the build (firmware/wire/CMakeLists.txt for the host, mk/arm.mk for the Cortex-M
 images) whenever the DBC or this file changes; the output is not committed. It holds the
 identifiers and DLC, the message and counter enums, the database rows (name, E2E Data ID
-base, cycle time) and, per signal, its place and scaling as constants, so that
+base, cycle time), the C payload structs (a field per signal; PAYLOADS names each message's
+type and union member) and, per signal, its place and scaling as constants, so that
 firmware/wire/src/can_codec.c packs with literals and compiles to the same instructions
 as a hand-written table. The DBC is read by satmd_tools.can_wire, the Python codec's own
 reader; a DBC the C codec cannot pack (a signal neither whole bytes on a byte boundary nor
@@ -70,6 +71,48 @@ def _comment(text: str) -> str:
     return text.replace("*/", "* /")
 
 
+# the C payload of each message: its member of canc_msg_data_t.u and its type
+PAYLOADS = {"CTRL_CMD": ("cmd", "canc_cmd_t"), "RIG_ACCEL": ("accel", "canc_accel_t"),
+            "RIG_LVDT": ("lvdt", "canc_lvdt_t"), "RIG_EXC": ("exc", "canc_exc_t"),
+            "RIG_SYNC": ("sync", "canc_sync_t"), "RIG_TIME": ("time", "canc_time_t"),
+            "CTRL_STATUS": ("status", "canc_status_msg_t"),
+            "CTRL_COUNTERS": ("counter", "canc_counter_t"), "OP_PARAM": ("param", "canc_param_t"),
+            "CTRL_PARAM_ACK": ("ack", "canc_param_ack_t"), "OP_CONFIG": ("config", "canc_config_t"),
+            "CTRL_CONFIG_ACK": ("config_ack", "canc_config_ack_t"),
+            "CTRL_PARAM_CHANGE": ("change", "canc_change_t")}
+
+
+def _c_type(s) -> tuple:
+    """(C type, size): float for IEEE or scaled signals, else the narrowest unsigned of
+    8, 32 or 64 bits"""
+    if s.is_float or s.scale != 1.0:
+        return "float", 4
+    return ("uint8_t", 1) if s.length <= 8 else ("uint32_t", 4) if s.length <= 32 else ("uint64_t", 8)
+
+
+def _payload_lines(m) -> list:
+    """typedef of m's payload: its signals but E2E, reserved and the multiplexed ones (one
+    field "value" for those), widest first, otherwise in DBC order"""
+    if m.name not in PAYLOADS:
+        raise GenError(f"{m.name}: no C payload named for it (gen_wire.PAYLOADS)")
+    sigs = [s for s in m.signals if s.name not in can_wire.E2E and s.name != "reserved"
+            and s.mux is None]
+    fields = [(s.name, *_c_type(s), s) for s in sigs]
+    muxed = [s for s in m.signals if s.mux is not None]
+    if muxed:
+        fields.append(("value", *_c_type(muxed[0]), None))
+    fields.sort(key=lambda f: -f[2])  # stable: DBC order among equal widths
+    out = ["typedef struct {"]
+    for name, ctype, _, s in fields:
+        if s is None:
+            note = "the multiplexed signal the index selects"
+        else:
+            note = (f"{s.unit}, " if s.unit else "") + f"{s.minimum:.10g} .. {s.maximum:.10g}"
+            note += f", step {s.scale:g}" if s.scale != 1.0 and not s.is_float else ""
+        out.append(f"    {ctype} {name}; /* {_comment(note)} */")
+    return out + [f"}} {PAYLOADS[m.name][1]};"]
+
+
 def generate(db: can_wire.Db, src: str) -> str:
     msgs = list(db.messages.values())
     bad = [m.name for m in msgs if m.dlc != 8 or m.id >= 0x800]
@@ -109,7 +152,13 @@ def generate(db: can_wire.Db, src: str) -> str:
             L += _signal_lines(m, s)
     # every counter shares one place (the multiplexed value)
     L += _signal_lines(counters, can_wire.Signal(**{**cnt[0].__dict__, "name": "value"}))
-    L += ["", "#endif /* SATMD_CAN_WIRE_DB_H */", ""]
+    L += ["", "/* the payloads: a field per signal (unit, range, step), and any one message */",
+          "#include <stdint.h>", ""]
+    for m in msgs:
+        L += _payload_lines(m) + [""]
+    L += ["typedef struct {", "    canc_msg_t msg;", "    uint8_t counter; /* 0 .. 15 */", "    union {"]
+    L += [f"        {PAYLOADS[m.name][1]} {PAYLOADS[m.name][0]};" for m in msgs]
+    L += ["    } u;", "} canc_msg_data_t;", "", "#endif /* SATMD_CAN_WIRE_DB_H */", ""]
     return "\n".join(L)
 
 

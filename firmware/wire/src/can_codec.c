@@ -348,7 +348,7 @@ static uint8_t put_payload(const canc_msg_data_t *m, uint8_t *d, canc_status_t *
         put_s24_pair(d, m->u.exc.accel_shaker_mps2, INV_SHAKER, m->u.exc.force_N, INV_FORCE, &st);
         break;
     case CANC_MSG_RIG_SYNC:
-        hi = m->u.sync.flags;
+        hi = m->u.sync.sync_flags;
         put_u(d, SIG(RIG_SYNC, seq, AT), SIG(RIG_SYNC, seq, BYTES), m->u.sync.seq);
         break;
     case CANC_MSG_RIG_TIME:
@@ -431,7 +431,7 @@ static bool get_payload(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_d
                      &inv);
         break;
     case CANC_MSG_RIG_SYNC:
-        m->u.sync.flags = hi;
+        m->u.sync.sync_flags = hi;
         m->u.sync.seq = (uint32_t)get_u(d, SIG(RIG_SYNC, seq, AT), SIG(RIG_SYNC, seq, BYTES));
         break;
     case CANC_MSG_RIG_TIME:
@@ -496,7 +496,7 @@ canc_status_t canc_encode_sample(const canc_sample_t *s, canc_frame_t f[4])
     st = worst(st, canc_encode(&m, &f[2]));
     m.msg = CANC_MSG_RIG_SYNC;
     m.u.sync.seq = s->seq;
-    m.u.sync.flags = s->sync_flags;
+    m.u.sync.sync_flags = s->sync_flags;
     st = worst(st, canc_encode(&m, &f[3]));
     return st;
 }

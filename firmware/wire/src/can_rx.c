@@ -100,7 +100,7 @@ bool canc_sample_feed(canc_sample_rx_t *s, const canc_msg_data_t *m, canc_sample
     }
     *out = s->cur;
     out->seq = m->u.sync.seq;
-    out->sync_flags = m->u.sync.flags;
+    out->sync_flags = m->u.sync.sync_flags;
     out->have = 0u;
     for (part = 0u; part < 3u; ++part) {
         if (s->cur_valid[part] && s->cur_counter[part] == m->counter) {

@@ -36,8 +36,10 @@
 extern "C" {
 #endif
 
-/* the identifiers, CANC_DLC, canc_msg_t, canc_counter_idx_t and every signal's place and
- * scaling, generated from msgs/satmd.dbc at build time (tools/satmd_tools/gen_wire.py) */
+/* the identifiers, CANC_DLC, canc_msg_t, canc_counter_idx_t, every signal's place and
+ * scaling and the payloads (canc_cmd_t ... canc_change_t: a field per signal, named as in
+ * the DBC; canc_msg_data_t: which message, its alive counter, its payload), generated
+ * from msgs/satmd.dbc at build time (tools/satmd_tools/gen_wire.py) */
 #include "satmd/can_wire_db.h"
 
 #define CANC_COUNTER_MOD 16u
@@ -88,110 +90,6 @@ typedef struct {
 /* the requester byte of the operator frames and their answers: sender id
  * 1 .. 15 (0 anonymous) in bits 0..3, the request's token in bits 4..7 */
 #define CANC_SENDER_MAX 15u
-
-/* ---- payloads ------------------------------------------------------------ */
-typedef struct {
-    float cmd_V;   /* 0 .. 10 V, 1 mV; NaN <-> INVALID */
-    uint32_t seq;  /* seq of the sample used, mod 2^24 */
-    uint8_t mode;  /* CANC_MODE_*, 0 .. 15 */
-    uint8_t flags; /* CTL_F_* */
-} canc_cmd_t;
-
-typedef struct {
-    float accel_primary_mps2; /* +/-838.8607 m/s^2, 0.1 mm/s^2 */
-    float accel_aux_mps2;
-} canc_accel_t;
-
-typedef struct {
-    float lvdt_primary_m; /* +/-83.88607 mm, 10 nm */
-    float lvdt_rel_m;
-} canc_lvdt_t;
-
-typedef struct {
-    float accel_shaker_mps2; /* +/-8388.607 m/s^2, 1 mm/s^2 */
-    float force_N;           /* +/-838.8607 N, 0.1 mN */
-} canc_exc_t;
-
-typedef struct {
-    uint32_t seq;
-    uint8_t flags; /* CANC_SYNC_*, 0 .. 15 */
-} canc_sync_t;
-
-typedef struct {
-    uint64_t rig_time_us; /* 48 bit */
-} canc_time_t;
-
-typedef struct {
-    uint8_t mode;  /* 0 .. 15 */
-    uint8_t law;   /* ctl_law_t */
-    uint8_t flags; /* CTL_F_* of the newest step */
-    float w_per_s;
-} canc_status_msg_t;
-
-typedef struct {
-    uint8_t index; /* canc_counter_idx_t */
-    uint32_t value;
-} canc_counter_t;
-
-typedef struct {
-    uint8_t param;  /* ctl_param_t */
-    uint8_t sender; /* 0 .. 15 */
-    uint8_t token;  /* 0 .. 15 */
-    float value;
-} canc_param_t;
-
-typedef struct {
-    uint8_t param;
-    uint8_t result; /* CANC_PARAM_*, CANC_RESULT_* (0 .. 15) */
-    uint8_t sender;
-    uint8_t token;
-    float value;
-} canc_param_ack_t;
-
-typedef struct {
-    uint8_t op;     /* ctl_cfg_op_t, 0 .. 15 */
-    uint8_t index;  /* table index */
-    uint8_t sender;
-    uint8_t token;
-    float value;
-} canc_config_t;
-
-typedef struct {
-    uint8_t result; /* ctl_cfg_result_t (CTL_CFG_WRITE = written), CANC_RESULT_FULL */
-    uint8_t index;  /* the entry, or CANC_INDEX_NONE */
-    uint8_t sender;
-    uint8_t token;
-    float value;
-} canc_config_ack_t;
-
-typedef struct {
-    uint8_t part;   /* CANC_CHANGE_OLD, CANC_CHANGE_NEW */
-    uint8_t index;  /* table index */
-    uint8_t sender;
-    uint8_t token;
-    float value;
-} canc_change_t;
-
-/* Any one message: which, its alive counter, its payload. */
-typedef struct {
-    canc_msg_t msg;
-    uint8_t counter; /* 0 .. 15 */
-    union {
-        canc_cmd_t cmd;
-        canc_accel_t accel;
-        canc_lvdt_t lvdt;
-        canc_exc_t exc;
-        canc_sync_t sync;
-        canc_time_t time;
-        canc_status_msg_t status;
-        canc_counter_t counter;
-        canc_param_t param;
-        canc_param_ack_t ack;
-        canc_config_t config;
-        canc_config_ack_t config_ack;
-        canc_change_t change;
-    } u;
-} canc_msg_data_t;
 
 /* ---- database ------------------------------------------------------------ */
 typedef struct {
