@@ -152,8 +152,8 @@ def generate(db: can_wire.Db, src: str) -> str:
             L += _signal_lines(m, s)
     # every counter shares one place (the multiplexed value)
     L += _signal_lines(counters, can_wire.Signal(**{**cnt[0].__dict__, "name": "value"}))
-    L += ["", "/* the payloads: a field per signal (unit, range, step), and any one message */",
-          "#include <stdint.h>", ""]
+    L += ["", "/* the payloads: a field per signal (unit, range, step), and any one message",
+          " * (uint8_t ...: satmd/can_codec.h includes stdint.h first) */", ""]
     for m in msgs:
         L += _payload_lines(m) + [""]
     L += ["typedef struct {", "    canc_msg_t msg;", "    uint8_t counter; /* 0 .. 15 */", "    union {"]

@@ -85,11 +85,12 @@ static ctl_cfg_result_t do_set(ctl_cfgsrv_t *s, ctl_t *ctl, const ctl_param_desc
 /* the online entries in force into the staged configuration */
 static void follow_online(ctl_cfgsrv_t *s, const ctl_t *ctl)
 {
-    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(&ctl->cfg, &ctl->pending, &e);
-         e.index++) {
+    ctl_param_entry_t e = {0u, NULL, 0.0f};
+    while (ctl_params_visit(&ctl->cfg, &ctl->pending, &e)) {
         if (e.d->online) {
             ctl_param_put(&s->staged, e.d, e.value);
         }
+        e.index++;
     }
 }
 

@@ -269,7 +269,9 @@ size_t ctl_params_count(void)
 
 uint32_t ctl_param_index(const ctl_param_desc_t *d)
 {
-    return (uint32_t)((d != NULL) ? (size_t)(d - k_table) : N_PARAMS);
+    const size_t n = N_PARAMS;
+    const ptrdiff_t at = (d != NULL) ? (d - k_table) : (ptrdiff_t)n;
+    return (uint32_t)at;
 }
 
 /* name[0 .. len) equals the terminated string s */
@@ -410,8 +412,9 @@ ctl_status_t ctl_params_check_config(const ctl_config_t *cfg, const ctl_param_de
 {
     const ctl_param_desc_t *first_bad = NULL;
     ctl_param_entry_t e = {0u, NULL, 0.0f};
-    for (; (first_bad == NULL) && ctl_params_visit(cfg, NULL, &e); e.index++) {
+    while ((first_bad == NULL) && ctl_params_visit(cfg, NULL, &e)) {
         first_bad = (ctl_param_check(e.d, e.value, cfg->rate_hz) != CTL_OK) ? e.d : NULL;
+        e.index++;
     }
     if (bad != NULL) {
         *bad = first_bad;

@@ -60,11 +60,13 @@ static uint32_t fnv1a(uint32_t h, uint32_t b)
 uint32_t ctl_store_layout(void)
 {
     uint32_t h = 2166136261u;
-    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(NULL, NULL, &e); e.index++) {
+    ctl_param_entry_t e = {0u, NULL, 0.0f};
+    while (ctl_params_visit(NULL, NULL, &e)) {
         for (const char *c = e.d->key; *c != '\0'; ++c) {
             h = fnv1a(h, (uint32_t)(uint8_t)*c);
         }
         h = fnv1a(fnv1a(h, (uint32_t)e.d->type), 0u);
+        e.index++;
     }
     return h;
 }
@@ -92,8 +94,10 @@ size_t ctl_store_encode(const ctl_config_t *cfg, const ctl_param_delta_t *online
     put_u32(buf, 0u, CTL_STORE_MAGIC);
     put_u32(buf, 4u, CTL_STORE_VERSION | (n << 16));
     put_u32(buf, 8u, ctl_store_layout());
-    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(cfg, online, &e); e.index++) {
+    ctl_param_entry_t e = {0u, NULL, 0.0f};
+    while (ctl_params_visit(cfg, online, &e)) {
         put_u32(buf, HEADER_BYTES + (4u * e.index), float_bits(e.value));
+        e.index++;
     }
     put_u32(buf, size - 4u, ctl_store_crc32(buf, size - 4u));
     return size;
@@ -140,7 +144,8 @@ static ctl_store_status_t read_values(const uint8_t *buf, ctl_config_t *cfg,
                                       const ctl_param_desc_t **bad)
 {
     ctl_config_default(cfg);
-    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(NULL, NULL, &e); e.index++) {
+    ctl_param_entry_t e = {0u, NULL, 0.0f};
+    while (ctl_params_visit(NULL, NULL, &e)) {
         const float v = bits_float(get_u32(buf, HEADER_BYTES + (4u * e.index)));
         if (ctl_param_check(e.d, v, 0.0f) != CTL_OK) {
             if (bad != NULL) {
@@ -149,6 +154,7 @@ static ctl_store_status_t read_values(const uint8_t *buf, ctl_config_t *cfg,
             return CTL_STORE_RANGE;
         }
         ctl_param_put(cfg, e.d, v);
+        e.index++;
     }
     return (ctl_params_check_config(cfg, bad) == CTL_OK) ? CTL_STORE_OK : CTL_STORE_RANGE;
 }

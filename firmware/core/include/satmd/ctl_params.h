@@ -69,7 +69,8 @@ size_t ctl_params_count(void);
  * waiting one over it; delta may be NULL, cfg NULL gives 0) and true; false
  * past the table (below). An iterator, not a callback: arm_budget.py refuses
  * indirect calls; inline, so that a walk without values calls nothing deeper.
- *   for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(cfg, delta, &e); e.index++) */
+ *   ctl_param_entry_t e = {0u, NULL, 0.0f};
+ *   while (ctl_params_visit(cfg, delta, &e)) { ... e.index++; }  (the core: MISRA 14.2) */
 typedef struct {
     uint32_t index; /* table index: the store's slot, the index on a bus */
     const ctl_param_desc_t *d;
