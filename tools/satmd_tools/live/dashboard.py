@@ -132,14 +132,7 @@ class Hub:
             err = []
             threading.Thread(target=lambda: err.extend(self.proc.stderr), daemon=True).start()
             self.send({"op": "get"})
-            for line in self.proc.stdout:
-                self.last_rx = time.monotonic()
-                try:
-                    ev = json.loads(line)
-                except ValueError:
-                    continue
-                self._event(ev)
-            self.last_rx = None
+            self._read_events(self.proc.stdout)
             self.proc.wait()
             tail = "".join(err).strip().splitlines()[-1:] if err else []
             self._set_state("none", "the live loop ended" + (f" ({tail[0]})" if tail else "")
@@ -148,6 +141,22 @@ class Hub:
                             (f": {tail[0]}" if tail else ""))
             self.proc = None
             time.sleep(1.0)
+
+    def _read_events(self, lines, where=None):
+        """The bridge's JSON lines, each taken as an event until the stream ends (a line that
+        is not JSON skipped); from a served bridge (`where`), its "waiting" lines shown as the
+        state: the serving side has no live loop yet."""
+        for line in lines:
+            self.last_rx = time.monotonic()
+            try:
+                ev = json.loads(line)
+            except ValueError:
+                continue
+            if where is not None and ev.get("ev") == "waiting":
+                self._set_state("none", f"{where}: {ev.get('why')}")
+                continue
+            self._event(ev)
+        self.last_rx = None
 
     def _watch_remote(self):
         """One connection to a bridge served elsewhere (--serve-bridge): its events until it
@@ -165,19 +174,9 @@ class Hub:
         self.proc = _Remote(conn)
         self.send({"op": "get"})
         try:
-            for line in self.proc.stdout:
-                self.last_rx = time.monotonic()
-                try:
-                    ev = json.loads(line)
-                except ValueError:
-                    continue
-                if ev.get("ev") == "waiting":  # the serving side has no live loop yet
-                    self._set_state("none", f"{host}:{port}: {ev.get('why')}")
-                    continue
-                self._event(ev)
+            self._read_events(self.proc.stdout, where=f"{host}:{port}")
         except OSError:  # reset by the other side (a forward with nothing behind it yet)
-            pass
-        self.last_rx = None
+            self.last_rx = None
         self.proc.close()
         self.proc = None
         self._set_state("none", f"the bridge at {host}:{port} closed the connection (the loop "
