@@ -15,9 +15,10 @@ import json
 import os
 import subprocess
 
-# what the guest runs: the CLI (it imports numpy at the top), cantools with python-can (the
-# DBC), LCM's Python module (analyze --follow), and the CAN tools that exist on this branch
-GUEST_MODULES = ["satmd_tools.cli", "cantools", "can", "socket", "lcm", "satmd_tools.live.lcm_follow",
+# what the guest runs: the CLI, numpy (the tools import it at its first use, satmd_tools._lazy,
+# so importing them does not load it: analyze --follow needs it), cantools with python-can
+# (the DBC), LCM's Python module (analyze --follow), and the CAN tools that exist on this branch
+GUEST_MODULES = ["satmd_tools.cli", "numpy", "cantools", "can", "socket", "lcm", "satmd_tools.live.lcm_follow",
                  "satmd_tools.live.live_can", "satmd_tools.live.can_config", "satmd_tools.bus.can_wire",
                  "satmd_tools.can_set",
                  "satmd_tools.can_bus", "satmd_tools.can_link"]
