@@ -47,6 +47,18 @@ def _target(name: str, known) -> str | None:
     return name or None
 
 
+def _from_base(node: ast.ImportFrom, context: str):
+    """The absolute BASE of `from BASE import ...` in a module whose package is `context`
+    (a relative one resolved), or None when BASE is outside satmd_tools."""
+    if node.level:
+        parts = context.split(".")
+        return ".".join(parts[:len(parts) - node.level + 1] + ([node.module] if node.module
+                                                                else []))
+    if (node.module or "").split(".")[0] == PKG:
+        return node.module
+    return None
+
+
 def _imports_in(src: str, name: str, is_pkg: bool = False, known=None) -> set:
     """satmd_tools modules that module `name` imports anywhere in its source."""
     known = MODULES if known is None else known
@@ -56,15 +68,9 @@ def _imports_in(src: str, name: str, is_pkg: bool = False, known=None) -> set:
         if isinstance(node, ast.Import):
             out |= {_target(a.name, known) for a in node.names if a.name.startswith(PKG + ".")}
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                parts = context.split(".")
-                base = ".".join(parts[:len(parts) - node.level + 1] + ([node.module] if
-                                                                        node.module else []))
-            elif (node.module or "").split(".")[0] == PKG:
-                base = node.module
-            else:
-                continue
-            out |= {_target(f"{base}.{a.name}", known) for a in node.names}
+            base = _from_base(node, context)
+            if base is not None:
+                out |= {_target(f"{base}.{a.name}", known) for a in node.names}
     out.discard(None)
     out.discard(name)
     return out
@@ -169,16 +175,10 @@ def _from_imports(name: str, path: str, is_pkg: bool):
         tree = ast.parse(fh.read(), filename=path)
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
-            if node.level:
-                parts = context.split(".")
-                base = ".".join(parts[:len(parts) - node.level + 1] + ([node.module] if
-                                                                        node.module else []))
-            elif (node.module or "").split(".")[0] == PKG:
-                base = node.module
-            else:
-                continue
-            for a in node.names:
-                yield node.lineno, base, a.name
+            base = _from_base(node, context)
+            if base is not None:
+                for a in node.names:
+                    yield node.lineno, base, a.name
 
 
 def test_every_import_in_a_function_resolves_too():
