@@ -146,3 +146,13 @@ def _write(tmp_path, text):
     p = tmp_path / "changed.dbc"
     p.write_text(text)
     return str(p)
+
+
+def test_the_wires_table_crc_is_e2e_profile_2():
+    """can_wire.crc8_p2 (by table; the tools' one CRC, the dashboard bridge's too) against
+    cantools' own Profile 2 CRC on random payloads and Data IDs."""
+    from cantools.autosar import end_to_end as e2e
+    rng = random.Random(3)
+    for _ in range(2000):
+        data, did = bytes(rng.randrange(256) for _ in range(8)), rng.randrange(256)
+        assert can_wire.crc8_p2(data, did) == e2e.compute_profile2_crc(data, did)

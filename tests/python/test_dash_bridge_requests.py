@@ -265,15 +265,6 @@ def test_out_sends_non_finite_values_as_null():
         assert json.loads(fh.readline()) == {"ev": "samples", "t": [0.0, 1.0], "x_um": [None, None]}
 
 
-def test_the_bridges_table_crc_is_the_wires():
-    import random
-    from satmd_tools import can_wire
-    rng = random.Random(3)
-    for _ in range(2000):
-        data, did = bytes(rng.randrange(256) for _ in range(8)), rng.randrange(256)
-        assert dash_bridge.crc8_p2(data, did) == can_wire.crc8_p2(data, did)
-
-
 def test_the_plots_come_back_after_a_quiet_spell_of_the_bus(monkeypatch):
     """rig_truth for 0.3 s, none for 0.6 s (the bridge says quiet), then again: the samples
     come back (in both full opt-in VM runs of the last stop they never did), and the page's

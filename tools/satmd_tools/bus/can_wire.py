@@ -41,13 +41,27 @@ def dbc_path() -> str:
     return os.environ.get("SATMD_DBC") or os.path.join(ROOT, "msgs", "satmd.dbc")
 
 
+def _crc8_table() -> bytes:
+    """CRC-8/AUTOSAR (polynomial 0x2F) of every byte value, so that a frame's CRC is 8 table
+    lookups instead of 72 bit steps of Python (the dashboard's bridge checks every status
+    frame, 20 a second on the VM's emulated CPU)."""
+    t = []
+    for b in range(256):
+        c = b
+        for _ in range(8):
+            c = ((c << 1) ^ 0x2F) & 0xFF if c & 0x80 else (c << 1) & 0xFF
+        t.append(c)
+    return bytes(t)
+
+
+_CRC8 = _crc8_table()
+
+
 def crc8_p2(data: bytes, data_id: int) -> int:
     """E2E Profile 2 CRC of an 8-byte payload: CRC-8/AUTOSAR of data[1:] + Data ID."""
     crc = 0xFF
     for b in bytes(data[1:]) + bytes([data_id & 0xFF]):
-        crc ^= b
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x2F) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+        crc = _CRC8[crc ^ b]
     return crc ^ 0xFF
 
 

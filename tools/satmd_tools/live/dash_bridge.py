@@ -361,29 +361,6 @@ class Telemetry:
             self.buf = {k: [] for k in self.buf}
 
 
-def _crc8_table() -> bytes:
-    """CRC-8/AUTOSAR (polynomial 0x2F) of every byte value: can_wire.crc8_p2 bit by bit is
-    72 steps of Python per frame, which the VM's emulated CPU pays 20 times a second."""
-    t = []
-    for b in range(256):
-        c = b
-        for _ in range(8):
-            c = ((c << 1) ^ 0x2F) & 0xFF if c & 0x80 else (c << 1) & 0xFF
-        t.append(c)
-    return bytes(t)
-
-
-_CRC8 = _crc8_table()
-
-
-def crc8_p2(data: bytes, data_id: int) -> int:
-    """can_wire.crc8_p2 by table: E2E Profile 2 CRC of data[1:] and the Data ID."""
-    crc = 0xFF
-    for b in bytes(data[1:]) + bytes([data_id & 0xFF]):
-        crc = _CRC8[crc ^ b]
-    return crc ^ 0xFF
-
-
 class CanTelemetry:
     """A `live --can` loop's controller side from its CAN interface: CTRL_STATUS (law, w,
     flags) and the CTRL_PARAM_CHANGE pairs (old, new) of every change, from any sender. A
@@ -418,7 +395,7 @@ class CanTelemetry:
             can_id &= 0x1FFFFFFF
             data = data[:dlc]
             if can_id == self.status_id:
-                if len(data) != 8 or crc8_p2(
+                if len(data) != 8 or self.cw.crc8_p2(
                         data, self.db.data_ids["CTRL_STATUS"] + (data[1] & 0xF)) != data[0]:
                     self.bad += 1
                     continue
