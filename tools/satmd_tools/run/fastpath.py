@@ -101,8 +101,8 @@ class Worker:
             got += k
         return buf
 
-    def _exchange(self, req: dict):
-        self.proc.stdin.write((json.dumps(req) + "\n").encode())
+    def _answer(self):
+        """(head, raw series bytes or None for a refusal) of the worker's next answer."""
         line = self.out.readline()
         if not line:
             raise EOFError("rig-emu serve ended without an answer")
@@ -110,6 +110,10 @@ class Worker:
         if not head.get("ok"):
             return head, None
         return head, self._read_exact(int(head["bytes"]))
+
+    def _exchange(self, req: dict):
+        self.proc.stdin.write((json.dumps(req) + "\n").encode())
+        return self._answer()
 
     def request(self, model: str, sets: list, series, config: str | None = None,
                 analysis=False):
@@ -165,14 +169,7 @@ class Worker:
                     self._start()
                 try:
                     self.proc.stdin.write((json.dumps(line) + "\n").encode())
-                    answers = []
-                    for _ in reqs:
-                        head = self.out.readline()
-                        if not head:
-                            raise EOFError("rig-emu serve ended without an answer")
-                        head = json.loads(head)
-                        raw = self._read_exact(int(head["bytes"])) if head.get("ok") else None
-                        answers.append((head, raw))
+                    answers = [self._answer() for _ in reqs]
                     break
                 except (OSError, EOFError, ValueError) as e:
                     self.close()
