@@ -44,6 +44,7 @@
 #include "ctrl_config.h"
 #include "ctrl_frame.h"
 #include "ctrl_lcm_params.h"
+#include "ctrl_lcm_req.h"
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
 
@@ -53,35 +54,7 @@
 #define CH_PARAMS "SATMD_PARAMS"
 #define CH_CONFIG "SATMD_CONFIG"
 
-/* Operator requests (SATMD_PARAMS, SATMD_CONFIG) wait in one queue, in the
- * order they arrived, and are served between steps within a budget: at most
- * REQ_PER_STEP per nominal period of wall time (in fixed-rate mode: per step).
- * A request that finds the queue full is dropped and counted, one over its
- * sender's rate is counted and dropped (every request but the authorised
- * writer's: reads and writes the guard would refuse anyway), neither is
- * answered, so that a flood costs a receive and a decode each, never a step.
- * The authorised writer's ctrl_params are outside the budget (taking one only
- * queues it for the next step: a burst of them is answered at once, the
- * newest in force), but keep their place in the order. */
-#define REQ_QUEUE 256
-#define REQ_BYTES 512      /* larger than any ctrl_params / ctrl_config_req a tool sends */
-#define REQ_PER_STEP 4u
-#define REQ_RATE_PER_S 200.0 /* per sender id */
-#define REQ_BURST 50.0
 #define DRAIN_MAX 256      /* datagrams per receive call: the socket keeps the rest */
-
-typedef struct {
-    uint8_t kind; /* REQ_PARAMS, REQ_CONFIG */
-    bool free;    /* the authorised writer's ctrl_params: outside the budget */
-    bool deferred; /* counted as waiting for a later step */
-    uint16_t size;
-    uint8_t data[REQ_BYTES];
-} lcm_req_t;
-enum { REQ_PARAMS = 1, REQ_CONFIG = 2 };
-
-typedef struct {
-    double tokens, t_us;
-} req_bucket_t;
 
 /* The transport's state. port.h is a singleton contract (one loop per
  * process), so this lives in one static object. */
@@ -106,11 +79,7 @@ typedef struct {
     seqw_t seq;          /* received sequence: window, resync, counters */
     int64_t last_used_seq;
 
-    lcm_req_t req[REQ_QUEUE]; /* operator requests in arrival order */
-    unsigned req_head, req_n;
-    double req_budget, req_budget_t_us;
-    req_bucket_t bucket[128]; /* per sender id (0: every id <= 0) */
-    int64_t req_deferred, req_dropped, req_limited, req_served, req_oversize;
+    lcm_reqq_t rq;           /* operator requests (SATMD_PARAMS, SATMD_CONFIG) in arrival order */
     double heartbeat_us;     /* last idle heartbeat (lockstep, or waiting to align) */
     double status_us;        /* when the last ctrl_status went out (monotonic) */
     bool commanded;          /* a damper_cmd went out */
@@ -129,6 +98,10 @@ typedef struct {
 } lcm_state_t;
 
 static lcm_state_t g;
+
+#define LCM_ONLINE_MSG satmd_ctrl_status
+static const size_t k_status_at[CTL_P_COUNT] = {LCM_ONLINE_FIELDS(LCM_ONLINE_AT_)};
+typedef char law_is_one_byte[sizeof(((satmd_ctrl_status *)NULL)->law) == 1u ? 1 : -1];
 
 /* ---- lockstep receive on udpm without liblcm's receive thread (udpm_direct.h) ----
  * The loop reads the group's socket itself and skips other channels in place: in
@@ -206,88 +179,18 @@ static int64_t frames_skipped(void)
     return (int64_t)g.app->stats.samples_superseded + (int64_t)g.app->stats.samples_overflow;
 }
 
-/* the sender id of a request and whether it is a read (false: undecodable) */
-static bool req_sender(int kind, const void *data, uint32_t size, int *sender, bool *read)
-{
-    if (kind == REQ_PARAMS) {
-        satmd_ctrl_params m;
-        if (satmd_ctrl_params_decode(data, 0, (int)size, &m) < 0)
-            return false;
-        *sender = m.sender_id;
-        *read = false;
-        satmd_ctrl_params_decode_cleanup(&m);
-        return true;
-    }
-    satmd_ctrl_config_req q;
-    if (satmd_ctrl_config_req_decode(data, 0, (int)size, &q) < 0)
-        return false;
-    *sender = q.sender_id;
-    *read = q.op == SATMD_CTRL_CONFIG_REQ_OP_GET;
-    satmd_ctrl_config_req_decode_cleanup(&q);
-    return true;
-}
-
-/* false when the sender is over its rate (the authorised writer's writes never are) */
-static bool req_within_rate(int sender, bool read)
-{
-    const uint32_t id = sender > 0 ? (uint32_t)sender : 0u;
-    if (!read && ctl_auth_check(&g.config.srv.auth, id) == CTL_AUTH_OK)
-        return true;
-    req_bucket_t *b = &g.bucket[id & 127u];
-    const double now = rt_mono_us();
-    if (b->t_us == 0.0)
-        b->tokens = REQ_BURST;
-    else
-        b->tokens = fmin(REQ_BURST, b->tokens + (now - b->t_us) * 1e-6 * REQ_RATE_PER_S);
-    b->t_us = now;
-    if (b->tokens < 1.0)
-        return false;
-    b->tokens -= 1.0;
-    return true;
-}
-
-/* a request into the queue (or counted as dropped / over its rate) */
-static void req_push(int kind, const void *data, uint32_t size)
-{
-    int sender = -1000;
-    bool read = false;
-    /* an undecodable one is queued as it is: the handler counts and describes it */
-    if (size <= REQ_BYTES && req_sender(kind, data, size, &sender, &read) &&
-        !req_within_rate(sender, read)) {
-        g.req_limited++;
-        return;
-    }
-    const bool free = kind == REQ_PARAMS && sender > 0 &&
-                      ctl_auth_check(&g.config.srv.auth, (uint32_t)sender) == CTL_AUTH_OK;
-    if (g.req_n == REQ_QUEUE) {
-        g.req_dropped++;
-        return;
-    }
-    if (size > REQ_BYTES) {
-        g.req_oversize++; /* no request of ours is that large: counted as undecodable */
-        size = 0;
-    }
-    lcm_req_t *r = &g.req[(g.req_head + g.req_n) % REQ_QUEUE];
-    r->kind = (uint8_t)kind;
-    r->free = free;
-    r->deferred = false;
-    r->size = (uint16_t)size;
-    memcpy(r->data, data, size);
-    g.req_n++;
-}
-
 static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     (void)channel;
     (void)user;
-    req_push(REQ_PARAMS, rbuf->data, rbuf->data_size);
+    lcm_reqq_push(&g.rq, REQ_PARAMS, rbuf->data, rbuf->data_size);
 }
 
 static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     (void)channel;
     (void)user;
-    req_push(REQ_CONFIG, rbuf->data, rbuf->data_size);
+    lcm_reqq_push(&g.rq, REQ_CONFIG, rbuf->data, rbuf->data_size);
 }
 
 /* Serve queued requests, oldest first, within the budget (REQ_PER_STEP per
@@ -297,19 +200,9 @@ static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *use
  * (so that both apply in the order they came). */
 static void req_serve(void)
 {
-    const double now = rt_mono_us();
-    g.req_budget = fmin((double)REQ_PER_STEP,
-                        g.req_budget + (now - g.req_budget_t_us) * (double)REQ_PER_STEP /
-                                           (double)g.period_us);
-    g.req_budget_t_us = now;
-    for (unsigned k = 0; k < REQ_QUEUE && g.req_n > 0; ++k) {
-        lcm_req_t *r = &g.req[g.req_head];
-        if (!r->free && g.req_budget < 1.0)
-            break;
-        g.req_head = (g.req_head + 1u) % REQ_QUEUE;
-        g.req_n--;
-        g.req_budget -= r->free ? 0.0 : 1.0;
-        g.req_served++;
+    lcm_reqq_refill(&g.rq);
+    const lcm_req_t *r;
+    while ((r = lcm_reqq_next(&g.rq)) != NULL) {
         if (r->kind == REQ_PARAMS) {
             lcm_params_take(&g.params, r->data, r->size);
         } else {
@@ -317,14 +210,7 @@ static void req_serve(void)
             ctrl_config_take(&g.config, &g.app->ctl, &g.nt, r->data, r->size);
         }
     }
-    /* the ones left wait for a later step: each counted once */
-    for (unsigned k = 0; k < g.req_n; ++k) {
-        lcm_req_t *r = &g.req[(g.req_head + k) % REQ_QUEUE];
-        if (!r->deferred) {
-            r->deferred = true;
-            g.req_deferred++;
-        }
-    }
+    lcm_reqq_defer(&g.rq); /* the ones left wait for a later step: each counted once */
 }
 
 static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st);
@@ -362,7 +248,7 @@ static bool wait_tick(uint64_t *t_us)
             return true;
         }
         /* requests waiting for budget: wake again within a period */
-        g.loop.wait_ms = g.req_n > 0 ? (int)(g.period_us / 1000u) + 1 : 0;
+        g.loop.wait_ms = g.rq.n > 0 ? (int)(g.period_us / 1000u) + 1 : 0;
         int ev = ctrl_loop_wait(&g.loop, g.rx_fd >= 0 ? g.rx_fd : g.lcm_fd);
         if (ev < 0)
             break;
@@ -443,17 +329,9 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
     m.step = (int64_t)st->ticks;
     m.last_seq = g.last_used_seq;
     m.mode = (int8_t)g.o->mode;
-    m.law = (int8_t)c->law;
-    m.w_per_s = c->w_per_s;
-    m.cmd_on_V = c->cmd_on_V;
-    m.cmd_off_V = c->cmd_off_V;
-    m.cmd_passive_V = c->cmd_passive_V;
-    m.cmd_failsafe_V = c->cmd_failsafe_V;
-    m.auto_phi_lo_deg = c->auto_phi_lo_deg;
-    m.auto_phi_hi_deg = c->auto_phi_hi_deg;
-    m.auto_rc = c->auto_rc;
-    m.auto_width = c->auto_width;
-    m.auto_phi_bb_deg = c->auto_phi_bb_deg;
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(c, NULL, &e); e.index++)
+        if (e.d->online) /* the online parameters as applied now */
+            lcm_online_put(&m, k_status_at, e.d, e.value);
     m.rate_hz = c->rate_hz;
     m.disp_est_m = out->disp_est_m;
     m.vel_est_mps = out->vel_est_mps;
@@ -494,9 +372,9 @@ static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loo
     m.writes_denied = (int64_t)g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender;
     m.writer_id = (int8_t)g.config.srv.auth.writer;
     m.param_changes = g.nt.changes;
-    m.requests_deferred = g.req_deferred;
-    m.requests_dropped = g.req_dropped;
-    m.requests_limited = g.req_limited;
+    m.requests_deferred = g.rq.deferred;
+    m.requests_dropped = g.rq.dropped;
+    m.requests_limited = g.rq.limited;
     m.log_dropped = (int64_t)ctrl_log_dropped();
     m.last_request_id = g.params.last_request_id;
     m.auto_f_hz = ctl->laws.autos.f_hz;
@@ -550,8 +428,8 @@ static void report(void)
                 g.seq.restarts, frames_skipped(), g.seq.lost,
                 k->missing, (int64_t)g.app->params.accepted, (int64_t)g.app->params.rejected,
                 g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender,
-                (int64_t)g.app->params.superseded, g.req_served, g.req_deferred, g.req_dropped,
-                g.req_limited, ctrl_log_dropped(),
+                (int64_t)g.app->params.superseded, g.rq.served, g.rq.deferred, g.rq.dropped,
+                g.rq.limited, ctrl_log_dropped(),
                 (int64_t)st->overruns + (int64_t)g.loop.timer_missed,
                 loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
 }
@@ -586,8 +464,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     g.period_us = (uint64_t)llround(1e6 / (double)cfg->rate_hz);
     if (g.period_us == 0)
         g.period_us = 1;
-    g.req_budget = (double)REQ_PER_STEP;
-    g.req_budget_t_us = rt_mono_us();
+    lcm_reqq_init(&g.rq, &g.config.srv.auth, (double)g.period_us);
     ctrl_notify_init(&g.nt, NULL, &app->stats.ticks);
     ctrl_config_init(&g.config, o->config_file, o->store_boot, &app->ctl.cfg, o->quiet);
     if (o->product)

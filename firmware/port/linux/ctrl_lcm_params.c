@@ -12,6 +12,29 @@
 #include "ctrl_cfgfile.h"
 #include "ctrl_loop.h"
 
+#define LCM_ONLINE_MSG satmd_ctrl_params
+static const size_t k_params_at[CTL_P_COUNT] = {LCM_ONLINE_FIELDS(LCM_ONLINE_AT_)};
+typedef char law_is_one_byte[sizeof(((satmd_ctrl_params *)NULL)->law) == 1u ? 1 : -1];
+
+float lcm_online_get(const void *msg, const size_t at[CTL_P_COUNT], const ctl_param_desc_t *d)
+{
+    const unsigned char *p = (const unsigned char *)msg + at[d->online_id];
+    float v;
+    if (d->type != CTL_PTYPE_FLOAT)
+        return (float)*(const int8_t *)p;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+void lcm_online_put(void *msg, const size_t at[CTL_P_COUNT], const ctl_param_desc_t *d, float v)
+{
+    unsigned char *p = (unsigned char *)msg + at[d->online_id];
+    if (d->type != CTL_PTYPE_FLOAT)
+        *(int8_t *)p = (int8_t)v;
+    else
+        memcpy(p, &v, sizeof v);
+}
+
 void lcm_params_init(lcm_params_t *p, ctl_param_queue_t *q, ctl_auth_t *auth, ctrl_notify_t *nt,
                      const ctl_t *ctl, bool quiet)
 {
@@ -123,20 +146,6 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
     }
     p->last_request_id = m.request_id;
     const ctrl_requester_t who = {m.request_id, m.sender_id};
-    /* the field of each online parameter of the table, by its id; its mask bit
-     * is 1 << id */
-    const float value[CTL_P_COUNT] = {
-        [CTL_P_LAW] = (float)m.law,
-        [CTL_P_W_PER_S] = m.w_per_s,
-        [CTL_P_CMD_ON_V] = m.cmd_on_V,
-        [CTL_P_CMD_OFF_V] = m.cmd_off_V,
-        [CTL_P_CMD_PASSIVE_V] = m.cmd_passive_V,
-        [CTL_P_CMD_FAILSAFE_V] = m.cmd_failsafe_V,
-        [CTL_P_AUTO_PHI_LO_DEG] = m.auto_phi_lo_deg,
-        [CTL_P_AUTO_PHI_HI_DEG] = m.auto_phi_hi_deg,
-        [CTL_P_AUTO_RC] = m.auto_rc,
-        [CTL_P_AUTO_WIDTH] = m.auto_width,
-        [CTL_P_AUTO_PHI_BB_DEG] = m.auto_phi_bb_deg};
     const int32_t known = known_mask();
     if (!authorised(p, &who, m.mask & known)) {
         satmd_ctrl_params_decode_cleanup(&m);
@@ -152,7 +161,8 @@ void lcm_params_take(lcm_params_t *p, const void *data, uint32_t size)
     }
     for (int id = 0; id < (int)CTL_P_COUNT; ++id)
         if (m.mask & known & ((int32_t)1 << id))
-            queue_param(p, &who, (ctl_param_t)id, value[id]);
+            queue_param(p, &who, (ctl_param_t)id,
+                        lcm_online_get(&m, k_params_at, ctl_param_by_online_id((ctl_param_t)id)));
     satmd_ctrl_params_decode_cleanup(&m);
 }
 

@@ -17,11 +17,13 @@
 #define SATMD_CTRL_LCM_PARAMS_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "satmd/ctl.h"
 #include "satmd/ctl_auth.h"
 #include "satmd/ctl_param_queue.h"
+#include "satmd/ctl_params.h"
 
 #include "ctrl_notify.h"
 
@@ -36,6 +38,22 @@ typedef struct {
     char last_reject[200];
     bool quiet; /* no message on stderr per request */
 } lcm_params_t;
+
+/* ctrl_params and ctrl_status carry each online parameter in a field named after its key
+ * (msgs/ctrl_params.lcm, ctrl_status.lcm; test_param_single_source checks the first):
+ * law an int8_t, the others float. X(online id, field). */
+#define LCM_ONLINE_FIELDS(X)                                                                 \
+    X(CTL_P_LAW, law) X(CTL_P_W_PER_S, w_per_s) X(CTL_P_CMD_ON_V, cmd_on_V)                 \
+    X(CTL_P_CMD_OFF_V, cmd_off_V) X(CTL_P_CMD_PASSIVE_V, cmd_passive_V)                     \
+    X(CTL_P_CMD_FAILSAFE_V, cmd_failsafe_V) X(CTL_P_AUTO_PHI_LO_DEG, auto_phi_lo_deg)       \
+    X(CTL_P_AUTO_PHI_HI_DEG, auto_phi_hi_deg) X(CTL_P_AUTO_RC, auto_rc)                     \
+    X(CTL_P_AUTO_WIDTH, auto_width) X(CTL_P_AUTO_PHI_BB_DEG, auto_phi_bb_deg)
+#define LCM_ONLINE_AT_(id, field) [id] = offsetof(LCM_ONLINE_MSG, field),
+
+/* The field of the online entry d in an LCM message, at[] the fields' offsets in its
+ * type by online id (LCM_ONLINE_FIELDS(LCM_ONLINE_AT_)), as float. */
+float lcm_online_get(const void *msg, const size_t at[CTL_P_COUNT], const ctl_param_desc_t *d);
+void lcm_online_put(void *msg, const size_t at[CTL_P_COUNT], const ctl_param_desc_t *d, float v);
 
 void lcm_params_init(lcm_params_t *p, ctl_param_queue_t *q, ctl_auth_t *auth, ctrl_notify_t *nt,
                      const ctl_t *ctl, bool quiet);
