@@ -195,20 +195,6 @@ int cansock_send(cansock_t *s, const cansock_frame_t *f)
     return -1;
 }
 
-int cansock_wait(cansock_t *s, int extra_fd, int timeout_ms)
-{
-    struct pollfd pf[2] = {{s->fd, POLLIN, 0}, {extra_fd, POLLIN, 0}};
-    int r = poll(pf, extra_fd >= 0 ? 2u : 1u, timeout_ms);
-    if (r < 0)
-        return errno == EINTR ? 0 : -1;
-    int out = 0;
-    if (pf[0].revents & (POLLIN | POLLERR))
-        out |= 1;
-    if (extra_fd >= 0 && (pf[1].revents & POLLIN))
-        out |= 2;
-    return out;
-}
-
 void cansock_close(cansock_t *s)
 {
     if (s->replay) {

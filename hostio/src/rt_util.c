@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/random.h>
 #include <sys/time.h>
 #include <sys/timerfd.h>
 #include <time.h>
@@ -128,4 +129,18 @@ void rt_startup_deadline(double s, const char *what)
             it.it_value.tv_usec = 1;
     }
     (void)setitimer(ITIMER_REAL, &it, NULL);
+}
+
+/* e.g. satmd-ctrl's session id: a restarted controller announces another one, so the
+ * rig can tell it from the old one and from a stray status sender */
+int64_t rt_boot_nonce(void)
+{
+    uint64_t v = 0;
+    if (getrandom(&v, sizeof v, GRND_NONBLOCK) != (ssize_t)sizeof v) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        v = ((uint64_t)ts.tv_sec * 1000000007u) ^ ((uint64_t)ts.tv_nsec << 20) ^ (uint64_t)getpid();
+    }
+    v &= 0x7fffffffffffffffull;
+    return v ? (int64_t)v : 1;
 }

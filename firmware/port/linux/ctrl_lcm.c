@@ -22,15 +22,11 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/random.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
-#include "lcmtypes/satmd_ctrl_config_req.h"
-#include "lcmtypes/satmd_ctrl_params.h"
 #include "lcmtypes/satmd_ctrl_status.h"
 #include "lcmtypes/satmd_damper_cmd.h"
 #include "lcmtypes/satmd_sensor_frame.h"
@@ -103,52 +99,6 @@ static lcm_state_t g;
 static const size_t k_status_at[CTL_P_COUNT] = {LCM_ONLINE_FIELDS(LCM_ONLINE_AT_)};
 typedef char law_is_one_byte[sizeof(((satmd_ctrl_status *)NULL)->law) == 1u ? 1 : -1];
 
-/* ---- lockstep receive on udpm without liblcm's receive thread (udpm_direct.h) ----
- * The loop reads the group's socket itself and skips other channels in place: in
- * lockstep that removed 4 of the 6 context switches of a frame's round trip. Only
- * short (unfragmented) messages are taken: sensor_frame and ctrl_params always are. */
-static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
-static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
-static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
-
-/* Take every datagram queued on the socket; sensor frames and parameters go to the
- * same handlers liblcm would call. */
-static void direct_rx_drain(void)
-{
-    static uint8_t buf[65536];
-    for (int i = 0; i < DRAIN_MAX; ++i) {
-        ssize_t n = recv(g.rx_fd, buf, sizeof buf - 1, 0);
-        if (n < 0)
-            return; /* EAGAIN: drained (other errors: poll reports them again) */
-        const char *ch;
-        const uint8_t *payload;
-        uint32_t size;
-        bool fragment;
-        if (!udpm_parse_short(buf, (size_t)n, &ch, &payload, &size, &fragment)) {
-            /* "LC03": a fragment of a large message, never one of ours */
-            if (fragment)
-                g.rx_foreign++;
-            else
-                g.rx_bad++;
-            continue;
-        }
-        lcm_recv_buf_t rb;
-        memset(&rb, 0, sizeof rb);
-        rb.data = (void *)payload;
-        rb.data_size = size;
-        rb.recv_utime = rt_wall_utime();
-        rb.lcm = g.lcm;
-        if (strcmp(ch, CH_SENSOR) == 0)
-            on_sensor(&rb, ch, NULL);
-        else if (strcmp(ch, CH_PARAMS) == 0)
-            on_params(&rb, ch, NULL);
-        else if (strcmp(ch, CH_CONFIG) == 0)
-            on_config(&rb, ch, NULL);
-        else
-            g.rx_foreign++;
-    }
-}
-
 /* ---- LCM handlers (run inside port_wait_tick only) ---------------------------- */
 static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -179,18 +129,51 @@ static int64_t frames_skipped(void)
     return (int64_t)g.app->stats.samples_superseded + (int64_t)g.app->stats.samples_overflow;
 }
 
-static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+/* an operator request (SATMD_PARAMS or SATMD_CONFIG) into the queue */
+static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    (void)channel;
     (void)user;
-    lcm_reqq_push(&g.rq, REQ_PARAMS, rbuf->data, rbuf->data_size);
+    const int kind = strcmp(channel, CH_PARAMS) == 0 ? REQ_PARAMS : REQ_CONFIG;
+    lcm_reqq_push(&g.rq, kind, rbuf->data, rbuf->data_size);
 }
 
-static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+/* ---- lockstep receive on udpm without liblcm's receive thread (udpm_direct.h) ----
+ * The loop reads the group's socket itself and skips other channels in place: in
+ * lockstep that removed 4 of the 6 context switches of a frame's round trip. Only
+ * short (unfragmented) messages are taken: sensor_frame and ctrl_params always are.
+ * Every datagram queued on the socket goes to the handler liblcm would call. */
+static void direct_rx_drain(void)
 {
-    (void)channel;
-    (void)user;
-    lcm_reqq_push(&g.rq, REQ_CONFIG, rbuf->data, rbuf->data_size);
+    static uint8_t buf[65536];
+    for (int i = 0; i < DRAIN_MAX; ++i) {
+        ssize_t n = recv(g.rx_fd, buf, sizeof buf - 1, 0);
+        if (n < 0)
+            return; /* EAGAIN: drained (other errors: poll reports them again) */
+        const char *ch;
+        const uint8_t *payload;
+        uint32_t size;
+        bool fragment;
+        if (!udpm_parse_short(buf, (size_t)n, &ch, &payload, &size, &fragment)) {
+            /* "LC03": a fragment of a large message, never one of ours */
+            if (fragment)
+                g.rx_foreign++;
+            else
+                g.rx_bad++;
+            continue;
+        }
+        lcm_recv_buf_t rb;
+        memset(&rb, 0, sizeof rb);
+        rb.data = (void *)payload;
+        rb.data_size = size;
+        rb.recv_utime = rt_wall_utime();
+        rb.lcm = g.lcm;
+        if (strcmp(ch, CH_SENSOR) == 0)
+            on_sensor(&rb, ch, NULL);
+        else if (strcmp(ch, CH_PARAMS) == 0 || strcmp(ch, CH_CONFIG) == 0)
+            on_request(&rb, ch, NULL);
+        else
+            g.rx_foreign++;
+    }
 }
 
 /* Serve queued requests, oldest first, within the budget (REQ_PER_STEP per
@@ -213,7 +196,71 @@ static void req_serve(void)
     lcm_reqq_defer(&g.rq); /* the ones left wait for a later step: each counted once */
 }
 
-static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st);
+static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
+{
+    const ctl_config_t *c = &ctl->cfg;
+    const ctl_counters_t *k = &ctl->counters;
+    satmd_ctrl_status m;
+    memset(&m, 0, sizeof m);
+    m.utime = rt_wall_utime();
+    m.step = (int64_t)st->ticks;
+    m.last_seq = g.last_used_seq;
+    m.mode = (int8_t)g.o->mode;
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(c, NULL, &e); e.index++)
+        if (e.d->online) /* the online parameters as applied now */
+            lcm_online_put(&m, k_status_at, e.d, e.value);
+    m.rate_hz = c->rate_hz;
+    m.disp_est_m = out->disp_est_m;
+    m.vel_est_mps = out->vel_est_mps;
+    m.relvel_est_mps = out->relvel_est_mps;
+    m.s = out->s;
+    m.on = (out->flags & CTL_F_ON) ? 1 : 0;
+    m.cmd_V = out->cmd_V;
+    m.flags = (int32_t)out->flags;
+    m.exec_us = (float)st->exec_us;
+    m.exec_max_us = (float)st->exec_max_us;
+    m.period_us = (float)st->period_us;
+    m.period_mean_us = (float)loop_stats_window(&g.hist);
+    m.jitter_max_us = (float)st->jitter_max_us;
+    m.jitter_p99_us = (float)loop_stats_jitter_q(&g.hist, 0.99);
+    m.overruns = (int64_t)st->overruns + (int64_t)g.loop.timer_missed;
+    m.rt_note = g.loop.rt_note;
+    m.frames_received = g.frames_received;
+    /* datagrams on the group that are not LCM count as frames that failed to decode */
+    m.frames_rejected_decode = g.frames_rejected_decode + g.rx_bad;
+    m.frames_rejected_nan = k->rejected_nan;
+    m.frames_rejected_range = k->rejected_range;
+    m.frames_rejected_stuck = k->rejected_stuck;
+    m.frames_out_of_order = g.seq.out_of_order + g.seq.jumps_refused; /* all ignored */
+    m.frames_skipped = frames_skipped();
+    m.frames_lost = g.seq.lost;
+    m.failsafe_latched = ctl->latched;
+    m.rearms = (int64_t)ctl->rearms;
+    m.frames_seq_refused = g.seq.jumps_refused;
+    m.seq_resyncs = g.seq.resyncs;
+    m.seq_restarts = g.seq.restarts;
+    m.datagrams_not_lcm = g.rx_bad;
+    m.steps_missing = k->missing;
+    m.steps_failsafe = k->failsafe_steps;
+    m.switches = k->switches;
+    m.params_accepted = g.app->params.accepted;
+    m.params_rejected = g.app->params.rejected;
+    m.params_superseded = g.app->params.superseded;
+    m.writes_denied = (int64_t)g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender;
+    m.writer_id = (int8_t)g.config.srv.auth.writer;
+    m.param_changes = g.nt.changes;
+    m.requests_deferred = g.rq.deferred;
+    m.requests_dropped = g.rq.dropped;
+    m.requests_limited = g.rq.limited;
+    m.log_dropped = (int64_t)ctrl_log_dropped();
+    m.last_request_id = g.params.last_request_id;
+    m.auto_f_hz = ctl->laws.autos.f_hz;
+    m.auto_w_per_s = ctl->laws.autos.w;
+    m.last_reject = g.params.last_reject;
+    m.session_id = g.session_id;
+    satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
+    g.status_us = rt_mono_us();
+}
 
 /* ---- port.h over LCM ---------------------------------------------------------- */
 
@@ -319,72 +366,6 @@ static void write_command(const ctl_out_t *out, const ctl_app_sample_t *smp)
     satmd_damper_cmd_publish(g.lcm, CH_CMD, &c);
 }
 
-static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
-{
-    const ctl_config_t *c = &ctl->cfg;
-    const ctl_counters_t *k = &ctl->counters;
-    satmd_ctrl_status m;
-    memset(&m, 0, sizeof m);
-    m.utime = rt_wall_utime();
-    m.step = (int64_t)st->ticks;
-    m.last_seq = g.last_used_seq;
-    m.mode = (int8_t)g.o->mode;
-    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(c, NULL, &e); e.index++)
-        if (e.d->online) /* the online parameters as applied now */
-            lcm_online_put(&m, k_status_at, e.d, e.value);
-    m.rate_hz = c->rate_hz;
-    m.disp_est_m = out->disp_est_m;
-    m.vel_est_mps = out->vel_est_mps;
-    m.relvel_est_mps = out->relvel_est_mps;
-    m.s = out->s;
-    m.on = (out->flags & CTL_F_ON) ? 1 : 0;
-    m.cmd_V = out->cmd_V;
-    m.flags = (int32_t)out->flags;
-    m.exec_us = (float)st->exec_us;
-    m.exec_max_us = (float)st->exec_max_us;
-    m.period_us = (float)st->period_us;
-    m.period_mean_us = (float)loop_stats_window(&g.hist);
-    m.jitter_max_us = (float)st->jitter_max_us;
-    m.jitter_p99_us = (float)loop_stats_jitter_q(&g.hist, 0.99);
-    m.overruns = (int64_t)st->overruns + (int64_t)g.loop.timer_missed;
-    m.rt_note = g.loop.rt_note;
-    m.frames_received = g.frames_received;
-    /* datagrams on the group that are not LCM count as frames that failed to decode */
-    m.frames_rejected_decode = g.frames_rejected_decode + g.rx_bad;
-    m.frames_rejected_nan = k->rejected_nan;
-    m.frames_rejected_range = k->rejected_range;
-    m.frames_rejected_stuck = k->rejected_stuck;
-    m.frames_out_of_order = g.seq.out_of_order + g.seq.jumps_refused; /* all ignored */
-    m.frames_skipped = frames_skipped();
-    m.frames_lost = g.seq.lost;
-    m.failsafe_latched = ctl->latched;
-    m.rearms = (int64_t)ctl->rearms;
-    m.frames_seq_refused = g.seq.jumps_refused;
-    m.seq_resyncs = g.seq.resyncs;
-    m.seq_restarts = g.seq.restarts;
-    m.datagrams_not_lcm = g.rx_bad;
-    m.steps_missing = k->missing;
-    m.steps_failsafe = k->failsafe_steps;
-    m.switches = k->switches;
-    m.params_accepted = g.app->params.accepted;
-    m.params_rejected = g.app->params.rejected;
-    m.params_superseded = g.app->params.superseded;
-    m.writes_denied = (int64_t)g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender;
-    m.writer_id = (int8_t)g.config.srv.auth.writer;
-    m.param_changes = g.nt.changes;
-    m.requests_deferred = g.rq.deferred;
-    m.requests_dropped = g.rq.dropped;
-    m.requests_limited = g.rq.limited;
-    m.log_dropped = (int64_t)ctrl_log_dropped();
-    m.last_request_id = g.params.last_request_id;
-    m.auto_f_hz = ctl->laws.autos.f_hz;
-    m.auto_w_per_s = ctl->laws.autos.w;
-    m.last_reject = g.params.last_reject;
-    m.session_id = g.session_id;
-    satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
-    g.status_us = rt_mono_us();
-}
-
 static void publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
 {
     if (st->ticks >= 2 && st->ticks != g.ticks_seen)
@@ -434,21 +415,6 @@ static void report(void)
                 loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
 }
 
-/* A random non-zero 63-bit session id for this start (the kernel's random source; the
- * clock and the pid if it is not available): a restarted controller announces another
- * one, so the rig can tell it from the old one and from a stray status sender. */
-static int64_t boot_nonce(void)
-{
-    uint64_t v = 0;
-    if (getrandom(&v, sizeof v, GRND_NONBLOCK) != (ssize_t)sizeof v) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        v = ((uint64_t)ts.tv_sec * 1000000007u) ^ ((uint64_t)ts.tv_nsec << 20) ^ (uint64_t)getpid();
-    }
-    v &= 0x7fffffffffffffffull;
-    return v ? (int64_t)v : 1;
-}
-
 static int run(ctl_app_t *app, const ctrl_opts_t *o)
 {
     const ctl_config_t *cfg = &o->cfg; /* as checked by main */
@@ -459,7 +425,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     ctl_app_keep_newest(app, o->mode == CTRL_MODE_FIXED);
     seqw_init(&g.seq, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     g.last_used_seq = -1;
-    g.session_id = boot_nonce();
+    g.session_id = rt_boot_nonce();
     g.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
     g.period_us = (uint64_t)llround(1e6 / (double)cfg->rate_hz);
     if (g.period_us == 0)
@@ -488,15 +454,15 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
         return 1;
     }
     g.nt.lc = g.lcm;
-    lcm_subscription_t *s_sub = NULL, *p_sub = NULL, *c_sub = NULL;
+    lcm_subscription_t *sub[3] = {NULL, NULL, NULL};
     /* both modes: what is not LCM is counted (liblcm drops it unseen) */
     g.rx_fd = udpm_direct_open(o->lcm_url, false);
     if (g.rx_fd < 0) {
         g.lcm_fd = lcm_get_fileno(g.lcm);
-        s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
-        p_sub = lcm_subscribe(g.lcm, CH_PARAMS, on_params, NULL);
-        c_sub = lcm_subscribe(g.lcm, CH_CONFIG, on_config, NULL);
-        lcm_subscription_set_queue_capacity(s_sub, 1000);
+        sub[0] = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
+        sub[1] = lcm_subscribe(g.lcm, CH_PARAMS, on_request, NULL);
+        sub[2] = lcm_subscribe(g.lcm, CH_CONFIG, on_request, NULL);
+        lcm_subscription_set_queue_capacity(sub[0], 1000);
     }
     char where[300];
     snprintf(where, sizeof where, "LCM %s", o->lcm_url ? o->lcm_url : "(default)");
@@ -514,12 +480,9 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     publish_status(&app->ctl, &app->out, &app->stats);
     ctrl_log_flush_end(200); /* outside the loop: the lines still queued */
     report();
-    if (s_sub != NULL)
-        lcm_unsubscribe(g.lcm, s_sub);
-    if (p_sub != NULL)
-        lcm_unsubscribe(g.lcm, p_sub);
-    if (c_sub != NULL)
-        lcm_unsubscribe(g.lcm, c_sub);
+    for (int i = 0; i < 3; ++i)
+        if (sub[i] != NULL)
+            lcm_unsubscribe(g.lcm, sub[i]);
     if (g.rx_fd >= 0)
         close(g.rx_fd);
     lcm_destroy(g.lcm);

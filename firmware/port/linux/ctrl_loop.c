@@ -22,7 +22,7 @@ static struct {
     uint16_t len[CTRL_LOG_LINES];
     uint32_t head, n; /* oldest line, lines queued */
     uint32_t off;     /* bytes of the oldest line already written */
-    uint64_t dropped, written;
+    uint64_t dropped;
 } g_log;
 
 void ctrl_log(const char *fmt, ...)
@@ -61,7 +61,6 @@ static void log_write(int timeout_ms)
             g_log.off = 0;
             g_log.head = (g_log.head + 1u) % CTRL_LOG_LINES;
             g_log.n--;
-            g_log.written++;
         }
     }
 }
@@ -79,11 +78,6 @@ void ctrl_log_flush_end(int timeout_ms)
 uint64_t ctrl_log_dropped(void)
 {
     return g_log.dropped;
-}
-
-uint64_t ctrl_log_written(void)
-{
-    return g_log.written;
 }
 
 int ctrl_loop_open(ctrl_loop_t *L, const ctrl_opts_t *o, double rate_hz)

@@ -95,8 +95,6 @@ void ctrl_log_flush(void);
 void ctrl_log_flush_end(int timeout_ms);
 /* lines dropped because the ring was full */
 uint64_t ctrl_log_dropped(void);
-/* lines written to stderr */
-uint64_t ctrl_log_written(void);
 
 /* ---- transports ---------------------------------------------------------- */
 /* The port.h functions of one transport (ctrl_port.c forwards to them). */

@@ -59,8 +59,7 @@ WIRE_SHAPE(bytes, (SIG(CTRL_CMD, flags, BYTES) == 1u) && (SIG(CTRL_STATUS, law, 
 static uint8_t crc8_autosar_byte(uint8_t crc, uint8_t b)
 {
     unsigned c = (unsigned)crc ^ (unsigned)b;
-    unsigned i;
-    for (i = 0u; i < 8u; ++i) {
+    for (unsigned i = 0u; i < 8u; ++i) {
         c = (c & 0x80u) ? ((c << 1) ^ 0x2Fu) : (c << 1);
     }
     return (uint8_t)(c & 0xFFu);
@@ -69,8 +68,7 @@ static uint8_t crc8_autosar_byte(uint8_t crc, uint8_t b)
 uint8_t canc_e2e_p2_crc(const uint8_t *data, size_t len, uint8_t data_id)
 {
     uint8_t crc = 0xFFu;
-    size_t i;
-    for (i = 1u; i < len; ++i) {
+    for (size_t i = 1u; i < len; ++i) {
         crc = crc8_autosar_byte(crc, data[i]);
     }
     crc = crc8_autosar_byte(crc, data_id);
@@ -80,8 +78,7 @@ uint8_t canc_e2e_p2_crc(const uint8_t *data, size_t len, uint8_t data_id)
 /* ---- little-endian fields ------------------------------------------------ */
 static void put_u(uint8_t *d, unsigned at, unsigned nbytes, uint64_t v)
 {
-    unsigned i;
-    for (i = 0u; i < nbytes; ++i) {
+    for (unsigned i = 0u; i < nbytes; ++i) {
         const unsigned shift = 8u * i;
         d[at + i] = (uint8_t)((v >> shift) & 0xFFu);
     }
@@ -90,8 +87,7 @@ static void put_u(uint8_t *d, unsigned at, unsigned nbytes, uint64_t v)
 static uint64_t get_u(const uint8_t *d, unsigned at, unsigned nbytes)
 {
     uint64_t v = 0u;
-    unsigned i;
-    for (i = 0u; i < nbytes; ++i) {
+    for (unsigned i = 0u; i < nbytes; ++i) {
         const unsigned shift = 8u * i;
         v |= (uint64_t)d[at + i] << shift;
     }
@@ -382,9 +378,8 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f)
     canc_status_t st = CANC_OK;
     uint8_t *d = &f->data[0];
     uint8_t hi_nibble;
-    unsigned i;
 
-    for (i = 0u; i < 8u; ++i) {
+    for (unsigned i = 0u; i < 8u; ++i) {
         d[i] = 0u;
     }
     if (info == NULL) {

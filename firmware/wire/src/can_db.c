@@ -19,28 +19,12 @@ const canc_msg_info_t *canc_msg_info(canc_msg_t msg)
 
 canc_msg_t canc_msg_from_id(uint32_t id)
 {
-    unsigned i;
-    for (i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
+    for (unsigned i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
         if (k_info[i].id == id) {
             return (canc_msg_t)i;
         }
     }
     return CANC_MSG_COUNT;
-}
-
-const char *canc_status_name(canc_status_t st)
-{
-    switch (st) {
-    case CANC_OK: return "ok";
-    case CANC_E_UNKNOWN_ID: return "unknown_id";
-    case CANC_E_DLC: return "dlc";
-    case CANC_E_CRC: return "crc";
-    case CANC_E_REPEATED: return "repeated";
-    case CANC_E_SEQUENCE: return "sequence";
-    case CANC_W_CLAMPED: return "clamped";
-    case CANC_W_INVALID: return "invalid";
-    default: return "?";
-    }
 }
 
 #define NAME_ROW(name) name,

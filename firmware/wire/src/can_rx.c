@@ -11,9 +11,8 @@
 /* ---- receiver ------------------------------------------------------------ */
 void canc_rx_init(canc_rx_t *rx, uint8_t max_delta)
 {
-    unsigned i;
     rx->max_delta = (max_delta >= 1u && max_delta <= 15u) ? max_delta : (uint8_t)CANC_MAX_DELTA;
-    for (i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
+    for (unsigned i = 0u; i < (unsigned)CANC_MSG_COUNT; ++i) {
         rx->have_last[i] = false;
         rx->last_counter[i] = 0u;
     }

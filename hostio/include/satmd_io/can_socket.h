@@ -102,10 +102,6 @@ int cansock_send(cansock_t *s, const cansock_frame_t *f);
  * (the controller: RIG_SYNC, CTRL_CMD). No effect on a socket. */
 void cansock_replay_lockstep(cansock_t *s, uint32_t hold_id, uint32_t release_id);
 
-/* Wait until readable or timeout_ms (-1: forever), also waking on extra_fd
- * (>= 0) readable. Returns bit 1 socket readable, bit 2 extra_fd readable,
- * 0 on timeout, -1 on error other than EINTR. */
-int cansock_wait(cansock_t *s, int extra_fd, int timeout_ms);
 
 void cansock_close(cansock_t *s);
 

@@ -39,6 +39,10 @@ bool rt_timer_align(int fd, double rate_hz, double delay_us);
  * that blocks cannot hold a --duration off). s <= 0 disarms it. */
 void rt_startup_deadline(double s, const char *what);
 
+/* A random non-zero 63-bit id for this start (the kernel's random source; the clock
+ * and the pid if it is not available). */
+int64_t rt_boot_nonce(void);
+
 #ifdef __cplusplus
 }
 #endif

@@ -103,8 +103,7 @@ typedef struct {
 const canc_msg_info_t *canc_msg_info(canc_msg_t msg);
 /* CANC_MSG_COUNT for an unknown identifier. */
 canc_msg_t canc_msg_from_id(uint32_t id);
-/* Name of a status / counter index, for messages and telemetry. */
-const char *canc_status_name(canc_status_t st);
+/* Name of a counter index, for messages and telemetry. */
 const char *canc_counter_name(canc_counter_idx_t idx);
 
 /* The E2E Profile 2 CRC of a payload (data[1..len-1], then data_id). */
