@@ -164,8 +164,9 @@ int integral_ratio(double num, double den, const std::string &what) {
 }
 
 // The firmware's configuration from the controller.<key> values, field by
-// field through the core's table (enums by the index of their name).
-ctl_config_t core_config(const ParamSet &ps) {
+// field through the core's table (enums by the index of their name), each
+// within the table's bounds relative to the loop rate (the firmware's own test).
+ctl_config_t core_config(const ParamSet &ps, double ctl_rate) {
     ctl_config_t cfg;
     ctl_config_default(&cfg);
     for (const ParamDef &d : param_defs()) {
@@ -175,22 +176,15 @@ ctl_config_t core_config(const ParamSet &ps) {
             v = static_cast<double>(std::find(d.choices.begin(), d.choices.end(), ps.text(d.key)) - d.choices.begin());
         else
             v = ps.num(d.key);
-        ctl_param_put(&cfg, d.core, static_cast<float>(v));
-    }
-    return cfg;
-}
-
-// The table's bounds relative to the loop rate (the firmware's own test).
-void check_rate_bounds(const ParamSet &ps, double ctl_rate) {
-    for (const ParamDef &d : param_defs()) {
-        if (!d.core || d.max_rate_frac <= 0) continue;
-        const double v = ps.num(d.key);
-        if (ctl_param_check(d.core, static_cast<float>(v), static_cast<float>(ctl_rate)) != CTL_OK) {
+        if (d.max_rate_frac > 0 &&
+            ctl_param_check(d.core, static_cast<float>(v), static_cast<float>(ctl_rate)) != CTL_OK) {
             char range[160];
             satmd_param_range_text(d.core, range, sizeof range);
             fail(d.key + "=" + fmt_num(v) + ": outside " + range + " (a loop at " + fmt_num(ctl_rate) + " Hz)");
         }
+        ctl_param_put(&cfg, d.core, static_cast<float>(v));
     }
+    return cfg;
 }
 
 } // namespace
@@ -300,7 +294,6 @@ RigConfig resolve(const std::string &model, const ParamSet &ps) {
     c.cmd_on_V = ps.num("controller.cmd_on_V");
     c.cmd_off_V = ps.num("controller.cmd_off_V");
     c.delay_samples = static_cast<int>(ps.num("controller.delay_samples"));
-    c.core = core_config(ps);
 
     SensorConfig &s = rc.sensors;
     s.accel_lp_hz = ps.num("sensors.accel_lp_hz");
@@ -333,7 +326,7 @@ RigConfig resolve(const std::string &model, const ParamSet &ps) {
     if (c.mode == ControlMode::Sampled)
         rc.steps_per_sample =
             integral_ratio(rc.sim_rate_hz, c.rate_hz, "controller.rate_hz=" + fmt_num(c.rate_hz));
-    check_rate_bounds(ps, c.mode == ControlMode::Sampled ? c.rate_hz : rc.sim_rate_hz);
+    c.core = core_config(ps, c.mode == ControlMode::Sampled ? c.rate_hz : rc.sim_rate_hz);
     if (s.accel_hp_hz >= 0.5 * s.accel_lp_hz)
         fail("sensors.accel_hp_hz=" + fmt_num(s.accel_hp_hz) + ": out of range [0, " + fmt_num(0.5 * s.accel_lp_hz) +
              ") for sensors.accel_lp_hz=" + fmt_num(s.accel_lp_hz) + " (0 = no high-pass)");

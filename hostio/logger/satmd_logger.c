@@ -32,13 +32,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
 #include "satmd_io/stop_signals.h"
 #include "satmd_io/lcm_url.h"
+#include "satmd_io/rt_util.h"
 #include "satmd_io/udpm_direct.h"
 
 typedef struct {
@@ -216,11 +216,8 @@ static int direct_drain(logger_t *l, int fd)
                 memcpy(&tv, CMSG_DATA(c), sizeof tv);
                 utime = (int64_t)tv.tv_sec * 1000000 + tv.tv_usec;
             }
-        if (utime == 0) {
-            struct timespec ts;
-            clock_gettime(CLOCK_REALTIME, &ts);
-            utime = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-        }
+        if (utime == 0)
+            utime = rt_wall_utime();
         const char *channel;
         const uint8_t *payload;
         uint32_t size;
@@ -236,13 +233,6 @@ static int direct_drain(logger_t *l, int fd)
             l->bad++;
         }
     }
-}
-
-static double mono_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
 }
 
 static void on_any(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -277,7 +267,7 @@ static void run_liblcm(logger_t *l, lcm_t *lcm, int sfd, long flush_ms)
 static void run_direct(logger_t *l, int fd, int sfd, long flush_ms, long pace_ms)
 {
     struct pollfd ps = {sfd, POLLIN, 0};
-    double next_flush = mono_ms() + (double)flush_ms;
+    double next_flush_us = rt_mono_us() + 1e3 * (double)flush_ms;
     for (;;) {
         int r = poll(&ps, 1, (int)pace_ms);
         if (r < 0 && errno != EINTR)
@@ -285,9 +275,9 @@ static void run_direct(logger_t *l, int fd, int sfd, long flush_ms, long pace_ms
         if (r > 0 && (ps.revents & POLLIN))
             break;
         direct_drain(l, fd);
-        if (mono_ms() >= next_flush) {
+        if (rt_mono_us() >= next_flush_us) {
             log_flush(l);
-            next_flush = mono_ms() + (double)flush_ms;
+            next_flush_us = rt_mono_us() + 1e3 * (double)flush_ms;
         }
     }
     /* take what is still queued and what comes within 50 ms, then close */
