@@ -404,10 +404,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     ctl_app_keep_newest(app, !s.lockstep);
     s.cfg_budget = CONFIG_PER_STEP;
     s.cfg_budget_t_us = rt_mono_us();
-    ctrl_config_init(&s.config, o->config_file, o->store_boot, cfg, o->quiet);
-    if (o->product)
-        ctrl_config_use_product(&s.config);
-    ctl_cfgsrv_allow_writes(&s.config.srv, (uint32_t)o->writer_id); /* 0: off */
+    ctrl_config_init(&s.config, o, cfg);
 
     /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
     const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};

@@ -83,21 +83,19 @@ int ctrl_config_boot(const char *path, ctl_config_t *cfg, bool quiet)
     return (int)s;
 }
 
-void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
-                      const ctl_config_t *running, bool quiet)
+void ctrl_config_init(ctrl_config_t *c, const ctrl_opts_t *o, const ctl_config_t *running)
 {
     memset(c, 0, sizeof *c);
-    c->path = path;
-    c->boot_code = boot_code;
-    c->quiet = quiet;
-    ctl_cfgsrv_init(&c->srv, running,
-                    boot_code == CTRL_STORE_NONE ? CTL_STORE_EMPTY : (ctl_store_status_t)boot_code);
-}
-
-void ctrl_config_use_product(ctrl_config_t *c)
-{
-    ctl_config_product(&c->product);
-    ctl_cfgsrv_set_defaults(&c->srv, &c->product);
+    c->path = o->config_file;
+    c->boot_code = o->store_boot;
+    c->quiet = o->quiet;
+    ctl_cfgsrv_init(&c->srv, running, o->store_boot == CTRL_STORE_NONE ? CTL_STORE_EMPTY
+                                                                       : (ctl_store_status_t)o->store_boot);
+    if (o->product) {
+        ctl_config_product(&c->product);
+        ctl_cfgsrv_set_defaults(&c->srv, &c->product);
+    }
+    ctl_cfgsrv_allow_writes(&c->srv, (uint32_t)o->writer_id); /* 0: off */
 }
 
 /* the block in c->block to PATH via PATH.tmp + rename; 0 or -1 with errno.

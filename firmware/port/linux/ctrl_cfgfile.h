@@ -20,6 +20,8 @@
 #include "satmd/ctl.h"
 #include "satmd/ctl_cfgsrv.h"
 
+#include "ctrl_opts.h"
+
 #define CTRL_CONFIG_BLOCK_MAX 4096u
 
 /* STORE_NONE of ctrl_config_ack: no --config-file */
@@ -44,14 +46,11 @@ typedef struct {
  * path exists but cannot be read (a directory, no permission). */
 int ctrl_config_boot(const char *path, ctl_config_t *cfg, bool quiet);
 
-/* Writes are off (the server's guard); ctl_cfgsrv_allow_writes(&c->srv, ID)
- * takes them from sender ID (satmd-ctrl --allow-writes). */
-void ctrl_config_init(ctrl_config_t *c, const char *path, int boot_code,
-                      const ctl_config_t *running, bool quiet);
-
-/* DEFAULTS stages the product configuration (satmd-ctrl --product: the
- * defaults of the board it stands in for) instead of the table's. */
-void ctrl_config_use_product(ctrl_config_t *c);
+/* The server on running with the store of satmd-ctrl's options o (--config-file,
+ * --quiet, the boot's store code): writes only from the sender of --allow-writes (0:
+ * none, the server's guard); DEFAULTS stages the product configuration with --product
+ * (the defaults of the board it stands in for), else the table's. */
+void ctrl_config_init(ctrl_config_t *c, const ctrl_opts_t *o, const ctl_config_t *running);
 
 /* One request on ctl: op, table index (GET, SET; ctl_params_count() or more
  * is unknown), value (SET). LOAD reads the file, SAVE writes it; *value_out

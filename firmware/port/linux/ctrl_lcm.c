@@ -432,10 +432,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
         g.period_us = 1;
     lcm_reqq_init(&g.rq, &g.config.srv.auth, (double)g.period_us);
     ctrl_notify_init(&g.nt, NULL, &app->stats.ticks);
-    ctrl_config_init(&g.config, o->config_file, o->store_boot, &app->ctl.cfg, o->quiet);
-    if (o->product)
-        ctrl_config_use_product(&g.config);
-    ctl_cfgsrv_allow_writes(&g.config.srv, (uint32_t)o->writer_id); /* 0: off */
+    ctrl_config_init(&g.config, o, &app->ctl.cfg);
     lcm_params_init(&g.params, &app->params, &g.config.srv.auth, &g.nt, &app->ctl, o->quiet);
     loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
     /* signals, and real-time scheduling before lcm_create: LCM's receive
