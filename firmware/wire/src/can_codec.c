@@ -18,6 +18,8 @@
 #include "satmd/can_codec.h"
 
 #include <math.h>
+#include <stddef.h>
+#include <string.h>
 
 #define SIG(msg, sig, what) CANC_##msg##_##sig##_##what
 /* a compile-time check of a shape the code below relies on */
@@ -234,79 +236,49 @@ static void put_request(uint8_t *d, uint8_t b2, uint8_t sender, uint8_t token, f
     put_f32(d, REQ_VALUE_AT, value);
 }
 
+/* CTRL_PARAM_ACK, OP_CONFIG, CTRL_CONFIG_ACK and CTRL_PARAM_CHANGE carry the same signals
+ * under other names (the high nibble's result / op / part, byte 2's param / index, the
+ * requester, the value): their payloads have one layout, written and read here as
+ * canc_config_ack_t's. OP_PARAM has no high nibble. */
+#define OP_LAYOUT(t, hi, b2) \
+    ((sizeof(t) == sizeof(canc_config_ack_t)) && \
+     (offsetof(t, value) == offsetof(canc_config_ack_t, value)) && \
+     (offsetof(t, hi) == offsetof(canc_config_ack_t, result)) && \
+     (offsetof(t, b2) == offsetof(canc_config_ack_t, index)) && \
+     (offsetof(t, sender) == offsetof(canc_config_ack_t, sender)) && \
+     (offsetof(t, token) == offsetof(canc_config_ack_t, token)))
+WIRE_SHAPE(operator_layout, OP_LAYOUT(canc_param_ack_t, result, param) &&
+                            OP_LAYOUT(canc_config_t, op, index) && OP_LAYOUT(canc_change_t, part, index));
+
 /* the high nibble of d[1] of an operator frame; clamped by the caller */
 static uint8_t put_operator(const canc_msg_data_t *m, uint8_t *d)
 {
-    uint8_t hi = 0u;
-    switch (m->msg) {
-    case CANC_MSG_OP_PARAM:
+    if (m->msg == CANC_MSG_OP_PARAM) {
         put_request(d, m->u.param.param, m->u.param.sender, m->u.param.token, m->u.param.value);
-        break;
-    case CANC_MSG_CTRL_PARAM_ACK:
-        hi = m->u.ack.result;
-        put_request(d, m->u.ack.param, m->u.ack.sender, m->u.ack.token, m->u.ack.value);
-        break;
-    case CANC_MSG_OP_CONFIG:
-        hi = m->u.config.op;
-        put_request(d, m->u.config.index, m->u.config.sender, m->u.config.token,
-                    m->u.config.value);
-        break;
-    case CANC_MSG_CTRL_CONFIG_ACK:
-        hi = m->u.config_ack.result;
-        put_request(d, m->u.config_ack.index, m->u.config_ack.sender, m->u.config_ack.token,
-                    m->u.config_ack.value);
-        break;
-    default: /* CANC_MSG_CTRL_PARAM_CHANGE */
-        hi = m->u.change.part;
-        put_request(d, m->u.change.index, m->u.change.sender, m->u.change.token,
-                    m->u.change.value);
-        break;
+        return 0u;
     }
-    return hi;
+    canc_config_ack_t o;
+    (void)memcpy(&o, &m->u, sizeof o);
+    put_request(d, o.index, o.sender, o.token, o.value);
+    return o.result;
 }
 
 /* an operator frame's payload: the high nibble hi of d[1], bytes 2, 3, 4..7 */
 static void get_operator(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_data_t *m)
 {
-    const uint8_t b2 = d[REQ_B2_AT];
-    const uint8_t sender = (uint8_t)(d[REQ_SENDER_AT] & SIG(OP_CONFIG, sender, MASK));
-    const uint8_t token = (uint8_t)(d[REQ_SENDER_AT] >> 4);
-    const float value = get_f32(d, REQ_VALUE_AT);
-    switch (msg) {
-    case CANC_MSG_OP_PARAM:
-        m->u.param.param = b2;
-        m->u.param.sender = sender;
-        m->u.param.token = token;
-        m->u.param.value = value;
-        break;
-    case CANC_MSG_CTRL_PARAM_ACK:
-        m->u.ack.result = hi;
-        m->u.ack.param = b2;
-        m->u.ack.sender = sender;
-        m->u.ack.token = token;
-        m->u.ack.value = value;
-        break;
-    case CANC_MSG_OP_CONFIG:
-        m->u.config.op = hi;
-        m->u.config.index = b2;
-        m->u.config.sender = sender;
-        m->u.config.token = token;
-        m->u.config.value = value;
-        break;
-    case CANC_MSG_CTRL_CONFIG_ACK:
-        m->u.config_ack.result = hi;
-        m->u.config_ack.index = b2;
-        m->u.config_ack.sender = sender;
-        m->u.config_ack.token = token;
-        m->u.config_ack.value = value;
-        break;
-    default: /* CANC_MSG_CTRL_PARAM_CHANGE */
-        m->u.change.part = hi;
-        m->u.change.index = b2;
-        m->u.change.sender = sender;
-        m->u.change.token = token;
-        m->u.change.value = value;
-        break;
+    canc_config_ack_t o;
+    o.result = hi;
+    o.index = d[REQ_B2_AT];
+    o.sender = (uint8_t)(d[REQ_SENDER_AT] & SIG(OP_CONFIG, sender, MASK));
+    o.token = (uint8_t)(d[REQ_SENDER_AT] >> 4);
+    o.value = get_f32(d, REQ_VALUE_AT);
+    if (msg == CANC_MSG_OP_PARAM) {
+        m->u.param.param = o.index;
+        m->u.param.sender = o.sender;
+        m->u.param.token = o.token;
+        m->u.param.value = o.value;
+    } else {
+        (void)memcpy(&m->u, &o, sizeof o);
     }
 }
 
