@@ -263,21 +263,22 @@ static uint8_t put_operator(const canc_msg_data_t *m, uint8_t *d)
     return o.result;
 }
 
-/* an operator frame's payload: the high nibble hi of d[1], bytes 2, 3, 4..7 */
-static void get_operator(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_data_t *m)
+void canc_operator_fill(canc_msg_data_t *m, canc_msg_t msg, uint8_t hi, uint8_t b2,
+                        uint8_t sender, uint8_t token, float value)
 {
-    canc_config_ack_t o;
-    o.result = hi;
-    o.index = d[REQ_B2_AT];
-    o.sender = (uint8_t)(d[REQ_SENDER_AT] & SIG(OP_CONFIG, sender, MASK));
-    o.token = (uint8_t)(d[REQ_SENDER_AT] >> 4);
-    o.value = get_f32(d, REQ_VALUE_AT);
+    m->msg = msg;
     if (msg == CANC_MSG_OP_PARAM) {
-        m->u.param.param = o.index;
-        m->u.param.sender = o.sender;
-        m->u.param.token = o.token;
-        m->u.param.value = o.value;
+        m->u.param.param = b2;
+        m->u.param.sender = sender;
+        m->u.param.token = token;
+        m->u.param.value = value;
     } else {
+        canc_config_ack_t o;
+        o.result = hi;
+        o.index = b2;
+        o.sender = sender;
+        o.token = token;
+        o.value = value;
         (void)memcpy(&m->u, &o, sizeof o);
     }
 }
@@ -415,8 +416,10 @@ static bool get_payload(canc_msg_t msg, const uint8_t *d, uint8_t hi, canc_msg_d
         m->u.counter.value = (uint32_t)get_u(d, SIG(CTRL_COUNTERS, value, AT), SIG(CTRL_COUNTERS, value, BYTES));
         break;
     default:
-        if (is_operator(msg)) {
-            get_operator(msg, d, hi, m);
+        if (is_operator(msg)) { /* bytes 2, 3 (the requester), 4..7 */
+            canc_operator_fill(m, msg, hi, d[REQ_B2_AT],
+                               (uint8_t)(d[REQ_SENDER_AT] & SIG(OP_CONFIG, sender, MASK)),
+                               (uint8_t)(d[REQ_SENDER_AT] >> 4), get_f32(d, REQ_VALUE_AT));
         }
         break;
     }

@@ -34,17 +34,19 @@ static uint32_t requester_tag(uint8_t sender, uint8_t token)
     return (uint32_t)sender | ((uint32_t)token << 4);
 }
 
-static void send_param_ack(canode_t *n, uint8_t param, uint8_t result, uint32_t tag, float value)
+/* an answer or announcement to the requester tag (an operator frame) */
+static void send_answer(canode_t *n, canc_msg_t msg, uint8_t hi, uint8_t b2, uint32_t tag,
+                        float value)
 {
     canc_msg_data_t m;
     (void)memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_PARAM_ACK;
-    m.u.ack.param = param;
-    m.u.ack.result = result;
-    m.u.ack.sender = (uint8_t)(tag & 0x0Fu);
-    m.u.ack.token = (uint8_t)((tag >> 4) & 0x0Fu);
-    m.u.ack.value = value;
+    canc_operator_fill(&m, msg, hi, b2, (uint8_t)(tag & 0x0Fu), (uint8_t)((tag >> 4) & 0x0Fu), value);
     send_msg(n, &m);
+}
+
+static void send_param_ack(canode_t *n, uint8_t param, uint8_t result, uint32_t tag, float value)
+{
+    send_answer(n, CANC_MSG_CTRL_PARAM_ACK, result, param, tag, value);
 }
 
 /* OP_PARAM: authorised, then queued (a replaced request answered SUPERSEDED,
@@ -74,16 +76,9 @@ static void take_param(canode_t *n, const canc_param_t *p)
 static void take_config(canode_t *n, const canc_config_t *c)
 {
     if (n->cfgq_n >= CANODE_CONFIG_QUEUE_LEN) {
-        canc_msg_data_t m;
-        (void)memset(&m, 0, sizeof m);
         n->config_dropped++;
-        m.msg = CANC_MSG_CTRL_CONFIG_ACK;
-        m.u.config_ack.result = (uint8_t)CANC_RESULT_FULL;
-        m.u.config_ack.index = c->index;
-        m.u.config_ack.sender = c->sender;
-        m.u.config_ack.token = c->token;
-        m.u.config_ack.value = c->value;
-        send_msg(n, &m);
+        send_answer(n, CANC_MSG_CTRL_CONFIG_ACK, (uint8_t)CANC_RESULT_FULL, c->index,
+                    requester_tag(c->sender, c->token), c->value);
         return;
     }
     canode_config_req_t *q = &n->cfgq[(n->cfgq_head + n->cfgq_n) % CANODE_CONFIG_QUEUE_LEN];
@@ -167,15 +162,7 @@ static void send_msg(canode_t *n, canc_msg_data_t *m)
 
 static void send_change(canode_t *n, uint8_t part, uint32_t index, uint32_t tag, float value)
 {
-    canc_msg_data_t m;
-    (void)memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_PARAM_CHANGE;
-    m.u.change.part = part;
-    m.u.change.index = (uint8_t)index;
-    m.u.change.sender = (uint8_t)(tag & 0x0Fu);
-    m.u.change.token = (uint8_t)((tag >> 4) & 0x0Fu);
-    m.u.change.value = value;
-    send_msg(n, &m);
+    send_answer(n, CANC_MSG_CTRL_PARAM_CHANGE, part, (uint8_t)index, tag, value);
 }
 
 void canode_param_result(canode_t *n, const ctl_param_req_t *req, float old, ctl_status_t status)
@@ -260,15 +247,11 @@ static void ack_fields(const canode_config_req_t *req, ctl_cfg_result_t r, float
 void canode_config_done(canode_t *n, const canode_config_req_t *req, ctl_cfg_result_t r,
                         float value, const ctl_cfgsrv_t *srv, const ctl_t *ctl)
 {
-    canc_msg_data_t m;
+    canc_config_ack_t a;
     (void)canode_send_changes(n, srv, ctl, req->sender, req->token);
-    (void)memset(&m, 0, sizeof m);
-    m.msg = CANC_MSG_CTRL_CONFIG_ACK;
-    m.u.config_ack.result = (uint8_t)r;
-    m.u.config_ack.sender = req->sender;
-    m.u.config_ack.token = req->token;
-    ack_fields(req, r, value, srv, &m.u.config_ack);
-    send_msg(n, &m);
+    ack_fields(req, r, value, srv, &a);
+    send_answer(n, CANC_MSG_CTRL_CONFIG_ACK, (uint8_t)r, a.index,
+                requester_tag(req->sender, req->token), a.value);
 }
 
 void canode_send_cmd(canode_t *n, const ctl_out_t *out, uint32_t seq)

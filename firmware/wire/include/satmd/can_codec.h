@@ -118,6 +118,12 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f);
 /* Identifier, DLC, CRC, then the payload into *m. No counter check. */
 canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m);
 
+/* An operator frame (OP_PARAM .. CTRL_PARAM_CHANGE) into m->msg and its payload: hi the
+ * high nibble's signal (result / op / part; none in OP_PARAM), b2 byte 2's (param /
+ * index), the requester, the value. The counter is left alone. */
+void canc_operator_fill(canc_msg_data_t *m, canc_msg_t msg, uint8_t hi, uint8_t b2,
+                        uint8_t sender, uint8_t token, float value);
+
 /* ---- receiver ------------------------------------------------------------ */
 typedef struct {
     uint32_t rx_ok;         /* frames accepted */
