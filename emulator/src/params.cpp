@@ -312,23 +312,16 @@ void ParamSet::set_text(const std::string &key, const std::string &value, const 
         return;
     }
     case ParamKind::Enum:
-        for (const auto &c : d.choices)
-            if (c == value) {
-                text_[d.key] = value;
-                written_.insert(d.key);
-                return;
-            }
-        fail(origin + ": '" + value + "' is not one of " + choices_text(d));
+        if (std::find(d.choices.begin(), d.choices.end(), value) == d.choices.end())
+            fail(origin + ": '" + value + "' is not one of " + choices_text(d));
+        break;
     case ParamKind::Table:
         if (!value.empty()) parse_curve(origin, value);
-        text_[d.key] = value;
-        written_.insert(d.key);
-        return;
-    case ParamKind::Text:
-        text_[d.key] = value;
-        written_.insert(d.key);
-        return;
+        break;
+    case ParamKind::Text: break;
     }
+    text_[d.key] = value;
+    written_.insert(d.key);
 }
 
 const std::string &ParamSet::canonical(const std::string &key) const {
