@@ -22,15 +22,11 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/random.h>
 #include <sys/socket.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
-#include "lcmtypes/satmd_ctrl_config_req.h"
-#include "lcmtypes/satmd_ctrl_params.h"
 #include "lcmtypes/satmd_ctrl_status.h"
 #include "lcmtypes/satmd_damper_cmd.h"
 #include "lcmtypes/satmd_sensor_frame.h"
@@ -44,6 +40,7 @@
 #include "ctrl_config.h"
 #include "ctrl_frame.h"
 #include "ctrl_lcm_params.h"
+#include "ctrl_lcm_req.h"
 #include "ctrl_loop.h"
 #include "ctrl_opts.h"
 
@@ -53,35 +50,7 @@
 #define CH_PARAMS "SATMD_PARAMS"
 #define CH_CONFIG "SATMD_CONFIG"
 
-/* Operator requests (SATMD_PARAMS, SATMD_CONFIG) wait in one queue, in the
- * order they arrived, and are served between steps within a budget: at most
- * REQ_PER_STEP per nominal period of wall time (in fixed-rate mode: per step).
- * A request that finds the queue full is dropped and counted, one over its
- * sender's rate is counted and dropped (every request but the authorised
- * writer's: reads and writes the guard would refuse anyway), neither is
- * answered, so that a flood costs a receive and a decode each, never a step.
- * The authorised writer's ctrl_params are outside the budget (taking one only
- * queues it for the next step: a burst of them is answered at once, the
- * newest in force), but keep their place in the order. */
-#define REQ_QUEUE 256
-#define REQ_BYTES 512      /* larger than any ctrl_params / ctrl_config_req a tool sends */
-#define REQ_PER_STEP 4u
-#define REQ_RATE_PER_S 200.0 /* per sender id */
-#define REQ_BURST 50.0
 #define DRAIN_MAX 256      /* datagrams per receive call: the socket keeps the rest */
-
-typedef struct {
-    uint8_t kind; /* REQ_PARAMS, REQ_CONFIG */
-    bool free;    /* the authorised writer's ctrl_params: outside the budget */
-    bool deferred; /* counted as waiting for a later step */
-    uint16_t size;
-    uint8_t data[REQ_BYTES];
-} lcm_req_t;
-enum { REQ_PARAMS = 1, REQ_CONFIG = 2 };
-
-typedef struct {
-    double tokens, t_us;
-} req_bucket_t;
 
 /* The transport's state. port.h is a singleton contract (one loop per
  * process), so this lives in one static object. */
@@ -106,11 +75,7 @@ typedef struct {
     seqw_t seq;          /* received sequence: window, resync, counters */
     int64_t last_used_seq;
 
-    lcm_req_t req[REQ_QUEUE]; /* operator requests in arrival order */
-    unsigned req_head, req_n;
-    double req_budget, req_budget_t_us;
-    req_bucket_t bucket[128]; /* per sender id (0: every id <= 0) */
-    int64_t req_deferred, req_dropped, req_limited, req_served, req_oversize;
+    lcm_reqq_t rq;           /* operator requests (SATMD_PARAMS, SATMD_CONFIG) in arrival order */
     double heartbeat_us;     /* last idle heartbeat (lockstep, or waiting to align) */
     double status_us;        /* when the last ctrl_status went out (monotonic) */
     bool commanded;          /* a damper_cmd went out */
@@ -130,51 +95,9 @@ typedef struct {
 
 static lcm_state_t g;
 
-/* ---- lockstep receive on udpm without liblcm's receive thread (udpm_direct.h) ----
- * The loop reads the group's socket itself and skips other channels in place: in
- * lockstep that removed 4 of the 6 context switches of a frame's round trip. Only
- * short (unfragmented) messages are taken: sensor_frame and ctrl_params always are. */
-static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
-static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
-static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
-
-/* Take every datagram queued on the socket; sensor frames and parameters go to the
- * same handlers liblcm would call. */
-static void direct_rx_drain(void)
-{
-    static uint8_t buf[65536];
-    for (int i = 0; i < DRAIN_MAX; ++i) {
-        ssize_t n = recv(g.rx_fd, buf, sizeof buf - 1, 0);
-        if (n < 0)
-            return; /* EAGAIN: drained (other errors: poll reports them again) */
-        const char *ch;
-        const uint8_t *payload;
-        uint32_t size;
-        bool fragment;
-        if (!udpm_parse_short(buf, (size_t)n, &ch, &payload, &size, &fragment)) {
-            /* "LC03": a fragment of a large message, never one of ours */
-            if (fragment)
-                g.rx_foreign++;
-            else
-                g.rx_bad++;
-            continue;
-        }
-        lcm_recv_buf_t rb;
-        memset(&rb, 0, sizeof rb);
-        rb.data = (void *)payload;
-        rb.data_size = size;
-        rb.recv_utime = rt_wall_utime();
-        rb.lcm = g.lcm;
-        if (strcmp(ch, CH_SENSOR) == 0)
-            on_sensor(&rb, ch, NULL);
-        else if (strcmp(ch, CH_PARAMS) == 0)
-            on_params(&rb, ch, NULL);
-        else if (strcmp(ch, CH_CONFIG) == 0)
-            on_config(&rb, ch, NULL);
-        else
-            g.rx_foreign++;
-    }
-}
+#define LCM_ONLINE_MSG satmd_ctrl_status
+static const size_t k_status_at[CTL_P_COUNT] = {LCM_ONLINE_FIELDS(LCM_ONLINE_AT_)};
+typedef char law_is_one_byte[sizeof(((satmd_ctrl_status *)NULL)->law) == 1u ? 1 : -1];
 
 /* ---- LCM handlers (run inside port_wait_tick only) ---------------------------- */
 static void on_sensor(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -206,88 +129,51 @@ static int64_t frames_skipped(void)
     return (int64_t)g.app->stats.samples_superseded + (int64_t)g.app->stats.samples_overflow;
 }
 
-/* the sender id of a request and whether it is a read (false: undecodable) */
-static bool req_sender(int kind, const void *data, uint32_t size, int *sender, bool *read)
+/* an operator request (SATMD_PARAMS or SATMD_CONFIG) into the queue */
+static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    if (kind == REQ_PARAMS) {
-        satmd_ctrl_params m;
-        if (satmd_ctrl_params_decode(data, 0, (int)size, &m) < 0)
-            return false;
-        *sender = m.sender_id;
-        *read = false;
-        satmd_ctrl_params_decode_cleanup(&m);
-        return true;
-    }
-    satmd_ctrl_config_req q;
-    if (satmd_ctrl_config_req_decode(data, 0, (int)size, &q) < 0)
-        return false;
-    *sender = q.sender_id;
-    *read = q.op == SATMD_CTRL_CONFIG_REQ_OP_GET;
-    satmd_ctrl_config_req_decode_cleanup(&q);
-    return true;
-}
-
-/* false when the sender is over its rate (the authorised writer's writes never are) */
-static bool req_within_rate(int sender, bool read)
-{
-    const uint32_t id = sender > 0 ? (uint32_t)sender : 0u;
-    if (!read && ctl_auth_check(&g.config.srv.auth, id) == CTL_AUTH_OK)
-        return true;
-    req_bucket_t *b = &g.bucket[id & 127u];
-    const double now = rt_mono_us();
-    if (b->t_us == 0.0)
-        b->tokens = REQ_BURST;
-    else
-        b->tokens = fmin(REQ_BURST, b->tokens + (now - b->t_us) * 1e-6 * REQ_RATE_PER_S);
-    b->t_us = now;
-    if (b->tokens < 1.0)
-        return false;
-    b->tokens -= 1.0;
-    return true;
-}
-
-/* a request into the queue (or counted as dropped / over its rate) */
-static void req_push(int kind, const void *data, uint32_t size)
-{
-    int sender = -1000;
-    bool read = false;
-    /* an undecodable one is queued as it is: the handler counts and describes it */
-    if (size <= REQ_BYTES && req_sender(kind, data, size, &sender, &read) &&
-        !req_within_rate(sender, read)) {
-        g.req_limited++;
-        return;
-    }
-    const bool free = kind == REQ_PARAMS && sender > 0 &&
-                      ctl_auth_check(&g.config.srv.auth, (uint32_t)sender) == CTL_AUTH_OK;
-    if (g.req_n == REQ_QUEUE) {
-        g.req_dropped++;
-        return;
-    }
-    if (size > REQ_BYTES) {
-        g.req_oversize++; /* no request of ours is that large: counted as undecodable */
-        size = 0;
-    }
-    lcm_req_t *r = &g.req[(g.req_head + g.req_n) % REQ_QUEUE];
-    r->kind = (uint8_t)kind;
-    r->free = free;
-    r->deferred = false;
-    r->size = (uint16_t)size;
-    memcpy(r->data, data, size);
-    g.req_n++;
-}
-
-static void on_params(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-    (void)channel;
     (void)user;
-    req_push(REQ_PARAMS, rbuf->data, rbuf->data_size);
+    const int kind = strcmp(channel, CH_PARAMS) == 0 ? REQ_PARAMS : REQ_CONFIG;
+    lcm_reqq_push(&g.rq, kind, rbuf->data, rbuf->data_size);
 }
 
-static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+/* ---- lockstep receive on udpm without liblcm's receive thread (udpm_direct.h) ----
+ * The loop reads the group's socket itself and skips other channels in place: in
+ * lockstep that removed 4 of the 6 context switches of a frame's round trip. Only
+ * short (unfragmented) messages are taken: sensor_frame and ctrl_params always are.
+ * Every datagram queued on the socket goes to the handler liblcm would call. */
+static void direct_rx_drain(void)
 {
-    (void)channel;
-    (void)user;
-    req_push(REQ_CONFIG, rbuf->data, rbuf->data_size);
+    static uint8_t buf[65536];
+    for (int i = 0; i < DRAIN_MAX; ++i) {
+        ssize_t n = recv(g.rx_fd, buf, sizeof buf - 1, 0);
+        if (n < 0)
+            return; /* EAGAIN: drained (other errors: poll reports them again) */
+        const char *ch;
+        const uint8_t *payload;
+        uint32_t size;
+        bool fragment;
+        if (!udpm_parse_short(buf, (size_t)n, &ch, &payload, &size, &fragment)) {
+            /* "LC03": a fragment of a large message, never one of ours */
+            if (fragment)
+                g.rx_foreign++;
+            else
+                g.rx_bad++;
+            continue;
+        }
+        lcm_recv_buf_t rb;
+        memset(&rb, 0, sizeof rb);
+        rb.data = (void *)payload;
+        rb.data_size = size;
+        rb.recv_utime = rt_wall_utime();
+        rb.lcm = g.lcm;
+        if (strcmp(ch, CH_SENSOR) == 0)
+            on_sensor(&rb, ch, NULL);
+        else if (strcmp(ch, CH_PARAMS) == 0 || strcmp(ch, CH_CONFIG) == 0)
+            on_request(&rb, ch, NULL);
+        else
+            g.rx_foreign++;
+    }
 }
 
 /* Serve queued requests, oldest first, within the budget (REQ_PER_STEP per
@@ -297,19 +183,9 @@ static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *use
  * (so that both apply in the order they came). */
 static void req_serve(void)
 {
-    const double now = rt_mono_us();
-    g.req_budget = fmin((double)REQ_PER_STEP,
-                        g.req_budget + (now - g.req_budget_t_us) * (double)REQ_PER_STEP /
-                                           (double)g.period_us);
-    g.req_budget_t_us = now;
-    for (unsigned k = 0; k < REQ_QUEUE && g.req_n > 0; ++k) {
-        lcm_req_t *r = &g.req[g.req_head];
-        if (!r->free && g.req_budget < 1.0)
-            break;
-        g.req_head = (g.req_head + 1u) % REQ_QUEUE;
-        g.req_n--;
-        g.req_budget -= r->free ? 0.0 : 1.0;
-        g.req_served++;
+    lcm_reqq_refill(&g.rq);
+    const lcm_req_t *r;
+    while ((r = lcm_reqq_next(&g.rq)) != NULL) {
         if (r->kind == REQ_PARAMS) {
             lcm_params_take(&g.params, r->data, r->size);
         } else {
@@ -317,17 +193,74 @@ static void req_serve(void)
             ctrl_config_take(&g.config, &g.app->ctl, &g.nt, r->data, r->size);
         }
     }
-    /* the ones left wait for a later step: each counted once */
-    for (unsigned k = 0; k < g.req_n; ++k) {
-        lcm_req_t *r = &g.req[(g.req_head + k) % REQ_QUEUE];
-        if (!r->deferred) {
-            r->deferred = true;
-            g.req_deferred++;
-        }
-    }
+    lcm_reqq_defer(&g.rq); /* the ones left wait for a later step: each counted once */
 }
 
-static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st);
+static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
+{
+    const ctl_config_t *c = &ctl->cfg;
+    const ctl_counters_t *k = &ctl->counters;
+    satmd_ctrl_status m;
+    memset(&m, 0, sizeof m);
+    m.utime = rt_wall_utime();
+    m.step = (int64_t)st->ticks;
+    m.last_seq = g.last_used_seq;
+    m.mode = (int8_t)g.o->mode;
+    for (ctl_param_entry_t e = {0u, NULL, 0.0f}; ctl_params_visit(c, NULL, &e); e.index++)
+        if (e.d->online) /* the online parameters as applied now */
+            lcm_online_put(&m, k_status_at, e.d, e.value);
+    m.rate_hz = c->rate_hz;
+    m.disp_est_m = out->disp_est_m;
+    m.vel_est_mps = out->vel_est_mps;
+    m.relvel_est_mps = out->relvel_est_mps;
+    m.s = out->s;
+    m.on = (out->flags & CTL_F_ON) ? 1 : 0;
+    m.cmd_V = out->cmd_V;
+    m.flags = (int32_t)out->flags;
+    m.exec_us = (float)st->exec_us;
+    m.exec_max_us = (float)st->exec_max_us;
+    m.period_us = (float)st->period_us;
+    m.period_mean_us = (float)loop_stats_window(&g.hist);
+    m.jitter_max_us = (float)st->jitter_max_us;
+    m.jitter_p99_us = (float)loop_stats_jitter_q(&g.hist, 0.99);
+    m.overruns = (int64_t)st->overruns + (int64_t)g.loop.timer_missed;
+    m.rt_note = g.loop.rt_note;
+    m.frames_received = g.frames_received;
+    /* datagrams on the group that are not LCM count as frames that failed to decode */
+    m.frames_rejected_decode = g.frames_rejected_decode + g.rx_bad;
+    m.frames_rejected_nan = k->rejected_nan;
+    m.frames_rejected_range = k->rejected_range;
+    m.frames_rejected_stuck = k->rejected_stuck;
+    m.frames_out_of_order = g.seq.out_of_order + g.seq.jumps_refused; /* all ignored */
+    m.frames_skipped = frames_skipped();
+    m.frames_lost = g.seq.lost;
+    m.failsafe_latched = ctl->latched;
+    m.rearms = (int64_t)ctl->rearms;
+    m.frames_seq_refused = g.seq.jumps_refused;
+    m.seq_resyncs = g.seq.resyncs;
+    m.seq_restarts = g.seq.restarts;
+    m.datagrams_not_lcm = g.rx_bad;
+    m.steps_missing = k->missing;
+    m.steps_failsafe = k->failsafe_steps;
+    m.switches = k->switches;
+    m.params_accepted = g.app->params.accepted;
+    m.params_rejected = g.app->params.rejected;
+    m.params_superseded = g.app->params.superseded;
+    m.writes_denied = (int64_t)g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender;
+    m.writer_id = (int8_t)g.config.srv.auth.writer;
+    m.param_changes = g.nt.changes;
+    m.requests_deferred = g.rq.deferred;
+    m.requests_dropped = g.rq.dropped;
+    m.requests_limited = g.rq.limited;
+    m.log_dropped = (int64_t)ctrl_log_dropped();
+    m.last_request_id = g.params.last_request_id;
+    m.auto_f_hz = ctl->laws.autos.f_hz;
+    m.auto_w_per_s = ctl->laws.autos.w;
+    m.last_reject = g.params.last_reject;
+    m.session_id = g.session_id;
+    satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
+    g.status_us = rt_mono_us();
+}
 
 /* ---- port.h over LCM ---------------------------------------------------------- */
 
@@ -362,7 +295,7 @@ static bool wait_tick(uint64_t *t_us)
             return true;
         }
         /* requests waiting for budget: wake again within a period */
-        g.loop.wait_ms = g.req_n > 0 ? (int)(g.period_us / 1000u) + 1 : 0;
+        g.loop.wait_ms = g.rq.n > 0 ? (int)(g.period_us / 1000u) + 1 : 0;
         int ev = ctrl_loop_wait(&g.loop, g.rx_fd >= 0 ? g.rx_fd : g.lcm_fd);
         if (ev < 0)
             break;
@@ -433,80 +366,6 @@ static void write_command(const ctl_out_t *out, const ctl_app_sample_t *smp)
     satmd_damper_cmd_publish(g.lcm, CH_CMD, &c);
 }
 
-static void publish_status(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
-{
-    const ctl_config_t *c = &ctl->cfg;
-    const ctl_counters_t *k = &ctl->counters;
-    satmd_ctrl_status m;
-    memset(&m, 0, sizeof m);
-    m.utime = rt_wall_utime();
-    m.step = (int64_t)st->ticks;
-    m.last_seq = g.last_used_seq;
-    m.mode = (int8_t)g.o->mode;
-    m.law = (int8_t)c->law;
-    m.w_per_s = c->w_per_s;
-    m.cmd_on_V = c->cmd_on_V;
-    m.cmd_off_V = c->cmd_off_V;
-    m.cmd_passive_V = c->cmd_passive_V;
-    m.cmd_failsafe_V = c->cmd_failsafe_V;
-    m.auto_phi_lo_deg = c->auto_phi_lo_deg;
-    m.auto_phi_hi_deg = c->auto_phi_hi_deg;
-    m.auto_rc = c->auto_rc;
-    m.auto_width = c->auto_width;
-    m.auto_phi_bb_deg = c->auto_phi_bb_deg;
-    m.rate_hz = c->rate_hz;
-    m.disp_est_m = out->disp_est_m;
-    m.vel_est_mps = out->vel_est_mps;
-    m.relvel_est_mps = out->relvel_est_mps;
-    m.s = out->s;
-    m.on = (out->flags & CTL_F_ON) ? 1 : 0;
-    m.cmd_V = out->cmd_V;
-    m.flags = (int32_t)out->flags;
-    m.exec_us = (float)st->exec_us;
-    m.exec_max_us = (float)st->exec_max_us;
-    m.period_us = (float)st->period_us;
-    m.period_mean_us = (float)loop_stats_window(&g.hist);
-    m.jitter_max_us = (float)st->jitter_max_us;
-    m.jitter_p99_us = (float)loop_stats_jitter_q(&g.hist, 0.99);
-    m.overruns = (int64_t)st->overruns + (int64_t)g.loop.timer_missed;
-    m.rt_note = g.loop.rt_note;
-    m.frames_received = g.frames_received;
-    /* datagrams on the group that are not LCM count as frames that failed to decode */
-    m.frames_rejected_decode = g.frames_rejected_decode + g.rx_bad;
-    m.frames_rejected_nan = k->rejected_nan;
-    m.frames_rejected_range = k->rejected_range;
-    m.frames_rejected_stuck = k->rejected_stuck;
-    m.frames_out_of_order = g.seq.out_of_order + g.seq.jumps_refused; /* all ignored */
-    m.frames_skipped = frames_skipped();
-    m.frames_lost = g.seq.lost;
-    m.failsafe_latched = ctl->latched;
-    m.rearms = (int64_t)ctl->rearms;
-    m.frames_seq_refused = g.seq.jumps_refused;
-    m.seq_resyncs = g.seq.resyncs;
-    m.seq_restarts = g.seq.restarts;
-    m.datagrams_not_lcm = g.rx_bad;
-    m.steps_missing = k->missing;
-    m.steps_failsafe = k->failsafe_steps;
-    m.switches = k->switches;
-    m.params_accepted = g.app->params.accepted;
-    m.params_rejected = g.app->params.rejected;
-    m.params_superseded = g.app->params.superseded;
-    m.writes_denied = (int64_t)g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender;
-    m.writer_id = (int8_t)g.config.srv.auth.writer;
-    m.param_changes = g.nt.changes;
-    m.requests_deferred = g.req_deferred;
-    m.requests_dropped = g.req_dropped;
-    m.requests_limited = g.req_limited;
-    m.log_dropped = (int64_t)ctrl_log_dropped();
-    m.last_request_id = g.params.last_request_id;
-    m.auto_f_hz = ctl->laws.autos.f_hz;
-    m.auto_w_per_s = ctl->laws.autos.w;
-    m.last_reject = g.params.last_reject;
-    m.session_id = g.session_id;
-    satmd_ctrl_status_publish(g.lcm, CH_STATUS, &m);
-    g.status_us = rt_mono_us();
-}
-
 static void publish_telemetry(const ctl_t *ctl, const ctl_out_t *out, const ctl_loop_stats_t *st)
 {
     if (st->ticks >= 2 && st->ticks != g.ticks_seen)
@@ -550,25 +409,10 @@ static void report(void)
                 g.seq.restarts, frames_skipped(), g.seq.lost,
                 k->missing, (int64_t)g.app->params.accepted, (int64_t)g.app->params.rejected,
                 g.config.srv.auth.denied_disabled + g.config.srv.auth.denied_sender,
-                (int64_t)g.app->params.superseded, g.req_served, g.req_deferred, g.req_dropped,
-                g.req_limited, ctrl_log_dropped(),
+                (int64_t)g.app->params.superseded, g.rq.served, g.rq.deferred, g.rq.dropped,
+                g.rq.limited, ctrl_log_dropped(),
                 (int64_t)st->overruns + (int64_t)g.loop.timer_missed,
                 loop_stats_jitter_q(&g.hist, 0.99), st->jitter_max_us);
-}
-
-/* A random non-zero 63-bit session id for this start (the kernel's random source; the
- * clock and the pid if it is not available): a restarted controller announces another
- * one, so the rig can tell it from the old one and from a stray status sender. */
-static int64_t boot_nonce(void)
-{
-    uint64_t v = 0;
-    if (getrandom(&v, sizeof v, GRND_NONBLOCK) != (ssize_t)sizeof v) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        v = ((uint64_t)ts.tv_sec * 1000000007u) ^ ((uint64_t)ts.tv_nsec << 20) ^ (uint64_t)getpid();
-    }
-    v &= 0x7fffffffffffffffull;
-    return v ? (int64_t)v : 1;
 }
 
 static int run(ctl_app_t *app, const ctrl_opts_t *o)
@@ -581,18 +425,14 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     ctl_app_keep_newest(app, o->mode == CTRL_MODE_FIXED);
     seqw_init(&g.seq, SEQW_WINDOW, SEQW_RESYNC_AFTER);
     g.last_used_seq = -1;
-    g.session_id = boot_nonce();
+    g.session_id = rt_boot_nonce();
     g.status_every = ctrl_loop_status_every(o, cfg->rate_hz);
     g.period_us = (uint64_t)llround(1e6 / (double)cfg->rate_hz);
     if (g.period_us == 0)
         g.period_us = 1;
-    g.req_budget = (double)REQ_PER_STEP;
-    g.req_budget_t_us = rt_mono_us();
+    lcm_reqq_init(&g.rq, &g.config.srv.auth, (double)g.period_us);
     ctrl_notify_init(&g.nt, NULL, &app->stats.ticks);
-    ctrl_config_init(&g.config, o->config_file, o->store_boot, &app->ctl.cfg, o->quiet);
-    if (o->product)
-        ctrl_config_use_product(&g.config);
-    ctl_cfgsrv_allow_writes(&g.config.srv, (uint32_t)o->writer_id); /* 0: off */
+    ctrl_config_init(&g.config, o, &app->ctl.cfg);
     lcm_params_init(&g.params, &app->params, &g.config.srv.auth, &g.nt, &app->ctl, o->quiet);
     loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
     /* signals, and real-time scheduling before lcm_create: LCM's receive
@@ -611,15 +451,15 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
         return 1;
     }
     g.nt.lc = g.lcm;
-    lcm_subscription_t *s_sub = NULL, *p_sub = NULL, *c_sub = NULL;
+    lcm_subscription_t *sub[3] = {NULL, NULL, NULL};
     /* both modes: what is not LCM is counted (liblcm drops it unseen) */
     g.rx_fd = udpm_direct_open(o->lcm_url, false);
     if (g.rx_fd < 0) {
         g.lcm_fd = lcm_get_fileno(g.lcm);
-        s_sub = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
-        p_sub = lcm_subscribe(g.lcm, CH_PARAMS, on_params, NULL);
-        c_sub = lcm_subscribe(g.lcm, CH_CONFIG, on_config, NULL);
-        lcm_subscription_set_queue_capacity(s_sub, 1000);
+        sub[0] = lcm_subscribe(g.lcm, CH_SENSOR, on_sensor, NULL);
+        sub[1] = lcm_subscribe(g.lcm, CH_PARAMS, on_request, NULL);
+        sub[2] = lcm_subscribe(g.lcm, CH_CONFIG, on_request, NULL);
+        lcm_subscription_set_queue_capacity(sub[0], 1000);
     }
     char where[300];
     snprintf(where, sizeof where, "LCM %s", o->lcm_url ? o->lcm_url : "(default)");
@@ -637,12 +477,9 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     publish_status(&app->ctl, &app->out, &app->stats);
     ctrl_log_flush_end(200); /* outside the loop: the lines still queued */
     report();
-    if (s_sub != NULL)
-        lcm_unsubscribe(g.lcm, s_sub);
-    if (p_sub != NULL)
-        lcm_unsubscribe(g.lcm, p_sub);
-    if (c_sub != NULL)
-        lcm_unsubscribe(g.lcm, c_sub);
+    for (int i = 0; i < 3; ++i)
+        if (sub[i] != NULL)
+            lcm_unsubscribe(g.lcm, sub[i]);
     if (g.rx_fd >= 0)
         close(g.rx_fd);
     lcm_destroy(g.lcm);

@@ -103,8 +103,7 @@ typedef struct {
 const canc_msg_info_t *canc_msg_info(canc_msg_t msg);
 /* CANC_MSG_COUNT for an unknown identifier. */
 canc_msg_t canc_msg_from_id(uint32_t id);
-/* Name of a status / counter index, for messages and telemetry. */
-const char *canc_status_name(canc_status_t st);
+/* Name of a counter index, for messages and telemetry. */
 const char *canc_counter_name(canc_counter_idx_t idx);
 
 /* The E2E Profile 2 CRC of a payload (data[1..len-1], then data_id). */
@@ -118,6 +117,12 @@ canc_status_t canc_encode(const canc_msg_data_t *m, canc_frame_t *f);
 
 /* Identifier, DLC, CRC, then the payload into *m. No counter check. */
 canc_status_t canc_decode(const canc_frame_t *f, canc_msg_data_t *m);
+
+/* An operator frame (OP_PARAM .. CTRL_PARAM_CHANGE) into m->msg and its payload: hi the
+ * high nibble's signal (result / op / part; none in OP_PARAM), b2 byte 2's (param /
+ * index), the requester, the value. The counter is left alone. */
+void canc_operator_fill(canc_msg_data_t *m, canc_msg_t msg, uint8_t hi, uint8_t b2,
+                        uint8_t sender, uint8_t token, float value);
 
 /* ---- receiver ------------------------------------------------------------ */
 typedef struct {
