@@ -19,7 +19,8 @@ import each other in a circle; the graph is in docs/design.md, "The tools' packa
                (one persistent `rig-emu serve`, batches in vector lanes), multirun
     live/      the real-time loop (the package itself: ./satmd live, log, join), live_can,
                lcm_spy, and what talks to it: lcm_set, lcm_config, can_config, lcm_follow,
-               dashboard, dash_bridge (dash_telemetry, dash_requests), dash_probe
+               dashboard (dash_remote), dash_bridge (dash_telemetry, dash_requests),
+               dash_probe
     soak/      make soak (the package itself), soak_books, soak_plan, soak_relay
     study/     study files, kinds (one module each), spaces, optimisers, the store, runner,
                executors (where points run), report (plots of a study table)

@@ -118,7 +118,7 @@ class Telemetry:
     samples in one pass. Plain Python, no numpy, on this path: a batch is tens to hundreds
     of samples, where numpy's cost per call dominates (67 ms a flush on the test VM's CPU)."""
 
-    def __init__(self, out: Out, span_s: float):
+    def __init__(self, out, span_s: float):
         self.out, self.span_s = out, span_s
         self.spans = lcm_follow.Spans(span_s)
         self.force = []  # beside Spans' columns, for the spectrum / FRM

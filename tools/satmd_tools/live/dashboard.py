@@ -6,24 +6,15 @@
 
 A web server on 127.0.0.1 only (tornado) serving one page: scrolling plots of the primary
 displacement and acceleration, the damper command and its ON share, the law's w and the
-automatic law's frequency estimate (uPlot, pinned in tools/web/package.json, installed by
-scripts/bootstrap.sh and served from there: the page needs no network); the RMS per span as `analyze --follow` cuts it, the spectrum and FRM of
-the last span; the controller's whole parameter table (value, unit, range, online or staged)
-edited in place as the authorised sender, with the controller's answer to each request and
-its reason when refused, the reinit / save / load / defaults / rearm operations and the log
-of changes.
+automatic law's frequency estimate (uPlot from tools/web: the page needs no network); the
+RMS per span as `analyze --follow` cuts it, the spectrum and FRM of the last span; the
+controller's parameter table edited in place as the authorised sender, with each answer,
+the operations (reinit, save, load, defaults, rearm) and the log of changes.
 
 The loop's LCM is in the live namespace (satmd_tools.live); this server stays outside it and
 runs a bridge inside (`ip netns exec NS python -m satmd_tools.live.dash_bridge`), talking to it
-over the bridge's stdin / stdout. Without a live loop the page says so and the server looks
-for one every second.
-
-A loop on another machine (a bench PC, the test VM): there `./satmd dashboard --serve-bridge
-PORT` waits for the live loop and, for each connection to ADDR:PORT (default address
-127.0.0.1: reach it through an ssh tunnel), runs the same bridge inside the loop's namespace
-with the connection as its stdin / stdout; here `./satmd dashboard --remote HOST:PORT` serves
-the page and talks to that bridge. The machine with the loop then runs only the loop and the
-bridge (no web server, no page traffic).
+over the bridge's stdin / stdout; without a live loop the page says so and the server looks
+for one every second. A loop on another machine: satmd_tools.live.dash_remote.
 """
 
 from __future__ import annotations
@@ -31,7 +22,6 @@ from __future__ import annotations
 import collections
 import json
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -40,6 +30,7 @@ import time
 
 from .. import live
 from ..params import paramtable
+from .dash_remote import RemoteBridge, bridge_args, serve_bridge
 
 HISTORY_S = 60.0
 # The pages get the plot samples and the status points as one "frame" message every PUSH_S
@@ -118,12 +109,8 @@ class Hub:
                                         f"(start one with `./satmd live`)")
                 time.sleep(1.0)
                 continue
-            argv = [sys.executable, "-m", "satmd_tools.live.dash_bridge"]
-            can = self.can or (live._state(self.ns) or {}).get("can")  # a `live --can` loop
-            if can:
-                argv += ["--can", can]
-            if self.sender is not None:
-                argv += ["--sender", str(self.sender)]
+            argv = [sys.executable, "-m", "satmd_tools.live.dash_bridge",
+                    *bridge_args(self.ns, self.can, self.sender)]
             self._set_state("starting", f"connecting to the loop in namespace '{self.ns}'")
             self.proc = subprocess.Popen(live.inside_argv(self.ns, argv),
                                          env=live.child_env(self.ns), stdin=subprocess.PIPE,
@@ -171,7 +158,7 @@ class Hub:
         conn.settimeout(None)
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._set_state("starting", f"connected to the bridge at {host}:{port}, waiting for the loop")
-        self.proc = _Remote(conn)
+        self.proc = RemoteBridge(conn)
         self.send({"op": "get"})
         try:
             self._read_events(self.proc.stdout, where=f"{host}:{port}")
@@ -201,8 +188,15 @@ class Hub:
 
     def _set_state(self, state, why):
         if (state, why) != (self.state, self.why):
-            self.state, self.why = state, why
-            self.broadcast({"ev": "state", "state": state, "why": why})
+            self._say(state, why)
+
+    def _say(self, state, why):
+        self.state, self.why = state, why
+        self.broadcast({"ev": "state", "state": state, "why": why})
+
+    def _t(self):
+        """The run time of the newest sample (None before one)."""
+        return self.samples[-1]["t"][-1] if self.samples and self.samples[-1]["t"] else None
 
     def _event(self, ev: dict):
         kind = ev.get("ev")
@@ -211,13 +205,11 @@ class Hub:
             if kind == "hello":
                 self.samples.clear()
                 self.status.clear()
-                self.state, self.why = "up", f"loop in namespace '{self.ns}' over {ev.get('bus')}"
-                self.up_why = self.why
-                self.broadcast({"ev": "state", "state": "up", "why": self.why})
+                self.up_why = f"loop in namespace '{self.ns}' over {ev.get('bus')}"
+                self._say("up", self.up_why)
             elif kind == "samples":
                 if self.state != "up":  # (after a quiet spell: the hello's text again)
-                    self.state, self.why = "up", getattr(self, "up_why", self.why)
-                    self.broadcast({"ev": "state", "state": "up", "why": self.why})
+                    self._say("up", getattr(self, "up_why", self.why))
                 self.samples.append(ev)
                 while self.samples and ev["t"] and self.samples[0]["t"] and \
                         self.samples[0]["t"][-1] < ev["t"][-1] - HISTORY_S:
@@ -226,8 +218,7 @@ class Hub:
                     v.extend(ev.get(k) or [])
                 return
             elif kind == "status":
-                t = self.samples[-1]["t"][-1] if self.samples and self.samples[-1]["t"] else None
-                ev["t"] = t
+                ev["t"] = t = self._t()
                 self.last_status = ev
                 if t is not None:
                     self.status.append(ev)
@@ -240,7 +231,7 @@ class Hub:
             elif kind == "spectrum":
                 self.spectrum = ev
             elif kind == "change":
-                ev["t"] = self.samples[-1]["t"][-1] if self.samples and self.samples[-1]["t"] else None
+                ev["t"] = self._t()
                 ev["wall"] = now
                 self.changes.append(ev)
                 if self.config:
@@ -266,14 +257,12 @@ class Hub:
                 ev["staged"] = sorted(self.staged)
                 self.config = ev
             elif kind == "quiet":
-                self.state = "quiet"
-                self.why = f"the loop's bus has been silent for {ev.get('s')} s (the bridge runs)"
-                self.broadcast({"ev": "state", "state": "quiet", "why": self.why})
+                self._say("quiet", f"the loop's bus has been silent for {ev.get('s')} s (the "
+                                   f"bridge runs)")
             elif kind == "bridge":
                 self.bridge = ev
                 if self.state == "stalled":  # it runs again
-                    self.state, self.why = "up", getattr(self, "up_why", self.why)
-                    self.broadcast({"ev": "state", "state": "up", "why": self.why})
+                    self._say("up", getattr(self, "up_why", self.why))
         if kind not in ("hello", "quiet"):
             self.broadcast(ev)
 
@@ -306,10 +295,9 @@ class Hub:
         if last is None or self.state not in ("up", "quiet") or now - last < STALL_S:
             return
         with self.lock:
-            self.state = "stalled"
-            self.why = (f"the bridge has sent nothing for {now - last:.0f} s: it is stuck, or "
-                        f"the machine with the loop is starved (its heartbeat comes every second)")
-        self.broadcast({"ev": "state", "state": "stalled", "why": self.why})
+            self._say("stalled", f"the bridge has sent nothing for {now - last:.0f} s: it is "
+                                 f"stuck, or the machine with the loop is starved (its "
+                                 f"heartbeat comes every second)")
 
     def snapshot(self) -> dict:
         with self.lock:
@@ -334,119 +322,6 @@ class Hub:
             except Exception:
                 self.clients.discard(c)
 
-
-class _Remote:
-    """A bridge on another machine, over one TCP connection: what Hub uses of a Popen."""
-
-    def __init__(self, conn):
-        self.conn = conn
-        self.stdin = conn.makefile("w", encoding="utf-8", newline="\n")
-        self.stdout = conn.makefile("r", encoding="utf-8", newline="\n")
-        self.returncode = None
-
-    def poll(self):
-        return self.returncode
-
-    def terminate(self):
-        self.close()
-
-    def close(self):
-        self.returncode = 0
-        for f in (self.stdin, self.stdout, self.conn):
-            try:
-                f.close()
-            except OSError:
-                pass
-
-
-def _enter_netns(ns: str) -> None:
-    """This process into the live loop's network namespace (setns(2), as `ip netns exec`
-    does for the sockets; Python 3.11 has no os.setns)."""
-    import ctypes
-    libc = ctypes.CDLL(None, use_errno=True)
-    fd = os.open(os.path.join(live.NETNS_DIR, ns), os.O_RDONLY)
-    try:
-        if libc.setns(fd, 0x40000000) != 0:  # CLONE_NEWNET
-            e = ctypes.get_errno()
-            raise OSError(e, f"setns into namespace '{ns}': {os.strerror(e)}")
-    finally:
-        os.close(fd)
-
-
-def _bridge_child(conn, ns: str, argv) -> int:
-    """The forked bridge: in the namespace, the connection as its stdin / stdout."""
-    try:
-        _enter_netns(ns)
-        sys.stderr = os.fdopen(os.dup(2), "w", buffering=1)  # line by line: it ends with _exit
-        os.environ.update(live.child_env(ns))
-        os.dup2(conn.fileno(), 0)
-        os.dup2(conn.fileno(), 1)
-        conn.close()
-        from . import dash_bridge
-        return dash_bridge.main(argv) or 0
-    except BaseException as e:  # never back into the parent's accept loop
-        print(f"satmd dashboard: bridge: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
-        return 1
-
-
-def serve_bridge(addr: str, port: int, ns: str, can=None, sender=None) -> int:
-    """--serve-bridge: for each connection, the bridge inside the live namespace with the
-    connection as its stdin / stdout (one at a time; a line {"ev": "waiting"} every second
-    while there is no loop). The bridge's modules are imported here once, before a loop
-    runs, and each bridge is a fork of this process that enters the namespace: it starts at
-    once (on the test VM's emulated CPU, beside the real-time loop, a fresh interpreter took
-    minutes to import numpy and LCM). Idle between connections."""
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # no BLAS threads to fork with
-    from . import dash_bridge
-    dash_bridge.preload()
-    srv = socket.socket()
-    srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    srv.bind((addr, port))
-    srv.listen(1)
-    print(f"satmd dashboard: bridge for a remote page on {addr}:{port} (loop namespace "
-          f"'{ns}'; on the page's machine: ./satmd dashboard --remote HOST:{port}; Ctrl-C "
-          f"ends it)", flush=True)
-    try:
-        while True:
-            conn, peer = srv.accept()
-            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            try:
-                while not live.exists(ns):
-                    conn.sendall(json.dumps({"ev": "waiting", "why": f"no live loop: namespace "
-                                             f"'{ns}' does not exist"}).encode() + b"\n")
-                    time.sleep(1.0)
-            except OSError:
-                conn.close()
-                continue
-            argv = []
-            c = can or (live._state(ns) or {}).get("can")
-            if c:
-                argv += ["--can", c]
-            if sender is not None:
-                argv += ["--sender", str(sender)]
-            sys.stdout.flush()
-            sys.stderr.flush()
-            pid = os.fork()
-            if pid == 0:
-                srv.close()
-                os._exit(_bridge_child(conn, ns, argv))
-            conn.close()  # the bridge holds it: it ends when the page's side closes, or here
-            while os.waitpid(pid, os.WNOHANG)[0] == 0:  # when the loop has ended (its
-                st = live._state(ns)                      # namespace or owner gone)
-                if not live.exists(ns) or (st and not live._alive(st.get("pid"))):
-                    os.kill(pid, signal.SIGTERM)
-                    for _ in range(30):
-                        time.sleep(0.1)
-                        if os.waitpid(pid, os.WNOHANG)[0] != 0:
-                            break
-                    else:
-                        os.kill(pid, signal.SIGKILL)
-                        os.waitpid(pid, 0)
-                    break
-                time.sleep(0.5)
-            print(f"satmd dashboard: bridge for {peer[0]}:{peer[1]} ended", flush=True)
-    except KeyboardInterrupt:
-        return 0
 
 
 HERE = os.path.dirname(os.path.abspath(__file__))
