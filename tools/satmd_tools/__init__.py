@@ -24,7 +24,8 @@ import each other in a circle; the graph is in docs/design.md, "The tools' packa
     soak/      make soak (the package itself), soak_books, soak_plan, soak_relay
     study/     study files, kinds (one module each), spaces, optimisers, the store, runner,
                executors (where points run), report (plots of a study table)
-    api, suite the Python API: evaluate / evaluate_point / study; the scenario suite
+    api, suite the Python API: evaluate / evaluate_point / study; the scenario suite (its
+               scoring and printing: suite_score)
     cli/       ./satmd (the package itself: the parser), cli_args, cli_runs, cli_analyze,
                cli_study, cli_suite, results, doctest_shell
     bench/     make bench (the package itself: the runner), bench_*
