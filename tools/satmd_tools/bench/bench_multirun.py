@@ -1,17 +1,7 @@
 """make bench: the multi-run fast path (vector lanes in rig-emu serve, satmd_tools.run.multirun)
-against today's path, in one run. Prints figures and ratios, asserts nothing.
-
-bench_lanes_grid      the 200-point beta x w grid of fw-davbg (200 s sweeps) in batches of 4
-                      on 2 processes, each chirp analysed in rig-emu serve (no series sent),
-                      against the same lanes with the series and numpy's analysis (the path
-                      before the worker's own analysis) on every 5th point: wall, sweeps/s,
-                      CPU per sweep of every process, and the indices agree to 1e-12
-bench_cli_startup     ./satmd's start-up per command line (set, sweep, --help), min of 5
-bench_cli_sweep       ./satmd sweep of 16 points, process start included: worker vs single runs,
-                      and the idle-machine estimate from its CPU (start-up, then 2 cores)
-bench_montecarlo      1000-run Monte Carlo of the product model (fw-auto) through api.study
-                      (local executor, 2 workers), and the single-run path on 40 of its runs
-The machine is shared: wall figures move with its load, CPU per sweep much less.
+against the single-run path, in one run: wall, sweeps/s, CPU per sweep of every process
+(each bench_* says what it runs). Prints figures and ratios, asserts nothing; the machine
+is shared: wall figures move with its load, CPU per sweep much less.
 """
 
 from __future__ import annotations

@@ -1,12 +1,6 @@
-"""make bench: where one sweep's time goes, and the throughput of a 200-point study grid.
-
-bench_sweep_breakdown  one fw-davbg sweep through the single-run path, part by part
-bench_grid_fastpath    the 200-point beta x w grid of fw-davbg through satmd_tools.run.fastpath
-                       on 2 worker processes, against the single-run path in the same session
-bench_study_executors  examples/grid_beta_w.toml (the same 200 points) through
-                       satmd_tools.api.study with executor local and dask, 2 workers each:
-                       wall times, their ratio (target dask <= 1.2 x local), same table?
-Prints figures, asserts nothing (bench/__init__.py discovers this module).
+"""make bench: where one sweep's time goes, and the throughput of a 200-point study grid
+(single-run path, satmd_tools.run.fastpath, api.study on local and dask; target dask <=
+1.2 x local). Prints figures, asserts nothing (bench/__init__.py discovers this module).
 """
 
 from __future__ import annotations

@@ -1,17 +1,8 @@
-"""./satmd: evaluate, sweep, analyse and list (tools/README.md).
-
-    satmd eval [--model NAME] [--config FILE.toml] [--set KEY=VALUE]... [--json]
-    satmd run-all --out DIR [--models M ...] [--transport inproc|lcm]
-    satmd sweep KEY V1 V2 ... [--model NAME]
-    satmd study FILE.toml [--out DIR] [--executor dask|local|serial] [--workers N] [--csv]
-    satmd analyze LOG [LOG ...] [--json] [--plot PNG]
-    satmd plot RUN [RUN ...] --out PNG
-    satmd set KEY=VALUE ...  (online, over LCM)
-    satmd params [--json] | satmd models [--json]
+"""./satmd: evaluate, sweep, analyse and list (the commands: tools/README.md, `./satmd --help`).
 
 Exit status: 0 success, 2 bad input (one line on stderr naming what), 1 other failure.
-The subcommands live in cli_runs (eval, run-all, sweep), cli_analyze (analyze, plot) and
-lcm_set (set); this module only puts the parser together and maps errors to exit codes.
+The subcommands live in cli_runs, cli_analyze, cli_study, cli_suite and the live/ modules;
+this module only puts the parser together and maps errors to exit codes.
 """
 
 from __future__ import annotations

@@ -1,12 +1,9 @@
 """./satmd eval, run-all and sweep: closed-loop sweeps through a transport, then indices.
 
 With --transport inproc (the default) the runs go through the persistent rig-emu serve
-workers (satmd_tools.run.multirun: no process start or files per point, the runs of a sweep
-side by side in vector lanes, the analysis in the worker's process; sweep's chirps at the
-default band and rate analysed in rig-emu serve itself, equal to numpy's to ~1e-13
-relative, no series sent); the other indices are bit-identical to the single-run path (rig-emu run into files, then load), which the other
-transports, a transport registered with runner.register_runner and SATMD_MULTIRUN=off
-still take."""
+workers (satmd_tools.run.multirun; tools/README.md says what they keep bit-identical to the
+single-run path, which the other transports and SATMD_MULTIRUN=off still take).
+"""
 
 from __future__ import annotations
 

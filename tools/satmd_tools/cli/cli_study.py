@@ -1,13 +1,9 @@
 """./satmd study FILE.toml: run a grid, an optimisation or a Monte Carlo study.
 
-    satmd study FILE.toml [--out DIR] [--executor dask|local|serial] [--workers N]
-                          [--scheduler tcp://HOST:PORT] [--report [--format pdf|svg|png]]
-                          [--csv] [--quiet]
-
 Results go to DIR (default out/study/<name>): Parquet parts written as runs finish,
 results.parquet (and results.csv with --csv) at the end; a rerun skips the runs already
 there. Progress is on stderr; the best point and a short table on stdout at the end.
-The study file format: satmd_tools/study/spec.py and the examples/ folder.
+The study file format: tools/README.md, "Studies", and the examples/ folder.
 """
 
 from __future__ import annotations

@@ -1,13 +1,6 @@
-"""./satmd suite: the scenario suite (examples/suite/*.toml) for several models side by side.
-
-    satmd suite [--models M...] [--set tuning|test|all] [--quick] [--only PATTERN...]
-                [--model-set MODEL:KEY=VALUE...] [--reuse-stored M...] [--files FILE...] [--out DIR]
-                [--executor dask|local|serial] [--workers N] [--scheduler tcp://HOST:PORT]
-                [--report] [--json] [--quiet]
-
-One table: per scenario and figure, each model's value and its ratio to ref-op and to
-fw-davbg; a summary per model and split; with --json the whole result as the last line.
-Runs are stored in DIR (default out/suite) and reused by a rerun (satmd_tools.suite).
+"""./satmd suite: the scenario suite (examples/suite/*.toml) for several models side by side
+(satmd_tools.suite; options: `./satmd suite --help`, docs/suite.md). Runs are stored in DIR
+(default out/suite) and reused by a rerun.
 """
 
 from __future__ import annotations

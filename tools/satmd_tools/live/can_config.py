@@ -1,21 +1,13 @@
 """`./satmd config --can IFACE ...` and `./satmd set --can IFACE KEY=VALUE`: the
 controller's configuration and its online parameters over CAN (msgs/satmd.dbc).
 
-    satmd config --can vcan0 get                 # every entry of the parameter table
-    satmd config --can vcan0 set hp_corner_hz=2  # staged; `reinit` applies it
-    satmd config --can vcan0 save|load|defaults|reinit|rearm
-    satmd set --can vcan0 w=30 law=dbg           # online parameters (OP_PARAM)
-
-Each request is one OP_CONFIG (or OP_PARAM) frame carrying this tool's sender id
-(--sender, default $SATMD_SENDER or 1) and a token chosen per request; the controller
-answers with CTRL_CONFIG_ACK (CTRL_PARAM_ACK) echoing both, after a CTRL_PARAM_CHANGE
-pair (old, new) for every value in force it changed. Only an answer with our sender and
-token counts. The alive counter of the E2E protection continues from this tool's last
-run (a small state file); when the first frame of a run is refused for its counter, the
-request goes once more with the next counter. Standard library only: a raw
-socket.AF_CAN socket, the DBC read by satmd_tools.bus.can_wire.
-
-Exit 0 when every request was done, 1 when one was refused or unanswered, 2 on bad input.
+Each request is one OP_CONFIG (or OP_PARAM) frame carrying this tool's sender id and a
+token chosen per request; the controller answers with CTRL_CONFIG_ACK (CTRL_PARAM_ACK)
+echoing both, after a CTRL_PARAM_CHANGE pair (old, new) for every value in force it
+changed. The E2E alive counter continues from this tool's last run (a small state file);
+a first frame refused for its counter goes once more with the next one. Standard library
+only (a raw AF_CAN socket, the DBC read by satmd_tools.bus.can_wire). Exit 0 when every
+request was done, 1 when one was refused or unanswered, 2 on bad input.
 """
 
 from __future__ import annotations

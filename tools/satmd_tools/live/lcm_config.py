@@ -1,24 +1,12 @@
-"""`./satmd config get|set|save|load|defaults|reinit`: the controller's configuration over LCM.
+"""`./satmd config get|set|save|load|defaults|reinit|rearm`: the controller's configuration
+over LCM (what each operation does: README.md, docs/interfaces.md).
 
-Each request is one satmd.ctrl_config_req on SATMD_CONFIG; the controller answers with a
-ctrl_config_ack on SATMD_CONFIG_ACK echoing the request id, and this prints it:
-
-    satmd config get                  # every entry of the parameter table
-    satmd config get w_per_s law      # some (keys or aliases)
-    satmd config set hp_corner_hz=2 w=30   # online entries apply at once, others on reinit
-    satmd config reinit               # staged entries -> controller (1 s at the fail-safe level)
-    satmd config save                 # running configuration -> the controller's --config-file
-    satmd config load                 # stored block -> staged (then reinit)
-    satmd config defaults             # compiled-in defaults -> staged (then reinit)
-    satmd config rearm                # release a latched fail-safe (failsafe_rearm=manual)
-
-Every request carries this tool's sender id (--sender, $SATMD_SENDER, default 1) and a
-random request id; an answer counts only when it echoes both (anything else on
-SATMD_CONFIG_ACK is ignored). `get` needs no authorisation; every other operation is
-refused unless satmd-ctrl runs with --allow-writes and this sender's id.
-
-Joins the live loop's namespace by itself (satmd_tools.live). Exit 0 when every request
-was done, 1 when one was refused or unanswered, 2 on bad input.
+Each request is one satmd.ctrl_config_req on SATMD_CONFIG carrying this tool's sender id
+(--sender, $SATMD_SENDER, default 1) and a random request id; the controller's
+ctrl_config_ack on SATMD_CONFIG_ACK counts only when it echoes both. `get` needs no
+authorisation; every other operation is refused unless satmd-ctrl runs with
+--allow-writes and this sender's id. Joins the live loop's namespace by itself. Exit 0
+when every request was done, 1 when one was refused or unanswered, 2 on bad input.
 """
 
 from __future__ import annotations

@@ -1,19 +1,10 @@
 """`./satmd set KEY=VALUE ...`: change controller parameters online over LCM.
 
-Publishes one satmd.ctrl_params message (msgs/ctrl_params.lcm) on SATMD_PARAMS with the
-mask of the fields given, this tool's sender id (--sender, $SATMD_SENDER, default 1) and a
-random request id, then waits for the controller's answer to each field (ctrl_config_ack
-on SATMD_CONFIG_ACK, op OP_PARAMS) matching both, and reports which fields it accepted or
-why it refused them (writes disabled, another sender authorised, out of range,
-superseded). Anything else on the bus (another tool's answers, a ctrl_status, forged or
-not) is ignored. Keys, units and ranges are the controller's parameter table
-(satmd_tools.params.paramtable): its online parameters, by key or alias.
-
-    satmd set w_per_s=115             # DaVBG weight, 1/s (alias: w=115)
-    satmd set law=dbg cmd_on_V=8.5    # law: passive|dbg|vbg|davbg (or its number); volts
-    satmd set w=-3 --no-check         # send anyway: the controller rejects and says why
-    satmd set w=30 --sender 2         # as sender 2 (satmd-ctrl --allow-writes 2)
-
+Publishes one satmd.ctrl_params on SATMD_PARAMS with the mask of the fields given, this
+tool's sender id (--sender, $SATMD_SENDER, default 1) and a random request id, then waits
+for the controller's answer to each field (ctrl_config_ack, op OP_PARAMS) echoing both and
+reports which it accepted or why it refused them; anything else on the bus is ignored.
+Keys, units and ranges: the controller's online parameters (satmd_tools.params.paramtable).
 Exit 0 when every field was accepted, 1 when one was refused or unanswered, 2 on bad input.
 """
 
