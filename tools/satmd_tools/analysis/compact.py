@@ -1,18 +1,8 @@
-"""run-all --compact (what `make run` uses): out/ small enough to keep and share.
-
-A full run-all over LCM leaves ~450 MB: per model its LCM log (37-51 MB) and rig-emu's
-side copy of the series (<model>.npy, 25.6 MB). With --compact, after the analysis:
-
-  kept        indices.json, frm.png, every <model>.json (the run's metadata), and every
-              model's FRM curve as data, <model>.frm.csv (satmd_tools.analysis.curves, ~0.3 MB)
-  compressed  the logs of --keep-logs (default fw-davbg: the firmware over LCM) as
-              <model>.lcm.gz (gzip: ~58 % of the log); `./satmd analyze out/fw-davbg.lcm.gz`
-              reads it and gives the indices run-all printed, to the last digit;
-              `gunzip -k` gives the .lcm back for lcm-logplayer / lcm-spy
-  dropped     the other models' .lcm logs and every .npy (a reference model's run is
-              reproduced bit for bit by `./satmd eval --model M --transport lcm --keep DIR`)
-
-About 32 MB in all (tests/python/test_compact_out.py).
+"""run-all --compact (what `make run` uses): out/ small enough to keep and share (~32 MB
+instead of ~450 MB). Kept: indices.json, frm.png, every <model>.json and each model's FRM
+curve as <model>.frm.csv; the logs of --keep-logs (default fw-davbg) gzipped as
+<model>.lcm.gz (`./satmd analyze` reads it, to the last digit); the other logs and every
+.npy dropped (`./satmd eval --model M --transport lcm --keep DIR` reproduces them).
 """
 
 from __future__ import annotations

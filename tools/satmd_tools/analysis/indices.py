@@ -1,19 +1,13 @@
 """The indices of one run, from its columns and its rig-emu JSON: the one definition that
-`./satmd eval`, the Python API (satmd_tools.api), the persistent worker
-(satmd_tools.run.fastpath) and the studies share.
+`./satmd eval`, the Python API, the persistent worker and the studies share.
 
     summarise(cols, meta, band=frm.DEFAULT_BAND, analysis_rate_hz=None) -> dict
 
-I1, I2, r_peak (frm.analyse: docs/physics.md, indices) only where the excitation covers the
-band (a sweep, a broadband random force or file; satmd_tools.analysis.excited): otherwise the three are
-absent and indices_reason says why (a stepped sine adds Hs_max, Hs_r); x_rms_m, x_peak_m
-(primary displacement: RMS about its mean, largest |x|), a_rms_mps2, a_peak_mps2 (primary
-acceleration from the equation of motion, when the columns and plant constants are there):
-over the whole run for a sweep or a file, over the steady part for a stationary force (from
-steady_from_s on, excited.steady_mask), with x_rms_se_rel (the relative standard error of
-x_rms_m from 20 batch means) for a random force; wall_s, sim_s (the emulator loop's),
-damper_power_W, on_fraction, and the run's fail-safe steps and dead-channel samples
-(failsafe_steps, accel_dead) from its counters.
+I1, I2, r_peak only where the excitation covers the band (satmd_tools.analysis.excited;
+otherwise indices_reason says why); the RMS and peak of the primary's displacement and
+acceleration (over the steady part for a stationary force, x_rms_se_rel for a random one);
+wall_s, sim_s, damper_power_W, on_fraction, failsafe_steps, accel_dead. The keys:
+tools/README.md (`analysis/indices.py`).
 """
 
 from __future__ import annotations

@@ -1,22 +1,13 @@
 """Reading an lcm-logger log of a run into RunData (`./satmd analyze LOG.lcm`).
 
-Uses lcm.EventLog and the Python types lcm-gen generates from msgs/*.lcm into
-build/msgs/python (or $SATMD_LCMTYPES_PY). Messages are recognised by their type
-fingerprint, not by channel name, so a log recorded under other channel names still reads.
-
-What a log must hold (msgs/rig_truth.lcm, msgs/run_info.lcm):
-  rig_truth  batches of the true states at the analysis rate, indexed by first_index;
-  run_info   model, k_Npm, rates, params_json, counters_json (the final one preferred).
-ctrl_status, if present, gives the controller's own counters (the newest message).
-
-The file is read by eventlog (every record's lengths checked against the file; liblcm's
-reader crashes on a corrupt one). Every field the analysis uses is type- and range-checked
-(logcheck). Batches are put in
-sample order (truthseries); repeated batches are dropped, batches overlapping others with
-other values are dropped (the log is then incomplete), and gaps in the sample index are
-filled by linear interpolation, each counted in meta["log"]. Gaps longer than
-MAX_INTERP_GAP_SAMPLES cannot be reconstructed (a sweep's frequency passes by during them):
-such a log is refused unless allow_gaps, and then the result carries a warning.
+With the Python types lcm-gen generates into build/msgs/python (or $SATMD_LCMTYPES_PY);
+messages are recognised by their type fingerprint, not by channel name. A log must hold
+rig_truth (batches of the true states, indexed by first_index) and run_info (the final one
+preferred); ctrl_status, if present, gives the controller's counters. The file is read by
+eventlog (every length checked), every field used is checked (logcheck), the batches put
+in sample order (truthseries) with repeats and conflicting overlaps dropped, and gaps up
+to MAX_INTERP_GAP_SAMPLES interpolated, each counted in meta["log"]; a longer gap refuses
+the log unless allow_gaps (then with a warning).
 """
 
 from __future__ import annotations

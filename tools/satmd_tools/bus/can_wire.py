@@ -1,18 +1,11 @@
 """msgs/satmd.dbc read in Python: every message and signal, the E2E Profile 2 protection,
-and the codec of the operator frames OP_PARAM, OP_CONFIG and the controller's answers
-CTRL_PARAM_ACK, CTRL_CONFIG_ACK, CTRL_PARAM_CHANGE.
+and the codec of the operator frames and the controller's answers.
 
-The DBC is the wire's one description. This module reads it when a tool loads it
-(`load_db`): identifiers, DLC, E2E Data ID bases, cycle times, every signal's place
-(start bit, length, sign, float), scale, offset, range and value table, and the parameter
-table of OP_CONFIG's comment (index, key, alias, unit, range). Frames are packed and
-unpacked by those signals (`Db.pack`, `Db.unpack`): no layout is written here. The C
-codec's tables are generated from the same reading at build time (satmd_tools.bus.gen_wire ->
-satmd/can_wire_db.h); tests/python/test_can_codec.py and test_can_config_frames.py check
-both against cantools.
-
-Standard library only (no numpy, no cantools), so `./satmd config --can` runs where only
-python3 is (the VM guest), from the source tree, without a build.
+The DBC is the wire's one description: `load_db` reads identifiers, DLC, E2E Data ID bases,
+cycle times, every signal's place, scale, range and value table, and the parameter table
+of OP_CONFIG's comment; frames are packed and unpacked by those signals (`Db.pack`,
+`Db.unpack`). The C codec's tables are generated from the same reading (gen_wire). Standard
+library only, so `./satmd config --can` runs where only python3 is (the VM guest).
 """
 
 from __future__ import annotations

@@ -2,16 +2,11 @@
 
     python3 tools/satmd_tools/bus/gen_wire.py msgs/satmd.dbc OUT/satmd/can_wire_db.h
 
-Run by the build (firmware/wire/CMakeLists.txt for the host, mk/arm.mk for the Cortex-M
-images) whenever the DBC or this file changes; the output is not committed. It holds the
-identifiers and DLC, the message and counter enums, the database rows (name, E2E Data ID
-base, cycle time), the C payload structs (a field per signal; PAYLOADS names each message's
-type and union member) and, per signal, its place and scaling as constants, so that
-firmware/wire/src/can_codec.c packs with literals and compiles to the same instructions
-as a hand-written table. The DBC is read by satmd_tools.bus.can_wire, the Python codec's own
-reader; a DBC the C codec cannot pack (a signal neither whole bytes on a byte boundary nor
-a 4-bit field on a nibble, a scale that is not 1/N, a DLC other than 8) is refused with a
-one-line error naming the signal.
+Run by the build (firmware/wire/CMakeLists.txt, mk/arm.mk) whenever the DBC or this file
+changes; not committed. Identifiers, DLC, enums, database rows, the payload structs and
+per signal its place and scaling as constants, so that can_codec.c packs with literals. A
+DBC the C codec cannot pack (a signal neither whole bytes on a byte boundary nor a nibble,
+a scale that is not 1/N, a DLC other than 8) is refused with a one-line error.
 """
 
 from __future__ import annotations

@@ -1,19 +1,14 @@
 """The closed loop's three processes, started and torn down in one place: satmd-logger,
-satmd-ctrl and rig-emu (lcm_run over LCM, live_can over SocketCAN; soak starts its own
-controller and rig with the same pieces).
+satmd-ctrl and rig-emu (lcm_run over LCM, live_can over SocketCAN).
 
     ran = run_three(logger_argv, ctrl_argv, rig_argv, what="over CAN")
-    ran.doc          rig-emu's run JSON (its last stdout line)
-    ran.ctrl_err     satmd-ctrl's stderr, ran.ctrl_out its stdout ("" unless asked for)
+    ran.doc, ran.ctrl_err, ran.ctrl_out    rig-emu's run JSON; satmd-ctrl's stderr, stdout
 
-Start order: logger, controller, 0.3 s for both to be on the bus (rig-emu waits for the
-controller itself), then the rig. The children's stdout and stderr go to files, never to
-a pipe read only at the end (a full pipe blocks its writer: a controller blocked on stderr
-stops answering); only rig-emu's, which ends when it does, is a pipe. Every child gets
-PR_SET_PDEATHSIG, so none outlives an interrupted launcher. Teardown, whatever happened:
-rig and controller SIGTERM, 0.3 s for the last messages to reach the logger, the logger
-SIGINT; each one SIGKILLed after 5 s, and waited for: when run_three returns or raises,
-no child of it runs.
+Start order: logger, controller, 0.3 s, the rig. The children write to files, never to a
+pipe read only at the end (a controller blocked on a full stderr pipe stops answering);
+only rig-emu's stdout is a pipe. Every child gets PR_SET_PDEATHSIG. Teardown, whatever
+happened: rig and controller SIGTERM, 0.3 s for the last messages, the logger SIGINT, each
+SIGKILLed after 5 s and waited for: when run_three returns or raises, no child of it runs.
 """
 
 from __future__ import annotations

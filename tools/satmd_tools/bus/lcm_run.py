@@ -1,17 +1,13 @@
-"""One closed loop over LCM: a logger, satmd-ctrl and rig-emu as three processes.
-
-Run inside a private network namespace (satmd_tools.bus.lcm_netns); `run_loop()` re-enters
-one by itself when called outside. The controller is configured from the model exactly
-as the emulator's in-process link configures the core (`rig-emu ctl-config`), the log of
-everything on the bus is written in lcm-logger's format by satmd-logger (lcm-logger itself
-drops messages under load: its dispatch queue holds 30) to OUT/<model>.lcm beside
-rig-emu's OUT/<model>.npy/.json.
+"""One closed loop over LCM: satmd-logger, satmd-ctrl and rig-emu as three processes, in a
+private network namespace (`run_loop()` enters one itself). The controller is configured
+from the model as the in-process link configures the core (`rig-emu ctl-config`); the bus
+is logged by satmd-logger (lcm-logger drops messages under load) to OUT/<model>.lcm.
 
     python -m satmd_tools.bus.lcm_run --model fw-davbg --out out [--set K=V]... [--realtime]
            [--ctrl-arg ARG]... [--rig-arg ARG]... [--at-set SECONDS KEY=VALUE[,KEY=VALUE]]
 
-The last stdout line is one JSON object: rig-emu's run JSON plus "log", "controller"
-(satmd-ctrl's exit summary) and "actions" (the online changes made and their answers).
+The last stdout line is rig-emu's run JSON plus "log", "controller" (satmd-ctrl's exit
+summary) and "actions" (the online changes made and their answers).
 """
 
 from __future__ import annotations

@@ -1,26 +1,14 @@
 """`./satmd live` / `make live`: a real-time loop to tune by hand, in one named private
-network namespace that the other commands join by themselves.
+network namespace that the other commands join by themselves (README.md, "Over LCM").
 
-    ./satmd live [--model fw-davbg] [--freq 24] [--duration 600] [--spy auto|on|off]
-                 [--set KEY=VALUE ...] [--out DIR] [--can IFACE]
-    ./satmd live --stop
-
-The loop is rig-emu in real time against satmd-ctrl's fixed-rate loop over LCM, with
-satmd-logger recording it (satmd_tools.bus.lcm_run), excited by a fixed sine (--freq) so that a
-parameter change shows as a change of the steady RMS. It runs in the network namespace
-`satmd-live` ($SATMD_LIVE_NS): lo only, multicast on lo, nothing routed
-(satmd_tools.bus.lcm_netns). While it exists, `./satmd set`, `./satmd analyze --follow` and
-`./satmd log` started from any terminal re-run themselves inside it (join()); without a live
-loop and outside a namespace they refuse rather than multicast on the host's network.
-lcm-spy opens beside the loop when a display is there ($DISPLAY; on a machine without one,
-run the command under `xvfb-run -a`).
-
-With --can IFACE the loop runs over SocketCAN instead (satmd_tools.live.live_can: rig-emu
---can-realtime against satmd-ctrl --can, the rig's run_info / rig_truth still on the
-namespace's LCM for analyze --follow and the logger). IFACE (vcan0, or an adapter's can0) is
-moved into the namespace for the loop's lifetime and back afterwards, so CAN tools from
-another terminal reach it through `ip netns exec satmd-live ...`; `./satmd set --can IFACE`
-joins by itself (join_can()).
+rig-emu in real time against satmd-ctrl's fixed-rate loop over LCM, recorded by
+satmd-logger (satmd_tools.bus.lcm_run), excited by a fixed sine (--freq) so that a
+parameter change shows as a change of the steady RMS; or, with --can IFACE, over SocketCAN
+(satmd_tools.live.live_can), IFACE moved into the namespace for the loop's lifetime. The
+namespace is `satmd-live` ($SATMD_LIVE_NS): lo only, multicast on lo, nothing routed. While
+it exists, `./satmd set`, `analyze --follow` and `log` re-run themselves inside it (join(),
+join_can()); without one, outside a namespace, they refuse rather than multicast on the
+host's network. lcm-spy opens beside the loop when there is a display.
 """
 
 from __future__ import annotations

@@ -3,15 +3,10 @@
     python -m satmd_tools.live.live_can --iface vcan0 --model fw-davbg --out DIR [--set K=V]...
            [--ctrl-arg ARG]...
 
-rig-emu in real time on IFACE (--can-realtime) against satmd-ctrl --can IFACE stepping on
-each RIG_SYNC (--mode lockstep --rt on: the configuration whose real-time run equals its
-lockstep run in `make test-vcan`), and satmd-logger on the namespace's LCM: the rig also
-publishes its run_info and rig_truth there (--can-lcm), so `./satmd analyze --follow` and
-`./satmd log` see a CAN loop as they see an LCM one. Online changes go over the bus
-(`./satmd set --can IFACE`, or OP_PARAM frames from any CAN tool); the controller's status
-and counters are CTRL_STATUS / CTRL_COUNTERS on IFACE. satmd_tools.live moves IFACE into the
-namespace before and back after. The last stdout line is rig-emu's run JSON plus "log" and
-"controller" (satmd-ctrl's exit summary).
+rig-emu --can-realtime on IFACE against satmd-ctrl --can IFACE (--mode lockstep --rt on),
+and satmd-logger on the namespace's LCM, where the rig also publishes run_info and
+rig_truth (--can-lcm) for `analyze --follow` and `log`. The last stdout line is rig-emu's
+run JSON plus "log" and "controller" (satmd-ctrl's exit summary).
 """
 
 from __future__ import annotations

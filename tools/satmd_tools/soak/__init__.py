@@ -1,14 +1,10 @@
 """`make soak`: the loop over LCM for a long time with injected faults; the books must balance.
 
 Phase A: SOAK_SIM_S (default 3600) s of rig time in lockstep; phase B: SOAK_RT_S (default
-600) s in real time at 500 Hz. Both run fw-davbg under a band-limited random force, rig-emu
-and satmd-ctrl on two LCM URLs with the fault relay (soak_relay) between them, applying a
-seeded plan (soak_plan) and restarting satmd-ctrl (SIGTERM, a fresh process) every few
-minutes; each new satmd-ctrl's traffic reaches the rig from a new socket (another port, as
-a new process's would), and a stray ctrl_status sender (another socket and session) speaks
-every STRAY_EVERY_S s and at each restart. Every SOAK_RSS_S s the relay samples VmRSS of rig-emu and satmd-ctrl. Afterwards
-soak_books checks RSS, the books (frames sent = processed + refused + dropped per reason,
-commands likewise) and every injected fault class against the telemetry counters.
+600) s in real time at 500 Hz; fw-davbg under a band-limited random force, rig-emu and
+satmd-ctrl on two LCM URLs with the fault relay (soak_relay) between them applying a seeded
+plan (soak_plan), satmd-ctrl restarted every few minutes, a stray ctrl_status sender, VmRSS
+sampled. soak_books then checks RSS, the books and every injected fault class.
 
     python -m satmd_tools.soak [--sim-s S] [--rt-s S] [--seed N] [--out DIR] [--phase A|B]
 
