@@ -2,11 +2,9 @@
 
     from satmd_tools._lazy import numpy as np
 
-`np` is a stand-in whose first attribute access imports numpy (about 0.13 s idle, 0.25 s
-on a loaded machine) and then holds numpy's names itself, so later `np.x` are plain
-lookups. A command that never touches an array (`./satmd set`, `./satmd sweep` on the
-worker's own analysis, `--help`) does not pay for numpy. tests/python/test_cli_startup.py
-holds it.
+`np`'s first attribute access imports numpy (0.13-0.25 s) and then holds numpy's names
+itself. A command that never touches an array (`./satmd set`, `sweep` on the worker's own
+analysis, `--help`) does not pay for it (tests/python/test_cli_startup.py).
 """
 
 from __future__ import annotations

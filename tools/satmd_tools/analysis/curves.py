@@ -4,11 +4,9 @@
     c.to_frame()                            # DataFrame: model, r, f_hz, H, coherence
     write([c1, c2], "curves.csv")           # .csv (pgfplots, spreadsheets) or .parquet
 
-The curve is what frm.analyse estimates (docs/physics.md, indices): r = f / f_primary,
-H = |H1| k (the primary's displacement amplitude over the static F0/k), the Welch H1
-coherence per bin (NaN where the force spectrum is zero), at every bin from 0 to the
-Nyquist rate of the analysis. I1, I2 and their band ride along as attributes (frame.attrs
-and, in a CSV, '#' comment lines before the header: pandas.read_csv(path, comment="#")).
+The curve is frm.analyse's, at every bin up to the analysis's Nyquist rate, with the Welch
+coherence (NaN where the force has no power); I1, I2 and their band ride along (frame.attrs;
+in a CSV '#' lines before the header: pandas.read_csv(path, comment="#")).
 """
 
 from __future__ import annotations

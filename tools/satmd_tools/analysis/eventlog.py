@@ -1,12 +1,10 @@
 """Reading an lcm-logger file without liblcm's reader (which crashes on a corrupt length).
 
-The format: a sequence of records, each
-  sync word 0xEDA1DA01, event number int64, timestamp int64 [us], channel length int32,
-  data length int32 (all big-endian), the channel name, the data.
-Every length is checked against the file before it is used: a record whose lengths do not
-fit, or that is not followed by another record (or the end), is corrupt; reading resumes at
-the next sync word and the bytes skipped are counted. A last record cut short ends the log
-(counted as truncated). Memory: the file once, plus the payloads handed out.
+A record: sync word 0xEDA1DA01, event number int64, timestamp int64 [us], channel length
+int32, data length int32 (big-endian), the channel name, the data. Every length is checked
+against the file first: a record that does not fit, or that another record (or the end)
+does not follow, is corrupt; reading resumes at the next sync word, the bytes skipped
+counted. A last record cut short ends the log (counted as truncated).
 """
 
 from __future__ import annotations

@@ -4,14 +4,10 @@ of a run whose force is stationary, and the steady response of a stepped sine.
     judge(cols, meta, analysis, band, rate_hz) -> dict
     steady_mask(n_rows, rate_hz, params) -> (mask, from_s) or None (a sweep)
 
-The FRM indices need the force to excite the whole index band: a sweep does (chirp, either
-direction; an unbalance running up or down); a random force or a force file only when its
-excited band covers the whole index band. Everything else (a sine, two tones, steps, an
-unbalance at a steady speed or in dwell steps, a narrow random force) has no I1/I2: they are
-NaN here, absent from `eval --json`, and `note` (`indices_reason`) says why; the RMS figures
-over the steady part are the result. A stepped sine (kind steps, or an unbalance in steps)
-also lists per dwell the steady amplitude ratio H = |x| k / F0 at r = f / f0' over the
-dwell's second half (`steps`); Hs_max is the largest.
+The FRM indices need a force that excites the whole index band: a sweep, or a random force
+or force file whose band covers it. Otherwise I1/I2 are NaN (absent from `eval --json`),
+`note` (`indices_reason`) says why and the RMS over the steady part is the result; a
+stepped sine also lists per dwell H = |x| k / F0 over its second half (`steps`, Hs_max).
 """
 
 from __future__ import annotations

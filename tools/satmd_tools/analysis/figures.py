@@ -4,13 +4,10 @@ file formats, and legends and labels that do not sit on the data.
     with figures.style():                       # the project style (serif, 8-9 pt, thin lines)
         fig, ax = plt.subplots()
     ax.set_xlabel(figures.param_label("tmd.beta"))   # 'tuning ratio β'
-    figures.save(fig, "out/x.pdf")                   # the format from the extension
-    plot.frm_figure([r1.frm, r2.frm], "frm.pdf")     # the thesis-style FRM comparison
+    figures.save(fig, "out/x.pdf")                   # pdf, svg or png (300 dpi), by extension
 
-Formats: pdf and svg (vector, the default for reports) or png (300 dpi). Labels: the name
-is rig-emu's parameter help text up to its first ';' or ':' (`./satmd params`), the symbol the
-one the thesis and docs/physics.md use (SYMBOLS; the key's last part otherwise), the unit
-from the table, as "name symbol [unit]".
+A label is "name symbol [unit]": rig-emu's help text up to its first ';' or ':', the symbol
+of the thesis and docs/physics.md (SYMBOLS; else the key's last part), the table's unit.
 """
 
 from __future__ import annotations

@@ -1,17 +1,11 @@
-"""Frequency response magnitude (FRM) and the performance indices I1 / I2.
+"""Frequency response magnitude (FRM) and the performance indices I1 / I2 (docs/physics.md,
+indices): a Welch H1 estimate (8192-point segments, Hann, 75 % overlap) of the primary's
+displacement over the static F0/k against r = f / f_primary, then I1 = max H and
+I2 = integral H dr over the band (default 0.5 <= r <= 1.5).
 
-docs/physics.md, indices: the primary displacement amplitude normalised by the static
-displacement F0/k, against r = f / f_primary, from a Welch H1 estimate
-(H1 = S_fx / S_ff: cross spectrum force->displacement over the force auto-spectrum),
-8192-point segments, Hann window, 75 % overlap. Then
-
-    I1 = max H(r)        over the band (default 0.5 <= r <= 1.5)
-    I2 = integral H dr   over the same band (trapezoid rule)
-
-I1, a peak, depends on the rate the series is sampled at when fed to the fixed 8192-point
-estimate (the frequency resolution is rate/8192); the published numbers correspond to
-2-2.5 kHz. Everything here therefore reports the analysis rate it used, and `analyse`
-can resample a series to a chosen analysis rate first.
+I1, a peak, depends on the rate the series is sampled at (the bins are rate/8192 apart;
+the published numbers correspond to 2-2.5 kHz): everything here reports the analysis rate
+it used, and `analyse` can resample a series to a chosen rate first.
 """
 
 from __future__ import annotations

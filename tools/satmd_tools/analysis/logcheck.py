@@ -1,15 +1,11 @@
 """What a run's files must hold before their numbers are believed (`./satmd analyze`).
 
-Field checks: every value read from a log or an .npy/.json pair that the analysis uses is
-type- and range-checked; a bad one is a RunDataError naming the field, the value and what
-is allowed (never a traceback).
-
-Completeness: a run is complete when it has its start and end records, no sample is
-missing beyond what interpolation bridges (lcmlog.load refuses that unless
---allow-gaps), no batch overlaps another, its counters agree
-with its samples and the samples cover the whole sweep. `completeness(run)` lists what is
-wrong; `covered_band(run, band)` is the part of the index band the samples do excite
-(`./satmd analyze --allow-partial` reports that band only).
+Every value the analysis reads from a log or an .npy/.json pair is type- and range-checked:
+a bad one is a RunDataError naming the field, the value and what is allowed. A run is
+complete when it has its start and end records, no sample missing beyond what interpolation
+bridges, no overlapping batch, counters that agree with its samples and samples over the
+whole sweep: `completeness(run)` lists what is wrong; `covered_band(run, band)` is the part
+of the index band the samples excite (`./satmd analyze --allow-partial`).
 """
 
 from __future__ import annotations

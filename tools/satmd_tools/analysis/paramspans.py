@@ -1,17 +1,11 @@
 """The controller's parameters in force over a run, span by span (`./satmd analyze`).
 
-A controller announces every accepted change on SATMD_PARAM_CHANGE (ctrl_param_change:
-key, old and new value, who asked) and the logger records it. A run is split at the
-changes into spans; each span names the keys that changed at its start (old -> new), the
-controller's parameters in force (its first ctrl_status, then every change: the
-controller's own values, not the rig's `controller.*` params of run_info), the RMS and
-peak of the primary's response over the span, and the indices I1 / I2 only when the
-span's samples cover the whole index band of a sweep.
-
-A change is placed at the end of the last rig_truth batch logged before it: the
-controller takes a change between two steps and announces it before its next command, so
-the new value acts from within the next batch (the settling time skipped for the steady
-RMS covers the rest).
+A run is split at the changes the controller announced on SATMD_PARAM_CHANGE; each span
+names the keys that changed at its start (old -> new), the controller's own parameters in
+force (its first ctrl_status, then every change), the RMS and peak of the primary's
+response, and I1 / I2 only when its samples cover the whole index band of a sweep. A change
+is placed at the end of the last rig_truth batch logged before it (the controller applies
+it between two steps, so the new value acts from within the next batch).
 """
 
 from __future__ import annotations

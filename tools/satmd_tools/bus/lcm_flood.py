@@ -3,14 +3,11 @@
     python -m satmd_tools.bus.lcm_flood OUT_DIR [SECONDS] [RATE]   (inside a private namespace)
     run_flood(out_dir, seconds, rate) -> dict                   (enters one itself)
 
-Runs the fw-davbg loop over LCM in real time (rig-emu --realtime, satmd-ctrl fixed rate,
-500 Hz) twice in this process: once quiet, once while a flooder publishes RATE requests
-per second (default 5000) from sender ids -1 .. 15 in turn: configuration reads, refused
-configuration writes and refused LOADs (writes are off; --config-file given), and refused
-ctrl_params. Prints one JSON object: for each run the loop's figures (overruns, jitter
-p99 / max, fail-safe steps, steps without a controller, controller losses: the rig's
-and the controller's own counts) and, for the flood, requests sent, answers seen, the
-controller's counts of requests over their sender's rate and dropped with a full queue.
+The fw-davbg loop over LCM in real time (500 Hz fixed rate), once quiet, once while RATE
+requests a second (default 5000) come from sender ids -1 .. 15 in turn (reads, refused
+writes, refused LOADs and ctrl_params). Prints one JSON object: each run's loop figures
+(overruns, jitter, fail-safe steps, controller losses) and the flood's requests sent,
+answers seen and the controller's counts of requests over their rate or dropped.
 """
 
 from __future__ import annotations

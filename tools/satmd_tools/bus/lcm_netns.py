@@ -1,13 +1,11 @@
-"""Private network namespaces for LCM: no packet leaves loopback.
-
-LCM's udpm provider multicasts; between two processes it needs a network. Every satmd
-run and test puts its processes in a fresh namespace (`unshare -n`) whose only
-interface is lo with multicast on and a route for 224.0.0.0/4, and uses URL (ttl=0).
+"""Private network namespaces for LCM: no packet leaves loopback. Every satmd run and test
+puts its processes in a fresh namespace (`unshare -n`) whose only interface is lo, with
+multicast on and a route for 224.0.0.0/4, and uses URL (ttl=0).
 
     python -m satmd_tools.bus.lcm_netns -- CMD [ARG...]    # run CMD inside a fresh namespace
 
-`available()` says whether this machine lets us create one (root or CAP_SYS_ADMIN); callers
-fall back to the in-process memq:// provider or an in-process run when it does not.
+`available()`: whether one can be made here (root or CAP_SYS_ADMIN); else callers fall back
+to memq:// or an in-process run.
 """
 
 from __future__ import annotations

@@ -1,14 +1,9 @@
 """The "lcm" runner of run-all / eval: every model leaves OUT/<model>.lcm, analysed from it.
-
-* Sampled controllers (fw-davbg: the firmware at its loop rate) run as two processes over
-  LCM in lockstep, satmd-ctrl against rig-emu, in a private network namespace, logged
-  by lcm-logger (satmd_tools.bus.lcm_run).
-* The thesis reference models evaluate their controller at every integration step (the
-  continuous-control idealisation): that cannot be a separate process, so rig-emu runs
-  them in process and writes the same log itself (`rig-emu run --lcm-log`); run_info's
-  transport says "inproc".
-* Without a namespace (no privilege for `unshare -n`), sampled models fall back to the
-  in-process run with a log too, and the result says why (meta["lcm_fallback"]).
+Sampled controllers (fw-davbg) run as satmd-ctrl against rig-emu over LCM in lockstep in a
+private namespace (satmd_tools.bus.lcm_run). The thesis reference models evaluate their
+controller at every integration step, which cannot be another process: rig-emu runs them
+in process and writes the same log (`rig-emu run --lcm-log`; run_info's transport says
+"inproc"), as it does for a sampled model where no namespace can be made (meta["lcm_fallback"]).
 """
 
 from __future__ import annotations

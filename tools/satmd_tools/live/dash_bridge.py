@@ -1,21 +1,11 @@
 """The dashboard's bridge: runs inside the live loop's namespace, talks to the loop over its
-LCM (and CAN, for a `live --can` loop), and to the dashboard's web server over its own
-stdin / stdout, one JSON object per line (satmd_tools.live.dashboard starts it with `ip netns
-exec`; nothing of the namespace's multicast leaves it, and the web server outside binds
-127.0.0.1 only).
+LCM (and CAN, for a `live --can` loop) and to the dashboard's web server over its own
+stdin / stdout, one JSON object per line (the events and commands: docs/interfaces.md,
+`./satmd dashboard`). satmd_tools.live.dashboard starts it with `ip netns exec`; nothing
+of the namespace's multicast leaves it.
 
     python -m satmd_tools.live.dash_bridge [--can IFACE] [--sender ID] [--span S]
 
-Out (stdout), at most every 50 ms:
-    {"ev": "samples", "t": [...], "x_um": [...], "a_mps2": [...], "cmd_V": [...], "on_pct": [...]}
-    {"ev": "status", ...ctrl_status: law, w_per_s, auto_f_hz, auto_w_per_s, counters}
-    {"ev": "span", ...the figures `analyze --follow` prints for one span}
-    {"ev": "spectrum", "f_hz": [...], "x_asd": [...], "frm_f_hz": [...], "frm": [...]}
-    {"ev": "change", key, old, new, sender, request_id, step, source}
-    {"ev": "ack", "cmd": id, ...the controller's answer (lcm_config.ack_dict), "ms": latency}
-    {"ev": "config", "entries": [{key, value, unit, ...}], "pending": bool, "ms": ...}
-In (stdin): {"cmd": id, "op": "get"|"set"|"save"|"load"|"defaults"|"reinit"|"rearm",
-             "key": KEY, "value": V} ("get" without a key: the whole table).
 Requests are sent as the authorised sender (--sender, $SATMD_SENDER or 1), one at a time,
 from a worker thread: the telemetry never waits for an answer. The telemetry is in
 dash_telemetry, the requests in dash_requests; here the process: its output, its loop.

@@ -1,15 +1,12 @@
 """The dashboard measured in a real browser: Debian's chromium, headless, driven by selenium
-through chromium-driver. Used by tests/lcm/test_dashboard.py, the VM's CAN step
-(tests/can/vcan_dashboard.py, on the host against the page served in the guest) and `make
-bench` (satmd_tools.bench.bench_dashboard).
+through chromium-driver (tests/lcm/test_dashboard.py, tests/can/vcan_dashboard.py, bench).
 
     with browser() as d:
         m = open_page(d, url)              # page load to the first plot update
         r = rates(d, 3.0)                  # plot updates, server frames, a timer's ticks /s
         a = set_value(d, "w_per_s", 15)    # the controller's answer as the page shows it
 
-Every time is on the page's own clock (performance.now()) where the page measures it;
-selenium's polling only waits for it.
+Times are on the page's own clock (performance.now()); selenium's polling only waits.
 """
 
 from __future__ import annotations

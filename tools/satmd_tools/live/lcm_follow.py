@@ -1,14 +1,10 @@
 """`./satmd analyze --follow`: the live loop's response, span by span, from the bus.
 
-Subscribes to SATMD_TRUTH (rig_truth batches: the rig's true states at the analysis rate),
-SATMD_STATUS (the controller's law and w) and SATMD_PARAM_CHANGE (every change the
-controller accepted), and prints one line per span of rig time: the excitation frequency,
-the RMS (about the mean) and peak of the primary displacement, the RMS of the primary
-acceleration (the derivative of the velocity column), the fraction of samples with the
-damper commanded above 5 V, and the law and w in force at the span's end. A change ends the
-current span early (the next starts with it: "changed", old -> new, who asked) and is
-printed when it arrives. --json prints each span as a JSON object instead. Joins the live
-loop's namespace by itself (satmd_tools.live.join).
+From SATMD_TRUTH, SATMD_STATUS and SATMD_PARAM_CHANGE, one line per span of rig time: the
+excitation frequency, the RMS and peak of the primary displacement, the RMS of its
+acceleration, the share of samples commanded above 5 V, the law and w in force. A change
+ends the span early (the next starts with it: "changed", old -> new, who asked); --json
+prints each span as a JSON object. Joins the live loop's namespace by itself.
 """
 
 from __future__ import annotations

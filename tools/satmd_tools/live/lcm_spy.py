@@ -3,11 +3,9 @@
     python -m satmd_tools.live.lcm_spy [--jar build/satmd-lcmtypes.jar] [--demo MODEL | --no-demo]
                                   [--duration S] [--screenshot PNG --after S]
 
-Inside a fresh private network namespace: lcm-spy (java, -Djava.net.preferIPv4Stack=true,
-our jar beside lcm.jar on the classpath, so every SATMD_* channel decodes with named
-fields) and, unless --no-demo, a real-time loop of MODEL (rig-emu --realtime against
-satmd-ctrl's 500 Hz timerfd loop) to watch. Closing the spy window ends the demo. --screenshot grabs
-the X display after S seconds (used under Xvfb to check the spy once) and exits.
+In a fresh private namespace: lcm-spy with our jar on its classpath (every SATMD_* channel
+decodes) and, unless --no-demo, a real-time loop of MODEL to watch; closing the window ends
+it. --screenshot grabs the X display after S seconds (under Xvfb) and exits.
 """
 
 from __future__ import annotations

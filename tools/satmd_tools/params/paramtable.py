@@ -1,9 +1,6 @@
-"""The controller's parameter table, read from the program that holds it.
-
-The firmware core has one descriptor table of every controller parameter (key, alias,
-unit, type, default, range, whether it may change online and its online id). The tools
-do not retype it: they ask `satmd-ctrl --print-config --json` (or, without satmd-ctrl,
-`rig-emu ctl-config --model fw-davbg --json`, which prints the same table) and cache the answer.
+"""The controller's parameter table, read from the program that holds it: `satmd-ctrl
+--print-config --json` (or `rig-emu ctl-config --model fw-davbg --json`, the same table),
+asked once and cached; the tools do not retype it (docs/parameters.md).
 
     params()          [Param, ...] in table order
     param(name)       the Param named by its key or its alias

@@ -1,10 +1,7 @@
-"""The soak's fault plan: which datagram of which direction gets which fault, seeded.
-
-A plan is fixed before the run from (seed, frames in the run, rates): every fault is an
-event at one sensor frame sequence number (direction "sensor": the rig's frame with that
-seq; direction "cmd": the controller's command answering it), events at least SPACING
-frames apart so no two interact, none in the warm-up or near the end. Controller restarts
-take three slots (the loop is down for up to ~150 ms after one).
+"""The soak's fault plan, seeded and fixed before the run: every fault an event at one sensor
+frame sequence number (direction "sensor": the rig's frame; "cmd": the command answering
+it), at least SPACING frames apart, none in the warm-up or near the end; a controller
+restart takes three slots (the loop is down for up to ~150 ms).
 
     plan = make_plan(seed=1, n_frames=1_800_000, hours=1.0)
     plan.sensor[seq] -> ("loss" | "burst" | "dup" | ..., parameter)
