@@ -12,6 +12,7 @@ from conftest import ROOT, last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep
 
 from satmd_tools.analysis import frm, lcmlog, rundata
+import log_writer
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,7 @@ def types_ok():
 
 def test_log_roundtrip_matches_series(tmp_path, sdof_run, types_ok):
     log = str(tmp_path / "sdof.lcm")
-    lcmlog.write_run(log, sdof_run)
+    log_writer.write_run(log, sdof_run)
     back = lcmlog.load(log)
     np.testing.assert_array_equal(back["x_m"], sdof_run["x_m"])
     assert back.model == "sdof-lcm" and back.k_Npm == sdof_run.k_Npm
@@ -52,7 +53,7 @@ def test_log_roundtrip_matches_series(tmp_path, sdof_run, types_ok):
 
 def test_log_with_loss_duplicates_and_foreign_events(tmp_path, sdof_run, types_ok):
     log = str(tmp_path / "lossy.lcm")
-    lcmlog.write_run(log, sdof_run, drop_batches={100, 3000, 3001}, repeat_batches={7, 42})
+    log_writer.write_run(log, sdof_run, drop_batches={100, 3000, 3001}, repeat_batches={7, 42})
     # a foreign event (unknown fingerprint): EventLog cannot append, so concatenate a
     # second log file (lcm-logger logs are plain sequences of event records)
     junk = str(tmp_path / "junk.lcm")
@@ -75,7 +76,7 @@ def test_log_with_loss_duplicates_and_foreign_events(tmp_path, sdof_run, types_o
 
 def test_log_too_lossy_or_empty_is_a_clear_error(tmp_path, sdof_run, types_ok):
     log = str(tmp_path / "holes.lcm")
-    lcmlog.write_run(log, sdof_run, drop_batches=set(range(1000, 1600)))
+    log_writer.write_run(log, sdof_run, drop_batches=set(range(1000, 1600)))
     p = run_satmd("analyze", log)
     assert p.returncode == 2
     assert len(p.stderr.splitlines()) == 1, p.stderr
@@ -113,7 +114,7 @@ def test_log_rms_per_controller_setting(tmp_path, types_ok):
     log = str(tmp_path / "live.lcm")
     # status every 100 frames; w goes 5000 -> 115 with the frame ending at t = 20 s
     status = {b: (3, 5000.0 if b < 10000 else 115.0) for b in range(99, n // 4, 100)}
-    lcmlog.write_run(log, run, status=status)
+    log_writer.write_run(log, run, status=status)
     p = run_satmd("analyze", log, "--json", "--plot", "none")
     assert p.returncode == 0, p.stderr
     spans = last_json(p.stdout)["rms"]["spans"]
@@ -131,7 +132,7 @@ def test_vectorised_decode_equals_generated_decoder(tmp_path, sdof_run, types_ok
     # The reader views rig_truth payloads as numpy records (layout from the generated
     # class's metadata); it must agree with the generated decode() field by field.
     log = str(tmp_path / "v.lcm")
-    lcmlog.write_run(log, sdof_run, batch=5)
+    log_writer.write_run(log, sdof_run, batch=5)
     payloads = [ev.data for ev in lcm.EventLog(log, "r") if ev.channel == "SATMD_TRUTH"]
     cls = lcmlog.by_name(lcmlog.load_types(), "rig_truth")
     fast = lcmlog._decode_group_fast(cls, len(payloads[0]), payloads[:-1])

@@ -6,6 +6,7 @@ import pytest
 
 from satmd_tools.run import fastpath
 from satmd_tools.analysis import frm
+import log_writer
 
 F0_HZ = 23.0
 
@@ -57,7 +58,7 @@ def test_lcm_log_of_a_detuned_run_normalises_with_the_detuned_structure(rig_emu,
     run = rundata.RunData("ref-op", r["series"], 2000.0, meta["k_Npm"], meta["f_primary_hz"],
                           {"params": meta["params"]}, "mem")
     log = str(tmp_path / "d.lcm")
-    lcmlog.write_run(log, run)
+    log_writer.write_run(log, run)
     back = lcmlog.load(log)
     assert back.f_primary_hz == pytest.approx(F0_HZ * 1.04, rel=1e-12)
     assert back.k_Npm == meta["k_Npm"]

@@ -1,7 +1,7 @@
 """Broken and hostile run files given to `./satmd analyze`: never a clean number from a
 broken record, never a traceback, memory bounded by the file (each test injects one fault).
 
-The logs are written with lcmlog.write_run (a 40 s chirp 11 -> 35 Hz through a 23 Hz
+The logs are written with log_writer.write_run (a 40 s chirp 11 -> 35 Hz through a 23 Hz
 oscillator) and then cut, stripped or edited event by event."""
 
 import json
@@ -15,6 +15,7 @@ from conftest import last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep
 
 from satmd_tools.analysis import lcmlog, rundata
+import log_writer
 
 DUR = 40.0
 PARAMS = {"primary.mass": M_KG, "primary.freq_hz": FN_HZ, "excitation.kind": "chirp",
@@ -32,7 +33,7 @@ def sweep():
 @pytest.fixture(scope="module")
 def good_log(sweep, tmp_path_factory):
     log = str(tmp_path_factory.mktemp("logs") / "good.lcm")
-    lcmlog.write_run(log, sweep)
+    log_writer.write_run(log, sweep)
     return log
 
 
@@ -65,7 +66,7 @@ def _edit(good, path, kind, fn):
         r = fn(cls.decode(data))
         for m in (r if isinstance(r, list) else [] if r is None else [r]):
             # a writer's wrong value, not a corruption: sealed with its CRC as rig-emu would
-            out.append((ts, ch, lcmlog.seal(m) if hasattr(m, "crc32") else m.encode()))
+            out.append((ts, ch, log_writer.seal(m) if hasattr(m, "crc32") else m.encode()))
     return _write(path, out)
 
 
@@ -112,7 +113,7 @@ def test_rig_aborted_at_17_s(sweep, tmp_path):
     cut = rundata.RunData("sdof", {c: v[:n] for c, v in sweep.columns.items()}, 2000.0,
                           sweep.k_Npm, FN_HZ, {"params": dict(PARAMS)}, "synthetic")
     log = str(tmp_path / "aborted.lcm")
-    lcmlog.write_run(log, cut)
+    log_writer.write_run(log, cut)
     _refused(_analyze(log), "the samples cover t = 0 .. 16.9995 s of the 40 s sweep 11 -> 35 Hz")
     p = _analyze(log, "--allow-partial", "--json")
     assert p.returncode == 0, p.stderr

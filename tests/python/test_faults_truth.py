@@ -15,6 +15,7 @@ from conftest import last_json, run_satmd
 
 from satmd_tools.analysis import lcmlog
 from satmd_tools.run import runner
+import log_writer
 
 DUR = 10
 
@@ -103,7 +104,7 @@ def test_absurd_value_with_a_valid_crc_is_implausible(log, tmp_path, col, value,
     vals = list(getattr(m, col))
     vals[1] = value
     setattr(m, col, vals)
-    ev[i] = (ev[i][0], ev[i][1], lcmlog.seal(m))  # a writer that wrote it: CRC valid
+    ev[i] = (ev[i][0], ev[i][1], log_writer.seal(m))  # a writer that wrote it: CRC valid
     bad = _write(tmp_path / "absurd.lcm", ev)
     _refused(_analyze(bad), "implausible: rig_truth." + col, f"at sample {m.first_index + 1}",
              bound)
@@ -131,7 +132,7 @@ def test_stiffness_disagreeing_with_the_parameters_is_implausible(log, tmp_path)
         if ch == "SATMD_RUN":
             m = cls.decode(data)
             m.k_Npm *= 1.01
-            data = lcmlog.seal(m)
+            data = log_writer.seal(m)
         ev.append((ts, ch, data))
     bad = _write(tmp_path / "k.lcm", ev)
     _refused(_analyze(bad), "implausible: k_Npm = ", "disagrees with the run's parameters",

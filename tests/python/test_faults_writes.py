@@ -11,6 +11,7 @@ import pytest
 from conftest import ROOT
 from satmd_tools.bus import lcm_netns, lcm_run
 from satmd_tools.analysis import lcmlog, rundata
+import log_writer
 
 SHORT = ["--set", "excitation.duration_s=5"]
 LOGGER = os.path.join(os.path.dirname(lcm_run.satmd_ctrl_path()), "satmd-logger")
@@ -87,7 +88,7 @@ def test_analyze_plot_on_a_full_tmpfs(tmp_path):
     run = rundata.RunData("w", cols, 2000.0, 2e7, 23.0,
                           {"params": {"primary.freq_hz": 23.0}}, "synthetic")
     log = str(tmp_path / "w.lcm")
-    lcmlog.write_run(log, run)
+    log_writer.write_run(log, run)
     d = tmp_path / "full"
     d.mkdir()
     filler = f"dd if=/dev/zero of={d}/fill bs=1k count=64 2>/dev/null; "

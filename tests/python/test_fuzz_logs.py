@@ -18,6 +18,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 from satmd_tools.run import fastpath  # noqa: E402
 from satmd_tools.analysis import lcmlog, rundata  # noqa: E402
+import log_writer  # noqa: E402
 
 EXAMPLES = int(os.environ.get("SATMD_FUZZ_EXAMPLES", "60"))
 # make test's smoke run is repeatable (the same mutants every time); make fuzz explores
@@ -33,7 +34,7 @@ def valid_log(tmp_path_factory, rig_emu):
                           k_Npm=meta["k_Npm"], f_primary_hz=meta["f_primary_hz"], meta=meta,
                           source="fuzz")
     path = str(d / "valid.lcm")
-    lcmlog.write_run(path, run, status={0: (3, 15.0)})
+    log_writer.write_run(path, run, status={0: (3, 15.0)})
     with open(path, "rb") as fh:
         return fh.read()
 

@@ -13,6 +13,7 @@ from conftest import last_json, run_satmd
 from test_frm import FN_HZ, M_KG, sdof_sweep
 
 from satmd_tools.analysis import frm, lcmlog, rundata
+import log_writer
 
 BATCH = 40  # samples per rig_truth batch (20 ms at 2000 Hz)
 
@@ -33,7 +34,7 @@ def log(tmp_path_factory):
     path = str(tmp_path_factory.mktemp("spans") / "spans.lcm")
     b185, b190 = int(185.0 * 2000 / BATCH) - 1, int(190.0 * 2000 / BATCH) - 1
     # the controller (its status: law passive, w 115) changes w at 185 s, law + cmd_on at 190 s
-    lcmlog.write_run(path, run, batch=BATCH, status={0: (0, 115.0)},
+    log_writer.write_run(path, run, batch=BATCH, status={0: (0, 115.0)},
                      changes={b185: [("w_per_s", 115.0, 30.0)],
                               b190: [("law", 0, 3), ("cmd_on_V", 10.0, 8.0)]})
     return path, run
