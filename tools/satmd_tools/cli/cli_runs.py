@@ -7,13 +7,12 @@ single-run path, which the other transports and SATMD_MULTIRUN=off still take).
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
-
-import functools
 
 from ..analysis import frm, reference
 from ..run import multirun, runner
@@ -44,11 +43,14 @@ def _on_worker(args) -> bool:
             and os.environ.get("SATMD_MULTIRUN", "on") != "off")
 
 
+def _checked(args):
+    """The options every run command shares, checked in this order: sets, config, band, runner."""
+    return (check_sets(args.set), check_config(args.config), check_band(args.band),
+            runner.get_runner(args.transport))
+
+
 def cmd_eval(args) -> int:
-    sets = check_sets(args.set)
-    config = check_config(args.config)
-    band = check_band(args.band)
-    run_fn = runner.get_runner(args.transport)
+    sets, config, band, run_fn = _checked(args)
     if args.frm:
         _check_frm(args.frm)
     t0 = time.perf_counter()
@@ -98,10 +100,7 @@ def _write_frm(path, results):
 
 
 def cmd_run_all(args) -> int:
-    sets = check_sets(args.set)
-    config = check_config(args.config)
-    band = check_band(args.band)
-    run_fn = runner.get_runner(args.transport)
+    sets, config, band, run_fn = _checked(args)
     os.makedirs(args.out, exist_ok=True)
     t0 = time.perf_counter()
     if _on_worker(args):
@@ -185,10 +184,7 @@ def cmd_run_all(args) -> int:
 
 def cmd_sweep(args) -> int:
     """One model, one key, several values: I1/I2 for each (e.g. tuning controller.w_per_s)."""
-    sets = check_sets(args.set)
-    config = check_config(args.config)
-    band = check_band(args.band)
-    run_fn = runner.get_runner(args.transport)
+    sets, config, band, run_fn = _checked(args)
     if "=" in args.key:
         raise UsageError(f"{PROG}: error: sweep KEY: '{args.key}' must be a key, e.g. "
                          f"controller.w_per_s (values follow it)")
