@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import os
 import random
-import select
 import sys
 import time
 
@@ -80,11 +79,7 @@ class Client:
         q.key = key
         q.value = float(value)
         self.lc.publish(CHANNEL_REQ, q.encode())
-        t_end = time.monotonic() + self.timeout_s
-        while q.request_id not in self.acks and time.monotonic() < t_end:
-            r, _, _ = select.select([self.lc.fileno()], [], [], max(0.0, t_end - time.monotonic()))
-            if r:
-                self.lc.handle()
+        lcm_set.handle_until(self.lc, lambda: q.request_id in self.acks, self.timeout_s)
         return self.acks.pop(q.request_id, None)
 
 

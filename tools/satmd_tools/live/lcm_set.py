@@ -35,6 +35,14 @@ def _types():
     return lcmlog.lcm_types("ctrl_params", "ctrl_config_ack")
 
 
+def handle_until(lc, done, timeout_s: float) -> None:
+    """lc's messages as they come, until done() or timeout_s have passed."""
+    t_end = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < t_end:
+        if select.select([lc.fileno()], [], [], max(0.0, t_end - time.monotonic()))[0]:
+            lc.handle()
+
+
 def result_name(r: int) -> str:
     return RESULTS[r] if 0 <= r < len(RESULTS) else str(r)
 
@@ -95,11 +103,7 @@ def publish(values: dict, url=None, timeout_s: float = 2.0, sender=None) -> dict
 
     lc.subscribe(CHANNEL_ACK, on_ack)
     lc.publish(CHANNEL_PARAMS, message(values, rid, sender).encode())
-    t_end = time.monotonic() + timeout_s
-    while len(fields) < len(values) and time.monotonic() < t_end:
-        r, _, _ = select.select([lc.fileno()], [], [], max(0.0, t_end - time.monotonic()))
-        if r:
-            lc.handle()
+    handle_until(lc, lambda: len(fields) >= len(values), timeout_s)
     refused = [f"{k}: {d['reason'] or d['result']}" for k, d in fields.items()
                if d["result"] != "ok"] + [d["reason"] for d in other]
     return {"request_id": rid, "sender": sender, "values": values,
