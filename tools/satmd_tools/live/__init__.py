@@ -101,6 +101,13 @@ def inside_argv(ns: str, argv) -> list:
     return ["ip", "netns", "exec", ns, *argv]
 
 
+def _rerun_inside(ns: str) -> None:
+    """This ./satmd command line again, inside namespace ns (does not return)."""
+    sys.stdout.flush()
+    os.execvpe("ip", inside_argv(ns, [sys.executable, "-m", "satmd_tools.cli", *sys.argv[1:]]),
+               child_env(ns))
+
+
 def join(tool: str, explicit_url: bool = False) -> None:
     """Make sure this process talks to the live loop's network: return when it already is in
     a satmd namespace or the caller named its own LCM URL; re-run the command inside the live
@@ -109,9 +116,7 @@ def join(tool: str, explicit_url: bool = False) -> None:
         return
     ns = name()
     if exists(ns):
-        argv = [sys.executable, "-m", "satmd_tools.cli", *sys.argv[1:]]
-        sys.stdout.flush()
-        os.execvpe("ip", inside_argv(ns, argv), child_env(ns))
+        _rerun_inside(ns)
     raise LiveError(f"{tool}: no live loop (namespace '{ns}' does not exist): start one with "
                     f"`./satmd live` (or `make live`), or give --lcm-url; outside a private "
                     f"namespace satmd sends nothing (LCM multicast must stay on loopback)")
@@ -125,9 +130,7 @@ def join_can(tool: str, iface: str) -> None:
     ns = name()
     st = _state(ns) if exists(ns) else None
     if st and st.get("can") == iface and not lcm_netns.inside():
-        argv = [sys.executable, "-m", "satmd_tools.cli", *sys.argv[1:]]
-        sys.stdout.flush()
-        os.execvpe("ip", inside_argv(ns, argv), child_env(ns))
+        _rerun_inside(ns)
     raise LiveError(f"{tool}: no CAN interface '{iface}' here (create one: ip link add dev {iface} "
                     f"type vcan && ip link set {iface} up), and no live loop holds it")
 
@@ -197,6 +200,14 @@ def _wait_gone(ns: str, st, timeout_s: float, settle_s: float = 0.5) -> list:
         time.sleep(0.1)
 
 
+def _kill(pids, sig) -> None:
+    for pid in pids:
+        try:
+            os.kill(pid, sig)
+        except OSError:
+            pass
+
+
 def stop(ns: str, timeout_s: float = 10.0) -> int:
     """SIGTERM to the loop's owner (it stops rig, controller and logger and removes the
     namespace), SIGKILL to whatever still runs after timeout_s, then the namespace goes only
@@ -207,20 +218,12 @@ def stop(ns: str, timeout_s: float = 10.0) -> int:
         return 0
     left = loop_pids(ns, st)
     owner = int(st["pid"]) if st and _alive(st.get("pid")) else None
-    for pid in ([owner] if owner else left):
-        try:
-            os.kill(pid, signal.SIGTERM)
-        except OSError:
-            pass
+    _kill([owner] if owner else left, signal.SIGTERM)
     left = _wait_gone(ns, st, timeout_s)
     killed = []
     if left:
         killed = [_what(p) for p in left]
-        for pid in left:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except OSError:
-                pass
+        _kill(left, signal.SIGKILL)
         left = _wait_gone(ns, st, 3.0)
     if left:
         print(f"satmd: error: live --stop: {len(left)} process(es) of the loop in namespace "
@@ -258,7 +261,7 @@ def _spy(ns: str, mode: str):
 
 
 def _loop_argv(a) -> list:
-    sets = [f"excitation.kind=sine", f"excitation.freq_hz={a.freq!r}",
+    sets = ["excitation.kind=sine", f"excitation.freq_hz={a.freq!r}",
             f"excitation.duration_s={a.duration!r}", *a.set]
     if a.can:
         argv = [sys.executable, "-m", "satmd_tools.live.live_can", "--iface", a.can, "--model", a.model,
