@@ -1,34 +1,10 @@
 """satmd analysis tools: FRM estimation, performance indices, plots, sweeps and the CLI.
 
-Packages by concern, bottom layer first (a package imports only from the layers below it;
-tests/python/test_imports.py checks that neither the packages nor the modules inside one
-import each other in a circle; the graph is in docs/design.md, "The tools' packages"):
-
-    binaries, errors   where the built programs are and calling rig-emu; RunDataError
-    params/    what the programs say about their parameters: the controller's table
-               (paramtable), the emulator's (emu), an operator's config / set request for
-               both buses (opreq), sender ids (sender), the stored configuration (ctrl_store)
-    analysis/  a run's data and what is computed from it: frm (Welch H1, I1/I2), curves,
-               reference (the thesis table), logcheck, rundata, eventlog, truthseries,
-               lcmlog (an lcm-logger log <-> RunData), excited, indices, paramspans,
-               compact, figures, plot
-    bus/       the buses: can_wire and gen_wire (the DBC), lcm_url, lcm_netns, launcher (the
-               closed loop's three processes), lcm_run and lcm_transport (the loop over LCM),
-               lcm_flood
-    run/       running sweeps: runner (one run through a transport; load any run), fastpath
-               (one persistent `rig-emu serve`, batches in vector lanes), multirun
-    live/      the real-time loop (the package itself: ./satmd live, log, join), live_can,
-               lcm_spy, and what talks to it: lcm_set, lcm_config, can_config, lcm_follow,
-               dashboard (dash_remote), dash_bridge (dash_telemetry, dash_requests),
-               dash_probe
-    soak/      make soak (the package itself), soak_books, soak_plan, soak_relay
-    study/     study files, kinds (one module each), spaces, optimisers, the store, runner,
-               executors (where points run), report (plots of a study table)
-    api, suite the Python API: evaluate / evaluate_point / study; the scenario suite (its
-               scoring and printing: suite_score)
-    cli/       ./satmd (the package itself: the parser), cli_args, cli_runs, cli_analyze,
-               cli_study, cli_suite, results, doctest_shell
-    bench/     make bench (the package itself: the runner), bench_*
+Packages by concern, bottom layer first: binaries and errors, params/, analysis/, bus/,
+run/, live/, soak/, study/, then api, suite (suite_score), cli/ and bench/. A package
+imports only from the layers below it, and neither packages nor the modules inside one
+import each other in a circle (tests/python/test_imports.py); what each holds and the
+graph: docs/design.md, "The tools' packages".
 
 The modules' names before the packages (satmd_tools.frm, satmd_tools.dash_bridge, ...)
 still import, as the very same module objects (MOVED below; `python -m` of them runs too).

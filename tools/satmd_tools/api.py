@@ -1,21 +1,13 @@
-"""The satmd Python API: one sweep's indices and time series, and whole studies.
+"""The satmd Python API: one sweep's indices and time series, and whole studies (tools/README.md,
+"Python API", documents every call; examples/api_example.py is a runnable tour).
 
     from satmd_tools import api
     r = api.evaluate("fw-davbg", **{"tmd.beta": 0.87})   # or tmd__beta=0.87
-    r.indices["I1"], r.series["x_m"]                      # floats, numpy arrays
-    r.frm.r, r.frm.H, r.to_frame()                        # the FRM curve (satmd_tools.analysis.curves)
-    api.frames([r1, r2]).to_csv("curves.csv")             # several runs' curves, one table
     d = api.evaluate_point("fw-davbg", {"tmd.beta": 0.87}) # indices only (what studies call)
     df = api.study("examples/grid_beta_w.toml")            # a pandas DataFrame, one row per run
 
-Parameter keys are the rig-emu keys (`./satmd params`), which contain dots. Python keyword
-arguments cannot, so `evaluate` also takes a double underscore for each dot:
-`tmd__beta=0.87` is `tmd.beta=0.87`. A dict passed positionally works too.
-
-The indices are exactly what `./satmd eval --model M --set k=v ... --json` prints (the same
-run and the same satmd_tools.analysis.frm.analyse call, so I1/I2 agree to the last digit). For the default
-band and analysis rate evaluate_point runs on satmd_tools.run.fastpath (a persistent emulator
-worker, no files per point); the indices are satmd_tools.analysis.indices.summarise on every path.
+The indices are exactly what `./satmd eval --json` prints (the same run and the same
+analysis); evaluate_point runs on satmd_tools.run.fastpath at the default band and rate.
 """
 
 from __future__ import annotations

@@ -1,3 +1,3 @@
-"""A run's data and what is computed from it (the modules: satmd_tools/__init__.py and the
-table in tools/README.md).
+"""A run's data and what is computed from it (its modules: docs/design.md, "The tools'
+packages", and the table in tools/README.md).
 """

@@ -1,1 +1,1 @@
-"""The buses, LCM and CAN (the modules: satmd_tools/__init__.py and tools/README.md)."""
+"""The buses, LCM and CAN (its modules: docs/design.md, "The tools' packages")."""

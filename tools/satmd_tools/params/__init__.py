@@ -1,1 +1,1 @@
-"""What the programs say about their parameters (the modules: satmd_tools/__init__.py)."""
+"""What the programs say about their parameters (its modules: docs/design.md)."""

@@ -2,10 +2,9 @@
 
 The rig and satmd-ctrl run on two udpm URLs (two ports of one multicast group on lo, in one
 private namespace). The relay reads both groups' datagrams itself (LCM short messages,
-"LC02"): sensor_frame rig -> controller, damper_cmd and ctrl_status controller -> rig, and
-applies the plan (soak_plan) per direction. It counts exactly what it did: every datagram
-in and out, each fault injected (and, for bursts, the datagrams dropped), and the frames
-dropped while the controller is down for a restart.
+"LC02"): sensor_frame rig -> controller, damper_cmd and ctrl_status back, applies the plan
+(soak_plan) per direction and counts exactly what it did (every datagram in and out, each
+fault, the datagrams a burst dropped, the frames dropped while the controller restarts).
 
 Faults (d = direction, sensor or cmd):
   loss      the datagram dropped               burst   it and the next L-1 of d dropped
