@@ -16,22 +16,12 @@ import numpy as np
 from .. import binaries
 from ..run import fastpath, multirun
 from . import Figure
-from .bench_study import MODEL, WORKERS, _proc_cpu_s, grid_points
+from .bench_study import MODEL, WORKERS, cpu_of_worker, grid_points, run_grid
 
 TARGET_GRID_S = 7.0
 TARGET_CPU_PER_SWEEP_S = 0.06
 TARGET_SWEEP16_S = 1.0
 TARGET_MC_S = 40.0
-
-
-def _cpu_of_worker(fn, arg):
-    """fn(arg) and the CPU it took in this process and in its rig-emu serve."""
-    w = fastpath.worker()
-    if not w.alive():
-        w._start()
-    c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
-    r = fn(arg)
-    return r, time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0
 
 
 def _batch(plist):
@@ -47,18 +37,11 @@ def _batch_numpy(plist):
 
 
 def _lanes_chunk(plist):
-    return _cpu_of_worker(_batch, plist)
+    return cpu_of_worker(_batch, plist)
 
 
 def _numpy_chunk(plist):
-    return _cpu_of_worker(_batch_numpy, plist)
-
-
-def _grid(fn, jobs):
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=WORKERS) as ex:
-        out = list(ex.map(fn, jobs))
-    return out, time.perf_counter() - t0
+    return cpu_of_worker(_batch_numpy, plist)
 
 
 def _close(a, b, rel=1e-12):
@@ -68,12 +51,14 @@ def _close(a, b, rel=1e-12):
 def bench_lanes_grid():
     """200-point grid of fw-davbg: lanes + the worker's analysis vs lanes + numpy's."""
     pts = grid_points()
-    new, wall = _grid(_lanes_chunk, [pts[a:b] for a, b in multirun.chunks(len(pts), WORKERS)])
+    new, wall = run_grid([pts[a:b] for a, b in multirun.chunks(len(pts), WORKERS)], _lanes_chunk,
+                         chunksize=1)
     vals = [v for r, _ in new for v in r]
     cpu = sum(c for _, c in new) / len(pts)
     sample = list(range(0, len(pts), 5))
     spts = [pts[j] for j in sample]
-    old, wall_old = _grid(_numpy_chunk, [spts[a:b] for a, b in multirun.chunks(len(spts), WORKERS)])
+    old, wall_old = run_grid([spts[a:b] for a, b in multirun.chunks(len(spts), WORKERS)],
+                             _numpy_chunk, chunksize=1)
     old_vals = [v for r, _ in old for v in r]
     same = all(_close(vals[j], old_vals[n]) for n, j in enumerate(sample))
     cpu_old = sum(c for _, c in old) / len(sample)

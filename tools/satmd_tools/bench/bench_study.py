@@ -41,16 +41,25 @@ def _proc_cpu_s(pid) -> float:
         return float("nan")
 
 
-def _fast_point(params):
-    """(I1, I2, emulator loop cpu_s, CPU of every process for this point)"""
+def cpu_of_worker(fn, arg):
+    """fn(arg) and the CPU it took in this process and in its rig-emu serve."""
     w = fastpath.worker()
     if not w.alive():
         w._start()
     c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
+    r = fn(arg)
+    return r, time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0
+
+
+def _fast_run(params):
     meta, cols = fastpath.run_columns(MODEL, params)
-    d = fastpath.summarise(cols, meta)
-    return (d["I1"], d["I2"], meta["cpu_s"],
-            time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0)
+    return fastpath.summarise(cols, meta), meta
+
+
+def _fast_point(params):
+    """(I1, I2, emulator loop cpu_s, CPU of every process for this point)"""
+    (d, meta), cpu = cpu_of_worker(_fast_run, params)
+    return d["I1"], d["I2"], meta["cpu_s"], cpu
 
 
 def _single_point(params):
