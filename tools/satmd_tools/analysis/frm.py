@@ -299,11 +299,8 @@ def windowed_rms(t_s, y, window_s: float, remove_mean: bool = True):
     idx = np.searchsorted(t, edges)
     for i0, i1 in zip(idx[:-1], idx[1:]):
         if i1 - i0 >= 2:
-            seg = a[i0:i1]
-            if remove_mean:
-                seg = seg - seg.mean()
             centres.append(0.5 * (t[i0] + t[i1 - 1]))
-            values.append(float(np.sqrt(np.mean(seg * seg))))
+            values.append(rms(a[i0:i1], remove_mean))
     return np.array(centres), np.array(values)
 
 
