@@ -134,13 +134,10 @@ _NP_TYPES = {"int8_t": ">i1", "int16_t": ">i2", "int32_t": ">i4", "int64_t": ">i
 
 def _decode_many(cls, payloads, counts) -> list:
     """Decode many messages of one generated LCM type: [{field: array}] per payload size,
-    scalars shape (k,), 1-D array fields shape (k, n).
-
-    Fast path: the record layout is derived from the generated class's own metadata
-    (__slots__, __typenames__, __dimensions__; nothing typed by hand), the payloads of one
-    size are viewed as one numpy record array, and the first of each size is checked
-    field by field against cls.decode. A type that is not flat (strings, nested, 2-D) or
-    any mismatch falls back to cls.decode per message."""
+    scalars shape (k,), 1-D array fields shape (k, n). The payloads of one size are viewed
+    as one numpy record array laid out from the generated class's own metadata, its first
+    checked field by field against cls.decode; a type that is not flat or any mismatch
+    falls back to cls.decode per message."""
     groups = {}
     for pl in payloads:
         groups.setdefault(len(pl), []).append(pl)

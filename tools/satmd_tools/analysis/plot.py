@@ -29,16 +29,11 @@ def _two(v) -> str:
 def frm_plot(curves, path: str, title: str | None = None, yscale: str = "auto",
              band=(0.5, 1.5), rate_hz: float | None = None, labels=None,
              fmt: str | None = None, size=None) -> str:
-    """curves: list of (label, r, H, I1, I2). Writes the figure at path (its format from
-    fmt or the extension: pdf, svg, png) and returns the path.
-
-    Thesis style (satmd_tools.analysis.figures): r on x over the band, the normalised amplitude H on
-    y, each curve named in the legend with its I1 / I2 (and the thesis's values where it
-    has them), the legend under the axes so it covers no curve. labels replace the names
-    in order. yscale 'auto' is linear (reads best for the TMD curves, peaks 3-10) unless
-    one curve peaks more than 6x above another (e.g. the bare primary at 50), then log.
-    rate_hz: the analysis rate, named in a note under the legend.
-    """
+    """curves: list of (label, r, H, I1, I2), drawn in the thesis style (frm_figure's, with
+    the thesis's values in the legend, under the axes) at path (format from fmt or the
+    extension); labels replace the names in order; returns the path. yscale 'auto' is linear (the TMD curves peak at 3-10)
+    unless one curve peaks more than 6x above another (the bare primary at 50), then log.
+    rate_hz: the analysis rate, named in a note under the legend."""
     from . import figures
     if not curves:
         raise ValueError("frm_plot: no curves to plot")
