@@ -31,9 +31,9 @@ def frm_plot(curves, path: str, title: str | None = None, yscale: str = "auto",
              fmt: str | None = None, size=None) -> str:
     """curves: list of (label, r, H, I1, I2), drawn in the thesis style (frm_figure's, with
     the thesis's values in the legend, under the axes) at path (format from fmt or the
-    extension); labels replace the names in order; returns the path. yscale 'auto' is linear (the TMD curves peak at 3-10)
-    unless one curve peaks more than 6x above another (the bare primary at 50), then log.
-    rate_hz: the analysis rate, named in a note under the legend."""
+    extension); labels replace the names in order; returns the path. yscale 'auto' is
+    linear (the TMD curves peak at 3-10) unless one curve peaks more than 6x above another
+    (the bare primary at 50), then log. rate_hz: the analysis rate, in a note."""
     from . import figures
     if not curves:
         raise ValueError("frm_plot: no curves to plot")
