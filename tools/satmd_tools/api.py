@@ -84,12 +84,8 @@ def indices_of(run: rundata.RunData, band=frm.DEFAULT_BAND, analysis_rate_hz=Non
 
 
 def _run(model, params, config):
-    tmp = tempfile.TemporaryDirectory(prefix="satmd-api-")
-    try:
-        run = runner.run_inproc(model, binaries.set_args(params), config, tmp.name)
-    finally:
-        tmp.cleanup()  # the arrays are in memory already
-    return run
+    with tempfile.TemporaryDirectory(prefix="satmd-api-") as tmp:  # the arrays are in memory
+        return runner.run_inproc(model, binaries.set_args(params), config, tmp)
 
 
 def evaluate_point(model: str, params: dict | None = None, *, config: str | None = None,
