@@ -96,7 +96,6 @@ class Phase:
         self.relay.new_controller()
         self.ctrl = subprocess.Popen(self._ctrl_argv(), stdout=subprocess.DEVNULL,
                                      stderr=self.ctrl_log, preexec_fn=die_with_parent)
-        self.ctrl_t0 = time.monotonic()
 
     def _end_ctrl(self, socks):
         """Stop satmd-ctrl (SIGTERM), take its last status, book its share."""
@@ -243,11 +242,8 @@ def main(argv=None) -> int:
         if not ok:
             print(f"soak: error: cannot create a private network namespace ({why})", file=sys.stderr)
             return 1
-        args = [sys.executable, "-m", "satmd_tools.soak", "--sim-s", str(a.sim_s), "--rt-s",
-                str(a.rt_s), "--seed", str(a.seed), "--rss-s", str(a.rss_s), "--out", a.out]
-        for p in phases:
-            args += ["--phase", p]
-        return lcm_netns.run(args).returncode
+        return lcm_netns.run([sys.executable, "-m", "satmd_tools.soak",
+                              *(sys.argv[1:] if argv is None else argv)]).returncode
     t0 = time.monotonic()
     docs = run_phases(phases, a.sim_s, a.rt_s, a.seed, a.out, a.rss_s)
     report = soak_books.judge(docs)
