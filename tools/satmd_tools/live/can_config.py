@@ -31,7 +31,6 @@ RESULTS = {0: "ok", 1: "pending", 2: "written", 3: "unknown", 4: "range", 5: "st
            6: "bad-op", 7: "init", 8: "denied", 9: "sender", 10: "superseded", 11: "full"}
 PARAM_RESULTS = {0: "ok", 2: "range", 3: "unknown", 8: "denied", 9: "sender",
                  10: "superseded", 11: "full"}
-STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
 DONE = ("ok", "pending", "written")
 RETRY_S = 0.5  # the first frame's wait before the next counter is tried (a controller answers in ms)
 _FRAME = struct.Struct("=IB3x8s")
@@ -258,8 +257,8 @@ def _reason(db, result: str, op: str, name: str, e, value: float, a) -> str:
             return f"{bad.key}={value:g} outside {bad.range_text()}"
         return f"the staged configuration's {bad.key} is outside {bad.range_text()}"
     if result == "store":
-        if op == "load" and a is not None and 0 <= a.value < len(STORES):
-            return f"no valid stored block ({STORES[int(a.value)]})"
+        if op == "load" and a is not None and 0 <= a.value < len(opreq.STORES):
+            return f"no valid stored block ({opreq.STORES[int(a.value)]})"
         return "the block could not be written" if op == "save" else "no store on this controller"
     return {"denied": "writes are disabled on this controller (satmd-ctrl --allow-writes ID; a "
                         "board built with SATMD_WRITER_ID)",

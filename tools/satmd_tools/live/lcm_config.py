@@ -26,7 +26,7 @@ CHANNEL_REQ = "SATMD_CONFIG"
 CHANNEL_ACK = "SATMD_CONFIG_ACK"
 OPS = opreq.OPS
 RESULTS = lcm_set.RESULTS
-STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
+STORES = opreq.STORES
 
 
 ConfigError = opreq.RequestError

@@ -13,6 +13,8 @@ from __future__ import annotations
 import difflib
 
 OPS = ("get", "set", "save", "load", "defaults", "reinit", "rearm")
+# the stored configuration block's states, as both buses' answers number them
+STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
 FLT_MIN = 1.1754943508222875e-38  # the smallest normal float (satmd-ctrl --set refuses below)
 
 
