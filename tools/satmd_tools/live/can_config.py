@@ -295,13 +295,7 @@ def line(d: dict) -> str:
     elif d["op"] in ("get", "set"):
         head = d["key"]
     else:
-        head = {"save": "save: the running configuration is stored",
-                "rearm": "rearm: the law drives the damper again",
-                "reinit": "reinit: the controller runs the staged configuration (1 s at the "
-                          "fail-safe level)",
-                "load": "load: the stored block is staged (`reinit` applies it)",
-                "defaults": "defaults: the compiled-in defaults are staged (`reinit` applies them)"
-                }.get(d["op"], d["op"]) if d["result"] in DONE else d["op"]
+        head = opreq.DONE_TEXT.get(d["op"], d["op"]) if d["result"] in DONE else d["op"]
     for c in d.get("changes", []):
         head += f"  ({c['key']}: {c['old']:g} -> {c['new']:g})"
     if d["result"] in ("ok", "written") or (d["result"] == "pending" and d["op"] != "set"):

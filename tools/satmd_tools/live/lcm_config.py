@@ -108,13 +108,9 @@ def _value_text(key: str, v: float, unit: str) -> str:
 def _line(d: dict) -> str:
     if d["key"]:
         head = f"{d['key']} = {_value_text(d['key'], d['value'], d['unit'])}"
-    elif d["op"] == "save":
-        head = "save: the running configuration is stored" if d["result"] == "written" else "save"
-    elif d["op"] == "rearm":
-        head = "rearm: the law drives the damper again" if d["result"] == "ok" else "rearm"
-    elif d["op"] == "reinit":
-        head = "reinit: the controller runs the staged configuration (1 s at the fail-safe level)" \
-            if d["result"] == "ok" else "reinit"
+    elif d["op"] in ("save", "rearm", "reinit") and \
+            d["result"] == ("written" if d["op"] == "save" else "ok"):
+        head = opreq.DONE_TEXT[d["op"]]
     else:
         head = d["op"]
     if d.get("old") is not None and d["op"] == "set" and d["result"] in ("ok", "pending"):

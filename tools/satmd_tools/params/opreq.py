@@ -13,6 +13,13 @@ from __future__ import annotations
 import difflib
 
 OPS = ("get", "set", "save", "load", "defaults", "reinit", "rearm")
+# what a done operation did, as `config` prints it over either bus
+DONE_TEXT = {"save": "save: the running configuration is stored",
+             "rearm": "rearm: the law drives the damper again",
+             "reinit": "reinit: the controller runs the staged configuration (1 s at the "
+                       "fail-safe level)",
+             "load": "load: the stored block is staged (`reinit` applies it)",
+             "defaults": "defaults: the compiled-in defaults are staged (`reinit` applies them)"}
 # the stored configuration block's states, as both buses' answers number them
 STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
 FLT_MIN = 1.1754943508222875e-38  # the smallest normal float (satmd-ctrl --set refuses below)
