@@ -307,10 +307,10 @@ def line(d: dict) -> str:
 
 # ---- commands -------------------------------------------------------------------------------
 
-def _open(args, sender, db):
+def client(iface: str, sender: int, db, timeout_s: float = 2.0) -> Client:
+    """A Client on iface (the answers only) with this sender's alive counters continued."""
     ids = [db.ids[n] for n in ("CTRL_CONFIG_ACK", "CTRL_PARAM_ACK", "CTRL_PARAM_CHANGE")]
-    bus = open_bus(args.can, ids)
-    return Client(bus, db, sender, args.timeout, Counters(state_path(args.can, sender)))
+    return Client(open_bus(iface, ids), db, sender, timeout_s, Counters(state_path(iface, sender)))
 
 
 def _run(args, reqs_of, name, fmt) -> int:
@@ -329,7 +329,7 @@ def _run(args, reqs_of, name, fmt) -> int:
             print(f"satmd: error: {e}", file=sys.stderr)
             return 1
     try:
-        cl = _open(args, sender, db)
+        cl = client(args.can, sender, db, args.timeout)
     except OSError as e:
         print(f"satmd: error: {args.command} --can {args.can}: {e}", file=sys.stderr)
         return 1

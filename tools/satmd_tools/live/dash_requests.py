@@ -36,9 +36,7 @@ class CanConfig:
         from . import can_config
         from ..bus import can_wire
         self.cc, self.db = can_config, can_wire.load_db()
-        ids = [self.db.ids[n] for n in ("CTRL_CONFIG_ACK", "CTRL_PARAM_ACK", "CTRL_PARAM_CHANGE")]
-        self.cl = can_config.Client(can_config.open_bus(iface, ids), self.db, sender, timeout_s,
-                                    can_config.Counters(can_config.state_path(iface, sender)))
+        self.cl = can_config.client(iface, sender, self.db, timeout_s)
         self.sender = sender
 
     def ask(self, op, key="", value=0.0):
