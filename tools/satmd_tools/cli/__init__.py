@@ -90,8 +90,12 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         return 130
     except Exception as e:
+        from .. import live
         from ..analysis import frm, rundata
         from ..run import runner  # already imported by any command that raises these
+        if isinstance(e, live.LiveError):  # no live loop to join (set, config, log)
+            print(f"{PROG}: error: {e}", file=sys.stderr)
+            return 1
         if isinstance(e, runner.EmuError):
             print(str(e), file=sys.stderr)
             return 2 if e.status == 2 else 1

@@ -400,11 +400,7 @@ def _web(ns: str, a):
 
 def cmd_log(a) -> int:
     """`./satmd log FILE.lcm`: satmd-logger on the live loop's bus until Ctrl-C."""
-    try:
-        join("log", explicit_url=bool(a.lcm_url))
-    except LiveError as e:
-        print(f"satmd: error: {e}", file=sys.stderr)
-        return 1
+    join("log", explicit_url=bool(a.lcm_url))
     from ..bus.lcm_run import logger_path
     argv = [logger_path(), a.file]
     env = dict(os.environ, **({"LCM_DEFAULT_URL": a.lcm_url} if a.lcm_url else {}))

@@ -322,12 +322,8 @@ def _run(args, reqs_of, name, fmt) -> int:
         print(f"satmd: error: {args.command} --can {e}", file=sys.stderr)
         return 2
     if not args.can.startswith("pipe:"):
-        from .. import live
-        try:  # the live loop's namespace when it holds IFACE (live --can): re-runs inside it
-            live.join_can(args.command, args.can)
-        except live.LiveError as e:
-            print(f"satmd: error: {e}", file=sys.stderr)
-            return 1
+        from .. import live  # the live loop's namespace when it holds IFACE: re-runs inside it
+        live.join_can(args.command, args.can)
     try:
         cl = client(args.can, sender, db, args.timeout)
     except OSError as e:

@@ -150,9 +150,6 @@ def cmd_config(args) -> int:
     except (ConfigError, paramtable.TableError, SenderError) as e:
         print(f"satmd: error: config {e}", file=sys.stderr)
         return 2
-    except live.LiveError as e:
-        print(f"satmd: error: {e}", file=sys.stderr)
-        return 1
     cl = Client(args.lcm_url, args.timeout, sender)
     status = 0
     staged_note = False

@@ -141,11 +141,7 @@ def cmd_set(args) -> int:
         print(f"satmd: error: set {why}", file=sys.stderr)
         return 2
     from .. import live
-    try:
-        live.join("set", explicit_url=bool(args.lcm_url))  # re-runs inside the live loop's namespace
-    except live.LiveError as e:
-        print(f"satmd: error: {e}", file=sys.stderr)
-        return 1
+    live.join("set", explicit_url=bool(args.lcm_url))  # re-runs inside the live loop's namespace
     res = publish(values, args.lcm_url, args.timeout, sender)
     return report(res, args.timeout)
 
