@@ -1,27 +1,17 @@
 """Reading an lcm-logger log of a run into RunData (`./satmd analyze LOG.lcm`).
 
-Uses lcm.EventLog and the Python types lcm-gen generates from msgs/*.lcm into
-build/msgs/python (or $SATMD_LCMTYPES_PY). Messages are recognised by their type
-fingerprint, not by channel name, so a log recorded under other channel names still reads.
-
-What a log must hold (msgs/rig_truth.lcm, msgs/run_info.lcm):
-  rig_truth  batches of the true states at the analysis rate, indexed by first_index;
-  run_info   model, k_Npm, rates, params_json, counters_json (the final one preferred).
-ctrl_status, if present, gives the controller's own counters (the newest message).
-
-The file is read by eventlog (every record's lengths checked against the file; liblcm's
-reader crashes on a corrupt one). Every field the analysis uses is type- and range-checked
-(logcheck). Batches are put in
-sample order (truthseries); repeated batches are dropped, batches overlapping others with
-other values are dropped (the log is then incomplete), and gaps in the sample index are
-filled by linear interpolation, each counted in meta["log"]. Gaps longer than
-MAX_INTERP_GAP_SAMPLES cannot be reconstructed (a sweep's frequency passes by during them):
-such a log is refused unless allow_gaps, and then the result carries a warning.
+With the Python types lcm-gen generates into build/msgs/python (or $SATMD_LCMTYPES_PY);
+messages are recognised by their type fingerprint, not by channel name. A log must hold
+rig_truth (batches of the true states, indexed by first_index) and run_info (the final one
+preferred); ctrl_status, if present, gives the controller's counters. The file is read by
+eventlog (every length checked), every field used is checked (logcheck), the batches put
+in sample order (truthseries) with repeats and conflicting overlaps dropped, and gaps up
+to MAX_INTERP_GAP_SAMPLES interpolated, each counted in meta["log"]; a longer gap refuses
+the log unless allow_gaps (then with a warning).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -144,13 +134,10 @@ _NP_TYPES = {"int8_t": ">i1", "int16_t": ">i2", "int32_t": ">i4", "int64_t": ">i
 
 def _decode_many(cls, payloads, counts) -> list:
     """Decode many messages of one generated LCM type: [{field: array}] per payload size,
-    scalars shape (k,), 1-D array fields shape (k, n).
-
-    Fast path: the record layout is derived from the generated class's own metadata
-    (__slots__, __typenames__, __dimensions__; nothing typed by hand), the payloads of one
-    size are viewed as one numpy record array, and the first of each size is checked
-    field by field against cls.decode. A type that is not flat (strings, nested, 2-D) or
-    any mismatch falls back to cls.decode per message."""
+    scalars shape (k,), 1-D array fields shape (k, n). The payloads of one size are viewed
+    as one numpy record array laid out from the generated class's own metadata, its first
+    checked field by field against cls.decode; a type that is not flat or any mismatch
+    falls back to cls.decode per message."""
     groups = {}
     for pl in payloads:
         groups.setdefault(len(pl), []).append(pl)
@@ -413,73 +400,3 @@ def load(path: str, allow_gaps: bool = False, allow_partial: bool = False) -> ru
                            rate_hz=rate, k_Npm=float(info.k_Npm),
                            f_primary_hz=rundata._primary_freq(params, path), meta=meta,
                            source=path)
-
-
-def write_run(path: str, run: rundata.RunData, batch: int = 4, channel_prefix="SATMD_",
-              drop_batches=(), repeat_batches=(), status=None, changes=None) -> None:
-    """Write a RunData as an lcm-logger-format log (run_info + rig_truth batches).
-
-    For tests and for converting rig-emu .npy runs into logs; drop_batches / repeat_batches
-    (batch numbers) simulate loss and duplication on the wire. status: {batch number:
-    (law, w_per_s)} writes a ctrl_status naming that batch's frame after it. changes:
-    {batch number: [(key, old, new), ...]} writes a ctrl_param_change each after it.
-    """
-    import lcm
-
-    types = {c.__name__: c for c in load_types().values() if not is_legacy(c)}
-    ev = lcm.EventLog(path, "w", overwrite=True)
-    info = types["run_info"]()
-    info.model = run.model
-    info.transport = run.meta.get("transport", "inproc")
-    info.k_Npm = run.k_Npm
-    info.analysis_rate_hz = run.rate_hz
-    info.sim_rate_hz = float(run.meta.get("sim_rate_hz", 0.0))
-    info.ctrl_rate_hz = run.rate_hz / batch
-    info.params_json = json.dumps(run.meta.get("params", {}))
-    info.counters_json = json.dumps(run.meta.get("counters", {}))
-    ut = 1_700_000_000_000_000
-    ev.write_event(ut, channel_prefix + "RUN", seal(info))
-    n = run.n
-    for b, i0 in enumerate(range(0, n, batch)):
-        m = types["rig_truth"]()
-        m.utime = ut + b
-        m.seq = b
-        m.first_index = i0
-        m.analysis_rate_hz = run.rate_hz
-        i1 = min(n, i0 + batch)
-        m.n = i1 - i0
-        for c in TRUTH_COLUMNS:
-            col = run.columns.get(c)
-            m.__setattr__(c, list(col[i0:i1]) if col is not None else [0.0] * m.n)
-        if b in drop_batches:
-            continue
-        data = seal(m)
-        ev.write_event(m.utime, channel_prefix + "TRUTH", data)
-        if b in repeat_batches:
-            ev.write_event(m.utime, channel_prefix + "TRUTH", data)
-        if status and b in status:
-            st = types["ctrl_status"]()
-            st.utime, st.last_seq, st.step = m.utime, b, b
-            st.law, st.w_per_s = status[b]
-            st.rt_note = st.last_reject = ""
-            ev.write_event(m.utime, channel_prefix + "STATUS", st.encode())
-        for key, old, new in (changes or {}).get(b, ()):
-            c = types["ctrl_param_change"]()
-            c.utime, c.step, c.request_id, c.sender_id = m.utime, b, 1000 + b, 1
-            c.key, c.unit, c.old_value, c.new_value = key, "", float(old), float(new)
-            c.changes = c.request_id
-            ev.write_event(m.utime, channel_prefix + "PARAM_CHANGE", c.encode())
-    info.is_final = True
-    info.sim_s = float(run["t_s"][-1])
-    info.wall_s = float(run.meta.get("wall_s", 0.0))
-    ev.write_event(ut + n, channel_prefix + "RUN", seal(info))
-    ev.close()
-
-
-def seal(msg) -> bytes:
-    """msg's encoding with its crc32 (the last field) set as rig-emu sets it."""
-    msg.crc32 = 0
-    data = msg.encode()
-    crc = zlib.crc32(data[:-4])
-    msg.crc32 = crc - (1 << 32) if crc >= 1 << 31 else crc
-    return data[:-4] + crc.to_bytes(4, "big")

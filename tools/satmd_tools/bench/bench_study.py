@@ -1,12 +1,6 @@
-"""make bench: where one sweep's time goes, and the throughput of a 200-point study grid.
-
-bench_sweep_breakdown  one fw-davbg sweep through the single-run path, part by part
-bench_grid_fastpath    the 200-point beta x w grid of fw-davbg through satmd_tools.run.fastpath
-                       on 2 worker processes, against the single-run path in the same session
-bench_study_executors  examples/grid_beta_w.toml (the same 200 points) through
-                       satmd_tools.api.study with executor local and dask, 2 workers each:
-                       wall times, their ratio (target dask <= 1.2 x local), same table?
-Prints figures, asserts nothing (bench/__init__.py discovers this module).
+"""make bench: where one sweep's time goes, and the throughput of a 200-point study grid
+(single-run path, satmd_tools.run.fastpath, api.study on local and dask; target dask <=
+1.2 x local). Prints figures, asserts nothing (bench/__init__.py discovers this module).
 """
 
 from __future__ import annotations
@@ -47,16 +41,25 @@ def _proc_cpu_s(pid) -> float:
         return float("nan")
 
 
-def _fast_point(params):
-    """(I1, I2, emulator loop cpu_s, CPU of every process for this point)"""
+def cpu_of_worker(fn, arg):
+    """fn(arg) and the CPU it took in this process and in its rig-emu serve."""
     w = fastpath.worker()
     if not w.alive():
         w._start()
     c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
+    r = fn(arg)
+    return r, time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0
+
+
+def _fast_run(params):
     meta, cols = fastpath.run_columns(MODEL, params)
-    d = fastpath.summarise(cols, meta)
-    return (d["I1"], d["I2"], meta["cpu_s"],
-            time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0)
+    return fastpath.summarise(cols, meta), meta
+
+
+def _fast_point(params):
+    """(I1, I2, emulator loop cpu_s, CPU of every process for this point)"""
+    (d, meta), cpu = cpu_of_worker(_fast_run, params)
+    return d["I1"], d["I2"], meta["cpu_s"], cpu
 
 
 def _single_point(params):

@@ -1,26 +1,14 @@
 """`./satmd live` / `make live`: a real-time loop to tune by hand, in one named private
-network namespace that the other commands join by themselves.
+network namespace that the other commands join by themselves (README.md, "Over LCM").
 
-    ./satmd live [--model fw-davbg] [--freq 24] [--duration 600] [--spy auto|on|off]
-                 [--set KEY=VALUE ...] [--out DIR] [--can IFACE]
-    ./satmd live --stop
-
-The loop is rig-emu in real time against satmd-ctrl's fixed-rate loop over LCM, with
-satmd-logger recording it (satmd_tools.bus.lcm_run), excited by a fixed sine (--freq) so that a
-parameter change shows as a change of the steady RMS. It runs in the network namespace
-`satmd-live` ($SATMD_LIVE_NS): lo only, multicast on lo, nothing routed
-(satmd_tools.bus.lcm_netns). While it exists, `./satmd set`, `./satmd analyze --follow` and
-`./satmd log` started from any terminal re-run themselves inside it (join()); without a live
-loop and outside a namespace they refuse rather than multicast on the host's network.
-lcm-spy opens beside the loop when a display is there ($DISPLAY; on a machine without one,
-run the command under `xvfb-run -a`).
-
-With --can IFACE the loop runs over SocketCAN instead (satmd_tools.live.live_can: rig-emu
---can-realtime against satmd-ctrl --can, the rig's run_info / rig_truth still on the
-namespace's LCM for analyze --follow and the logger). IFACE (vcan0, or an adapter's can0) is
-moved into the namespace for the loop's lifetime and back afterwards, so CAN tools from
-another terminal reach it through `ip netns exec satmd-live ...`; `./satmd set --can IFACE`
-joins by itself (join_can()).
+rig-emu in real time against satmd-ctrl's fixed-rate loop over LCM, recorded by
+satmd-logger (satmd_tools.bus.lcm_run), excited by a fixed sine (--freq) so that a
+parameter change shows as a change of the steady RMS; or, with --can IFACE, over SocketCAN
+(satmd_tools.live.live_can), IFACE moved into the namespace for the loop's lifetime. The
+namespace is `satmd-live` ($SATMD_LIVE_NS): lo only, multicast on lo, nothing routed. While
+it exists, `./satmd set`, `analyze --follow` and `log` re-run themselves inside it (join(),
+join_can()); without one, outside a namespace, they refuse rather than multicast on the
+host's network. lcm-spy opens beside the loop when there is a display.
 """
 
 from __future__ import annotations
@@ -113,6 +101,13 @@ def inside_argv(ns: str, argv) -> list:
     return ["ip", "netns", "exec", ns, *argv]
 
 
+def _rerun_inside(ns: str) -> None:
+    """This ./satmd command line again, inside namespace ns (does not return)."""
+    sys.stdout.flush()
+    os.execvpe("ip", inside_argv(ns, [sys.executable, "-m", "satmd_tools.cli", *sys.argv[1:]]),
+               child_env(ns))
+
+
 def join(tool: str, explicit_url: bool = False) -> None:
     """Make sure this process talks to the live loop's network: return when it already is in
     a satmd namespace or the caller named its own LCM URL; re-run the command inside the live
@@ -121,9 +116,7 @@ def join(tool: str, explicit_url: bool = False) -> None:
         return
     ns = name()
     if exists(ns):
-        argv = [sys.executable, "-m", "satmd_tools.cli", *sys.argv[1:]]
-        sys.stdout.flush()
-        os.execvpe("ip", inside_argv(ns, argv), child_env(ns))
+        _rerun_inside(ns)
     raise LiveError(f"{tool}: no live loop (namespace '{ns}' does not exist): start one with "
                     f"`./satmd live` (or `make live`), or give --lcm-url; outside a private "
                     f"namespace satmd sends nothing (LCM multicast must stay on loopback)")
@@ -137,9 +130,7 @@ def join_can(tool: str, iface: str) -> None:
     ns = name()
     st = _state(ns) if exists(ns) else None
     if st and st.get("can") == iface and not lcm_netns.inside():
-        argv = [sys.executable, "-m", "satmd_tools.cli", *sys.argv[1:]]
-        sys.stdout.flush()
-        os.execvpe("ip", inside_argv(ns, argv), child_env(ns))
+        _rerun_inside(ns)
     raise LiveError(f"{tool}: no CAN interface '{iface}' here (create one: ip link add dev {iface} "
                     f"type vcan && ip link set {iface} up), and no live loop holds it")
 
@@ -209,6 +200,14 @@ def _wait_gone(ns: str, st, timeout_s: float, settle_s: float = 0.5) -> list:
         time.sleep(0.1)
 
 
+def _kill(pids, sig) -> None:
+    for pid in pids:
+        try:
+            os.kill(pid, sig)
+        except OSError:
+            pass
+
+
 def stop(ns: str, timeout_s: float = 10.0) -> int:
     """SIGTERM to the loop's owner (it stops rig, controller and logger and removes the
     namespace), SIGKILL to whatever still runs after timeout_s, then the namespace goes only
@@ -219,20 +218,12 @@ def stop(ns: str, timeout_s: float = 10.0) -> int:
         return 0
     left = loop_pids(ns, st)
     owner = int(st["pid"]) if st and _alive(st.get("pid")) else None
-    for pid in ([owner] if owner else left):
-        try:
-            os.kill(pid, signal.SIGTERM)
-        except OSError:
-            pass
+    _kill([owner] if owner else left, signal.SIGTERM)
     left = _wait_gone(ns, st, timeout_s)
     killed = []
     if left:
         killed = [_what(p) for p in left]
-        for pid in left:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except OSError:
-                pass
+        _kill(left, signal.SIGKILL)
         left = _wait_gone(ns, st, 3.0)
     if left:
         print(f"satmd: error: live --stop: {len(left)} process(es) of the loop in namespace "
@@ -270,7 +261,7 @@ def _spy(ns: str, mode: str):
 
 
 def _loop_argv(a) -> list:
-    sets = [f"excitation.kind=sine", f"excitation.freq_hz={a.freq!r}",
+    sets = ["excitation.kind=sine", f"excitation.freq_hz={a.freq!r}",
             f"excitation.duration_s={a.duration!r}", *a.set]
     if a.can:
         argv = [sys.executable, "-m", "satmd_tools.live.live_can", "--iface", a.can, "--model", a.model,
@@ -409,11 +400,7 @@ def _web(ns: str, a):
 
 def cmd_log(a) -> int:
     """`./satmd log FILE.lcm`: satmd-logger on the live loop's bus until Ctrl-C."""
-    try:
-        join("log", explicit_url=bool(a.lcm_url))
-    except LiveError as e:
-        print(f"satmd: error: {e}", file=sys.stderr)
-        return 1
+    join("log", explicit_url=bool(a.lcm_url))
     from ..bus.lcm_run import logger_path
     argv = [logger_path(), a.file]
     env = dict(os.environ, **({"LCM_DEFAULT_URL": a.lcm_url} if a.lcm_url else {}))

@@ -1,21 +1,13 @@
 """`./satmd config --can IFACE ...` and `./satmd set --can IFACE KEY=VALUE`: the
 controller's configuration and its online parameters over CAN (msgs/satmd.dbc).
 
-    satmd config --can vcan0 get                 # every entry of the parameter table
-    satmd config --can vcan0 set hp_corner_hz=2  # staged; `reinit` applies it
-    satmd config --can vcan0 save|load|defaults|reinit|rearm
-    satmd set --can vcan0 w=30 law=dbg           # online parameters (OP_PARAM)
-
-Each request is one OP_CONFIG (or OP_PARAM) frame carrying this tool's sender id
-(--sender, default $SATMD_SENDER or 1) and a token chosen per request; the controller
-answers with CTRL_CONFIG_ACK (CTRL_PARAM_ACK) echoing both, after a CTRL_PARAM_CHANGE
-pair (old, new) for every value in force it changed. Only an answer with our sender and
-token counts. The alive counter of the E2E protection continues from this tool's last
-run (a small state file); when the first frame of a run is refused for its counter, the
-request goes once more with the next counter. Standard library only: a raw
-socket.AF_CAN socket, the DBC read by satmd_tools.bus.can_wire.
-
-Exit 0 when every request was done, 1 when one was refused or unanswered, 2 on bad input.
+Each request is one OP_CONFIG (or OP_PARAM) frame carrying this tool's sender id and a
+token chosen per request; the controller answers with CTRL_CONFIG_ACK (CTRL_PARAM_ACK)
+echoing both, after a CTRL_PARAM_CHANGE pair (old, new) for every value in force it
+changed. The E2E alive counter continues from this tool's last run (a small state file);
+a first frame refused for its counter goes once more with the next one. Standard library
+only (a raw AF_CAN socket, the DBC read by satmd_tools.bus.can_wire). Exit 0 when every
+request was done, 1 when one was refused or unanswered, 2 on bad input.
 """
 
 from __future__ import annotations
@@ -39,7 +31,6 @@ RESULTS = {0: "ok", 1: "pending", 2: "written", 3: "unknown", 4: "range", 5: "st
            6: "bad-op", 7: "init", 8: "denied", 9: "sender", 10: "superseded", 11: "full"}
 PARAM_RESULTS = {0: "ok", 2: "range", 3: "unknown", 8: "denied", 9: "sender",
                  10: "superseded", 11: "full"}
-STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
 DONE = ("ok", "pending", "written")
 RETRY_S = 0.5  # the first frame's wait before the next counter is tried (a controller answers in ms)
 _FRAME = struct.Struct("=IB3x8s")
@@ -266,8 +257,8 @@ def _reason(db, result: str, op: str, name: str, e, value: float, a) -> str:
             return f"{bad.key}={value:g} outside {bad.range_text()}"
         return f"the staged configuration's {bad.key} is outside {bad.range_text()}"
     if result == "store":
-        if op == "load" and a is not None and 0 <= a.value < len(STORES):
-            return f"no valid stored block ({STORES[int(a.value)]})"
+        if op == "load" and a is not None and 0 <= a.value < len(opreq.STORES):
+            return f"no valid stored block ({opreq.STORES[int(a.value)]})"
         return "the block could not be written" if op == "save" else "no store on this controller"
     return {"denied": "writes are disabled on this controller (satmd-ctrl --allow-writes ID; a "
                         "board built with SATMD_WRITER_ID)",
@@ -304,13 +295,7 @@ def line(d: dict) -> str:
     elif d["op"] in ("get", "set"):
         head = d["key"]
     else:
-        head = {"save": "save: the running configuration is stored",
-                "rearm": "rearm: the law drives the damper again",
-                "reinit": "reinit: the controller runs the staged configuration (1 s at the "
-                          "fail-safe level)",
-                "load": "load: the stored block is staged (`reinit` applies it)",
-                "defaults": "defaults: the compiled-in defaults are staged (`reinit` applies them)"
-                }.get(d["op"], d["op"]) if d["result"] in DONE else d["op"]
+        head = opreq.DONE_TEXT.get(d["op"], d["op"]) if d["result"] in DONE else d["op"]
     for c in d.get("changes", []):
         head += f"  ({c['key']}: {c['old']:g} -> {c['new']:g})"
     if d["result"] in ("ok", "written") or (d["result"] == "pending" and d["op"] != "set"):
@@ -322,10 +307,10 @@ def line(d: dict) -> str:
 
 # ---- commands -------------------------------------------------------------------------------
 
-def _open(args, sender, db):
+def client(iface: str, sender: int, db, timeout_s: float = 2.0) -> Client:
+    """A Client on iface (the answers only) with this sender's alive counters continued."""
     ids = [db.ids[n] for n in ("CTRL_CONFIG_ACK", "CTRL_PARAM_ACK", "CTRL_PARAM_CHANGE")]
-    bus = open_bus(args.can, ids)
-    return Client(bus, db, sender, args.timeout, Counters(state_path(args.can, sender)))
+    return Client(open_bus(iface, ids), db, sender, timeout_s, Counters(state_path(iface, sender)))
 
 
 def _run(args, reqs_of, name, fmt) -> int:
@@ -337,14 +322,10 @@ def _run(args, reqs_of, name, fmt) -> int:
         print(f"satmd: error: {args.command} --can {e}", file=sys.stderr)
         return 2
     if not args.can.startswith("pipe:"):
-        from .. import live
-        try:  # the live loop's namespace when it holds IFACE (live --can): re-runs inside it
-            live.join_can(args.command, args.can)
-        except live.LiveError as e:
-            print(f"satmd: error: {e}", file=sys.stderr)
-            return 1
+        from .. import live  # the live loop's namespace when it holds IFACE: re-runs inside it
+        live.join_can(args.command, args.can)
     try:
-        cl = _open(args, sender, db)
+        cl = client(args.can, sender, db, args.timeout)
     except OSError as e:
         print(f"satmd: error: {args.command} --can {args.can}: {e}", file=sys.stderr)
         return 1

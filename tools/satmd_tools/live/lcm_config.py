@@ -1,24 +1,12 @@
-"""`./satmd config get|set|save|load|defaults|reinit`: the controller's configuration over LCM.
+"""`./satmd config get|set|save|load|defaults|reinit|rearm`: the controller's configuration
+over LCM (what each operation does: README.md, docs/interfaces.md).
 
-Each request is one satmd.ctrl_config_req on SATMD_CONFIG; the controller answers with a
-ctrl_config_ack on SATMD_CONFIG_ACK echoing the request id, and this prints it:
-
-    satmd config get                  # every entry of the parameter table
-    satmd config get w_per_s law      # some (keys or aliases)
-    satmd config set hp_corner_hz=2 w=30   # online entries apply at once, others on reinit
-    satmd config reinit               # staged entries -> controller (1 s at the fail-safe level)
-    satmd config save                 # running configuration -> the controller's --config-file
-    satmd config load                 # stored block -> staged (then reinit)
-    satmd config defaults             # compiled-in defaults -> staged (then reinit)
-    satmd config rearm                # release a latched fail-safe (failsafe_rearm=manual)
-
-Every request carries this tool's sender id (--sender, $SATMD_SENDER, default 1) and a
-random request id; an answer counts only when it echoes both (anything else on
-SATMD_CONFIG_ACK is ignored). `get` needs no authorisation; every other operation is
-refused unless satmd-ctrl runs with --allow-writes and this sender's id.
-
-Joins the live loop's namespace by itself (satmd_tools.live). Exit 0 when every request
-was done, 1 when one was refused or unanswered, 2 on bad input.
+Each request is one satmd.ctrl_config_req on SATMD_CONFIG carrying this tool's sender id
+(--sender, $SATMD_SENDER, default 1) and a random request id; the controller's
+ctrl_config_ack on SATMD_CONFIG_ACK counts only when it echoes both. `get` needs no
+authorisation; every other operation is refused unless satmd-ctrl runs with
+--allow-writes and this sender's id. Joins the live loop's namespace by itself. Exit 0
+when every request was done, 1 when one was refused or unanswered, 2 on bad input.
 """
 
 from __future__ import annotations
@@ -26,7 +14,6 @@ from __future__ import annotations
 import json
 import os
 import random
-import select
 import sys
 import time
 
@@ -39,7 +26,7 @@ CHANNEL_REQ = "SATMD_CONFIG"
 CHANNEL_ACK = "SATMD_CONFIG_ACK"
 OPS = opreq.OPS
 RESULTS = lcm_set.RESULTS
-STORES = ("ok", "empty", "size", "version", "layout", "crc", "range", "none")
+STORES = opreq.STORES
 
 
 ConfigError = opreq.RequestError
@@ -92,11 +79,7 @@ class Client:
         q.key = key
         q.value = float(value)
         self.lc.publish(CHANNEL_REQ, q.encode())
-        t_end = time.monotonic() + self.timeout_s
-        while q.request_id not in self.acks and time.monotonic() < t_end:
-            r, _, _ = select.select([self.lc.fileno()], [], [], max(0.0, t_end - time.monotonic()))
-            if r:
-                self.lc.handle()
+        lcm_set.handle_until(self.lc, lambda: q.request_id in self.acks, self.timeout_s)
         return self.acks.pop(q.request_id, None)
 
 
@@ -125,13 +108,9 @@ def _value_text(key: str, v: float, unit: str) -> str:
 def _line(d: dict) -> str:
     if d["key"]:
         head = f"{d['key']} = {_value_text(d['key'], d['value'], d['unit'])}"
-    elif d["op"] == "save":
-        head = "save: the running configuration is stored" if d["result"] == "written" else "save"
-    elif d["op"] == "rearm":
-        head = "rearm: the law drives the damper again" if d["result"] == "ok" else "rearm"
-    elif d["op"] == "reinit":
-        head = "reinit: the controller runs the staged configuration (1 s at the fail-safe level)" \
-            if d["result"] == "ok" else "reinit"
+    elif d["op"] in ("save", "rearm", "reinit") and \
+            d["result"] == ("written" if d["op"] == "save" else "ok"):
+        head = opreq.DONE_TEXT[d["op"]]
     else:
         head = d["op"]
     if d.get("old") is not None and d["op"] == "set" and d["result"] in ("ok", "pending"):
@@ -171,9 +150,6 @@ def cmd_config(args) -> int:
     except (ConfigError, paramtable.TableError, SenderError) as e:
         print(f"satmd: error: config {e}", file=sys.stderr)
         return 2
-    except live.LiveError as e:
-        print(f"satmd: error: {e}", file=sys.stderr)
-        return 1
     cl = Client(args.lcm_url, args.timeout, sender)
     status = 0
     staged_note = False

@@ -1,19 +1,10 @@
 """`./satmd set KEY=VALUE ...`: change controller parameters online over LCM.
 
-Publishes one satmd.ctrl_params message (msgs/ctrl_params.lcm) on SATMD_PARAMS with the
-mask of the fields given, this tool's sender id (--sender, $SATMD_SENDER, default 1) and a
-random request id, then waits for the controller's answer to each field (ctrl_config_ack
-on SATMD_CONFIG_ACK, op OP_PARAMS) matching both, and reports which fields it accepted or
-why it refused them (writes disabled, another sender authorised, out of range,
-superseded). Anything else on the bus (another tool's answers, a ctrl_status, forged or
-not) is ignored. Keys, units and ranges are the controller's parameter table
-(satmd_tools.params.paramtable): its online parameters, by key or alias.
-
-    satmd set w_per_s=115             # DaVBG weight, 1/s (alias: w=115)
-    satmd set law=dbg cmd_on_V=8.5    # law: passive|dbg|vbg|davbg (or its number); volts
-    satmd set w=-3 --no-check         # send anyway: the controller rejects and says why
-    satmd set w=30 --sender 2         # as sender 2 (satmd-ctrl --allow-writes 2)
-
+Publishes one satmd.ctrl_params on SATMD_PARAMS with the mask of the fields given, this
+tool's sender id (--sender, $SATMD_SENDER, default 1) and a random request id, then waits
+for the controller's answer to each field (ctrl_config_ack, op OP_PARAMS) echoing both and
+reports which it accepted or why it refused them; anything else on the bus is ignored.
+Keys, units and ranges: the controller's online parameters (satmd_tools.params.paramtable).
 Exit 0 when every field was accepted, 1 when one was refused or unanswered, 2 on bad input.
 """
 
@@ -42,6 +33,14 @@ SetError = opreq.RequestError   # bad KEY=VALUE: names the key, the value and wh
 
 def _types():
     return lcmlog.lcm_types("ctrl_params", "ctrl_config_ack")
+
+
+def handle_until(lc, done, timeout_s: float) -> None:
+    """lc's messages as they come, until done() or timeout_s have passed."""
+    t_end = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < t_end:
+        if select.select([lc.fileno()], [], [], max(0.0, t_end - time.monotonic()))[0]:
+            lc.handle()
 
 
 def result_name(r: int) -> str:
@@ -104,11 +103,7 @@ def publish(values: dict, url=None, timeout_s: float = 2.0, sender=None) -> dict
 
     lc.subscribe(CHANNEL_ACK, on_ack)
     lc.publish(CHANNEL_PARAMS, message(values, rid, sender).encode())
-    t_end = time.monotonic() + timeout_s
-    while len(fields) < len(values) and time.monotonic() < t_end:
-        r, _, _ = select.select([lc.fileno()], [], [], max(0.0, t_end - time.monotonic()))
-        if r:
-            lc.handle()
+    handle_until(lc, lambda: len(fields) >= len(values), timeout_s)
     refused = [f"{k}: {d['reason'] or d['result']}" for k, d in fields.items()
                if d["result"] != "ok"] + [d["reason"] for d in other]
     return {"request_id": rid, "sender": sender, "values": values,
@@ -146,11 +141,7 @@ def cmd_set(args) -> int:
         print(f"satmd: error: set {why}", file=sys.stderr)
         return 2
     from .. import live
-    try:
-        live.join("set", explicit_url=bool(args.lcm_url))  # re-runs inside the live loop's namespace
-    except live.LiveError as e:
-        print(f"satmd: error: {e}", file=sys.stderr)
-        return 1
+    live.join("set", explicit_url=bool(args.lcm_url))  # re-runs inside the live loop's namespace
     res = publish(values, args.lcm_url, args.timeout, sender)
     return report(res, args.timeout)
 

@@ -1,14 +1,10 @@
 """`make soak`: the loop over LCM for a long time with injected faults; the books must balance.
 
 Phase A: SOAK_SIM_S (default 3600) s of rig time in lockstep; phase B: SOAK_RT_S (default
-600) s in real time at 500 Hz. Both run fw-davbg under a band-limited random force, rig-emu
-and satmd-ctrl on two LCM URLs with the fault relay (soak_relay) between them, applying a
-seeded plan (soak_plan) and restarting satmd-ctrl (SIGTERM, a fresh process) every few
-minutes; each new satmd-ctrl's traffic reaches the rig from a new socket (another port, as
-a new process's would), and a stray ctrl_status sender (another socket and session) speaks
-every STRAY_EVERY_S s and at each restart. Every SOAK_RSS_S s the relay samples VmRSS of rig-emu and satmd-ctrl. Afterwards
-soak_books checks RSS, the books (frames sent = processed + refused + dropped per reason,
-commands likewise) and every injected fault class against the telemetry counters.
+600) s in real time at 500 Hz; fw-davbg under a band-limited random force, rig-emu and
+satmd-ctrl on two LCM URLs with the fault relay (soak_relay) between them applying a seeded
+plan (soak_plan), satmd-ctrl restarted every few minutes, a stray ctrl_status sender, VmRSS
+sampled. soak_books then checks RSS, the books and every injected fault class.
 
     python -m satmd_tools.soak [--sim-s S] [--rt-s S] [--seed N] [--out DIR] [--phase A|B]
 
@@ -100,7 +96,6 @@ class Phase:
         self.relay.new_controller()
         self.ctrl = subprocess.Popen(self._ctrl_argv(), stdout=subprocess.DEVNULL,
                                      stderr=self.ctrl_log, preexec_fn=die_with_parent)
-        self.ctrl_t0 = time.monotonic()
 
     def _end_ctrl(self, socks):
         """Stop satmd-ctrl (SIGTERM), take its last status, book its share."""
@@ -247,11 +242,8 @@ def main(argv=None) -> int:
         if not ok:
             print(f"soak: error: cannot create a private network namespace ({why})", file=sys.stderr)
             return 1
-        args = [sys.executable, "-m", "satmd_tools.soak", "--sim-s", str(a.sim_s), "--rt-s",
-                str(a.rt_s), "--seed", str(a.seed), "--rss-s", str(a.rss_s), "--out", a.out]
-        for p in phases:
-            args += ["--phase", p]
-        return lcm_netns.run(args).returncode
+        return lcm_netns.run([sys.executable, "-m", "satmd_tools.soak",
+                              *(sys.argv[1:] if argv is None else argv)]).returncode
     t0 = time.monotonic()
     docs = run_phases(phases, a.sim_s, a.rt_s, a.seed, a.out, a.rss_s)
     report = soak_books.judge(docs)
