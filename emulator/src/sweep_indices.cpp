@@ -37,12 +37,17 @@ struct Fft4096 {
             for (int p = 0; p < kHalf / 4; ++p) t1[2 * r][p] = wr[(r + 1) * p], t1[2 * r + 1][p] = wi[(r + 1) * p];
         }
     }
+    // q ranges [a, b) each stage from the second computes (stage() says why that is all
+    // the outputs `need` reads): set by prune()
+    std::vector<std::pair<int, int>> q_of[6];
+    void prune(const std::vector<int> &need);
     void run(double *xr, double *xi);
 };
 
-__attribute__((target_clones("avx2", "default"))) void stage(int n, int s, const double *wr, const double *wi,
-                                                             const double *__restrict xr, const double *__restrict xi,
-                                                             double *__restrict yr, double *__restrict yi) {
+__attribute__((target_clones("avx2", "default"))) void stage(int n, int s, int qa, int qb, const double *wr,
+                                                             const double *wi, const double *__restrict xr,
+                                                             const double *__restrict xi, double *__restrict yr,
+                                                             double *__restrict yi) {
     const int m = n / 4, tstep = kHalf / n;
     for (int p = 0; p < m; ++p) {
         const double w1r = wr[p * tstep], w1i = wi[p * tstep];
@@ -54,7 +59,7 @@ __attribute__((target_clones("avx2", "default"))) void stage(int n, int s, const
         const double *dr = ar + 3 * s * m, *di = ai + 3 * s * m;
         double *y0r = yr + s * 4 * p, *y0i = yi + s * 4 * p;
 #pragma GCC ivdep
-        for (int q = 0; q < s; ++q) { // the four outputs and inputs are disjoint
+        for (int q = qa; q < qb; ++q) { // the four outputs and inputs are disjoint
             const double apcr = ar[q] + cr[q], apci = ai[q] + ci[q];
             const double amcr = ar[q] - cr[q], amci = ai[q] - ci[q];
             const double bpdr = b_r[q] + dr[q], bpdi = b_i[q] + di[q];
@@ -94,36 +99,63 @@ __attribute__((target_clones("avx2", "default"))) void first_stage(const std::ve
     }
 }
 
+// An output y[q + s j] of a stage reads only inputs x[q + s j'] (the same q < s), and the
+// next stage's q' < 4 s reads this one's outputs at q' mod s: the q a stage must compute
+// are the needed outputs' indices mod its s. A sweep reads ~200 of the 4096 outputs (the
+// band's bins and their mirrors), so the last stage computes ~1/5 of its q, the one before
+// ~2/3; each computed output is the same operations on the same operands as before.
+void Fft4096::prune(const std::vector<int> &need) {
+    std::vector<bool> at(kHalf, false);
+    for (int k : need) at[static_cast<size_t>(k)] = true;
+    for (int st = 5, s = kHalf / 4; st >= 1; --st, s /= 4) {
+        std::vector<bool> q(static_cast<size_t>(s), false);
+        for (int i = 0; i < kHalf; ++i)
+            if (at[static_cast<size_t>(i)]) q[static_cast<size_t>(i % s)] = true;
+        q_of[st].clear();
+        for (int a = 0; a < s;) {
+            if (!q[static_cast<size_t>(a)]) {
+                ++a;
+                continue;
+            }
+            int b = a;
+            while (b < s && q[static_cast<size_t>(b)]) ++b;
+            q_of[st].emplace_back(a, b);
+            a = b;
+        }
+        for (int i = 0; i < kHalf; ++i) at[static_cast<size_t>(i)] = q[static_cast<size_t>(i % s)];
+    }
+}
+
 void Fft4096::run(double *xr, double *xi) {
     double *ar = br.data(), *ai = bi.data(), *cr = xr, *ci = xi;
     first_stage(t1, xr, xi, ar, ai);
-    for (int n = kHalf / 4, s = 4; n > 1; n /= 4, s *= 4) {
-        stage(n, s, wr.data(), wi.data(), ar, ai, cr, ci);
+    for (int n = kHalf / 4, s = 4, st = 1; n > 1; n /= 4, s *= 4, ++st) {
+        for (const auto &[qa, qb] : q_of[st]) stage(n, s, qa, qb, wr.data(), wi.data(), ar, ai, cr, ci);
         std::swap(ar, cr), std::swap(ai, ci);
     }
     // 6 stages (an even number): the result is back in x
 }
 
 // RMS about the mean and largest |v| of v; false if a value is not finite. 8 running sums
-// (independent chains, vector lanes), combined pairwise.
+// (independent chains, vector lanes), combined pairwise. v * 0 is 0 for a finite v and NaN
+// otherwise, so the sum of those tells a non-finite value in the same pass as the sums.
 __attribute__((target_clones("avx2", "default"))) bool moments(const std::vector<double> &v, double &rms,
                                                                double &peak) {
     const size_t n = v.size(), n8 = n - n % 8;
     const double *d = v.data();
-    double s8[8] = {}, q8[8] = {}, p8[8] = {};
-    bool finite = true;
-    for (size_t i = 0; i < n; ++i) finite &= std::isfinite(d[i]);
-    if (!finite) return false;
+    double s8[8] = {}, q8[8] = {}, p8[8] = {}, z8[8] = {};
     for (size_t i = 0; i < n8; i += 8)
         for (int j = 0; j < 8; ++j) {
             s8[j] += d[i + j];
+            z8[j] += d[i + j] * 0.0;
             const double a = std::fabs(d[i + j]);
             p8[j] = p8[j] > a ? p8[j] : a;
         }
     auto fold = [](const double *x) { return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7])); };
-    double sum = fold(s8), pk = 0;
+    double sum = fold(s8), pk = 0, z = fold(z8);
     for (int j = 0; j < 8; ++j) pk = std::max(pk, p8[j]);
-    for (size_t i = n8; i < n; ++i) sum += d[i], pk = std::max(pk, std::fabs(d[i]));
+    for (size_t i = n8; i < n; ++i) sum += d[i], pk = std::max(pk, std::fabs(d[i])), z += d[i] * 0.0;
+    if (z != 0.0) return false; // NaN: a value is not finite
     const double mean = sum / static_cast<double>(n);
     for (size_t i = 0; i < n8; i += 8)
         for (int j = 0; j < 8; ++j) q8[j] += (d[i + j] - mean) * (d[i + j] - mean);
@@ -143,6 +175,23 @@ __attribute__((target_clones("avx2", "default"))) double seg_mean(const double *
     return (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) / kNperseg;
 }
 
+// The force, the displacement and the acceleration (indices.primary_accel's expression)
+// of each trace row; false if a force is not finite (f * 0 is NaN then, not 0).
+__attribute__((target_clones("avx2", "default"))) bool columns(const double *__restrict trace, size_t n,
+                                                               const PlantConfig &p, double *__restrict f,
+                                                               double *__restrict x, double *__restrict acc) {
+    const int cF = 1, cX = 2, cXd = 3, cXa = 4, cXad = 5, cFd = 6; // kTraceColumnNames
+    const double kk = p.k_Npm + p.ka_Npm, cc = p.c_Nspm + p.ca_Nspm, ka = p.ka_Npm, ca = p.ca_Nspm, m = p.m_kg;
+    unsigned bad = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double *row = trace + i * kTraceCols;
+        f[i] = row[cF], x[i] = row[cX];
+        bad |= row[cF] * 0.0 != 0.0;
+        acc[i] = ((((row[cF] - kk * row[cX]) - cc * row[cXd]) + ka * row[cXa]) + ca * row[cXad] - row[cFd]) / m;
+    }
+    return bad == 0;
+}
+
 } // namespace
 
 SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, double hi) {
@@ -157,21 +206,12 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
         out.why = "series shorter than a segment";
         return out;
     }
-    const int cF = 1, cX = 2, cXd = 3, cXa = 4, cXad = 5, cFd = 6; // kTraceColumnNames
     // response (indices.response, whole run) and the finiteness frm._check_series asks
     const PlantConfig &p = rc.plant;
-    const double kk = p.k_Npm + p.ka_Npm, cc = p.c_Nspm + p.ca_Nspm;
     // kept between runs (fresh pages cost a fault per 4 kB)
     static thread_local std::vector<double> f, x, acc;
     f.resize(n), x.resize(n), acc.resize(n);
-    bool f_finite = true;
-    for (size_t i = 0; i < n; ++i) {
-        const double *row = &r.trace[i * kTraceCols];
-        f[i] = row[cF], x[i] = row[cX];
-        f_finite &= std::isfinite(f[i]);
-        acc[i] = ((((row[cF] - kk * row[cX]) - cc * row[cXd]) + p.ka_Npm * row[cXa]) + p.ca_Nspm * row[cXad] -
-                  row[cFd]) / p.m_kg;
-    }
+    const bool f_finite = columns(r.trace.data(), n, p, f.data(), x.data(), acc.data());
     if (!f_finite || !moments(x, out.x_rms_m, out.x_peak_m) || !moments(acc, out.a_rms_mps2, out.a_peak_mps2)) {
         out.why = "a sample is not finite";
         return out;
@@ -205,6 +245,13 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
     std::vector<double> er(nb), ei(nb);
     for (int k = b0; k <= b1; ++k) er[k] = std::cos(-2.0 * kPi * k / N), ei[k] = std::sin(-2.0 * kPi * k / N);
     static thread_local Fft4096 fft;
+    static thread_local int pruned_b0 = -1, pruned_b1 = -1;
+    if (pruned_b0 != b0 || pruned_b1 != b1) { // the outputs half_spectrum reads
+        std::vector<int> need;
+        for (int k = b0; k <= b1; ++k) need.push_back(k % kHalf), need.push_back((kHalf - k) % kHalf);
+        fft.prune(need);
+        pruned_b0 = b0, pruned_b1 = b1;
+    }
     std::vector<double> s_ff(nb, 0.0);
     std::vector<std::complex<double>> s_fx(nb, 0.0);
     std::vector<double> zr(kHalf), zi(kHalf), fr(nb), fi(nb);
