@@ -175,6 +175,14 @@ __attribute__((target_clones("avx2", "default"))) double seg_mean(const double *
     return (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) / kNperseg;
 }
 
+// A segment about its mean, windowed, as the FFT's input: even samples real, odd imaginary
+__attribute__((target_clones("avx2", "default"))) void windowed(const double *__restrict v, double mean,
+                                                                const double *__restrict win,
+                                                                double *__restrict zr, double *__restrict zi) {
+    for (int j = 0; j < kHalf; ++j)
+        zr[j] = (v[2 * j] - mean) * win[2 * j], zi[j] = (v[2 * j + 1] - mean) * win[2 * j + 1];
+}
+
 // The force, the displacement and the acceleration (indices.primary_accel's expression)
 // of each trace row; false if a force is not finite (f * 0 is NaN then, not 0).
 __attribute__((target_clones("avx2", "default"))) bool columns(const double *__restrict trace, size_t n,
@@ -238,8 +246,11 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
     // Welch: raw products averaged (their scale cancels in H1)
     const int step = N - static_cast<int>(std::lround(kOverlap * N));
     const size_t n_seg = 1 + (n - static_cast<size_t>(N)) / static_cast<size_t>(step);
-    std::vector<double> win(N);
-    for (int i = 0; i < N; ++i) win[i] = 0.5 - 0.5 * std::cos(2.0 * kPi * i / N);
+    static const std::vector<double> win = [] { // periodic Hann
+        std::vector<double> w(kNperseg);
+        for (int i = 0; i < kNperseg; ++i) w[i] = 0.5 - 0.5 * std::cos(2.0 * kPi * i / kNperseg);
+        return w;
+    }();
     // the real FFT of N points from the complex one of N / 2: z = x[2n] + i x[2n+1],
     // X[k] = (Z[k] + conj Z[M-k]) / 2 - i exp(-2 pi i k / N) (Z[k] - conj Z[M-k]) / 2
     std::vector<double> er(nb), ei(nb);
@@ -256,10 +267,7 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
     std::vector<std::complex<double>> s_fx(nb, 0.0);
     std::vector<double> zr(kHalf), zi(kHalf), fr(nb), fi(nb);
     auto half_spectrum = [&](const std::vector<double> &v, size_t a, double mean, bool force) {
-        for (int j = 0; j < kHalf; ++j) {
-            zr[j] = (v[a + 2 * j] - mean) * win[2 * j];
-            zi[j] = (v[a + 2 * j + 1] - mean) * win[2 * j + 1];
-        }
+        windowed(v.data() + a, mean, win.data(), zr.data(), zi.data());
         fft.run(zr.data(), zi.data());
         for (int k = b0; k <= b1; ++k) {
             const int k0 = k % kHalf, mk = (kHalf - k) % kHalf;
