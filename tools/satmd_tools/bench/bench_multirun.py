@@ -35,13 +35,12 @@ TARGET_MC_S = 40.0
 
 
 def _cpu_of_worker(fn, arg):
-    """fn(arg) and the CPU it took in this process and in its rig-emu serve."""
+    """fn(arg) and the CPU it took: (in this process, in its rig-emu serve)."""
     w = fastpath.worker()
-    if not w.alive():
-        w._start()
+    w.start()
     c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
     r = fn(arg)
-    return r, time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0
+    return r, (time.process_time() - c0, _proc_cpu_s(w.proc.pid) - e0)
 
 
 def _batch(plist):
@@ -80,13 +79,14 @@ def bench_lanes_grid():
     pts = grid_points()
     new, wall = _grid(_lanes_chunk, [pts[a:b] for a, b in multirun.chunks(len(pts), WORKERS)])
     vals = [v for r, _ in new for v in r]
-    cpu = sum(c for _, c in new) / len(pts)
+    py, emu = (sum(c[k] for _, c in new) / len(pts) for k in (0, 1))
+    cpu = py + emu
     sample = list(range(0, len(pts), 5))
     spts = [pts[j] for j in sample]
     old, wall_old = _grid(_numpy_chunk, [spts[a:b] for a, b in multirun.chunks(len(spts), WORKERS)])
     old_vals = [v for r, _ in old for v in r]
     same = all(_close(vals[j], old_vals[n]) for n, j in enumerate(sample))
-    cpu_old = sum(c for _, c in old) / len(sample)
+    cpu_old = sum(sum(c) for _, c in old) / len(sample)
     rate, rate_old = len(pts) / wall, len(sample) / wall_old
     yield Figure("lanes grid: 200 points, 4 lanes, 2 processes", wall, "s",
                  f"target <= {TARGET_GRID_S:g} s: {'met' if wall <= TARGET_GRID_S else 'NOT met'}"
@@ -96,7 +96,8 @@ def bench_lanes_grid():
                  f"x{rate / rate_old:.2f}")
     yield Figure("lanes grid: CPU per sweep, every process", cpu, "s",
                  f"target <= {TARGET_CPU_PER_SWEEP_S:g} (ratio {cpu / TARGET_CPU_PER_SWEEP_S:.2f}); "
-                 f"lanes + numpy {cpu_old:.3f} s: x{cpu_old / cpu:.2f} less")
+                 f"lanes + numpy {cpu_old:.3f} s: x{cpu_old / cpu:.2f} less; rig-emu serve "
+                 f"{emu:.4f} s, Python {py:.4f} s")
     yield Figure("lanes grid: 2-core ceiling from CPU per sweep", 2.0 / cpu, "1/s",
                  f"200 points in {len(pts) * cpu / 2:.1f} s on an otherwise idle machine")
     yield Figure("lanes grid: I1, I2 of the worker's analysis = numpy's", str(same), "",

@@ -111,37 +111,17 @@ class Worker:
             return head, None
         return head, self._read_exact(int(head["bytes"]))
 
-    def _exchange(self, req: dict):
-        self.proc.stdin.write((json.dumps(req) + "\n").encode())
-        return self._answer()
-
     def request(self, model: str, sets: list, series, config: str | None = None,
                 analysis=False):
         """(meta, {name: array}) of one run; FastpathError on a refused request. analysis
         True: the worker analyses a chirp itself (meta "analysis") and then sends no series;
-        "with-series": it analyses and sends the series too."""
-        req = {"model": model, "set": dict(s.split("=", 1) for s in sets), "series": list(series)}
-        if config:
-            req["config"] = config
-        if analysis:
-            req["analysis"] = analysis  # True, or "with-series"
-        with self.lock:
-            self.next_id += 1
-            req["id"] = self.next_id
-            for attempt in (1, 2):  # a dead worker is restarted once
-                if not self.alive():
-                    self._start()
-                try:
-                    head, raw = self._exchange(req)
-                    break
-                except (OSError, EOFError, ValueError) as e:
-                    self.close()
-                    if attempt == 2:
-                        raise FastpathError(f"rig-emu serve failed: {e}", 1) from None
-        if not head.get("ok"):
-            raise FastpathError(f"rig-emu: error: {head.get('error', 'request refused')}", 2)
-        return head["meta"], _columns(head, raw)
-
+        "with-series": it analyses and sends the series too. A batch of one: rig-emu serve
+        runs it alone, as the same request sent on its own."""
+        r = self.request_batch([{"model": model, "sets": sets, "config": config}], series,
+                               analysis)[0]
+        if isinstance(r, Exception):
+            raise r
+        return r
 
     def request_batch(self, items: list, series=NEEDED, analysis=False) -> list:
         """One batch request (rig-emu serve: runs of one shape side by side in vector lanes,
@@ -241,13 +221,10 @@ def evaluate_indices(model: str, params: dict | None = None, want_series: bool =
                      config: str | None = None) -> dict:
     """Indices of one sweep (see the module doc); a chirp's analysed in the worker
     (summarise_answer), with or without want_series: the same numbers either way."""
-    series = rundata.COLUMNS if want_series else NEEDED
-    meta, cols = worker().request(model, binaries.set_args(params), series, config,
-                                  analysis="with-series" if want_series else True)
-    d = summarise_answer(meta, cols)
-    if want_series:
-        d["series"] = cols
-    return d
+    r = evaluate_batch(model, [params or {}], want_series, config)[0]
+    if isinstance(r, Exception):
+        raise r
+    return r
 
 
 def evaluate_batch(model: str, params_list: list, want_series: bool = False,

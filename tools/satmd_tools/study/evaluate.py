@@ -34,18 +34,9 @@ def local_evaluate_with_frm(model: str, params: dict) -> dict:
     return d
 
 
-
-
-def local_evaluate_batch(model: str, params_list: list) -> list:
-    """local_evaluate_point of each point in one batch of the worker (its runs side by side
-    in vector lanes, each bit-identical to its run alone); a failed point is its exception."""
-    return [r if isinstance(r, Exception) else dict(r)
-            for r in fastpath.evaluate_batch(model, [dict(p) for p in params_list])]
-
-
 # an evaluation with a .batch (model, [params]) -> [dict | exception] runs a task's points
-# together; any other runs them one after the other (evaluate_batch_task)
-local_evaluate_point.batch = local_evaluate_batch
+# together (here the worker's vector lanes); any other one by one (evaluate_batch_task)
+local_evaluate_point.batch = fastpath.evaluate_batch
 
 
 def _error_row(e: BaseException) -> dict:
@@ -96,7 +87,7 @@ def evaluate_task(item, fn=local_evaluate_point, keep=()) -> dict:
     try:
         d = dict(fn(model, dict(params)))
     except (runner.EmuError, frm.AnalysisError, ValueError, OSError) as e:
-        d = {"error": str(e).splitlines()[0] if str(e) else type(e).__name__}
+        d = _error_row(e)
     d.pop("series", None)
     d.pop("params", None)
     d["total_wall_s"] = time.perf_counter() - t0
