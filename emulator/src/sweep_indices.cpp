@@ -40,7 +40,7 @@ struct Fft4096 {
     // q ranges [a, b) each stage from the second computes (stage() says why that is all
     // the outputs `need` reads): set by prune()
     std::vector<std::pair<int, int>> q_of[6];
-    void prune(const std::vector<int> &need);
+    void prune(std::vector<int> need);
     void run(double *xr, double *xi);
 };
 
@@ -104,25 +104,18 @@ __attribute__((target_clones("avx2", "default"))) void first_stage(const std::ve
 // are the needed outputs' indices mod its s. A sweep reads ~200 of the 4096 outputs (the
 // band's bins and their mirrors), so the last stage computes ~1/5 of its q, the one before
 // ~2/3; each computed output is the same operations on the same operands as before.
-void Fft4096::prune(const std::vector<int> &need) {
-    std::vector<bool> at(kHalf, false);
-    for (int k : need) at[static_cast<size_t>(k)] = true;
+void Fft4096::prune(std::vector<int> need) {
     for (int st = 5, s = kHalf / 4; st >= 1; --st, s /= 4) {
         std::vector<bool> q(static_cast<size_t>(s), false);
-        for (int i = 0; i < kHalf; ++i)
-            if (at[static_cast<size_t>(i)]) q[static_cast<size_t>(i % s)] = true;
+        for (int k : need) q[static_cast<size_t>(k % s)] = true;
+        need.clear(); // the stage before needs the outputs whose index mod s is one of these
         q_of[st].clear();
-        for (int a = 0; a < s;) {
-            if (!q[static_cast<size_t>(a)]) {
-                ++a;
-                continue;
-            }
-            int b = a;
-            while (b < s && q[static_cast<size_t>(b)]) ++b;
-            q_of[st].emplace_back(a, b);
-            a = b;
+        for (int i = 0; i < s; ++i) {
+            if (!q[static_cast<size_t>(i)]) continue;
+            if (need.empty() || need.back() != i - 1) q_of[st].emplace_back(i, i);
+            q_of[st].back().second = i + 1;
+            need.push_back(i);
         }
-        for (int i = 0; i < kHalf; ++i) at[static_cast<size_t>(i)] = q[static_cast<size_t>(i % s)];
     }
 }
 
