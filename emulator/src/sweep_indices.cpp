@@ -136,14 +136,23 @@ __attribute__((target_clones("avx2", "default"))) bool moments(const std::vector
                                                                double &peak) {
     const size_t n = v.size(), n8 = n - n % 8;
     const double *d = v.data();
-    double s8[8] = {}, q8[8] = {}, p8[8] = {}, z8[8] = {};
+    // lane j of the 8 is element j of (lo, hi): GCC's vector types, as the loop over j was
+    // left scalar (per lane the same operations)
+    typedef double v4d __attribute__((vector_size(32)));
+    typedef long long v4i __attribute__((vector_size(32)));
+    const v4i no_sign = {~(1LL << 63), ~(1LL << 63), ~(1LL << 63), ~(1LL << 63)};
+    v4d sv[2] = {}, zv[2] = {}, pv[2] = {};
     for (size_t i = 0; i < n8; i += 8)
-        for (int j = 0; j < 8; ++j) {
-            s8[j] += d[i + j];
-            z8[j] += d[i + j] * 0.0;
-            const double a = std::fabs(d[i + j]);
-            p8[j] = p8[j] > a ? p8[j] : a;
+        for (int h = 0; h < 2; ++h) {
+            v4d x;
+            std::memcpy(&x, d + i + 4 * h, sizeof x);
+            sv[h] += x;
+            zv[h] += x * 0.0;
+            const v4d a = (v4d)((v4i)x & no_sign); // |x|
+            pv[h] = pv[h] > a ? pv[h] : a;
         }
+    double s8[8], q8[8] = {}, p8[8], z8[8];
+    std::memcpy(s8, sv, sizeof s8), std::memcpy(z8, zv, sizeof z8), std::memcpy(p8, pv, sizeof p8);
     auto fold = [](const double *x) { return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7])); };
     double sum = fold(s8), pk = 0, z = fold(z8);
     for (int j = 0; j < 8; ++j) pk = std::max(pk, p8[j]);
