@@ -37,8 +37,7 @@ struct Fft4096 {
             for (int p = 0; p < kHalf / 4; ++p) t1[2 * r][p] = wr[(r + 1) * p], t1[2 * r + 1][p] = wi[(r + 1) * p];
         }
     }
-    // q ranges [a, b) each stage from the second computes (stage() says why that is all
-    // the outputs `need` reads): set by prune()
+    // per stage from the second, the q ranges [a, b) it computes (set by prune())
     std::vector<std::pair<int, int>> q_of[6];
     void prune(std::vector<int> need);
     void run(double *xr, double *xi);

@@ -12,7 +12,8 @@ add_executable(emu_tests
   test_rt_loop.cpp
   test_excitation.cpp
   test_mr_damper.cpp
-  test_exp_lanes.cpp)
+  test_exp_lanes.cpp
+  test_sweep_indices.cpp)
 target_link_libraries(emu_tests PRIVATE satmd_emu GTest::gtest_main)
 # the transports' shared real-time loop is a private header of the emulator
 target_include_directories(emu_tests PRIVATE ${PROJECT_SOURCE_DIR}/emulator/src)

@@ -218,8 +218,8 @@ def run_study(spec, executor=None, out_dir: str | None = None, *, out: str | Non
     own = executor is None or isinstance(executor, str)
     ex = make_executor(executor, workers=workers, scheduler=scheduler) if own else executor
     n_workers = getattr(ex, "workers", None) or workers or os.cpu_count() or 1
-    # a part per 64 rows by default (each part costs ~0.1 s of pandas + pyarrow, ~12 ms a run
-    # at 8 rows a part); the store still writes one at least every flush_s (5 s), so a killed
+    # a part per 64 rows by default (each part costs ~10 ms of Arrow, most of it per column:
+    # ~140 columns); the store still writes one at least every flush_s (5 s), so a killed
     # study loses at most the last few seconds of runs
     st = store_mod.Store(out_dir, batch=batch or spec.batch or max(64, 4 * int(n_workers)))
     if spec.text:
