@@ -17,6 +17,15 @@ constexpr double kOverlap = 0.75;
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kHalf = kNperseg / 2; // the complex FFT's length: 4096 = 4^6
 
+typedef double v4d __attribute__((vector_size(32))); // GCC's vector type: AVX2, or 2 x SSE2
+typedef long long v4i __attribute__((vector_size(32)));
+[[gnu::always_inline]] inline v4d ld(const double *p) {
+    v4d v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+[[gnu::always_inline]] inline void st(double *p, v4d v) { std::memcpy(p, &v, sizeof v); }
+
 // The complex FFT of kHalf points, in place on split real / imaginary arrays (Stockham
 // radix 4, natural order in and out): stage by stage, y[q + s (4p + r)] = w^(r p) *
 // sum_k x[q + s (p + k m)] (-i)^(r k), m = n / 4, w = exp(-2 pi i / n). Twiddles
@@ -57,19 +66,22 @@ __attribute__((target_clones("avx2", "default"))) void stage(int n, int s, int q
         const double *b_r = ar + s * m, *b_i = ai + s * m;
         const double *dr = ar + 3 * s * m, *di = ai + 3 * s * m;
         double *y0r = yr + s * 4 * p, *y0i = yi + s * 4 * p;
-#pragma GCC ivdep
-        for (int q = qa; q < qb; ++q) { // the four outputs and inputs are disjoint
-            const double apcr = ar[q] + cr[q], apci = ai[q] + ci[q];
-            const double amcr = ar[q] - cr[q], amci = ai[q] - ci[q];
-            const double bpdr = b_r[q] + dr[q], bpdi = b_i[q] + di[q];
-            const double jr = b_i[q] - di[q], ji = dr[q] - b_r[q]; // -i (b - d)
-            y0r[q] = apcr + bpdr, y0i[q] = apci + bpdi;
-            const double t1r = amcr + jr, t1i = amci + ji;
-            y0r[s + q] = w1r * t1r - w1i * t1i, y0i[s + q] = w1r * t1i + w1i * t1r;
-            const double t2r = apcr - bpdr, t2i = apci - bpdi;
-            y0r[2 * s + q] = w2r * t2r - w2i * t2i, y0i[2 * s + q] = w2r * t2i + w2i * t2r;
-            const double t3r = amcr - jr, t3i = amci - ji;
-            y0r[3 * s + q] = w3r * t3r - w3i * t3i, y0i[3 * s + q] = w3r * t3i + w3i * t3r;
+        // 4 q at a time in GCC's vector type, per lane the same operations (GCC's own
+        // vectorisation of this loop spent ~3x the instructions on the stages of s 4 and 16);
+        // s is a multiple of 4, a q computed beyond [qa, qb) is not read
+        for (int q = qa & ~3; q < qb; q += 4) {
+            const v4d a_r = ld(ar + q), a_i = ld(ai + q), c_r = ld(cr + q), c_i = ld(ci + q);
+            const v4d b_r4 = ld(b_r + q), b_i4 = ld(b_i + q), d_r = ld(dr + q), d_i = ld(di + q);
+            const v4d apcr = a_r + c_r, apci = a_i + c_i, amcr = a_r - c_r, amci = a_i - c_i;
+            const v4d bpdr = b_r4 + d_r, bpdi = b_i4 + d_i;
+            const v4d jr = b_i4 - d_i, ji = d_r - b_r4; // -i (b - d)
+            st(y0r + q, apcr + bpdr), st(y0i + q, apci + bpdi);
+            const v4d t1r = amcr + jr, t1i = amci + ji;
+            st(y0r + s + q, w1r * t1r - w1i * t1i), st(y0i + s + q, w1r * t1i + w1i * t1r);
+            const v4d t2r = apcr - bpdr, t2i = apci - bpdi;
+            st(y0r + 2 * s + q, w2r * t2r - w2i * t2i), st(y0i + 2 * s + q, w2r * t2i + w2i * t2r);
+            const v4d t3r = amcr - jr, t3i = amci - ji;
+            st(y0r + 3 * s + q, w3r * t3r - w3i * t3i), st(y0i + 3 * s + q, w3r * t3i + w3i * t3r);
         }
     }
 }
@@ -135,16 +147,12 @@ __attribute__((target_clones("avx2", "default"))) bool moments(const std::vector
                                                                double &peak) {
     const size_t n = v.size(), n8 = n - n % 8;
     const double *d = v.data();
-    // lane j of the 8 is element j of (lo, hi): GCC's vector types, as the loop over j was
-    // left scalar (per lane the same operations)
-    typedef double v4d __attribute__((vector_size(32)));
-    typedef long long v4i __attribute__((vector_size(32)));
+    // lane j of the 8 is element j of (lo, hi) (GCC had left the loop over j scalar)
     const v4i no_sign = {~(1LL << 63), ~(1LL << 63), ~(1LL << 63), ~(1LL << 63)};
     v4d sv[2] = {}, zv[2] = {}, pv[2] = {};
     for (size_t i = 0; i < n8; i += 8)
         for (int h = 0; h < 2; ++h) {
-            v4d x;
-            std::memcpy(&x, d + i + 4 * h, sizeof x);
+            const v4d x = ld(d + i + 4 * h);
             sv[h] += x;
             zv[h] += x * 0.0;
             const v4d a = (v4d)((v4i)x & no_sign); // |x|
