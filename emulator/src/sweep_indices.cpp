@@ -17,6 +17,15 @@ constexpr double kOverlap = 0.75;
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kHalf = kNperseg / 2; // the complex FFT's length: 4096 = 4^6
 
+typedef double v4d __attribute__((vector_size(32))); // GCC's vector type: AVX2, or 2 x SSE2
+typedef long long v4i __attribute__((vector_size(32)));
+[[gnu::always_inline]] inline v4d ld(const double *p) {
+    v4d v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+[[gnu::always_inline]] inline void st(double *p, v4d v) { std::memcpy(p, &v, sizeof v); }
+
 // The complex FFT of kHalf points, in place on split real / imaginary arrays (Stockham
 // radix 4, natural order in and out): stage by stage, y[q + s (4p + r)] = w^(r p) *
 // sum_k x[q + s (p + k m)] (-i)^(r k), m = n / 4, w = exp(-2 pi i / n). Twiddles
@@ -37,12 +46,16 @@ struct Fft4096 {
             for (int p = 0; p < kHalf / 4; ++p) t1[2 * r][p] = wr[(r + 1) * p], t1[2 * r + 1][p] = wi[(r + 1) * p];
         }
     }
+    // per stage from the second, the q ranges [a, b) it computes (set by prune())
+    std::vector<std::pair<int, int>> q_of[6];
+    void prune(std::vector<int> need);
     void run(double *xr, double *xi);
 };
 
-__attribute__((target_clones("avx2", "default"))) void stage(int n, int s, const double *wr, const double *wi,
-                                                             const double *__restrict xr, const double *__restrict xi,
-                                                             double *__restrict yr, double *__restrict yi) {
+__attribute__((target_clones("avx2", "default"))) void stage(int n, int s, int qa, int qb, const double *wr,
+                                                             const double *wi, const double *__restrict xr,
+                                                             const double *__restrict xi, double *__restrict yr,
+                                                             double *__restrict yi) {
     const int m = n / 4, tstep = kHalf / n;
     for (int p = 0; p < m; ++p) {
         const double w1r = wr[p * tstep], w1i = wi[p * tstep];
@@ -53,19 +66,22 @@ __attribute__((target_clones("avx2", "default"))) void stage(int n, int s, const
         const double *b_r = ar + s * m, *b_i = ai + s * m;
         const double *dr = ar + 3 * s * m, *di = ai + 3 * s * m;
         double *y0r = yr + s * 4 * p, *y0i = yi + s * 4 * p;
-#pragma GCC ivdep
-        for (int q = 0; q < s; ++q) { // the four outputs and inputs are disjoint
-            const double apcr = ar[q] + cr[q], apci = ai[q] + ci[q];
-            const double amcr = ar[q] - cr[q], amci = ai[q] - ci[q];
-            const double bpdr = b_r[q] + dr[q], bpdi = b_i[q] + di[q];
-            const double jr = b_i[q] - di[q], ji = dr[q] - b_r[q]; // -i (b - d)
-            y0r[q] = apcr + bpdr, y0i[q] = apci + bpdi;
-            const double t1r = amcr + jr, t1i = amci + ji;
-            y0r[s + q] = w1r * t1r - w1i * t1i, y0i[s + q] = w1r * t1i + w1i * t1r;
-            const double t2r = apcr - bpdr, t2i = apci - bpdi;
-            y0r[2 * s + q] = w2r * t2r - w2i * t2i, y0i[2 * s + q] = w2r * t2i + w2i * t2r;
-            const double t3r = amcr - jr, t3i = amci - ji;
-            y0r[3 * s + q] = w3r * t3r - w3i * t3i, y0i[3 * s + q] = w3r * t3i + w3i * t3r;
+        // 4 q at a time in GCC's vector type, per lane the same operations (GCC's own
+        // vectorisation of this loop spent ~3x the instructions on the stages of s 4 and 16);
+        // s is a multiple of 4, a q computed beyond [qa, qb) is not read
+        for (int q = qa & ~3; q < qb; q += 4) {
+            const v4d a_r = ld(ar + q), a_i = ld(ai + q), c_r = ld(cr + q), c_i = ld(ci + q);
+            const v4d b_r4 = ld(b_r + q), b_i4 = ld(b_i + q), d_r = ld(dr + q), d_i = ld(di + q);
+            const v4d apcr = a_r + c_r, apci = a_i + c_i, amcr = a_r - c_r, amci = a_i - c_i;
+            const v4d bpdr = b_r4 + d_r, bpdi = b_i4 + d_i;
+            const v4d jr = b_i4 - d_i, ji = d_r - b_r4; // -i (b - d)
+            st(y0r + q, apcr + bpdr), st(y0i + q, apci + bpdi);
+            const v4d t1r = amcr + jr, t1i = amci + ji;
+            st(y0r + s + q, w1r * t1r - w1i * t1i), st(y0i + s + q, w1r * t1i + w1i * t1r);
+            const v4d t2r = apcr - bpdr, t2i = apci - bpdi;
+            st(y0r + 2 * s + q, w2r * t2r - w2i * t2i), st(y0i + 2 * s + q, w2r * t2i + w2i * t2r);
+            const v4d t3r = amcr - jr, t3i = amci - ji;
+            st(y0r + 3 * s + q, w3r * t3r - w3i * t3i), st(y0i + 3 * s + q, w3r * t3i + w3i * t3r);
         }
     }
 }
@@ -94,36 +110,61 @@ __attribute__((target_clones("avx2", "default"))) void first_stage(const std::ve
     }
 }
 
+// An output y[q + s j] of a stage reads only inputs x[q + s j'] (the same q < s), and the
+// next stage's q' < 4 s reads this one's outputs at q' mod s: the q a stage must compute
+// are the needed outputs' indices mod its s. A sweep reads ~200 of the 4096 outputs (the
+// band's bins and their mirrors), so the last stage computes ~1/5 of its q, the one before
+// ~2/3; each computed output is the same operations on the same operands as before.
+void Fft4096::prune(std::vector<int> need) {
+    for (int st = 5, s = kHalf / 4; st >= 1; --st, s /= 4) {
+        std::vector<bool> q(static_cast<size_t>(s), false);
+        for (int k : need) q[static_cast<size_t>(k % s)] = true;
+        need.clear(); // the stage before needs the outputs whose index mod s is one of these
+        q_of[st].clear();
+        for (int i = 0; i < s; ++i) {
+            if (!q[static_cast<size_t>(i)]) continue;
+            if (need.empty() || need.back() != i - 1) q_of[st].emplace_back(i, i);
+            q_of[st].back().second = i + 1;
+            need.push_back(i);
+        }
+    }
+}
+
 void Fft4096::run(double *xr, double *xi) {
     double *ar = br.data(), *ai = bi.data(), *cr = xr, *ci = xi;
     first_stage(t1, xr, xi, ar, ai);
-    for (int n = kHalf / 4, s = 4; n > 1; n /= 4, s *= 4) {
-        stage(n, s, wr.data(), wi.data(), ar, ai, cr, ci);
+    for (int n = kHalf / 4, s = 4, st = 1; n > 1; n /= 4, s *= 4, ++st) {
+        for (const auto &[qa, qb] : q_of[st]) stage(n, s, qa, qb, wr.data(), wi.data(), ar, ai, cr, ci);
         std::swap(ar, cr), std::swap(ai, ci);
     }
     // 6 stages (an even number): the result is back in x
 }
 
 // RMS about the mean and largest |v| of v; false if a value is not finite. 8 running sums
-// (independent chains, vector lanes), combined pairwise.
+// (independent chains, vector lanes), combined pairwise. v * 0 is 0 for a finite v and NaN
+// otherwise, so the sum of those tells a non-finite value in the same pass as the sums.
 __attribute__((target_clones("avx2", "default"))) bool moments(const std::vector<double> &v, double &rms,
                                                                double &peak) {
     const size_t n = v.size(), n8 = n - n % 8;
     const double *d = v.data();
-    double s8[8] = {}, q8[8] = {}, p8[8] = {};
-    bool finite = true;
-    for (size_t i = 0; i < n; ++i) finite &= std::isfinite(d[i]);
-    if (!finite) return false;
+    // lane j of the 8 is element j of (lo, hi) (GCC had left the loop over j scalar)
+    const v4i no_sign = {~(1LL << 63), ~(1LL << 63), ~(1LL << 63), ~(1LL << 63)};
+    v4d sv[2] = {}, zv[2] = {}, pv[2] = {};
     for (size_t i = 0; i < n8; i += 8)
-        for (int j = 0; j < 8; ++j) {
-            s8[j] += d[i + j];
-            const double a = std::fabs(d[i + j]);
-            p8[j] = p8[j] > a ? p8[j] : a;
+        for (int h = 0; h < 2; ++h) {
+            const v4d x = ld(d + i + 4 * h);
+            sv[h] += x;
+            zv[h] += x * 0.0;
+            const v4d a = (v4d)((v4i)x & no_sign); // |x|
+            pv[h] = pv[h] > a ? pv[h] : a;
         }
+    double s8[8], q8[8] = {}, p8[8], z8[8];
+    std::memcpy(s8, sv, sizeof s8), std::memcpy(z8, zv, sizeof z8), std::memcpy(p8, pv, sizeof p8);
     auto fold = [](const double *x) { return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7])); };
-    double sum = fold(s8), pk = 0;
+    double sum = fold(s8), pk = 0, z = fold(z8);
     for (int j = 0; j < 8; ++j) pk = std::max(pk, p8[j]);
-    for (size_t i = n8; i < n; ++i) sum += d[i], pk = std::max(pk, std::fabs(d[i]));
+    for (size_t i = n8; i < n; ++i) sum += d[i], pk = std::max(pk, std::fabs(d[i])), z += d[i] * 0.0;
+    if (z != 0.0) return false; // NaN: a value is not finite
     const double mean = sum / static_cast<double>(n);
     for (size_t i = 0; i < n8; i += 8)
         for (int j = 0; j < 8; ++j) q8[j] += (d[i + j] - mean) * (d[i + j] - mean);
@@ -143,6 +184,31 @@ __attribute__((target_clones("avx2", "default"))) double seg_mean(const double *
     return (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) / kNperseg;
 }
 
+// A segment about its mean, windowed, as the FFT's input: even samples real, odd imaginary
+__attribute__((target_clones("avx2", "default"))) void windowed(const double *__restrict v, double mean,
+                                                                const double *__restrict win,
+                                                                double *__restrict zr, double *__restrict zi) {
+    for (int j = 0; j < kHalf; ++j)
+        zr[j] = (v[2 * j] - mean) * win[2 * j], zi[j] = (v[2 * j + 1] - mean) * win[2 * j + 1];
+}
+
+// The force, the displacement and the acceleration (indices.primary_accel's expression)
+// of each trace row; false if a force is not finite (f * 0 is NaN then, not 0).
+__attribute__((target_clones("avx2", "default"))) bool columns(const double *__restrict trace, size_t n,
+                                                               const PlantConfig &p, double *__restrict f,
+                                                               double *__restrict x, double *__restrict acc) {
+    const int cF = 1, cX = 2, cXd = 3, cXa = 4, cXad = 5, cFd = 6; // kTraceColumnNames
+    const double kk = p.k_Npm + p.ka_Npm, cc = p.c_Nspm + p.ca_Nspm, ka = p.ka_Npm, ca = p.ca_Nspm, m = p.m_kg;
+    unsigned bad = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double *row = trace + i * kTraceCols;
+        f[i] = row[cF], x[i] = row[cX];
+        bad |= row[cF] * 0.0 != 0.0;
+        acc[i] = ((((row[cF] - kk * row[cX]) - cc * row[cXd]) + ka * row[cXa]) + ca * row[cXad] - row[cFd]) / m;
+    }
+    return bad == 0;
+}
+
 } // namespace
 
 SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, double hi) {
@@ -157,21 +223,12 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
         out.why = "series shorter than a segment";
         return out;
     }
-    const int cF = 1, cX = 2, cXd = 3, cXa = 4, cXad = 5, cFd = 6; // kTraceColumnNames
     // response (indices.response, whole run) and the finiteness frm._check_series asks
     const PlantConfig &p = rc.plant;
-    const double kk = p.k_Npm + p.ka_Npm, cc = p.c_Nspm + p.ca_Nspm;
     // kept between runs (fresh pages cost a fault per 4 kB)
     static thread_local std::vector<double> f, x, acc;
     f.resize(n), x.resize(n), acc.resize(n);
-    bool f_finite = true;
-    for (size_t i = 0; i < n; ++i) {
-        const double *row = &r.trace[i * kTraceCols];
-        f[i] = row[cF], x[i] = row[cX];
-        f_finite &= std::isfinite(f[i]);
-        acc[i] = ((((row[cF] - kk * row[cX]) - cc * row[cXd]) + p.ka_Npm * row[cXa]) + p.ca_Nspm * row[cXad] -
-                  row[cFd]) / p.m_kg;
-    }
+    const bool f_finite = columns(r.trace.data(), n, p, f.data(), x.data(), acc.data());
     if (!f_finite || !moments(x, out.x_rms_m, out.x_peak_m) || !moments(acc, out.a_rms_mps2, out.a_peak_mps2)) {
         out.why = "a sample is not finite";
         return out;
@@ -198,21 +255,28 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
     // Welch: raw products averaged (their scale cancels in H1)
     const int step = N - static_cast<int>(std::lround(kOverlap * N));
     const size_t n_seg = 1 + (n - static_cast<size_t>(N)) / static_cast<size_t>(step);
-    std::vector<double> win(N);
-    for (int i = 0; i < N; ++i) win[i] = 0.5 - 0.5 * std::cos(2.0 * kPi * i / N);
+    static const std::vector<double> win = [] { // periodic Hann
+        std::vector<double> w(kNperseg);
+        for (int i = 0; i < kNperseg; ++i) w[i] = 0.5 - 0.5 * std::cos(2.0 * kPi * i / kNperseg);
+        return w;
+    }();
     // the real FFT of N points from the complex one of N / 2: z = x[2n] + i x[2n+1],
     // X[k] = (Z[k] + conj Z[M-k]) / 2 - i exp(-2 pi i k / N) (Z[k] - conj Z[M-k]) / 2
     std::vector<double> er(nb), ei(nb);
     for (int k = b0; k <= b1; ++k) er[k] = std::cos(-2.0 * kPi * k / N), ei[k] = std::sin(-2.0 * kPi * k / N);
     static thread_local Fft4096 fft;
+    static thread_local int pruned_b0 = -1, pruned_b1 = -1;
+    if (pruned_b0 != b0 || pruned_b1 != b1) { // the outputs half_spectrum reads
+        std::vector<int> need;
+        for (int k = b0; k <= b1; ++k) need.push_back(k % kHalf), need.push_back((kHalf - k) % kHalf);
+        fft.prune(need);
+        pruned_b0 = b0, pruned_b1 = b1;
+    }
     std::vector<double> s_ff(nb, 0.0);
     std::vector<std::complex<double>> s_fx(nb, 0.0);
     std::vector<double> zr(kHalf), zi(kHalf), fr(nb), fi(nb);
     auto half_spectrum = [&](const std::vector<double> &v, size_t a, double mean, bool force) {
-        for (int j = 0; j < kHalf; ++j) {
-            zr[j] = (v[a + 2 * j] - mean) * win[2 * j];
-            zi[j] = (v[a + 2 * j + 1] - mean) * win[2 * j + 1];
-        }
+        windowed(v.data() + a, mean, win.data(), zr.data(), zi.data());
         fft.run(zr.data(), zi.data());
         for (int k = b0; k <= b1; ++k) {
             const int k0 = k % kHalf, mk = (kHalf - k) % kHalf;

@@ -42,13 +42,12 @@ def _proc_cpu_s(pid) -> float:
 
 
 def cpu_of_worker(fn, arg):
-    """fn(arg) and the CPU it took in this process and in its rig-emu serve."""
+    """fn(arg) and the CPU it took: (in this process, in its rig-emu serve)."""
     w = fastpath.worker()
-    if not w.alive():
-        w._start()
+    w.start()
     c0, e0 = time.process_time(), _proc_cpu_s(w.proc.pid)
     r = fn(arg)
-    return r, time.process_time() - c0 + _proc_cpu_s(w.proc.pid) - e0
+    return r, (time.process_time() - c0, _proc_cpu_s(w.proc.pid) - e0)
 
 
 def _fast_run(params):
@@ -59,7 +58,7 @@ def _fast_run(params):
 def _fast_point(params):
     """(I1, I2, emulator loop cpu_s, CPU of every process for this point)"""
     (d, meta), cpu = cpu_of_worker(_fast_run, params)
-    return d["I1"], d["I2"], meta["cpu_s"], cpu
+    return d["I1"], d["I2"], meta["cpu_s"], sum(cpu)
 
 
 def _single_point(params):
