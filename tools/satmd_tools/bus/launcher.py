@@ -100,16 +100,28 @@ def die_with_parent():
         pass
 
 
-def stop(p, sig, timeout_s=5.0):
-    """Signal a child and wait for it; SIGKILL when it has not ended after timeout_s."""
+def stop(p, sig, timeout_s=5.0, resend_s=1.0):
+    """Signal a child and wait for it, the signal sent again every resend_s; SIGKILL when it
+    has not ended after timeout_s. Again, because one signal can be lost: a SIGINT that
+    reaches a child still between fork and exec is taken by the handler copied from this
+    Python process and gone after the exec, and on a machine at load 7-11 a child started
+    0.6 s before may not have reached its exec yet; the logger would then run on to the
+    SIGKILL ("satmd-logger exited -9", seen at that load; this is a likely cause, not a
+    reproduced one). The loop's programs read their stop signals from a signalfd, so a
+    second one changes nothing."""
     if p is None or p.poll() is not None:
         return
-    p.send_signal(sig)
-    try:
-        p.wait(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        p.wait()
+    t_end = time.monotonic() + timeout_s
+    while True:
+        p.send_signal(sig)
+        try:
+            p.wait(timeout=max(0.0, min(resend_s, t_end - time.monotonic())))
+            return
+        except subprocess.TimeoutExpired:
+            if time.monotonic() >= t_end:
+                break
+    p.kill()
+    p.wait()
 
 
 def start(argv, stdout=subprocess.DEVNULL, stderr=None, **kw):
