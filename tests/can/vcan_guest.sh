@@ -29,13 +29,19 @@ reap() {
 }
 
 # 0. python3 and the tools in the guest: a raw CAN socket bound to vcan0 from the stdlib,
-#    the DBC through cantools, ./satmd's parser (imports numpy)
-python3 -c 'import socket; s=socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW); s.bind(("vcan0",)); print("bound", s.getsockname()[0])' \
-    > /share/python_smoke.out 2>&1
-step python_can_socket $?
-python3 -c "import cantools; print(len(cantools.database.load_file('$DBC').messages), 'messages')" \
-    >> /share/python_smoke.out 2>&1
-step python_cantools $?
+#    the DBC through cantools (one interpreter for both: each start costs the emulated CPU
+#    2-4 s; the socket's step passed if its line was printed, the cantools one if all ran),
+#    ./satmd's parser (imports numpy)
+python3 -c "
+import socket
+s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW); s.bind(('vcan0',))
+print('bound', s.getsockname()[0], flush=True)
+import cantools
+print(len(cantools.database.load_file('$DBC').messages), 'messages')
+" > /share/python_smoke.out 2>&1
+rc=$?
+grep -q '^bound vcan0$' /share/python_smoke.out; step python_can_socket $?
+step python_cantools $rc
 (cd "$ROOT" && ./satmd --help) > /share/satmd_help.out 2>&1
 step satmd_cli $?
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run the SocketCAN tests' VM once and leave its results in a directory.
 
-    vcan_run.py [--build build] [--out build/vcan] [--duration 30] [--rt-rate 250]
+    vcan_run.py [--build build] [--out build/vcan] [--duration 15] [--rt-rate 250]
 
 Host side of `make test-vcan`: writes the guest's inputs (controller keys from
 `rig-emu ctl-config`, fault frames made with cantools from msgs/satmd.dbc),
@@ -14,8 +14,12 @@ Why shorter sweeps than the 200 s reference: under TCG the whole guest runs
 ~10-30x slower than this machine. A lockstep round trip costs ~1 ms there, so a
 200 s sweep at 500 Hz (100 000 samples) would take minutes; the real-time run
 takes its sweep length in wall time by definition. Both use the same sweep
-(--duration, default 30 s: 11 -> 35 Hz, 0.8 Hz/s), and every comparison is
-between runs of that same configuration. The real-time runs use the product's
+(--duration, default 15 s: 11 -> 35 Hz, 1.6 Hz/s), and every comparison is
+between runs of that same configuration. 15 s rather than the 30 s of before: each
+lockstep run and each real-time run costs the guest about its sweep length, and the
+in-process fw-davbg indices of the 15 s sweep are those of the 30 s one within 0.5 %
+(I1 4.2752 / I2 2.5702 against 4.2757 / 2.5615; Welch H1 over 11 segments of 8192 at
+2 kHz instead of 26), so the same bounds hold the same meaning at half the guest time. The real-time runs use the product's
 500 Hz loop; --rt-rate 250 (with its own lockstep reference run) is the fallback
 measured to keep up when the host's two cores are shared with other work.
 """
@@ -163,7 +167,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")))
     ap.add_argument("--out", default=None, help="results directory (default BUILD/vcan)")
-    ap.add_argument("--duration", type=float, default=30.0, help="sweep length of every VM run [s]")
+    ap.add_argument("--duration", type=float, default=15.0, help="sweep length of every VM run [s]")
     ap.add_argument("--rt-rate", type=float, default=500.0,
                     help="controller rate of the real-time runs [Hz]; other than 500 adds a lockstep reference run")
     ap.add_argument("--status-hz", type=float, default=5.0, help="controller telemetry rate in the VM [Hz]")
@@ -179,7 +183,10 @@ def main(argv=None):
                     help="dashboard step (live --can vcan0 and its bridge in the guest, ./satmd dashboard --remote "
                          "and the browser on this machine): longest loop [s]; it ends when the browser is done; "
                          f"0 skips it (default: {DASH_S} with SATMD_VCAN_DASH=1, else skipped)")
-    ap.add_argument("--live-s", type=float, default=40.0,
+    # 30 s, not the 40 of before: the change lands at rig time ~6 s (the follower's first span), the
+    # RMS after it settles within one 2 s span (40.7, 30.8, 22.9, 22.9, 22.9 um), and the latest
+    # change (0.6 of the run, 18 s) still leaves the follower's spans and 10 s after it
+    ap.add_argument("--live-s", type=float, default=30.0,
                     help="./satmd live --can vcan0 step: run length [s] (w changed once analyze --follow has printed its first span)")
     a = ap.parse_args(argv)
     import cantools
