@@ -81,11 +81,18 @@ awk '{w[$$7] += $$3; c[$$7] += $$5; if (!($$7 in o)) { o[$$7] = ++k; l[k] = $$7 
 n=$$(grep -c -e ' FAILED ' -e ' skipped ' $(TEST_LOGS)/summary); p=$$(grep -c ' passed ' $(TEST_LOGS)/summary)
 endef
 
-# the set-up step: bootstrap, cmake and the binaries of TEST_EARLY_BUILD (the rest of the
-# build is the step `build`, beside the VM and the LCM tests)
-.PHONY: build-early
-build-early: bootstrap $(BUILD)/build.ninja
-	@$(if $(SATMD_IN_TEST_LANE),:,cmake --build $(BUILD) -j $(JOBS) --target $(TEST_EARLY_BUILD))
+# the set-up step: the Debian packages and the lcm wheel (scripts/bootstrap.sh --lcm-first),
+# then the rest of the bootstrap (pip, mostly one core) beside cmake and the binaries of
+# TEST_EARLY_BUILD (the rest of the build is the step `build`, beside the VM and the LCM tests)
+.PHONY: build-early build-early-bins
+build-early:
+	@$(if $(SATMD_IN_TEST_LANE),:,scripts/bootstrap.sh --lcm-first)
+	+@$(if $(SATMD_IN_TEST_LANE),:,$(MAKE) --no-print-directory -j2 bootstrap build-early-bins)
+
+# (cmake through the rule of $(BUILD)/build.ninja, without waiting for its full bootstrap)
+build-early-bins:
+	+@$(MAKE) --no-print-directory SATMD_IN_TEST_LANE=1 $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS) --target $(TEST_EARLY_BUILD)
 
 # every step is a target test-step-NAME; the order inside a lane and "after the build" are
 # its prerequisites, so make -j starts each step as soon as the ones before it have ended.

@@ -3,7 +3,14 @@
 # and the project virtualenv .venv (tools/requirements.txt, pinned), with satmd_tools
 # importable from it. Fast and silent when all present; each first-run step says what it
 # installs and roughly how long it takes, then how long it took.
+#
+#   scripts/bootstrap.sh --lcm-first   only the Debian packages and a .venv with the pinned lcm
+#                                      wheel (what cmake and the C/C++ build need: its prefix,
+#                                      lcm-gen, lcm.jar), so that the build can run beside the
+#                                      rest of the install (make test's set-up, mk/test.mk)
 set -euo pipefail
+lcm_first=0
+[ "${1:-}" = --lcm-first ] && lcm_first=1
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
@@ -32,6 +39,24 @@ fi
 py=${PYTHON:-python3}
 stamp=.venv/.requirements.sha
 want=$(sha256sum tools/requirements.txt | cut -d' ' -f1)
+if [ $lcm_first = 1 ]; then
+  if [ "$(cat $stamp 2>/dev/null)" != "$want" ] && ! .venv/bin/python -c 'import lcm' 2>/dev/null; then
+    t0=$SECONDS
+    pin=$(grep -E '^lcm==' tools/requirements.txt)
+    say "preparing .venv: $pin first (all cmake and the C/C++ build need; the other packages" \
+        "install beside the build)"
+    [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
+    log=$(mktemp -t satmd-pip.XXXXXX)
+    if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$pin" >"$log" 2>&1; then
+      tail -n 20 "$log" >&2
+      say "error: pip install $pin failed (full log: $log)" >&2
+      exit 1
+    fi
+    rm -f "$log"
+    took "$t0"
+  fi
+  exit 0
+fi
 if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
   t0=$SECONDS
   n=$(grep -cE '^[A-Za-z0-9]' tools/requirements.txt)
