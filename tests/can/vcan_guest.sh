@@ -116,7 +116,10 @@ sleep 1
 sleep 0.5
 reap $ctrl 1   # SIGTERM: it writes its report and ends
 step inject_ctrl $?
-sleep 0.2
+# its last CTRL_COUNTERS burst (sent as it ends) is queued on candump's socket; candump
+# must run once to read it before its SIGTERM, or the test sees the counters of two steps
+# before (seen twice at host load 9-11, the guest at 0.1-0.2 of real time, after 0.2 s)
+sleep 1
 kill $dump; wait $dump 2>/dev/null
 
 /usr/bin/ip -s -d link show vcan0 > /share/vcan0_stats.txt 2>&1
