@@ -29,6 +29,7 @@ def _load() -> dict:
 KIND = _load()                 # name -> module, in ORDER
 KINDS = tuple(KIND)
 ALIASES = {a: k.NAME for k in KIND.values() for a in k.ALIASES}
+SPELLINGS = {k.TABLE: (k.TABLE, *k.TABLE_ALIASES) for k in KIND.values()}   # table -> names
 
 
 def of(spec):

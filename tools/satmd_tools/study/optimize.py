@@ -1,10 +1,6 @@
 """Optimisation of any set of real keys for an index or a weighted sum of indices.
 
-    [optimise]
-    method = "nelder-mead"        # or "cma-es"
-    objective = "I1"              # or { I1 = 1.0, I2 = 0.5 }: sum of weight * index
-    start = { "tmd.beta" = 0.852, "controller.w_per_s" = 115 }
-    bounds = { "tmd.beta" = [0.7, 1.0], "controller.w_per_s" = [0, 500] }
+    [optimise]                    # the other keys: tools/README.md, Studies
     max_evals = 80                # sweeps at most (distinct points; a repeat costs nothing)
     seed = 1                      # cma-es: its random seed (>= 1; cma reads 0 as the clock)
     step = 0.1                    # first step as a fraction of each bound's width
@@ -18,28 +14,9 @@ box), CMA-ES through cma with its bounds option (cma's BoundTransform) and the s
 Every evaluation is a row of the study table (the runner's evaluate_batch); max_evals is
 held exactly: the evaluation that would exceed it is not run and the search stops.
 CMA-ES evaluates a whole generation at once (popsize 6 for two keys), so it uses the
-executor's workers; Nelder-Mead asks one point at a time (two at a shrink).
-
-Which is better, measured on fw-davbg, objective I1, (tmd.beta, controller.w_per_s) from
-the thesis's (0.852, 115) (I1 8.28 there), bounds [0.7, 1.0] x [0, 500], 200 s sweeps,
-against the best of the 20 x 10 grid of examples/grid_beta_w.toml (I1 4.2434 at 0.863, 5):
-  Nelder-Mead (step 0.1):       within 1 % of it after 12 evaluations, below it after 20,
-                                converged after 78 at I1 4.2214 (beta 0.8816, w 29.0).
-  CMA-ES (sigma0 0.25, pop 6):  seed 1: within 1 % after 42, below after 59, I1 4.2216 at
-                                80 (beta 0.857, w 0.01); seed 2: within 1 % after 21, best
-                                4.2438 at 60 (beta 0.885, w 32.9) (CMA-ES measured at the
-                                earlier 20 kHz step; Nelder-Mead at the 10 kHz default).
-Optuna's TPE, CMA-ES and NSGA-II are methods too (satmd_tools.study.search; measured
-against Nelder-Mead in docs/studies.md: TPE within 1 % of Nelder-Mead's result after 14
-evaluations, Nelder-Mead to that result 45, but only Nelder-Mead converges tightly).
-Nelder-Mead is the default: the problem has two variables and a smooth valley (beta
-matters most; w shifts the best beta along a shallow trough with two nearly equal ends,
-w ~ 0 and w ~ 30), so a simplex that spends each sweep on a local move gets there in a
-dozen sweeps, while CMA-ES's first generations sample the whole box (w up to 500, I1 5-8)
-before its step size shrinks. CMA-ES pays off for more keys, rugged objectives (it found
-the slightly lower w ~ 0 end here) and many workers: it runs a generation in parallel, so
-with >= 6 workers its ~4-7 generations to 1 % take fewer wall-clock rounds than
-Nelder-Mead's 12 sequential sweeps.
+executor's workers; Nelder-Mead asks one point at a time (two at a shrink). Optuna's TPE,
+CMA-ES and NSGA-II are methods too (satmd_tools.study.search). Which is better when,
+measured: docs/studies.md, Search.
 """
 
 from __future__ import annotations
@@ -50,21 +27,16 @@ import numpy as np
 
 from .vocab import FAILED, INDEX_NAMES, METHODS, OptimiseSpec, OptResult  # noqa: F401
 from .vocab import NOVALUE as _NOVALUE
+from .vocab import finite as _num
 
-METHOD_ALIASES = {"nelder-mead": "nelder-mead", "neldermead": "nelder-mead",
-                  "nelder_mead": "nelder-mead", "nm": "nelder-mead",
-                  "cma-es": "cma-es", "cmaes": "cma-es", "cma": "cma-es", "cma_es": "cma-es",
-                  # Optuna's samplers (satmd_tools.study.search)
-                  "tpe": "tpe", "optuna-cma-es": "optuna-cma-es",
-                  "optuna-cmaes": "optuna-cma-es", "nsga-ii": "nsga-ii", "nsga2": "nsga-ii",
-                  "nsgaii": "nsga-ii", "nsga-2": "nsga-ii"}
+METHOD_ALIASES = {**{m: m for m in METHODS},
+                  "neldermead": "nelder-mead", "nelder_mead": "nelder-mead", "nm": "nelder-mead",
+                  "cmaes": "cma-es", "cma": "cma-es", "cma_es": "cma-es",
+                  "optuna-cmaes": "optuna-cma-es",
+                  "nsga2": "nsga-ii", "nsgaii": "nsga-ii", "nsga-2": "nsga-ii"}
 DEFAULT_STEP = {"nelder-mead": 0.1, "cma-es": 0.25, "tpe": 0.25, "optuna-cma-es": 0.25,
                 "nsga-ii": 0.25}
 MULTI_METHODS = ("nsga-ii", "tpe")   # the methods that take a list of objectives
-
-
-def _num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def parse_optimise(ctx, t: dict):
@@ -136,23 +108,17 @@ def parse_optimise(ctx, t: dict):
             ctx.fail(("optimise", "start", k), x0, f"start is outside its bounds "
                      f"[{b[0]:g}, {b[1]:g}]", f"{b[0]:g} <= start <= {b[1]:g}")
         bounds[key] = (float(b[0]), float(b[1]))
-    max_evals = t.get("max_evals", 80)
-    if isinstance(max_evals, bool) or not isinstance(max_evals, int) or max_evals < 1:
-        ctx.fail(("optimise", "max_evals"), max_evals, "must be an integer >= 1",
-                 "an integer >= 1")
-    seed = t.get("seed", 1)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 1:
-        ctx.fail(("optimise", "seed"), seed, "must be an integer >= 1",
-                 "an integer >= 1 (cma reads 0 as a seed from the clock)")
+    max_evals = ctx.int(("optimise", "max_evals"), t.get("max_evals", 80), 1, "an integer >= 1")
+    seed = ctx.int(("optimise", "seed"), t.get("seed", 1), 1, "an integer >= 1",
+                   " (cma reads 0 as a seed from the clock)")
     step = t.get("step", DEFAULT_STEP[method])
     if not _num(step) or not 0 < step <= 1:
         ctx.fail(("optimise", "step"), step, "must be a fraction of the bounds",
                  "0 < step <= 1")
     population = t.get("population")
-    if population is not None and (isinstance(population, bool) or
-                                   not isinstance(population, int) or population < 2):
-        ctx.fail(("optimise", "population"), population, "must be an integer >= 2",
-                 "an integer >= 2 (NSGA-II's population, TPE's random start trials)")
+    if population is not None:
+        ctx.int(("optimise", "population"), population, 2, "an integer >= 2",
+                " (NSGA-II's population, TPE's random start trials)")
     return OptimiseSpec(method=method, objective={k: float(w) for k, w in weights.items()},
                         start={k: v for k, (_, v) in start.items()}, bounds=bounds,
                         max_evals=max_evals, seed=seed, step=float(step),

@@ -2,26 +2,16 @@
 
     paths = make_report(df, spec, out_dir, fmt="pdf")   # the files written (pdf|svg|png)
 
-What is drawn depends on the study (spec.kind, spec.varied; without a spec: every column
-that varies and is not an index):
-  grid, one key      each index against the key, the best point marked   (line_<key>.png)
-  grid, two or more  a map of each index over the first two keys, the best point marked;
-                     with more keys, the best over the others at each cell  (map_<I>_<k1>_<k2>.png)
-                     and a line plot per key of the best over the others
-  optimise           objective and best-so-far against the evaluation number (history.png),
-                     the path over the first two keys (path_<k1>_<k2>.png)
-  montecarlo         histogram of I1 (and I2) with mean, std and 5/50/95 % percentiles
-                     (hist_<I>.png), and each index against each varied key (mc_scatter.png)
-  every kind         I1 against I2 with the non-dominated (Pareto) points highlighted and
-                     numbered, their settings listed beside the axes (pareto_I1_I2.png);
-                     with two or more varied keys and 8 or more runs, Optuna's
-                     parallel-coordinate plot and parameter importance (main effect) of the
-                     first index (parallel_<I>.png, importance_<I>.png)
-  keep = ["frm"]     the FRM curves of the best runs overlaid (frm_best.png)
-Files are named .png above; the format is fmt's (pdf by default: vector, for papers;
-`./satmd study --report --format svg|png`). Axis labels come from the parameter table
-(satmd_tools.analysis.figures.param_label); the project style (figures.STYLE) throughout.
-Indices are minimised (smaller I1/I2 is better). matplotlib with the Agg backend, no display.
+What is drawn depends on the study's kind (its module's report(): study/kind_<name>.py; the
+plots of each kind: tools/README.md, Results); without a spec, a grid over every column
+that varies and is not an index. Every kind adds I1 against I2 with the non-dominated
+(Pareto) points numbered and their settings listed beside the axes; with two or more varied
+keys and 8 or more runs, Optuna's parallel-coordinate plot and the parameter importance
+(main effect) of the first index; with keep = ["frm"], the FRM curves of the best runs.
+The format is fmt's (pdf by default: vector, for papers; `--format svg|png`). Axis labels
+come from the parameter table (satmd_tools.analysis.figures.param_label); the project style
+(figures.STYLE) throughout. Indices are minimised (smaller I1/I2 is better). matplotlib
+with the Agg backend, no display.
 """
 
 from __future__ import annotations
@@ -33,8 +23,10 @@ import sys
 
 from satmd_tools._lazy import numpy as np
 
-INDEX_COLUMNS = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_peak_mps2",
-                 "damper_power_W", "on_fraction")
+from ..analysis import figures
+from ..analysis.figures import _plt, short_label
+from .vocab import INDEX_NAMES as INDEX_COLUMNS
+
 LABELS = {"I1": "I1 = max H (peak of the normalised FRM)",
           "I2": "I2 = integral of H dr",
           "x_rms_m": "primary x RMS (m)", "x_peak_m": "primary |x| peak (m)",
@@ -46,20 +38,12 @@ NOT_PARAMS = {"seed", "model", "version", "commit", "git_commit", "git_describe"
               "key", "hash", "run", "eval", "study", "kind", "error", "status", "batch"}
 
 
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
 
 def _label(col: str) -> str:
-    from ..analysis.figures import param_label
-    return LABELS.get(col) or param_label(col)
+    return LABELS.get(col) or figures.param_label(col)
 
 
 def pareto_mask(a, b) -> np.ndarray:
@@ -88,48 +72,28 @@ def pareto_front(df, x: str = "I1", y: str = "I2"):
     return df[pareto_mask(df[x], df[y])].sort_values(x)
 
 
-def _param_column(df, key: str):
-    for c in (key, f"param.{key}", f"params.{key}", f"p.{key}"):
-        if c in df.columns:
-            return c
-    return None
-
-
 def _varied(df, spec) -> list:
     """Column names of the varied keys, in the spec's order."""
-    keys = list(getattr(spec, "varied", None) or []) if spec is not None else []
+    keys = getattr(spec, "varied", None)
     if keys:
-        return [c for c in (_param_column(df, k) for k in keys) if c is not None]
-    out = []
-    for c in df.columns:
-        if c in INDEX_COLUMNS or c in NOT_PARAMS or c.startswith("_"):
-            continue
-        s = df[c]
-        if s.dtype.kind in "fiu" and s.nunique(dropna=True) > 1:
-            out.append(c)
-    return out
+        return [k for k in keys if k in df.columns]
+    return [c for c in df.columns if c not in INDEX_COLUMNS and c not in NOT_PARAMS and
+            not c.startswith("_") and df[c].dtype.kind in "fiu" and df[c].nunique() > 1]
 
 
 def _indices(df, spec) -> list:
-    want = list(getattr(spec, "indices", None) or []) if spec is not None else []
-    for k in ("I1", "I2"):
-        if k not in want:
-            want.append(k)
+    want = list(getattr(spec, "indices", None) or [])
+    want += [k for k in ("I1", "I2") if k not in want]
     return [k for k in want if k in df.columns and df[k].notna().any()]
-
-
-def _best(df, col):
-    s = df[col]
-    return df.loc[s.idxmin()] if s.notna().any() else None
 
 
 _FORMAT = ["png"]  # make_report's fmt while it runs
 
 
-def _save(fig, path, written):
-    from ..analysis.figures import save
+def _save(fig, out_dir, name) -> list:
+    """[the path written]: fig as out_dir/name in make_report's format."""
     fig.tight_layout()
-    written.append(save(fig, path, _FORMAT[0]))
+    return [figures.save(fig, os.path.join(out_dir, name), _FORMAT[0])]
 
 
 def _title(spec, df, extra=""):
@@ -160,12 +124,9 @@ def line_plots(df, keys, indices, out_dir, spec=None) -> list:
             ax.set_ylabel(_label(idx) if len(indices) == 1 else idx)
             ax.grid(True, alpha=0.35)
         axes[-1, 0].set_xlabel(_label(key))
-        if len(keys) > 1:
-            axes[0, 0].set_title(_title(spec, df, f"best over the other keys at each {key}"),
-                                 fontsize=9)
-        else:
-            axes[0, 0].set_title(_title(spec, df), fontsize=10)
-        _save(fig, os.path.join(out_dir, f"line_{_safe(key)}.png"), written)
+        extra = f"best over the other keys at each {key}" if len(keys) > 1 else ""
+        axes[0, 0].set_title(_title(spec, df, extra), fontsize=9 if extra else 10)
+        written += _save(fig, out_dir, f"line_{_safe(key)}.png")
     return written
 
 
@@ -186,15 +147,15 @@ def map_plots(df, kx, ky, indices, out_dir, spec=None) -> list:
         else:
             m = ax.scatter(df[kx], df[ky], c=df[idx], cmap="viridis_r", s=50)
         fig.colorbar(m, ax=ax, label=_label(idx))
-        b = _best(df, idx)
-        if b is not None:
+        if df[idx].notna().any():
+            b = df.loc[df[idx].idxmin()]
             ax.plot([b[kx]], [b[ky]], "r*", ms=16, mec="k",
                     label=f"best {idx} {b[idx]:.4g}: {kx} = {b[kx]:.4g}, {ky} = {b[ky]:.4g}")
             ax.legend(fontsize=8, loc="upper right")
         ax.set_xlabel(_label(kx))
         ax.set_ylabel(_label(ky))
         ax.set_title(_title(spec, df, f"{idx} over {kx} x {ky}"), fontsize=10)
-        _save(fig, os.path.join(out_dir, f"map_{idx}_{_safe(kx)}_{_safe(ky)}.png"), written)
+        written += _save(fig, out_dir, f"map_{idx}_{_safe(kx)}_{_safe(ky)}.png")
     return written
 
 
@@ -233,16 +194,13 @@ def pareto_plot(df, out_dir, spec=None, x="I1", y="I2") -> list:
         last.set_ylim(front[y].min() - my, front[y].max() + my)
         last.set_title("the front", loc="left")
     keys = _varied(df, spec)
-    from ..analysis.figures import numbered_points, short_label
     shown = front.head(12)
     texts = [", ".join(f"{short_label(k)} {r[k]:.3g}" for k in keys[:2]) for _, r in
              shown.iterrows()]
     if any(texts):
-        numbered_points(last, shown[x], shown[y], texts, title="front:")
+        figures.numbered_points(last, shown[x], shown[y], texts, title="front:")
     fig.suptitle(_title(spec, df, f"{x}-{y} Pareto front"), fontsize=10)
-    written = []
-    _save(fig, os.path.join(out_dir, f"pareto_{x}_{y}.png"), written)
-    return written
+    return _save(fig, out_dir, f"pareto_{x}_{y}.png")
 
 
 def mc_stats(values) -> dict:
@@ -275,7 +233,7 @@ def histograms(df, indices, out_dir, spec=None) -> list:
         ax.set_ylabel("runs")
         ax.legend(fontsize=8)
         ax.set_title(_title(spec, df, f"{idx} over {st['n']} runs"), fontsize=10)
-        _save(fig, os.path.join(out_dir, f"hist_{idx}.png"), written)
+        written += _save(fig, out_dir, f"hist_{idx}.png")
     return written
 
 
@@ -295,57 +253,52 @@ def mc_scatter(df, keys, indices, out_dir, spec=None) -> list:
             if j == 0:
                 ax.set_ylabel(idx)
     axes[0, 0].set_title(_title(spec, df), fontsize=9, loc="left")
-    written = []
-    _save(fig, os.path.join(out_dir, "mc_scatter.png"), written)
-    return written
+    return _save(fig, out_dir, "mc_scatter.png")
 
 
 def _objective(df, spec):
-    obj = getattr(spec, "objective", None) if spec is not None else None
-    if isinstance(obj, str):
-        obj = {obj: 1.0}
-    if not obj:
-        obj = {"I1": 1.0}
+    """The objective of each row and its name ("I1", "I1 + 0.5 I2")."""
+    obj = getattr(spec, "objective", None) or {"I1": 1.0}
+    name = " + ".join(f"{w:g} {k}" if w != 1 else k for k, w in obj.items())
     if "objective" in df.columns:
-        return df["objective"].to_numpy(dtype=float), obj
-    return sum(w * df[k].to_numpy(dtype=float) for k, w in obj.items()), obj
+        return df["objective"].to_numpy(dtype=float), name
+    return sum(w * df[k].to_numpy(dtype=float) for k, w in obj.items()), name
+
+
+def _in_order(df):
+    """The rows in evaluation order."""
+    order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
+                  if c in df.columns), None)
+    return df.sort_values(order) if order else df
 
 
 def history_plot(df, out_dir, spec=None) -> list:
     """Objective per evaluation (in evaluation order) and the best so far."""
-    order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
-                  if c in df.columns), None)
-    d = df.sort_values(order) if order else df
-    f, obj = _objective(d, spec)
+    d = _in_order(df)
+    f, name = _objective(d, spec)
     n = np.arange(1, len(f) + 1)
     best = np.fmin.accumulate(np.where(np.isfinite(f), f, np.inf))
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.plot(n, f, "o", ms=3.5, color="0.5", label="evaluation")
     ax.plot(n, best, "-", color="C3", lw=1.8, label=f"best so far {best[-1]:.4g}")
-    name = " + ".join(f"{w:g} {k}" if w != 1 else k for k, w in obj.items())
     ax.set_xlabel("evaluation")
     ax.set_ylabel(f"objective ({name})")
     ax.grid(True, alpha=0.35)
     ax.legend(fontsize=8)
     ax.set_title(_title(spec, d, f"{len(f)} evaluations"), fontsize=10)
-    written = []
-    _save(fig, os.path.join(out_dir, "history.png"), written)
-    return written
+    return _save(fig, out_dir, "history.png")
 
 
 def trajectory_plot(df, kx, ky, out_dir, spec=None) -> list:
     """An optimiser's path over two keys: the evaluations in order, coloured by the
     objective, the start and the best marked (path_<k1>_<k2>.png)."""
-    order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
-                  if c in df.columns), None)
-    d = df.sort_values(order) if order else df
-    f, obj = _objective(d, spec)
+    d = _in_order(df)
+    f, name = _objective(d, spec)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.4, 5.0))
     ax.plot(d[kx], d[ky], "-", color="0.75", lw=0.8, zorder=1)
     m = ax.scatter(d[kx], d[ky], c=f, cmap="viridis_r", s=28, zorder=2)
-    name = " + ".join(f"{w:g} {k}" if w != 1 else k for k, w in obj.items())
     fig.colorbar(m, ax=ax, label=f"objective ({name})")
     ax.plot([d[kx].iloc[0]], [d[ky].iloc[0]], "ks", ms=8, mfc="none", label="start")
     if np.isfinite(f).any():
@@ -357,9 +310,7 @@ def trajectory_plot(df, kx, ky, out_dir, spec=None) -> list:
     ax.set_xlabel(_label(kx))
     ax.set_ylabel(_label(ky))
     ax.set_title(_title(spec, d, f"optimiser path, {len(d)} evaluations"), fontsize=10)
-    written = []
-    _save(fig, os.path.join(out_dir, f"path_{_safe(kx)}_{_safe(ky)}.png"), written)
-    return written
+    return _save(fig, out_dir, f"path_{_safe(kx)}_{_safe(ky)}.png")
 
 
 def optuna_plots(df, keys, indices, out_dir, spec=None) -> list:
@@ -374,19 +325,16 @@ def optuna_plots(df, keys, indices, out_dir, spec=None) -> list:
     plt = _plt()
     target = indices[0]
     study = insight.as_optuna(df, keys, [target])
-    written = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from ..analysis.figures import style
-        with style():
+        with figures.style():
             ax = ovm.plot_parallel_coordinate(study, target_name=target)
             fig = ax.figure
             fig.set_size_inches(6.3, 3.6)
-            from ..analysis.figures import short_label
             ax.set_xticklabels([short_label(t.get_text()) for t in ax.get_xticklabels()],
                                rotation=0)
             ax.set_title(_title(spec, df, f"parallel coordinates, coloured by {target}"))
-            _save(fig, os.path.join(out_dir, f"parallel_{target}.png"), written)
+            written = _save(fig, out_dir, f"parallel_{target}.png")
             imp = insight.importances(df, keys, target)
             fig, ax = plt.subplots(figsize=(5.0, 0.5 + 0.45 * len(imp)))
             names = list(imp)[::-1]
@@ -396,7 +344,7 @@ def optuna_plots(df, keys, indices, out_dir, spec=None) -> list:
             ax.set_xlabel(f"main-effect share of the variance of {target} (%)")
             ax.set_xlim(0, 115)
             ax.set_title(_title(spec, df, "parameter importance"))
-            _save(fig, os.path.join(out_dir, f"importance_{target}.png"), written)
+            written += _save(fig, out_dir, f"importance_{target}.png")
     plt.close("all")
     return written
 
@@ -404,7 +352,6 @@ def optuna_plots(df, keys, indices, out_dir, spec=None) -> list:
 def frm_overlay(df, spec, out_dir, n: int = 5) -> list:
     """The stored FRM curves (keep = ["frm"]: OUT/frm/<key>.parquet) of the n best runs."""
     from ..analysis import curves
-    from ..analysis.figures import short_label
     from ..analysis.plot import frm_figure
     frm_dir = os.path.join(out_dir, "frm")
     if not os.path.isdir(frm_dir) or df.empty:
@@ -433,22 +380,15 @@ def frm_overlay(df, spec, out_dir, n: int = 5) -> list:
 def make_report(df, spec=None, out_dir: str = ".", fmt: str = "pdf") -> list:
     """Write the study's plots (see the module docstring) into out_dir (created if needed)
     in fmt (pdf, svg or png); returns the paths written."""
-    from ..analysis.figures import check_format, style
-    _FORMAT[0] = check_format(fmt)
+    from . import kinds
+    _FORMAT[0] = figures.check_format(fmt)
     os.makedirs(out_dir, exist_ok=True)
-    with style():
-        return _make_report(df, spec, out_dir)
-
-
-def _make_report(df, spec, out_dir) -> list:
     if "error" in df.columns:
         df = df[df["error"].isna()]
     if df.empty:
         return []
-    keys = _varied(df, spec)
-    indices = _indices(df, spec)
-    from . import kinds  # without a spec: drawn as a grid
-    kind = kinds.KIND[getattr(spec, "kind", None) or "grid"]
-    written = kind.report(sys.modules[__name__], df, keys, indices, out_dir, spec)
-    written += frm_overlay(df, spec, out_dir)
-    return written
+    kind = kinds.KIND[getattr(spec, "kind", None) or "grid"]   # without a spec: as a grid
+    keys, indices = _varied(df, spec), _indices(df, spec)
+    with figures.style():
+        return (kind.report(sys.modules[__name__], df, keys, indices, out_dir, spec) +
+                frm_overlay(df, spec, out_dir))

@@ -20,14 +20,7 @@ stored: a resumed search is valid but not the same sequence as an uninterrupted 
 
 Result: the best trial (one objective), or for several the Pareto front (OptResult.pareto:
 the non-dominated trials' params and values, sorted by the first objective).
-
-When to use which (fw-davbg, (beta, w), objective I1, 200 s sweeps; measured in
-docs/studies.md): Nelder-Mead is the better tool for a smooth objective in two or three
-keys from a good start (the thesis's tuning): it follows the valley in a dozen sweeps and
-converges tightly, which TPE does not (TPE's last percent costs many trials). TPE is the
-better tool from a poor or no start, with a rugged or multi-modal objective, many keys, or
-many workers (a batch of trials per round); NSGA-II when two indices trade off and the
-front, not one weighted sum, is the answer.
+Which method when, measured: docs/studies.md, Search.
 """
 
 from __future__ import annotations
@@ -48,7 +41,7 @@ def _optuna():
     return optuna
 
 
-def sampler_for(opt, n_objectives: int, parallel: int):
+def sampler_for(opt, parallel: int):
     optuna = _optuna()
     s = optuna.samplers
     if opt.method == "nsga-ii":
@@ -113,21 +106,17 @@ def run_optuna(opt, evaluate_batch=None, *, rows_batch=None, storage: str | None
     study = optuna.create_study(
         study_name=study_name, storage=_storage(storage), load_if_exists=True,
         directions=["minimize"] * (len(names) if multi else 1),
-        sampler=sampler_for(opt, len(names), parallel))
+        sampler=sampler_for(opt, parallel))
     TS = optuna.trial.TrialState
     old = study.get_trials(deepcopy=False)
     history = []
     # resume: the finished trials' rows from the store (no sweep runs), then the asked
     # but untold ones (an interrupted batch) told from their rows
-    done = [t for t in old if t.state == TS.COMPLETE]
-    if done:
-        vals = batch([dict(t.params) for t in done])
-        history += [(dict(t.params), v) for t, v in zip(done, vals)]
-    hanging = [t for t in old if t.state == TS.RUNNING]
-    if hanging:
-        vals = batch([dict(t.params) for t in hanging])
-        for t, v in zip(hanging, vals):
-            study.tell(t.number, v if multi else v[0])
+    for state in (TS.COMPLETE, TS.RUNNING):
+        again = [t for t in old if t.state == state]
+        for t, v in zip(again, batch([dict(t.params) for t in again]) if again else []):
+            if state == TS.RUNNING:
+                study.tell(t.number, v if multi else v[0])
             history.append((dict(t.params), v))
     if not old:
         study.enqueue_trial(dict(opt.start))
@@ -154,7 +143,7 @@ def run_optuna(opt, evaluate_batch=None, *, rows_batch=None, storage: str | None
         best = dict(first.params) if first else {}
         return OptResult(best, first.values[0] if first else math.inf, n_done,
                          res_msg + f"; Pareto front of {len(front)} trials over "
-                         f"{' and '.join(names)}", [(p, v) for p, v in history], pareto)
+                         f"{' and '.join(names)}", history, pareto)
     bt = study.best_trial
     return OptResult(dict(bt.params), float(bt.value), n_done, res_msg,
                      [(p, v[0]) for p, v in history])

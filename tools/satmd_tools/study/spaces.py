@@ -35,16 +35,14 @@ import zlib
 import numpy as np
 from scipy.special import ndtr, ndtri
 
+from .vocab import finite as _num
+
 AXIS_FORMS = ("linspace", "logspace", "range", "list")
 DISTRIBUTIONS = ("uniform", "normal", "triangular", "loguniform", "seed")
 VARY_KEYS = ("tol", "dist", "nominal", "low", "high", "sd", "mode")
 MAX_AXIS = 100_000
 _ALLOWED_AXIS = ("{ linspace = [a, b, n] }, { logspace = [a, b, n] } (decades), "
                  "{ range = [start, stop, step] }, { list = [...] } or a bare list")
-
-
-def _num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _clean(x: float) -> float:
@@ -135,9 +133,7 @@ def _vary_one(ctx, path, key, raw, nominal):
     if not isinstance(raw, dict):
         ctx.fail(path, shown, "not a distribution",
                  '{ tol = 0.2, dist = "uniform" }, "±20 %" or { dist = "seed" }')
-    for k in raw:
-        if k not in VARY_KEYS:
-            ctx.fail((*path, k), raw[k], f"unknown key '{k}'", ", ".join(VARY_KEYS))
+    ctx.known(path, raw, VARY_KEYS)
     dist = raw.get("dist", "uniform")
     if dist not in DISTRIBUTIONS:
         ctx.fail((*path, "dist"), dist, f"unknown distribution '{dist}'",
@@ -184,22 +180,17 @@ def _vary_one(ctx, path, key, raw, nominal):
     if dist == "loguniform" and out["low"] <= 0:
         ctx.fail(path, shown, f"loguniform needs a positive lower bound, got {out['low']:g}",
                  "0 < low < high (tol < 1 of a positive nominal)")
-    if dist == "normal":
-        out["low"], out["high"] = _clip_band(p, out["low"], out["high"])
+    if dist == "normal":   # the band, clipped to the key's range
+        if p.get("min") is not None:
+            out["low"] = max(out["low"], p["min"])
+        if p.get("max") is not None:
+            out["high"] = min(out["high"], p["max"])
     else:
         for x in (out["low"], out["high"]):
             if emu.check_value(key, x):
                 ctx.fail(path, shown, f"the interval {out['low']:g} .. {out['high']:g} leaves "
                          f"{key}'s range", emu.describe_range(p))
     return out
-
-
-def _clip_band(p, lo, hi):
-    if p.get("min") is not None:
-        lo = max(lo, p["min"])
-    if p.get("max") is not None:
-        hi = min(hi, p["max"])
-    return lo, hi
 
 
 def parse_vary(ctx, entries: dict, nominal: dict) -> dict:
@@ -209,12 +200,9 @@ def parse_vary(ctx, entries: dict, nominal: dict) -> dict:
             for key, (written, raw) in entries.items()}
 
 
-def _key_rng(seed: int, key: str) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(key.encode())]))
-
-
 def draw_key(d: dict, runs: int, seed: int, key: str) -> list:
-    u = _key_rng(seed, key).random(runs)
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(key.encode())]))
+    u = rng.random(runs)
     lo, hi = d["low"], d["high"]
     if d["dist"] == "seed":
         return [int(lo + math.floor(x * (hi - lo + 1))) for x in u]

@@ -1,18 +1,8 @@
 """A study file (TOML): parse and validate it into a StudySpec.
 
-    [study]      name, model, kind = "grid" | "optimise" | "montecarlo" (a kind is one
-                 module: study/kind_<name>.py, listed by study/kinds.py), indices, batch,
-                 description, cite (what it reproduces: the thesis's table/figure/page),
-                 keep = ["frm"] (store each run's FRM curve too: OUT/frm/<key>.parquet)
-    [set]        fixed overrides: any rig-emu key (`./satmd params`)
-    [grid]       one axis per key: { linspace = [a, b, n] }, { logspace = [a, b, n] }
-                 (decades: 10^a .. 10^b), { range = [start, stop, step] }, { list = [...] }
-                 or a bare list; the N-D product in key order (the first key varies slowest)
-    [optimise]   method, objective, start, bounds, max_evals, seed, step (satmd_tools.study
-                 .optimize)
-    [montecarlo] runs, seed, and [montecarlo.vary]: per key a distribution
-                 (satmd_tools.study.spaces.draw_montecarlo) around the nominal value: the
-                 model's, or the [set] value when the key is in [set] too
+[study] and [set] are read here; the kind's own table ([grid], [optimise], [montecarlo])
+by its module, study/kind_<name>.py (listed by study/kinds.py). The format, with an example
+of every table: tools/README.md, Studies.
 
 Every error is one line, `FILE:LINE: [table] key = value: what is wrong; allowed: ...`
 (SpecError). `load(path_or_dict)` is the entry point; a dict (the same content as the TOML)
@@ -34,8 +24,6 @@ from .tomllines import KeyLines
 from .vocab import INDEX_NAMES, METHODS, OptimiseSpec  # noqa: F401 (the API's names)
 from .vocab import NOVALUE as _NOVALUE
 
-KINDS = kinds.KINDS
-KIND_ALIASES = kinds.ALIASES
 TABLES = {"study": ("name", "model", "kind", "indices", "description", "batch", "cite",
                    "keep"),
           "set": None, **{k.TABLE: k.KEYS for k in kinds.KIND.values()}}
@@ -109,12 +97,9 @@ class _Ctx:
         self.lines = KeyLines(text) if text else None
 
     def fail(self, path, value, problem, allowed=None):
-        no = self.lines.line(*path) if self.lines else None
-        if no is None and self.lines:  # the table written in another spelling ([optimize])
-            for k in kinds.KIND.values():
-                if path[0] == k.TABLE:
-                    no = next((n for a in k.TABLE_ALIASES
-                               if (n := self.lines.line(a, *path[1:]))), None)
+        no = None   # a kind's table may be written in another spelling ([optimize])
+        for t in kinds.SPELLINGS.get(path[0], path[:1]) if self.lines else ():
+            no = no or self.lines.line(t, *path[1:])
         where = f"{self.source}:{no}" if no else self.source
         table, *rest = path
         key = ".".join(_k(p) for p in rest)
@@ -159,22 +144,24 @@ class _Ctx:
             self.fail(path, v if shown is _NOVALUE else shown, err,
                       emu.describe_range(emu.param_table()[key]))
 
-    def int(self, path, v, lo=None, what="an integer"):
-        if isinstance(v, bool) or not isinstance(v, int) or (lo is not None and v < lo):
-            self.fail(path, v, f"must be {what}",
-                      f"an integer >= {lo}" if lo is not None else what)
+    def int(self, path, v, lo, what="an integer", note=""):
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            self.fail(path, v, f"must be {what}", f"an integer >= {lo}{note}")
         return v
+
+    def known(self, path, t, keys):
+        """Every key of the table t (at path) is one of keys."""
+        for key in t:
+            if key not in keys:
+                self.fail((*path, key), t[key], f"unknown key '{key}'", ", ".join(keys))
 
     def table(self, d, name, kind, example, keys):
         """The kind's table [name] (or one of its spellings), its keys among `keys`."""
-        k = kinds.KIND[kind]
-        t = next((d[n] for n in (name, *k.TABLE_ALIASES) if n in d), None)
+        t = next((d[n] for n in kinds.SPELLINGS[name] if n in d), None)
         if not isinstance(t, dict):
             self.fail((name,), _NOVALUE, f'kind = "{kind}" needs a [{name}] table',
                       "see examples/" + example)
-        for key in t:
-            if key not in keys:
-                self.fail((name, key), t[key], f"unknown key '{key}'", ", ".join(keys))
+        self.known((name,), t, keys)
         return t
 
 
@@ -182,10 +169,8 @@ def _study(ctx, d) -> dict:
     s = d.get("study")
     if not isinstance(s, dict):
         ctx.fail(("study",), _NOVALUE, "missing table [study]",
-                 "[study] with name, model and kind = " + " | ".join(f'"{k}"' for k in KINDS))
-    for k in s:
-        if k not in TABLES["study"]:
-            ctx.fail(("study", k), s[k], f"unknown key '{k}'", ", ".join(TABLES["study"]))
+                 "[study] with name, model and kind = " + " | ".join(f'"{k}"' for k in kinds.KINDS))
+    ctx.known(("study",), s, TABLES["study"])
     model = s.get("model")
     if not isinstance(model, str):
         ctx.fail(("study", "model"), model if model is not None else _NOVALUE,
@@ -194,10 +179,10 @@ def _study(ctx, d) -> dict:
         ctx.fail(("study", "model"), model, f"unknown model '{model}'",
                  ", ".join(emu.model_names()))
     kind = s.get("kind")
-    kind = KIND_ALIASES.get(kind, kind)
-    if kind not in KINDS:
+    kind = kinds.ALIASES.get(kind, kind)
+    if kind not in kinds.KINDS:
         ctx.fail(("study", "kind"), s.get("kind", _NOVALUE), "unknown or missing study kind",
-                 ", ".join(f'"{k}"' for k in KINDS))
+                 ", ".join(f'"{k}"' for k in kinds.KINDS))
     indices = s.get("indices", ["I1", "I2"])
     if isinstance(indices, str):
         indices = [indices]
@@ -242,21 +227,16 @@ def _sets(ctx, d) -> dict:
 
 def parse_dict(d: dict, source: str = "<dict>", text: str | None = None) -> StudySpec:
     ctx = _Ctx(source, text)
-    spellings = {a for k in kinds.KIND.values() for a in k.TABLE_ALIASES}
+    spellings = {t for names in kinds.SPELLINGS.values() for t in names}
     for k in d:
         if k not in TABLES and k not in spellings:
             ctx.fail((k,), _NOVALUE, f"unknown table [{k}]", ", ".join(f"[{t}]" for t in TABLES))
-    s = _study(ctx, d)
-    sets = _sets(ctx, d)
-    spec = StudySpec(name=s["name"], model=s["model"], kind=s["kind"], indices=s["indices"],
-                     set=sets, batch=s["batch"], description=s["description"], cite=s["cite"],
-                     keep=s["keep"], source=source,
-                     text=text or "")
+    spec = StudySpec(**_study(ctx, d), set=_sets(ctx, d), source=source, text=text or "")
     kind = kinds.of(spec)
     kind.parse(ctx, d, spec)
     for key in spec.varied if not kind.SET_MAY_OVERLAP else ():
-        if key in sets:
-            ctx.fail(("set", key), sets[key], f"'{key}' is also varied by the study",
+        if key in spec.set:
+            ctx.fail(("set", key), spec.set[key], f"'{key}' is also varied by the study",
                      "a key either in [set] or varied, not both")
     return spec
 

@@ -6,6 +6,7 @@ leaf: it imports nothing of the study package."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 METHODS = ("nelder-mead", "cma-es", "tpe", "optuna-cma-es", "nsga-ii")
@@ -14,6 +15,11 @@ INDEX_NAMES = ("I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2", "a_pea
                "damper_power_W", "on_fraction")
 NOVALUE = object()   # an error about a missing table or key: no "= value" in the message
 FAILED = 1e30        # the objective of a run that failed: worse than anything
+
+
+def finite(v) -> bool:
+    """v is a finite int or float (not a bool)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 @dataclass
