@@ -16,6 +16,7 @@ import importlib
 import inspect
 import os
 import pkgutil
+import socket
 import sys
 import tempfile
 import time
@@ -101,14 +102,25 @@ def bench_analysis_only():
     yield Figure("analysis: Welch H1 + indices, 400k samples", time.perf_counter() - t0, "s")
 
 
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on (now)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _benches(mod, prefix: str) -> list:
+    """[(prefix.name, function)] of mod's own bench_* functions, in source order."""
+    fns = [(n, fn) for n, fn in inspect.getmembers(mod, inspect.isfunction)
+           if n.startswith("bench_") and fn.__module__ == mod.__name__]
+    fns.sort(key=lambda p: inspect.getsourcelines(p[1])[1])
+    return [(f"{prefix}.{n}", fn) for n, fn in fns]
+
+
 def discover():
     """[(qualified name, function)] of this module's and satmd_tools.bench_* benchmarks."""
-    found = [(f"bench.{n}", fn) for n, fn in inspect.getmembers(sys.modules[__name__],
-                                                                inspect.isfunction)
-             if n.startswith("bench_") and fn.__module__ == __name__]
-    found.sort(key=lambda p: inspect.getsourcelines(p[1])[1])
-    from . import __path__ as pkg_path
-    for info in sorted(pkgutil.iter_modules(pkg_path), key=lambda i: i.name):
+    found = _benches(sys.modules[__name__], "bench")
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
         if not info.name.startswith("bench_"):
             continue
         try:
@@ -116,10 +128,7 @@ def discover():
         except Exception as e:  # a broken plug-in must not hide the others
             found.append((info.name, _import_failed(info.name, e)))
             continue
-        fns = [(n, fn) for n, fn in inspect.getmembers(mod, inspect.isfunction)
-               if n.startswith("bench_") and fn.__module__ == mod.__name__]
-        fns.sort(key=lambda p: inspect.getsourcelines(p[1])[1])
-        found += [(f"{info.name}.{n}", fn) for n, fn in fns]
+        found += _benches(mod, info.name)
     return found
 
 
@@ -134,13 +143,12 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="", help="run benchmarks whose name contains this")
     ap.add_argument("--list", action="store_true")
     args = ap.parse_args(argv)
-    benches = [(n, fn) for n, fn in discover() if args.only in n]
-    if args.list:
-        for n, fn in benches:
-            print(f"{n}: {(fn.__doc__ or '').strip()}")
-        return 0
-    for n, fn in benches:
+    for n, fn in discover():
+        if args.only not in n:
+            continue
         print(f"{n}: {(fn.__doc__ or '').strip()}", flush=True)
+        if args.list:
+            continue
         t0 = time.perf_counter()
         try:
             for fig in fn() or ():

@@ -17,17 +17,9 @@ import subprocess
 import tempfile
 import time
 
-from . import Figure
+from . import Figure, free_port
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
-
-
-def _port() -> int:
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    p = s.getsockname()[1]
-    s.close()
-    return p
 
 
 def bench_dashboard_lcm():
@@ -39,7 +31,7 @@ def bench_dashboard_lcm():
     env = dict(os.environ, SATMD_LIVE_NS=f"satmd-bench-web-{os.getpid()}")
     env.pop("SATMD_NETNS", None)
     env.pop("LCM_DEFAULT_URL", None)
-    port = _port()
+    port = free_port()
     with tempfile.TemporaryDirectory(prefix="satmd-bench-web-") as tmp:
         loop = subprocess.Popen([satmd, "live", "--spy", "off", "--duration", "120", "--out", tmp,
                                  "--web", str(port)], env=env, cwd=ROOT,

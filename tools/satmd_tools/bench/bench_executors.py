@@ -16,13 +16,12 @@ machine's load: run it on an idle machine to compare executors.
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 
-from . import Figure
+from . import Figure, free_port
 
 WORKERS = 2
 GRID = {"study": {"name": "executor table", "model": "fw-davbg", "kind": "grid"},
@@ -32,17 +31,11 @@ GRID = {"study": {"name": "executor table", "model": "fw-davbg", "kind": "grid"}
 COMPARED = ["key", "I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2"]
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 class ExternalCluster:
     """`dask scheduler` + WORKERS `dask worker` processes on 127.0.0.1, no dashboards."""
 
     def __init__(self, workers: int = WORKERS):
-        self.port = _free_port()
+        self.port = free_port()
         self.address = f"tcp://127.0.0.1:{self.port}"
         dask = os.path.join(os.path.dirname(sys.executable), "dask")
         env = dict(os.environ)

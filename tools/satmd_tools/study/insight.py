@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 
 
-
 def _ok(df):
     return df[df["error"].isna()] if "error" in df else df
 
@@ -91,10 +90,10 @@ def importances(df, keys, target: str, bins: int = 8) -> dict:
     near 1 for a key that explains it all; keys sorted most important first. (Optuna's
     fANOVA would need scikit-learn; this needs nothing and is exact on a grid.)"""
     import numpy as np
+    import pandas as pd
     d = _ok(df).dropna(subset=[target])
-    y = d[target].to_numpy(dtype=float)
-    y = y[np.isfinite(y)]
     d = d[np.isfinite(d[target].to_numpy(dtype=float))]
+    y = d[target].to_numpy(dtype=float)
     total = float(np.var(y)) if len(y) > 1 else 0.0
     out = {}
     for k in keys:
@@ -103,7 +102,7 @@ def importances(df, keys, target: str, bins: int = 8) -> dict:
             continue
         x = d[k]
         binned = x.nunique() > bins   # scattered values; a grid axis groups by its values
-        groups = _qbins(x, bins) if binned else x
+        groups = pd.qcut(x.rank(method="first"), bins, labels=False) if binned else x
         g = d.groupby(groups)[target]
         means, sizes, var_in = g.mean().to_numpy(), g.size().to_numpy(), g.var(ddof=1)
         between = float(np.sum(sizes * (means - y.mean()) ** 2) / len(y))
@@ -113,11 +112,6 @@ def importances(df, keys, target: str, bins: int = 8) -> dict:
         bias = (len(means) - 1) / max(len(y) - len(means), 1) * within if binned else 0.0
         out[k] = max(0.0, between - bias) / total
     return dict(sorted(out.items(), key=lambda kv: -kv[1]))
-
-
-def _qbins(x, bins):
-    import pandas as pd
-    return pd.qcut(x.rank(method="first"), bins, labels=False)
 
 
 __all__ = ["as_optuna", "collapse", "importances", "inert"]

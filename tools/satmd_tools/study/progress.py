@@ -88,16 +88,12 @@ class Progress:
         self.done += n
         if best is not None:
             self.best = best
-        if self.tty:
-            self._emit()
-        elif (self.done + self.skipped) % self.every == 0:
+        if self.tty or (self.done + self.skipped) % self.every == 0:
             self._emit()
 
     def close(self) -> None:
         if self._closed:
             return
         self._closed = True
-        if self.tty or (self.done + self.skipped) % self.every != 0:
-            self._emit(final=True)
-        elif not self.tty and self.done == 0:
-            self._emit(final=True)
+        if self.tty or (self.done + self.skipped) % self.every or not self.done:
+            self._emit(final=True)   # a plain line the last step has not written

@@ -22,13 +22,7 @@ _PART = re.compile(_KEY)
 
 def split_key(dotted: str) -> list:
     """'a."b.c".d' -> ['a', 'b.c', 'd']."""
-    parts = []
-    for m in _PART.finditer(dotted):
-        s = m.group(0)
-        if s[0] in "\"'":
-            s = s[1:-1]
-        parts.append(s)
-    return parts
+    return [s[1:-1] if s[0] in "\"'" else s for s in _PART.findall(dotted)]
 
 
 def _code_and_depth(line: str, depth: int):
