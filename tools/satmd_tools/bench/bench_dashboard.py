@@ -1,11 +1,7 @@
 """The dashboard in a real browser (discovered by satmd_tools.bench): `./satmd live --web`
 over LCM in a namespace of its own, the page in headless chromium (satmd_tools.live.dash_probe).
-
-Figures: page load to the first plot update, plot updates per second on the page's clock
-(target >= 10/s) beside the server's frame messages (20/s by design) and a 50 ms timer's
-ticks (what the browser's main thread could do at all: below 20/s the browser is starved,
-not the dashboard), and set -> acknowledgement shown (the page's clock), median of 5.
-The machine's load is printed beside them: it moves them a lot.
+A 50 ms timer's ticks per second show what the browser's main thread could do at all: below
+20/s the browser is starved, not the dashboard. The machine's load is printed beside them.
 """
 
 from __future__ import annotations

@@ -1,16 +1,9 @@
-"""make bench: the executor table, one 40-point study grid on every executor.
+"""make bench: the executor table of docs/studies.md, one 40-point study grid (GRID) through
+run_study on serial, local, dask (an embedded LocalCluster) and an external `dask scheduler`
++ `dask worker`s on 127.0.0.1: the wall time of each, cluster start included, and whether its
+indices equal serial's. The table alone (a few minutes; compare on an idle machine):
 
-bench_executor_table  fw-davbg, tmd.beta over 4 values x controller.w_per_s over 10
-                      (200 s sweeps, 40 points) through satmd_tools.study.run_study on:
-                      serial, local (process pool, 2 workers), dask (embedded LocalCluster,
-                      2 workers) and an external `dask scheduler` + two `dask worker`
-                      processes on 127.0.0.1 (--scheduler). Wall time of each (cluster
-                      start included) and whether its table's indices equal serial's.
-
-    python -m satmd_tools.bench.bench_executors          # the table alone (a few minutes)
-
-Prints figures, asserts nothing (bench/__init__.py discovers this module). Timings depend on the
-machine's load: run it on an idle machine to compare executors.
+    python -m satmd_tools.bench.bench_executors
 """
 
 from __future__ import annotations

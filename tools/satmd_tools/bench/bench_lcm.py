@@ -1,19 +1,9 @@
-"""LCM benchmarks (discovered by satmd_tools.bench; `make bench-lcm` runs only these).
-
-* lockstep: satmd-ctrl against rig-emu over udpm in a private namespace, fw-davbg sweep:
-  simulated seconds per wall second (target >= 50x for the 500 Hz loop) and the
-  frame -> command round trip as the rig measures it;
-* real time, sample-triggered controller (satmd-ctrl --mode lockstep against the
-  free-running rig): frame -> command round trip median / p99 (target p99 < 1 ms);
-* real time, fixed-rate controller (timerfd 500 Hz, ticks phase-locked 150 us after the
-  rig's frames): the controller's period jitter p99 / max and overruns, as it reports them
-  in ctrl_status, and the frame -> command latency (150 us of it is the chosen phase);
-  and once unaligned (free-running timer: the frame waits 0..2 ms for the next tick).
-* real time under a flood of operator requests (satmd_tools.bus.lcm_flood): the same loop
-  quiet and while ~5000 requests per second arrive; requests per second reached,
-  overruns, jitter p99 / max, fail-safe steps, requests answered / over their sender's
-  rate / dropped with a full queue.
-Figures only; the machine's load is printed beside them because it moves them a lot.
+"""LCM benchmarks (discovered by satmd_tools.bench; `make bench-lcm` runs only these):
+satmd-ctrl against rig-emu over udpm in a private namespace (satmd_tools.bus.lcm_run), in
+lockstep and in real time, sample-triggered and on the controller's own 500 Hz timerfd
+(ticks phase-locked 150 us after the rig's frames, and once free-running), quiet and under a
+flood of operator requests (satmd_tools.bus.lcm_flood). The targets are in the figures'
+notes; the machine's load is printed beside them because it moves them a lot.
 """
 
 from __future__ import annotations

@@ -1,11 +1,6 @@
-"""Optimisation of any set of real keys for an index or a weighted sum of indices.
-
-    [optimise]                    # the other keys: tools/README.md, Studies
-    max_evals = 80                # sweeps at most (distinct points; a repeat costs nothing)
-    seed = 1                      # cma-es: its random seed (>= 1; cma reads 0 as the clock)
-    step = 0.1                    # first step as a fraction of each bound's width
-                                  # (Nelder-Mead: the initial simplex; CMA-ES: sigma0;
-                                  # defaults 0.1 and 0.25)
+"""Optimisation of any set of real keys for an index or a weighted sum of indices
+([optimise]: tools/README.md, Studies). max_evals counts distinct points (a repeat costs
+nothing); step is the first step as a fraction of each bound's width.
 
 Both methods work in coordinates scaled to [0, 1] per key (so beta in 0.7..1 and w in
 0..500 weigh alike) and never leave the bounds: Nelder-Mead through

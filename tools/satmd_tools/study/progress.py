@@ -39,25 +39,17 @@ class Progress:
         self._drawn = 0.0
         self._closed = False
 
-    @property
-    def rate(self) -> float:
-        dt = time.monotonic() - self.t0
-        return self.done / dt if dt > 0 else 0.0
-
-    @property
-    def eta_s(self) -> float:
-        left = self.total - self.done - self.skipped
-        r = self.rate
-        return left / r if r > 0 else float("inf")
-
     def line(self) -> str:
         n = self.done + self.skipped
         frac = n / self.total if self.total else 1.0
+        dt = time.monotonic() - self.t0
+        rate = self.done / dt if dt > 0 else 0.0
+        eta = (self.total - n) / rate if rate > 0 else float("inf")
         parts = [f"{self.label}: {n}/{self.total} ({100 * frac:.0f} %)"]
         if self.skipped:
             parts.append(f"{self.skipped} stored")
-        parts.append(f"{self.rate:.2f} runs/s")
-        parts.append(f"ETA {fmt_duration(self.eta_s) if n < self.total else '0:00'}")
+        parts.append(f"{rate:.2f} runs/s")
+        parts.append(f"ETA {fmt_duration(eta) if n < self.total else '0:00'}")
         if self.best:
             parts.append(f"best {self.best}")
         text = ", ".join(parts)

@@ -3,15 +3,10 @@
     paths = make_report(df, spec, out_dir, fmt="pdf")   # the files written (pdf|svg|png)
 
 What is drawn depends on the study's kind (its module's report(): study/kind_<name>.py; the
-plots of each kind: tools/README.md, Results); without a spec, a grid over every column
-that varies and is not an index. Every kind adds I1 against I2 with the non-dominated
-(Pareto) points numbered and their settings listed beside the axes; with two or more varied
-keys and 8 or more runs, Optuna's parallel-coordinate plot and the parameter importance
-(main effect) of the first index; with keep = ["frm"], the FRM curves of the best runs.
-The format is fmt's (pdf by default: vector, for papers; `--format svg|png`). Axis labels
-come from the parameter table (satmd_tools.analysis.figures.param_label); the project style
-(figures.STYLE) throughout. Indices are minimised (smaller I1/I2 is better). matplotlib
-with the Agg backend, no display.
+plots of each kind: tools/README.md, Results); without a spec, as a grid over every column
+that varies and is not an index. Axis labels come from the parameter table
+(satmd_tools.analysis.figures.param_label), the project style throughout. Indices are
+minimised (smaller I1/I2 is better). matplotlib with the Agg backend, no display.
 """
 
 from __future__ import annotations

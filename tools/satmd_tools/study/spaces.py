@@ -46,9 +46,8 @@ _ALLOWED_AXIS = ("{ linspace = [a, b, n] }, { logspace = [a, b, n] } (decades), 
 
 
 def _clean(x: float) -> float:
-    """Drop the last-digit noise of linspace, start + i*step and 10**e (0.30000000000000004
-    -> 0.3, to 12 significant digits): a linspace point and the same number in a list are
-    then the same run (one row key)."""
+    """Without the last-digit noise (see above): a linspace point and the same number in a
+    list are then the same run (one row key)."""
     return float(f"{x:.12g}")
 
 

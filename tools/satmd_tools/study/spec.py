@@ -244,61 +244,48 @@ def parse_dict(d: dict, source: str = "<dict>", text: str | None = None) -> Stud
 MAX_NESTING = 32   # arrays / inline tables inside each other; a study needs 2
 
 
+# what _check_nesting reads: strings (triple-quoted ones first; an unterminated one ends at
+# the line's end, a triple-quoted one at the file's), comments, and the characters it counts
+_TOKENS = re.compile(r'"""(?:\\.|[^\\])*?(?:"""|\\?\Z)|\'\'\'.*?(?:\'\'\'|\Z)|"(?:\\.|[^"\\\n])*"?'
+                     r"|'[^'\n]*'?|#[^\n]*|[\n=.,\[\]{}]", re.S)
+
+
 def _check_nesting(text: str, source: str) -> None:
     """Refuse arrays and inline tables nested deeper than MAX_NESTING before parsing (the
     TOML parser recurses per level: 100 000 levels were a RecursionError traceback).
     Strings and comments are skipped; the count is of [ and { in values and headers. Dotted
     keys are limited to as many parts (the parser takes quadratic time in them: 100 000
     parts did not finish in a minute)."""
-    depth, line, i, n = 0, 1, 0, len(text)
-    in_key, parts, inline = True, 1, []   # dotted key parts (the parser is quadratic in them)
-    while i < n:
-        ch = text[i]
-        if ch == "\n":
+    depth, line, in_key, parts, inline = 0, 1, True, 1, []   # inline: the open [ and {
+    for tok in _TOKENS.findall(text):
+        if tok == "\n":
             line += 1
             if depth == 0:
                 in_key, parts = True, 1
-        elif ch == "=" and in_key:
+        elif tok[0] in "\"'#":
+            line += tok.count("\n")
+        elif tok == "=":
             in_key = False
-        elif ch == "." and in_key:
+        elif tok == "." and in_key:
             parts += 1
             if parts > MAX_NESTING:
                 raise SpecError(f"{source}:{line}: a dotted key of more than {MAX_NESTING} "
                                 f"parts; allowed: at most {MAX_NESTING}", source, line)
-        elif ch == "," and inline and inline[-1] == "{":
+        elif tok == "," and inline and inline[-1] == "{":
             in_key, parts = True, 1
-        elif ch == "#":
-            j = text.find("\n", i)
-            i = n if j < 0 else j
-            continue
-        elif ch in "\"'":
-            q = text[i:i + 3] if text[i:i + 3] in ('"""', "'''") else ch
-            j = i + len(q)
-            while j < n and text[j:j + len(q)] != q:
-                if text[j] == "\\" and ch == '"':
-                    j += 1
-                    line += text[j:j + 1] == "\n"
-                elif text[j] == "\n":
-                    if len(q) == 1:
-                        break
-                    line += 1
-                j += 1
-            i = j if (j < n and text[j] == "\n") else j + len(q)
-            continue
-        elif ch in "[{":
+        elif tok in "[{":
             depth += 1
-            inline.append(ch)
-            if ch == "{":
+            inline.append(tok)
+            if tok == "{":
                 in_key, parts = True, 1
             if depth > MAX_NESTING:
                 raise SpecError(f"{source}:{line}: arrays or inline tables nested deeper "
                                 f"than {MAX_NESTING} levels; allowed: at most {MAX_NESTING}",
                                 source, line)
-        elif ch in "]}":
+        elif tok in "]}":
             depth = max(0, depth - 1)
             if inline:
                 inline.pop()
-        i += 1
 
 
 def decode_text(data: bytes, source: str) -> str:
