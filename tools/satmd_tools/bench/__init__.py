@@ -157,7 +157,3 @@ def main(argv=None) -> int:
             print(f"  FAILED: {e}", flush=True)
         print(f"  ({time.perf_counter() - t0:.2f} s)", flush=True)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -25,14 +25,15 @@ def _load():
 
 
 def _run(**kw):
+    """The loop's document and the controller's counters in it."""
     with tempfile.TemporaryDirectory(prefix="satmd-bench-lcm-") as d:
-        return lcm_run.run_loop("fw-davbg", out_dir=d, **kw)
+        doc = lcm_run.run_loop("fw-davbg", out_dir=d, **kw)
+    return doc, doc["counters"]["controller"]
 
 
 def bench_lcm_lockstep():
     """Lockstep over LCM: a fw-davbg sweep, simulated s per wall s."""
-    doc = _run(sets=[f"excitation.duration_s={SWEEP_S:g}"])
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=[f"excitation.duration_s={SWEEP_S:g}"])
     ratio = doc["sim_s"] / doc["wall_s"]
     yield Figure("lcm lockstep: simulated s per wall s", ratio, "x",
                  f"target >= 50x: {ratio / 50:.2f} of it; {SWEEP_S:g} s sweep in "
@@ -44,8 +45,7 @@ def bench_lcm_lockstep():
 
 def bench_lcm_realtime_latency():
     """Real time, controller stepping on each frame: round trip as the rig measures it."""
-    doc = _run(sets=["excitation.duration_s=10"], realtime=True, ctrl_args=["--mode=lockstep"])
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=["excitation.duration_s=10"], realtime=True, ctrl_args=["--mode=lockstep"])
     yield Figure("lcm real time: round trip median", c["rtt_median_us"], "us",
                  f"{int(c['rtt_samples'])} frames; {_load()}")
     yield Figure("lcm real time: round trip p99", c["rtt_p99_us"], "us",
@@ -57,8 +57,7 @@ def bench_lcm_realtime_latency():
 
 def bench_lcm_fixed_rate_jitter():
     """Real time, controller on its own 500 Hz timerfd: its period jitter."""
-    doc = _run(sets=["excitation.duration_s=10"], realtime=True)
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=["excitation.duration_s=10"], realtime=True)
     yield Figure("lcm fixed-rate ctrl: period jitter p99", c["ctrl_jitter_p99_us"], "us",
                  f"{_load()}; {doc['controller'].split(';')[-1].strip()}")
     yield Figure("lcm fixed-rate ctrl: period jitter max", c["ctrl_jitter_max_us"], "us")
@@ -67,8 +66,7 @@ def bench_lcm_fixed_rate_jitter():
     yield Figure("lcm fixed-rate ctrl: frame->command median", c["rtt_median_us"], "us",
                  "includes the 150 us tick phase")
     yield Figure("lcm fixed-rate ctrl: frame->command p99", c["rtt_p99_us"], "us")
-    doc = _run(sets=["excitation.duration_s=5"], realtime=True, ctrl_args=["--align-us=0"])
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=["excitation.duration_s=5"], realtime=True, ctrl_args=["--align-us=0"])
     yield Figure("lcm fixed-rate ctrl, timer unaligned: frame->command median",
                  c["rtt_median_us"], "us", "the frame waits for the next tick (0..2 ms)")
     yield Figure("lcm fixed-rate ctrl, timer unaligned: period jitter p99",

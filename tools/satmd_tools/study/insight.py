@@ -64,11 +64,8 @@ def as_optuna(df, keys, targets):
     import optuna
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     df = _ok(df).dropna(subset=list(targets))
-    dists = {}
-    for k in keys:
-        lo, hi = float(df[k].min()), float(df[k].max())
-        if hi > lo:
-            dists[k] = optuna.distributions.FloatDistribution(lo, hi)
+    dists = {k: optuna.distributions.FloatDistribution(float(df[k].min()), float(df[k].max()))
+             for k in keys if df[k].max() > df[k].min()}
     study = optuna.create_study(directions=["minimize"] * len(targets))
     trials = []
     for _, r in df.iterrows():

@@ -1,6 +1,6 @@
 """Optuna as a study's search engine: TPE and CMA-ES for one objective, NSGA-II (or
-multi-objective TPE) for several, with the Optuna study stored beside the Parquet results ([optimise] method = "tpe",
-"optuna-cma-es" or "nsga-ii"; tools/README.md, Studies).
+multi-objective TPE) for several, with the Optuna study stored beside the Parquet results
+([optimise] method = "tpe", "optuna-cma-es" or "nsga-ii"; tools/README.md, Studies).
 
 The start point is the first trial (the table shows the gain, as with Nelder-Mead). Trials
 are asked in batches of the executor's worker count (TPE with the constant liar, so a

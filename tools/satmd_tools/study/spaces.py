@@ -77,10 +77,10 @@ def axis_values(v) -> list:
                            "numbers, or strings for enum keys")
         return [float(a) if _num(a) else a for a in args]
     if form in ("linspace", "logspace"):
-        a, b, n = _three(form, args, f"{{ {form} = [a, b, n] }} with an integer n >= 2")
+        what = f"{{ {form} = [a, b, n] }} with an integer n >= 2"
+        a, b, n = _three(form, args, what)
         if not float(n).is_integer() or n < 2:
-            raise _bad(f"{form} needs n >= 2 points, got {n:g}",
-                       f"{{ {form} = [a, b, n] }} with an integer n >= 2")
+            raise _bad(f"{form} needs n >= 2 points, got {n:g}", what)
         if int(n) > MAX_AXIS:
             raise _bad(f"{form} n = {int(n)} is too many points", f"n <= {MAX_AXIS}")
         if form == "linspace":

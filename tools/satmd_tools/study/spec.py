@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from ..params import emu
 from . import kinds
 from .kind_montecarlo import MonteCarloSpec  # noqa: F401 (the API's names)
-from .tomllines import KeyLines
+from .tomllines import TOKENS, KeyLines
 from .vocab import INDEX_NAMES, METHODS, OptimiseSpec  # noqa: F401 (the API's names)
 from .vocab import NOVALUE as _NOVALUE
 
@@ -244,12 +244,6 @@ def parse_dict(d: dict, source: str = "<dict>", text: str | None = None) -> Stud
 MAX_NESTING = 32   # arrays / inline tables inside each other; a study needs 2
 
 
-# what _check_nesting reads: strings (triple-quoted ones first; an unterminated one ends at
-# the line's end, a triple-quoted one at the file's), comments, and the characters it counts
-_TOKENS = re.compile(r'"""(?:\\.|[^\\])*?(?:"""|\\?\Z)|\'\'\'.*?(?:\'\'\'|\Z)|"(?:\\.|[^"\\\n])*"?'
-                     r"|'[^'\n]*'?|#[^\n]*|[\n=.,\[\]{}]", re.S)
-
-
 def _check_nesting(text: str, source: str) -> None:
     """Refuse arrays and inline tables nested deeper than MAX_NESTING before parsing (the
     TOML parser recurses per level: 100 000 levels were a RecursionError traceback).
@@ -257,7 +251,7 @@ def _check_nesting(text: str, source: str) -> None:
     keys are limited to as many parts (the parser takes quadratic time in them: 100 000
     parts did not finish in a minute)."""
     depth, line, in_key, parts, inline = 0, 1, True, 1, []   # inline: the open [ and {
-    for tok in _TOKENS.findall(text):
+    for tok in TOKENS.findall(text):
         if tok == "\n":
             line += 1
             if depth == 0:

@@ -18,6 +18,10 @@ _HEADER = re.compile(rf'^\s*\[\[?\s*({_DOTTED})\s*\]\]?')
 _KEYVAL = re.compile(rf'^\s*({_DOTTED})\s*=')
 _INNER = re.compile(rf'[{{,]\s*({_DOTTED})\s*=')
 _PART = re.compile(_KEY)
+# TOML text as tokens: strings (triple-quoted ones first; an unterminated one ends at the
+# line's end, a triple-quoted one at the file's), comments, and the characters that count
+TOKENS = re.compile(r'"""(?:\\.|[^\\])*?(?:"""|\\?\Z)|\'\'\'.*?(?:\'\'\'|\Z)|"(?:\\.|[^"\\\n])*"?'
+                    r"|'[^'\n]*'?|#[^\n]*|[\n=.,\[\]{}]", re.S)
 
 
 def split_key(dotted: str) -> list:
@@ -27,27 +31,12 @@ def split_key(dotted: str) -> list:
 
 def _code_and_depth(line: str, depth: int):
     """The line without its comment, and the bracket depth after it (strings skipped)."""
-    out, quote, i = [], None, 0
-    while i < len(line):
-        c = line[i]
-        if quote:
-            if c == "\\" and quote == '"':
-                out.append(line[i:i + 2])
-                i += 2
-                continue
-            if c == quote:
-                quote = None
-        elif c in "\"'":
-            quote = c
-        elif c == "#":
-            break
-        elif c in "[{":
-            depth += 1
-        elif c in "]}":
-            depth -= 1
-        out.append(c)
-        i += 1
-    return "".join(out), depth
+    for m in TOKENS.finditer(line):
+        if m.group()[0] == "#":
+            return line[:m.start()], depth
+        if m.group() in ("[", "{", "]", "}"):
+            depth += 1 if m.group() in "[{" else -1
+    return line, depth
 
 
 class KeyLines:
