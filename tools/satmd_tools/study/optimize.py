@@ -149,11 +149,7 @@ class _Objective:
         """Values of several points; the new ones run as one batch, within the budget."""
         pts = [self.point(u) for u in us]
         keys = [tuple(p.values()) for p in pts]
-        new, seen = [], set()
-        for p, k in zip(pts, keys):
-            if k not in self.cache and k not in seen:
-                seen.add(k)
-                new.append(p)
+        new = list({k: p for p, k in zip(pts, keys) if k not in self.cache}.values())  # distinct
         room = self.max_evals - len(self.history)
         run = new[:max(room, 0)]
         if run:

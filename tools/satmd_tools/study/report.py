@@ -103,11 +103,10 @@ def _title(spec, df, extra=""):
 def line_plots(df, keys, indices, out_dir, spec=None) -> list:
     """Each index against each key (the best over the other keys at each value), one PNG
     per key with one panel per index; the best point of each index marked."""
-    plt = _plt()
     written = []
     for key in keys:
-        fig, axes = plt.subplots(len(indices), 1, figsize=(6.4, 2.6 * len(indices)),
-                                 sharex=True, squeeze=False)
+        fig, axes = _plt().subplots(len(indices), 1, figsize=(6.4, 2.6 * len(indices)),
+                                    sharex=True, squeeze=False)
         for ax, idx in zip(axes[:, 0], indices):
             g = df.groupby(key)[idx].min().sort_index()
             ax.plot(g.index.values, g.values, "o-", ms=3.5, lw=1.4)
@@ -128,12 +127,11 @@ def line_plots(df, keys, indices, out_dir, spec=None) -> list:
 def map_plots(df, kx, ky, indices, out_dir, spec=None) -> list:
     """A map of each index over (kx, ky), the best cell marked (the minimum over any
     further keys at each cell)."""
-    plt = _plt()
     written = []
     for idx in indices:
         tab = df.groupby([ky, kx])[idx].min().unstack(kx).sort_index().sort_index(axis=1)
         xs, ys, z = tab.columns.values.astype(float), tab.index.values.astype(float), tab.values
-        fig, ax = plt.subplots(figsize=(6.6, 5.0))
+        fig, ax = _plt().subplots(figsize=(6.6, 5.0))
         if len(xs) >= 2 and len(ys) >= 2:
             m = ax.pcolormesh(_edges(xs), _edges(ys), z, shading="flat", cmap="viridis_r")
             if np.isfinite(z).sum() >= 4:
@@ -166,14 +164,13 @@ def pareto_plot(df, out_dir, spec=None, x="I1", y="I2") -> list:
     points (distinct values only) are numbered and their settings listed beside the axes."""
     if x not in df.columns or y not in df.columns or df[[x, y]].dropna().empty:
         return []
-    plt = _plt()
     mask = pareto_mask(df[x], df[y])
     front = df[mask].sort_values(x).drop_duplicates([x, y])
     span = lambda d, c: float(d[c].max() - d[c].min()) or 1.0  # noqa: E731
     zoom = len(front) >= 2 and (span(front, x) < 0.3 * span(df, x) or
                                 span(front, y) < 0.3 * span(df, y))
-    fig, axes = plt.subplots(1, 2 if zoom else 1, figsize=(7.6 if zoom else 5.6, 4.0),
-                             squeeze=False)
+    fig, axes = _plt().subplots(1, 2 if zoom else 1, figsize=(7.6 if zoom else 5.6, 4.0),
+                                squeeze=False)
     for ax in axes[0]:
         ax.scatter(df[x], df[y], s=12, c="0.6", label=f"all runs ({len(df)})")
         ax.plot(front[x], front[y], "o-", color="C3", ms=5, lw=1.3,
@@ -210,13 +207,12 @@ def mc_stats(values) -> dict:
 
 
 def histograms(df, indices, out_dir, spec=None) -> list:
-    plt = _plt()
     written = []
     for idx in indices:
         st = mc_stats(df[idx])
         if st["n"] == 0:
             continue
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        fig, ax = _plt().subplots(figsize=(6.4, 4.4))
         ax.hist(df[idx].dropna(), bins=max(8, min(40, int(math.sqrt(st["n"]) * 2))),
                 color="C0", alpha=0.75, edgecolor="w")
         ax.axvline(st["mean"], color="k", lw=1.6, label=f"mean {st['mean']:.4g}")
@@ -235,9 +231,8 @@ def histograms(df, indices, out_dir, spec=None) -> list:
 def mc_scatter(df, keys, indices, out_dir, spec=None) -> list:
     if not keys:
         return []
-    plt = _plt()
-    fig, axes = plt.subplots(len(indices), len(keys), squeeze=False,
-                             figsize=(3.0 * len(keys) + 0.8, 2.6 * len(indices)))
+    fig, axes = _plt().subplots(len(indices), len(keys), squeeze=False,
+                                figsize=(3.0 * len(keys) + 0.8, 2.6 * len(indices)))
     for i, idx in enumerate(indices):
         for j, k in enumerate(keys):
             ax = axes[i, j]
@@ -273,8 +268,7 @@ def history_plot(df, out_dir, spec=None) -> list:
     f, name = _objective(d, spec)
     n = np.arange(1, len(f) + 1)
     best = np.fmin.accumulate(np.where(np.isfinite(f), f, np.inf))
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = _plt().subplots(figsize=(6.4, 4.2))
     ax.plot(n, f, "o", ms=3.5, color="0.5", label="evaluation")
     ax.plot(n, best, "-", color="C3", lw=1.8, label=f"best so far {best[-1]:.4g}")
     ax.set_xlabel("evaluation")
@@ -290,8 +284,7 @@ def trajectory_plot(df, kx, ky, out_dir, spec=None) -> list:
     objective, the start and the best marked (path_<k1>_<k2>.png)."""
     d = _in_order(df)
     f, name = _objective(d, spec)
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 5.0))
+    fig, ax = _plt().subplots(figsize=(6.4, 5.0))
     ax.plot(d[kx], d[ky], "-", color="0.75", lw=0.8, zorder=1)
     m = ax.scatter(d[kx], d[ky], c=f, cmap="viridis_r", s=28, zorder=2)
     fig.colorbar(m, ax=ax, label=f"objective ({name})")

@@ -128,11 +128,9 @@ def run_optuna(opt, evaluate_batch=None, *, rows_batch=None, storage: str | None
     res_msg = f"{opt.method}: {n_done} trials (Optuna {optuna.__version__}" + (
         f", stored in {storage})" if storage else ")")
     if multi:
-        front, seen = [], set()
-        for t in sorted(study.best_trials, key=lambda t: tuple(t.values)):
-            if tuple(t.values) not in seen:  # a point NSGA-II proposed twice: once
-                seen.add(tuple(t.values))
-                front.append(t)
+        ranked = sorted(study.best_trials, key=lambda t: tuple(t.values))
+        front = [t for i, t in enumerate(ranked)   # a point NSGA-II proposed twice: once
+                 if i == 0 or t.values != ranked[i - 1].values]
         pareto = [{**t.params, **dict(zip(names, t.values)), "trial": t.number} for t in front]
         first = front[0] if front else None
         best = dict(first.params) if first else {}
