@@ -76,8 +76,7 @@ def executor_table(workers: int = WORKERS):
                     cluster.close()
             wall = time.perf_counter() - t0
         table = df[COMPARED].reset_index(drop=True)
-        if ref is None:
-            ref = table
+        ref = table if ref is None else ref
         rows.append((name, wall, bool(table.equals(ref))))
     return rows
 

@@ -31,9 +31,8 @@ def parse(ctx, d, spec) -> None:
         ctx.fail(("montecarlo", "vary"), NOVALUE, "needs a [montecarlo.vary] table with keys",
                  f'"key" = {{ tol = 0.2, dist = "uniform" }}; dist one of '
                  f'{", ".join(DISTRIBUTIONS)}')
-    out = {}
-    for k, v in ctx.flatten(vary).items():
-        out[ctx.check_key(("montecarlo", "vary"), k, v)] = (k, v)
+    out = {ctx.check_key(("montecarlo", "vary"), k, v): (k, v)
+           for k, v in ctx.flatten(vary).items()}
     nominal = emu.resolved_params(spec.model, spec.set)
     spec.montecarlo = MonteCarloSpec(runs, seed, parse_vary(ctx, out, nominal))
 

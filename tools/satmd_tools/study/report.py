@@ -164,8 +164,7 @@ def pareto_plot(df, out_dir, spec=None, x="I1", y="I2") -> list:
     points (distinct values only) are numbered and their settings listed beside the axes."""
     if x not in df.columns or y not in df.columns or df[[x, y]].dropna().empty:
         return []
-    mask = pareto_mask(df[x], df[y])
-    front = df[mask].sort_values(x).drop_duplicates([x, y])
+    front = pareto_front(df, x, y).drop_duplicates([x, y])
     span = lambda d, c: float(d[c].max() - d[c].min()) or 1.0  # noqa: E731
     zoom = len(front) >= 2 and (span(front, x) < 0.3 * span(df, x) or
                                 span(front, y) < 0.3 * span(df, y))
@@ -360,8 +359,7 @@ def frm_overlay(df, spec, out_dir, n: int = 5) -> list:
                       ", ".join(f"{short_label(k)} {row[k]:.4g}" for k in keys[:3]))
     if not cs:
         return []
-    path = os.path.join(out_dir, "frm_best.png")
-    return [frm_figure(cs, path, labels=labels, fmt=_FORMAT[0],
+    return [frm_figure(cs, os.path.join(out_dir, "frm_best.png"), labels=labels, fmt=_FORMAT[0],
                        title=_title(spec, df, f"FRM of the {len(cs)} best runs"))]
 
 

@@ -1,12 +1,8 @@
 """The points of a study: grid axes and their N-D product, Monte Carlo draws.
 
-Grid axes (one per key):
-    { linspace = [a, b, n] }        n >= 2 evenly spaced values, a and b included
-    { logspace = [a, b, n] }        n >= 2 values from 10^a to 10^b (a, b in decades)
-    { range = [start, stop, step] } start, start+step, ...; stop included when it falls on
-                                    the step (within 1e-9 of a step)
-    { list = [v1, v2, ...] } or [v1, v2, ...]   the values as given (strings for enum keys)
-The grid is the product in key order: the first key varies slowest (itertools.product).
+Grid axes (one per key; the forms: axis_values): linspace and logspace include both ends
+(logspace's in decades: 10^a .. 10^b); range includes stop when it falls on the step (within
+1e-9 of a step). The grid is the product in key order: the first key varies slowest.
 Computed values are rounded to 12 significant digits (0.8500000000000001 is 0.85).
 
 Monte Carlo, per key of [montecarlo.vary]:

@@ -186,13 +186,11 @@ def _study(ctx, d) -> dict:
     indices = s.get("indices", ["I1", "I2"])
     if isinstance(indices, str):
         indices = [indices]
-    if not isinstance(indices, list) or not indices:
-        ctx.fail(("study", "indices"), indices, "must be a list of index names",
+    bad = [ix for ix in indices if ix not in INDEX_NAMES] if isinstance(indices, list) else []
+    if not isinstance(indices, list) or not indices or bad:
+        ctx.fail(("study", "indices"), indices,
+                 f"unknown index name '{bad[0]}'" if bad else "must be a list of index names",
                  ", ".join(INDEX_NAMES))
-    for ix in indices:
-        if ix not in INDEX_NAMES:
-            ctx.fail(("study", "indices"), indices, f"unknown index name '{ix}'",
-                     ", ".join(INDEX_NAMES))
     name = s.get("name", os.path.splitext(os.path.basename(ctx.source))[0])
     if not isinstance(name, str) or not name.strip():
         ctx.fail(("study", "name"), name, "must be a non-empty string", 'e.g. "beta-w grid"')
