@@ -81,8 +81,8 @@ def parse_optimise(ctx, t: dict):
             ctx.fail(("optimise", "start", k), v, "start value not allowed",
                      emu.describe_range(p))
         start[key] = (k, float(v))
-    braw = ctx.flatten(t["bounds"])
-    bkeys = {ctx.check_key(("optimise", "bounds"), k, v): (k, v) for k, v in braw.items()}
+    bkeys = {ctx.check_key(("optimise", "bounds"), k, v): (k, v)
+             for k, v in ctx.flatten(t["bounds"]).items()}
     for key, (k, v) in bkeys.items():
         if key not in start:
             ctx.fail(("optimise", "bounds", k), v, f"bounds for {key}, which start does not "

@@ -59,17 +59,14 @@ class Progress:
         return text
 
     def _emit(self, final=False):
-        if not self.enabled:
+        """A plain line, or the bar redrawn in place (at most every 0.1 s but the last)."""
+        now = time.monotonic()
+        if not self.enabled or (self.tty and not final and now - self._drawn < 0.1):
             return
-        if self.tty:
-            now = time.monotonic()
-            if final or now - self._drawn >= 0.1:
-                self._drawn = now
-                self.stream.write("\r\x1b[K" + self.line() + ("\n" if final else ""))
-                self.stream.flush()
-        else:
-            self.stream.write(self.line() + "\n")
-            self.stream.flush()
+        self._drawn = now
+        end = "\n" if final or not self.tty else ""
+        self.stream.write(("\r\x1b[K" if self.tty else "") + self.line() + end)
+        self.stream.flush()
 
     def skip(self, n: int) -> None:
         self.skipped += n

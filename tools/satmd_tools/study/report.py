@@ -254,17 +254,17 @@ def _objective(df, spec):
     return sum(w * df[k].to_numpy(dtype=float) for k, w in obj.items()), name
 
 
-def _in_order(df):
-    """The rows in evaluation order."""
+def _evaluations(df, spec):
+    """The rows in evaluation order, their objective and its name."""
     order = next((c for c in ("eval", "evaluation", "n_eval", "point", "run")
                   if c in df.columns), None)
-    return df.sort_values(order) if order else df
+    d = df.sort_values(order) if order else df
+    return (d, *_objective(d, spec))
 
 
 def history_plot(df, out_dir, spec=None) -> list:
     """Objective per evaluation (in evaluation order) and the best so far."""
-    d = _in_order(df)
-    f, name = _objective(d, spec)
+    d, f, name = _evaluations(df, spec)
     n = np.arange(1, len(f) + 1)
     best = np.fmin.accumulate(np.where(np.isfinite(f), f, np.inf))
     fig, ax = _plt().subplots(figsize=(6.4, 4.2))
@@ -281,8 +281,7 @@ def history_plot(df, out_dir, spec=None) -> list:
 def trajectory_plot(df, kx, ky, out_dir, spec=None) -> list:
     """An optimiser's path over two keys: the evaluations in order, coloured by the
     objective, the start and the best marked (path_<k1>_<k2>.png)."""
-    d = _in_order(df)
-    f, name = _objective(d, spec)
+    d, f, name = _evaluations(df, spec)
     fig, ax = _plt().subplots(figsize=(6.4, 5.0))
     ax.plot(d[kx], d[ky], "-", color="0.75", lw=0.8, zorder=1)
     m = ax.scatter(d[kx], d[ky], c=f, cmap="viridis_r", s=28, zorder=2)
