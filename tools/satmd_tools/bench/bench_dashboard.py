@@ -24,9 +24,8 @@ def bench_dashboard_lcm():
     if dp.available():
         raise RuntimeError(dp.available())
     satmd = os.path.join(ROOT, "satmd")
-    env = dict(os.environ, SATMD_LIVE_NS=f"satmd-bench-web-{os.getpid()}")
-    env.pop("SATMD_NETNS", None)
-    env.pop("LCM_DEFAULT_URL", None)
+    env = {k: v for k, v in os.environ.items() if k not in ("SATMD_NETNS", "LCM_DEFAULT_URL")}
+    env["SATMD_LIVE_NS"] = f"satmd-bench-web-{os.getpid()}"
     port = free_port()
     with tempfile.TemporaryDirectory(prefix="satmd-bench-web-") as tmp:
         loop = subprocess.Popen([satmd, "live", "--spy", "off", "--duration", "120", "--out", tmp,

@@ -54,10 +54,7 @@ def summary(s) -> None:
 
 
 def report(r, df, keys, indices, out_dir, spec) -> list:
-    written = []
-    if keys:
-        if len(keys) >= 2:
-            written += r.map_plots(df, keys[0], keys[1], indices, out_dir, spec)
-        written += r.line_plots(df, keys, indices, out_dir, spec)
+    written = r.map_plots(df, keys[0], keys[1], indices, out_dir, spec) if len(keys) >= 2 else []
+    written += r.line_plots(df, keys, indices, out_dir, spec)   # one per key
     return written + r.pareto_plot(df, out_dir, spec) + \
         r.optuna_plots(df, keys, indices, out_dir, spec)

@@ -29,8 +29,7 @@ METHOD_ALIASES = {**{m: m for m in METHODS},
                   "cmaes": "cma-es", "cma": "cma-es", "cma_es": "cma-es",
                   "optuna-cmaes": "optuna-cma-es",
                   "nsga2": "nsga-ii", "nsgaii": "nsga-ii", "nsga-2": "nsga-ii"}
-DEFAULT_STEP = {"nelder-mead": 0.1, "cma-es": 0.25, "tpe": 0.25, "optuna-cma-es": 0.25,
-                "nsga-ii": 0.25}
+DEFAULT_STEP = {**{m: 0.25 for m in METHODS}, "nelder-mead": 0.1}
 MULTI_METHODS = ("nsga-ii", "tpe")   # the methods that take a list of objectives
 
 

@@ -37,16 +37,14 @@ def _optuna():
 
 
 def sampler_for(opt, parallel: int):
-    optuna = _optuna()
-    s = optuna.samplers
+    s = _optuna().samplers
     if opt.method == "nsga-ii":
         pop = opt.population or max(8, 2 * parallel)
         return s.NSGAIISampler(population_size=pop, seed=opt.seed)
     if opt.method == "optuna-cma-es":
         return s.CmaEsSampler(x0=dict(opt.start), seed=opt.seed, n_startup_trials=0,
                               sigma0=None, restart_strategy=None, warn_independent_sampling=False)
-    startup = opt.population or 10
-    return s.TPESampler(seed=opt.seed, n_startup_trials=startup, multivariate=True,
+    return s.TPESampler(seed=opt.seed, n_startup_trials=opt.population or 10, multivariate=True,
                         constant_liar=parallel > 1, group=False)
 
 
@@ -120,8 +118,7 @@ def run_optuna(opt, evaluate_batch=None, *, rows_batch=None, storage: str | None
     while n_done < opt.max_evals:
         n = min(step, opt.max_evals - n_done)
         trials = [study.ask(dists) for _ in range(n)]
-        pts = [dict(t.params) for t in trials]
-        for t, v in zip(trials, batch(pts)):
+        for t, v in zip(trials, batch([dict(t.params) for t in trials])):
             study.tell(t, v if multi else v[0])
             history.append((dict(t.params), v))
         n_done += n
