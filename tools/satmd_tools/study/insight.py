@@ -35,17 +35,11 @@ def inert(df, keys, indices) -> dict:
             continue
         others = [o for o in keys if o != k and o in df]
         groups = df.groupby(others, dropna=False) if others else [((), df)]
-        tested = varied = 0
-        for _, g in groups:
-            if g[k].nunique() < 2:
-                continue
-            tested += 1
-            if any(g[ix].nunique(dropna=False) > 1 for ix in indices):
-                varied += 1
-                break
-        if tested and not varied:
+        tested = [g for _, g in groups if g[k].nunique() > 1]   # k varies within the group
+        if tested and not any(g[ix].nunique(dropna=False) > 1 for g in tested for ix in indices):
+            n = len(tested)
             out[k] = (f"the indices are identical at every value of {k} "
-                      f"({tested} setting{'s' if tested != 1 else ''} of the other keys)")
+                      f"({n} setting{'s' if n != 1 else ''} of the other keys)")
     return out
 
 

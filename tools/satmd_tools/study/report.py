@@ -145,8 +145,7 @@ def map_plots(df, kx, ky, indices, out_dir, spec=None) -> list:
             ax.plot([b[kx]], [b[ky]], "r*", ms=16, mec="k",
                     label=f"best {idx} {b[idx]:.4g}: {kx} = {b[kx]:.4g}, {ky} = {b[ky]:.4g}")
             ax.legend(fontsize=8, loc="upper right")
-        ax.set_xlabel(_label(kx))
-        ax.set_ylabel(_label(ky))
+        ax.set(xlabel=_label(kx), ylabel=_label(ky))
         ax.set_title(_title(spec, df, f"{idx} over {kx} x {ky}"), fontsize=10)
         written += _save(fig, out_dir, f"map_{idx}_{_safe(kx)}_{_safe(ky)}.png")
     return written
@@ -219,8 +218,7 @@ def histograms(df, indices, out_dir, spec=None) -> list:
                    label=f"± std {st['std']:.3g}")
         for p, ls in (("p5", ":"), ("p50", "--"), ("p95", ":")):
             ax.axvline(st[p], color="C3", ls=ls, lw=1.2, label=f"{p[1:]} % {st[p]:.4g}")
-        ax.set_xlabel(_label(idx))
-        ax.set_ylabel("runs")
+        ax.set(xlabel=_label(idx), ylabel="runs")
         ax.legend(fontsize=8)
         ax.set_title(_title(spec, df, f"{idx} over {st['n']} runs"), fontsize=10)
         written += _save(fig, out_dir, f"hist_{idx}.png")
@@ -270,8 +268,7 @@ def history_plot(df, out_dir, spec=None) -> list:
     fig, ax = _plt().subplots(figsize=(6.4, 4.2))
     ax.plot(n, f, "o", ms=3.5, color="0.5", label="evaluation")
     ax.plot(n, best, "-", color="C3", lw=1.8, label=f"best so far {best[-1]:.4g}")
-    ax.set_xlabel("evaluation")
-    ax.set_ylabel(f"objective ({name})")
+    ax.set(xlabel="evaluation", ylabel=f"objective ({name})")
     ax.grid(True, alpha=0.35)
     ax.legend(fontsize=8)
     ax.set_title(_title(spec, d, f"{len(f)} evaluations"), fontsize=10)
@@ -293,8 +290,7 @@ def trajectory_plot(df, kx, ky, out_dir, spec=None) -> list:
                 label=f"best {f[i]:.4g}: {kx} = {d[kx].iloc[i]:.4g}, {ky} = {d[ky].iloc[i]:.4g}")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.35)
-    ax.set_xlabel(_label(kx))
-    ax.set_ylabel(_label(ky))
+    ax.set(xlabel=_label(kx), ylabel=_label(ky))
     ax.set_title(_title(spec, d, f"optimiser path, {len(d)} evaluations"), fontsize=10)
     return _save(fig, out_dir, f"path_{_safe(kx)}_{_safe(ky)}.png")
 
@@ -327,8 +323,7 @@ def optuna_plots(df, keys, indices, out_dir, spec=None) -> list:
             ax.barh([_label(k) for k in names], [100 * imp[k] for k in names], color="C0")
             for i, k in enumerate(names):
                 ax.text(100 * imp[k], i, f" {100 * imp[k]:.1f} %", va="center", fontsize=7)
-            ax.set_xlabel(f"main-effect share of the variance of {target} (%)")
-            ax.set_xlim(0, 115)
+            ax.set(xlabel=f"main-effect share of the variance of {target} (%)", xlim=(0, 115))
             ax.set_title(_title(spec, df, "parameter importance"))
             written += _save(fig, out_dir, f"importance_{target}.png")
     plt.close("all")
