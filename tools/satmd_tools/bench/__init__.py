@@ -2,11 +2,9 @@
 
     python -m satmd_tools.bench [--only SUBSTRING] [--list]
 
-A benchmark is a function named `bench_*` taking no arguments and returning (or yielding)
-`Figure`s. This module's own benchmarks live below; any module `satmd_tools/bench/bench_<x>.py`
-(e.g. bench_lcm.py for LCM lockstep / latency) is discovered and its `bench_*` functions
-run after these, so other components add benchmarks without editing this file.
-A benchmark that raises is reported as FAILED and the others still run.
+A benchmark is a function `bench_*()` returning (or yielding) `Figure`s: this module's own
+below, then those of every module bench/bench_<x>.py (tools/README.md, Adding a benchmark).
+One that raises is reported as FAILED and the others still run.
 """
 
 from __future__ import annotations

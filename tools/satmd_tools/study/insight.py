@@ -1,14 +1,10 @@
 """What a study's table says beyond its best row: parameters that change nothing, duplicate
 results, parameter importance, and the table as an Optuna study (for Optuna's plots).
 
-    inert(df, keys, indices)      -> {key: reason}   keys the indices do not depend on
-    collapse(df, indices)         -> (df without rows repeating an earlier row's indices, n)
-    importances(df, keys, target) -> {key: share}    main-effect share of target's variance
-    as_optuna(df, keys, targets)  -> optuna Study    one trial per successful row
-
-A key is inert when, at every combination of the other varied keys that the table has
-with two or more of its values, the indices are bit-for-bit the same (the emulator is
-deterministic: e.g. controller.w_per_s under ref-dbg, whose law ignores w). That needs
+A key is inert (inert(df, keys, indices) -> {key: reason}) when, at every combination of
+the other varied keys that the table has with two or more of its values, the indices are
+bit-for-bit the same (the emulator is deterministic: e.g. controller.w_per_s under ref-dbg,
+whose law ignores w). That needs
 rows that differ in that key alone (a grid); for scattered points (an optimiser's, Monte
 Carlo's) no key is called inert: the summary prints each key's importance instead (its
 main-effect share of the first index's variance; with tens of points a share under
@@ -77,9 +73,10 @@ def importances(df, keys, target: str, bins: int = 8) -> dict:
     """The first-order (main-effect) share of target's variance per key: the variance of
     target's mean over quantile bins of the key (its distinct values for a grid axis)
     over target's total variance; for scattered values with the small-sample bias removed
-    (the between-bin variance a key with no effect shows from sampling alone). 0 for a key that changes nothing,
-    near 1 for a key that explains it all; keys sorted most important first. (Optuna's
-    fANOVA would need scikit-learn; this needs nothing and is exact on a grid.)"""
+    (the between-bin variance a key with no effect shows from sampling alone). 0 for a key
+    that changes nothing, near 1 for a key that explains it all; keys sorted most important
+    first. (Optuna's fANOVA would need scikit-learn; this needs nothing and is exact on a
+    grid.)"""
     import numpy as np
     import pandas as pd
     d = _ok(df).dropna(subset=[target])

@@ -311,12 +311,11 @@ def optuna_plots(df, keys, indices, out_dir, spec=None) -> list:
         warnings.simplefilter("ignore")
         with figures.style():
             ax = ovm.plot_parallel_coordinate(study, target_name=target)
-            fig = ax.figure
-            fig.set_size_inches(6.3, 3.6)
+            ax.figure.set_size_inches(6.3, 3.6)
             ax.set_xticklabels([short_label(t.get_text()) for t in ax.get_xticklabels()],
                                rotation=0)
             ax.set_title(_title(spec, df, f"parallel coordinates, coloured by {target}"))
-            written = _save(fig, out_dir, f"parallel_{target}.png")
+            written = _save(ax.figure, out_dir, f"parallel_{target}.png")
             imp = insight.importances(df, keys, target)
             fig, ax = plt.subplots(figsize=(5.0, 0.5 + 0.45 * len(imp)))
             names = list(imp)[::-1]

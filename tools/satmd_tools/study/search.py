@@ -39,8 +39,8 @@ def _optuna():
 def sampler_for(opt, parallel: int):
     s = _optuna().samplers
     if opt.method == "nsga-ii":
-        pop = opt.population or max(8, 2 * parallel)
-        return s.NSGAIISampler(population_size=pop, seed=opt.seed)
+        return s.NSGAIISampler(population_size=opt.population or max(8, 2 * parallel),
+                               seed=opt.seed)
     if opt.method == "optuna-cma-es":
         return s.CmaEsSampler(x0=dict(opt.start), seed=opt.seed, n_startup_trials=0,
                               sigma0=None, restart_strategy=None, warn_independent_sampling=False)
@@ -130,8 +130,8 @@ def run_optuna(opt, evaluate_batch=None, *, rows_batch=None, storage: str | None
                  if i == 0 or t.values != ranked[i - 1].values]
         pareto = [{**t.params, **dict(zip(names, t.values)), "trial": t.number} for t in front]
         first = front[0] if front else None
-        best = dict(first.params) if first else {}
-        return OptResult(best, first.values[0] if first else math.inf, n_done,
+        return OptResult(dict(first.params) if first else {},
+                         first.values[0] if first else math.inf, n_done,
                          res_msg + f"; Pareto front of {len(front)} trials over "
                          f"{' and '.join(names)}", history, pareto)
     bt = study.best_trial
