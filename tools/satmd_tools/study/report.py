@@ -46,9 +46,8 @@ def pareto_mask(a, b) -> np.ndarray:
     <= in both and < in one. NaNs are never on the front. O(n log n)."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    ok = np.isfinite(a) & np.isfinite(b)
     mask = np.zeros(len(a), dtype=bool)
-    idx = np.flatnonzero(ok)
+    idx = np.flatnonzero(np.isfinite(a) & np.isfinite(b))
     order = idx[np.lexsort((b[idx], a[idx]))]  # by a, then b
     best_b = math.inf
     last = None
