@@ -31,10 +31,8 @@ class ExternalCluster:
         self.port = free_port()
         self.address = f"tcp://127.0.0.1:{self.port}"
         dask = os.path.join(os.path.dirname(sys.executable), "dask")
-        env = dict(os.environ)
-        tools = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        env["PYTHONPATH"] = os.pathsep.join([tools] + [p for p in env.get(
-            "PYTHONPATH", "").split(os.pathsep) if p and p != tools])
+        from ..study.executors import _worker_env   # the package first on PYTHONPATH
+        env = dict(os.environ, **_worker_env())
         quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
                      start_new_session=True)
         self.procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port",
