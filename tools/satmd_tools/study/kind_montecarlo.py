@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .spaces import DISTRIBUTIONS, draw_montecarlo, parse_vary
+from .spaces import DISTRIBUTIONS, draw_montecarlo, vary_entry
 from .vocab import NOVALUE
 
 NAME, ORDER, ALIASES = "montecarlo", 3, {"monte-carlo": "montecarlo", "mc": "montecarlo"}
@@ -31,10 +31,12 @@ def parse(ctx, d, spec) -> None:
         ctx.fail(("montecarlo", "vary"), NOVALUE, "needs a [montecarlo.vary] table with keys",
                  f'"key" = {{ tol = 0.2, dist = "uniform" }}; dist one of '
                  f'{", ".join(DISTRIBUTIONS)}')
-    out = {ctx.check_key(("montecarlo", "vary"), k, v): (k, v)
-           for k, v in ctx.flatten(vary).items()}
+    keys = {ctx.check_key(("montecarlo", "vary"), k, v): (k, v)   # every key first, then
+            for k, v in ctx.flatten(vary).items()}                 # their distributions
     nominal = emu.resolved_params(spec.model, spec.set)
-    spec.montecarlo = MonteCarloSpec(runs, seed, parse_vary(ctx, out, nominal))
+    spec.montecarlo = MonteCarloSpec(runs, seed, {
+        key: vary_entry(ctx, ("montecarlo", "vary", k), key, v, nominal)
+        for key, (k, v) in keys.items()})
 
 
 def varied(spec) -> list:

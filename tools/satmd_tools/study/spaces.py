@@ -119,8 +119,9 @@ def parse_tol(v):
     return None
 
 
-def _vary_one(ctx, path, key, raw, nominal):
-    """One [montecarlo.vary] entry -> {"dist", and low/high/mode/mean/sd}; errors via ctx."""
+def vary_entry(ctx, path, key, raw, nominal: dict) -> dict:
+    """One [montecarlo.vary] entry -> {"dist", and low/high/mode/mean/sd}; errors via ctx;
+    `nominal` the resolved parameters the tolerances are relative to."""
     from ..params import emu
     shown = raw
     if isinstance(raw, (str, int, float)) and not isinstance(raw, bool):
@@ -186,13 +187,6 @@ def _vary_one(ctx, path, key, raw, nominal):
                 ctx.fail(path, shown, f"the interval {out['low']:g} .. {out['high']:g} leaves "
                          f"{key}'s range", emu.describe_range(p))
     return out
-
-
-def parse_vary(ctx, entries: dict, nominal: dict) -> dict:
-    """{key: (key as written, raw entry)} -> {key: distribution}; `nominal` the resolved
-    parameters the tolerances are relative to."""
-    return {key: _vary_one(ctx, ("montecarlo", "vary", written), key, raw, nominal)
-            for key, (written, raw) in entries.items()}
 
 
 def draw_key(d: dict, runs: int, seed: int, key: str) -> list:
