@@ -1,8 +1,7 @@
 """The dashboard in a real browser (discovered by satmd_tools.bench): `./satmd live --web`
 over LCM in a namespace of its own, the page in headless chromium (satmd_tools.live.dash_probe).
-Figures: page load to the first plot update; plot updates per second on the page's clock
-(target >= 10/s) beside the server's frames (20/s) and a 50 ms timer's ticks (below 20/s
-the browser is starved, not the dashboard); set -> acknowledgement shown, median of 5.
+A 50 ms timer's ticks per second show what the browser's main thread could do at all: below
+20/s the browser is starved, not the dashboard. The machine's load is printed beside them.
 """
 
 from __future__ import annotations
@@ -14,17 +13,9 @@ import subprocess
 import tempfile
 import time
 
-from . import Figure
+from . import Figure, free_port
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
-
-
-def _port() -> int:
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    p = s.getsockname()[1]
-    s.close()
-    return p
 
 
 def bench_dashboard_lcm():
@@ -33,10 +24,9 @@ def bench_dashboard_lcm():
     if dp.available():
         raise RuntimeError(dp.available())
     satmd = os.path.join(ROOT, "satmd")
-    env = dict(os.environ, SATMD_LIVE_NS=f"satmd-bench-web-{os.getpid()}")
-    env.pop("SATMD_NETNS", None)
-    env.pop("LCM_DEFAULT_URL", None)
-    port = _port()
+    env = {k: v for k, v in os.environ.items() if k not in ("SATMD_NETNS", "LCM_DEFAULT_URL")}
+    env["SATMD_LIVE_NS"] = f"satmd-bench-web-{os.getpid()}"
+    port = free_port()
     with tempfile.TemporaryDirectory(prefix="satmd-bench-web-") as tmp:
         loop = subprocess.Popen([satmd, "live", "--spy", "off", "--duration", "120", "--out", tmp,
                                  "--web", str(port)], env=env, cwd=ROOT,

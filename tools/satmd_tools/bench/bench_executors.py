@@ -1,23 +1,20 @@
-"""make bench: the executor table, one 40-point study grid (fw-davbg, tmd.beta x 4, w x 10,
-200 s sweeps) through satmd_tools.study.run_study on serial, local (2 processes), dask
-(embedded LocalCluster, 2 workers) and an external `dask scheduler` + two `dask worker`s:
-wall time of each (cluster start included), whether its indices equal serial's.
+"""make bench: the executor table of docs/studies.md, one 40-point study grid (GRID) through
+run_study on serial, local, dask (an embedded LocalCluster) and an external `dask scheduler`
++ `dask worker`s on 127.0.0.1: the wall time of each, cluster start included, and whether its
+indices equal serial's. The table alone (a few minutes; compare on an idle machine):
 
-    python -m satmd_tools.bench.bench_executors          # the table alone (a few minutes)
-
-Figures only; they depend on the machine's load (compare executors on an idle machine).
+    python -m satmd_tools.bench.bench_executors
 """
 
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 
-from . import Figure
+from . import Figure, free_port
 
 WORKERS = 2
 GRID = {"study": {"name": "executor table", "model": "fw-davbg", "kind": "grid"},
@@ -27,23 +24,15 @@ GRID = {"study": {"name": "executor table", "model": "fw-davbg", "kind": "grid"}
 COMPARED = ["key", "I1", "I2", "r_peak", "x_rms_m", "x_peak_m", "a_rms_mps2"]
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 class ExternalCluster:
     """`dask scheduler` + WORKERS `dask worker` processes on 127.0.0.1, no dashboards."""
 
     def __init__(self, workers: int = WORKERS):
-        self.port = _free_port()
+        self.port = free_port()
         self.address = f"tcp://127.0.0.1:{self.port}"
         dask = os.path.join(os.path.dirname(sys.executable), "dask")
-        env = dict(os.environ)
-        tools = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        env["PYTHONPATH"] = os.pathsep.join([tools] + [p for p in env.get(
-            "PYTHONPATH", "").split(os.pathsep) if p and p != tools])
+        from ..study.executors import _worker_env   # the package first on PYTHONPATH
+        env = dict(os.environ, **_worker_env())
         quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
                      start_new_session=True)
         self.procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port",
@@ -85,8 +74,7 @@ def executor_table(workers: int = WORKERS):
                     cluster.close()
             wall = time.perf_counter() - t0
         table = df[COMPARED].reset_index(drop=True)
-        if ref is None:
-            ref = table
+        ref = table if ref is None else ref
         rows.append((name, wall, bool(table.equals(ref))))
     return rows
 

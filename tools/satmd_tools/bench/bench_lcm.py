@@ -1,9 +1,9 @@
-"""LCM benchmarks (discovered by satmd_tools.bench; `make bench-lcm` runs only these): the
-lockstep loop's speed (target >= 50x real time), the frame -> command round trip of the
-sample-triggered controller (target p99 < 1 ms) and of the fixed-rate one (timerfd, ticks
-150 us after the rig's frames, and once unaligned) with its jitter, and the fixed-rate
-loop under a flood of operator requests (satmd_tools.bus.lcm_flood). Figures only; the
-machine's load is printed beside them because it moves them a lot.
+"""LCM benchmarks (discovered by satmd_tools.bench; `make bench-lcm` runs only these):
+satmd-ctrl against rig-emu over udpm in a private namespace (satmd_tools.bus.lcm_run), in
+lockstep and in real time, sample-triggered and on the controller's own 500 Hz timerfd
+(ticks phase-locked 150 us after the rig's frames, and once free-running), quiet and under a
+flood of operator requests (satmd_tools.bus.lcm_flood). The targets are in the figures'
+notes; the machine's load is printed beside them because it moves them a lot.
 """
 
 from __future__ import annotations
@@ -25,14 +25,15 @@ def _load():
 
 
 def _run(**kw):
+    """The loop's document and the controller's counters in it."""
     with tempfile.TemporaryDirectory(prefix="satmd-bench-lcm-") as d:
-        return lcm_run.run_loop("fw-davbg", out_dir=d, **kw)
+        doc = lcm_run.run_loop("fw-davbg", out_dir=d, **kw)
+    return doc, doc["counters"]["controller"]
 
 
 def bench_lcm_lockstep():
     """Lockstep over LCM: a fw-davbg sweep, simulated s per wall s."""
-    doc = _run(sets=[f"excitation.duration_s={SWEEP_S:g}"])
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=[f"excitation.duration_s={SWEEP_S:g}"])
     ratio = doc["sim_s"] / doc["wall_s"]
     yield Figure("lcm lockstep: simulated s per wall s", ratio, "x",
                  f"target >= 50x: {ratio / 50:.2f} of it; {SWEEP_S:g} s sweep in "
@@ -44,8 +45,7 @@ def bench_lcm_lockstep():
 
 def bench_lcm_realtime_latency():
     """Real time, controller stepping on each frame: round trip as the rig measures it."""
-    doc = _run(sets=["excitation.duration_s=10"], realtime=True, ctrl_args=["--mode=lockstep"])
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=["excitation.duration_s=10"], realtime=True, ctrl_args=["--mode=lockstep"])
     yield Figure("lcm real time: round trip median", c["rtt_median_us"], "us",
                  f"{int(c['rtt_samples'])} frames; {_load()}")
     yield Figure("lcm real time: round trip p99", c["rtt_p99_us"], "us",
@@ -57,8 +57,7 @@ def bench_lcm_realtime_latency():
 
 def bench_lcm_fixed_rate_jitter():
     """Real time, controller on its own 500 Hz timerfd: its period jitter."""
-    doc = _run(sets=["excitation.duration_s=10"], realtime=True)
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=["excitation.duration_s=10"], realtime=True)
     yield Figure("lcm fixed-rate ctrl: period jitter p99", c["ctrl_jitter_p99_us"], "us",
                  f"{_load()}; {doc['controller'].split(';')[-1].strip()}")
     yield Figure("lcm fixed-rate ctrl: period jitter max", c["ctrl_jitter_max_us"], "us")
@@ -67,8 +66,7 @@ def bench_lcm_fixed_rate_jitter():
     yield Figure("lcm fixed-rate ctrl: frame->command median", c["rtt_median_us"], "us",
                  "includes the 150 us tick phase")
     yield Figure("lcm fixed-rate ctrl: frame->command p99", c["rtt_p99_us"], "us")
-    doc = _run(sets=["excitation.duration_s=5"], realtime=True, ctrl_args=["--align-us=0"])
-    c = doc["counters"]["controller"]
+    doc, c = _run(sets=["excitation.duration_s=5"], realtime=True, ctrl_args=["--align-us=0"])
     yield Figure("lcm fixed-rate ctrl, timer unaligned: frame->command median",
                  c["rtt_median_us"], "us", "the frame waits for the next tick (0..2 ms)")
     yield Figure("lcm fixed-rate ctrl, timer unaligned: period jitter p99",

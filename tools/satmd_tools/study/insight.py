@@ -1,14 +1,10 @@
 """What a study's table says beyond its best row: parameters that change nothing, duplicate
 results, parameter importance, and the table as an Optuna study (for Optuna's plots).
 
-    inert(df, keys, indices)      -> {key: reason}   keys the indices do not depend on
-    collapse(df, indices)         -> (df without rows repeating an earlier row's indices, n)
-    importances(df, keys, target) -> {key: share}    main-effect share of target's variance
-    as_optuna(df, keys, targets)  -> optuna Study    one trial per successful row
-
-A key is inert when, at every combination of the other varied keys that the table has
-with two or more of its values, the indices are bit-for-bit the same (the emulator is
-deterministic: e.g. controller.w_per_s under ref-dbg, whose law ignores w). That needs
+A key is inert (inert(df, keys, indices) -> {key: reason}) when, at every combination of
+the other varied keys that the table has with two or more of its values, the indices are
+bit-for-bit the same (the emulator is deterministic: e.g. controller.w_per_s under ref-dbg,
+whose law ignores w). That needs
 rows that differ in that key alone (a grid); for scattered points (an optimiser's, Monte
 Carlo's) no key is called inert: the summary prints each key's importance instead (its
 main-effect share of the first index's variance; with tens of points a share under
@@ -18,7 +14,6 @@ main-effect share of the first index's variance; with tens of points a share und
 from __future__ import annotations
 
 import math
-
 
 
 def _ok(df):
@@ -36,17 +31,11 @@ def inert(df, keys, indices) -> dict:
             continue
         others = [o for o in keys if o != k and o in df]
         groups = df.groupby(others, dropna=False) if others else [((), df)]
-        tested = varied = 0
-        for _, g in groups:
-            if g[k].nunique() < 2:
-                continue
-            tested += 1
-            if any(g[ix].nunique(dropna=False) > 1 for ix in indices):
-                varied += 1
-                break
-        if tested and not varied:
+        tested = [g for _, g in groups if g[k].nunique() > 1]   # k varies within the group
+        if tested and not any(g[ix].nunique(dropna=False) > 1 for g in tested for ix in indices):
+            n = len(tested)
             out[k] = (f"the indices are identical at every value of {k} "
-                      f"({tested} setting{'s' if tested != 1 else ''} of the other keys)")
+                      f"({n} setting{'s' if n != 1 else ''} of the other keys)")
     return out
 
 
@@ -65,11 +54,8 @@ def as_optuna(df, keys, targets):
     import optuna
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     df = _ok(df).dropna(subset=list(targets))
-    dists = {}
-    for k in keys:
-        lo, hi = float(df[k].min()), float(df[k].max())
-        if hi > lo:
-            dists[k] = optuna.distributions.FloatDistribution(lo, hi)
+    dists = {k: optuna.distributions.FloatDistribution(float(df[k].min()), float(df[k].max()))
+             for k in keys if df[k].max() > df[k].min()}
     study = optuna.create_study(directions=["minimize"] * len(targets))
     trials = []
     for _, r in df.iterrows():
@@ -87,14 +73,15 @@ def importances(df, keys, target: str, bins: int = 8) -> dict:
     """The first-order (main-effect) share of target's variance per key: the variance of
     target's mean over quantile bins of the key (its distinct values for a grid axis)
     over target's total variance; for scattered values with the small-sample bias removed
-    (the between-bin variance a key with no effect shows from sampling alone). 0 for a key that changes nothing,
-    near 1 for a key that explains it all; keys sorted most important first. (Optuna's
-    fANOVA would need scikit-learn; this needs nothing and is exact on a grid.)"""
+    (the between-bin variance a key with no effect shows from sampling alone). 0 for a key
+    that changes nothing, near 1 for a key that explains it all; keys sorted most important
+    first. (Optuna's fANOVA would need scikit-learn; this needs nothing and is exact on a
+    grid.)"""
     import numpy as np
+    import pandas as pd
     d = _ok(df).dropna(subset=[target])
-    y = d[target].to_numpy(dtype=float)
-    y = y[np.isfinite(y)]
     d = d[np.isfinite(d[target].to_numpy(dtype=float))]
+    y = d[target].to_numpy(dtype=float)
     total = float(np.var(y)) if len(y) > 1 else 0.0
     out = {}
     for k in keys:
@@ -103,7 +90,7 @@ def importances(df, keys, target: str, bins: int = 8) -> dict:
             continue
         x = d[k]
         binned = x.nunique() > bins   # scattered values; a grid axis groups by its values
-        groups = _qbins(x, bins) if binned else x
+        groups = pd.qcut(x.rank(method="first"), bins, labels=False) if binned else x
         g = d.groupby(groups)[target]
         means, sizes, var_in = g.mean().to_numpy(), g.size().to_numpy(), g.var(ddof=1)
         between = float(np.sum(sizes * (means - y.mean()) ** 2) / len(y))
@@ -113,11 +100,6 @@ def importances(df, keys, target: str, bins: int = 8) -> dict:
         bias = (len(means) - 1) / max(len(y) - len(means), 1) * within if binned else 0.0
         out[k] = max(0.0, between - bias) / total
     return dict(sorted(out.items(), key=lambda kv: -kv[1]))
-
-
-def _qbins(x, bins):
-    import pandas as pd
-    return pd.qcut(x.rank(method="first"), bins, labels=False)
 
 
 __all__ = ["as_optuna", "collapse", "importances", "inert"]

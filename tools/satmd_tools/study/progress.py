@@ -39,25 +39,17 @@ class Progress:
         self._drawn = 0.0
         self._closed = False
 
-    @property
-    def rate(self) -> float:
-        dt = time.monotonic() - self.t0
-        return self.done / dt if dt > 0 else 0.0
-
-    @property
-    def eta_s(self) -> float:
-        left = self.total - self.done - self.skipped
-        r = self.rate
-        return left / r if r > 0 else float("inf")
-
     def line(self) -> str:
         n = self.done + self.skipped
         frac = n / self.total if self.total else 1.0
+        dt = time.monotonic() - self.t0
+        rate = self.done / dt if dt > 0 else 0.0
+        eta = (self.total - n) / rate if rate > 0 else float("inf")
         parts = [f"{self.label}: {n}/{self.total} ({100 * frac:.0f} %)"]
         if self.skipped:
             parts.append(f"{self.skipped} stored")
-        parts.append(f"{self.rate:.2f} runs/s")
-        parts.append(f"ETA {fmt_duration(self.eta_s) if n < self.total else '0:00'}")
+        parts.append(f"{rate:.2f} runs/s")
+        parts.append(f"ETA {fmt_duration(eta) if n < self.total else '0:00'}")
         if self.best:
             parts.append(f"best {self.best}")
         text = ", ".join(parts)
@@ -67,17 +59,14 @@ class Progress:
         return text
 
     def _emit(self, final=False):
-        if not self.enabled:
+        """A plain line, or the bar redrawn in place (at most every 0.1 s but the last)."""
+        now = time.monotonic()
+        if not self.enabled or (self.tty and not final and now - self._drawn < 0.1):
             return
-        if self.tty:
-            now = time.monotonic()
-            if final or now - self._drawn >= 0.1:
-                self._drawn = now
-                self.stream.write("\r\x1b[K" + self.line() + ("\n" if final else ""))
-                self.stream.flush()
-        else:
-            self.stream.write(self.line() + "\n")
-            self.stream.flush()
+        self._drawn = now
+        end = "\n" if final or not self.tty else ""
+        self.stream.write(("\r\x1b[K" if self.tty else "") + self.line() + end)
+        self.stream.flush()
 
     def skip(self, n: int) -> None:
         self.skipped += n
@@ -88,16 +77,12 @@ class Progress:
         self.done += n
         if best is not None:
             self.best = best
-        if self.tty:
-            self._emit()
-        elif (self.done + self.skipped) % self.every == 0:
+        if self.tty or (self.done + self.skipped) % self.every == 0:
             self._emit()
 
     def close(self) -> None:
         if self._closed:
             return
         self._closed = True
-        if self.tty or (self.done + self.skipped) % self.every != 0:
-            self._emit(final=True)
-        elif not self.tty and self.done == 0:
-            self._emit(final=True)
+        if self.tty or (self.done + self.skipped) % self.every or not self.done:
+            self._emit(final=True)   # a plain line the last step has not written

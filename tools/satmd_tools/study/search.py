@@ -1,11 +1,6 @@
 """Optuna as a study's search engine: TPE and CMA-ES for one objective, NSGA-II (or
-multi-objective TPE) for several, with the Optuna study stored beside the Parquet results.
-
-    [optimise]
-    method = "tpe"                      # or "optuna-cma-es", "nsga-ii"
-    objective = "I1"                    # nsga-ii: a list, ["I1", "I2"] or ["I1", "x_rms_m"]
-    start, bounds, max_evals, seed      # as for nelder-mead (satmd_tools.study.optimize)
-    population = 8                      # nsga-ii: the population; tpe: random start trials
+multi-objective TPE) for several, with the Optuna study stored beside the Parquet results
+([optimise] method = "tpe", "optuna-cma-es" or "nsga-ii"; tools/README.md, Studies).
 
 The start point is the first trial (the table shows the gain, as with Nelder-Mead). Trials
 are asked in batches of the executor's worker count (TPE with the constant liar, so a
@@ -20,14 +15,7 @@ stored: a resumed search is valid but not the same sequence as an uninterrupted 
 
 Result: the best trial (one objective), or for several the Pareto front (OptResult.pareto:
 the non-dominated trials' params and values, sorted by the first objective).
-
-When to use which (fw-davbg, (beta, w), objective I1, 200 s sweeps; measured in
-docs/studies.md): Nelder-Mead is the better tool for a smooth objective in two or three
-keys from a good start (the thesis's tuning): it follows the valley in a dozen sweeps and
-converges tightly, which TPE does not (TPE's last percent costs many trials). TPE is the
-better tool from a poor or no start, with a rugged or multi-modal objective, many keys, or
-many workers (a batch of trials per round); NSGA-II when two indices trade off and the
-front, not one weighted sum, is the answer.
+Which method when, measured: docs/studies.md, Search.
 """
 
 from __future__ import annotations
@@ -48,17 +36,15 @@ def _optuna():
     return optuna
 
 
-def sampler_for(opt, n_objectives: int, parallel: int):
-    optuna = _optuna()
-    s = optuna.samplers
+def sampler_for(opt, parallel: int):
+    s = _optuna().samplers
     if opt.method == "nsga-ii":
-        pop = opt.population or max(8, 2 * parallel)
-        return s.NSGAIISampler(population_size=pop, seed=opt.seed)
+        return s.NSGAIISampler(population_size=opt.population or max(8, 2 * parallel),
+                               seed=opt.seed)
     if opt.method == "optuna-cma-es":
         return s.CmaEsSampler(x0=dict(opt.start), seed=opt.seed, n_startup_trials=0,
                               sigma0=None, restart_strategy=None, warn_independent_sampling=False)
-    startup = opt.population or 10
-    return s.TPESampler(seed=opt.seed, n_startup_trials=startup, multivariate=True,
+    return s.TPESampler(seed=opt.seed, n_startup_trials=opt.population or 10, multivariate=True,
                         constant_liar=parallel > 1, group=False)
 
 
@@ -113,21 +99,17 @@ def run_optuna(opt, evaluate_batch=None, *, rows_batch=None, storage: str | None
     study = optuna.create_study(
         study_name=study_name, storage=_storage(storage), load_if_exists=True,
         directions=["minimize"] * (len(names) if multi else 1),
-        sampler=sampler_for(opt, len(names), parallel))
+        sampler=sampler_for(opt, parallel))
     TS = optuna.trial.TrialState
     old = study.get_trials(deepcopy=False)
     history = []
     # resume: the finished trials' rows from the store (no sweep runs), then the asked
     # but untold ones (an interrupted batch) told from their rows
-    done = [t for t in old if t.state == TS.COMPLETE]
-    if done:
-        vals = batch([dict(t.params) for t in done])
-        history += [(dict(t.params), v) for t, v in zip(done, vals)]
-    hanging = [t for t in old if t.state == TS.RUNNING]
-    if hanging:
-        vals = batch([dict(t.params) for t in hanging])
-        for t, v in zip(hanging, vals):
-            study.tell(t.number, v if multi else v[0])
+    for state in (TS.COMPLETE, TS.RUNNING):
+        again = [t for t in old if t.state == state]
+        for t, v in zip(again, batch([dict(t.params) for t in again]) if again else []):
+            if state == TS.RUNNING:
+                study.tell(t.number, v if multi else v[0])
             history.append((dict(t.params), v))
     if not old:
         study.enqueue_trial(dict(opt.start))
@@ -136,25 +118,22 @@ def run_optuna(opt, evaluate_batch=None, *, rows_batch=None, storage: str | None
     while n_done < opt.max_evals:
         n = min(step, opt.max_evals - n_done)
         trials = [study.ask(dists) for _ in range(n)]
-        pts = [dict(t.params) for t in trials]
-        for t, v in zip(trials, batch(pts)):
+        for t, v in zip(trials, batch([dict(t.params) for t in trials])):
             study.tell(t, v if multi else v[0])
             history.append((dict(t.params), v))
         n_done += n
     res_msg = f"{opt.method}: {n_done} trials (Optuna {optuna.__version__}" + (
         f", stored in {storage})" if storage else ")")
     if multi:
-        front, seen = [], set()
-        for t in sorted(study.best_trials, key=lambda t: tuple(t.values)):
-            if tuple(t.values) not in seen:  # a point NSGA-II proposed twice: once
-                seen.add(tuple(t.values))
-                front.append(t)
+        ranked = sorted(study.best_trials, key=lambda t: tuple(t.values))
+        front = [t for i, t in enumerate(ranked)   # a point NSGA-II proposed twice: once
+                 if i == 0 or t.values != ranked[i - 1].values]
         pareto = [{**t.params, **dict(zip(names, t.values)), "trial": t.number} for t in front]
         first = front[0] if front else None
-        best = dict(first.params) if first else {}
-        return OptResult(best, first.values[0] if first else math.inf, n_done,
+        return OptResult(dict(first.params) if first else {},
+                         first.values[0] if first else math.inf, n_done,
                          res_msg + f"; Pareto front of {len(front)} trials over "
-                         f"{' and '.join(names)}", [(p, v) for p, v in history], pareto)
+                         f"{' and '.join(names)}", history, pareto)
     bt = study.best_trial
     return OptResult(dict(bt.params), float(bt.value), n_done, res_msg,
                      [(p, v[0]) for p, v in history])

@@ -1,12 +1,8 @@
 """The points of a study: grid axes and their N-D product, Monte Carlo draws.
 
-Grid axes (one per key):
-    { linspace = [a, b, n] }        n >= 2 evenly spaced values, a and b included
-    { logspace = [a, b, n] }        n >= 2 values from 10^a to 10^b (a, b in decades)
-    { range = [start, stop, step] } start, start+step, ...; stop included when it falls on
-                                    the step (within 1e-9 of a step)
-    { list = [v1, v2, ...] } or [v1, v2, ...]   the values as given (strings for enum keys)
-The grid is the product in key order: the first key varies slowest (itertools.product).
+Grid axes (one per key; the forms: axis_values): linspace and logspace include both ends
+(logspace's in decades: 10^a .. 10^b); range includes stop when it falls on the step (within
+1e-9 of a step). The grid is the product in key order: the first key varies slowest.
 Computed values are rounded to 12 significant digits (0.8500000000000001 is 0.85).
 
 Monte Carlo, per key of [montecarlo.vary]:
@@ -35,6 +31,8 @@ import zlib
 import numpy as np
 from scipy.special import ndtr, ndtri
 
+from .vocab import finite as _num
+
 AXIS_FORMS = ("linspace", "logspace", "range", "list")
 DISTRIBUTIONS = ("uniform", "normal", "triangular", "loguniform", "seed")
 VARY_KEYS = ("tol", "dist", "nominal", "low", "high", "sd", "mode")
@@ -43,14 +41,9 @@ _ALLOWED_AXIS = ("{ linspace = [a, b, n] }, { logspace = [a, b, n] } (decades), 
                  "{ range = [start, stop, step] }, { list = [...] } or a bare list")
 
 
-def _num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _clean(x: float) -> float:
-    """Drop the last-digit noise of linspace, start + i*step and 10**e (0.30000000000000004
-    -> 0.3, to 12 significant digits): a linspace point and the same number in a list are
-    then the same run (one row key)."""
+    """Without the last-digit noise (see above): a linspace point and the same number in a
+    list are then the same run (one row key)."""
     return float(f"{x:.12g}")
 
 
@@ -80,10 +73,10 @@ def axis_values(v) -> list:
                            "numbers, or strings for enum keys")
         return [float(a) if _num(a) else a for a in args]
     if form in ("linspace", "logspace"):
-        a, b, n = _three(form, args, f"{{ {form} = [a, b, n] }} with an integer n >= 2")
+        what = f"{{ {form} = [a, b, n] }} with an integer n >= 2"
+        a, b, n = _three(form, args, what)
         if not float(n).is_integer() or n < 2:
-            raise _bad(f"{form} needs n >= 2 points, got {n:g}",
-                       f"{{ {form} = [a, b, n] }} with an integer n >= 2")
+            raise _bad(f"{form} needs n >= 2 points, got {n:g}", what)
         if int(n) > MAX_AXIS:
             raise _bad(f"{form} n = {int(n)} is too many points", f"n <= {MAX_AXIS}")
         if form == "linspace":
@@ -126,8 +119,9 @@ def parse_tol(v):
     return None
 
 
-def _vary_one(ctx, path, key, raw, nominal):
-    """One [montecarlo.vary] entry -> {"dist", and low/high/mode/mean/sd}; errors via ctx."""
+def vary_entry(ctx, path, key, raw, nominal: dict) -> dict:
+    """One [montecarlo.vary] entry -> {"dist", and low/high/mode/mean/sd}; errors via ctx;
+    `nominal` the resolved parameters the tolerances are relative to."""
     from ..params import emu
     shown = raw
     if isinstance(raw, (str, int, float)) and not isinstance(raw, bool):
@@ -135,9 +129,7 @@ def _vary_one(ctx, path, key, raw, nominal):
     if not isinstance(raw, dict):
         ctx.fail(path, shown, "not a distribution",
                  '{ tol = 0.2, dist = "uniform" }, "±20 %" or { dist = "seed" }')
-    for k in raw:
-        if k not in VARY_KEYS:
-            ctx.fail((*path, k), raw[k], f"unknown key '{k}'", ", ".join(VARY_KEYS))
+    ctx.known(path, raw, VARY_KEYS)
     dist = raw.get("dist", "uniform")
     if dist not in DISTRIBUTIONS:
         ctx.fail((*path, "dist"), dist, f"unknown distribution '{dist}'",
@@ -184,8 +176,11 @@ def _vary_one(ctx, path, key, raw, nominal):
     if dist == "loguniform" and out["low"] <= 0:
         ctx.fail(path, shown, f"loguniform needs a positive lower bound, got {out['low']:g}",
                  "0 < low < high (tol < 1 of a positive nominal)")
-    if dist == "normal":
-        out["low"], out["high"] = _clip_band(p, out["low"], out["high"])
+    if dist == "normal":   # the band, clipped to the key's range
+        if p.get("min") is not None:
+            out["low"] = max(out["low"], p["min"])
+        if p.get("max") is not None:
+            out["high"] = min(out["high"], p["max"])
     else:
         for x in (out["low"], out["high"]):
             if emu.check_value(key, x):
@@ -194,27 +189,9 @@ def _vary_one(ctx, path, key, raw, nominal):
     return out
 
 
-def _clip_band(p, lo, hi):
-    if p.get("min") is not None:
-        lo = max(lo, p["min"])
-    if p.get("max") is not None:
-        hi = min(hi, p["max"])
-    return lo, hi
-
-
-def parse_vary(ctx, entries: dict, nominal: dict) -> dict:
-    """{key: (key as written, raw entry)} -> {key: distribution}; `nominal` the resolved
-    parameters the tolerances are relative to."""
-    return {key: _vary_one(ctx, ("montecarlo", "vary", written), key, raw, nominal)
-            for key, (written, raw) in entries.items()}
-
-
-def _key_rng(seed: int, key: str) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(key.encode())]))
-
-
 def draw_key(d: dict, runs: int, seed: int, key: str) -> list:
-    u = _key_rng(seed, key).random(runs)
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(key.encode())]))
+    u = rng.random(runs)
     lo, hi = d["low"], d["high"]
     if d["dist"] == "seed":
         return [int(lo + math.floor(x * (hi - lo + 1))) for x in u]
