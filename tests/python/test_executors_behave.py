@@ -73,10 +73,13 @@ batch = 2
 @pytest.mark.parametrize("ex", ["local", "dask"])
 def test_ctrl_c_prints_one_line_and_resumes(rig_emu, tmp_path, ex):
     f = tmp_path / "s.toml"
-    # 96 points of 200 s (~10 s of CPU in all, interrupted and resumed): the fast path ran
-    # 12 of 40 s to the end before the Ctrl-C arrived on an idle machine, and after its
-    # batches got faster 36 of 40 s (the study ended first: exit 0, not 130)
-    f.write_text(GRID.format(dur=200, n=96))
+    # 48 points of 200 s, run 2 at a time (one Parquet part per pair: 24 parts, ~6 s of CPU
+    # in all, interrupted and resumed). The Ctrl-C goes out once 2 parts are stored, polled
+    # every 50 ms: 4-6 of 48 rows were stored when it landed on a loaded machine (load 11),
+    # so 20+ pairs are still to run. (96 points took twice the CPU for the same assertions;
+    # 40 points of 40 s once ran 36 of 40 to the end before the Ctrl-C arrived: exit 0.)
+    n_points = 48
+    f.write_text(GRID.format(dur=200, n=n_points))
     out = tmp_path / "out"
     p = subprocess.Popen([SATMD, "study", str(f), "--out", str(out), "--executor", ex,
                           "--workers", "2", "--quiet"], cwd=ROOT, env=_env(),
@@ -85,7 +88,7 @@ def test_ctrl_c_prints_one_line_and_resumes(rig_emu, tmp_path, ex):
     parts = out / "parts"
     t0 = time.monotonic()
     while time.monotonic() - t0 < 120 and len(list(parts.glob("part-*.parquet"))) < 2:
-        time.sleep(0.2)
+        time.sleep(0.05)
     assert p.poll() is None, "the study ended before it could be interrupted"
     os.killpg(p.pid, signal.SIGINT)  # what the terminal does: the whole process group
     stdout, stderr = p.communicate(timeout=120)
@@ -94,7 +97,7 @@ def test_ctrl_c_prints_one_line_and_resumes(rig_emu, tmp_path, ex):
     assert len(lines) == 1, stderr[-3000:]
     assert lines[0].startswith("satmd study: interrupted: ") and "rerun to resume" in lines[0]
     n = int(lines[0].split("interrupted: ")[1].split()[0])
-    assert 2 <= n < 96
+    assert 2 <= n < n_points
     stored = sum(len(pd.read_parquet(x)) for x in parts.glob("part-*.parquet"))
     assert stored == n
     # the rerun runs only the rest
