@@ -23,9 +23,12 @@ controller went to its fail-safe level (a dead sensor channel: the outcome, not 
 Every figure is also given as a ratio to ref-op (the optimal passive TMD) and to fw-davbg
 (the fixed-w product law) on the same scenario, seed by seed.
 
-The runs go to an executor of satmd_tools.study.executors (dask, local, serial) as (model, params)
-tasks of satmd_tools.study.evaluate.evaluate_task, through satmd_tools.api.evaluate_point (the
-persistent worker of satmd_tools.run.fastpath); each finished run is a row of a
+The runs go to an executor of satmd_tools.study.executors (dask, local, serial) as tasks of
+up to four runs of one model (satmd_tools.study.evaluate.evaluate_batch_task, through
+satmd_tools.api.evaluate_batch: the persistent worker of satmd_tools.run.fastpath integrates the
+runs of one shape side by side in its vector lanes, each bit-identical to its run alone); the
+runs are ordered by model and length first, so that a task's runs share a shape. Each
+finished run is a row of a
 satmd_tools.study.store.Store (OUT/parts/*.parquet), keyed by the model, the run's keys and a
 hash of the rig-emu binary: a rerun resumes and reruns only what a rebuilt emulator changed.
 """
@@ -311,6 +314,24 @@ def _evaluate(model, params):
     return api.evaluate_point(model, params)
 
 
+def _evaluate_batch(model, params_list):
+    from . import api
+    return api.evaluate_batch(model, params_list)
+
+
+# evaluate_batch_task runs a task's runs of one model through this, together
+_evaluate.batch = _evaluate_batch
+
+
+def _batch_order(todo) -> list:
+    """todo's indices by model, then the run's length (what a shape of the worker's vector
+    lanes needs alike, with the damper and the rates the model fixes), then as listed."""
+    def length(p):
+        v = p.get("excitation.duration_s")
+        return (0, "") if v is None else (1, str(v))
+    return sorted(range(len(todo)), key=lambda i: (todo[i][1], length(todo[i][4]), i))
+
+
 @dataclass
 class SuiteResult:
     rows: list          # one dict per scenario x metric (see run_suite)
@@ -344,8 +365,9 @@ def run_suite(families=None, models=DEFAULT_MODELS, split: str = "all", quick: b
     (default out/suite). reuse: models whose stored runs are taken whatever rig-emu binary
     made them (their key leaves out the binary's hash: the references while only another
     law's code changes)."""
+    from .run import multirun
     from .study.executors import Executor, make_executor
-    from .study.evaluate import evaluate_task
+    from .study.evaluate import evaluate_batch_task
     from .study.progress import Progress
     families = load_families() if families is None else families
     scenarios = select(families, split, quick, only)
@@ -390,8 +412,14 @@ def run_suite(families=None, models=DEFAULT_MODELS, split: str = "all", quick: b
     ex = make_executor(executor, workers=workers, scheduler=scheduler) if own else executor
     prov = store_mod.provenance()
     try:
-        task = functools.partial(evaluate_task, fn=_evaluate)
-        for i, res in ex.submit_all(task, [(t[1], t[4]) for t in todo]):
+        task = functools.partial(evaluate_batch_task, fn=_evaluate)
+        order = _batch_order(todo)
+        workers = max(1, int(getattr(ex, "workers", 1) or 1))
+        parts = [order[a:b] for a, b in multirun.chunks(len(order), workers)]
+        done = ((i, res) for j, results in
+                ex.submit_all(task, [[(todo[i][1], todo[i][4]) for i in part] for part in parts])
+                for i, res in zip(parts[j], results))
+        for i, res in done:
             sc, m, seed, key, p = todo[i]
             row = {"key": key, "scenario": sc.id, "family": sc.family, "split": sc.split,
                    "model": m, "seed": seed, "rig_emu": fp,
