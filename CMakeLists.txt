@@ -69,5 +69,35 @@ if(SATMD_SANITIZE)
     list(TRANSFORM _glue PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/)
     list(TRANSFORM _glue APPEND .cpp)
     set_property(SOURCE ${_glue} DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
+    # the vector lanes (the fast path's batches, rig-emu serve) run in no test of this build
+    # (CTest, test_sanitized_loop, the fuzz harnesses): instrumented as everything is, at -O0
+    # (sim_batch.cpp 16 -> 6 s of CPU, sim_batch_avx2.cpp 12 -> 4 s with clang-14)
+    set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sim_batch.cpp
+                 ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sim_batch_avx2.cpp
+                 DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
   endif()
+endif()
+
+# SATMD_FUZZ puts libFuzzer's coverage instrumentation (-fsanitize=fuzzer-no-link: edge
+# counters and a call on every comparison) on every target, for the libraries the harnesses
+# fuzz. The test programs and the executables no harness links are not fuzzed: their own
+# code without it (ASan and UBSan stay). emu_tests' sanitized cases ran 40 % faster
+# (Physics.ConvergedInStepSize, Excitation.RandomForceHasItsRmsAndBand, Detune.*: 12.8 ->
+# 7.7 s of CPU).
+if(SATMD_FUZZ)
+  set(_unfuzzed rig-emu satmd-ctrl satmd-logger)
+  foreach(d tests/core tests/boards tests/can tests/target tests/emulator)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
+      get_property(_t DIRECTORY ${d} PROPERTY BUILDSYSTEM_TARGETS)
+      list(APPEND _unfuzzed ${_t})
+    endif()
+  endforeach()
+  foreach(t ${_unfuzzed})
+    if(TARGET ${t})
+      get_target_property(_type ${t} TYPE)
+      if(_type STREQUAL "EXECUTABLE")
+        target_compile_options(${t} PRIVATE -fno-sanitize=fuzzer-no-link)
+      endif()
+    endif()
+  endforeach()
 endif()
