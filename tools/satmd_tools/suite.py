@@ -24,10 +24,11 @@ Every figure is also given as a ratio to ref-op (the optimal passive TMD) and to
 (the fixed-w product law) on the same scenario, seed by seed.
 
 The runs go to an executor of satmd_tools.study.executors (dask, local, serial) as tasks of
-up to four runs of one model (satmd_tools.study.evaluate.evaluate_batch_task, through
-satmd_tools.api.evaluate_batch: the persistent worker of satmd_tools.run.fastpath integrates the
-runs of one shape side by side in its vector lanes, each bit-identical to its run alone); the
-runs are ordered by model and length first, so that a task's runs share a shape. Each
+up to four runs (satmd_tools.study.evaluate.evaluate_batch_task: a task's runs of one model
+in one satmd_tools.api.evaluate_batch, whose persistent worker of satmd_tools.run.fastpath
+integrates the runs of one shape side by side in its vector lanes, each bit-identical to its
+run alone); the runs are ordered by model and length first, so that a task's runs share a
+shape. Each
 finished run is a row of a
 satmd_tools.study.store.Store (OUT/parts/*.parquet), keyed by the model, the run's keys and a
 hash of the rig-emu binary: a rerun resumes and reruns only what a rebuilt emulator changed.
