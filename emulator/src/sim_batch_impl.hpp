@@ -75,6 +75,10 @@ struct LaneStepper {
     // per-step frozen quantities
     V cmd_cache, req{}, cnspm{}, a{}, zh{}, z1{}, v_prev{};
     bool have_prev = false;
+    // the midpoint prediction v = c15 v0 - c05 v_prev: (1, 0) until the first step is done
+    // (1 v0 - 0 0 is v0, bit for bit), then (1.5, 0.5); h-based constants as vectors in
+    // memory (operands of the arithmetic, not a broadcast at each use)
+    V c15, c05, vhh, vh, vh6;
 #ifdef SATMD_BATCH_EXP4
     const bool exp4 = exp_lanes::exp_lanes_ok(); // once per batch, not a guard test per step
 #endif
@@ -86,6 +90,7 @@ struct LaneStepper {
         h = 1.0 / rc[0]->sim_rate_hz;
         hh = 0.5 * h;
         h6 = h / 6.0;
+        c15 = splat(1.0), c05 = splat(0.0), vhh = splat(hh), vh = splat(h), vh6 = splat(h6);
         for (int l = 0; l < kLanes; ++l) {
             const Structure st(rc[l]->plant);
             const DamperConfig &d = rc[l]->damper;
@@ -142,8 +147,8 @@ struct LaneStepper {
                 }
         if constexpr (D == DamperType::LuGre) {
             const V v0 = q1 - q3;
-            const V v = have_prev ? splat(1.5) * v0 - splat(0.5) * v_prev : v0;
-            const V lev = y + splat(0.5 * h) * yd;
+            const V v = c15 * v0 - c05 * v_prev;
+            const V lev = y + vhh * yd;
             const V fs = sel(lev > f_min, lev, f_min);
             const V fc = fc_ratio * fs;
             const V u = v * inv_vs;
@@ -169,17 +174,16 @@ struct LaneStepper {
                         if (near[l]) g[l] = fc[l] + (fs[l] - fc[l]) * std::exp(-u[l] * u[l]);
             }
             g = sel(g < splat(1e-9), splat(1e-9), g);
-            // -sigma0 |v| / g
-            V av = sel(v < splat(0.0), -v, v);
-            av = sel(v == splat(0.0), splat(0.0), av); // fabs(-0.0) = +0.0
+            // -sigma0 |v| / g (std::fabs: the sign bit cleared)
+            const V av = (V)((VM)v & (VM{} + 0x7fffffffffffffffLL));
             a = -sigma0 * av / g;
-            const V x = a * splat(0.5 * h);
+            const V x = a * vhh;
             const V x2 = x * x, x4 = x2 * x2;
             const V p01 = splat(1.0) + x * splat(1.0 / 2), p23 = splat(1.0 / 6) + x * splat(1.0 / 24);
             const V p45 = splat(1.0 / 120) + x * splat(1.0 / 720), p67 = splat(1.0 / 5040) + x * splat(1.0 / 40320);
             const V p89 = splat(1.0 / 362880) + x * splat(1.0 / 3628800);
             const V p = (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p89);
-            V ph = splat(0.5 * h) * p;
+            V ph = vhh * p;
             V eh = splat(1.0) + x * p;
             const VM far = ~(x > splat(-0.125));
             if (any(far)) {
@@ -209,7 +213,7 @@ struct LaneStepper {
 
     // Stepper::finish for every lane
     [[gnu::always_inline]] inline void finish(const V fh, const V f1) {
-        const V Hh = splat(hh), H = splat(h), H6 = splat(h6), two = splat(2.0);
+        const V Hh = vhh, H = vh, H6 = vh6, two = splat(2.0);
         const Deriv k2 = deriv(q0 + Hh * k1q0, q1 + Hh * k1q1, q2 + Hh * k1q2, q3 + Hh * k1q3, y + Hh * k1y,
                                yd + Hh * k1yd, zh, fh);
         const Deriv k3 = deriv(q0 + Hh * k2.q0, q1 + Hh * k2.q1, q2 + Hh * k2.q2, q3 + Hh * k2.q3, y + Hh * k2.y,
@@ -218,7 +222,10 @@ struct LaneStepper {
                                yd + H * k3.yd, z1, f1);
         if constexpr (D == DamperType::LuGre) {
             v_prev = q1 - q3;
-            have_prev = true;
+            if (__builtin_expect(!have_prev, 0)) {
+                have_prev = true;
+                c15 = splat(1.5), c05 = splat(0.5);
+            }
             y += H6 * (k1y + two * (k2.y + k3.y) + k4.y);
             yd += H6 * (k1yd + two * (k2.yd + k3.yd) + k4.yd);
             z = z1;
@@ -255,10 +262,17 @@ struct LaneFilters {
         any_hp = any_hp || m.highpass_on();
     }
     [[gnu::always_inline]] inline void update(V in0, V in1, V in2) {
+        if (any_hp)
+            run<true>(in0, in1, in2);
+        else
+            run<false>(in0, in1, in2);
+    }
+    template <bool HP>
+    [[gnu::always_inline]] inline void run(V in0, V in1, V in2) {
         const V in[3] = {in0, in1, in2};
         for (int c = 0; c < 3; ++c) {
             V x = in[c];
-            if (any_hp) {
+            if constexpr (HP) {
                 const V yh = hb0 * x + hs1[c];
                 hs1[c] = hb1 * x - ha1 * yh + hs2[c];
                 hs2[c] = hb2 * x - ha2 * yh;
@@ -293,6 +307,17 @@ struct GridAhead {
         }
         return v[pos++];
     }
+    // the next two (one test for the pair where both are in the block)
+    [[gnu::always_inline]] inline void next2(double &a, double &b) {
+        if (__builtin_expect(pos + 2 <= kBlock, 1)) {
+            a = v[pos];
+            b = v[pos + 1];
+            pos += 2;
+        } else {
+            a = next();
+            b = next();
+        }
+    }
 };
 
 // One lane's scalar parts: its sensors, excitation, controller link, counters, result.
@@ -311,6 +336,22 @@ struct LaneRun {
     bool failed = false;
     uint64_t steps_done = 0;
 };
+
+// row[l][0..3] = a[l], b[l], c[l], d[l] for every lane: a 4 x 4 transpose for 4 lanes
+[[gnu::always_inline]] inline void store_rows(double *const row[kLanes], V a, V b, V c, V d) {
+    if constexpr (kLanes == 4) {
+        const V t0 = __builtin_shuffle(a, b, VM{0, 4, 2, 6}), t1 = __builtin_shuffle(a, b, VM{1, 5, 3, 7});
+        const V t2 = __builtin_shuffle(c, d, VM{0, 4, 2, 6}), t3 = __builtin_shuffle(c, d, VM{1, 5, 3, 7});
+        const V r0 = __builtin_shuffle(t0, t2, VM{0, 1, 4, 5}), r1 = __builtin_shuffle(t1, t3, VM{0, 1, 4, 5});
+        const V r2 = __builtin_shuffle(t0, t2, VM{2, 3, 6, 7}), r3 = __builtin_shuffle(t1, t3, VM{2, 3, 6, 7});
+        std::memcpy(row[0], &r0, sizeof r0);
+        std::memcpy(row[1], &r1, sizeof r1);
+        std::memcpy(row[2], &r2, sizeof r2);
+        std::memcpy(row[3], &r3, sizeof r3);
+    } else {
+        for (int l = 0; l < kLanes; ++l) row[l][0] = a[l], row[l][1] = b[l], row[l][2] = c[l], row[l][3] = d[l];
+    }
+}
 
 template <DamperType D>
 void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult> &out,
@@ -368,15 +409,19 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
     V power_v{}, mid_v{};
     VM on_v{};
     for (int l = 0; l < kLanes; ++l) mid_v[l] = ln[l].mid_V;
+    VM on_now = cmd > mid_v; // the applied command above the middle: an ON step
 
     const double cpu0 = thread_cpu_s();
     const auto t0 = Clock::now();
     uint64_t to_sample = 0, to_row = 0;
     int live = 0;
     for (int l = 0; l < kLanes; ++l) live += real[l] ? 1 : 0;
+    bool plain = live == kLanes; // every lane real and none failed (rows by store_rows)
     for (uint64_t n = 0; n < n_steps; ++n) {
-        const double t = static_cast<double>(n) * h;
+        // t_n where it is needed (n < 2^63: the signed conversion gives the same double)
+        const auto tn = [&] { return static_cast<double>(static_cast<int64_t>(n)) * h; };
         if (!sampled) {
+            const double t = tn();
             st.begin(cmd, f0);
             bool again = false;
             for (int l = 0; l < kLanes; ++l) {
@@ -396,11 +441,13 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                 }
             }
             if (again) st.begin(cmd, f0);
+            on_now = cmd > mid_v;
         } else if (to_sample != 0) {
             --to_sample;
             st.begin(cmd, f0);
             sense();
         } else {
+            const double t = tn();
             to_sample = sps - 1;
             const uint64_t k = n / sps;
             const size_t slots = static_cast<size_t>(delay) + 1;
@@ -423,16 +470,29 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                 }
             }
             if (again) st.begin(cmd, f0);
+            on_now = cmd > mid_v; // the command changes only here
         }
         // RigLoop::end_step for every lane (the scalar run's operations, lane by lane)
         power_v += st.fd0 * (st.q1 - st.q3);
-        on_v -= (cmd > mid_v); // a true comparison is -1
+        on_v -= on_now; // a true comparison is -1
         if (to_row == 0) {
             to_row = spa;
+            const double t = tn();
             const V sum_v = ((st.q0 + st.q1) + (st.q2 + st.q3)) + st.z + st.y;
             // x - x is 0 exactly where x is finite (NaN for an infinity or a NaN)
             const bool all_finite = !any(~((sum_v - sum_v) == splat(0.0)));
-            for (int l = 0; l < kLanes; ++l) {
+            if (__builtin_expect(all_finite && plain, 1)) {
+                // every lane real and none failed: the 4 rows at once (two 4 x 4 transposes)
+                double *rp[kLanes];
+                for (int l = 0; l < kLanes; ++l) rp[l] = ln[l].row;
+                store_rows(rp, splat(t), f0, st.q0, st.q1);
+                for (int l = 0; l < kLanes; ++l) rp[l] += 4;
+                store_rows(rp, st.q2, st.q3, st.fd0, cmd);
+                for (int l = 0; l < kLanes; ++l) {
+                    ln[l].link->on_row(ln[l].row);
+                    ln[l].row += kTraceCols;
+                }
+            } else for (int l = 0; l < kLanes; ++l) {
                 LaneRun &L = ln[l];
                 if (L.failed) continue;
                 if (!all_finite && !std::isfinite(sum_v[l])) {
@@ -441,6 +501,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                     L.res.failure = "simulation diverged at t = " + std::to_string(t) +
                                     " s (state not finite); try a higher sim.rate_hz";
                     if (real[l]) --live;
+                    plain = false;
                     continue;
                 }
                 const double r[kTraceCols] = {t, f0[l], st.q0[l], st.q1[l], st.q2[l], st.q3[l], st.fd0[l], cmd[l]};
@@ -454,13 +515,17 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
         }
         --to_row;
         if (n_grids == 1) {
-            fh = splat(ln[0].ahead.next());
-            f1 = splat(ln[0].ahead.next());
+            double a, b;
+            ln[0].ahead.next2(a, b);
+            fh = splat(a);
+            f1 = splat(b);
         } else {
             for (int l = 0; l < kLanes; ++l)
                 if (own_grid[l]) {
-                    fh[l] = ln[l].ahead.next();
-                    f1[l] = ln[l].ahead.next();
+                    double a, b;
+                    ln[l].ahead.next2(a, b);
+                    fh[l] = a;
+                    f1[l] = b;
                 } else {
                     fh[l] = fh[0];
                     f1[l] = f1[0];

@@ -65,7 +65,10 @@ public:
         return f;
     }
     // next() n times into out: the same operations in the same order (so the same bits), the
-    // phasor in registers between points (next() stores and reloads it every point)
+    // phasor in registers between points (next() stores and reloads it every point). Past
+    // the ramp the point is amp * 1.0 * p = amp * p (x * 1.0 is x), so there t is not
+    // computed at all; t = j dt from a signed j (j < 2^63: the same double, one conversion
+    // instead of the unsigned one's several instructions).
     void fill(double *out, size_t n) {
         if (!phasor_) {
             for (size_t i = 0; i < n; ++i) out[i] = next();
@@ -80,10 +83,26 @@ public:
             const double rr = r_.real(), ri = r_.imag();
             const double dt = dt_, amp = amp_N_, ramp_s = exc_.config().ramp_s; // not reloaded per point
             uint64_t j = j_;
-            for (size_t e = i + m; i < e; ++i, ++j) {
-                const double t = static_cast<double>(j) * dt;
-                const double ramp = ramp_s > 0 && t < ramp_s ? t / ramp_s : 1.0; // Excitation::ramp
-                out[i] = amp * ramp * pi;
+            const size_t e = i + m;
+            if (!ramped_) {
+                // inside the ramp (t grows with j: once past it, past it for good)
+                for (; i < e; ++i, ++j) {
+                    const double t = static_cast<double>(static_cast<int64_t>(j)) * dt;
+                    if (!(ramp_s > 0 && t < ramp_s)) {
+                        ramped_ = true;
+                        break;
+                    }
+                    const double ramp = t / ramp_s; // Excitation::ramp
+                    out[i] = amp * ramp * pi;
+                    const double npr = pr * qr - pi * qi;
+                    const double npi = pr * qi + pi * qr;
+                    const double nqr = qr * rr - qi * ri;
+                    const double nqi = qr * ri + qi * rr;
+                    pr = npr, pi = npi, qr = nqr, qi = nqi;
+                }
+            }
+            for (; i < e; ++i, ++j) {
+                out[i] = amp * pi; // amp * ramp * pi with ramp = 1.0
                 const double npr = pr * qr - pi * qi;
                 const double npi = pr * qi + pi * qr;
                 const double nqr = qr * rr - qi * ri;
@@ -104,6 +123,7 @@ private:
     double dt_, amp_N_;
     bool phasor_;
     uint64_t j_ = 0;
+    bool ramped_ = false; // fill: the ramp is over (t >= ramp_s, or none)
     std::complex<double> p_, q_, r_; // e^{i phi_j}, e^{i (phi_{j+1} - phi_j)}, growth of q
 };
 
