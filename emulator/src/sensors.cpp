@@ -71,17 +71,26 @@ void SensorModel::offsets(double period_s, double out[3]) {
     }
 }
 
-SensorFrame SensorModel::sample(const RigState &s, double t_s, int64_t seq, double period_s) {
+void SensorModel::draws(double period_s, SampleDraws &d) {
+    const double an = c_.accel_noise_mps2, ln = c_.lvdt_noise_m;
+    offsets(period_s, d.off);
+    // the noise generator's order: table, auxiliary, armature, the two LVDTs
+    d.noise[0] = noise(an);
+    d.noise[1] = noise(an);
+    d.noise[2] = noise(an);
+    d.noise[3] = noise(ln);
+    d.noise[4] = noise(ln);
+}
+
+SensorFrame SensorModel::frame(const RigState &s, double t_s, int64_t seq, double period_s, const double conv[5],
+                               uint64_t clipped) {
     SensorFrame f{};
     f.seq = seq;
     f.t_s = t_s;
     f.period_s = static_cast<float>(period_s);
-    uint64_t &clip = counters_.clipped;
-    const double an = c_.accel_noise_mps2, ln = c_.lvdt_noise_m;
-    double off[3];
-    offsets(period_s, off);
-    f.accel_primary_mps2 = static_cast<float>(adc_acc_.convert(lp_table_out_ + off[0] + noise(an), clip));
-    f.accel_aux_mps2 = static_cast<float>(adc_acc_.convert(lp_aux_out_ + off[1] + noise(an), clip));
+    counters_.clipped += clipped;
+    f.accel_primary_mps2 = static_cast<float>(conv[0]);
+    f.accel_aux_mps2 = static_cast<float>(conv[1]);
     if (c_.accel_dead != DeadChannel::None && t_s >= c_.accel_dead_at_s) {
         const float v = c_.accel_dead_reads == DeadReads::Zero  ? 0.0f
                         : c_.accel_dead_reads == DeadReads::NaN ? std::numeric_limits<float>::quiet_NaN()
@@ -89,16 +98,27 @@ SensorFrame SensorModel::sample(const RigState &s, double t_s, int64_t seq, doub
         (c_.accel_dead == DeadChannel::Table ? f.accel_primary_mps2 : f.accel_aux_mps2) = v;
         ++counters_.dead;
     }
-    const double arm = adc_arm_.convert(lp_arm_out_ + off[2] + noise(an), clip);
+    const double arm = conv[2];
     f.accel_shaker_mps2 = static_cast<float>(arm);
     f.force_N = static_cast<float>(c_.armature_mass_kg * arm);
-    f.lvdt_primary_m = static_cast<float>(adc_lvdt_table_.convert(s.q[0] + noise(ln), clip));
-    f.lvdt_rel_m = static_cast<float>(adc_lvdt_aux_.convert(s.q[2] - s.q[0] + noise(ln), clip));
+    f.lvdt_primary_m = static_cast<float>(conv[3]);
+    f.lvdt_rel_m = static_cast<float>(conv[4]);
     f.disp_m = static_cast<float>(s.q[0]);
     f.vel_mps = static_cast<float>(s.q[1]);
     f.relvel_mps = static_cast<float>(s.q[1] - s.q[3]);
     ++counters_.samples;
     return f;
+}
+
+SensorFrame SensorModel::sample(const RigState &s, double t_s, int64_t seq, double period_s) {
+    SampleDraws d;
+    draws(period_s, d);
+    double in[5];
+    inputs(s.q[0], s.q[2], d, in);
+    double conv[5];
+    uint64_t clip = 0;
+    for (int c = 0; c < 5; ++c) conv[c] = adc(c).convert(in[c], clip);
+    return frame(s, t_s, seq, period_s, conv, clip);
 }
 
 } // namespace satmd::emu

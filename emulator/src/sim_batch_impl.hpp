@@ -108,22 +108,35 @@ struct LaneStepper {
     }
 
     struct Deriv {
-        V q0, q1, q2, q3, y, yd;
+        V q0, q1, q2, q3, y, yd, fd;
     };
+    // What a stage's derivative takes of its bristle state z and force f: sigma0 z, a z and
+    // b_ex f, the products the scalar deriv forms; stages with the same z (k2, k3) or the
+    // same f share them (the same operations on the same operands: the same bits).
+    struct Zf {
+        V s0z, az, exf;
+    };
+    [[gnu::always_inline]] inline Zf zf(V zz, V f) const {
+        if constexpr (D == DamperType::LuGre)
+            return {sigma0 * zz, a * zz, bex1 * f};
+        else
+            return {V{}, V{}, bex1 * f};
+    }
 
     // Stepper::deriv for every lane
-    [[gnu::always_inline]] inline Deriv deriv(V qq0, V qq1, V qq2, V qq3, V yy, V yyd, V zz, V f) const {
+    [[gnu::always_inline]] inline Deriv deriv(V qq0, V qq1, V qq2, V qq3, V yy, V yyd, const Zf &zz) const {
         Deriv r;
         const V v = qq1 - qq3;
         V fd = splat(0.0);
         if constexpr (D == DamperType::LuGre)
-            fd = sigma0 * zz + sigma1 * (v + a * zz);
+            fd = zz.s0z + sigma1 * (v + zz.az);
         else if constexpr (D == DamperType::Ideal)
             fd = cnspm * v;
+        r.fd = fd;
         const V dot1 = (A10 * qq0 + A11 * qq1) + (A12 * qq2 + A13 * qq3);
         const V dot3 = (A30 * qq0 + A31 * qq1) + (A32 * qq2 + A33 * qq3);
         r.q0 = qq1;
-        r.q1 = dot1 + bex1 * f + bd1 * fd;
+        r.q1 = dot1 + zz.exf + bd1 * fd;
         r.q2 = qq3;
         r.q3 = dot3 + bd3 * fd;
         if constexpr (D == DamperType::LuGre) {
@@ -135,6 +148,19 @@ struct LaneStepper {
         }
         return r;
     }
+
+#ifdef SATMD_BATCH_EXP4
+    static V exp_v(V x) {
+        V e;
+        for (int k = 0; k < kLanes; k += 4) {
+            __m256d xk, ek;
+            std::memcpy(&xk, reinterpret_cast<const double *>(&x) + k, sizeof xk);
+            ek = exp_lanes::exp4(xk);
+            std::memcpy(reinterpret_cast<double *>(&e) + k, &ek, sizeof ek);
+        }
+        return e;
+    }
+#endif
 
     // Stepper::begin for every lane
     [[gnu::always_inline]] inline void begin(const V cmd, const V f0) {
@@ -158,14 +184,7 @@ struct LaneStepper {
 #ifdef SATMD_BATCH_EXP4
                 if (exp4) {
                     // std::exp's bits for 4 lanes at once (exp_lanes.hpp)
-                    const V mu2 = -u * u;
-                    V e;
-                    for (int k = 0; k < kLanes; k += 4) {
-                        __m256d xk, ek;
-                        std::memcpy(&xk, reinterpret_cast<const double *>(&mu2) + k, sizeof xk);
-                        ek = exp_lanes::exp4(xk);
-                        std::memcpy(reinterpret_cast<double *>(&e) + k, &ek, sizeof ek);
-                    }
+                    const V e = exp_v(-u * u);
                     g = sel(near, fc + (fs - fc) * e, g);
                 } else
 #endif
@@ -187,6 +206,14 @@ struct LaneStepper {
             V eh = splat(1.0) + x * p;
             const VM far = ~(x > splat(-0.125));
             if (any(far)) {
+#ifdef SATMD_BATCH_EXP4
+                if (exp4) {
+                    // the 4 lanes in one exp4 (the others at x = -1, in its fast range)
+                    const V e = exp_v(sel(far, x, splat(-1.0)));
+                    eh = sel(far, e, eh);
+                    ph = sel(far, (e - splat(1.0)) / a, ph);
+                } else
+#endif
                 for (int l = 0; l < kLanes; ++l)
                     if (far[l]) {
                         eh[l] = std::exp(x[l]);
@@ -198,28 +225,23 @@ struct LaneStepper {
             zh = eh * z + ph * v;
             z1 = e_full * z + phi_full * v;
         }
-        const Deriv k1 = deriv(q0, q1, q2, q3, y, yd, z, f0);
+        const Deriv k1 = deriv(q0, q1, q2, q3, y, yd, zf(z, f0));
         k1q0 = k1.q0, k1q1 = k1.q1, k1q2 = k1.q2, k1q3 = k1.q3, k1y = k1.y, k1yd = k1.yd;
         xdd = k1q1;
         xadd = k1q3;
-        const V v = q1 - q3;
-        if constexpr (D == DamperType::LuGre)
-            fd0 = sigma0 * z + sigma1 * (v + a * z);
-        else if constexpr (D == DamperType::Ideal)
-            fd0 = cnspm * v;
-        else
-            fd0 = splat(0.0);
+        fd0 = k1.fd; // Stepper::begin's damper force: the same expression of the same state
     }
 
     // Stepper::finish for every lane
     [[gnu::always_inline]] inline void finish(const V fh, const V f1) {
         const V Hh = vhh, H = vh, H6 = vh6, two = splat(2.0);
+        const Zf mid = zf(zh, fh);
         const Deriv k2 = deriv(q0 + Hh * k1q0, q1 + Hh * k1q1, q2 + Hh * k1q2, q3 + Hh * k1q3, y + Hh * k1y,
-                               yd + Hh * k1yd, zh, fh);
+                               yd + Hh * k1yd, mid);
         const Deriv k3 = deriv(q0 + Hh * k2.q0, q1 + Hh * k2.q1, q2 + Hh * k2.q2, q3 + Hh * k2.q3, y + Hh * k2.y,
-                               yd + Hh * k2.yd, zh, fh);
+                               yd + Hh * k2.yd, mid);
         const Deriv k4 = deriv(q0 + H * k3.q0, q1 + H * k3.q1, q2 + H * k3.q2, q3 + H * k3.q3, y + H * k3.y,
-                               yd + H * k3.yd, z1, f1);
+                               yd + H * k3.yd, zf(z1, f1));
         if constexpr (D == DamperType::LuGre) {
             v_prev = q1 - q3;
             if (__builtin_expect(!have_prev, 0)) {
@@ -283,6 +305,45 @@ struct LaneFilters {
             ls2[c] = lb2 * x - la2 * yl;
             out[c] = yl;
         }
+    }
+};
+
+// AdcChannel::convert of every lane: the same operations (a step of 0 passes the input
+// through); clipped gets -1 added where a lane is clipped. round_half_away's trunc is
+// vroundpd's (its zero's sign can differ from the integer round trip's, which copysign
+// then overwrites: the same result).
+struct LaneAdc {
+    V step{}, lo{}, hi{};
+    VM quant{};
+    void setup(int l, const AdcChannel &a) {
+        step[l] = a.step, lo[l] = -a.range, hi[l] = a.range - a.step;
+        quant[l] = a.step > 0 ? -1 : 0;
+    }
+    [[gnu::always_inline]] inline V convert(V x, VM &clipped) const {
+        const V y = x / step;
+        V t;
+#if defined(__AVX__)
+        if constexpr (kLanes == 4) {
+            __m256d yy;
+            std::memcpy(&yy, &y, sizeof yy);
+            const __m256d tt = _mm256_round_pd(yy, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
+            std::memcpy(&t, &tt, sizeof t);
+        } else
+#endif
+            for (int l = 0; l < kLanes; ++l) t[l] = static_cast<double>(static_cast<int64_t>(y[l]));
+        const VM sign = VM{} + static_cast<long long>(0x8000000000000000ULL);
+        const VM big = ~((V)((VM)y & ~sign) < splat(0x1p52)); // large, inf, NaN: std::round
+        const V d = y - t;
+        t = sel(d >= splat(0.5), t + splat(1.0), sel(d <= splat(-0.5), t - splat(1.0), t));
+        V r = (V)(((VM)t & ~sign) | ((VM)y & sign)); // copysign(t, y)
+        if (__builtin_expect(any(big & quant), 0))
+            for (int l = 0; l < kLanes; ++l)
+                if (big[l]) r[l] = std::round(y[l]);
+        V v = r * step;
+        const VM below = v < lo, above = ~below & (v > hi);
+        v = sel(below, lo, sel(above, hi, v));
+        clipped += (below | above) & quant;
+        return sel(quant, v, x);
     }
 };
 
@@ -370,6 +431,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
     std::vector<LaneRun> ln(kLanes);
     V cmd{}, f0{}, fh{}, f1{};
     LaneFilters filt;
+    LaneAdc adc[5]; // SensorModel::adc(c) of every lane
     // lanes whose excitation is lane 0's read lane 0's grid (the same numbers)
     bool own_grid[kLanes];
     int n_grids = 0;
@@ -381,6 +443,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
         L.ahead.g = L.grid.get();
         L.sensors = std::make_unique<SensorModel>(L.rc->sensors, L.rc->sim_rate_hz, L.rc->seed);
         filt.setup(l, *L.sensors);
+        for (int c = 0; c < 5; ++c) adc[c].setup(l, L.sensors->adc(c));
         own_grid[l] = l == 0 || !same_grid(rcs[0]->exc, L.rc->exc);
         n_grids += own_grid[l] ? 1 : 0;
         L.pending.assign(static_cast<size_t>(delay) + 1, L.rc->ctl.cmd_off_V);
@@ -455,11 +518,26 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                 for (int l = 0; l < kLanes; ++l) set_cmd(l, ln[l].pending[k % slots]);
             st.begin(cmd, f0);
             sense();
+            // SensorModel::sample of every lane: its draws lane by lane, the 5 channels'
+            // inputs and ADC conversions side by side, its frame lane by lane
+            SensorModel::SampleDraws dr[kLanes];
+            for (int l = 0; l < kLanes; ++l) ln[l].sensors->draws(period_s, dr[l]);
+            V off[3], nz[5];
+            for (int l = 0; l < kLanes; ++l) {
+                for (int c = 0; c < 3; ++c) off[c][l] = dr[l].off[c];
+                for (int c = 0; c < 5; ++c) nz[c][l] = dr[l].noise[c];
+            }
+            const V in[5] = {filt.out[0] + off[0] + nz[0], filt.out[1] + off[1] + nz[1], filt.out[2] + off[2] + nz[2],
+                             st.q0 + nz[3], st.q2 - st.q0 + nz[4]};
+            V conv[5];
+            VM clipped{};
+            for (int c = 0; c < 5; ++c) conv[c] = adc[c].convert(in[c], clipped);
             bool again = false;
             for (int l = 0; l < kLanes; ++l) {
                 LaneRun &L = ln[l];
-                L.sensors->set_filtered(filt.out[0][l], filt.out[1][l], filt.out[2][l]);
-                const SensorFrame f = L.sensors->sample(st.state(l), t, static_cast<int64_t>(k), period_s);
+                const double cv[5] = {conv[0][l], conv[1][l], conv[2][l], conv[3][l], conv[4][l]};
+                const SensorFrame f = L.sensors->frame(st.state(l), t, static_cast<int64_t>(k), period_s, cv,
+                                                       static_cast<uint64_t>(-clipped[l]));
                 double v = delay > 0 ? L.pending[(k + static_cast<uint64_t>(delay) + slots - 1) % slots] : cmd[l];
                 take_command(L.res.counters, L.link->exchange(f), f, v);
                 if (delay > 0) {

@@ -69,6 +69,37 @@ def test_lanes_bit_identical_to_each_run_alone(rig_emu, monkeypatch, model, lane
         assert meta["sim_s"] == meta1["sim_s"] == 10.0
 
 
+# lanes whose ADCs clip, read a dead channel, or do not quantise, side by side (the lanes'
+# ADC conversion is per lane: sim_batch_impl.hpp LaneAdc)
+SENSOR_EDGES = [{"sim.seed": 1, "sensors.accel_range_mps2": 0.3, "sensors.lvdt_table_range_m": 2e-5},
+                {"sim.seed": 2, "sensors.accel_dead": "aux", "sensors.accel_dead_at_s": 4,
+                 "sensors.accel_dead_reads": "nan"},
+                {"sim.seed": 3, "sensors.adc_bits": 0},
+                {"sim.seed": 4, "sensors.adc_bits": 8, "sensors.accel_dead": "table",
+                 "sensors.accel_dead_at_s": 2}]
+
+
+@pytest.mark.parametrize("lanes", ["default", "sse2"])
+def test_lanes_with_clipped_dead_and_unquantised_sensors_equal_each_run_alone(rig_emu, monkeypatch, lanes):
+    if lanes != "default":
+        monkeypatch.setenv("SATMD_EMU_LANES", lanes)
+    w = fastpath.Worker(rig_emu)
+    try:
+        got = _batch(w, "fw-auto", SENSOR_EDGES)
+    finally:
+        w.close()
+    clipped = dead = 0
+    for p, (meta, cols) in zip(SENSOR_EDGES, got):
+        assert meta["lanes"] != "scalar"
+        meta1, cols1 = _alone("fw-auto", p)
+        for name in rundata.COLUMNS:
+            assert np.array_equal(cols[name], cols1[name]), (p, name)
+        assert meta["counters"] == meta1["counters"]
+        clipped += meta["counters"]["adc_clipped"] > 0
+        dead += meta["counters"]["accel_dead"] > 0
+    assert clipped == 1 and dead == 2  # the cases are there
+
+
 def test_mixed_batch_each_shape_in_its_lanes(rig_emu):
     """Models of different shapes in one batch: each answer is its run alone's."""
     items = [("fw-davbg", {"tmd.beta": 0.85}), ("ref-op", {}), ("fw-davbg", {"tmd.beta": 0.9}),

@@ -124,19 +124,38 @@ public:
         lp_aux_out_ = lp_aux_.step(acc_aux_mps2);
         lp_arm_out_ = lp_arm_.step(acc_armature_mps2);
     }
-    // Take one sample of every channel.
+    // Take one sample of every channel: draws(), inputs(), each channel's adc(c).convert,
+    // frame().
     SensorFrame sample(const RigState &s, double t_s, int64_t seq, double period_s);
-    // The filters update() runs, and its outputs set from outside: simulate_batch
-    // (sim_batch.hpp) runs these same filters for several runs side by side and hands
-    // each model its outputs before sample().
+    // The parts of sample(), for simulate_batch (sim_batch_impl.hpp), which converts the
+    // channels of several runs side by side with the same operations. Channels in the
+    // order: table, auxiliary and armature accelerometers, table LVDT, relative LVDT.
+    struct SampleDraws {
+        double off[3];   // the accelerometers' offsets (bias + drift)
+        double noise[5]; // each channel's noise (0 where it has none)
+    };
+    // this sample's offsets and noise (the generators' draws, in sample()'s order)
+    void draws(double period_s, SampleDraws &d);
+    // the ADC inputs: filtered acceleration + offset + noise, position + noise
+    void inputs(double x_m, double xa_m, const SampleDraws &d, double in[5]) const {
+        in[0] = lp_table_out_ + d.off[0] + d.noise[0];
+        in[1] = lp_aux_out_ + d.off[1] + d.noise[1];
+        in[2] = lp_arm_out_ + d.off[2] + d.noise[2];
+        in[3] = x_m + d.noise[3];
+        in[4] = xa_m - x_m + d.noise[4];
+    }
+    const AdcChannel &adc(int channel) const {
+        const AdcChannel *a[5] = {&adc_acc_, &adc_acc_, &adc_arm_, &adc_lvdt_table_, &adc_lvdt_aux_};
+        return *a[channel];
+    }
+    // the frame of the converted channels (clipped: how many of them the ADC clipped)
+    SensorFrame frame(const RigState &s, double t_s, int64_t seq, double period_s, const double conv[5],
+                      uint64_t clipped);
+    // The filters update() runs: simulate_batch (sim_batch.hpp) runs these same filters for
+    // several runs side by side.
     bool highpass_on() const { return hp_on_; }
     const Biquad &highpass() const { return hp_table_; }
     const Biquad &lowpass() const { return lp_table_; }
-    void set_filtered(double acc_table_mps2, double acc_aux_mps2, double acc_armature_mps2) {
-        lp_table_out_ = acc_table_mps2;
-        lp_aux_out_ = acc_aux_mps2;
-        lp_arm_out_ = acc_armature_mps2;
-    }
     const SensorCounters &counters() const { return counters_; }
 
 private:
