@@ -248,6 +248,25 @@ TEST(Sensors, Gauss01IsNormalDistributionBitForBit) {
     EXPECT_EQ(mismatches, 0u) << n << " draws";
 }
 
+// The sensors' engine (Mt64, block-tempered) is std::mt19937_64 word for word, across
+// many refills, and so are the normal draws on it.
+TEST(Sensors, Mt64IsStdMt19937_64WordForWord) {
+    size_t mismatches = 0, n = 0;
+    for (const uint64_t seed : {0ull, 1ull, 42ull, 0x6472696674ull, 0xffffffffffffffffull}) {
+        std::mt19937_64 ref(seed);
+        Mt64 mine(seed);
+        for (int i = 0; i < 200000; ++i, ++n) mismatches += ref() != mine();
+        std::mt19937_64 g1(seed);
+        Mt64 g2(seed);
+        Gauss01 a, b;
+        for (int i = 0; i < 100000; ++i, ++n) {
+            const double x = a(g1), y = b(g2);
+            mismatches += std::memcmp(&x, &y, sizeof x) != 0;
+        }
+    }
+    EXPECT_EQ(mismatches, 0u) << n << " draws";
+}
+
 TEST(Sensors, RoundHalfAwayIsStdRoundBitForBit) {
     std::vector<double> xs = {0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.49999999999999994, -0.49999999999999994,
                               0.3, -0.3, 4503599627370495.5, -4503599627370495.5, 0x1p52, -0x1p52, 0x1p60, 1e300,

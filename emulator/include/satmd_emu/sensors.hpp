@@ -47,6 +47,31 @@ struct GaussMarkov {
     }
 };
 
+// std::mt19937_64's numbers bit for bit (its seeding, twist and tempering, written out):
+// the 312 words are twisted and tempered a block at a time in loops the compiler vectorises
+// (an AVX2 clone where the CPU has it), not one tempering per call and the twist in
+// libstdc++'s scalar loop. tests/emulator/test_sensors.cpp compares it with std::mt19937_64.
+class Mt64 {
+public:
+    using result_type = uint64_t;
+    static constexpr size_t kN = 312;
+    explicit Mt64(uint64_t seed) {
+        x_[0] = seed;
+        for (size_t i = 1; i < kN; ++i) x_[i] = 6364136223846793005ULL * (x_[i - 1] ^ (x_[i - 1] >> 62)) + i;
+    }
+    uint64_t operator()() {
+        if (p_ >= kN) refill();
+        return out_[p_++];
+    }
+    static constexpr uint64_t min() { return 0; }
+    static constexpr uint64_t max() { return ~uint64_t{0}; }
+
+private:
+    void refill(); // sensors.cpp
+    uint64_t x_[kN], out_[kN];
+    size_t p_ = kN;
+};
+
 // One ADC channel: quantisation step and clipping.
 // std::normal_distribution<double>{0, 1} on a std::mt19937_64, the same numbers bit for bit
 // (libstdc++'s method, written out: Marsaglia's polar method, a pair per two uniforms, the
@@ -55,7 +80,8 @@ struct GaussMarkov {
 // arithmetic. tests/emulator/test_sensors.cpp compares it with the standard library's.
 class Gauss01 {
 public:
-    double operator()(std::mt19937_64 &g) {
+    template <class G> // std::mt19937_64 or Mt64 (the same numbers)
+    double operator()(G &g) {
         double r;
         if (saved_available_) {
             saved_available_ = false;
@@ -76,7 +102,8 @@ public:
     }
 
 private:
-    static double uniform(std::mt19937_64 &g) {
+    template <class G>
+    static double uniform(G &g) {
         const double u = static_cast<double>(g()) * 0x1p-64; // exact: a power of two
         return u >= 1.0 ? 0x1.fffffffffffffp-1 : u;
     }
@@ -170,8 +197,8 @@ private:
     AdcChannel adc_acc_, adc_arm_, adc_lvdt_table_, adc_lvdt_aux_;
     GaussMarkov drift_[3];
     double drift_dt_ = -1;
-    std::mt19937_64 drift_rng_;
-    std::mt19937_64 rng_;
+    Mt64 drift_rng_;
+    Mt64 rng_;
     Gauss01 gauss_, gauss_drift_; // std::normal_distribution<double>{0, 1}'s numbers
     SensorCounters counters_;
 };
