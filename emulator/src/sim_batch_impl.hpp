@@ -162,9 +162,11 @@ struct LaneStepper {
     }
 #endif
 
-    // Stepper::begin for every lane
+    // Stepper::begin for every lane; NEW_CMD false: the command is the one the previous
+    // begin() saw (between sample instants), so its cached request stands
+    template <bool NEW_CMD = true>
     [[gnu::always_inline]] inline void begin(const V cmd, const V f0) {
-        if (__builtin_expect(any(cmd != cmd_cache), 0))
+        if (NEW_CMD && __builtin_expect(any(cmd != cmd_cache), 0))
             for (int l = 0; l < kLanes; ++l)
                 if (cmd[l] != cmd_cache[l]) {
                     cmd_cache[l] = cmd[l];
@@ -507,7 +509,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
             on_now = cmd > mid_v;
         } else if (to_sample != 0) {
             --to_sample;
-            st.begin(cmd, f0);
+            st.template begin<false>(cmd, f0); // the command changes only at a sample instant
             sense();
         } else {
             const double t = tn();
