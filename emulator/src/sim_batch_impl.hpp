@@ -12,10 +12,11 @@
 // the same order as the scalar Stepper, with -ffp-contract=off (no fused multiply-add),
 // so each lane's trace is bit-identical to the scalar run's (tests/python/test_batch.py).
 // Eigen's 4-term dot product of Stepper::deriv is the pairwise (a0 b0 + a1 b1) +
-// (a2 b2 + a3 b3), written so here. What is not arithmetic on the state (std::exp where
-// the scalar code calls it, the command's lookup, the sensors' filters and sampling, the
-// excitation grid, the firmware core, the rows) runs lane after lane with the scalar
-// objects themselves. A lane that diverges is marked failed (its error text is the scalar
+// (a2 b2 + a3 b3), written so here. The sensors' filters (LaneFilters), their ADC
+// conversion (LaneAdc) and the rows (store_rows) are lane operations too; what stays lane
+// after lane with the scalar objects themselves is std::exp where exp4 is not used, the
+// command's lookup, the sensors' noise and drift draws and frame (SensorModel::draws,
+// frame), the firmware core and the excitation grid (one grid for lanes that share it). A lane that diverges is marked failed (its error text is the scalar
 // run's) and the others go on. A damper type without a lane form here would run on the
 // scalar path (simulate_batch falls back per run for any shape it does not take).
 #include <chrono>
@@ -84,7 +85,7 @@ struct LaneStepper {
 #endif
     V k1q0{}, k1q1{}, k1q2{}, k1q3{}, k1y{}, k1yd{};
     // step info (stage 1)
-    V fd0{}, xdd{}, xadd{};
+    V fd0{}; // x'' and xa'' at t_n are k1q1, k1q3
 
     explicit LaneStepper(const std::vector<const RigConfig *> &rc) {
         h = 1.0 / rc[0]->sim_rate_hz;
@@ -229,8 +230,6 @@ struct LaneStepper {
         }
         const Deriv k1 = deriv(q0, q1, q2, q3, y, yd, zf(z, f0));
         k1q0 = k1.q0, k1q1 = k1.q1, k1q2 = k1.q2, k1q3 = k1.q3, k1y = k1.y, k1yd = k1.yd;
-        xdd = k1q1;
-        xadd = k1q3;
         fd0 = k1.fd; // Stepper::begin's damper force: the same expression of the same state
     }
 
@@ -470,7 +469,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
     };
     V arm_kg_l{};
     for (int l = 0; l < kLanes; ++l) arm_kg_l[l] = ln[l].arm_kg;
-    auto sense = [&]() { filt.update(st.xdd, st.xadd, f0 / arm_kg_l); };
+    auto sense = [&]() { filt.update(st.k1q1, st.k1q3, f0 / arm_kg_l); };
     V power_v{}, mid_v{};
     VM on_v{};
     for (int l = 0; l < kLanes; ++l) mid_v[l] = ln[l].mid_V;
@@ -493,10 +492,10 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                 const RigState s = st.state(l);
                 RigState mid = s;
                 mid.q[0] += 0.5 * h * s.q[1];
-                mid.q[1] += 0.5 * h * st.xdd[l];
+                mid.q[1] += 0.5 * h * st.k1q1[l];
                 mid.q[2] += 0.5 * h * s.q[3];
-                mid.q[3] += 0.5 * h * st.xadd[l];
-                const SensorFrame f = ideal_frame(mid, st.xdd[l], st.xadd[l], f0[l], ln[l].arm_kg, t + 0.5 * h,
+                mid.q[3] += 0.5 * h * st.k1q3[l];
+                const SensorFrame f = ideal_frame(mid, st.k1q1[l], st.k1q3[l], f0[l], ln[l].arm_kg, t + 0.5 * h,
                                                   static_cast<int64_t>(n), period_s);
                 double v = cmd[l];
                 take_command(ln[l].res.counters, ln[l].link->exchange(f), f, v);
