@@ -348,11 +348,13 @@ struct LaneAdc {
     }
 };
 
-// Two excitations give the same grid: the sinusoidal kinds with the same numbers.
+// Two excitations give the same grid: the sinusoidal kinds with the same numbers (a
+// sine's second tone included: two sines that differ only there are different forces)
 inline bool same_grid(const ExcitationConfig &a, const ExcitationConfig &b) {
     if (a.kind != b.kind || (a.kind != ExcitationKind::Chirp && a.kind != ExcitationKind::Sine)) return false;
     return a.f_start_hz == b.f_start_hz && a.f_stop_hz == b.f_stop_hz && a.duration_s == b.duration_s &&
-           a.amplitude_N == b.amplitude_N && a.ramp_s == b.ramp_s && a.freq_hz == b.freq_hz;
+           a.amplitude_N == b.amplitude_N && a.ramp_s == b.ramp_s && a.freq_hz == b.freq_hz &&
+           a.amplitude2_N == b.amplitude2_N && a.freq2_hz == b.freq2_hz;
 }
 
 // A lane's excitation grid read ahead in blocks (ExcitationGrid::fill: the same values as

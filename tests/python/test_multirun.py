@@ -100,6 +100,26 @@ def test_lanes_with_clipped_dead_and_unquantised_sensors_equal_each_run_alone(ri
     assert clipped == 1 and dead == 2  # the cases are there
 
 
+def test_lanes_of_sines_with_another_second_tone_equal_each_run_alone(rig_emu):
+    """Sines that differ only in the second tone are different forces: no lane takes
+    another's grid (sim_batch_impl.hpp same_grid compared only the first tone)."""
+    base = {"excitation.kind": "sine", "excitation.freq_hz": 23, "excitation.freq2_hz": 30,
+            "excitation.duration_s": 5}
+    plist = [dict(base, **{"excitation.amplitude2_n": a}) for a in (0, 50, 50, 0)]
+    plist[2]["excitation.freq2_hz"] = 40
+    w = fastpath.Worker(rig_emu)
+    try:
+        got = w.request_batch([{"model": "fw-davbg", "sets": binaries.set_args(p)} for p in plist],
+                              rundata.COLUMNS)
+    finally:
+        w.close()
+    for p, (meta, cols) in zip(plist, got):
+        assert meta["lanes"] != "scalar"
+        _, cols1 = fastpath.run_columns("fw-davbg", p, series=rundata.COLUMNS)
+        for name in rundata.COLUMNS:
+            assert np.array_equal(cols[name], cols1[name]), (p, name)
+
+
 def test_mixed_batch_each_shape_in_its_lanes(rig_emu):
     """Models of different shapes in one batch: each answer is its run alone's."""
     items = [("fw-davbg", {"tmd.beta": 0.85}), ("ref-op", {}), ("fw-davbg", {"tmd.beta": 0.9}),
