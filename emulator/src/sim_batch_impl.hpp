@@ -384,6 +384,27 @@ struct GridAhead {
     }
 };
 
+// The whole force grid of a run (its n = 1 + 2 steps points), kept for the next batch of
+// the same excitation and step: a worker's batches of a sweep grid or a Monte Carlo share
+// one chirp, computed once (ExcitationGrid::fill: the same values as next() one at a time).
+// 32 MB for a 200 s run at 10 kHz, one per worker thread.
+inline const double *whole_grid(const ExcitationConfig &exc, double dt, size_t n) {
+    struct Kept {
+        ExcitationConfig exc;
+        double dt = 0;
+        std::vector<double> v;
+    };
+    static thread_local Kept kept;
+    if (kept.v.size() != n || kept.dt != dt || !same_grid(kept.exc, exc)) {
+        kept.v.assign(n, 0.0);
+        ExcitationGrid g(exc, dt);
+        g.fill(kept.v.data(), n);
+        kept.exc = exc;
+        kept.dt = dt;
+    }
+    return kept.v.data();
+}
+
 // One lane's scalar parts: its sensors, excitation, controller link, counters, result.
 struct LaneRun {
     const RigConfig *rc;
@@ -463,6 +484,9 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
         cmd[l] = L.rc->ctl.cmd_off_V;
         f0[l] = own_grid[l] ? L.ahead.next() : f0[0];
     }
+    // every lane drives the same force (same_grid): the kept whole grid, read in step
+    const double *force = n_grids == 1 ? whole_grid(r0.exc, 0.5 * h, 1 + 2 * static_cast<size_t>(n_steps)) : nullptr;
+    const double *force_at = force ? force + 1 : nullptr; // f0 (point 0) read above
     auto set_cmd = [&](int l, double v) {
         const bool changed = v != cmd[l];
         if (changed) ++ln[l].res.counters.cmd_changes;
@@ -595,11 +619,10 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
             if (live == 0) break; // every real lane failed
         }
         --to_row;
-        if (n_grids == 1) {
-            double a, b;
-            ln[0].ahead.next2(a, b);
-            fh = splat(a);
-            f1 = splat(b);
+        if (force_at) {
+            fh = splat(force_at[0]);
+            f1 = splat(force_at[1]);
+            force_at += 2;
         } else {
             for (int l = 0; l < kLanes; ++l)
                 if (own_grid[l]) {
