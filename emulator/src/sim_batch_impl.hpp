@@ -12,10 +12,11 @@
 // the same order as the scalar Stepper, with -ffp-contract=off (no fused multiply-add),
 // so each lane's trace is bit-identical to the scalar run's (tests/python/test_batch.py).
 // Eigen's 4-term dot product of Stepper::deriv is the pairwise (a0 b0 + a1 b1) +
-// (a2 b2 + a3 b3), written so here. What is not arithmetic on the state (std::exp where
-// the scalar code calls it, the command's lookup, the sensors' filters and sampling, the
-// excitation grid, the firmware core, the rows) runs lane after lane with the scalar
-// objects themselves. A lane that diverges is marked failed (its error text is the scalar
+// (a2 b2 + a3 b3), written so here. The sensors' filters (LaneFilters), their ADC
+// conversion (LaneAdc) and the rows (store_rows) are lane operations too; what stays lane
+// after lane with the scalar objects themselves is std::exp where exp4 is not used, the
+// command's lookup, the sensors' noise and drift draws and frame (SensorModel::draws,
+// frame), the firmware core and the excitation grid (one grid for lanes that share it). A lane that diverges is marked failed (its error text is the scalar
 // run's) and the others go on. A damper type without a lane form here would run on the
 // scalar path (simulate_batch falls back per run for any shape it does not take).
 #include <chrono>
@@ -75,17 +76,22 @@ struct LaneStepper {
     // per-step frozen quantities
     V cmd_cache, req{}, cnspm{}, a{}, zh{}, z1{}, v_prev{};
     bool have_prev = false;
+    // the midpoint prediction v = c15 v0 - c05 v_prev: (1, 0) until the first step is done
+    // (1 v0 - 0 0 is v0, bit for bit), then (1.5, 0.5); h-based constants as vectors in
+    // memory (operands of the arithmetic, not a broadcast at each use)
+    V c15, c05, vhh, vh, vh6;
 #ifdef SATMD_BATCH_EXP4
     const bool exp4 = exp_lanes::exp_lanes_ok(); // once per batch, not a guard test per step
 #endif
     V k1q0{}, k1q1{}, k1q2{}, k1q3{}, k1y{}, k1yd{};
     // step info (stage 1)
-    V fd0{}, xdd{}, xadd{};
+    V fd0{}; // x'' and xa'' at t_n are k1q1, k1q3
 
     explicit LaneStepper(const std::vector<const RigConfig *> &rc) {
         h = 1.0 / rc[0]->sim_rate_hz;
         hh = 0.5 * h;
         h6 = h / 6.0;
+        c15 = splat(1.0), c05 = splat(0.0), vhh = splat(hh), vh = splat(h), vh6 = splat(h6);
         for (int l = 0; l < kLanes; ++l) {
             const Structure st(rc[l]->plant);
             const DamperConfig &d = rc[l]->damper;
@@ -103,22 +109,35 @@ struct LaneStepper {
     }
 
     struct Deriv {
-        V q0, q1, q2, q3, y, yd;
+        V q0, q1, q2, q3, y, yd, fd;
     };
+    // What a stage's derivative takes of its bristle state z and force f: sigma0 z, a z and
+    // b_ex f, the products the scalar deriv forms; stages with the same z (k2, k3) or the
+    // same f share them (the same operations on the same operands: the same bits).
+    struct Zf {
+        V s0z, az, exf;
+    };
+    [[gnu::always_inline]] inline Zf zf(V zz, V f) const {
+        if constexpr (D == DamperType::LuGre)
+            return {sigma0 * zz, a * zz, bex1 * f};
+        else
+            return {V{}, V{}, bex1 * f};
+    }
 
     // Stepper::deriv for every lane
-    [[gnu::always_inline]] inline Deriv deriv(V qq0, V qq1, V qq2, V qq3, V yy, V yyd, V zz, V f) const {
+    [[gnu::always_inline]] inline Deriv deriv(V qq0, V qq1, V qq2, V qq3, V yy, V yyd, const Zf &zz) const {
         Deriv r;
         const V v = qq1 - qq3;
         V fd = splat(0.0);
         if constexpr (D == DamperType::LuGre)
-            fd = sigma0 * zz + sigma1 * (v + a * zz);
+            fd = zz.s0z + sigma1 * (v + zz.az);
         else if constexpr (D == DamperType::Ideal)
             fd = cnspm * v;
+        r.fd = fd;
         const V dot1 = (A10 * qq0 + A11 * qq1) + (A12 * qq2 + A13 * qq3);
         const V dot3 = (A30 * qq0 + A31 * qq1) + (A32 * qq2 + A33 * qq3);
         r.q0 = qq1;
-        r.q1 = dot1 + bex1 * f + bd1 * fd;
+        r.q1 = dot1 + zz.exf + bd1 * fd;
         r.q2 = qq3;
         r.q3 = dot3 + bd3 * fd;
         if constexpr (D == DamperType::LuGre) {
@@ -131,9 +150,24 @@ struct LaneStepper {
         return r;
     }
 
-    // Stepper::begin for every lane
+#ifdef SATMD_BATCH_EXP4
+    static V exp_v(V x) {
+        V e;
+        for (int k = 0; k < kLanes; k += 4) {
+            __m256d xk, ek;
+            std::memcpy(&xk, reinterpret_cast<const double *>(&x) + k, sizeof xk);
+            ek = exp_lanes::exp4(xk);
+            std::memcpy(reinterpret_cast<double *>(&e) + k, &ek, sizeof ek);
+        }
+        return e;
+    }
+#endif
+
+    // Stepper::begin for every lane; NEW_CMD false: the command is the one the previous
+    // begin() saw (between sample instants), so its cached request stands
+    template <bool NEW_CMD = true>
     [[gnu::always_inline]] inline void begin(const V cmd, const V f0) {
-        if (__builtin_expect(any(cmd != cmd_cache), 0))
+        if (NEW_CMD && __builtin_expect(any(cmd != cmd_cache), 0))
             for (int l = 0; l < kLanes; ++l)
                 if (cmd[l] != cmd_cache[l]) {
                     cmd_cache[l] = cmd[l];
@@ -142,8 +176,8 @@ struct LaneStepper {
                 }
         if constexpr (D == DamperType::LuGre) {
             const V v0 = q1 - q3;
-            const V v = have_prev ? splat(1.5) * v0 - splat(0.5) * v_prev : v0;
-            const V lev = y + splat(0.5 * h) * yd;
+            const V v = c15 * v0 - c05 * v_prev;
+            const V lev = y + vhh * yd;
             const V fs = sel(lev > f_min, lev, f_min);
             const V fc = fc_ratio * fs;
             const V u = v * inv_vs;
@@ -153,14 +187,7 @@ struct LaneStepper {
 #ifdef SATMD_BATCH_EXP4
                 if (exp4) {
                     // std::exp's bits for 4 lanes at once (exp_lanes.hpp)
-                    const V mu2 = -u * u;
-                    V e;
-                    for (int k = 0; k < kLanes; k += 4) {
-                        __m256d xk, ek;
-                        std::memcpy(&xk, reinterpret_cast<const double *>(&mu2) + k, sizeof xk);
-                        ek = exp_lanes::exp4(xk);
-                        std::memcpy(reinterpret_cast<double *>(&e) + k, &ek, sizeof ek);
-                    }
+                    const V e = exp_v(-u * u);
                     g = sel(near, fc + (fs - fc) * e, g);
                 } else
 #endif
@@ -169,20 +196,27 @@ struct LaneStepper {
                         if (near[l]) g[l] = fc[l] + (fs[l] - fc[l]) * std::exp(-u[l] * u[l]);
             }
             g = sel(g < splat(1e-9), splat(1e-9), g);
-            // -sigma0 |v| / g
-            V av = sel(v < splat(0.0), -v, v);
-            av = sel(v == splat(0.0), splat(0.0), av); // fabs(-0.0) = +0.0
+            // -sigma0 |v| / g (std::fabs: the sign bit cleared)
+            const V av = (V)((VM)v & (VM{} + 0x7fffffffffffffffLL));
             a = -sigma0 * av / g;
-            const V x = a * splat(0.5 * h);
+            const V x = a * vhh;
             const V x2 = x * x, x4 = x2 * x2;
             const V p01 = splat(1.0) + x * splat(1.0 / 2), p23 = splat(1.0 / 6) + x * splat(1.0 / 24);
             const V p45 = splat(1.0 / 120) + x * splat(1.0 / 720), p67 = splat(1.0 / 5040) + x * splat(1.0 / 40320);
             const V p89 = splat(1.0 / 362880) + x * splat(1.0 / 3628800);
             const V p = (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p89);
-            V ph = splat(0.5 * h) * p;
+            V ph = vhh * p;
             V eh = splat(1.0) + x * p;
             const VM far = ~(x > splat(-0.125));
             if (any(far)) {
+#ifdef SATMD_BATCH_EXP4
+                if (exp4) {
+                    // the 4 lanes in one exp4 (the others at x = -1, in its fast range)
+                    const V e = exp_v(sel(far, x, splat(-1.0)));
+                    eh = sel(far, e, eh);
+                    ph = sel(far, (e - splat(1.0)) / a, ph);
+                } else
+#endif
                 for (int l = 0; l < kLanes; ++l)
                     if (far[l]) {
                         eh[l] = std::exp(x[l]);
@@ -194,31 +228,27 @@ struct LaneStepper {
             zh = eh * z + ph * v;
             z1 = e_full * z + phi_full * v;
         }
-        const Deriv k1 = deriv(q0, q1, q2, q3, y, yd, z, f0);
+        const Deriv k1 = deriv(q0, q1, q2, q3, y, yd, zf(z, f0));
         k1q0 = k1.q0, k1q1 = k1.q1, k1q2 = k1.q2, k1q3 = k1.q3, k1y = k1.y, k1yd = k1.yd;
-        xdd = k1q1;
-        xadd = k1q3;
-        const V v = q1 - q3;
-        if constexpr (D == DamperType::LuGre)
-            fd0 = sigma0 * z + sigma1 * (v + a * z);
-        else if constexpr (D == DamperType::Ideal)
-            fd0 = cnspm * v;
-        else
-            fd0 = splat(0.0);
+        fd0 = k1.fd; // Stepper::begin's damper force: the same expression of the same state
     }
 
     // Stepper::finish for every lane
     [[gnu::always_inline]] inline void finish(const V fh, const V f1) {
-        const V Hh = splat(hh), H = splat(h), H6 = splat(h6), two = splat(2.0);
+        const V Hh = vhh, H = vh, H6 = vh6, two = splat(2.0);
+        const Zf mid = zf(zh, fh);
         const Deriv k2 = deriv(q0 + Hh * k1q0, q1 + Hh * k1q1, q2 + Hh * k1q2, q3 + Hh * k1q3, y + Hh * k1y,
-                               yd + Hh * k1yd, zh, fh);
+                               yd + Hh * k1yd, mid);
         const Deriv k3 = deriv(q0 + Hh * k2.q0, q1 + Hh * k2.q1, q2 + Hh * k2.q2, q3 + Hh * k2.q3, y + Hh * k2.y,
-                               yd + Hh * k2.yd, zh, fh);
+                               yd + Hh * k2.yd, mid);
         const Deriv k4 = deriv(q0 + H * k3.q0, q1 + H * k3.q1, q2 + H * k3.q2, q3 + H * k3.q3, y + H * k3.y,
-                               yd + H * k3.yd, z1, f1);
+                               yd + H * k3.yd, zf(z1, f1));
         if constexpr (D == DamperType::LuGre) {
             v_prev = q1 - q3;
-            have_prev = true;
+            if (__builtin_expect(!have_prev, 0)) {
+                have_prev = true;
+                c15 = splat(1.5), c05 = splat(0.5);
+            }
             y += H6 * (k1y + two * (k2.y + k3.y) + k4.y);
             yd += H6 * (k1yd + two * (k2.yd + k3.yd) + k4.yd);
             z = z1;
@@ -255,10 +285,17 @@ struct LaneFilters {
         any_hp = any_hp || m.highpass_on();
     }
     [[gnu::always_inline]] inline void update(V in0, V in1, V in2) {
+        if (any_hp)
+            run<true>(in0, in1, in2);
+        else
+            run<false>(in0, in1, in2);
+    }
+    template <bool HP>
+    [[gnu::always_inline]] inline void run(V in0, V in1, V in2) {
         const V in[3] = {in0, in1, in2};
         for (int c = 0; c < 3; ++c) {
             V x = in[c];
-            if (any_hp) {
+            if constexpr (HP) {
                 const V yh = hb0 * x + hs1[c];
                 hs1[c] = hb1 * x - ha1 * yh + hs2[c];
                 hs2[c] = hb2 * x - ha2 * yh;
@@ -272,11 +309,52 @@ struct LaneFilters {
     }
 };
 
-// Two excitations give the same grid: the sinusoidal kinds with the same numbers.
+// AdcChannel::convert of every lane: the same operations (a step of 0 passes the input
+// through); clipped gets -1 added where a lane is clipped. round_half_away's trunc is
+// vroundpd's (its zero's sign can differ from the integer round trip's, which copysign
+// then overwrites: the same result).
+struct LaneAdc {
+    V step{}, lo{}, hi{};
+    VM quant{};
+    void setup(int l, const AdcChannel &a) {
+        step[l] = a.step, lo[l] = -a.range, hi[l] = a.range - a.step;
+        quant[l] = a.step > 0 ? -1 : 0;
+    }
+    [[gnu::always_inline]] inline V convert(V x, VM &clipped) const {
+        const V y = x / step;
+        V t;
+#if defined(__AVX__)
+        if constexpr (kLanes == 4) {
+            __m256d yy;
+            std::memcpy(&yy, &y, sizeof yy);
+            const __m256d tt = _mm256_round_pd(yy, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
+            std::memcpy(&t, &tt, sizeof t);
+        } else
+#endif
+            for (int l = 0; l < kLanes; ++l) t[l] = static_cast<double>(static_cast<int64_t>(y[l]));
+        const VM sign = VM{} + static_cast<long long>(0x8000000000000000ULL);
+        const VM big = ~((V)((VM)y & ~sign) < splat(0x1p52)); // large, inf, NaN: std::round
+        const V d = y - t;
+        t = sel(d >= splat(0.5), t + splat(1.0), sel(d <= splat(-0.5), t - splat(1.0), t));
+        V r = (V)(((VM)t & ~sign) | ((VM)y & sign)); // copysign(t, y)
+        if (__builtin_expect(any(big & quant), 0))
+            for (int l = 0; l < kLanes; ++l)
+                if (big[l]) r[l] = std::round(y[l]);
+        V v = r * step;
+        const VM below = v < lo, above = ~below & (v > hi);
+        v = sel(below, lo, sel(above, hi, v));
+        clipped += (below | above) & quant;
+        return sel(quant, v, x);
+    }
+};
+
+// Two excitations give the same grid: the sinusoidal kinds with the same numbers (a
+// sine's second tone included: two sines that differ only there are different forces)
 inline bool same_grid(const ExcitationConfig &a, const ExcitationConfig &b) {
     if (a.kind != b.kind || (a.kind != ExcitationKind::Chirp && a.kind != ExcitationKind::Sine)) return false;
     return a.f_start_hz == b.f_start_hz && a.f_stop_hz == b.f_stop_hz && a.duration_s == b.duration_s &&
-           a.amplitude_N == b.amplitude_N && a.ramp_s == b.ramp_s && a.freq_hz == b.freq_hz;
+           a.amplitude_N == b.amplitude_N && a.ramp_s == b.ramp_s && a.freq_hz == b.freq_hz &&
+           a.amplitude2_N == b.amplitude2_N && a.freq2_hz == b.freq2_hz;
 }
 
 // A lane's excitation grid read ahead in blocks (ExcitationGrid::fill: the same values as
@@ -293,7 +371,39 @@ struct GridAhead {
         }
         return v[pos++];
     }
+    // the next two (one test for the pair where both are in the block)
+    [[gnu::always_inline]] inline void next2(double &a, double &b) {
+        if (__builtin_expect(pos + 2 <= kBlock, 1)) {
+            a = v[pos];
+            b = v[pos + 1];
+            pos += 2;
+        } else {
+            a = next();
+            b = next();
+        }
+    }
 };
+
+// The whole force grid of a run (its n = 1 + 2 steps points), kept for the next batch of
+// the same excitation and step: a worker's batches of a sweep grid or a Monte Carlo share
+// one chirp, computed once (ExcitationGrid::fill: the same values as next() one at a time).
+// 32 MB for a 200 s run at 10 kHz, one per worker thread.
+inline const double *whole_grid(const ExcitationConfig &exc, double dt, size_t n) {
+    struct Kept {
+        ExcitationConfig exc;
+        double dt = 0;
+        std::vector<double> v;
+    };
+    static thread_local Kept kept;
+    if (kept.v.size() != n || kept.dt != dt || !same_grid(kept.exc, exc)) {
+        kept.v.assign(n, 0.0);
+        ExcitationGrid g(exc, dt);
+        g.fill(kept.v.data(), n);
+        kept.exc = exc;
+        kept.dt = dt;
+    }
+    return kept.v.data();
+}
 
 // One lane's scalar parts: its sensors, excitation, controller link, counters, result.
 struct LaneRun {
@@ -312,6 +422,22 @@ struct LaneRun {
     uint64_t steps_done = 0;
 };
 
+// row[l][0..3] = a[l], b[l], c[l], d[l] for every lane: a 4 x 4 transpose for 4 lanes
+[[gnu::always_inline]] inline void store_rows(double *const row[kLanes], V a, V b, V c, V d) {
+    if constexpr (kLanes == 4) {
+        const V t0 = __builtin_shuffle(a, b, VM{0, 4, 2, 6}), t1 = __builtin_shuffle(a, b, VM{1, 5, 3, 7});
+        const V t2 = __builtin_shuffle(c, d, VM{0, 4, 2, 6}), t3 = __builtin_shuffle(c, d, VM{1, 5, 3, 7});
+        const V r0 = __builtin_shuffle(t0, t2, VM{0, 1, 4, 5}), r1 = __builtin_shuffle(t1, t3, VM{0, 1, 4, 5});
+        const V r2 = __builtin_shuffle(t0, t2, VM{2, 3, 6, 7}), r3 = __builtin_shuffle(t1, t3, VM{2, 3, 6, 7});
+        std::memcpy(row[0], &r0, sizeof r0);
+        std::memcpy(row[1], &r1, sizeof r1);
+        std::memcpy(row[2], &r2, sizeof r2);
+        std::memcpy(row[3], &r3, sizeof r3);
+    } else {
+        for (int l = 0; l < kLanes; ++l) row[l][0] = a[l], row[l][1] = b[l], row[l][2] = c[l], row[l][3] = d[l];
+    }
+}
+
 template <DamperType D>
 void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult> &out,
                const std::vector<bool> &real) {
@@ -329,6 +455,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
     std::vector<LaneRun> ln(kLanes);
     V cmd{}, f0{}, fh{}, f1{};
     LaneFilters filt;
+    LaneAdc adc[5]; // SensorModel::adc(c) of every lane
     // lanes whose excitation is lane 0's read lane 0's grid (the same numbers)
     bool own_grid[kLanes];
     int n_grids = 0;
@@ -340,6 +467,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
         L.ahead.g = L.grid.get();
         L.sensors = std::make_unique<SensorModel>(L.rc->sensors, L.rc->sim_rate_hz, L.rc->seed);
         filt.setup(l, *L.sensors);
+        for (int c = 0; c < 5; ++c) adc[c].setup(l, L.sensors->adc(c));
         own_grid[l] = l == 0 || !same_grid(rcs[0]->exc, L.rc->exc);
         n_grids += own_grid[l] ? 1 : 0;
         L.pending.assign(static_cast<size_t>(delay) + 1, L.rc->ctl.cmd_off_V);
@@ -356,6 +484,9 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
         cmd[l] = L.rc->ctl.cmd_off_V;
         f0[l] = own_grid[l] ? L.ahead.next() : f0[0];
     }
+    // every lane drives the same force (same_grid): the kept whole grid, read in step
+    const double *force = n_grids == 1 ? whole_grid(r0.exc, 0.5 * h, 1 + 2 * static_cast<size_t>(n_steps)) : nullptr;
+    const double *force_at = force ? force + 1 : nullptr; // f0 (point 0) read above
     auto set_cmd = [&](int l, double v) {
         const bool changed = v != cmd[l];
         if (changed) ++ln[l].res.counters.cmd_changes;
@@ -364,29 +495,33 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
     };
     V arm_kg_l{};
     for (int l = 0; l < kLanes; ++l) arm_kg_l[l] = ln[l].arm_kg;
-    auto sense = [&]() { filt.update(st.xdd, st.xadd, f0 / arm_kg_l); };
+    auto sense = [&]() { filt.update(st.k1q1, st.k1q3, f0 / arm_kg_l); };
     V power_v{}, mid_v{};
     VM on_v{};
     for (int l = 0; l < kLanes; ++l) mid_v[l] = ln[l].mid_V;
+    VM on_now = cmd > mid_v; // the applied command above the middle: an ON step
 
     const double cpu0 = thread_cpu_s();
     const auto t0 = Clock::now();
     uint64_t to_sample = 0, to_row = 0;
     int live = 0;
     for (int l = 0; l < kLanes; ++l) live += real[l] ? 1 : 0;
+    bool plain = live == kLanes; // every lane real and none failed (rows by store_rows)
     for (uint64_t n = 0; n < n_steps; ++n) {
-        const double t = static_cast<double>(n) * h;
+        // t_n where it is needed (n < 2^63: the signed conversion gives the same double)
+        const auto tn = [&] { return static_cast<double>(static_cast<int64_t>(n)) * h; };
         if (!sampled) {
+            const double t = tn();
             st.begin(cmd, f0);
             bool again = false;
             for (int l = 0; l < kLanes; ++l) {
                 const RigState s = st.state(l);
                 RigState mid = s;
                 mid.q[0] += 0.5 * h * s.q[1];
-                mid.q[1] += 0.5 * h * st.xdd[l];
+                mid.q[1] += 0.5 * h * st.k1q1[l];
                 mid.q[2] += 0.5 * h * s.q[3];
-                mid.q[3] += 0.5 * h * st.xadd[l];
-                const SensorFrame f = ideal_frame(mid, st.xdd[l], st.xadd[l], f0[l], ln[l].arm_kg, t + 0.5 * h,
+                mid.q[3] += 0.5 * h * st.k1q3[l];
+                const SensorFrame f = ideal_frame(mid, st.k1q1[l], st.k1q3[l], f0[l], ln[l].arm_kg, t + 0.5 * h,
                                                   static_cast<int64_t>(n), period_s);
                 double v = cmd[l];
                 take_command(ln[l].res.counters, ln[l].link->exchange(f), f, v);
@@ -396,11 +531,13 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                 }
             }
             if (again) st.begin(cmd, f0);
+            on_now = cmd > mid_v;
         } else if (to_sample != 0) {
             --to_sample;
-            st.begin(cmd, f0);
+            st.template begin<false>(cmd, f0); // the command changes only at a sample instant
             sense();
         } else {
+            const double t = tn();
             to_sample = sps - 1;
             const uint64_t k = n / sps;
             const size_t slots = static_cast<size_t>(delay) + 1;
@@ -408,11 +545,26 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                 for (int l = 0; l < kLanes; ++l) set_cmd(l, ln[l].pending[k % slots]);
             st.begin(cmd, f0);
             sense();
+            // SensorModel::sample of every lane: its draws lane by lane, the 5 channels'
+            // inputs and ADC conversions side by side, its frame lane by lane
+            SensorModel::SampleDraws dr[kLanes];
+            for (int l = 0; l < kLanes; ++l) ln[l].sensors->draws(period_s, dr[l]);
+            V off[3], nz[5];
+            for (int l = 0; l < kLanes; ++l) {
+                for (int c = 0; c < 3; ++c) off[c][l] = dr[l].off[c];
+                for (int c = 0; c < 5; ++c) nz[c][l] = dr[l].noise[c];
+            }
+            const V in[5] = {filt.out[0] + off[0] + nz[0], filt.out[1] + off[1] + nz[1], filt.out[2] + off[2] + nz[2],
+                             st.q0 + nz[3], st.q2 - st.q0 + nz[4]};
+            V conv[5];
+            VM clipped{};
+            for (int c = 0; c < 5; ++c) conv[c] = adc[c].convert(in[c], clipped);
             bool again = false;
             for (int l = 0; l < kLanes; ++l) {
                 LaneRun &L = ln[l];
-                L.sensors->set_filtered(filt.out[0][l], filt.out[1][l], filt.out[2][l]);
-                const SensorFrame f = L.sensors->sample(st.state(l), t, static_cast<int64_t>(k), period_s);
+                const double cv[5] = {conv[0][l], conv[1][l], conv[2][l], conv[3][l], conv[4][l]};
+                const SensorFrame f = L.sensors->frame(st.state(l), t, static_cast<int64_t>(k), period_s, cv,
+                                                       static_cast<uint64_t>(-clipped[l]));
                 double v = delay > 0 ? L.pending[(k + static_cast<uint64_t>(delay) + slots - 1) % slots] : cmd[l];
                 take_command(L.res.counters, L.link->exchange(f), f, v);
                 if (delay > 0) {
@@ -423,16 +575,29 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                 }
             }
             if (again) st.begin(cmd, f0);
+            on_now = cmd > mid_v; // the command changes only here
         }
         // RigLoop::end_step for every lane (the scalar run's operations, lane by lane)
         power_v += st.fd0 * (st.q1 - st.q3);
-        on_v -= (cmd > mid_v); // a true comparison is -1
+        on_v -= on_now; // a true comparison is -1
         if (to_row == 0) {
             to_row = spa;
+            const double t = tn();
             const V sum_v = ((st.q0 + st.q1) + (st.q2 + st.q3)) + st.z + st.y;
             // x - x is 0 exactly where x is finite (NaN for an infinity or a NaN)
             const bool all_finite = !any(~((sum_v - sum_v) == splat(0.0)));
-            for (int l = 0; l < kLanes; ++l) {
+            if (__builtin_expect(all_finite && plain, 1)) {
+                // every lane real and none failed: the 4 rows at once (two 4 x 4 transposes)
+                double *rp[kLanes];
+                for (int l = 0; l < kLanes; ++l) rp[l] = ln[l].row;
+                store_rows(rp, splat(t), f0, st.q0, st.q1);
+                for (int l = 0; l < kLanes; ++l) rp[l] += 4;
+                store_rows(rp, st.q2, st.q3, st.fd0, cmd);
+                for (int l = 0; l < kLanes; ++l) {
+                    ln[l].link->on_row(ln[l].row);
+                    ln[l].row += kTraceCols;
+                }
+            } else for (int l = 0; l < kLanes; ++l) {
                 LaneRun &L = ln[l];
                 if (L.failed) continue;
                 if (!all_finite && !std::isfinite(sum_v[l])) {
@@ -441,6 +606,7 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
                     L.res.failure = "simulation diverged at t = " + std::to_string(t) +
                                     " s (state not finite); try a higher sim.rate_hz";
                     if (real[l]) --live;
+                    plain = false;
                     continue;
                 }
                 const double r[kTraceCols] = {t, f0[l], st.q0[l], st.q1[l], st.q2[l], st.q3[l], st.fd0[l], cmd[l]};
@@ -453,14 +619,17 @@ void run_lanes(const std::vector<const RigConfig *> &rcs, std::vector<RunResult>
             if (live == 0) break; // every real lane failed
         }
         --to_row;
-        if (n_grids == 1) {
-            fh = splat(ln[0].ahead.next());
-            f1 = splat(ln[0].ahead.next());
+        if (force_at) {
+            fh = splat(force_at[0]);
+            f1 = splat(force_at[1]);
+            force_at += 2;
         } else {
             for (int l = 0; l < kLanes; ++l)
                 if (own_grid[l]) {
-                    fh[l] = ln[l].ahead.next();
-                    f1[l] = ln[l].ahead.next();
+                    double a, b;
+                    ln[l].ahead.next2(a, b);
+                    fh[l] = a;
+                    f1[l] = b;
                 } else {
                     fh[l] = fh[0];
                     f1[l] = f1[0];

@@ -47,6 +47,31 @@ struct GaussMarkov {
     }
 };
 
+// std::mt19937_64's numbers bit for bit (its seeding, twist and tempering, written out):
+// the 312 words are twisted and tempered a block at a time in loops the compiler vectorises
+// (an AVX2 clone where the CPU has it), not one tempering per call and the twist in
+// libstdc++'s scalar loop. tests/emulator/test_sensors.cpp compares it with std::mt19937_64.
+class Mt64 {
+public:
+    using result_type = uint64_t;
+    static constexpr size_t kN = 312;
+    explicit Mt64(uint64_t seed) {
+        x_[0] = seed;
+        for (size_t i = 1; i < kN; ++i) x_[i] = 6364136223846793005ULL * (x_[i - 1] ^ (x_[i - 1] >> 62)) + i;
+    }
+    uint64_t operator()() {
+        if (p_ >= kN) refill();
+        return out_[p_++];
+    }
+    static constexpr uint64_t min() { return 0; }
+    static constexpr uint64_t max() { return ~uint64_t{0}; }
+
+private:
+    void refill(); // sensors.cpp
+    uint64_t x_[kN], out_[kN];
+    size_t p_ = kN;
+};
+
 // One ADC channel: quantisation step and clipping.
 // std::normal_distribution<double>{0, 1} on a std::mt19937_64, the same numbers bit for bit
 // (libstdc++'s method, written out: Marsaglia's polar method, a pair per two uniforms, the
@@ -55,7 +80,8 @@ struct GaussMarkov {
 // arithmetic. tests/emulator/test_sensors.cpp compares it with the standard library's.
 class Gauss01 {
 public:
-    double operator()(std::mt19937_64 &g) {
+    template <class G> // std::mt19937_64 or Mt64 (the same numbers)
+    double operator()(G &g) {
         double r;
         if (saved_available_) {
             saved_available_ = false;
@@ -76,7 +102,8 @@ public:
     }
 
 private:
-    static double uniform(std::mt19937_64 &g) {
+    template <class G>
+    static double uniform(G &g) {
         const double u = static_cast<double>(g()) * 0x1p-64; // exact: a power of two
         return u >= 1.0 ? 0x1.fffffffffffffp-1 : u;
     }
@@ -124,19 +151,38 @@ public:
         lp_aux_out_ = lp_aux_.step(acc_aux_mps2);
         lp_arm_out_ = lp_arm_.step(acc_armature_mps2);
     }
-    // Take one sample of every channel.
+    // Take one sample of every channel: draws(), inputs(), each channel's adc(c).convert,
+    // frame().
     SensorFrame sample(const RigState &s, double t_s, int64_t seq, double period_s);
-    // The filters update() runs, and its outputs set from outside: simulate_batch
-    // (sim_batch.hpp) runs these same filters for several runs side by side and hands
-    // each model its outputs before sample().
+    // The parts of sample(), for simulate_batch (sim_batch_impl.hpp), which converts the
+    // channels of several runs side by side with the same operations. Channels in the
+    // order: table, auxiliary and armature accelerometers, table LVDT, relative LVDT.
+    struct SampleDraws {
+        double off[3];   // the accelerometers' offsets (bias + drift)
+        double noise[5]; // each channel's noise (0 where it has none)
+    };
+    // this sample's offsets and noise (the generators' draws, in sample()'s order)
+    void draws(double period_s, SampleDraws &d);
+    // the ADC inputs: filtered acceleration + offset + noise, position + noise
+    void inputs(double x_m, double xa_m, const SampleDraws &d, double in[5]) const {
+        in[0] = lp_table_out_ + d.off[0] + d.noise[0];
+        in[1] = lp_aux_out_ + d.off[1] + d.noise[1];
+        in[2] = lp_arm_out_ + d.off[2] + d.noise[2];
+        in[3] = x_m + d.noise[3];
+        in[4] = xa_m - x_m + d.noise[4];
+    }
+    const AdcChannel &adc(int channel) const {
+        const AdcChannel *a[5] = {&adc_acc_, &adc_acc_, &adc_arm_, &adc_lvdt_table_, &adc_lvdt_aux_};
+        return *a[channel];
+    }
+    // the frame of the converted channels (clipped: how many of them the ADC clipped)
+    SensorFrame frame(const RigState &s, double t_s, int64_t seq, double period_s, const double conv[5],
+                      uint64_t clipped);
+    // The filters update() runs: simulate_batch (sim_batch.hpp) runs these same filters for
+    // several runs side by side.
     bool highpass_on() const { return hp_on_; }
     const Biquad &highpass() const { return hp_table_; }
     const Biquad &lowpass() const { return lp_table_; }
-    void set_filtered(double acc_table_mps2, double acc_aux_mps2, double acc_armature_mps2) {
-        lp_table_out_ = acc_table_mps2;
-        lp_aux_out_ = acc_aux_mps2;
-        lp_arm_out_ = acc_armature_mps2;
-    }
     const SensorCounters &counters() const { return counters_; }
 
 private:
@@ -151,8 +197,8 @@ private:
     AdcChannel adc_acc_, adc_arm_, adc_lvdt_table_, adc_lvdt_aux_;
     GaussMarkov drift_[3];
     double drift_dt_ = -1;
-    std::mt19937_64 drift_rng_;
-    std::mt19937_64 rng_;
+    Mt64 drift_rng_;
+    Mt64 rng_;
     Gauss01 gauss_, gauss_drift_; // std::normal_distribution<double>{0, 1}'s numbers
     SensorCounters counters_;
 };
