@@ -33,28 +33,33 @@ Biquad Biquad::first_order_highpass(double corner_hz, double rate_hz) {
 // std::mersenne_twister_engine<uint64_t, 64, 312, 156, 31, 0xb5026f5aa96619e9, 29,
 // 0x5555555555555555, 17, 0x71d67fffeda60000, 37, 0xfff7eee000000000, 43, ...>'s
 // _M_gen_rand and operator()'s tempering, for all 312 words at once (branch-free: the
-// matrix term is a mask of y's low bit)
-__attribute__((target_clones("avx2", "default"))) void Mt64::refill() {
-    constexpr size_t n = kN, m = 156;
+// matrix term is a mask of y's low bit). A file-level function: clang takes target_clones
+// only on a first declaration, and Mt64::refill is declared in the header.
+__attribute__((target_clones("avx2", "default"))) static void mt64_refill(uint64_t *x, uint64_t *out) {
+    constexpr size_t n = Mt64::kN, m = 156;
     constexpr uint64_t upper = ~uint64_t{0} << 31, lower = ~upper, a = 0xb5026f5aa96619e9ULL;
     for (size_t k = 0; k < n - m; ++k) {
-        const uint64_t y = (x_[k] & upper) | (x_[k + 1] & lower);
-        x_[k] = x_[k + m] ^ (y >> 1) ^ ((uint64_t{0} - (y & 1)) & a);
+        const uint64_t y = (x[k] & upper) | (x[k + 1] & lower);
+        x[k] = x[k + m] ^ (y >> 1) ^ ((uint64_t{0} - (y & 1)) & a);
     }
     for (size_t k = n - m; k < n - 1; ++k) {
-        const uint64_t y = (x_[k] & upper) | (x_[k + 1] & lower);
-        x_[k] = x_[k - (n - m)] ^ (y >> 1) ^ ((uint64_t{0} - (y & 1)) & a);
+        const uint64_t y = (x[k] & upper) | (x[k + 1] & lower);
+        x[k] = x[k - (n - m)] ^ (y >> 1) ^ ((uint64_t{0} - (y & 1)) & a);
     }
-    const uint64_t y = (x_[n - 1] & upper) | (x_[0] & lower);
-    x_[n - 1] = x_[m - 1] ^ (y >> 1) ^ ((uint64_t{0} - (y & 1)) & a);
+    const uint64_t y = (x[n - 1] & upper) | (x[0] & lower);
+    x[n - 1] = x[m - 1] ^ (y >> 1) ^ ((uint64_t{0} - (y & 1)) & a);
     for (size_t k = 0; k < n; ++k) {
-        uint64_t z = x_[k];
+        uint64_t z = x[k];
         z ^= (z >> 29) & 0x5555555555555555ULL;
         z ^= (z << 17) & 0x71d67fffeda60000ULL;
         z ^= (z << 37) & 0xfff7eee000000000ULL;
         z ^= z >> 43;
-        out_[k] = z;
+        out[k] = z;
     }
+}
+
+void Mt64::refill() {
+    mt64_refill(x_, out_);
     p_ = 0;
 }
 

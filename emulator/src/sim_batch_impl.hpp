@@ -199,10 +199,10 @@ struct LaneRun {
 // row[l][0..3] = a[l], b[l], c[l], d[l] for every lane: a 4 x 4 transpose for 4 lanes
 [[gnu::always_inline]] inline void store_rows(double *const row[kLanes], V a, V b, V c, V d) {
     if constexpr (kLanes == 4) {
-        const V t0 = __builtin_shuffle(a, b, VM{0, 4, 2, 6}), t1 = __builtin_shuffle(a, b, VM{1, 5, 3, 7});
-        const V t2 = __builtin_shuffle(c, d, VM{0, 4, 2, 6}), t3 = __builtin_shuffle(c, d, VM{1, 5, 3, 7});
-        const V r0 = __builtin_shuffle(t0, t2, VM{0, 1, 4, 5}), r1 = __builtin_shuffle(t1, t3, VM{0, 1, 4, 5});
-        const V r2 = __builtin_shuffle(t0, t2, VM{2, 3, 6, 7}), r3 = __builtin_shuffle(t1, t3, VM{2, 3, 6, 7});
+        const V t0 = __builtin_shufflevector(a, b, 0, 4, 2, 6), t1 = __builtin_shufflevector(a, b, 1, 5, 3, 7);
+        const V t2 = __builtin_shufflevector(c, d, 0, 4, 2, 6), t3 = __builtin_shufflevector(c, d, 1, 5, 3, 7);
+        const V r0 = __builtin_shufflevector(t0, t2, 0, 1, 4, 5), r1 = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+        const V r2 = __builtin_shufflevector(t0, t2, 2, 3, 6, 7), r3 = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
         std::memcpy(row[0], &r0, sizeof r0);
         std::memcpy(row[1], &r1, sizeof r1);
         std::memcpy(row[2], &r2, sizeof r2);

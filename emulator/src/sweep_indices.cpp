@@ -17,6 +17,14 @@ constexpr double kOverlap = 0.75;
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kHalf = kNperseg / 2; // the complex FFT's length: 4096 = 4^6
 
+// GCC: each vectorised function with an AVX2 clone chosen at run time. clang (the sanitizer
+// build) compiles the baseline alone: clang 14 refuses the vector helpers' calls inside a
+// clone without AVX. The operations are the same, so the bits are too.
+#if defined(__clang__)
+#define SATMD_CLONES
+#else
+#define SATMD_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
 typedef double v4d __attribute__((vector_size(32))); // GCC's vector type: AVX2, or 2 x SSE2
 typedef long long v4i __attribute__((vector_size(32)));
 [[gnu::always_inline]] inline v4d ld(const double *p) {
@@ -52,7 +60,7 @@ struct Fft4096 {
     void run(double *xr, double *xi);
 };
 
-__attribute__((target_clones("avx2", "default"))) void stage(int n, int s, int qa, int qb, const double *wr,
+SATMD_CLONES void stage(int n, int s, int qa, int qb, const double *wr,
                                                              const double *wi, const double *__restrict xr,
                                                              const double *__restrict xi, double *__restrict yr,
                                                              double *__restrict yi) {
@@ -88,7 +96,7 @@ __attribute__((target_clones("avx2", "default"))) void stage(int n, int s, int q
 
 // The first stage (s = 1) with the loop over p, whose inputs and twiddles are contiguous:
 // the same operations on the same operands as stage() for s = 1.
-__attribute__((target_clones("avx2", "default"))) void first_stage(const std::vector<double> *t,
+SATMD_CLONES void first_stage(const std::vector<double> *t,
                                                                    const double *__restrict xr,
                                                                    const double *__restrict xi,
                                                                    double *__restrict yr, double *__restrict yi) {
@@ -143,7 +151,7 @@ void Fft4096::run(double *xr, double *xi) {
 // RMS about the mean and largest |v| of v; false if a value is not finite. 8 running sums
 // (independent chains, vector lanes), combined pairwise. v * 0 is 0 for a finite v and NaN
 // otherwise, so the sum of those tells a non-finite value in the same pass as the sums.
-__attribute__((target_clones("avx2", "default"))) bool moments(const std::vector<double> &v, double &rms,
+SATMD_CLONES bool moments(const std::vector<double> &v, double &rms,
                                                                double &peak) {
     const size_t n = v.size(), n8 = n - n % 8;
     const double *d = v.data();
@@ -177,7 +185,7 @@ __attribute__((target_clones("avx2", "default"))) bool moments(const std::vector
 
 // The mean of a segment: 8 running sums (independent chains, vector lanes), then pairwise
 // (numpy sums pairwise too; the order differs from both at the last bits only)
-__attribute__((target_clones("avx2", "default"))) double seg_mean(const double *v) {
+SATMD_CLONES double seg_mean(const double *v) {
     double acc[8] = {};
     for (int i = 0; i < kNperseg; i += 8)
         for (int j = 0; j < 8; ++j) acc[j] += v[i + j];
@@ -185,7 +193,7 @@ __attribute__((target_clones("avx2", "default"))) double seg_mean(const double *
 }
 
 // A segment about its mean, windowed, as the FFT's input: even samples real, odd imaginary
-__attribute__((target_clones("avx2", "default"))) void windowed(const double *__restrict v, double mean,
+SATMD_CLONES void windowed(const double *__restrict v, double mean,
                                                                 const double *__restrict win,
                                                                 double *__restrict zr, double *__restrict zi) {
     for (int j = 0; j < kHalf; ++j)
@@ -194,7 +202,7 @@ __attribute__((target_clones("avx2", "default"))) void windowed(const double *__
 
 // The force, the displacement and the acceleration (indices.primary_accel's expression)
 // of each trace row; false if a force is not finite (f * 0 is NaN then, not 0).
-__attribute__((target_clones("avx2", "default"))) bool columns(const double *__restrict trace, size_t n,
+SATMD_CLONES bool columns(const double *__restrict trace, size_t n,
                                                                const PlantConfig &p, double *__restrict f,
                                                                double *__restrict x, double *__restrict acc) {
     const int cF = 1, cX = 2, cXd = 3, cXa = 4, cXad = 5, cFd = 6; // kTraceColumnNames
