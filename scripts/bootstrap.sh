@@ -16,6 +16,17 @@ cd "$root"
 
 say() { echo "bootstrap: $*"; }
 took() { say "  done in $((SECONDS - $1)) s"; }
+# pip install ARGS... into .venv (created with $py if missing), its output in $log; on a
+# failure the log's tail and one error line naming what failed, and exit 1
+venv_pip() {
+  [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
+  log=$(mktemp -t satmd-pip.XXXXXX)
+  if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$@" >"$log" 2>&1; then
+    tail -n 20 "$log" >&2
+    say "error: pip install $* failed (full log: $log)" >&2
+    exit 1
+  fi
+}
 
 pkgs=$(grep -v '^\s*#' scripts/debian-packages.txt | awk 'NF{print $1}')
 missing=()
@@ -45,13 +56,7 @@ if [ $lcm_first = 1 ]; then
     pin=$(grep -E '^lcm==' tools/requirements.txt)
     say "preparing .venv: $pin first (all cmake and the C/C++ build need; the other packages" \
         "install beside the build)"
-    [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
-    log=$(mktemp -t satmd-pip.XXXXXX)
-    if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$pin" >"$log" 2>&1; then
-      tail -n 20 "$log" >&2
-      say "error: pip install $pin failed (full log: $log)" >&2
-      exit 1
-    fi
+    venv_pip "$pin"
     rm -f "$log"
     took "$t0"
   fi
@@ -62,18 +67,11 @@ if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
   n=$(grep -cE '^[A-Za-z0-9]' tools/requirements.txt)
   say "preparing .venv: $n pinned Python packages from tools/requirements.txt (numpy, scipy," \
       "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 1-3 minutes, ~600 MB)"
-  [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
-  log=$(mktemp -t satmd-pip.XXXXXX)
   # bytecode for every module but the packages' own test suites (2 100 of the 6 800 files,
   # never imported here): pip's compile of all of them cost 28 s of CPU, half the install;
   # compileall without tests/ dirs 15 s, on both cores. Explicit rather than left to the
   # first import: with PYTHONDONTWRITEBYTECODE set, nothing would ever be written
-  if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile -r tools/requirements.txt \
-      >"$log" 2>&1; then
-    tail -n 20 "$log" >&2
-    say "error: pip install failed (full log: $log)" >&2
-    exit 1
-  fi
+  venv_pip -r tools/requirements.txt
   .venv/bin/python -m compileall -q -j 0 -x '/tests?/' \
     "$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null || true
   { grep -E '^Successfully installed' "$log" || true; } | tr ' ' '\n' | tail -n +3 |
