@@ -43,7 +43,11 @@ std::vector<double> trace_storage(size_t n) {
         v.assign(n, 0.0);
         return v;
     }
-    v = {};
+    return huge_storage(n);
+}
+
+std::vector<double> huge_storage(size_t n) {
+    std::vector<double> v;
     v.reserve(n);
     // a fresh trace (26 MB for a 200 s run) in transparent huge pages where the kernel
     // gives them on request (THP "madvise"): its first writes take ~13 page faults, not

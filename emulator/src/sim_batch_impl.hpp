@@ -170,7 +170,7 @@ inline const double *whole_grid(const ExcitationConfig &exc, double dt, size_t n
     };
     static thread_local Kept kept;
     if (kept.v.size() != n || kept.dt != dt || !same_grid(kept.exc, exc)) {
-        kept.v.assign(n, 0.0);
+        if (kept.v.size() != n) kept.v = huge_storage(n); // else overwritten by fill
         ExcitationGrid g(exc, dt);
         g.fill(kept.v.data(), n);
         kept.exc = exc;

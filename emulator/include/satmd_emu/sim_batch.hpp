@@ -40,6 +40,9 @@ std::vector<double> reuse_trace();
 // n doubles for a trace: a recycled one of that size, else fresh storage (in huge pages
 // where the kernel gives them: sim_batch.cpp)
 std::vector<double> trace_storage(size_t n);
+// n zeroed doubles in fresh storage, in huge pages where the kernel gives them (a trace, the
+// lanes' whole force grid)
+std::vector<double> huge_storage(size_t n);
 
 // "avx2", "sse2" or "off" (SATMD_EMU_LANES, else what the CPU has)
 std::string batch_lanes_kind();
