@@ -14,9 +14,28 @@ TWICE = ["sh", "-c", "n=0; trap 'n=$((n + 1)); [ $n -ge 2 ] && exit 0' INT; "
 
 
 def _started(argv):
-    p = subprocess.Popen(argv, stdout=subprocess.PIPE, text=True)
+    p = launcher.start(argv, stdout=subprocess.PIPE, text=True)
     assert p.stdout.readline().strip() == "ready"
     return p
+
+
+def _with_sigint_ignored(fn):
+    """fn() while this process ignores SIGINT, as a launcher started in the background by a
+    non-interactive shell does (`cmd &`): the disposition children inherit across exec."""
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return fn()
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def test_a_child_of_a_launcher_that_ignores_sigint_still_stops_on_sigint():
+    # sh cannot trap a signal ignored on entry: without the launcher's reset it runs on
+    # to the SIGKILL at the timeout (-9)
+    p = _with_sigint_ignored(lambda: _started(
+        ["sh", "-c", "trap 'exit 0' INT; echo ready; while :; do sleep 0.05; done"]))
+    launcher.stop(p, signal.SIGINT, timeout_s=3.0, resend_s=0.3)
+    assert p.returncode == 0, p.returncode
 
 
 def test_a_lost_first_signal_still_stops_the_child_cleanly():

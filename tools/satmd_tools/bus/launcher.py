@@ -87,8 +87,15 @@ def pin(role: str) -> list:
 
 def die_with_parent():
     """preexec_fn: SIGTERM the child when this launcher dies, so no loop process outlives
-    an interrupted run (Linux PR_SET_PDEATHSIG)."""
+    an interrupted run (Linux PR_SET_PDEATHSIG); and the stop signals at their default
+    action: one ignored here (a launcher started in the background by a non-interactive
+    shell has SIGINT ignored) stays ignored across the exec, and a child that stops on the
+    default action (rig-emu) or traps it (sh cannot trap a signal ignored on entry) would
+    run on to the SIGKILL. (satmd-ctrl and satmd-logger block theirs for a signalfd, and a
+    blocked signal is queued even when ignored.)"""
     import ctypes
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except OSError:
