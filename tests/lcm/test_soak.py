@@ -32,6 +32,19 @@ def test_plan_is_seeded_and_spaced():
         soak_plan.make_plan(7, 3000, 60 / 3600, 1)
 
 
+def test_an_event_fires_on_the_first_datagram_at_or_after_its_frame():
+    """Real time: a loaded controller may answer no command for the planned frame; the
+    event rides on the next answer, and one whose window passed counts as not reached."""
+    from satmd_tools.soak.soak_relay import DUE_WINDOW, Relay
+    r = Relay.__new__(Relay)
+    r.events = {"sensor": {}, "cmd": {1500: ("nan", None), 2000: ("dup", None)}}
+    r.missed = {"sensor": 0, "cmd": 0}
+    assert r._due("cmd", 1499) is None
+    assert r._due("cmd", 1502) == ("nan", None)           # 1500 and 1501 unanswered
+    assert r._due("cmd", 2000 + DUE_WINDOW) is None        # 2000's window passed
+    assert r.not_reached() == {"sensor": 0, "cmd": 1}
+
+
 @pytest.fixture(scope="module")
 def report(built, tmp_path_factory):
     out = tmp_path_factory.mktemp("soak")

@@ -207,7 +207,7 @@ class Phase:
                 "injected": {d: dict(c) for d, c in r.injected.items()},
                 "planned": self.plan.planned(), "restarts_done": r.restarts_done,
                 "controller_senders": r.senders, "stray_status_out": r.stray_sent,
-                "not_reached": {d: len(e) for d, e in r.events.items()},
+                "not_reached": r.not_reached(),
                 "rss": self.rss}
 
 

@@ -25,11 +25,13 @@ import struct
 import time
 
 from ..analysis import lcmlog
+from .soak_plan import SPACING
 
 MAGIC = b"LC02"
 CH_SENSOR, CH_CMD, CH_STATUS, CH_RUN = b"SATMD_SENSOR", b"SATMD_CMD", b"SATMD_STATUS", b"SATMD_RUN"
 GROUP = "239.255.76.67"
 GARBAGE = b"soak: not an LCM datagram"
+DUE_WINDOW = SPACING // 2  # frames an event waits for its direction's datagram
 LATE_MARGIN_US = 2000  # the rig's wait for an answer ends within this of its timeout
 SENSOR_FIELDS = ("accel_shaker_mps2", "accel_primary_mps2", "accel_aux_mps2", "lvdt_primary_m",
                  "lvdt_rel_m", "disp_m", "vel_mps", "relvel_mps")
@@ -92,7 +94,12 @@ class Relay:
         self.stray_sent = 0
         self.dst = {"sensor": (GROUP, ctrl_port), "cmd": (GROUP, rig_port)}
         self.sensor_t, self.cmd_t, self.run_t = _types()
-        self.events = {"sensor": dict(plan.sensor), "cmd": dict(plan.cmd)}
+        # pending events in seq order; one fires on the first datagram of its direction at
+        # or after its seq (within DUE_WINDOW frames): in real time a loaded controller may
+        # answer no command for the planned frame itself
+        self.events = {"sensor": dict(sorted(plan.sensor.items())),
+                       "cmd": dict(sorted(plan.cmd.items()))}
+        self.missed = {"sensor": 0, "cmd": 0}  # events whose window passed unseen
         self.restarts = sorted(plan.restarts)
         self.injected = {"sensor": collections.Counter(), "cmd": collections.Counter()}
         self.books = collections.Counter()   # datagrams in / out / dropped per reason
@@ -223,7 +230,7 @@ class Relay:
             self.injected[d]["burst_dropped"] += 1
             self.books[f"{d}_dropped_burst"] += 1
             return
-        ev = self.events[d].pop(seq, None)
+        ev = self._due(d, seq)
         held, self.held[d] = self.held[d], None
         if ev is None and self.late_us is not None:
             self._watch_late(d, seq, data, off, held)
@@ -233,6 +240,23 @@ class Relay:
             self._apply(d, ev, seq, data, off, now)
         if held is not None:  # a reordered datagram, after the one that overtook it
             self._emit(d, held, now)
+
+    def _due(self, d, seq):
+        """The pending event of d that the datagram of `seq` carries, if any."""
+        ev = self.events[d]
+        while ev:
+            first = next(iter(ev))
+            if seq < first:
+                return None
+            if seq - first < DUE_WINDOW:
+                return ev.pop(first)
+            del ev[first]
+            self.missed[d] += 1
+        return None
+
+    def not_reached(self):
+        """{direction: events never injected} (pending at the end, or their window passed)."""
+        return {d: len(e) + self.missed[d] for d, e in self.events.items()}
 
     def _watch_gap(self, now):
         """Real time: commands of one controller further apart than the rig's controller
