@@ -30,6 +30,16 @@ $(BUILD)/build.ninja: CMakeLists.txt $(wildcard */CMakeLists.txt) $(wildcard tes
 
 build: bootstrap $(BUILD)/build.ninja
 	@$(if $(SATMD_IN_TEST_LANE),:,cmake --build $(BUILD) -j $(JOBS))
+	@$(if $(SATMD_IN_TEST_LANE),:,$(MAKE) --no-print-directory pycache)
+
+# bytecode of tools/ and tests/ in their __pycache__ (as bootstrap.sh does for the
+# venv): with PYTHONDONTWRITEBYTECODE set (this project's CI and shells) Python never writes
+# it, and every ./satmd, rig-emu-driving CLI, pool worker and pytest-xdist worker compiled
+# every module it imported from source again: ./satmd eval 0.54 -> 0.29 s of CPU, about
+# 600 Python starts in make test-unit. A stale file is recompiled (mtime and size checked).
+.PHONY: pycache
+pycache:
+	@$(PY) -m compileall -q -j 0 tools/satmd_tools tests >/dev/null
 
 # RUN_FLAGS= (empty) keeps every model's LCM log out/<model>.lcm and the .npy copies (~450 MB)
 RUN_FLAGS ?= --compact
@@ -39,7 +49,7 @@ run: build
 # test_target.py and test_target_store.py are run by their own target (mk/arm.mk:
 # test-target, in TEST_TARGETS), not twice; pytest-xdist spreads the rest over PYTEST_JOBS
 # processes. `make test` (mk/test.mk) runs this and every TEST_TARGETS entry in lanes.
-test-unit: build
+test-unit: build pycache
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 	$(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadgroup tests/python --ignore=tests/python/test_target.py \
 	  --ignore=tests/python/test_target_store.py

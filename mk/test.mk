@@ -83,7 +83,9 @@ endef
 
 # the set-up step: the Debian packages and the lcm wheel (scripts/bootstrap.sh --lcm-first),
 # then the rest of the bootstrap (pip, mostly one core) beside cmake and the binaries of
-# TEST_EARLY_BUILD (the rest of the build is the step `build`, beside the VM and the LCM tests)
+# TEST_EARLY_BUILD (the rest of the build is the step `build`, beside the VM and the LCM tests),
+# and the bytecode of tools/ and tests/ (Makefile: pycache), before any lane starts: every
+# step's Python processes then load it, and none writes it while the VM's image copies tools/
 .PHONY: build-early build-early-bins
 build-early:
 	@$(if $(SATMD_IN_TEST_LANE),:,scripts/bootstrap.sh --lcm-first)
@@ -93,6 +95,7 @@ build-early:
 build-early-bins:
 	+@$(MAKE) --no-print-directory SATMD_IN_TEST_LANE=1 $(BUILD)/build.ninja
 	cmake --build $(BUILD) -j $(JOBS) --target $(TEST_EARLY_BUILD)
+	+@$(MAKE) --no-print-directory pycache
 
 # every step is a target test-step-NAME; the order inside a lane and "after the build" are
 # its prerequisites, so make -j starts each step as soon as the ones before it have ended.

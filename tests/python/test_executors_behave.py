@@ -114,7 +114,9 @@ def _free_port():
 
 @pytest.fixture()
 def external_cluster(tmp_path):
-    """`dask scheduler` and two `dask worker` processes on 127.0.0.1 (no dashboards)."""
+    """`dask scheduler` and two `dask worker` processes on 127.0.0.1 (no dashboards). Each
+    worker without a nanny: the worker is the `dask worker` process itself, not a second
+    process it spawns (two fewer Pythons importing distributed, ~0.7 s of CPU each)."""
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     dask = os.path.join(BIN, "dask")
@@ -125,7 +127,7 @@ def external_cluster(tmp_path):
     for i in range(2):
         procs.append(subprocess.Popen(
             [dask, "worker", addr, "--host", "127.0.0.1", "--nworkers", "1", "--nthreads",
-             "1", "--no-dashboard", "--name", f"w{i}"], env=_env(), cwd=str(tmp_path),
+             "1", "--no-dashboard", "--no-nanny", "--name", f"w{i}"], env=_env(), cwd=str(tmp_path),
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
     try:
         from distributed import Client

@@ -118,11 +118,12 @@ class _Summary:
 
 
 def cmd_study(args) -> int:
-    from ..study import SpecError, load, run_study
+    from ..study import SpecError, load
     try:
         spec = load(args.file)
     except SpecError as e:
         raise UsageError(f"{PROG}: error: {e}") from None
+    from ..study import run_study  # pandas and the runner: only for a file load() took
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"{PROG}: error: --workers {args.workers}: allowed: an integer >= 1")
     if args.scheduler and not args.scheduler.startswith("tcp://"):

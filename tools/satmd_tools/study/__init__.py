@@ -9,6 +9,17 @@ rig-emu's parameters and models: satmd_tools.params.emu.
 """
 
 from .spec import SpecError, StudySpec, load  # noqa: F401
-from .runner import StudyInterrupted, best_row, run_study  # noqa: F401
+
+# the runner's names on first use (PEP 562): the runner imports pandas (~0.3 s of CPU), which
+# a study file refused by load() (`./satmd study bad.toml`) or a dask worker's import of
+# satmd_tools.study.evaluate never needs
+_RUNNER = ("StudyInterrupted", "best_row", "run_study")
+
+
+def __getattr__(name):
+    if name in _RUNNER:
+        from . import runner
+        return getattr(runner, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["SpecError", "StudyInterrupted", "StudySpec", "best_row", "load", "run_study"]

@@ -29,7 +29,6 @@ import re
 import zlib
 
 import numpy as np
-from scipy.special import ndtr, ndtri
 
 from .vocab import finite as _num
 
@@ -204,6 +203,9 @@ def draw_key(d: dict, runs: int, seed: int, key: str) -> list:
         x = np.where(u < c, lo + np.sqrt(u * (hi - lo) * (d["mode"] - lo)),
                      hi - np.sqrt((1 - u) * (hi - lo) * (hi - d["mode"])))
     else:  # normal, truncated to [lo, hi] by the inverse CDF
+        # scipy here, not at the top: every `./satmd study` and study worker imports this
+        # module and only the normal draw needs it (scipy.special: ~0.15 s of CPU per start)
+        from scipy.special import ndtr, ndtri
         a, b = ndtr((lo - d["mean"]) / d["sd"]), ndtr((hi - d["mean"]) / d["sd"])
         x = np.clip(d["mean"] + d["sd"] * ndtri(a + (b - a) * u), lo, hi)
     return [float(v) for v in x]
