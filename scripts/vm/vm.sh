@@ -6,16 +6,20 @@
 # under qemu-system-x86_64 with TCG, from a busybox initramfs that carries our
 # binaries, the shared libraries they need (ldd) and can-utils.
 #
-#   scripts/vm/vm.sh kernel                    fetch + unpack the kernel (cached)
+#   scripts/vm/vm.sh kernel                    fetch + unpack the kernel (cached), and its vmlinux
+#                                              decompressed once (booted through its PVH entry)
 #   scripts/vm/vm.sh image  [-o CPIO] [--python PY] [--tree PATH]... BIN...
-#                                              initramfs with BIN... (rebuilt only if an input changed)
+#                                              initramfs with BIN... (rebuilt only if an input changed);
+#                                              uncompressed (CPIO ending in .gz: gzip -1)
 #        --python PY    the interpreter PY (its real path), its shared libraries and its standard
 #                       library without tests, IDLE, tkinter, ensurepip, lib2to3, distutils, the
-#                       build config and optimised (-O) bytecode; bash as well; python3 on PATH
+#                       build config and optimised (-O) bytecode; bash as well; python3 on PATH;
+#                       every .py of the image compiled here by PY (the guest would compile
+#                       what has no bytecode at each first import, on its emulated CPU)
 #        --tree PATH    a file, symlink or directory copied at its own absolute path (without
 #                       tests/ and __pycache__ of -O); e.g. tools/, the DBC, packages of a venv
 #   scripts/vm/vm.sh run    [opts] SCRIPT      boot, run SCRIPT in the guest, propagate its exit code
-#        --image CPIO   initramfs to boot (default: $VM_CACHE/initramfs.cpio.gz)
+#        --image CPIO   initramfs to boot (default: $VM_CACHE/initramfs.cpio)
 #        --share DIR    host directory mounted read-write at /share in the guest (9p);
 #                       SCRIPT is copied there, results are left there
 #        --timeout S    hard wall-clock limit for the whole boot+run (default 300)
@@ -43,6 +47,15 @@
 # KVM is not used on purpose (it hangs on this host). The guest kernel is told to trust
 # the TSC (tsc=reliable): with the default HPET clocksource every clock_gettime() is an
 # emulated MMIO access, which the real-time loops do thousands of times a second.
+# What the emulated CPU does not have to do (each costs the host's CPU under TCG): unpack the
+# kernel (Debian's bzImage is xz: its vmlinux, decompressed once into the cache, is booted
+# through its PVH entry point, CONFIG_PVH, the same kernel without its decompressor; the
+# bzImage when that fails), inflate the initramfs (stored uncompressed: 128 MB copied by the
+# kernel instead of 47 MB inflated), compile the Python files (compiled into the image), and
+# run the speculative-execution mitigations (mitigations=off: retpolines, RSB filling and
+# the usercopy barriers on every syscall and context switch of a guest that runs only our
+# tests). Measured on this loaded host (qemu's CPU, one boot each): boot to the guest script
+# 12.4 s (bzImage, gzip -1 image) -> 8.7 s (vmlinux, uncompressed image).
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
@@ -79,6 +92,24 @@ cmd_kernel() {
   fi
   KVER=$(basename "$(ls -d "$KDIR"/lib/modules/*/ | head -1)")
   [ -f "$KDIR/boot/vmlinuz-$KVER" ] || die "no vmlinuz in $KDIR"
+  KERNEL=$KDIR/boot/vmlinuz-$KVER
+  local v=$KDIR/boot/vmlinux-$KVER
+  if [ ! -f "$v" ] && [ ! -f "$v.none" ]; then vmlinux_of "$KERNEL" "$v" || : > "$v.none"; fi
+  if [ -f "$v" ]; then KERNEL=$v; fi
+}
+
+# The bzImage's payload (xz, CONFIG_KERNEL_XZ) decompressed, if it is an ELF with a PVH entry
+# (the Xen ELF note PHYS32_ENTRY, 18), which qemu -kernel boots directly
+vmlinux_of() {
+  local off
+  off=$(LC_ALL=C grep -obUaP '\xfd7zXZ\x00' "$1" | head -1 | cut -d: -f1)
+  [ -n "$off" ] || return 1
+  tail -c +$((off + 1)) "$1" | xz -dcq > "$2.tmp" 2>/dev/null  # (trailing bytes after the stream)
+  if [ "$(head -c 4 "$2.tmp" | od -An -c | tr -d ' ')" = '177ELF' ] &&
+     readelf -n "$2.tmp" 2>/dev/null | grep -qiE 'type: \(0x00000012\)|PHYS32_ENTRY'; then
+    mv "$2.tmp" "$2"; log "kernel: booting $(basename "$2") (decompressed once, PVH entry)"; return 0
+  fi
+  rm -f "$2.tmp"; log "kernel: no PVH vmlinux in $(basename "$1"), booting the bzImage"; return 1
 }
 
 # Module dependencies from each .ko's own modinfo section (no depmod here).
@@ -136,7 +167,7 @@ copy_python() { # interpreter dest_root: binary + libraries, trimmed stdlib, its
 }
 
 cmd_image() {
-  local out="$VM_CACHE/initramfs.cpio.gz"
+  local out="$VM_CACHE/initramfs.cpio"
   if [ "${1:-}" = "-o" ]; then out=$2; shift 2; fi
   local py="" trees=()
   while [ $# -gt 0 ]; do
@@ -178,6 +209,9 @@ cmd_image() {
   for b in "${bins[@]}"; do copy_with_libs "$(readlink -f "$b")" "$r"; done
   if [ -n "$py" ]; then copy_python "$py" "$r"; fi
   for t in "${trees[@]:-}"; do if [ -n "$t" ]; then copy_tree "$t" "$r"; fi; done
+  if [ -n "$py" ]; then  # bytecode for every source without it, named by its path in the guest
+    "$py" -m compileall -q -j 0 -s "$r" -p / "$r" >/dev/null 2>&1 || true
+  fi
   # modules: CAN + vcan + 9p over virtio-pci, dependencies first
   MODS_ORDER=()
   local m
@@ -214,14 +248,17 @@ umount /share
 poweroff -f
 EOF
   chmod +x "$r/init"
-  (cd "$r" && find . | cpio -o -H newc --quiet | gzip -1) > "$out.tmp"
+  case $out in
+    *.gz) (cd "$r" && find . | cpio -o -H newc --quiet | gzip -1) > "$out.tmp";;
+    *) (cd "$r" && find . | cpio -o -H newc --quiet) > "$out.tmp";;
+  esac
   mv "$out.tmp" "$out"; echo "$stamp" > "$out.stamp"
   rm -rf "$r"
   echo "$out"
 }
 
 cmd_run() {
-  local image="$VM_CACHE/initramfs.cpio.gz" share="" timeout_s=300 smp=1 mem=768 fwd=""
+  local image="$VM_CACHE/initramfs.cpio" share="" timeout_s=300 smp=1 mem=768 fwd=""
   while [ $# -gt 1 ]; do
     case $1 in
       --image) image=$2; shift 2;; --share) share=$2; shift 2;;
@@ -249,8 +286,8 @@ cmd_run() {
   timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 \
     -accel tcg,thread=multi -smp "$smp" -m "$mem" -nographic -no-reboot -nodefaults \
     -serial stdio "${net[@]}" \
-    -kernel "$KDIR/boot/vmlinuz-$KVER" -initrd "$image" \
-    -append "console=ttyS0 quiet loglevel=4 panic=-1 tsc=reliable clocksource=tsc satmd.script=$sname" \
+    -kernel "$KERNEL" -initrd "$image" \
+    -append "console=ttyS0 quiet loglevel=4 panic=-1 tsc=reliable clocksource=tsc mitigations=off satmd.script=$sname" \
     -virtfs "local,path=$share,mount_tag=share,security_model=none,id=share" \
     < /dev/null | tee "$share/console.log" || rc=$?
   local wall=$((SECONDS - t0))
@@ -262,7 +299,7 @@ cmd_run() {
 }
 
 case ${1:-} in
-  kernel) shift; cmd_kernel; echo "$KDIR/boot/vmlinuz-$KVER";;
+  kernel) shift; cmd_kernel; echo "$KERNEL";;
   image) shift; cmd_image "$@";;
   run) shift; cmd_run "$@";;
   *) sed -n '2,/^set -e/p' "$0" | sed 's/^# \{0,1\}//;$d'; exit 2;;

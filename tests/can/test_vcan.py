@@ -16,8 +16,8 @@ qemu TCG) leaves its results in a directory; these tests read them:
   INVALID sensor value and bad parameters sent with cansend are rejected and
   counted by the controller, in its exit report and in its CTRL_COUNTERS frames;
   so are a sample whose RIG_SYNC says seq 2^31 (ignored, the real samples after it
-  answered) and error frames sent from a raw socket (bus-off: the damper at the
-  fail-safe level until the restarted frame);
+  answered) and error frames sent from a raw socket (cansend of a CAN_ERR_FLAG identifier;
+  bus-off: the damper at the fail-safe level until the restarted frame);
 * python3 and ./satmd run in the guest (a stdlib AF_CAN socket on vcan0).
 * the dashboard over CAN: `./satmd live --can vcan0` and its bridge (`./satmd dashboard
   --serve-bridge`) in the guest, `./satmd dashboard --remote` and headless chromium on this
@@ -124,6 +124,15 @@ def test_every_vm_step_succeeded(res):
         boot = float(f.read())
     print(f"\nvcan: VM total {t['total_s']:.0f} s (image {t.get('image_bytes', 0) / 1e6:.1f} MB, built in "
           f"{t['image_s']:.1f} s; guest script started {boot:.1f} s after boot)")
+    prof = os.path.join(res, "vm_profile.txt")
+    if os.path.exists(prof):  # each step's wall and qemu's CPU on this machine (vcan_run.profile)
+        rows, w0, c0 = [], t["image_s"], 0.0
+        with open(prof) as f:
+            for ln in f:
+                w, c, what = ln.split(" ", 2)
+                rows.append(f"{what.strip()} {float(w) - w0:.1f}/{float(c) - c0:.1f}")
+                w0, c0 = float(w), float(c)
+        print("vcan: wall/qemu CPU [s] up to each step's end: " + ", ".join(rows))
 
 
 def test_python_and_the_cli_run_in_the_guest(res):

@@ -53,8 +53,12 @@ pair() {
   step $1inproc $?
   $CTRL --can vcan0 --mode lockstep --exit-on-last $3 > /share/$1lockstep_ctrl.json 2> /share/$1lockstep_ctrl.err &
   ctrl=$!
-  # $4: error frame class sent from a raw socket a few seconds into the run (both ends count it)
-  if [ -n "${4:-}" ]; then (sleep 3; python3 /share/errframe.py "$4" > /share/$1errframe.out 2>&1) & fi
+  # $4: error frame class sent from a raw socket a few seconds into the run (both ends count it):
+  #     cansend of an identifier with CAN_ERR_FLAG (0x20000000, linux/can/error.h) and 8 zero bytes
+  if [ -n "${4:-}" ]; then
+    (sleep 3; cansend vcan0 "$(printf '%08X' $((0x20000000 | $4)))#0000000000000000" \
+       && echo "errframe: sent class $4") > /share/$1errframe.out 2>&1 &
+  fi
   $EMU run --model "$2" $EMU_SETS --can vcan0 --can-log /share/$1lockstep.csv \
       --out /share/$1lockstep --quiet > /share/$1lockstep.out 2> /share/$1lockstep.err
   rc=$?; step $1lockstep_emu $rc
@@ -151,15 +155,18 @@ dump=$!
 for i in $(seq 1 600); do grep -q ' 104#' /tmp/live.candump && break; sleep 0.1; done
 # The follower runs at nice -10: on the guest's one emulated CPU the real-time rig leaves a
 # process at the default priority too little time to start (its imports took > 12 s, and it
-# missed the run), which no real machine sees; busybox has no nice, so python sets it
-(cd "$ROOT" && export PYTHONUNBUFFERED=1 && exec python3 -c \
-    'import os, sys; os.nice(-10); os.execvp(sys.argv[1], sys.argv[1:])' \
+# missed the run), which no real machine sees; busybox has no nice: a shell renices itself
+# (not a python start, which costs the emulated CPU a second) and execs the command
+(cd "$ROOT" && export PYTHONUNBUFFERED=1 && exec sh -c 'renice -n -10 -p $$ >/dev/null && exec "$@"' sh \
     ./satmd analyze --follow --json --span 2 --spans 5 --idle 8 \
     > /share/live_follow.json 2> /share/live_follow.err) &
 follow=$!
 # the change once the follower has printed its first span (its start-up under the guest's
-# emulated CPU takes 5-15 s), at the latest 0.6 of the way through the run
-wait_s=$(awk -v s="$LIVE_S" 'BEGIN { print int(s * 6) }')
+# emulated CPU takes 5-15 s; in rig time its first span ends at ~5 s, idle or loaded), at the
+# latest after 9 polls per second of run (180 for the 20 s run: the bound of the 30 s run of
+# before, 0.6 of it; each poll takes 0.1 s and more, 0.25 s at host load 11-13, where the
+# follower printed 46 s after the rig's first RIG_SYNC)
+wait_s=$(awk -v s="$LIVE_S" 'BEGIN { print int(s * 9) }')
 for i in $(seq 1 "$wait_s"); do [ -s /share/live_follow.json ] && break; sleep 0.1; done
 sleep 0.5
 $NS cansend vcan0 "$LIVE_SET_FRAME"
@@ -192,9 +199,9 @@ if [ -n "${DASH_PORT:-}" ]; then
   # (python -m satmd_tools.live.dashboard: `./satmd dashboard` without the CLI's other imports,
   # whose start costs the emulated CPU tens of seconds)
   # (at nice 5: on the one CPU the rig, a normal process, comes before the page's bridge;
-  # busybox has no nice)
-  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec python3 -c \
-      'import os, sys; os.nice(5); os.execvp(sys.argv[1], sys.argv[1:])' python3 -m satmd_tools.live.dashboard \
+  # busybox has no nice: renice, as for the follower)
+  (cd "$ROOT" && export PYTHONPATH="$ROOT/tools" && exec sh -c 'renice -n 5 -p $$ >/dev/null && exec "$@"' sh \
+      python3 -m satmd_tools.live.dashboard \
       --serve-bridge "10.0.2.15:$DASH_PORT" > /share/dash_bridge.out 2> /share/dash_bridge.err) &
   dserver=$!
   for i in $(seq 1 1200); do grep -q 'bridge for a remote page' /share/dash_bridge.out 2>/dev/null && break; sleep 0.1; done

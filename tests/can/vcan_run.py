@@ -31,6 +31,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import threading
 import time
 
 import vm_python
@@ -93,10 +94,9 @@ def inject_lines(db):
     lines += ["# valid sample 5, then one whose RIG_SYNC says seq 2^31 (CRC and alive counter 6 valid):",
               "# ignored by the sequence window; the real samples 7 and 8 still drive the loop"]
     lines += sample(5) + sample(2 ** 31, counter=6) + sample(7) + sample(8)
-    err = "python3 /share/errframe.py "
-    lines += ["# error frames from a raw socket (CAN_ERR_FLAG): a controller problem (class 0x04), then",
-              "# bus-off (0x40): samples 9, 10 answered at the fail-safe level; restarted (0x100): 11, 12 normal",
-              err + "0x04", err + "0x40"] + sample(9) + sample(10) + [err + "0x100"] + sample(11) + sample(12)
+    lines += ["# error frames from a raw socket (cansend, CAN_ERR_FLAG): a controller problem (class 0x04),",
+              "# then bus-off (0x40): samples 9, 10 answered at the fail-safe level; restarted (0x100): 11, 12 normal",
+              errframe(0x04), errframe(0x40)] + sample(9) + sample(10) + [errframe(0x100)] + sample(11) + sample(12)
     expect = {"steps": 12, "rx_crc": 1, "rx_repeated": 1, "rx_dlc": 1, "rx_unknown_id": 1,
               "rx_invalid": 1, "core_rejected": 1, "params_accepted": 1, "params_rejected": 2,
               "rx_ok": 13 * 4 + 3, "rx_sequence": 0, "samples_incomplete": 0, "rx_lost": 0,
@@ -105,13 +105,12 @@ def inject_lines(db):
     return lines, expect
 
 
-# the guest's error-frame sender: one CAN_ERR_FLAG frame of the classes given (linux/can/error.h)
-ERRFRAME_PY = """import socket, struct, sys
-s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
-s.bind(("vcan0",))
-s.send(struct.pack("=IB3x8s", socket.CAN_ERR_FLAG | int(sys.argv[1], 0), 8, bytes(8)))
-print("errframe: sent class", sys.argv[1])
-"""
+def errframe(classes):
+    """cansend line of one error frame of the classes given (linux/can/error.h): an 8-digit
+    identifier with CAN_ERR_FLAG (0x20000000) set is sent as an error frame, not an extended one
+    (can-utils' parse_canframe), DLC 8, zero data; a raw socket's frame, without the python
+    start per frame (2-4 s of the guest's emulated CPU) of the sender it replaces"""
+    return f"cansend vcan0 {0x20000000 | classes:08X}#{'00' * 8}"
 
 
 # the sender id of every parameter write in the VM (satmd-ctrl --allow-writes WRITER)
@@ -163,6 +162,68 @@ DASH_BUDGET_S = 240
 DASH_SETS = ["--set", "controller.rate_hz=250"]
 
 
+def _descendants(pid):
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/task/{p}/children") as f:
+                kids = [int(x) for x in f.read().split()]
+        except OSError:
+            kids = []
+        out += kids
+        todo += kids
+    return out
+
+
+def _cpu_s(pid):
+    """user + system CPU of one process [s] (None once it is gone)"""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            st = f.read().rsplit(")", 1)[1].split()
+        return (int(st[11]) + int(st[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def profile(vm, log_path, out_path, t0, stop):
+    """While the VM runs: each guest step's end (its line in the console) with this machine's
+    wall clock and qemu's CPU (user + system) at that moment, into out_path as lines
+    "<wall_s> <qemu_cpu_s> <what>": where the VM's time and CPU go, step by step."""
+    qemu, cpu, pos, rows = None, 0.0, 0, []
+    while True:
+        if qemu is None:
+            qemu = next((p for p in _descendants(vm.pid) if _comm(p).startswith("qemu-system")), None)
+        c = _cpu_s(qemu) if qemu else None
+        cpu = c if c is not None else cpu
+        try:
+            with open(log_path, "rb") as f:
+                f.seek(pos)
+                chunk = f.read()
+        except OSError:
+            chunk = b""
+        done = chunk.rfind(b"\n") + 1
+        pos += done
+        for ln in chunk[:done].decode("utf-8", "replace").splitlines():
+            if "vcan_guest: " in ln or "init: kernel" in ln:
+                what = ln.split("vcan_guest: ", 1)[1].split(" (")[0] if "vcan_guest: " in ln else "boot"
+                rows.append(f"{time.monotonic() - t0:.1f} {cpu:.1f} {what}")
+        if stop.is_set():
+            rows.append(f"{time.monotonic() - t0:.1f} {cpu:.1f} qemu ended")
+            break
+        time.sleep(0.25)
+    with open(out_path, "w") as f:
+        f.write("\n".join(rows) + "\n")
+
+
+def _comm(pid):
+    try:
+        with open(f"/proc/{pid}/comm") as f:
+            return f.read().strip()
+    except OSError:
+        return ""
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")))
@@ -183,10 +244,14 @@ def main(argv=None):
                     help="dashboard step (live --can vcan0 and its bridge in the guest, ./satmd dashboard --remote "
                          "and the browser on this machine): longest loop [s]; it ends when the browser is done; "
                          f"0 skips it (default: {DASH_S} with SATMD_VCAN_DASH=1, else skipped)")
-    # 30 s, not the 40 of before: the change lands at rig time ~6 s (the follower's first span), the
-    # RMS after it settles within one 2 s span (40.7, 30.8, 22.9, 22.9, 22.9 um), and the latest
-    # change (0.6 of the run, 18 s) still leaves the follower's spans and 10 s after it
-    ap.add_argument("--live-s", type=float, default=30.0,
+    # 20 s, not the 30 (40) of before: the follower's five spans cover rig time 2.9-13.0 s and the
+    # change lands at 5.85 s, the same in rig time on an idle host (40 s run) and at load 11-13
+    # (30 s run; on the guest's one CPU the follower's start at nice -10 sets the pace, not the
+    # host's load); the RMS after it settles within one 2 s span (40.6, 30.7-33.0, 22.9, 22.9,
+    # 22.9 um); 20 s leaves 7 s after the follower's last span and 12 s of steady state after
+    # the change for the test's RMS (the run's loop is the step's cost: ~1.3 s of qemu's CPU
+    # per rig second)
+    ap.add_argument("--live-s", type=float, default=20.0,
                     help="./satmd live --can vcan0 step: run length [s] (w changed once analyze --follow has printed its first span)")
     a = ap.parse_args(argv)
     import cantools
@@ -216,8 +281,6 @@ def main(argv=None):
         f.write("\n".join(lines) + "\n")
     with open(os.path.join(out, "inject_expect.json"), "w") as f:
         json.dump(expect, f)
-    with open(os.path.join(out, "errframe.py"), "w") as f:
-        f.write(ERRFRAME_PY)
     with open(os.path.join(out, "inject_more.json"), "w") as f:
         json.dump(expect_more, f)
     env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL, "ROOT": ROOT, "DBC": DBC,
@@ -257,8 +320,11 @@ def main(argv=None):
 
     t0 = time.monotonic()
     # one cached image per build directory (the binaries sit at their absolute paths in it)
-    image = os.path.join(ROOT, ".cache", "vm", f"initramfs-{os.path.basename(build)}.cpio.gz")
+    image = os.path.join(ROOT, ".cache", "vm", f"initramfs-{os.path.basename(build)}.cpio")
     os.makedirs(os.path.dirname(image), exist_ok=True)
+    for old in (image + ".gz", image + ".gz.stamp"):  # the gzip -1 image of before (vm.sh image)
+        if os.path.exists(old):
+            os.unlink(old)
     modules = vm_python.GUEST_MODULES + (vm_python.DASH_MODULES if dash else [])
     py, trees, _ = vm_python.guest_trees(ROOT, modules, build=build)
     img_args = ["--python", py] + [x for t in trees for x in ("--tree", t)]
@@ -274,10 +340,16 @@ def main(argv=None):
         vm = subprocess.Popen([VM, "run", "--image", image, "--smp", "1", "--share", out, "--timeout",
                                f"{a.timeout:g}", *fwd, os.path.join(out, "vcan_guest.sh")],
                               stdout=log, stderr=subprocess.STDOUT)
+        stop = threading.Event()
+        prof = threading.Thread(target=profile, args=(vm, os.path.join(out, "vm.log"),
+                                                      os.path.join(out, "vm_profile.txt"), t0, stop), daemon=True)
+        prof.start()
         if dash:  # the page's server and the browser on this machine, while the guest runs its steps
             vcan_dashboard.drive(host_port, out, os.path.join(ROOT, "out", "test-artifacts", "dashboard-can.png"),
                                  reach_s=a.timeout, vm_alive=lambda: vm.poll() is None)
         rc = vm.wait()
+        stop.set()
+        prof.join(timeout=5)
     wall = time.monotonic() - t0
     size = os.path.getsize(image)
     with open(os.path.join(out, "timing.json"), "w") as f:
