@@ -356,10 +356,11 @@ def test_live_loop_over_can_changed_over_the_bus(res, db):
 
     before, after = rms(max(2.0, t_change - 6.0), t_change), rms(t_change + 2.0, meta["sim_s"])
     # the rig's LCM telemetry beside the CAN loop, as satmd-logger recorded it in the guest, is a
-    # complete run for ./satmd analyze (start and end run_info, every sample)
+    # complete run for ./satmd analyze (start and end run_info, every sample; its figures, not its
+    # plot: --plot none spares matplotlib's import and the drawing, 1.1 of its 1.3 s of CPU)
     import subprocess
     p = subprocess.run([os.path.join(ROOT, "satmd"), "analyze", os.path.join(res, "live", meta_model(res) + ".lcm"),
-                        "--json"], capture_output=True, text=True, cwd=ROOT)
+                        "--json", "--plot", "none"], capture_output=True, text=True, cwd=ROOT)
     assert p.returncode == 0, p.stderr
     logged = json.loads(p.stdout.splitlines()[-1])
     follow = [json.loads(ln) for ln in open(os.path.join(res, "live_follow.json")) if ln.startswith("{")]

@@ -244,13 +244,14 @@ def main(argv=None):
                     help="dashboard step (live --can vcan0 and its bridge in the guest, ./satmd dashboard --remote "
                          "and the browser on this machine): longest loop [s]; it ends when the browser is done; "
                          f"0 skips it (default: {DASH_S} with SATMD_VCAN_DASH=1, else skipped)")
-    # 20 s, not the 30 (40) of before: the follower's five spans cover rig time 2.9-13.0 s and the
-    # change lands at 5.85 s, the same in rig time on an idle host (40 s run) and at load 11-13
-    # (30 s run; on the guest's one CPU the follower's start at nice -10 sets the pace, not the
-    # host's load); the RMS after it settles within one 2 s span (40.6, 30.7-33.0, 22.9, 22.9,
-    # 22.9 um); 20 s leaves 7 s after the follower's last span and 12 s of steady state after
-    # the change for the test's RMS (the run's loop is the step's cost: ~1.3 s of qemu's CPU
-    # per rig second)
+    # 20 s, not the 30 (40) of before: the follower's five spans covered rig time 2.9-13.0 s and
+    # the change landed at 5.85 s, the same in rig time on an idle host (40 s run) and at load
+    # 11-13 (30 s run; on the guest's one CPU the follower's start at nice -10 sets the pace, not
+    # the host's load); with its cheaper start (renice, compiled bytecode) 1.3-11.4 s and the
+    # change at ~4 s; the RMS after it settles within one 2 s span (40.4-40.6, 30.7-33.0, 22.9,
+    # 22.9, 22.9 um); 20 s leaves 7-9 s after the follower's last span and 12-14 s of steady
+    # state after the change for the test's RMS (the loop is the step's cost: ~1.3 s of qemu's
+    # CPU per rig second)
     ap.add_argument("--live-s", type=float, default=20.0,
                     help="./satmd live --can vcan0 step: run length [s] (w changed once analyze --follow has printed its first span)")
     a = ap.parse_args(argv)
