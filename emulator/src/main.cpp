@@ -40,6 +40,44 @@
 using namespace satmd::emu;
 using nlohmann::json;
 
+// The transports' options are registered here, with the rest of the command line: this is
+// the one file of rig-emu that includes CLI11 (its header code took half of the compile time
+// of transport_lcm.cpp and transport_can.cpp, 7 of 14 s of CPU each at -O3, gcc 12).
+namespace satmd::emu {
+#ifdef SATMD_HAVE_LCM
+void add_lcm_options(CLI::App *cmd, LcmOptions &o) {
+    cmd->add_option("--lcm-url", o.url, "LCM provider for --transport lcm (default $LCM_DEFAULT_URL)");
+    cmd->add_flag("--realtime", o.realtime, "lcm: free-run on the wall clock (default: lockstep)");
+    cmd->add_option("--lcm-timeout", o.timeout_s, "lcm lockstep: wait for each answer [s]")->check(CLI::Range(1e-3, 60.0));
+    cmd->add_option("--lcm-max-timeouts", o.max_timeouts, "lcm lockstep: consecutive timeouts before aborting")
+        ->check(CLI::Range(1, 1000000));
+    cmd->add_option("--lcm-wait", o.wait_ctrl_s, "lcm: wait for the controller's first status [s]")->check(CLI::Range(0.0, 600.0));
+    cmd->add_option("--lcm-log", o.log_path, "also write the run as an LCM log (run_info + rig_truth) to this file");
+    cmd->add_option("--lcm-spin-us", o.spin_us, "lcm lockstep: busy-poll this long for each answer before blocking [us]")
+        ->check(CLI::Range(0, 100000));
+    cmd->add_option("--truth-frames", o.truth_frames, "frames per rig_truth batch (default 1: one batch per frame)")
+        ->check(CLI::Range(1, 10000));
+    cmd->add_flag("--progress,!--no-progress", o.progress, "one-line progress on stderr (default: when a tty)");
+}
+#endif
+#ifdef SATMD_HAVE_CAN
+void add_can_options(CLI::App *cmd, CanOptions &o) {
+    cmd->add_option("--can", o.iface, "run against satmd-ctrl --can on this SocketCAN interface (e.g. vcan0)");
+    cmd->add_flag("--can-realtime", o.realtime, "can: free-run on the wall clock (default: lockstep)");
+    cmd->add_option("--can-timeout", o.timeout_s, "can lockstep: wait for each answer [s]")->check(CLI::Range(1e-3, 60.0));
+    cmd->add_option("--can-max-timeouts", o.max_timeouts, "can lockstep: consecutive timeouts before aborting")
+        ->check(CLI::Range(1, 1000000));
+    cmd->add_option("--can-wait", o.wait_ctrl_s, "can: wait for the controller's first CTRL_STATUS [s]")
+        ->check(CLI::Range(0.0, 600.0));
+    cmd->add_option("--can-sync-us", o.rt_sync_us, "can real time: meet the wall clock every this many us of rig time")
+        ->check(CLI::Range(1.0, 100000.0));
+    cmd->add_option("--can-log", o.log_path, "can: write every sample as sent (quantised) and its command to this CSV");
+    cmd->add_option("--can-lcm", o.lcm_url, "can real time: also publish run_info and rig_truth on this LCM URL "
+                                            "(./satmd live --can: analyze --follow, satmd-logger)");
+}
+#endif
+} // namespace satmd::emu
+
 namespace {
 
 const char *kind_name(ParamKind k) {

@@ -7,8 +7,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
 #include "can_bus.hpp"
 #include "rt_loop.hpp"
 #include "satmd_emu/link.hpp"
@@ -267,21 +265,6 @@ void require_measured_sensing(const RigConfig &rc) {
 }
 
 } // namespace
-
-void add_can_options(CLI::App *cmd, CanOptions &o) {
-    cmd->add_option("--can", o.iface, "run against satmd-ctrl --can on this SocketCAN interface (e.g. vcan0)");
-    cmd->add_flag("--can-realtime", o.realtime, "can: free-run on the wall clock (default: lockstep)");
-    cmd->add_option("--can-timeout", o.timeout_s, "can lockstep: wait for each answer [s]")->check(CLI::Range(1e-3, 60.0));
-    cmd->add_option("--can-max-timeouts", o.max_timeouts, "can lockstep: consecutive timeouts before aborting")
-        ->check(CLI::Range(1, 1000000));
-    cmd->add_option("--can-wait", o.wait_ctrl_s, "can: wait for the controller's first CTRL_STATUS [s]")
-        ->check(CLI::Range(0.0, 600.0));
-    cmd->add_option("--can-sync-us", o.rt_sync_us, "can real time: meet the wall clock every this many us of rig time")
-        ->check(CLI::Range(1.0, 100000.0));
-    cmd->add_option("--can-log", o.log_path, "can: write every sample as sent (quantised) and its command to this CSV");
-    cmd->add_option("--can-lcm", o.lcm_url, "can real time: also publish run_info and rig_truth on this LCM URL "
-                                            "(./satmd live --can: analyze --follow, satmd-logger)");
-}
 
 bool can_selected(const CanOptions &o, const std::string &transport) {
     return !o.iface.empty() || transport == "can-inproc";

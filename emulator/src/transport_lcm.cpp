@@ -7,8 +7,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
 #include "lcm_bus.hpp"
 #include "rt_loop.hpp"
 #include "truth_recorder.hpp"
@@ -193,21 +191,6 @@ std::string counters_json(const RunResult &r) {
 } // namespace
 
 bool lcm_available() { return true; }
-
-void add_lcm_options(CLI::App *cmd, LcmOptions &o) {
-    cmd->add_option("--lcm-url", o.url, "LCM provider for --transport lcm (default $LCM_DEFAULT_URL)");
-    cmd->add_flag("--realtime", o.realtime, "lcm: free-run on the wall clock (default: lockstep)");
-    cmd->add_option("--lcm-timeout", o.timeout_s, "lcm lockstep: wait for each answer [s]")->check(CLI::Range(1e-3, 60.0));
-    cmd->add_option("--lcm-max-timeouts", o.max_timeouts, "lcm lockstep: consecutive timeouts before aborting")
-        ->check(CLI::Range(1, 1000000));
-    cmd->add_option("--lcm-wait", o.wait_ctrl_s, "lcm: wait for the controller's first status [s]")->check(CLI::Range(0.0, 600.0));
-    cmd->add_option("--lcm-log", o.log_path, "also write the run as an LCM log (run_info + rig_truth) to this file");
-    cmd->add_option("--lcm-spin-us", o.spin_us, "lcm lockstep: busy-poll this long for each answer before blocking [us]")
-        ->check(CLI::Range(0, 100000));
-    cmd->add_option("--truth-frames", o.truth_frames, "frames per rig_truth batch (default 1: one batch per frame)")
-        ->check(CLI::Range(1, 10000));
-    cmd->add_flag("--progress,!--no-progress", o.progress, "one-line progress on stderr (default: when a tty)");
-}
 
 RunResult run_lcm(const RigConfig &rc, const RunDescription &d, const LcmOptions &o, const std::string &transport,
                   std::string &link_name) {

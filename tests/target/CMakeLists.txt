@@ -7,6 +7,11 @@ if(TARGET satmd_core AND TARGET satmd_app)
   target_compile_options(satmd-golden-host PRIVATE
     -std=c99 -ffp-contract=off -Wall -Wextra -Wdouble-promotion -Wshadow -Werror)
   set_target_properties(satmd-golden-host PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+  # the harness at -O1 (the core and the app it links keep their -O3): at -O3 gcc inlined
+  # and unrolled golden_text.h's line builders at every call, golden.c alone 6.7 s of CPU
+  # (67 kB of code), 1.2 s at -O1. The same output bytes (checked with cmp): its float
+  # arithmetic is IEEE single with -ffp-contract=off at any -O, as the target's -O2 image's.
+  target_compile_options(satmd-golden-host PRIVATE $<$<CONFIG:Release>:-O1>)
   # the vectors' own expectations (every law switches, fail-safe entered and
   # left, rejections counted); bit identity with the target is test-target's job
   add_test(NAME golden_vectors_host COMMAND satmd-golden-host)

@@ -59,7 +59,8 @@ struct CanOptions {
     std::string lcm_url;      // --can-lcm URL: real time also publishes run_info + rig_truth on LCM
 };
 
-// --can, --can-realtime, --can-timeout, --can-max-timeouts, --can-wait, --can-log.
+// --can, --can-realtime, --can-timeout, --can-max-timeouts, --can-wait, --can-log (defined in
+// src/main.cpp, the one file that includes CLI11).
 void add_can_options(CLI::App *cmd, CanOptions &o);
 
 // Is this run for the CAN transport (--can given or --transport can-inproc)?

@@ -53,7 +53,8 @@ struct RunDescription {
 };
 
 // Adds --lcm-url, --realtime, --lcm-timeout, --lcm-max-timeouts, --lcm-wait,
-// --lcm-log, --progress/--no-progress to a rig-emu subcommand.
+// --lcm-log, --progress/--no-progress to a rig-emu subcommand (defined in src/main.cpp, the
+// one file that includes CLI11).
 void add_lcm_options(CLI::App *cmd, LcmOptions &o);
 
 // Is this build's LCM transport available (liblcm linked)?
