@@ -36,14 +36,20 @@ foreach(sub msgs firmware hostio emulator tests)
   endif()
 endforeach()
 
-# The Release build's command line (main.cpp: CLI11 and nlohmann-json; `rig-emu run` calls
-# simulate() of sim.cpp, no loop runs in it) and force-file reader at -O1, not -O3: 5 s less
-# CPU in a clean build (main.cpp 21 -> 17 s). Not serve.cpp (the fast path's worker answers
-# every sweep through it), the transports (their TUs inline the real-time loop), config.cpp
+# The Release build's glue, which no loop spends its time in, not at -O3: the command line
+# (main.cpp: CLI11 and nlohmann-json, every option of the transports too; `rig-emu run` calls
+# simulate() of sim.cpp) at -O0, 15.8 -> 10.8 s of CPU (gcc 12, loaded machine); the
+# force-file reader, the parameter table and its TOML reader (params.cpp) and the worker's
+# request and answer code (serve.cpp: JSON in and out, once per run; the runs, the lanes and
+# the analysis are sim*.cpp and sweep_indices.cpp at -O3) at -O1: serve.cpp 13.6 -> 8.6 s.
+# Not the transports (their TUs inline the real-time loop), config.cpp
 # (DamperConfig::request_N) nor excitation_config.cpp (the random force's FFT).
 if(NOT SATMD_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release" AND TARGET satmd_emu)
   set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/main.cpp
-               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/force_file.cpp
+               DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/force_file.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/params.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/serve.cpp
                DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O1)
 endif()
 
@@ -75,6 +81,10 @@ if(SATMD_SANITIZE)
     set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sim_batch.cpp
                  ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sim_batch_avx2.cpp
                  DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
+    # the analysis (its own -O3 in emulator/CMakeLists.txt, for the fast path) at the
+    # build's -O1: one CTest case of this build runs it (SweepIndices.*)
+    set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sweep_indices.cpp
+                 DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O1)
   endif()
 endif()
 
