@@ -81,10 +81,6 @@ if(SATMD_SANITIZE)
     set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sim_batch.cpp
                  ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sim_batch_avx2.cpp
                  DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
-    # the analysis (its own -O3 in emulator/CMakeLists.txt, for the fast path) at the
-    # build's -O1: one CTest case of this build runs it (SweepIndices.*)
-    set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/sweep_indices.cpp
-                 DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O1)
   endif()
 endif()
 
