@@ -25,18 +25,42 @@ double sweep_rate(const ExcitationConfig &c) { // Hz/s, 0 but for a chirp (or an
 }
 } // namespace
 
-double table_force_N(const ForceTable &tb, double t_s) {
-    const double x = (t_s - tb.t0_s) * tb.rate_hz;
-    const auto n = static_cast<double>(tb.f_N.size());
+namespace {
+// the table's force at t (table_force_N; inline for ExcitationGrid::fill_table)
+[[gnu::always_inline]] inline double table_at(const double *f, size_t size, double rate_hz, double t0_s, bool cubic,
+                                              double t_s) {
+    const double x = (t_s - t0_s) * rate_hz;
+    const auto n = static_cast<double>(size);
     if (!(x >= 0.0) || x > n - 1.0) return 0.0;
     const auto i = static_cast<size_t>(x);
     const double u = x - static_cast<double>(i);
-    const size_t last = tb.f_N.size() - 1;
-    const double p1 = tb.f_N[i], p2 = tb.f_N[std::min(i + 1, last)];
-    if (!tb.cubic) return p1 + u * (p2 - p1);
+    const size_t last = size - 1;
+    const double p1 = f[i], p2 = f[std::min(i + 1, last)];
+    if (!cubic) return p1 + u * (p2 - p1);
     // Catmull-Rom: through every sample, continuous slope
-    const double p0 = i > 0 ? tb.f_N[i - 1] : p1, p3 = tb.f_N[std::min(i + 2, last)];
+    const double p0 = i > 0 ? f[i - 1] : p1, p3 = f[std::min(i + 2, last)];
     return p1 + 0.5 * u * (p2 - p0 + u * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + u * (3.0 * (p1 - p2) + p3 - p0)));
+}
+} // namespace
+
+double table_force_N(const ForceTable &tb, double t_s) {
+    return table_at(tb.f_N.data(), tb.f_N.size(), tb.rate_hz, tb.t0_s, tb.cubic, t_s);
+}
+
+void ExcitationGrid::fill_table(double *out, size_t n) {
+    const ExcitationConfig &c = exc_.config();
+    const ForceTable &tb = *c.table;
+    const double *f = tb.f_N.data();
+    const size_t size = tb.f_N.size();
+    const double rate = tb.rate_hz, t0 = tb.t0_s, dt = dt_;
+    const bool cubic = tb.cubic, ramped = c.kind == ExcitationKind::Random; // force_N's cases
+    uint64_t j = j_;
+    for (size_t i = 0; i < n; ++i, ++j) {
+        const double t = static_cast<double>(j) * dt;
+        const double v = table_at(f, size, rate, t0, cubic, t);
+        out[i] = ramped ? exc_.ramp(t) * v : v;
+    }
+    j_ = j;
 }
 
 Excitation::Excitation(const ExcitationConfig &c) : c_(c) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <list>
+#include <mutex>
 #include <random>
 #include <sstream>
 
@@ -62,7 +64,12 @@ std::vector<FreqStep> parse_steps(const std::string &text, double dwell_s, doubl
     return steps;
 }
 
-// In-place radix-2 FFT, sign +1 (inverse, unscaled).
+// In-place radix-2 FFT, sign +1 (inverse, unscaled). Each stage's twiddles w_k come from
+// the recurrence w_0 = 1, w_k = w_{k-1} wl, computed once per stage (the same values every
+// block recomputed before), and the products are written out as (ac - bd, ad + bc):
+// std::complex's operator* gives exactly that for finite operands (its NaN recovery,
+// __muldc3, only acts when the result is NaN, which a draw of finite normals cannot give),
+// so the table is bit-identical to the one the naive loop made, at a fraction of the cost.
 void inverse_fft(std::vector<std::complex<double>> &a) {
     const size_t n = a.size();
     for (size_t i = 1, j = 0; i < n; ++i) {
@@ -71,15 +78,30 @@ void inverse_fft(std::vector<std::complex<double>> &a) {
         j ^= bit;
         if (i < j) std::swap(a[i], a[j]);
     }
+    std::vector<double> wr(n / 2 + 1), wi(n / 2 + 1);
+    double *const d = reinterpret_cast<double *>(a.data()); // [re, im] pairs (std::complex layout)
     for (size_t len = 2; len <= n; len <<= 1) {
         const std::complex<double> wl = std::polar(1.0, kTwoPi / static_cast<double>(len));
+        const double lr = wl.real(), li = wl.imag();
+        const size_t half = len / 2;
+        double cr = 1.0, ci = 0.0;
+        for (size_t k = 0; k < half; ++k) {
+            wr[k] = cr;
+            wi[k] = ci;
+            const double nr = cr * lr - ci * li, ni = cr * li + ci * lr;
+            cr = nr;
+            ci = ni;
+        }
         for (size_t i = 0; i < n; i += len) {
-            std::complex<double> w(1.0, 0.0);
-            for (size_t k = 0; k < len / 2; ++k) {
-                const std::complex<double> u = a[i + k], v = a[i + k + len / 2] * w;
-                a[i + k] = u + v;
-                a[i + k + len / 2] = u - v;
-                w *= wl;
+            double *lo = d + 2 * i, *hi = d + 2 * (i + half);
+            for (size_t k = 0; k < half; ++k) {
+                const double ur = lo[2 * k], ui = lo[2 * k + 1];
+                const double xr = hi[2 * k], xi = hi[2 * k + 1];
+                const double vr = xr * wr[k] - xi * wi[k], vi = xr * wi[k] + xi * wr[k];
+                lo[2 * k] = ur + vr;
+                lo[2 * k + 1] = ui + vi;
+                hi[2 * k] = ur - vr;
+                hi[2 * k + 1] = ui - vi;
             }
         }
     }
@@ -116,6 +138,43 @@ std::shared_ptr<const ForceTable> random_table(const ExcitationConfig &e, uint64
     }
     const double scale = ss > 0 ? e.rms_N / std::sqrt(ss / static_cast<double>(in_run)) : 0.0;
     for (double &v : tb->f_N) v *= scale;
+    return tb;
+}
+
+// The tables drawn lately, by what decides them (the band, the length, the RMS, the seed):
+// rig-emu serve runs the same random force for every model of a suite scenario, and the
+// draw (an FFT of up to 2^22 points) cost as much as a tenth of such a run. A table is
+// immutable once made (shared_ptr<const>), so a kept one is the same numbers.
+// At most kRandomKeepBytes of tables are kept, the least recently used dropped first.
+struct RandomKey {
+    double lo, hi, duration, rms;
+    uint64_t seed;
+    bool operator==(const RandomKey &o) const {
+        return lo == o.lo && hi == o.hi && duration == o.duration && rms == o.rms && seed == o.seed;
+    }
+};
+constexpr size_t kRandomKeepBytes = size_t{96} << 20;
+
+std::shared_ptr<const ForceTable> random_table_kept(const ExcitationConfig &e, uint64_t seed) {
+    static std::mutex mu;
+    static std::list<std::pair<RandomKey, std::shared_ptr<const ForceTable>>> kept; // most recent first
+    const RandomKey key{e.band_lo_hz, e.band_hi_hz, e.duration_s, e.rms_N, seed};
+    {
+        std::lock_guard<std::mutex> g(mu);
+        for (auto it = kept.begin(); it != kept.end(); ++it)
+            if (it->first == key) {
+                kept.splice(kept.begin(), kept, it);
+                return kept.front().second;
+            }
+    }
+    auto tb = random_table(e, seed);
+    std::lock_guard<std::mutex> g(mu);
+    kept.emplace_front(key, tb);
+    size_t bytes = 0;
+    for (auto it = kept.begin(); it != kept.end();) {
+        bytes += it->second->f_N.size() * sizeof(double);
+        it = bytes > kRandomKeepBytes && it != kept.begin() ? kept.erase(it) : std::next(it);
+    }
     return tb;
 }
 
@@ -170,7 +229,7 @@ ExcitationConfig resolve_excitation(const ParamSet &ps, double detune_factor, do
         break;
     case ExcitationKind::Random:
         check_random(e, sim_rate_hz);
-        e.table = random_table(e, static_cast<uint64_t>(ps.num("excitation.seed")));
+        e.table = random_table_kept(e, static_cast<uint64_t>(ps.num("excitation.seed")));
         break;
     case ExcitationKind::File:
         e.table = read_force_file(ps.text("excitation.file"), ps.num("excitation.file_rate_hz"));

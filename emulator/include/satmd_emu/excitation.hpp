@@ -71,6 +71,7 @@ public:
     // instead of the unsigned one's several instructions).
     void fill(double *out, size_t n) {
         if (!phasor_) {
+            if (exc_.config().table) return fill_table(out, n);
             for (size_t i = 0; i < n; ++i) out[i] = next();
             return;
         }
@@ -118,6 +119,10 @@ public:
 
 private:
     void anchor();
+    // fill of a table's kinds (random, file): next()'s force_N point by point, the table's
+    // interpolation inline (table_force_N's operations, so the same bits) instead of a
+    // call through the kind's switch per point
+    void fill_table(double *out, size_t n);
     static constexpr uint64_t kResync = 4096;
     Excitation exc_;
     double dt_, amp_N_;

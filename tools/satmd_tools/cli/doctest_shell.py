@@ -21,7 +21,9 @@ PYTHONPATH=tools, a timeout each (default 300 s). A line fails when its exit sta
 not 0; the test then fails naming the file and line. Commands that other branches add to
 the docs are picked up as they are: a new long or unsafe block needs its mark.
 
-At the end: "doc-test: ran N commands from F files in T s, all passed; skipped S (...)".
+Each line's result is printed with its wall time and CPU (user + system of its process
+tree). At the end: "doc-test: ran N commands from F files in T s (C s CPU), all passed;
+skipped S (...)".
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import argparse
 import glob
 import os
 import re
+import resource
 import subprocess
 import sys
 import time
@@ -143,14 +146,21 @@ def collect(files=None) -> list:
     return [ln for p in paths for ln in shell_lines(p)]
 
 
+def _children_cpu_s() -> float:
+    """User + system CPU of this process's ended children (a command's whole tree: bash
+    waits for its own, so each command's share is the difference across it)."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def run(lines, timeout: float = 300.0, out=sys.stdout) -> int:
     env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "tools"))
     t0 = time.perf_counter()
-    ran, failed = 0, []
+    ran, failed, cpu_all = 0, [], 0.0
     for ln in lines:
         if ln.skip:
             continue
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), _children_cpu_s()
         try:
             p = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", ln.command], cwd=ROOT,
                                env=env, capture_output=True, text=True, timeout=timeout,
@@ -159,9 +169,11 @@ def run(lines, timeout: float = 300.0, out=sys.stdout) -> int:
         except subprocess.TimeoutExpired:
             rc, err = "timeout", f"no exit after {timeout:g} s (mark the block: long)"
         ran += 1
-        dt = time.perf_counter() - t1
+        dt, cpu = time.perf_counter() - t1, _children_cpu_s() - c1
+        cpu_all += cpu
         status = "ok  " if rc == 0 else "FAIL"
-        print(f"{status} {ln.file}:{ln.line}: {ln.command}   ({dt:.1f} s)", file=out)
+        print(f"{status} {ln.file}:{ln.line}: {ln.command}   ({dt:.1f} s, {cpu:.1f} s CPU)",
+              file=out)
         if rc != 0:
             failed.append((ln, rc, err))
     skipped = [ln for ln in lines if ln.skip]
@@ -173,7 +185,7 @@ def run(lines, timeout: float = 300.0, out=sys.stdout) -> int:
         print(f"doc-test: {ln.file}:{ln.line}: `{ln.command}` exited {rc}: {err}", file=out)
     verdict = "all passed" if not failed else f"{len(failed)} FAILED"
     print(f"doc-test: ran {ran} commands from {files} files in "
-          f"{time.perf_counter() - t0:.1f} s, {verdict}; skipped {len(skipped)} ("
+          f"{time.perf_counter() - t0:.1f} s ({cpu_all:.1f} s CPU), {verdict}; skipped {len(skipped)} ("
           + "; ".join(f"{n} {r}" for r, n in sorted(reasons.items(), key=lambda x: -x[1]))
           + ")", file=out)
     return 1 if failed else 0
