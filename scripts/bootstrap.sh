@@ -68,11 +68,13 @@ if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
   say "preparing .venv: $n pinned Python packages from tools/requirements.txt (numpy, scipy," \
       "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 1-3 minutes, ~600 MB)"
   # bytecode for every module but the packages' own test suites (2 100 of the 6 800 files,
-  # never imported here): pip's compile of all of them cost 28 s of CPU, half the install;
-  # compileall without tests/ dirs 15 s, on both cores. Explicit rather than left to the
-  # first import: with PYTHONDONTWRITEBYTECODE set, nothing would ever be written
+  # never imported here) and pip's and setuptools' own (700 more: the tools never import
+  # them): pip's compile of all of them cost 28 s of CPU, half the install; compileall
+  # without tests/ dirs 15 s, on both cores (without pip/ and setuptools/ too 18.2 + 1.4
+  # instead of 20.9 + 1.8 s on a loaded machine). Explicit rather than left to the first
+  # import: with PYTHONDONTWRITEBYTECODE set, nothing would ever be written
   venv_pip -r tools/requirements.txt
-  .venv/bin/python -m compileall -q -j 0 -x '/tests?/' \
+  .venv/bin/python -m compileall -q -j 0 -x '/tests?/|/site-packages/(pip|setuptools)/' \
     "$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null || true
   { grep -E '^Successfully installed' "$log" || true; } | tr ' ' '\n' | tail -n +3 |
     awk '{printf "%s%s", (NR > 1 ? ", " : "bootstrap:   installed "), $0} END {if (NR) print ""}'
