@@ -155,25 +155,26 @@ struct RandomKey {
 };
 constexpr size_t kRandomKeepBytes = size_t{96} << 20;
 
+std::mutex random_mu;
+std::list<std::pair<RandomKey, std::shared_ptr<const ForceTable>>> random_kept; // most recent first
+
 std::shared_ptr<const ForceTable> random_table_kept(const ExcitationConfig &e, uint64_t seed) {
-    static std::mutex mu;
-    static std::list<std::pair<RandomKey, std::shared_ptr<const ForceTable>>> kept; // most recent first
     const RandomKey key{e.band_lo_hz, e.band_hi_hz, e.duration_s, e.rms_N, seed};
     {
-        std::lock_guard<std::mutex> g(mu);
-        for (auto it = kept.begin(); it != kept.end(); ++it)
+        std::lock_guard<std::mutex> g(random_mu);
+        for (auto it = random_kept.begin(); it != random_kept.end(); ++it)
             if (it->first == key) {
-                kept.splice(kept.begin(), kept, it);
-                return kept.front().second;
+                random_kept.splice(random_kept.begin(), random_kept, it);
+                return random_kept.front().second;
             }
     }
     auto tb = random_table(e, seed);
-    std::lock_guard<std::mutex> g(mu);
-    kept.emplace_front(key, tb);
+    std::lock_guard<std::mutex> g(random_mu);
+    random_kept.emplace_front(key, tb);
     size_t bytes = 0;
-    for (auto it = kept.begin(); it != kept.end();) {
+    for (auto it = random_kept.begin(); it != random_kept.end();) {
         bytes += it->second->f_N.size() * sizeof(double);
-        it = bytes > kRandomKeepBytes && it != kept.begin() ? kept.erase(it) : std::next(it);
+        it = bytes > kRandomKeepBytes && it != random_kept.begin() ? random_kept.erase(it) : std::next(it);
     }
     return tb;
 }
@@ -196,6 +197,11 @@ void check_random(const ExcitationConfig &e, double sim_rate_hz) {
 }
 
 } // namespace
+
+void forget_random_tables() {
+    std::lock_guard<std::mutex> g(random_mu);
+    random_kept.clear();
+}
 
 ExcitationConfig resolve_excitation(const ParamSet &ps, double detune_factor, double sim_rate_hz) {
     ExcitationConfig e{};

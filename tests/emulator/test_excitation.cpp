@@ -161,15 +161,37 @@ TEST(Excitation, RandomForceHasItsRmsAndBand) {
                  hi = fit_amplitude(r, 1, 40.0, 2, 60);
     EXPECT_LT(lo, 0.1 * in);
     EXPECT_LT(hi, 0.1 * in);
-    // seeded: the same seed draws the same force, another a different one
+    // seeded: the same seed draws the same force, another a different one (drawn again, not
+    // the kept table: forget_random_tables)
+    forget_random_tables();
     const RigConfig same = config("ref-op", {"excitation.kind=random", "excitation.band_lo_hz=15",
                                              "excitation.band_hi_hz=30", "excitation.rms_n=80",
                                              "excitation.duration_s=60"});
     const RigConfig other = config("ref-op", {"excitation.kind=random", "excitation.band_lo_hz=15",
                                               "excitation.band_hi_hz=30", "excitation.rms_n=80",
                                               "excitation.duration_s=60", "excitation.seed=2"});
+    ASSERT_NE(same.exc.table.get(), rc.exc.table.get());
+    EXPECT_EQ(same.exc.table->f_N, rc.exc.table->f_N);
     EXPECT_EQ(table_force_N(*same.exc.table, 7.3), table_force_N(*rc.exc.table, 7.3));
     EXPECT_NE(table_force_N(*other.exc.table, 7.3), table_force_N(*rc.exc.table, 7.3));
+}
+
+TEST(Excitation, RandomForceTableIsKeptForTheSameKeys) {
+    // rig-emu serve runs one scenario's force for every model: drawn once, the same table
+    const std::vector<std::string> keys = {"excitation.kind=random", "excitation.band_lo_hz=15",
+                                           "excitation.band_hi_hz=30", "excitation.rms_n=80",
+                                           "excitation.duration_s=20", "excitation.seed=5"};
+    const RigConfig a = config("ref-op", keys), b = config("fw-davbg", keys);
+    EXPECT_EQ(a.exc.table.get(), b.exc.table.get());
+    // any key of the draw changed: another table
+    for (const char *k : {"excitation.band_lo_hz=16", "excitation.band_hi_hz=31", "excitation.rms_n=81",
+                          "excitation.duration_s=21", "excitation.seed=6"}) {
+        std::vector<std::string> changed = keys;
+        changed.push_back(k); // the later setting of a key wins
+        const RigConfig c = config("ref-op", changed);
+        EXPECT_NE(c.exc.table.get(), a.exc.table.get()) << k;
+        EXPECT_NE(c.exc.table->f_N, a.exc.table->f_N) << k;
+    }
 }
 
 TEST(Excitation, RandomBadBandNamesTheKey) {

@@ -68,3 +68,16 @@ def test_project_docs_have_runnable_lines_and_marked_unsafe_ones():
         assert not ln.command.startswith(("sudo", "candump", "cansend")), ln
         assert "vcan" not in ln.command and ln.command not in ("make test", "make run"), ln
         assert not ln.command.rstrip().endswith("&"), ln
+
+
+def test_each_line_reports_the_cpu_of_its_process_tree():
+    # a busy loop in bash's child (a subshell): its CPU is the command's, the sum the run's
+    lines = [dt.Line("a.md", 1, "( i=0; while [ $i -lt 300000 ]; do i=$((i + 1)); done )"),
+             dt.Line("a.md", 2, "true")]
+    out = io.StringIO()
+    assert dt.run(lines, timeout=60, out=out) == 0
+    import re
+    cpus = [float(m) for m in re.findall(r"\(\d+\.\d s, (\d+\.\d) s CPU\)", out.getvalue())]
+    assert len(cpus) == 2 and cpus[0] >= 0.1 and cpus[1] < cpus[0]
+    total = float(re.search(r"in \d+\.\d s \((\d+\.\d) s CPU\)", out.getvalue()).group(1))
+    assert abs(total - sum(cpus)) <= 0.15

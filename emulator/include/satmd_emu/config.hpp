@@ -135,6 +135,10 @@ struct ExcitationConfig {
 // The excitation.* keys into the config (the chirp scaled by detune_factor,
 // a random force drawn, a file read). Throws ConfigError naming the key.
 ExcitationConfig resolve_excitation(const ParamSet &ps, double detune_factor, double sim_rate_hz);
+// A random force's table is drawn once per process and kept (the most recent, up to 96 MB):
+// the same keys give the same table object. forget_random_tables() drops them (the next
+// resolve draws again: a test of the draw itself).
+void forget_random_tables();
 
 struct RigConfig {
     std::string model;
