@@ -3,6 +3,7 @@
 The loop is started as a non-interactive shell starts a background job (`sh -c '... &'`:
 SIGINT and SIGQUIT ignored), which a SIGINT-only stop could not end."""
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -28,11 +29,22 @@ def _env(tag):
     return env
 
 
+def log_tail(out, n=30):
+    """The end of every live loop's output so far (OUT.log: each start appends to it)."""
+    try:
+        with open(f"{out}.log") as fh:
+            lines = fh.read().splitlines()
+    except OSError as e:
+        return f"(no live log: {e})"
+    return "\n--- the live loop's output (" + f"{out}.log" + ", last lines) ---\n" + \
+        "\n".join(lines[-n:])
+
+
 def start_in_background(env, out):
     """`./satmd live` as `sh -c 'cmd &'` starts it: SIGINT ignored; returns its pid."""
     ns = env["SATMD_LIVE_NS"]
     sh = subprocess.run(["sh", "-c", f"'{SATMD}' live --spy off --duration 120 --out '{out}' "
-                                     f"> '{out}.log' 2>&1 & echo $!"],
+                                     f">> '{out}.log' 2>&1 & echo $!"],
                         capture_output=True, text=True, env=env, cwd=ROOT, timeout=10)
     pid = int(sh.stdout.split()[-1])
     with open(f"/proc/{pid}/status") as fh:  # the premise: this job ignores SIGINT
@@ -44,20 +56,46 @@ def start_in_background(env, out):
             if p.returncode == 0:
                 return pid
         time.sleep(0.1)
-    raise AssertionError(f"the live loop did not come up: {open(out + '.log').read()}")
+    raise AssertionError("the live loop did not come up" + log_tail(out))
 
 
-def stop_and_check(env):
+@contextlib.contextmanager
+def slow_fsync(env, trace):
+    """Every fsync of the live loop's satmd-ctrl (any thread) delayed 300 ms while inside
+    (strace's fault injection; strace at a SCHED_FIFO priority above the controller's so
+    that the other system calls it stops on are resumed at once)."""
+    ns = env["SATMD_LIVE_NS"]
+    ctrl = [x for x in live.loop_pids(ns, live._state(ns))
+            if open(f"/proc/{x}/comm").read().strip() == "satmd-ctrl"]
+    assert len(ctrl) == 1, [live._what(x) for x in live.loop_pids(ns, live._state(ns))]
+    st = subprocess.Popen(["chrt", "-f", "56", "strace", "-f", "-qq", "-p", str(ctrl[0]),
+                           "-e", "trace=fsync", "-e", "inject=fsync:delay_enter=300000",
+                           "-o", str(trace)], stderr=subprocess.PIPE, text=True)
+    try:
+        for _ in range(100):  # attached: the controller's main thread has a tracer
+            with open(f"/proc/{ctrl[0]}/status") as fh:
+                if next(ln for ln in fh if ln.startswith("TracerPid")).split()[1] != "0":
+                    break
+            assert st.poll() is None, st.stderr.read()
+            time.sleep(0.05)
+        yield
+    finally:
+        st.terminate()  # detaches
+        st.wait(timeout=10)
+
+
+def stop_and_check(env, out):
     ns = env["SATMD_LIVE_NS"]
     pids = live.loop_pids(ns, live._state(ns))
-    assert len(pids) >= 4, pids  # owner, runner, rig, controller, logger
+    # owner, runner, rig, controller, logger: a loop that ended by itself says why in its log
+    assert len(pids) >= 4, f"the live loop is not running (processes {pids})" + log_tail(out)
     t0 = time.monotonic()
     p = satmd("live", "--stop", env=env)
     dt = time.monotonic() - t0
     left = [x for x in pids if live._alive(x)]
     print(f"live --stop: exit {p.returncode} in {dt:.1f} s; {len(pids)} processes before, "
           f"{len(left)} after; {p.stdout.strip()}")
-    assert p.returncode == 0 and "stopped the loop" in p.stdout, p.stdout + p.stderr
+    assert p.returncode == 0 and "stopped the loop" in p.stdout, p.stdout + p.stderr + log_tail(out)
     assert left == [], [live._what(x) for x in left]
     assert not os.path.exists(f"/run/netns/{ns}")
     return dt
@@ -81,11 +119,17 @@ def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
         p = satmd("config", "reinit", env=env)
         assert p.returncode == 0, p.stdout + p.stderr
         time.sleep(1.5)
-        p = satmd("config", "save", env=env)
-        assert p.returncode == 0 and "stored" in p.stdout, p.stdout + p.stderr
+        # the store's fsync 300 ms slow, as on a disk busy with a build beside: the SAVE
+        # waits for it, the loop does not (it once stalled satmd-ctrl past the rig's
+        # 100 ms controller-loss limit and the live loop stopped by itself after a save)
+        with slow_fsync(env, tmp_path / "strace.out"):
+            p = satmd("config", "save", env=env)
+        assert p.returncode == 0 and "stored" in p.stdout, p.stdout + p.stderr + log_tail(out)
         assert os.path.getsize(os.path.join(out, "ctrl.cfg")) > 0
-        time.sleep(1.0)
-        stop_and_check(env)
+        assert "fsync" in (tmp_path / "strace.out").read_text() and \
+            "DELAYED" in (tmp_path / "strace.out").read_text()
+        time.sleep(1.0)  # a controller loss would end the loop within 0.5 s
+        stop_and_check(env, out)
         # analyze of the live log splits every output at every change: w, cmd_on_V and the
         # reinit of hp_corner_hz 1.5 -> 2
         p = subprocess.run([SATMD, "analyze", os.path.join(out, "fw-davbg.lcm"), "--json", "--allow-partial",
@@ -107,7 +151,7 @@ def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
         assert p.returncode == 0, p.stderr
         got = {d["key"]: d["value"] for d in map(json.loads, p.stdout.splitlines())}
         assert got == {"w_per_s": 42.0, "cmd_on_V": 8.5}, got
-        stop_and_check(env)
+        stop_and_check(env, out)
     finally:
         if os.path.exists(f"/run/netns/{env['SATMD_LIVE_NS']}"):
             satmd("live", "--stop", "--stop-timeout", "2", env=env)

@@ -4,9 +4,12 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <pthread.h>
+#include <sched.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "satmd/ctl_params.h"
@@ -101,7 +104,7 @@ void ctrl_config_init(ctrl_config_t *c, const ctrl_opts_t *o, const ctl_config_t
 /* the block in c->block to PATH via PATH.tmp + rename; 0 or -1 with errno.
  * PATH.tmp is opened without blocking (a FIFO there fails with ENXIO instead
  * of waiting for a reader) and must be a regular file. */
-static int write_block(const ctrl_config_t *c, size_t n)
+static int write_block(const ctrl_config_t *c, const uint8_t *block, size_t n)
 {
     char tmp[4200];
     snprintf(tmp, sizeof tmp, "%s.tmp", c->path);
@@ -114,7 +117,7 @@ static int write_block(const ctrl_config_t *c, size_t n)
         errno = EINVAL;
         return -1;
     }
-    const int ok = write(fd, c->block, n) == (ssize_t)n;
+    const int ok = write(fd, block, n) == (ssize_t)n;
     const int err = errno;
     const int flushed = ok && fsync(fd) == 0;
     const int err2 = errno;
@@ -124,6 +127,73 @@ static int write_block(const ctrl_config_t *c, size_t n)
         return -1;
     }
     return rename(tmp, c->path);
+}
+
+/* ---- the writer thread (c->async) ---------------------------------------------- */
+static void *writer_main(void *arg)
+{
+    ctrl_config_t *c = arg;
+    c->write_rc = write_block(c, c->write_copy, c->write_n);
+    c->write_errno = c->write_rc != 0 ? errno : 0;
+    __atomic_store_n(&c->write_state, 2, __ATOMIC_RELEASE);
+    return NULL;
+}
+
+/* start the write of c->block on a thread at normal priority (the loop's is
+ * SCHED_FIFO: a thread inherits it unless told otherwise) with a small stack
+ * (under mlockall every page of it is locked); -1 when none can be started */
+static int writer_start(ctrl_config_t *c, size_t n)
+{
+    memcpy(c->write_copy, c->block, n);
+    c->write_n = n;
+    __atomic_store_n(&c->write_state, 1, __ATOMIC_RELEASE);
+    pthread_attr_t at;
+    struct sched_param sp;
+    memset(&sp, 0, sizeof sp);
+    pthread_t th;
+    int rc = pthread_attr_init(&at);
+    if (rc == 0) {
+        (void)pthread_attr_setstacksize(&at, 64u * 1024u);
+        (void)pthread_attr_setinheritsched(&at, PTHREAD_EXPLICIT_SCHED);
+        (void)pthread_attr_setschedpolicy(&at, SCHED_OTHER);
+        (void)pthread_attr_setschedparam(&at, &sp);
+        rc = pthread_create(&th, &at, writer_main, c);
+        pthread_attr_destroy(&at);
+    }
+    if (rc != 0) {
+        __atomic_store_n(&c->write_state, 0, __ATOMIC_RELEASE);
+        return -1;
+    }
+    c->writer = th;
+    return 0;
+}
+
+bool ctrl_config_saving(const ctrl_config_t *c)
+{
+    return c->saving;
+}
+
+bool ctrl_config_save_done(ctrl_config_t *c, ctl_cfg_result_t *r, double wait)
+{
+    if (!c->saving)
+        return false;
+    const struct timespec nap = {0, 1000000L}; /* 1 ms */
+    while (__atomic_load_n(&c->write_state, __ATOMIC_ACQUIRE) != 2) {
+        if (wait <= 0.0)
+            return false;
+        nanosleep(&nap, NULL);
+        wait -= 1e-3;
+    }
+    pthread_join(c->writer, NULL);
+    c->write_state = 0;
+    c->saving = false;
+    *r = CTL_CFG_WRITE;
+    if (c->write_rc != 0) {
+        c->save_errno = c->write_errno;
+        c->write_failures++;
+        *r = ctl_cfgsrv_write_failed(&c->srv);
+    }
+    return true;
 }
 
 int ctrl_config_store_last(const ctrl_config_t *c)
@@ -210,7 +280,11 @@ ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender
     }
     ctl_cfg_result_t r = ctl_cfgsrv_handle(&c->srv, ctl, sender, op, index, value, value_out, store,
                                            n < 0 ? 0u : (size_t)n);
-    if (r == CTL_CFG_WRITE && write_block(c, ctl_store_size()) != 0) {
+    if (r == CTL_CFG_WRITE && c->async && writer_start(c, ctl_store_size()) == 0) {
+        c->saving = true; /* answered by ctrl_config_save_done */
+        return r;
+    }
+    if (r == CTL_CFG_WRITE && write_block(c, c->block, ctl_store_size()) != 0) {
         c->save_errno = errno;
         c->write_failures++;
         r = ctl_cfgsrv_write_failed(&c->srv);

@@ -9,10 +9,19 @@
  * Requests are served between steps by the core's configuration server
  * (satmd/ctl_cfgsrv.h) through ctrl_config_serve; the transports (LCM:
  * ctrl_config.c, CAN: ctrl_can.c) decode the request and answer it.
+ *
+ * With c->async (LCM) a SAVE's write runs on a writer thread at normal
+ * priority, not on the loop: open, write, fsync and rename wait on the disk,
+ * and on a machine whose disk is busy (a build beside) one fsync took longer
+ * than the 50 controller periods (100 ms) after which a real-time rig declares
+ * the controller lost and stops. The loop goes on stepping; the SAVE is answered
+ * once the write ended (ctrl_config_save_done), and no other request is served
+ * meanwhile (their order is kept: a LOAD after a SAVE reads what it stored).
  */
 #ifndef SATMD_CTRL_CFGFILE_H
 #define SATMD_CTRL_CFGFILE_H
 
+#include <pthread.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -39,6 +48,13 @@ typedef struct {
     uint8_t block[CTRL_CONFIG_BLOCK_MAX];
     bool quiet;
     ctl_config_t product;      /* DEFAULTS' configuration under --product */
+    bool async;                /* a SAVE's write on the writer thread (header comment) */
+    bool saving;               /* a SAVE's write in flight: answer it when it ended */
+    int write_state;           /* 0 idle, 1 running, 2 ended (atomic: loop and writer) */
+    int write_rc, write_errno; /* the writer's outcome (write_block) */
+    size_t write_n;
+    uint8_t write_copy[CTRL_CONFIG_BLOCK_MAX]; /* what the writer writes */
+    pthread_t writer;
 } ctrl_config_t;
 
 /* Read PATH's block into *cfg when it is valid. Returns the STORE_* code
@@ -57,6 +73,15 @@ void ctrl_config_init(ctrl_config_t *c, const ctrl_opts_t *o, const ctl_config_t
  * receives the entry's value (GET, SET). CTL_CFG_WRITE means written. */
 ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender, ctl_cfg_op_t op,
                                    uint32_t index, float value, float *value_out);
+
+/* With c->async: true while a SAVE's write is in flight (ctrl_config_serve
+ * returned CTL_CFG_WRITE and started it). */
+bool ctrl_config_saving(const ctrl_config_t *c);
+
+/* With a SAVE in flight: false while its write runs (wait > 0: wait for it at most
+ * wait seconds, for the end of the run); true once it ended, with *r the SAVE's
+ * result (CTL_CFG_WRITE, or what ctl_cfgsrv_write_failed makes of a failed write). */
+bool ctrl_config_save_done(ctrl_config_t *c, ctl_cfg_result_t *r, double wait);
 
 /* The reason of a refusal r of (op, value) in words (empty when accepted);
  * unknown names what was asked for (a key, "index 40"). */

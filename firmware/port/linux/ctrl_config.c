@@ -73,6 +73,49 @@ static void announce(const ctrl_config_t *c, ctrl_notify_t *nt, const satmd_ctrl
     }
 }
 
+/* the answer (ctrl_config_ack), the announcement and the log line of request q served
+ * with result r; why: a reason found while serving (else ctrl_config_reason's) */
+static void reply(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const satmd_ctrl_config_req *q,
+                  ctl_cfg_result_t r, const ctl_param_desc_t *d, float value, char *why,
+                  size_t len)
+{
+    char key[64], unknown[80];
+    snprintf(unknown, sizeof unknown, "key '%.60s'", q->key);
+    if (why[0] == '\0')
+        ctrl_config_reason(c, r, q->op, q->value, unknown, why, len);
+    snprintf(key, sizeof key, "%s", d != NULL ? d->key : "");
+    satmd_ctrl_config_ack a;
+    memset(&a, 0, sizeof a);
+    a.request_id = q->request_id;
+    a.sender_id = q->sender_id;
+    a.op = q->op;
+    a.key = key;
+    a.value = d != NULL ? (double)value : NAN;
+    a.unit = (char *)(d != NULL ? d->unit : "");
+    a.result = (int8_t)(r == CTL_CFG_WRITE ? SATMD_CTRL_CONFIG_ACK_RESULT_WRITTEN : (int)r);
+    a.reason = why;
+    a.pending = c->srv.pending;
+    a.store_boot = (int8_t)c->boot_code;
+    a.store_last = (int8_t)ctrl_config_store_last(c);
+    a.requests = (int32_t)c->srv.requests;
+    a.refused = (int32_t)c->srv.refused;
+    a.saves = (int32_t)c->srv.saves;
+    a.reinits = (int32_t)c->srv.reinits;
+    ctrl_notify_ack(nt, &a);
+    announce(c, nt, q, r, d, value, ctl);
+    if (!c->quiet) /* --quiet: no line per request, refusals included (counted, answered) */
+        ctrl_log("satmd-ctrl: config %s%s%s (sender %d): %s%s%s",
+                ctrl_config_op_name(q->op), key[0] ? " " : "", key, q->sender_id,
+                ctl_cfg_result_name(r), why[0] ? ": " : "", why);
+}
+
+/* the SAVE whose write is in flight (ctrl_config_saving): what its answer echoes */
+static struct {
+    int64_t request_id;
+    int8_t sender_id;
+    int sender_raw;
+} g_save;
+
 void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const void *data,
                       uint32_t size)
 {
@@ -87,34 +130,35 @@ void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const voi
     }
     const ctl_param_desc_t *d = NULL;
     float value = NAN;
-    char why[400], key[64], unknown[80];
+    char why[400];
     const ctl_cfg_result_t r = serve(c, ctl, &q, &d, &value, why, sizeof why);
-    snprintf(unknown, sizeof unknown, "key '%.60s'", q.key);
-    if (why[0] == '\0')
-        ctrl_config_reason(c, r, q.op, q.value, unknown, why, sizeof why);
-    snprintf(key, sizeof key, "%s", d != NULL ? d->key : "");
-    satmd_ctrl_config_ack a;
-    memset(&a, 0, sizeof a);
-    a.request_id = q.request_id;
-    a.sender_id = q.sender_id;
-    a.op = q.op;
-    a.key = key;
-    a.value = d != NULL ? (double)value : NAN;
-    a.unit = (char *)(d != NULL ? d->unit : "");
-    a.result = (int8_t)(r == CTL_CFG_WRITE ? SATMD_CTRL_CONFIG_ACK_RESULT_WRITTEN : (int)r);
-    a.reason = why;
-    a.pending = c->srv.pending;
-    a.store_boot = (int8_t)c->boot_code;
-    a.store_last = (int8_t)ctrl_config_store_last(c);
-    a.requests = (int32_t)c->srv.requests;
-    a.refused = (int32_t)c->srv.refused;
-    a.saves = (int32_t)c->srv.saves;
-    a.reinits = (int32_t)c->srv.reinits;
-    ctrl_notify_ack(nt, &a);
-    announce(c, nt, &q, r, d, value, ctl);
-    if (!c->quiet) /* --quiet: no line per request, refusals included (counted, answered) */
-        ctrl_log("satmd-ctrl: config %s%s%s (sender %d): %s%s%s",
-                ctrl_config_op_name(q.op), key[0] ? " " : "", key, q.sender_id,
-                ctl_cfg_result_name(r), why[0] ? ": " : "", why);
+    if (ctrl_config_saving(c)) { /* answered when the write ended (ctrl_config_poll) */
+        g_save.request_id = q.request_id;
+        g_save.sender_id = q.sender_id;
+        g_save.sender_raw = c->sender_raw;
+    } else {
+        reply(c, ctl, nt, &q, r, d, value, why, sizeof why);
+    }
     satmd_ctrl_config_req_decode_cleanup(&q);
+}
+
+bool ctrl_config_poll(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, double wait)
+{
+    ctl_cfg_result_t r;
+    if (!ctrl_config_saving(c))
+        return true;
+    if (!ctrl_config_save_done(c, &r, wait))
+        return false;
+    satmd_ctrl_config_req q;
+    memset(&q, 0, sizeof q);
+    q.request_id = g_save.request_id;
+    q.sender_id = g_save.sender_id;
+    q.op = SATMD_CTRL_CONFIG_REQ_OP_SAVE;
+    q.key = (char *)"";
+    q.value = NAN;
+    c->sender_raw = g_save.sender_raw;
+    char why[400];
+    why[0] = '\0';
+    reply(c, ctl, nt, &q, r, NULL, NAN, why, sizeof why);
+    return true;
 }

@@ -10,6 +10,7 @@
 #ifndef SATMD_CTRL_CONFIG_H
 #define SATMD_CTRL_CONFIG_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include <lcm/lcm.h>
@@ -21,5 +22,10 @@
  * announced through nt. */
 void ctrl_config_take(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, const void *data,
                       uint32_t size);
+
+/* A SAVE whose write runs on the writer thread (ctrl_cfgfile.h, c->async) is
+ * answered here once the write ended: true when no SAVE is in flight (any more);
+ * false while it runs (wait: seconds to wait for it, 0 from the loop). */
+bool ctrl_config_poll(ctrl_config_t *c, ctl_t *ctl, ctrl_notify_t *nt, double wait);
 
 #endif

@@ -184,8 +184,11 @@ static void direct_rx_drain(void)
 static void req_serve(void)
 {
     lcm_reqq_refill(&g.rq);
+    /* a SAVE whose write runs on the writer thread: answered once it ended, and
+     * until then the requests after it wait (in their order) */
+    (void)ctrl_config_poll(&g.config, &g.app->ctl, &g.nt, 0.0);
     const lcm_req_t *r;
-    while ((r = lcm_reqq_next(&g.rq)) != NULL) {
+    while (!ctrl_config_saving(&g.config) && (r = lcm_reqq_next(&g.rq)) != NULL) {
         if (r->kind == REQ_PARAMS) {
             lcm_params_take(&g.params, r->data, r->size);
         } else {
@@ -294,8 +297,10 @@ static bool wait_tick(uint64_t *t_us)
             *t_us = g.tick_us;
             return true;
         }
-        /* requests waiting for budget: wake again within a period */
-        g.loop.wait_ms = g.rq.n > 0 ? (int)(g.period_us / 1000u) + 1 : 0;
+        /* requests waiting for budget, or a SAVE's write to answer: wake again
+         * within a period */
+        g.loop.wait_ms = g.rq.n > 0 || ctrl_config_saving(&g.config)
+                             ? (int)(g.period_us / 1000u) + 1 : 0;
         int ev = ctrl_loop_wait(&g.loop, g.rx_fd >= 0 ? g.rx_fd : g.lcm_fd);
         if (ev < 0)
             break;
@@ -433,6 +438,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     lcm_reqq_init(&g.rq, &g.config.srv.auth, (double)g.period_us);
     ctrl_notify_init(&g.nt, NULL, &app->stats.ticks);
     ctrl_config_init(&g.config, o, &app->ctl.cfg);
+    g.config.async = true; /* a SAVE's write off the loop (ctrl_cfgfile.h) */
     lcm_params_init(&g.params, &app->params, &g.config.srv.auth, &g.nt, &app->ctl, o->quiet);
     loop_stats_init(&g.hist, 1e6 / (double)cfg->rate_hz);
     /* signals, and real-time scheduling before lcm_create: LCM's receive
@@ -474,6 +480,10 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     (void)ctl_app_run(app);
 
     g.cur_valid = false;
+    /* a SAVE still being written: its answer, before the last status */
+    if (!ctrl_config_poll(&g.config, &app->ctl, &g.nt, 10.0))
+        fprintf(stderr, "satmd-ctrl: error: config save: the store's write did not end "
+                        "within 10 s; unanswered\n");
     publish_status(&app->ctl, &app->out, &app->stats);
     ctrl_log_flush_end(200); /* outside the loop: the lines still queued */
     report();
