@@ -25,3 +25,18 @@ def built():
     if not ok:
         pytest.fail(f"LCM tests need a private network namespace: {why}")
     return need
+
+
+# make test-lcm runs these files on pytest-xdist workers side by side (--dist loadgroup: a
+# test is a unit of its own unless its module is a group). Each test has its own network
+# namespace (a fresh `unshare -n`, or a named one with the worker's pid in its name), its
+# own tmp_path and free ports. A module whose fixture runs a loop for all its tests (the
+# soak, the tuning run, the guard's controller) is one group: on one worker, run once.
+GROUPED = ("test_soak.py", "test_lcm_loop.py", "test_auth.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        name = os.path.basename(str(item.fspath))
+        if name in GROUPED:
+            item.add_marker(pytest.mark.xdist_group(name=name))

@@ -24,7 +24,10 @@ from satmd_tools.run import runner
 
 SATMD = os.path.join(ROOT, "satmd")
 SWEEP = ["excitation.duration_s=60"]      # a shorter sweep: identity does not need 200 s
-TUNE = ["excitation.kind=sine", "excitation.freq_hz=24.8", "excitation.duration_s=10",
+# 12 s: the change is asked for after 5 s by a `./satmd set` started then (a Python start:
+# measured 2 s late on a loaded machine), and 3 s of settling plus at least 1 s after it
+TUNE_S = 12.0
+TUNE = ["excitation.kind=sine", "excitation.freq_hz=24.8", f"excitation.duration_s={TUNE_S:g}",
         "controller.w=5000"]
 # best w at 24.8 Hz for fw-davbg, from an in-process scan of w (5000 ... 0): the smallest
 # RMS velocity is at w = 0 (the VBG end of DaVBG) for this tuning and loop rate
@@ -137,9 +140,10 @@ def test_online_tuning_halves_rms_velocity(tuning):
     # when did the new w reach the controller? the first ctrl_status reporting it
     st = _messages(doc["log"], "ctrl_status")
     t_change = next(s.step for s in st if s.w_per_s == W_BEST) / 500.0
-    assert 3.0 < t_change < 9.0, t_change
+    # asked for at 5 s; at least 1 s left after 3 s of settling (act["wall_s"]: when asked)
+    assert T_SET_S <= t_change < TUNE_S - 4.0, (t_change, act)
     before = (t > t_change - 2.0) & (t < t_change)
-    after = (t > t_change + 3.0) & (t < 10.0)
+    after = (t > t_change + 3.0) & (t < TUNE_S)
     rms_before = float(np.sqrt(np.mean(v[before] ** 2)))
     rms_after = float(np.sqrt(np.mean(v[after] ** 2)))
     print(f"online tuning: RMS primary velocity {1e3 * rms_before:.2f} mm/s at w=5000 -> "
@@ -157,7 +161,12 @@ def test_tuning_log_analysed_per_parameter_span(tuning):
     assert len(sp) == 2 and sp[0]["in_force"]["w_per_s"] == 5000.0
     assert [(c["key"], c["old"], c["new"], c["sender"]) for c in sp[1]["changed"]] == [
         ("w_per_s", 5000.0, W_BEST, 1)]
-    assert sp[1]["in_force"]["w_per_s"] == W_BEST and abs(sp[1]["t_from_s"] - T_SET_S) < 1.0
+    # the split is where the change reached the controller (its step; the first status
+    # reporting it follows within a status period), not where it was asked for
+    st = _messages(tuning["log"], "ctrl_status")
+    t_change = next(s.step for s in st if s.w_per_s == W_BEST) / 500.0
+    assert sp[1]["in_force"]["w_per_s"] == W_BEST and sp[1]["t_from_s"] >= T_SET_S
+    assert abs(sp[1]["t_from_s"] - t_change) < 0.25, (sp[1]["t_from_s"], t_change)
     assert sp[1]["xd_rms_mps"] < sp[0]["xd_rms_mps"]
     assert sp[0]["I1"] is None and "not a sweep" in sp[0]["why"]  # a fixed sine: no FRM
 
@@ -184,8 +193,13 @@ def test_java_decodes_each_type_by_fingerprint(tuning, tmp_path):
         j = got[kind]
         assert int(j["count"]) == len(_messages(log, kind))
         assert int(j["utime"]) == py.utime
-    assert got["sensor_frame"]["seq"] == "4999" and got["sensor_frame"]["channel"] == "SATMD_SENSOR"
-    assert float(got["damper_cmd"]["cmd_V"]) in (0.0, 10.0)
+    assert got["sensor_frame"]["seq"] == str(round(TUNE_S * 500) - 1)
+    assert got["sensor_frame"]["channel"] == "SATMD_SENSOR"
+    # the last command: the law's 0 or 10 V, or the fail-safe level when the controller
+    # stepped on without frames after the rig's end (its teardown late on a loaded machine)
+    cmd = _messages(log, "damper_cmd")[-1]
+    assert np.float32(float(got["damper_cmd"]["cmd_V"])) == np.float32(cmd.cmd_V)
+    assert 0.0 <= cmd.cmd_V <= 10.0
     assert float(got["ctrl_params"]["w_per_s"]) == W_BEST and got["ctrl_params"]["mask"] == "2"
     assert got["run_info"]["model"] == "fw-davbg" and got["run_info"]["is_final"] == "true"
     assert float(got["ctrl_status"]["w_per_s"]) == W_BEST

@@ -4,6 +4,7 @@ themselves; a parameter change shows in the followed RMS; nothing is left behind
 
 import json
 import os
+import select
 import signal
 import subprocess
 import time
@@ -56,16 +57,19 @@ def test_live_loop_joined_by_set_and_follow(built, live_env, tmp_path):
         before = follow(live_env, 4)[1:]  # the first span may hold the start-up transient
         assert all(s["w_per_s"] == 115 for s in before)
         # a follower running across the change: the span ends at it, the next names it
-        # (5 spans of 2 s, the change after 4.5 s: room for a slow start of either tool)
+        # (5 spans of 2 s, the change once the follower has given its first span: after
+        # its start however slow, with 3 spans to go for a slow `./satmd set`)
         fp = subprocess.Popen([SATMD, "analyze", "--follow", "--json", "--spans", "5",
                                "--span", "2"], env=live_env, cwd=ROOT, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
-        time.sleep(4.5)
+        ready, _, _ = select.select([fp.stdout], [], [], 60)
+        assert ready, "analyze --follow gave no span within 60 s"
+        first = fp.stdout.readline()
         p = satmd("set", "w=15", env=live_env)
         assert p.returncode == 0 and "accepted" in p.stdout, p.stdout + p.stderr
         fout, ferr = fp.communicate(timeout=60)
         assert fp.returncode == 0, ferr
-        spans = [json.loads(ln) for ln in fout.splitlines() if ln.strip()]
+        spans = [json.loads(ln) for ln in (first + fout).splitlines() if ln.strip()]
         (ch,) = [s for s in spans if s.get("changed")]
         assert [(c["key"], c["old"], c["new"], c["sender"]) for c in ch["changed"]] == [
             ("w_per_s", 115.0, 15.0, 1)]

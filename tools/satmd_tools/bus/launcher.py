@@ -8,7 +8,8 @@ Start order: logger, controller, 0.3 s, the rig. The children write to files, ne
 pipe read only at the end (a controller blocked on a full stderr pipe stops answering);
 only rig-emu's stdout is a pipe. Every child gets PR_SET_PDEATHSIG. Teardown, whatever
 happened: rig and controller SIGTERM, 0.3 s for the last messages, the logger SIGINT, each
-SIGKILLed after 5 s and waited for: when run_three returns or raises, no child of it runs.
+SIGKILLed after 5 s (the logger after LOGGER_STOP_S) and waited for: when run_three returns
+or raises, no child of it runs.
 """
 
 from __future__ import annotations
@@ -24,6 +25,10 @@ from dataclasses import dataclass
 from .. import binaries
 
 SETTLE_S = 0.3     # logger subscribed and controller on the bus before the rig starts
+# the logger's stop ends with an fsync of the whole log: on a disk busy with a build beside
+# that can take seconds, and a SIGKILL then would lose what it was writing ("satmd-logger
+# exited -9" in one clean-clone make test; a likely cause, not a reproduced one)
+LOGGER_STOP_S = 30.0
 
 
 class LoopError(RuntimeError):
@@ -178,7 +183,7 @@ def run_three(logger_argv, ctrl_argv, rig_argv, *, ctrl_err_path=None, ctrl_stdo
         stop(procs.get("rig"), signal.SIGTERM)
         stop(procs.get("ctrl"), signal.SIGTERM)
         time.sleep(SETTLE_S)  # the last messages reach the logger
-        stop(procs.get("logger"), signal.SIGINT)
+        stop(procs.get("logger"), signal.SIGINT, timeout_s=LOGGER_STOP_S)
         running = [f"{n} (pid {p.pid})" for n, p in procs.items() if p.poll() is None]
         if running:  # stop() waits for each one: this is a bug, not a slow child
             raise LoopError(f"still running after the teardown: {', '.join(running)}")
