@@ -84,13 +84,19 @@ def test_lockstep_rig_refuses_nan_out_of_range_and_foreign_commands(built, tmp_p
 
 
 def _rt_with_ctrl_dying(tmp_path, rig_args):
-    """satmd-ctrl (fixed rate) stops after 1 s of a 3 s real-time run."""
+    """satmd-ctrl (fixed rate) stops after 1 s of a 3 s real-time run. The rig first, the
+    controller once the rig's socket is open (it waits for the controller's first status,
+    sent as the controller's 1 s begin): the rig's clock starts with the controller's
+    whatever the time either takes to start (started together, a rig that took 0.26 s to
+    start on a loaded machine saw the controller end at 0.74 s of its run)."""
     from satmd_tools.run import runner
     prefix = tmp_path / "rt"
-    script = (f"'{lcm_run.satmd_ctrl_path()}' --quiet --rt off --duration 1 & "
-              f"'{runner.rig_emu_path()}' run --model fw-davbg --set excitation.duration_s=3 "
+    script = (f"'{runner.rig_emu_path()}' run --model fw-davbg --set excitation.duration_s=3 "
               f"--out '{prefix}' --quiet --transport lcm --realtime --no-progress "
-              f"--lcm-log '{prefix}.lcm' {' '.join(rig_args)}; echo rc=$?; wait")
+              f"--lcm-wait 60 --lcm-log '{prefix}.lcm' {' '.join(rig_args)} & R=$!; "
+              f"while ! ss -Hulpn | grep -q '\"rig-emu\"'; do sleep 0.01; done; "
+              f"'{lcm_run.satmd_ctrl_path()}' --quiet --rt off --duration 1 & "
+              f"wait $R; echo rc=$?; wait")
     p = lcm_netns.run(["sh", "-c", script], capture_output=True, text=True, timeout=60)
     rc = int([ln for ln in p.stdout.splitlines() if ln.startswith("rc=")][-1][3:])
     return rc, p.stderr, prefix
