@@ -5,8 +5,9 @@
 #   lane vm     make test-vcan: the qemu VM (one emulated CPU, ~4 min: the longest step),
 #               started right after the set-up, beside everything else
 #   lane lcm    make test-lcm: the LCM loop's real-time tests (mostly waiting on the wall
-#               clock: ~3 min for ~1 min of CPU), also right after the set-up, so that their
-#               waiting overlaps the CPU-bound steps instead of queueing behind them
+#               clock: ~3 min for ~1 min of CPU serially, on two pytest-xdist workers),
+#               also right after the set-up, so that their waiting overlaps the CPU-bound
+#               steps instead of queueing behind them
 #   lane fuzz   make test-sanitize (the clang ASan/UBSan build of its own tree build-fuzz/,
 #               which needs only the set-up, then its tests) and make test-fuzz, then the
 #               short CPU-bound targets of TEST_LANE_FUZZ_AFTER (test-target, test-docs) once
