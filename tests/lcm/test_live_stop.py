@@ -3,7 +3,6 @@
 The loop is started as a non-interactive shell starts a background job (`sh -c '... &'`:
 SIGINT and SIGQUIT ignored), which a SIGINT-only stop could not end."""
 
-import contextlib
 import os
 import signal
 import subprocess
@@ -59,29 +58,50 @@ def start_in_background(env, out):
     raise AssertionError("the live loop did not come up" + log_tail(out))
 
 
-@contextlib.contextmanager
-def slow_fsync(env, trace):
-    """Every fsync of the live loop's satmd-ctrl (any thread) delayed 300 ms while inside
-    (strace's fault injection; strace at a SCHED_FIFO priority above the controller's so
-    that the other system calls it stops on are resumed at once)."""
-    ns = env["SATMD_LIVE_NS"]
-    ctrl = [x for x in live.loop_pids(ns, live._state(ns))
-            if open(f"/proc/{x}/comm").read().strip() == "satmd-ctrl"]
-    assert len(ctrl) == 1, [live._what(x) for x in live.loop_pids(ns, live._state(ns))]
-    st = subprocess.Popen(["chrt", "-f", "56", "strace", "-f", "-qq", "-p", str(ctrl[0]),
-                           "-e", "trace=fsync", "-e", "inject=fsync:delay_enter=300000",
-                           "-o", str(trace)], stderr=subprocess.PIPE, text=True)
-    try:
-        for _ in range(100):  # attached: the controller's main thread has a tracer
-            with open(f"/proc/{ctrl[0]}/status") as fh:
-                if next(ln for ln in fh if ln.startswith("TracerPid")).split()[1] != "0":
-                    break
-            assert st.poll() is None, st.stderr.read()
-            time.sleep(0.05)
-        yield
-    finally:
-        st.terminate()  # detaches
-        st.wait(timeout=10)
+SLOW_FSYNC_C = r"""
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <fcntl.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+extern char *program_invocation_short_name;
+/* satmd-ctrl's fsync, SATMD_TEST_FSYNC_DELAY_US late, each one marked in
+   SATMD_TEST_FSYNC_MARK; every other program's as it is */
+int fsync(int fd)
+{
+    static int (*real)(int);
+    if (real == NULL)
+        real = (int (*)(int))dlsym(RTLD_NEXT, "fsync");
+    const char *us = getenv("SATMD_TEST_FSYNC_DELAY_US");
+    if (us != NULL && strcmp(program_invocation_short_name, "satmd-ctrl") == 0) {
+        const long v = atol(us);
+        const struct timespec ts = {v / 1000000, (v % 1000000) * 1000};
+        nanosleep(&ts, NULL);
+        const char *mark = getenv("SATMD_TEST_FSYNC_MARK");
+        const int m = mark != NULL ? open(mark, O_WRONLY | O_CREAT | O_APPEND, 0644) : -1;
+        if (m >= 0) {
+            (void)write(m, "fsync delayed\n", 14);
+            close(m);
+        }
+    }
+    return real(fd);
+}
+"""
+
+
+def slow_fsync_env(env, tmp_path, delay_us=300000):
+    """env whose satmd-ctrl's every fsync is delay_us late, as on a disk busy with a build
+    beside (an LD_PRELOAD shim built here; nothing traces the real-time loop); the marks
+    file gets a line per delayed fsync."""
+    src, so = tmp_path / "slow_fsync.c", tmp_path / "slow_fsync.so"
+    src.write_text(SLOW_FSYNC_C)
+    subprocess.run(["cc", "-shared", "-fPIC", "-O2", "-o", str(so), str(src), "-ldl"],
+                   check=True, capture_output=True)
+    marks = tmp_path / "fsync.marks"
+    return dict(env, LD_PRELOAD=str(so), SATMD_TEST_FSYNC_DELAY_US=str(delay_us),
+                SATMD_TEST_FSYNC_MARK=str(marks)), marks
 
 
 def stop_and_check(env, out):
@@ -104,7 +124,11 @@ def stop_and_check(env, out):
 def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
     env = _env("stop")
     out = str(tmp_path / "live")
-    start_in_background(env, out)
+    # the store's fsync 300 ms slow: the SAVE waits for it, the loop must not (it once
+    # stalled satmd-ctrl past the rig's 100 ms controller-loss limit and the live loop
+    # stopped by itself after a save)
+    slow_env, marks = slow_fsync_env(env, tmp_path)
+    start_in_background(slow_env, out)
     try:
         p = satmd("config", "set", "w=42", "cmd_on_V=8.5", env=env)
         assert p.returncode == 0, p.stdout + p.stderr
@@ -119,15 +143,10 @@ def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
         p = satmd("config", "reinit", env=env)
         assert p.returncode == 0, p.stdout + p.stderr
         time.sleep(1.5)
-        # the store's fsync 300 ms slow, as on a disk busy with a build beside: the SAVE
-        # waits for it, the loop does not (it once stalled satmd-ctrl past the rig's
-        # 100 ms controller-loss limit and the live loop stopped by itself after a save)
-        with slow_fsync(env, tmp_path / "strace.out"):
-            p = satmd("config", "save", env=env)
+        p = satmd("config", "save", env=env)
         assert p.returncode == 0 and "stored" in p.stdout, p.stdout + p.stderr + log_tail(out)
         assert os.path.getsize(os.path.join(out, "ctrl.cfg")) > 0
-        assert "fsync" in (tmp_path / "strace.out").read_text() and \
-            "DELAYED" in (tmp_path / "strace.out").read_text()
+        assert marks.read_text() == "fsync delayed\n"  # the save's, 300 ms late
         time.sleep(1.0)  # a controller loss would end the loop within 0.5 s
         stop_and_check(env, out)
         # analyze of the live log splits every output at every change: w, cmd_on_V and the
