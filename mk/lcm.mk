@@ -21,10 +21,11 @@ live: build
 	./satmd live $(LIVE_ARGS)
 
 # two pytest-xdist workers (tests/lcm/conftest.py: what runs where): the tests wait on the
-# wall clock far more than they compute, so two side by side halve the wall
+# wall clock far more than they compute; then the tests marked `alone` by themselves
 LCM_PYTEST_JOBS ?= 2
 test-lcm: build
-	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -n $(LCM_PYTEST_JOBS) --dist loadgroup tests/lcm
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -n $(LCM_PYTEST_JOBS) --dist loadgroup -m 'not alone' tests/lcm
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -m alone tests/lcm
 
 bench-lcm: build
 	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m satmd_tools.bench --only lcm

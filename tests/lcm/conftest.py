@@ -33,6 +33,15 @@ def built():
 # own tmp_path and free ports. A module whose fixture runs a loop for all its tests (the
 # soak, the tuning run, the guard's controller) is one group: on one worker, run once.
 GROUPED = ("test_soak.py", "test_lcm_loop.py", "test_auth.py")
+# ... but for the tests marked `alone`, which compare the loop's timing with and without a
+# load of their own (the request flood: a second real-time loop on the same CPU beside
+# it cost 11 fail-safe steps at load 15, 0..1 alone at load 16): make test-lcm runs them
+# after the others, by themselves (-m alone)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "alone: run by itself, with no other real-time "
+                                       "loop beside it (make test-lcm runs it after the rest)")
 
 
 def pytest_collection_modifyitems(config, items):

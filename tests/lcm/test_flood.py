@@ -23,9 +23,12 @@ second, 34 overruns (quiet 1), jitter max 27.7 ms (3.9), 5 fail-safe steps.
 
 import json
 
+import pytest
+
 from satmd_tools.bus import lcm_flood
 
 
+@pytest.mark.alone  # its quiet and flood phases are compared: no other loop beside
 def test_flood_of_requests_keeps_the_real_time_loop(built, tmp_path):
     r = lcm_flood.run_flood(str(tmp_path), seconds=8.0, rate=5000.0)
     q, f = r["quiet"], r["flood"]
