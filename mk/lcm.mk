@@ -23,9 +23,12 @@ live: build
 # two pytest-xdist workers (tests/lcm/conftest.py: what runs where): the tests wait on the
 # wall clock far more than they compute; then the tests marked `alone` by themselves
 LCM_PYTEST_JOBS ?= 2
+# (both passes run whatever the first one's outcome; the step fails if either failed)
 test-lcm: build
-	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -n $(LCM_PYTEST_JOBS) --dist loadgroup -m 'not alone' tests/lcm
-	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -m alone tests/lcm
+	@rc=0; set -x; \
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -n $(LCM_PYTEST_JOBS) --dist loadgroup -m 'not alone' tests/lcm || rc=1; \
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -m alone tests/lcm || rc=1; \
+	exit $$rc
 
 bench-lcm: build
 	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m satmd_tools.bench --only lcm
