@@ -90,12 +90,17 @@ def _rt_with_ctrl_dying(tmp_path, rig_args):
     whatever the time either takes to start (started together, a rig that took 0.26 s to
     start on a loaded machine saw the controller end at 0.74 s of its run)."""
     from satmd_tools.run import runner
+    from satmd_tools.bus.launcher import pin, rt_prefix
     prefix = tmp_path / "rt"
-    script = (f"'{runner.rig_emu_path()}' run --model fw-davbg --set excitation.duration_s=3 "
+    # placed and prioritised as lcm_run places a real-time loop: a controller at normal
+    # priority (--rt off) answered only 65 % of the frames at load 15 and was lost at 0.85 s
+    rig_rt = " ".join([*pin("loop"), *rt_prefix(50)])
+    ctrl_rt = " ".join(pin("loop"))
+    script = (f"{rig_rt} '{runner.rig_emu_path()}' run --model fw-davbg --set excitation.duration_s=3 "
               f"--out '{prefix}' --quiet --transport lcm --realtime --no-progress "
               f"--lcm-wait 60 --lcm-log '{prefix}.lcm' {' '.join(rig_args)} & R=$!; "
               f"while ! ss -Hulpn | grep -q '\"rig-emu\"'; do sleep 0.01; done; "
-              f"'{lcm_run.satmd_ctrl_path()}' --quiet --rt off --duration 1 & "
+              f"{ctrl_rt} '{lcm_run.satmd_ctrl_path()}' --quiet --rt on --prio 55 --duration 1 & "
               f"wait $R; echo rc=$?; wait")
     p = lcm_netns.run(["sh", "-c", script], capture_output=True, text=True, timeout=60)
     rc = int([ln for ln in p.stdout.splitlines() if ln.startswith("rc=")][-1][3:])
