@@ -20,9 +20,10 @@ spy: build
 live: build
 	./satmd live $(LIVE_ARGS)
 
-# two pytest-xdist workers (tests/lcm/conftest.py: what runs where): the tests wait on the
-# wall clock far more than they compute; then the tests marked `alone` by themselves
-LCM_PYTEST_JOBS ?= 2
+# LCM_PYTEST_JOBS=2: two pytest-xdist workers (tests/lcm/conftest.py: what runs where);
+# then the tests marked `alone` by themselves. Default 0 (serial): measured no gain (every
+# loop is pinned to the same CPU): load 1-3.5 serial 139.9 s, two workers 137.3 and 161.3 s
+LCM_PYTEST_JOBS ?= 0
 # (both passes run whatever the first one's outcome; the step fails if either failed)
 test-lcm: build
 	@rc=0; set -x; \

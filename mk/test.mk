@@ -5,7 +5,7 @@
 #   lane vm     make test-vcan: the qemu VM (one emulated CPU, ~4 min: the longest step),
 #               started right after the set-up, beside everything else
 #   lane lcm    make test-lcm: the LCM loop's real-time tests (mostly waiting on the wall
-#               clock: ~3 min for ~1 min of CPU serially, on two pytest-xdist workers),
+#               clock: ~2.5-3 min for ~1.5 min of CPU; LCM_PYTEST_JOBS=2 for two xdist workers),
 #               also right after the set-up, so that their waiting overlaps the CPU-bound
 #               steps instead of queueing behind them
 #   lane fuzz   make test-sanitize (the clang ASan/UBSan build of its own tree build-fuzz/,
