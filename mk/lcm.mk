@@ -20,8 +20,16 @@ spy: build
 live: build
 	./satmd live $(LIVE_ARGS)
 
+# LCM_PYTEST_JOBS=2: two pytest-xdist workers (tests/lcm/conftest.py: what runs where);
+# then the tests marked `alone` by themselves. Default 0 (serial): measured no gain (every
+# loop is pinned to the same CPU): load 1-3.5 serial 139.9 s, two workers 137.3 and 161.3 s
+LCM_PYTEST_JOBS ?= 0
+# (both passes run whatever the first one's outcome; the step fails if either failed)
 test-lcm: build
-	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q tests/lcm
+	@rc=0; set -x; \
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -n $(LCM_PYTEST_JOBS) --dist loadgroup -m 'not alone' tests/lcm || rc=1; \
+	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -m alone tests/lcm || rc=1; \
+	exit $$rc
 
 bench-lcm: build
 	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m satmd_tools.bench --only lcm

@@ -28,11 +28,22 @@ def _env(tag):
     return env
 
 
+def log_tail(out, n=30):
+    """The end of every live loop's output so far (OUT.log: each start appends to it)."""
+    try:
+        with open(f"{out}.log") as fh:
+            lines = fh.read().splitlines()
+    except OSError as e:
+        return f"(no live log: {e})"
+    return "\n--- the live loop's output (" + f"{out}.log" + ", last lines) ---\n" + \
+        "\n".join(lines[-n:])
+
+
 def start_in_background(env, out):
     """`./satmd live` as `sh -c 'cmd &'` starts it: SIGINT ignored; returns its pid."""
     ns = env["SATMD_LIVE_NS"]
     sh = subprocess.run(["sh", "-c", f"'{SATMD}' live --spy off --duration 120 --out '{out}' "
-                                     f"> '{out}.log' 2>&1 & echo $!"],
+                                     f">> '{out}.log' 2>&1 & echo $!"],
                         capture_output=True, text=True, env=env, cwd=ROOT, timeout=10)
     pid = int(sh.stdout.split()[-1])
     with open(f"/proc/{pid}/status") as fh:  # the premise: this job ignores SIGINT
@@ -44,20 +55,67 @@ def start_in_background(env, out):
             if p.returncode == 0:
                 return pid
         time.sleep(0.1)
-    raise AssertionError(f"the live loop did not come up: {open(out + '.log').read()}")
+    raise AssertionError("the live loop did not come up" + log_tail(out))
 
 
-def stop_and_check(env):
+SLOW_FSYNC_C = r"""
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <fcntl.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+extern char *program_invocation_short_name;
+/* satmd-ctrl's fsync, SATMD_TEST_FSYNC_DELAY_US late, each one marked in
+   SATMD_TEST_FSYNC_MARK; every other program's as it is */
+int fsync(int fd)
+{
+    static int (*real)(int);
+    if (real == NULL)
+        real = (int (*)(int))dlsym(RTLD_NEXT, "fsync");
+    const char *us = getenv("SATMD_TEST_FSYNC_DELAY_US");
+    if (us != NULL && strcmp(program_invocation_short_name, "satmd-ctrl") == 0) {
+        const long v = atol(us);
+        const struct timespec ts = {v / 1000000, (v % 1000000) * 1000};
+        nanosleep(&ts, NULL);
+        const char *mark = getenv("SATMD_TEST_FSYNC_MARK");
+        const int m = mark != NULL ? open(mark, O_WRONLY | O_CREAT | O_APPEND, 0644) : -1;
+        if (m >= 0) {
+            (void)write(m, "fsync delayed\n", 14);
+            close(m);
+        }
+    }
+    return real(fd);
+}
+"""
+
+
+def slow_fsync_env(env, tmp_path, delay_us=300000):
+    """env whose satmd-ctrl's every fsync is delay_us late, as on a disk busy with a build
+    beside (an LD_PRELOAD shim built here; nothing traces the real-time loop); the marks
+    file gets a line per delayed fsync."""
+    src, so = tmp_path / "slow_fsync.c", tmp_path / "slow_fsync.so"
+    src.write_text(SLOW_FSYNC_C)
+    subprocess.run(["cc", "-shared", "-fPIC", "-O2", "-o", str(so), str(src), "-ldl"],
+                   check=True, capture_output=True)
+    marks = tmp_path / "fsync.marks"
+    return dict(env, LD_PRELOAD=str(so), SATMD_TEST_FSYNC_DELAY_US=str(delay_us),
+                SATMD_TEST_FSYNC_MARK=str(marks)), marks
+
+
+def stop_and_check(env, out):
     ns = env["SATMD_LIVE_NS"]
     pids = live.loop_pids(ns, live._state(ns))
-    assert len(pids) >= 4, pids  # owner, runner, rig, controller, logger
+    # owner, runner, rig, controller, logger: a loop that ended by itself says why in its log
+    assert len(pids) >= 4, f"the live loop is not running (processes {pids})" + log_tail(out)
     t0 = time.monotonic()
     p = satmd("live", "--stop", env=env)
     dt = time.monotonic() - t0
     left = [x for x in pids if live._alive(x)]
     print(f"live --stop: exit {p.returncode} in {dt:.1f} s; {len(pids)} processes before, "
           f"{len(left)} after; {p.stdout.strip()}")
-    assert p.returncode == 0 and "stopped the loop" in p.stdout, p.stdout + p.stderr
+    assert p.returncode == 0 and "stopped the loop" in p.stdout, p.stdout + p.stderr + log_tail(out)
     assert left == [], [live._what(x) for x in left]
     assert not os.path.exists(f"/run/netns/{ns}")
     return dt
@@ -66,7 +124,11 @@ def stop_and_check(env):
 def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
     env = _env("stop")
     out = str(tmp_path / "live")
-    start_in_background(env, out)
+    # the store's fsync 300 ms slow: the SAVE waits for it, the loop must not (it once
+    # stalled satmd-ctrl past the rig's 100 ms controller-loss limit and the live loop
+    # stopped by itself after a save)
+    slow_env, marks = slow_fsync_env(env, tmp_path)
+    start_in_background(slow_env, out)
     try:
         p = satmd("config", "set", "w=42", "cmd_on_V=8.5", env=env)
         assert p.returncode == 0, p.stdout + p.stderr
@@ -82,10 +144,11 @@ def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
         assert p.returncode == 0, p.stdout + p.stderr
         time.sleep(1.5)
         p = satmd("config", "save", env=env)
-        assert p.returncode == 0 and "stored" in p.stdout, p.stdout + p.stderr
+        assert p.returncode == 0 and "stored" in p.stdout, p.stdout + p.stderr + log_tail(out)
         assert os.path.getsize(os.path.join(out, "ctrl.cfg")) > 0
-        time.sleep(1.0)
-        stop_and_check(env)
+        assert marks.read_text() == "fsync delayed\n"  # the save's, 300 ms late
+        time.sleep(1.0)  # a controller loss would end the loop within 0.5 s
+        stop_and_check(env, out)
         # analyze of the live log splits every output at every change: w, cmd_on_V and the
         # reinit of hp_corner_hz 1.5 -> 2
         p = subprocess.run([SATMD, "analyze", os.path.join(out, "fw-davbg.lcm"), "--json", "--allow-partial",
@@ -107,7 +170,7 @@ def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
         assert p.returncode == 0, p.stderr
         got = {d["key"]: d["value"] for d in map(json.loads, p.stdout.splitlines())}
         assert got == {"w_per_s": 42.0, "cmd_on_V": 8.5}, got
-        stop_and_check(env)
+        stop_and_check(env, out)
     finally:
         if os.path.exists(f"/run/netns/{env['SATMD_LIVE_NS']}"):
             satmd("live", "--stop", "--stop-timeout", "2", env=env)
