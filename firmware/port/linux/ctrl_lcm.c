@@ -184,8 +184,7 @@ static void direct_rx_drain(void)
 static void req_serve(void)
 {
     lcm_reqq_refill(&g.rq);
-    /* a SAVE whose write runs on the writer thread: answered once it ended, and
-     * until then the requests after it wait (in their order) */
+    /* a SAVE on the writer thread: answered once written; the requests after it wait */
     (void)ctrl_config_poll(&g.config, &g.app->ctl, &g.nt, 0.0);
     const lcm_req_t *r;
     while (!ctrl_config_saving(&g.config) && (r = lcm_reqq_next(&g.rq)) != NULL) {
@@ -297,8 +296,7 @@ static bool wait_tick(uint64_t *t_us)
             *t_us = g.tick_us;
             return true;
         }
-        /* requests waiting for budget, or a SAVE's write to answer: wake again
-         * within a period */
+        /* requests waiting for budget or a SAVE to answer: wake within a period */
         g.loop.wait_ms = g.rq.n > 0 || ctrl_config_saving(&g.config)
                              ? (int)(g.period_us / 1000u) + 1 : 0;
         int ev = ctrl_loop_wait(&g.loop, g.rx_fd >= 0 ? g.rx_fd : g.lcm_fd);
