@@ -4,10 +4,8 @@ themselves; a parameter change shows in the followed RMS; nothing is left behind
 
 import json
 import os
-import queue
 import signal
 import subprocess
-import threading
 import time
 
 import pytest
@@ -25,28 +23,6 @@ def follow(env, spans):
     p = satmd("analyze", "--follow", "--json", "--spans", str(spans), "--span", "2", env=env)
     assert p.returncode == 0, p.stderr
     return [json.loads(ln) for ln in p.stdout.splitlines() if ln.strip()]
-
-
-def _lines(p):
-    """p's stdout lines as they come, in a queue (None at its end)."""
-    q = queue.Queue()
-
-    def read():
-        for ln in p.stdout:
-            q.put(ln)
-        q.put(None)
-    threading.Thread(target=read, daemon=True).start()
-    return q
-
-
-def _line(q, timeout_s):
-    """The next line from _lines' queue, within timeout_s."""
-    try:
-        ln = q.get(timeout=timeout_s)
-    except queue.Empty:
-        raise AssertionError(f"analyze --follow gave no span within {timeout_s} s") from None
-    assert ln is not None, "analyze --follow ended before the span after the change"
-    return ln
 
 
 @pytest.fixture
@@ -79,22 +55,17 @@ def test_live_loop_joined_by_set_and_follow(built, live_env, tmp_path):
         assert again.returncode == 1 and "already running" in again.stderr
         before = follow(live_env, 4)[1:]  # the first span may hold the start-up transient
         assert all(s["w_per_s"] == 115 for s in before)
-        # a follower running across the change: the span ends at it, the next names it.
-        # The change once the follower has given its first span (it runs, however slow its
-        # start), the follower read until the span after the change, however slow
-        # `./satmd set` is (it once took over 5 s on a loaded machine)
-        fp = subprocess.Popen([SATMD, "analyze", "--follow", "--json", "--spans", "30",
+        # a follower running across the change: the span ends at it, the next names it
+        # (5 spans of 2 s, the change after 4.5 s: room for a slow start of either tool)
+        fp = subprocess.Popen([SATMD, "analyze", "--follow", "--json", "--spans", "5",
                                "--span", "2"], env=live_env, cwd=ROOT, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
-        lines = _lines(fp)
-        spans = [json.loads(_line(lines, 60))]
+        time.sleep(4.5)
         p = satmd("set", "w=15", env=live_env)
         assert p.returncode == 0 and "accepted" in p.stdout, p.stdout + p.stderr
-        while not any(s.get("changed") for s in spans):
-            assert len(spans) < 30, spans
-            spans.append(json.loads(_line(lines, 60)))
-        fp.terminate()
-        fp.communicate(timeout=30)
+        fout, ferr = fp.communicate(timeout=60)
+        assert fp.returncode == 0, ferr
+        spans = [json.loads(ln) for ln in fout.splitlines() if ln.strip()]
         (ch,) = [s for s in spans if s.get("changed")]
         assert [(c["key"], c["old"], c["new"], c["sender"]) for c in ch["changed"]] == [
             ("w_per_s", 115.0, 15.0, 1)]
