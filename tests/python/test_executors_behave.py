@@ -129,21 +129,34 @@ def external_cluster(tmp_path):
             [dask, "worker", addr, "--host", "127.0.0.1", "--nworkers", "1", "--nthreads",
              "1", "--no-dashboard", "--no-nanny", "--name", f"w{i}"], env=_env(), cwd=str(tmp_path),
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
+    from distributed import Client
     try:
-        from distributed import Client
         c = Client(addr, timeout=60)
         c.wait_for_workers(2, timeout=120)
         assert len(c.scheduler_info()["workers"]) == 2
         c.close()
         yield addr
     finally:
-        for p in procs[::-1]:
-            p.terminate()
+        # Client.shutdown(): the scheduler closes its workers, then itself, and all three
+        # exit in ~1 s. A SIGTERM to the three at once raced the workers' goodbye against
+        # the scheduler's exit: one or two processes sometimes sat out the 20 s wait below
+        # (a 40 s teardown in make test-unit).
+        try:
+            with Client(addr, timeout=10) as c:
+                c.shutdown()
+        except Exception:
+            pass
         for p in procs:
             try:
-                p.wait(timeout=20)
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait()
 
 
 def test_study_through_external_scheduler_equals_local(rig_emu, tmp_path, external_cluster):
