@@ -112,8 +112,16 @@ vmlinux_of() {
   rm -f "$2.tmp"; log "kernel: no PVH vmlinux in $(basename "$1"), booting the bzImage"; return 1
 }
 
-# Module dependencies from each .ko's own modinfo section (no depmod here).
-mod_path() { find "$KDIR/lib/modules/$KVER/kernel" -name "$1.ko" -o -name "$(echo "$1" | tr _ -).ko" | head -1; }
+# Module dependencies from each .ko's own modinfo section (no depmod here). The kernel's
+# modules listed once (a find over its ~4000 files per lookup took 5.5 of the image's 19 s)
+# modules listed once by mod_index (in this shell, not in a $(...) subshell)
+declare -A MOD_PATHS=()
+mod_index() {
+  local f n
+  while IFS= read -r f; do n=${f##*/}; n=${n%.ko}; MOD_PATHS[${n//-/_}]=$f; done \
+    < <(find "$KDIR/lib/modules/$KVER/kernel" -name '*.ko')
+}
+mod_path() { local n=${1//-/_}; echo "${MOD_PATHS[$n]:-}"; }
 mod_deps() { strings "$1" | sed -n 's/^depends=//p' | tr ',' ' '; }
 MODS_ORDER=()
 mod_add() {
@@ -124,12 +132,15 @@ mod_add() {
   MODS_ORDER+=("$name")
 }
 
-copy_with_libs() { # file dest_root: the file at the same absolute path + its ldd closure
-  local f=$1 dst=$2 lib
-  cp -L --parents "$f" "$dst"
-  for lib in $(ldd "$f" 2>/dev/null | awk '/=>/{print $3} /^[ \t]*\/.*ld-linux/{print $1}'); do
-    [ -f "$lib" ] && [ ! -e "$dst$lib" ] && cp -L --parents "$lib" "$dst"
+copy_with_libs() { # dest_root file...: each file at its same absolute path + their ldd closure
+  local dst=$1 lib; shift
+  local libs=()
+  cp -L --parents "$@" "$dst"
+  # one ldd for all (one per file took 3.6 s for the interpreter's 65 extension modules)
+  for lib in $(ldd "$@" 2>/dev/null | awk '/=>/{print $3} /^[ \t]*\/.*ld-linux/{print $1}' | sort -u); do
+    [ -f "$lib" ] && [ ! -e "$dst$lib" ] && libs+=("$lib")
   done
+  [ ${#libs[@]} = 0 ] || cp -L --parents "${libs[@]}" "$dst"
   return 0
 }
 
@@ -148,7 +159,7 @@ copy_tree() { # path dest_root: PATH at its absolute path (symlinks kept), witho
 copy_python() { # interpreter dest_root: binary + libraries, trimmed stdlib, its extension modules' libraries
   local given=$1 dst=$2 std f p=$1 t py
   py=$(readlink -f "$given")
-  copy_with_libs "$py" "$dst"
+  copy_with_libs "$dst" "$py"
   while [ -L "$p" ]; do  # the symlinks from the given name to the binary (a venv's bin/python ...)
     tar -C / -cf - "${p#/}" | tar -C "$dst" -xf - || die "cannot copy $p"
     t=$(readlink "$p"); case $t in /*) p=$t;; *) p=$(dirname "$p")/$t;; esac
@@ -159,7 +170,9 @@ copy_python() { # interpreter dest_root: binary + libraries, trimmed stdlib, its
       --exclude=distutils --exclude=pydoc_data --exclude='_test*' --exclude='_ctypes_test*' \
       --exclude='xxlimited*' --exclude='_xxtestfuzz*' --exclude='_tkinter*' "${std#/}" | tar -C "$dst" -xf -
   mkdir -p "$dst$std/site-packages"
-  for f in "$dst$std"/lib-dynload/*.so; do copy_with_libs "${f#"$dst"}" "$dst"; done
+  local ext=()
+  for f in "$dst$std"/lib-dynload/*.so; do ext+=("${f#"$dst"}"); done
+  copy_with_libs "$dst" "${ext[@]}"
   # the interpreter's own ELF files without debug sections (libpython: 23 MB -> 4 MB)
   find "$dst$(dirname "$(dirname "$py")")" -name '*.so*' -type f -exec strip --strip-debug {} + 2>/dev/null || true
   # a wrapper, not a symlink: a venv is found only from the path its python runs under
@@ -206,7 +219,9 @@ cmd_image() {
   cp /bin/busybox "$r/bin/busybox"
   ln -s /bin/busybox "$r/usr/bin/env"   # for #!/usr/bin/env scripts (./satmd)
   # each at its own absolute path (so rpaths keep working), first on PATH
-  for b in "${bins[@]}"; do copy_with_libs "$(readlink -f "$b")" "$r"; done
+  local real=()
+  for b in "${bins[@]}"; do real+=("$(readlink -f "$b")"); done
+  copy_with_libs "$r" "${real[@]}"
   if [ -n "$py" ]; then copy_python "$py" "$r"; fi
   for t in "${trees[@]:-}"; do if [ -n "$t" ]; then copy_tree "$t" "$r"; fi; done
   if [ -n "$py" ]; then  # bytecode for every source without it, named by its path in the guest
@@ -214,6 +229,7 @@ cmd_image() {
   fi
   # modules: CAN + vcan + 9p over virtio-pci, dependencies first
   MODS_ORDER=()
+  mod_index
   local m
   for m in can can_raw vcan virtio_pci 9pnet_virtio 9p virtio_net; do mod_add "$m"; done
   : > "$r/etc/modules"
@@ -253,7 +269,10 @@ EOF
     *) (cd "$r" && find . | cpio -o -H newc --quiet) > "$out.tmp";;
   esac
   mv "$out.tmp" "$out"; echo "$stamp" > "$out.stamp"
-  rm -rf "$r"
+  # the tree removed in the background (1.2 s) while the VM boots; no stdio: whoever waits
+  # for this script's output does not wait for it
+  ROOTFS_TMP=
+  rm -rf "$r" </dev/null >/dev/null 2>&1 &
   echo "$out"
 }
 
