@@ -5,11 +5,13 @@ qemu TCG) leaves its results in a directory; these tests read them:
 
 * lockstep over vcan0 gives the same command sequence and the same I1/I2 as
   the in-process run of the same configuration (through the same codec, on the
-  same CPU);
+  same CPU), sample by sample (on an 8 s sweep: the equality is per sample);
 * real time over vcan0 (rig on the wall clock, controller stepping on each
-  RIG_SYNC) completes the sweep with I1/I2 within 5 % of its lockstep
-  reference, and counts frame drops (zero expected); the same with the
-  controller on its own timer (phase-locked to the samples) is reported;
+  RIG_SYNC) completes the 15 s sweep with I1/I2 within 5 % of its lockstep
+  reference, the in-process run of that configuration (which lockstep over
+  vcan0 equals bit for bit, as above), and counts frame drops (zero expected);
+  the same with the controller on its own timer (phase-locked to the samples)
+  is reported;
 * the candump -L recording decodes with cantools against msgs/satmd.dbc into
   the values the emulator logged, every frame passing the E2E Profile 2 check;
 * a corrupted CRC, a stale counter, a short frame, an unknown identifier, an
@@ -77,7 +79,9 @@ def indices(trace, meta):
 
 
 def rt_ref(res):
-    """The lockstep run of the real-time runs' configuration."""
+    """The real-time runs' reference: the in-process run of their configuration (lockstep over
+    vcan0 equals it bit for bit: test_lockstep_over_vcan_equals_in_process), or in results of
+    before the lockstep run of that configuration."""
     with open(os.path.join(res, "run.json")) as f:
         return json.load(f).get("rt_ref", "rtref")
 
@@ -116,7 +120,7 @@ def test_every_vm_step_succeeded(res):
         steps = dict(ln.split() for ln in f if ln.strip())
     want = ["python_can_socket", "python_cantools", "satmd_cli", "inproc", "lockstep_emu", "lockstep_ctrl", "product_inproc", "product_lockstep_emu",
             "product_lockstep_ctrl", "realtime_emu", "realtime_ctrl", "rtfixed_emu",
-            "rtfixed_ctrl", "inject_ctrl"] + (["rtref_emu", "rtref_ctrl"] if rt_ref(res) == "rtref" else [])
+            "rtfixed_ctrl", "inject_ctrl"] + (["rtref"] if rt_ref(res) == "rtref" else [])
     assert [k for k in want if steps.get(k) != "0"] == [], steps
     with open(os.path.join(res, "timing.json")) as f:
         t = json.load(f)
@@ -182,6 +186,7 @@ def test_realtime_within_5_percent_of_lockstep_and_drops_counted(res):
     ref, ref_meta = load_run(res, rt_ref(res))
     rt, rt_meta = load_run(res, "realtime")
     assert rt_meta["transport"] == "can-realtime"
+    assert ref_meta["transport"] in ("can-inproc", "can-lockstep")
     assert rt_meta["sim_s"] == pytest.approx(ref_meta["sim_s"])  # the sweep completed
     i_ref, i_rt = indices(ref, ref_meta), indices(rt, rt_meta)
     dev = [abs(a / b - 1) for a, b in zip(i_rt, i_ref)]
@@ -192,7 +197,7 @@ def test_realtime_within_5_percent_of_lockstep_and_drops_counted(res):
              "ctrl_incomplete": k["samples_incomplete"], "rig_kernel_drops": c["rig_rx_kernel_drops"],
              "rig_lost": c["rig_rx_lost"], "rig_tx_dropped": c["rig_tx_dropped"], "ctrl_tx_dropped": k["tx_dropped"]}
     print(f"\nvcan real time at {rt_meta['controller_rate_hz']:.0f} Hz: "
-          f"I1 {i_rt[0]:.4f} I2 {i_rt[1]:.4f} vs lockstep {i_ref[0]:.4f} / {i_ref[1]:.4f} "
+          f"I1 {i_rt[0]:.4f} I2 {i_rt[1]:.4f} vs lockstep (= in process) {i_ref[0]:.4f} / {i_ref[1]:.4f} "
           f"(deviation {100 * dev[0]:.2f} % / {100 * dev[1]:.2f} %); drops {drops}; "
           f"controller steps {k['steps']}, without a new sample {k['steps_missing']}, timer missed "
           f"{k['timer_missed']}, rt '{k['rt']}'; rig late syncs {c['late_syncs']:.0f} of {c['wall_syncs']:.0f}, "

@@ -46,9 +46,10 @@ step python_cantools $rc
 step satmd_cli $?
 
 # in-process reference and lockstep run of one model: PREFIX MODEL CONTROLLER-SETS
-# (files /share/PREFIXinproc.*, /share/PREFIXlockstep.*, steps PREFIXinproc, PREFIXlockstep_emu/_ctrl)
+# (files /share/PREFIXinproc.*, /share/PREFIXlockstep.*, steps PREFIXinproc, PREFIXlockstep_emu/_ctrl),
+# on the pairs' sweep (PAIR_SETS: the same 11 -> 35 Hz in 8 s; the equality is per sample)
 pair() {
-  $EMU run --model "$2" $EMU_SETS --transport can-inproc --can-log /share/$1inproc.csv \
+  $EMU run --model "$2" $PAIR_SETS --transport can-inproc --can-log /share/$1inproc.csv \
       --out /share/$1inproc --quiet > /share/$1inproc.out 2> /share/$1inproc.err
   step $1inproc $?
   $CTRL --can vcan0 --mode lockstep --exit-on-last $3 > /share/$1lockstep_ctrl.json 2> /share/$1lockstep_ctrl.err &
@@ -59,7 +60,7 @@ pair() {
     (sleep 3; cansend vcan0 "$(printf '%08X' $((0x20000000 | $4)))#0000000000000000" \
        && echo "errframe: sent class $4") > /share/$1errframe.out 2>&1 &
   fi
-  $EMU run --model "$2" $EMU_SETS --can vcan0 --can-log /share/$1lockstep.csv \
+  $EMU run --model "$2" $PAIR_SETS --can vcan0 --can-log /share/$1lockstep.csv \
       --out /share/$1lockstep --quiet > /share/$1lockstep.out 2> /share/$1lockstep.err
   rc=$?; step $1lockstep_emu $rc
   reap $ctrl $rc
@@ -79,17 +80,14 @@ cp /tmp/lockstep.candump /share/lockstep.candump; rm -f /tmp/lockstep.candump
 #     error frame (class controller problem) on the bus during the run
 pair product_ "$PRODUCT" "$CTRL_SETS_PRODUCT" 0x04
 
-# 3. real time over vcan0 at the RT_SETS rate: first its lockstep reference, then the rig on the
-#    wall clock (commands due one sample after the one they answer, as in lockstep) with the
+# 3. real time over vcan0 at the RT_SETS rate, on the 15 s sweep (EMU_SETS): first its reference,
+#    the in-process run of that configuration (what a lockstep run over vcan0 gives, bit for
+#    bit: step 2's pairs show it, at 1.3 s of the guest's CPU instead of ~15), then the rig on
+#    the wall clock (commands due one sample after the one they answer, as in lockstep) with the
 #    controller stepping on each RIG_SYNC (SCHED_FIFO), then with the controller on its timerfd
-if [ -n "$RT_SETS" ]; then  # another rate than step 2: its own lockstep reference
-  $CTRL --can vcan0 --mode lockstep --exit-on-last $CTRL_SETS_RT > /share/rtref_ctrl.json 2> /share/rtref_ctrl.err &
-  ctrl=$!
-  $EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --out /share/rtref --quiet > /share/rtref.out 2> /share/rtref.err
-  rc=$?; step rtref_emu $rc
-  reap $ctrl $rc
-  step rtref_ctrl $?
-fi
+$EMU run --model "$MODEL" $EMU_SETS $RT_SETS --transport can-inproc --out /share/rtref --quiet \
+    > /share/rtref.out 2> /share/rtref.err
+step rtref $?
 $CTRL --can vcan0 --mode lockstep --rt on --exit-on-last $CTRL_SETS_RT > /share/realtime_ctrl.json 2> /share/realtime_ctrl.err &
 ctrl=$!
 $EMU run --model "$MODEL" $EMU_SETS $RT_SETS --can vcan0 --can-realtime --can-sync-us "$RT_SYNC_US" \
@@ -163,10 +161,11 @@ for i in $(seq 1 600); do grep -q ' 104#' /tmp/live.candump && break; sleep 0.1;
 follow=$!
 # the change once the follower has printed its first span (its start-up under the guest's
 # emulated CPU takes 5-15 s; in rig time its first span ends at ~5 s, idle or loaded), at the
-# latest after 9 polls per second of run (180 for the 20 s run: the bound of the 30 s run of
-# before, 0.6 of it; each poll takes 0.1 s and more, 0.25 s at host load 11-13, where the
-# follower printed 46 s after the rig's first RIG_SYNC)
-wait_s=$(awk -v s="$LIVE_S" 'BEGIN { print int(s * 9) }')
+# latest after 180 polls (the bound of the 20 and 30 s runs of before, kept for the 16 s one:
+# it bounds the follower's start, which does not shrink with the run; each poll takes 0.1 s
+# and more, 0.25 s at host load 11-13, where the follower printed 46 s after the rig's first
+# RIG_SYNC)
+wait_s=$(awk -v s="$LIVE_S" 'BEGIN { print (s > 20 ? int(s * 9) : 180) }')
 for i in $(seq 1 "$wait_s"); do [ -s /share/live_follow.json ] && break; sleep 0.1; done
 sleep 0.5
 $NS cansend vcan0 "$LIVE_SET_FRAME"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run the SocketCAN tests' VM once and leave its results in a directory.
 
-    vcan_run.py [--build build] [--out build/vcan] [--duration 15] [--rt-rate 250]
+    vcan_run.py [--build build] [--out build/vcan] [--duration 15] [--pair-duration 8] [--rt-rate 250]
 
 Host side of `make test-vcan`: writes the guest's inputs (controller keys from
 `rig-emu ctl-config`, fault frames made with cantools from msgs/satmd.dbc),
@@ -11,16 +11,22 @@ image: cached, rebuilt when an input changes), boots it (scripts/vm/vm.sh run) a
 the guest script's exit status. tests/can/test_vcan.py reads the results.
 
 Why shorter sweeps than the 200 s reference: under TCG the whole guest runs
-~10-30x slower than this machine. A lockstep round trip costs ~1 ms there, so a
+~10-30x slower than this machine. A lockstep round trip costs ~1-2 ms there, so a
 200 s sweep at 500 Hz (100 000 samples) would take minutes; the real-time run
-takes its sweep length in wall time by definition. Both use the same sweep
-(--duration, default 15 s: 11 -> 35 Hz, 1.6 Hz/s), and every comparison is
-between runs of that same configuration. 15 s rather than the 30 s of before: each
-lockstep run and each real-time run costs the guest about its sweep length, and the
-in-process fw-davbg indices of the 15 s sweep are those of the 30 s one within 0.5 %
-(I1 4.2752 / I2 2.5702 against 4.2757 / 2.5615; Welch H1 over 11 segments of 8192 at
-2 kHz instead of 26), so the same bounds hold the same meaning at half the guest time. The real-time runs use the product's
-500 Hz loop; --rt-rate 250 (with its own lockstep reference run) is the fallback
+takes its sweep length in wall time by definition, and each lockstep or real-time run
+costs the guest's emulated CPU about 1 s per second of sweep.
+The real-time runs use a 15 s sweep (--duration: 11 -> 35 Hz, 1.6 Hz/s), held to 5 % of
+the in-process run of the same configuration: the in-process fw-davbg indices of the 15 s
+sweep are those of the 30 s one within 0.5 % (I1 4.2752 / I2 2.5702 against 4.2757 /
+2.5615), where 12 s is 3.4 % off and 10 s 74 % (I1 4.4211, 7.4313: too few Welch segments),
+so the bound keeps its meaning. That in-process run stands for the lockstep run over vcan0
+of that configuration because the lockstep pairs show that lockstep over vcan0 *is* the
+in-process run, bit for bit (every command, every trace column, I1 and I2): that equality
+is per sample and holds on any sweep, so the pairs run the same 11 -> 35 Hz sweep in 8 s
+(--pair-duration: 4000 samples, ~330 OFF->ON switches of the damper each; the
+15 s sweep took the guest ~25 s of qemu's CPU for both pairs, the 8 s one about half).
+The real-time runs use the product's
+500 Hz loop; --rt-rate 250 (its reference the in-process run at that rate) is the fallback
 measured to keep up when the host's two cores are shared with other work.
 """
 
@@ -228,9 +234,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=os.environ.get("SATMD_BUILD", os.path.join(ROOT, "build")))
     ap.add_argument("--out", default=None, help="results directory (default BUILD/vcan)")
-    ap.add_argument("--duration", type=float, default=15.0, help="sweep length of every VM run [s]")
+    ap.add_argument("--duration", type=float, default=15.0,
+                    help="sweep length of the real-time runs and their in-process reference [s]")
+    ap.add_argument("--pair-duration", type=float, default=8.0,
+                    help="sweep length of the lockstep pairs (in process, then lockstep over vcan0) [s]")
     ap.add_argument("--rt-rate", type=float, default=500.0,
-                    help="controller rate of the real-time runs [Hz]; other than 500 adds a lockstep reference run")
+                    help="controller rate of the real-time runs (and of their in-process reference) [Hz]")
     ap.add_argument("--status-hz", type=float, default=5.0, help="controller telemetry rate in the VM [Hz]")
     ap.add_argument("--rt-align-us", type=float, default=300.0,
                     help="fixed-rate real-time run: controller ticks this long after the samples [us]")
@@ -244,15 +253,16 @@ def main(argv=None):
                     help="dashboard step (live --can vcan0 and its bridge in the guest, ./satmd dashboard --remote "
                          "and the browser on this machine): longest loop [s]; it ends when the browser is done; "
                          f"0 skips it (default: {DASH_S} with SATMD_VCAN_DASH=1, else skipped)")
-    # 20 s, not the 30 (40) of before: the follower's five spans covered rig time 2.9-13.0 s and
+    # 16 s, not the 20 (30, 40) of before: the follower's five spans covered rig time 2.9-13.0 s and
     # the change landed at 5.85 s, the same in rig time on an idle host (40 s run) and at load
     # 11-13 (30 s run; on the guest's one CPU the follower's start at nice -10 sets the pace, not
-    # the host's load); with its cheaper start (renice, compiled bytecode) 1.3-11.4 s and the
-    # change at ~4 s; the RMS after it settles within one 2 s span (40.4-40.6, 30.7-33.0, 22.9,
-    # 22.9, 22.9 um); 20 s leaves 7-9 s after the follower's last span and 12-14 s of steady
-    # state after the change for the test's RMS (the loop is the step's cost: ~1.3 s of qemu's
-    # CPU per rig second)
-    ap.add_argument("--live-s", type=float, default=20.0,
+    # the host's load); with its cheaper start (renice, compiled bytecode) 1.3-11.6 s and the
+    # change at ~4-4.4 s (1.54-11.64 s, change at 4.35 s at host load 8); the RMS after it
+    # settles within one 2 s span (40.3-40.6, 30.7-33.5, 22.9-23.0, 22.9, 22.9 um); 16 s leaves
+    # 3-4.5 s after the follower's last span (3 s after the slowest start on record) and 10-12 s
+    # of steady state after the change for the test's RMS (its window starts 2 s after it). The
+    # loop is the step's cost: 1.3-2.5 s of qemu's CPU per rig second
+    ap.add_argument("--live-s", type=float, default=16.0,
                     help="./satmd live --can vcan0 step: run length [s] (w changed once analyze --follow has printed its first span)")
     a = ap.parse_args(argv)
     import cantools
@@ -270,11 +280,12 @@ def main(argv=None):
     os.makedirs(out)
 
     emu_sets = ["--set", f"excitation.duration_s={a.duration:g}"]
+    pair_sets = ["--set", f"excitation.duration_s={a.pair_duration:g}"]
     rt_sets = [] if a.rt_rate == 500.0 else ["--set", f"controller.rate_hz={a.rt_rate:g}"]
     status = ["--status-hz", f"{a.status_hz:g}"]
     db = cantools.database.load_file(DBC)
     lines, expect = inject_lines(db)
-    ctrl_sets = ctl_sets(emu, emu_sets)
+    ctrl_sets = ctl_sets(emu, pair_sets)
     writes = allow_writes(ctrl)
     failsafe = [x.split("=", 1)[1] for x in ctrl_sets if x.startswith("cmd_failsafe_V=")]
     expect_more = {"failsafe_V": float(failsafe[0]) if failsafe else None}
@@ -286,11 +297,12 @@ def main(argv=None):
         json.dump(expect_more, f)
     env = {"CTRL": ctrl, "EMU": emu, "MODEL": MODEL, "ROOT": ROOT, "DBC": DBC,
            "EMU_SETS": " ".join(shlex.quote(x) for x in emu_sets),
+           "PAIR_SETS": " ".join(shlex.quote(x) for x in pair_sets),
            "CTRL_SETS": " ".join(shlex.quote(x) for x in ctrl_sets + status + writes),
            "RT_SETS": " ".join(shlex.quote(x) for x in rt_sets),
            "CTRL_SETS_RT": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets + rt_sets) + status),
            "PRODUCT": PRODUCT,
-           "CTRL_SETS_PRODUCT": " ".join(shlex.quote(x) for x in ctl_sets(emu, emu_sets, PRODUCT) + status),
+           "CTRL_SETS_PRODUCT": " ".join(shlex.quote(x) for x in ctl_sets(emu, pair_sets, PRODUCT) + status),
            "RT_SYNC_US": f"{a.rt_sync_us:g}", "RT_ALIGN_US": f"{a.rt_align_us:g}",
            "LIVE_S": f"{a.live_s:g}", "LIVE_W0": f"{LIVE_W[0]:g}",
            "LIVE_SET_FRAME": live_set_frame(db, LIVE_W[1])}
@@ -313,9 +325,10 @@ def main(argv=None):
         for k, v in env.items():
             f.write(f"{k}={shlex.quote(v)}\n")
     with open(os.path.join(out, "run.json"), "w") as f:
-        json.dump({"duration_s": a.duration, "model": MODEL, "product": PRODUCT, "rt_sync_us": a.rt_sync_us,
-                   "rt_rate_hz": a.rt_rate, "rt_align_us": a.rt_align_us,
-                   "rt_ref": "rtref" if rt_sets else "lockstep", "status_hz": a.status_hz, "emu_sets": emu_sets,
+        json.dump({"duration_s": a.duration, "pair_duration_s": a.pair_duration, "model": MODEL,
+                   "product": PRODUCT, "rt_sync_us": a.rt_sync_us, "rt_rate_hz": a.rt_rate,
+                   "rt_align_us": a.rt_align_us, "rt_ref": "rtref", "status_hz": a.status_hz,
+                   "emu_sets": emu_sets, "pair_sets": pair_sets,
                    "rt_sets": rt_sets, "live_s": a.live_s, "live_w": LIVE_W}, f)
     shutil.copy(GUEST, os.path.join(out, "vcan_guest.sh"))
 
