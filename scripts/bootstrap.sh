@@ -16,16 +16,32 @@ cd "$root"
 
 say() { echo "bootstrap: $*"; }
 took() { say "  done in $((SECONDS - $1)) s"; }
-# pip install ARGS... into .venv (created with $py if missing), its output in $log; on a
-# failure the log's tail and one error line naming what failed, and exit 1
-venv_pip() {
-  [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
-  log=$(mktemp -t satmd-pip.XXXXXX)
-  if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$@" >"$log" 2>&1; then
+# uv pip install ARGS... into .venv, its output in $log; on a failure the log's tail and one
+# error line naming what failed, and exit 1. uv (pinned in tools/requirements.txt) installs
+# the venv: the whole pinned set into a fresh venv in 3.0 s wall with a cold cache, against
+# pip's 35 s wall, 31 s CPU. Its TLS roots: SSL_CERT_FILE when set, else the system's
+# (--system-certs: a proxy's CA in /etc/ssl/certs works without SSL_CERT_FILE too); its
+# index: PyPI, or UV_DEFAULT_INDEX (uv reads no pip.conf nor PIP_* variable)
+venv_uv() {
+  log=$(mktemp -t satmd-uv.XXXXXX)
+  if ! .venv/bin/uv pip install --python .venv/bin/python --system-certs "$@" >"$log" 2>&1; then
     tail -n 20 "$log" >&2
-    say "error: pip install $* failed (full log: $log)" >&2
+    say "error: uv pip install $* failed (full log: $log)" >&2
     exit 1
   fi
+}
+# .venv (created with $py if missing) with the pinned uv in it: pip installs uv, once
+need_uv() {
+  [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
+  local pin; pin=$(grep -E '^uv==' tools/requirements.txt)
+  [ "$(.venv/bin/uv --version 2>/dev/null | cut -d' ' -f2)" = "${pin#uv==}" ] && return
+  log=$(mktemp -t satmd-pip.XXXXXX)
+  if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$pin" >"$log" 2>&1; then
+    tail -n 20 "$log" >&2
+    say "error: pip install $pin failed (full log: $log)" >&2
+    exit 1
+  fi
+  rm -f "$log"
 }
 
 pkgs=$(grep -v '^\s*#' scripts/debian-packages.txt | awk 'NF{print $1}')
@@ -56,7 +72,8 @@ if [ $lcm_first = 1 ]; then
     pin=$(grep -E '^lcm==' tools/requirements.txt)
     say "preparing .venv: $pin first (all cmake and the C/C++ build need; the other packages" \
         "install beside the build)"
-    venv_pip "$pin"
+    need_uv
+    venv_uv "$pin"
     rm -f "$log"
     took "$t0"
   fi
@@ -66,18 +83,19 @@ if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
   t0=$SECONDS
   n=$(grep -cE '^[A-Za-z0-9]' tools/requirements.txt)
   say "preparing .venv: $n pinned Python packages from tools/requirements.txt (numpy, scipy," \
-      "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 1-3 minutes, ~600 MB)"
+      "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 10-40 s, ~600 MB)"
   # bytecode for every module but the packages' own test suites (2 100 of the 6 800 files,
   # never imported here) and pip's and setuptools' own (700 more: the tools never import
   # them): pip's compile of all of them cost 28 s of CPU, half the install; compileall
   # without tests/ dirs 15 s, on both cores (without pip/ and setuptools/ too 18.2 + 1.4
   # instead of 20.9 + 1.8 s on a loaded machine). Explicit rather than left to the first
   # import: with PYTHONDONTWRITEBYTECODE set, nothing would ever be written
-  venv_pip -r tools/requirements.txt
+  need_uv
+  venv_uv -r tools/requirements.txt
   .venv/bin/python -m compileall -q -j 0 -x '/tests?/|/site-packages/(pip|setuptools)/' \
     "$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null || true
-  { grep -E '^Successfully installed' "$log" || true; } | tr ' ' '\n' | tail -n +3 |
-    awk '{printf "%s%s", (NR > 1 ? ", " : "bootstrap:   installed "), $0} END {if (NR) print ""}'
+  # uv's " + name==version" lines, one line for all
+  { grep -E '^ \+ ' "$log" || true; } | awk '{printf "%s%s", (NR > 1 ? ", " : "bootstrap:   installed "), $2} END {if (NR) print ""}'
   rm -f "$log"
   echo "$want" > "$stamp"
   took "$t0"
