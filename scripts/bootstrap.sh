@@ -45,9 +45,12 @@ need_uv() {
 }
 
 pkgs=$(grep -v '^\s*#' scripts/debian-packages.txt | awk 'NF{print $1}')
+# (one dpkg-query for the whole list: 0.04 s, where one per package took ~1 s on a loaded machine)
+installed=" $({ dpkg-query -W -f='${Package} ${Status}\n' $pkgs 2>/dev/null || true; } |
+  awk '$2 == "install" && $3 == "ok" && $4 == "installed" {printf "%s ", $1}') "
 missing=()
 for p in $pkgs; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  [[ $installed == *" $p "* ]] || missing+=("$p")
 done
 if [ ${#missing[@]} -gt 0 ]; then
   t0=$SECONDS
@@ -57,8 +60,14 @@ if [ ${#missing[@]} -gt 0 ]; then
   say "  apt-get update"
   $SUDO apt-get update -qq
   say "  apt-get install (one line per package as it is set up)"
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
-    "${missing[@]}" 2>&1 | awk '/^Setting up /{print "bootstrap:   " $3; fflush()}'
+  log=$(mktemp -t satmd-apt.XXXXXX)
+  if ! DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
+      "${missing[@]}" 2>&1 | tee "$log" | awk '/^Setting up /{print "bootstrap:   " $3; fflush()}'; then
+    tail -n 20 "$log" >&2
+    say "error: apt-get install of ${missing[*]} failed (full log: $log)" >&2
+    exit 1
+  fi
+  rm -f "$log"
   took "$t0"
 fi
 
