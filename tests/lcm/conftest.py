@@ -27,12 +27,22 @@ def built():
     return need
 
 
-# make test-lcm runs these files on pytest-xdist workers side by side (--dist loadgroup: a
-# test is a unit of its own unless its module is a group). Each test has its own network
-# namespace (a fresh `unshare -n`, or a named one with the worker's pid in its name), its
-# own tmp_path and free ports. A module whose fixture runs a loop for all its tests (the
-# soak, the tuning run, the guard's controller) is one group: on one worker, run once.
-GROUPED = ("test_soak.py", "test_lcm_loop.py", "test_auth.py")
+# make test-lcm runs these files on two pytest-xdist workers (--dist loadgroup: a test is a
+# unit of its own unless it is in a group). Each test has its own network namespace (a
+# fresh `unshare -n`, or a named one with the worker's pid in its name), its own tmp_path
+# and free ports.
+#
+# The tests marked `realtime` run a loop on the wall clock (rig-emu --realtime, a fixed-rate
+# satmd-ctrl, ./satmd live): they are one group, so one worker runs them one after the
+# other, never two real-time loops side by side (that added failures: the loops share one
+# CPU, launcher.pin), while the other worker runs the rest (lockstep loops, probes, refused
+# input: nothing there depends on the wall clock). The real-time tests are most of the
+# wall time and little of the CPU (they wait on the clock), so the rest fits beside them.
+REALTIME = "realtime"
+# A module whose fixture runs a loop for all its tests (the lockstep run, the guard's
+# controller) is one group: on one worker, run once (the soak's and the tuning run's
+# fixtures are in the realtime group).
+GROUPED = ("test_lcm_loop.py", "test_auth.py")
 # ... but for the tests marked `alone`, which compare the loop's timing with and without a
 # load of their own (the request flood: a second real-time loop on the same CPU beside
 # it cost 11 fail-safe steps at load 15, 0..1 alone at load 16): make test-lcm runs them
@@ -42,10 +52,18 @@ GROUPED = ("test_soak.py", "test_lcm_loop.py", "test_auth.py")
 def pytest_configure(config):
     config.addinivalue_line("markers", "alone: run by itself, with no other real-time "
                                        "loop beside it (make test-lcm runs it after the rest)")
+    config.addinivalue_line("markers", "realtime: runs a loop on the wall clock; make "
+                                       "test-lcm runs these one at a time, on one worker")
 
 
+# tryfirst: before xdist's own hook, which reads the group marks to name the units (run
+# after it, as before, the marks named nothing: the soak's and the guard's fixtures ran
+# on both workers, twice)
+@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     for item in items:
         name = os.path.basename(str(item.fspath))
-        if name in GROUPED:
+        if item.get_closest_marker(REALTIME):
+            item.add_marker(pytest.mark.xdist_group(name=REALTIME))
+        elif name in GROUPED:
             item.add_marker(pytest.mark.xdist_group(name=name))

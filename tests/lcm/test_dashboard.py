@@ -54,6 +54,7 @@ def browser():
         yield d
 
 
+@pytest.mark.realtime
 def test_dashboard_in_a_browser(built, browser, tmp_path):
     d = browser
     env = dict(os.environ, SATMD_LIVE_NS=f"satmd-live-web-{os.getpid()}")

@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from conftest import ROOT
 from satmd_tools.bus import lcm_netns, lcm_run
 
@@ -107,6 +109,7 @@ def _rt_with_ctrl_dying(tmp_path, rig_args):
     return rc, p.stderr, prefix
 
 
+@pytest.mark.realtime
 def test_realtime_rig_stops_when_the_controller_dies(built, tmp_path):
     # the controller killed 1 s into a real-time run: before, the rig held the last command
     # for the rest of the run and exited 0
@@ -126,6 +129,7 @@ def test_realtime_rig_stops_when_the_controller_dies(built, tmp_path):
     assert p.returncode == 2 and "incomplete" in p.stderr and "of the 3 s sweep" in p.stderr
 
 
+@pytest.mark.realtime
 def test_realtime_rig_goes_to_failsafe_when_told(built, tmp_path):
     # the same loss with --on-controller-loss failsafe=7: the run goes on at 7 V, exit 0
     import numpy as np
@@ -148,6 +152,7 @@ def test_bad_loss_policy_is_a_usage_error(built, tmp_path):
            "with V in 0 .. 10" in p.stderr, p.stderr
 
 
+@pytest.mark.realtime
 def test_realtime_rig_refuses_nan_out_of_range_and_foreign_commands(built, tmp_path):
     # the same hostile controller against the free-running rig; the fake is a Python
     # process at normal priority, which a loaded machine can hold off for 100 ms (a clean-

@@ -131,6 +131,7 @@ def tuning(built, tmp_path_factory):
     return doc
 
 
+@pytest.mark.realtime
 def test_online_tuning_halves_rms_velocity(tuning):
     doc = tuning
     (act,) = doc["actions"]
@@ -154,6 +155,7 @@ def test_online_tuning_halves_rms_velocity(tuning):
     assert 3e-3 < rms_before < 20e-3  # the thesis's order of magnitude: ~8 mm/s
 
 
+@pytest.mark.realtime
 def test_tuning_log_analysed_per_parameter_span(tuning):
     """The change `./satmd set` made is in the log (ctrl_param_change): analyze splits the
     run there and reports the controller's w in force on each side, with its RMS."""
@@ -173,16 +175,19 @@ def test_tuning_log_analysed_per_parameter_span(tuning):
     assert sp[0]["I1"] is None and "not a sweep" in sp[0]["why"]  # a fixed sine: no FRM
 
 
-def test_java_decodes_each_type_by_fingerprint(tuning, tmp_path):
+@pytest.mark.realtime
+def test_java_decodes_each_type_by_fingerprint(tuning):
     log = tuning["log"]
     b = runner.build_dir()
     lcm_jar = os.path.join(os.path.dirname(lcm_run.lcm_bin("x")), "..", "share", "java",
                            "lcm.jar")
     cp = os.pathsep.join([os.path.join(b, "satmd-lcmtypes.jar"), lcm_jar])
     src = os.path.join(os.path.dirname(__file__), "DecodeLog.java")
-    subprocess.run(["javac", "-d", str(tmp_path), "-cp", cp, src], check=True)
-    p = subprocess.run(["java", "-cp", os.pathsep.join([str(tmp_path), cp]), "DecodeLog", log],
-                       capture_output=True, text=True, timeout=60)
+    # one JVM that compiles the source in memory and runs it (java's source-file mode), with
+    # the quick JIT tier and one GC thread: the same decode as javac then java, at half the
+    # CPU (measured 1.4-1.6 s against 2.8-4.0 s at load 12-14)
+    p = subprocess.run(["java", "-XX:TieredStopAtLevel=1", "-XX:+UseSerialGC", "-cp", cp, src,
+                        log], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     got = {}
     for ln in p.stdout.splitlines():
@@ -260,6 +265,7 @@ def test_rig_reports_a_silent_controller(built, tmp_path):
     assert p.stderr.count("warning: lcm lockstep: no command for frame") == 2
 
 
+@pytest.mark.realtime
 def test_fixed_rate_controller_keeps_its_500_hz(built, tmp_path):
     """satmd-ctrl on its own timerfd against the free-running rig: it steps at its rate
     whatever the frames do, uses the newest frame, and reports its timing."""

@@ -40,6 +40,7 @@ def test_set_and_follow_refuse_without_a_live_loop(built, live_env):
         assert "no live loop" in p.stderr and "./satmd live" in p.stderr
 
 
+@pytest.mark.realtime
 def test_live_loop_joined_by_set_and_follow(built, live_env, tmp_path):
     ns = live_env["SATMD_LIVE_NS"]
     loop = subprocess.Popen([SATMD, "live", "--duration", "60", "--spy", "off", "--out",

@@ -9,6 +9,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SATMD = os.path.join(ROOT, "satmd")
 sys.path.insert(0, os.path.join(ROOT, "tools"))
@@ -121,6 +123,7 @@ def stop_and_check(env, out):
     return dt
 
 
+@pytest.mark.realtime
 def test_stop_sigint_ignored_and_saved_config_boots(built, tmp_path):
     env = _env("stop")
     out = str(tmp_path / "live")

@@ -15,6 +15,8 @@ import json
 import os
 import sys
 
+import pytest
+
 from conftest import ROOT
 from satmd_tools.bus import lcm_netns, lcm_run
 from satmd_tools.run import runner
@@ -91,6 +93,7 @@ def test_stray_statuses_during_the_run_change_nothing(built, tmp_path):
     assert c["timeouts"] == 0 and c["status_wrong_sender"] > 0, c
 
 
+@pytest.mark.realtime
 def test_realtime_recovers_a_controller_restarted_as_a_new_process(built, tmp_path):
     # fixed-rate controller 1 stops after 1 s, controller 2 (new process) starts 0.3 s
     # later; the rig at failsafe=5 meanwhile, then follows controller 2

@@ -17,6 +17,8 @@ from satmd_tools.soak import soak_plan
 
 SENSOR = set(soak_plan.SENSOR_PER_H)
 CMD = set(soak_plan.CMD_PER_H)
+# the report fixture's phase B runs the loop in real time: with the other real-time tests
+pytestmark = pytest.mark.realtime
 
 
 def test_plan_is_seeded_and_spaced():

@@ -25,12 +25,17 @@ QEMU = ["qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
         "-icount", "shift=7", "-kernel"]
 
 
+_built = []  # make's output, once per session: test_target_store.py imports this fixture
+
+
 @pytest.fixture(scope="module")
 def built():
-    r = subprocess.run(["make", "-s", "firmware-arm", "golden-host", f"BUILD={BUILD}"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, "make firmware-arm golden-host failed:\n" + r.stdout + r.stderr
-    return r.stdout
+    if not _built:  # (its re-run costs a QEMU run of the golden image and a budget per board)
+        r = subprocess.run(["make", "-s", "firmware-arm", "golden-host", f"BUILD={BUILD}"],
+                           cwd=ROOT, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, "make firmware-arm golden-host failed:\n" + r.stdout + r.stderr
+        _built.append(r.stdout)
+    return _built[0]
 
 
 @pytest.fixture(scope="module")
