@@ -20,15 +20,21 @@ spy: build
 live: build
 	./satmd live $(LIVE_ARGS)
 
-# LCM_PYTEST_JOBS=2: two pytest-xdist workers (tests/lcm/conftest.py: what runs where);
-# then the tests marked `alone` by themselves. Default 0 (serial): measured no gain (every
-# loop is pinned to the same CPU): load 1-3.5 serial 139.9 s, two workers 137.3 and 161.3 s
+# Serial by default, in one pytest run (the tests marked `alone` last: tests/lcm/conftest.py).
+# LCM_PYTEST_JOBS=2: two pytest-xdist workers, one running the tests marked `realtime` one
+# after the other, the other the rest beside them; then the `alone` tests by themselves.
+# Measured back to back at load 11-13 (08:35-08:44 UTC, the other lanes' work running):
+# two workers 276 s wall, 94 s CPU; serial 273 s, 74 s: on a saturated machine the lane is
+# CPU-bound and the second worker only adds CPU (earlier, at load 1-3.5: serial 139.9 s,
+# two workers 137.3 and 161.3 s, when the groups did not yet take effect)
 LCM_PYTEST_JOBS ?= 0
-# (both passes run whatever the first one's outcome; the step fails if either failed)
+LCM_PYTEST = SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q
+# (with workers both passes run whatever the first one's outcome; the step fails if either failed)
 test-lcm: build
 	@rc=0; set -x; \
-	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -n $(LCM_PYTEST_JOBS) --dist loadgroup -m 'not alone' tests/lcm || rc=1; \
-	SATMD_BUILD=$(CURDIR)/$(BUILD) $(PY) -m pytest -q -m alone tests/lcm || rc=1; \
+	if [ "$(LCM_PYTEST_JOBS)" = 0 ]; then $(LCM_PYTEST) tests/lcm || rc=1; else \
+	$(LCM_PYTEST) -n $(LCM_PYTEST_JOBS) --dist loadgroup -m 'not alone' tests/lcm || rc=1; \
+	$(LCM_PYTEST) -m alone tests/lcm || rc=1; fi; \
 	exit $$rc
 
 bench-lcm: build

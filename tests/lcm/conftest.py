@@ -45,8 +45,8 @@ REALTIME = "realtime"
 GROUPED = ("test_lcm_loop.py", "test_auth.py")
 # ... but for the tests marked `alone`, which compare the loop's timing with and without a
 # load of their own (the request flood: a second real-time loop on the same CPU beside
-# it cost 11 fail-safe steps at load 15, 0..1 alone at load 16): make test-lcm runs them
-# after the others, by themselves (-m alone)
+# it cost 11 fail-safe steps at load 15, 0..1 alone at load 16): they run after all the
+# others (serial: last in the one pass; with workers: make test-lcm's pass -m alone)
 
 
 def pytest_configure(config):
@@ -61,6 +61,7 @@ def pytest_configure(config):
 # on both workers, twice)
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
+    items.sort(key=lambda it: it.get_closest_marker("alone") is not None)  # stable: last
     for item in items:
         name = os.path.basename(str(item.fspath))
         if item.get_closest_marker(REALTIME):
