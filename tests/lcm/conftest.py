@@ -27,17 +27,17 @@ def built():
     return need
 
 
-# make test-lcm runs these files on two pytest-xdist workers (--dist loadgroup: a test is a
-# unit of its own unless it is in a group). Each test has its own network namespace (a
-# fresh `unshare -n`, or a named one with the worker's pid in its name), its own tmp_path
-# and free ports.
+# make test-lcm runs these files serially (mk/lcm.mk); with LCM_PYTEST_JOBS=2 on two
+# pytest-xdist workers (--dist loadgroup: a test is a unit of its own unless it is in a
+# group). Each test has its own network namespace (a fresh `unshare -n`, or a named one
+# with the worker's pid in its name), its own tmp_path and free ports.
 #
 # The tests marked `realtime` run a loop on the wall clock (rig-emu --realtime, a fixed-rate
 # satmd-ctrl, ./satmd live): they are one group, so one worker runs them one after the
 # other, never two real-time loops side by side (that added failures: the loops share one
 # CPU, launcher.pin), while the other worker runs the rest (lockstep loops, probes, refused
-# input: nothing there depends on the wall clock). The real-time tests are most of the
-# wall time and little of the CPU (they wait on the clock), so the rest fits beside them.
+# input: nothing there depends on the wall clock). On a saturated machine that gained no
+# wall time and cost CPU (mk/lcm.mk), hence serial by default.
 REALTIME = "realtime"
 # A module whose fixture runs a loop for all its tests (the lockstep run, the guard's
 # controller) is one group: on one worker, run once (the soak's and the tuning run's
