@@ -82,12 +82,12 @@ SampleLog::~SampleLog() {
 
 namespace {
 // on the disk (a device or a pipe that cannot be synced counts as written)
-bool synced(std::FILE *f) { return ::fsync(::fileno(f)) == 0 || errno == EINVAL || errno == EROFS; }
+bool can_log_synced(std::FILE *f) { return ::fsync(::fileno(f)) == 0 || errno == EINVAL || errno == EROFS; }
 } // namespace
 
 void SampleLog::close() {
     if (!f_) return;
-    const bool ok = std::fflush(f_) == 0 && !std::ferror(f_) && synced(f_);
+    const bool ok = std::fflush(f_) == 0 && !std::ferror(f_) && can_log_synced(f_);
     const int e = errno;
     const bool closed = std::fclose(f_) == 0;
     f_ = nullptr;

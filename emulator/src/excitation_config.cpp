@@ -17,7 +17,7 @@ namespace {
 
 constexpr double kTwoPi = 6.28318530717958647692;
 
-[[noreturn]] void fail(const std::string &msg) { throw ConfigError(msg); }
+[[noreturn]] void excitation_fail(const std::string &msg) { throw ConfigError(msg); }
 
 bool parse_num(const std::string &s, double &out) {
     const char *b = s.c_str();
@@ -35,7 +35,7 @@ FreqStep parse_step(const std::string &what, const std::string &item, size_t i, 
                                 : colon != std::string::npos && parse_num(item.substr(0, colon), s.t_s) &&
                                       parse_num(item.substr(colon + 1), s.f_hz);
     if (!ok)
-        fail(what + ": step '" + item + "' is not " +
+        excitation_fail(what + ": step '" + item + "' is not " +
              (dwell_s > 0 ? "FREQ_HZ (excitation.dwell_s=" + fmt_num(dwell_s) + " gives the times; 0 = TIME_S:FREQ_HZ)"
                           : std::string("TIME_S:FREQ_HZ (e.g. 0:22,60:23.1)")));
     if (dwell_s > 0) s.t_s = static_cast<double>(i) * dwell_s;
@@ -51,16 +51,16 @@ std::vector<FreqStep> parse_steps(const std::string &text, double dwell_s, doubl
     std::string item;
     while (std::getline(ss, item, ',')) {
         const FreqStep s = parse_step(what, item, steps.size(), dwell_s);
-        if (s.f_hz <= 0 || s.f_hz > 1e4) fail(what + ": frequency " + fmt_num(s.f_hz) + " out of range (0, 10000]");
-        if (steps.empty() && s.t_s != 0) fail(what + ": the first step starts at 0 s, not " + fmt_num(s.t_s));
+        if (s.f_hz <= 0 || s.f_hz > 1e4) excitation_fail(what + ": frequency " + fmt_num(s.f_hz) + " out of range (0, 10000]");
+        if (steps.empty() && s.t_s != 0) excitation_fail(what + ": the first step starts at 0 s, not " + fmt_num(s.t_s));
         if (!steps.empty() && s.t_s <= steps.back().t_s)
-            fail(what + ": times must increase strictly (" + fmt_num(steps.back().t_s) + " then " + fmt_num(s.t_s) + ")");
+            excitation_fail(what + ": times must increase strictly (" + fmt_num(steps.back().t_s) + " then " + fmt_num(s.t_s) + ")");
         if (s.t_s >= duration_s)
-            fail(what + ": step at " + fmt_num(s.t_s) + " s is not inside the run (excitation.duration_s=" +
+            excitation_fail(what + ": step at " + fmt_num(s.t_s) + " s is not inside the run (excitation.duration_s=" +
                  fmt_num(duration_s) + ")");
         steps.push_back(s);
     }
-    if (steps.empty()) fail("excitation.steps: empty; kind steps needs TIME_S:FREQ_HZ,... (e.g. 0:22,60:23.1)");
+    if (steps.empty()) excitation_fail("excitation.steps: empty; kind steps needs TIME_S:FREQ_HZ,... (e.g. 0:22,60:23.1)");
     return steps;
 }
 
@@ -181,18 +181,18 @@ std::shared_ptr<const ForceTable> random_table_kept(const ExcitationConfig &e, u
 
 void check_random(const ExcitationConfig &e, double sim_rate_hz) {
     if (e.band_hi_hz <= e.band_lo_hz)
-        fail("excitation.band_hi_hz=" + fmt_num(e.band_hi_hz) + ": must exceed excitation.band_lo_hz=" +
+        excitation_fail("excitation.band_hi_hz=" + fmt_num(e.band_hi_hz) + ": must exceed excitation.band_lo_hz=" +
              fmt_num(e.band_lo_hz));
     if (e.band_hi_hz > 0.05 * sim_rate_hz)
-        fail("excitation.band_hi_hz=" + fmt_num(e.band_hi_hz) + ": out of range (band_lo_hz, " +
+        excitation_fail("excitation.band_hi_hz=" + fmt_num(e.band_hi_hz) + ": out of range (band_lo_hz, " +
              fmt_num(0.05 * sim_rate_hz) + "] for sim.rate_hz=" + fmt_num(sim_rate_hz));
     const double rate = std::max(1000.0, 20.0 * e.band_hi_hz), max_points = 4194304.0; // 2^22
     if (e.duration_s * rate > max_points)
-        fail("excitation.duration_s=" + fmt_num(e.duration_s) + ": a random force is drawn in one piece of at most " +
+        excitation_fail("excitation.duration_s=" + fmt_num(e.duration_s) + ": a random force is drawn in one piece of at most " +
              fmt_num(max_points) + " points, " + fmt_num(max_points / rate) + " s at band_hi_hz=" +
              fmt_num(e.band_hi_hz));
     if (e.band_hi_hz - e.band_lo_hz < 2.0 / e.duration_s)
-        fail("excitation.band_hi_hz=" + fmt_num(e.band_hi_hz) + ": the band is narrower than 2 / duration_s (" +
+        excitation_fail("excitation.band_hi_hz=" + fmt_num(e.band_hi_hz) + ": the band is narrower than 2 / duration_s (" +
              fmt_num(2.0 / e.duration_s) + " Hz); use kind sine");
 }
 
@@ -227,7 +227,7 @@ ExcitationConfig resolve_excitation(const ParamSet &ps, double detune_factor, do
     switch (e.kind) {
     case ExcitationKind::Chirp:
         if (e.f_stop_hz == e.f_start_hz)
-            fail("excitation.f_stop=" + fmt_num(e.f_stop_hz) + ": equals excitation.f_start (a sweep up needs "
+            excitation_fail("excitation.f_stop=" + fmt_num(e.f_stop_hz) + ": equals excitation.f_start (a sweep up needs "
                  "f_stop > f_start, down f_stop < f_start; a fixed frequency is kind sine)");
         break;
     case ExcitationKind::Steps:
@@ -247,7 +247,7 @@ ExcitationConfig resolve_excitation(const ParamSet &ps, double detune_factor, do
                     : prof == "steps" ? SpeedProfile::Steps : SpeedProfile::Up;
         if (e.profile == SpeedProfile::Up || e.profile == SpeedProfile::Down) {
             if (e.f_stop_hz == e.f_start_hz)
-                fail("excitation.f_stop=" + fmt_num(e.f_stop_hz) + ": equals excitation.f_start (a speed ramp "
+                excitation_fail("excitation.f_stop=" + fmt_num(e.f_stop_hz) + ": equals excitation.f_start (a speed ramp "
                      "needs two speeds; a constant speed is excitation.speed_profile=steady)");
             const double lo = std::min(e.f_start_hz, e.f_stop_hz), hi = std::max(e.f_start_hz, e.f_stop_hz);
             e.f_start_hz = e.profile == SpeedProfile::Up ? lo : hi;
@@ -255,7 +255,7 @@ ExcitationConfig resolve_excitation(const ParamSet &ps, double detune_factor, do
         } else if (e.profile == SpeedProfile::Steps) {
             e.steps = parse_steps(ps.text("excitation.steps"), ps.num("excitation.dwell_s"), e.duration_s);
         }
-        if (e.me_kgm <= 0) fail("excitation.me_kgm=" + fmt_num(e.me_kgm) + ": out of range (0, 100] for kind unbalance");
+        if (e.me_kgm <= 0) excitation_fail("excitation.me_kgm=" + fmt_num(e.me_kgm) + ": out of range (0, 100] for kind unbalance");
         break;
     }
     }

@@ -199,7 +199,7 @@ std::vector<ParamDef> build_defs() {
     return defs;
 }
 
-[[noreturn]] void fail(const std::string &msg) { throw ConfigError(msg); }
+[[noreturn]] void param_fail(const std::string &msg) { throw ConfigError(msg); }
 
 bool parse_double(const std::string &s, double &out) {
     if (s.empty()) return false;
@@ -255,17 +255,17 @@ std::vector<CurvePoint> parse_curve(const std::string &what, const std::string &
         double v = 0, f = 0;
         if (colon == std::string::npos || !parse_double(item.substr(0, colon), v) ||
             !parse_double(item.substr(colon + 1), f))
-            fail(what + ": point '" + item + "' is not V:N (e.g. 0:6.5,10:130)");
+            param_fail(what + ": point '" + item + "' is not V:N (e.g. 0:6.5,10:130)");
         if (!std::isfinite(v) || v < 0 || v > 10)
-            fail(what + ": voltage " + fmt_num(v) + " out of range [0, 10]");
+            param_fail(what + ": voltage " + fmt_num(v) + " out of range [0, 10]");
         if (!std::isfinite(f) || f < 0 || f > 1e5)
-            fail(what + ": force " + fmt_num(f) + " out of range [0, 100000]");
+            param_fail(what + ": force " + fmt_num(f) + " out of range [0, 100000]");
         if (!pts.empty() && v <= pts.back().volt_V)
-            fail(what + ": voltages must increase strictly (" + fmt_num(pts.back().volt_V) +
+            param_fail(what + ": voltages must increase strictly (" + fmt_num(pts.back().volt_V) +
                  " then " + fmt_num(v) + ")");
         pts.push_back({v, f});
     }
-    if (pts.size() < 2) fail(what + ": a curve needs at least two points V:N");
+    if (pts.size() < 2) param_fail(what + ": a curve needs at least two points V:N");
     return pts;
 }
 
@@ -280,21 +280,21 @@ ParamSet::ParamSet() {
 
 const ParamDef &ParamSet::def_of(const std::string &key, const std::string &origin) const {
     const ParamDef *d = find_param(key);
-    if (!d) fail(origin + ": unknown key '" + key + "' (rig-emu params lists them)");
+    if (!d) param_fail(origin + ": unknown key '" + key + "' (rig-emu params lists them)");
     return *d;
 }
 
 void ParamSet::set_number(const std::string &key, double v, const std::string &origin) {
     const ParamDef &d = def_of(key, origin);
     if (d.kind == ParamKind::Enum)
-        fail(origin + ": " + key + " takes one of " + choices_text(d) + ", not a number");
+        param_fail(origin + ": " + key + " takes one of " + choices_text(d) + ", not a number");
     if (d.kind == ParamKind::Table)
-        fail(origin + ": " + key + " takes a table \"V:N,V:N,...\", not a number");
-    if (d.kind == ParamKind::Text) fail(origin + ": " + key + " takes text (" + d.help + "), not a number");
-    if (!std::isfinite(v)) fail(origin + ": " + key + " must be a finite number, range " + range_text(d));
-    if ((d.min_exclusive ? v <= d.min : v < d.min) || v > d.max) fail(origin + ": out of range " + range_text(d));
+        param_fail(origin + ": " + key + " takes a table \"V:N,V:N,...\", not a number");
+    if (d.kind == ParamKind::Text) param_fail(origin + ": " + key + " takes text (" + d.help + "), not a number");
+    if (!std::isfinite(v)) param_fail(origin + ": " + key + " must be a finite number, range " + range_text(d));
+    if ((d.min_exclusive ? v <= d.min : v < d.min) || v > d.max) param_fail(origin + ": out of range " + range_text(d));
     if (d.kind == ParamKind::Integer && v != std::floor(v))
-        fail(origin + ": " + key + " must be an integer in " + range_text(d));
+        param_fail(origin + ": " + key + " must be an integer in " + range_text(d));
     num_[d.key] = v;
     written_.insert(d.key);
 }
@@ -306,14 +306,14 @@ void ParamSet::set_text(const std::string &key, const std::string &value, const 
     case ParamKind::Integer: {
         double v = 0;
         if (!parse_double(value, v))
-            fail(origin + ": '" + value + "' is not a number (" + key + " in " + range_text(d) +
+            param_fail(origin + ": '" + value + "' is not a number (" + key + " in " + range_text(d) +
                  (d.unit.empty() ? "" : " " + d.unit) + ")");
         set_number(key, v, origin);
         return;
     }
     case ParamKind::Enum:
         if (std::find(d.choices.begin(), d.choices.end(), value) == d.choices.end())
-            fail(origin + ": '" + value + "' is not one of " + choices_text(d));
+            param_fail(origin + ": '" + value + "' is not one of " + choices_text(d));
         break;
     case ParamKind::Table:
         if (!value.empty()) parse_curve(origin, value);
@@ -357,7 +357,7 @@ std::string ParamSet::value_text(const std::string &key) const {
 void apply_assignment(ParamSet &ps, const std::string &a) {
     const std::string origin = "--set " + a;
     auto eq = a.find('=');
-    if (eq == std::string::npos || eq == 0) fail(origin + ": expected KEY=VALUE");
+    if (eq == std::string::npos || eq == 0) param_fail(origin + ": expected KEY=VALUE");
     std::string key = a.substr(0, eq);
     ps.set_text(key, a.substr(eq + 1), origin);
     ps.mark_explicit(key);
@@ -376,7 +376,7 @@ void apply_toml_table(ParamSet &ps, const toml::table &tbl, const std::string &p
         const auto &src = node.source().begin;
         std::string origin = path + ":" + std::to_string(src.line) + ": " + key;
         const ParamDef *d = find_param(key);
-        if (!d) fail(origin + ": unknown key '" + key + "' (rig-emu params lists them)");
+        if (!d) param_fail(origin + ": unknown key '" + key + "' (rig-emu params lists them)");
         if (auto v = node.value<double>()) {
             origin += "=" + fmt_num(*v);
             ps.set_number(key, *v, origin);
@@ -389,13 +389,13 @@ void apply_toml_table(ParamSet &ps, const toml::table &tbl, const std::string &p
             for (const auto &p : *arr) {
                 const auto *pa = p.as_array();
                 if (!pa || pa->size() != 2 || !(*pa)[0].value<double>() || !(*pa)[1].value<double>())
-                    fail(origin + ": expected an array of [volt_V, force_N] pairs");
+                    param_fail(origin + ": expected an array of [volt_V, force_N] pairs");
                 t += (t.empty() ? "" : ",") + fmt_num(*(*pa)[0].value<double>()) + ":" +
                      fmt_num(*(*pa)[1].value<double>());
             }
             ps.set_text(key, t, origin);
         } else {
-            fail(origin + ": unsupported value type (numbers and strings only)");
+            param_fail(origin + ": unsupported value type (numbers and strings only)");
         }
         ps.mark_explicit(key);
     }
@@ -409,7 +409,7 @@ void apply_toml_file(ParamSet &ps, const std::string &path) {
         tbl = toml::parse_file(path);
     } catch (const toml::parse_error &e) {
         const auto &b = e.source().begin;
-        fail("--config " + path + ": " + std::string(e.description()) +
+        param_fail("--config " + path + ": " + std::string(e.description()) +
              (b.line ? " (line " + std::to_string(b.line) + ")" : ""));
     }
     apply_toml_table(ps, tbl, "", path);

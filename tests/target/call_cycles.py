@@ -1,8 +1,9 @@
 """No circular calls between the C files of firmware/ and hostio/ (the host build and,
 when built, the Cortex-M images): every file of build/compile_commands.json under those
-folders is compiled again with gcc's -fcallgraph-info into a scratch folder, the calls
-between files are read from the .ci files, and any circle (a file that reaches itself) is
-printed. Calls to the contracts an upper layer implements for a lower one (satmd/port.h,
+folders has its gcc -fcallgraph-info dump (the host build writes <object>.ci beside each
+object, root CMakeLists.txt; a unit built without it, or through ccache, which does not
+store .ci files, is compiled again with it into a scratch folder), the calls between files
+are read from the .ci files, and any circle (a file that reaches itself) is printed. Calls to the contracts an upper layer implements for a lower one (satmd/port.h,
 canode_port_send / canode_port_config, the board's port_cm_* upcalls) are the designed
 way up and are left out, as in tests/python/test_target.py.
 
@@ -30,10 +31,25 @@ def contract_names():
     return names
 
 
+def built_dump(args, directory):
+    """the .ci file the build wrote beside this unit's object, or None: not asked for, made
+    through ccache (a hit restores the object only) or older than the object"""
+    if "-fcallgraph-info" not in args or any("ccache" in pathlib.Path(a).name for a in args[:2]):
+        return None
+    obj = pathlib.Path(directory) / args[args.index("-o") + 1]
+    ci = obj.with_suffix(".ci")
+    try:
+        # cc1 writes the .ci just before the assembler writes the object
+        return ci if ci.stat().st_mtime >= obj.stat().st_mtime - 30 else None
+    except OSError:
+        return None
+
+
 def callgraph(build, scratch):
-    """compile each firmware/hostio C file of the host build with -fcallgraph-info"""
+    """the -fcallgraph-info dump of each firmware/hostio C file of the host build: the
+    build's own, or compiled again with it"""
     units = json.loads((build / "compile_commands.json").read_text())
-    seen, jobs = set(), []
+    seen, jobs, dumps = set(), [], []
     for k, u in enumerate(units):
         src = pathlib.Path(u["file"]).resolve()
         rel = src.relative_to(ROOT) if ROOT in src.parents else None
@@ -41,28 +57,32 @@ def callgraph(build, scratch):
             continue
         seen.add(rel)
         args = shlex.split(u["command"]) if "command" in u else u["arguments"]
+        ci = built_dump(args, u["directory"])
+        if ci is not None:
+            dumps.append(ci)
+            continue
         out = scratch / f"u{k}.o"
         i = args.index("-o")
         args = args[:i] + ["-o", str(out)] + args[i + 2:]
-        args = [a for a in args if a != "ccache"] + ["-fcallgraph-info", "-Wno-error"]
+        args = [a for a in args if "ccache" not in pathlib.Path(a).name] + ["-fcallgraph-info", "-Wno-error"]
         jobs.append((args, u["directory"]))
+        dumps.append(out.with_suffix(".ci"))
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         list(pool.map(lambda j: subprocess.run(j[0], cwd=j[1], check=True, capture_output=True),
                       jobs))
-    return [scratch]
+    return dumps
 
 
-def file_calls(dirs):
+def file_calls(dumps):
     defined, edges = {}, []
-    for d in dirs:
-        for ci in pathlib.Path(d).rglob("*.ci"):
-            t = ci.read_text()
-            for title, label, rest in NODE.findall(t):
-                if "ellipse" not in rest:
-                    f = label.split("\\n")[1].rsplit(":", 2)[0]
-                    defined[title] = str(pathlib.Path(f).resolve().relative_to(ROOT)) \
-                        if pathlib.Path(f).is_absolute() or (ROOT / f).exists() else f
-            edges += EDGE.findall(t)
+    for ci in dumps:
+        t = ci.read_text()
+        for title, label, rest in NODE.findall(t):
+            if "ellipse" not in rest:
+                f = label.split("\\n")[1].rsplit(":", 2)[0]
+                defined[title] = str(pathlib.Path(f).resolve().relative_to(ROOT)) \
+                    if pathlib.Path(f).is_absolute() or (ROOT / f).exists() else f
+        edges += EDGE.findall(t)
     contract, calls = contract_names(), {}
     for a, b in edges:
         fa, fb = defined.get(a), defined.get(b)
@@ -95,12 +115,13 @@ def circles(calls):
 def main():
     build = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "build").resolve()
     with tempfile.TemporaryDirectory() as tmp:
-        dirs = callgraph(build, pathlib.Path(tmp))
+        dumps = callgraph(build, pathlib.Path(tmp))
         arm = build / "arm"
         images = [arm / b / "obj" for b in ("s32k144", "stm32f407", "mps2hil") if (arm / b).exists()]
-        graphs = {"host": file_calls(dirs)}
+        graphs = {"host": file_calls(dumps)}
         for img in images:
-            graphs[img.parent.name] = file_calls([img, arm / "obj" / "firmware"])
+            graphs[img.parent.name] = file_calls([ci for d in (img, arm / "obj" / "firmware")
+                                                  for ci in d.rglob("*.ci")])
     bad = 0
     for name, calls in graphs.items():
         c = circles(calls)
