@@ -74,20 +74,26 @@ def callgraph(build, scratch):
 
 
 def file_calls(dumps):
-    defined, edges = {}, []
+    """file -> files it calls; a caller and the callees its own unit defines (a static
+    function, or main, may have the same name in several files) are that unit's file, any
+    other callee the file defining it"""
+    units, defined = [], {}
     for ci in dumps:
         t = ci.read_text()
+        local = {}
         for title, label, rest in NODE.findall(t):
             if "ellipse" not in rest:
                 f = label.split("\\n")[1].rsplit(":", 2)[0]
-                defined[title] = str(pathlib.Path(f).resolve().relative_to(ROOT)) \
+                local[title] = str(pathlib.Path(f).resolve().relative_to(ROOT)) \
                     if pathlib.Path(f).is_absolute() or (ROOT / f).exists() else f
-        edges += EDGE.findall(t)
+        units.append((local, EDGE.findall(t)))
+        defined.update(local)
     contract, calls = contract_names(), {}
-    for a, b in edges:
-        fa, fb = defined.get(a), defined.get(b)
-        if fa and fb and fa != fb and b not in contract:
-            calls.setdefault(fa, set()).add(fb)
+    for local, edges in units:
+        for a, b in edges:
+            fa, fb = local.get(a), local.get(b, defined.get(b))
+            if fa and fb and fa != fb and b not in contract:
+                calls.setdefault(fa, set()).add(fb)
     return calls
 
 
