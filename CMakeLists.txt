@@ -46,26 +46,12 @@ foreach(sub msgs firmware hostio emulator tests)
   endif()
 endforeach()
 
-# The Release build's glue, which no loop spends its time in, not at -O3: the command line
-# (main.cpp: CLI11 and nlohmann-json, every option of the transports too; `rig-emu run` calls
-# simulate() of sim.cpp) at -O0, 15.8 -> 10.8 s of CPU (gcc 12, loaded machine); the
-# force-file reader, the parameter table and its TOML reader (params.cpp) and the worker's
-# request and answer code (serve.cpp: JSON in and out, once per run; the runs, the lanes and
-# the analysis are sim*.cpp and sweep_indices.cpp at -O3) at -O1: serve.cpp 13.6 -> 8.6 s.
-# Not the transports (their TUs inline the real-time loop), config.cpp
-# (DamperConfig::request_N) nor excitation_config.cpp (the random force's FFT).
-if(NOT SATMD_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release" AND TARGET satmd_emu)
-  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/main.cpp
-               DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
-  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/force_file.cpp
-               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/params.cpp
-               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/serve.cpp
-               DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O1)
-endif()
-
-# satmd_glue_unity(TARGET NAME SRC...): those of SRC (absolute paths) that TARGET compiles, in
-# this order, as the one translation unit <build>/emulator/NAME.cpp (#include of each), at -O0
-function(satmd_glue_unity target name)
+# satmd_glue_unity(TARGET NAME OPT SRC...): those of the emulator's sources SRC (names in src/,
+# no .cpp) that TARGET compiles, in this order, as the one translation unit
+# <build>/emulator/NAME.cpp (an #include of each), with the compile option OPT ("": none)
+function(satmd_glue_unity target name opt)
+  list(TRANSFORM ARGN PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/)
+  list(TRANSFORM ARGN APPEND .cpp)
   get_target_property(_src ${target} SOURCES)
   get_target_property(_dir ${target} SOURCE_DIR)
   set(_keep "")
@@ -87,8 +73,36 @@ function(satmd_glue_unity target name)
   set(_u ${CMAKE_BINARY_DIR}/emulator/${name}.cpp)
   file(CONFIGURE OUTPUT ${_u} CONTENT "${_code}" @ONLY)
   set_property(TARGET ${target} PROPERTY SOURCES ${_keep} ${_u})
-  set_property(SOURCE ${_u} DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
+  if(opt)
+    set_property(SOURCE ${_u} DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS ${opt})
+  endif()
 endfunction()
+
+# The Release build's glue, which no loop spends its time in, not at -O3: the command line
+# (main.cpp: CLI11 and nlohmann-json, every option of the transports too; `rig-emu run` calls
+# simulate() of sim.cpp) at -O0, 15.8 -> 10.8 s of CPU (gcc 12, loaded machine); the
+# force-file reader, the parameter table and its TOML reader (params.cpp) and the worker's
+# request and answer code (serve.cpp: JSON in and out, once per run; the runs, the lanes and
+# the analysis are sim*.cpp and sweep_indices.cpp at -O3) at -O1: serve.cpp 13.6 -> 8.6 s.
+# Not the transports (their TUs inline the real-time loop), config.cpp
+# (DamperConfig::request_N) nor excitation_config.cpp (the random force's FFT).
+if(NOT SATMD_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Release" AND TARGET satmd_emu)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/main.cpp
+               DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/force_file.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/params.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/serve.cpp
+               DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O1)
+  # The library's glue as one translation unit per -O (as the sanitizer build's, below): the
+  # transports, config.cpp and excitation_config.cpp keep -O3 (gcc 12, loaded machine: 23.8
+  # -> 13.6 s of CPU), params.cpp and force_file.cpp -O1. The hot physics (sim*.cpp,
+  # physics.cpp, sensors.cpp, excitation.cpp, mr_damper.cpp, link_inproc.cpp) stay files of
+  # their own. Without -ffast-math, and -ffp-contract=off (ISO C++, gcc's default there),
+  # the inlining a larger unit allows changes no result.
+  satmd_glue_unity(satmd_emu satmd_emu_glue_o3 "" transport_can transport_lcm config
+                   excitation_config lcm_bus can_bus progress npy)
+  satmd_glue_unity(satmd_emu satmd_emu_glue_o1 -O1 params force_file)
+endif()
 
 # The sanitizer build (build-fuzz: make test-sanitize, make test-fuzz, make fuzz) compiles what
 # its tests run, and cheaply (mk/fuzz.mk configures it at -O1 with line tables only, enough for
@@ -107,19 +121,14 @@ if(SATMD_SANITIZE)
     endif()
   endforeach()
   if(TARGET satmd_emu)
-    set(_glue main serve transport_can transport_lcm config params excitation_config
-        force_file lcm_bus can_bus progress npy)
-    list(TRANSFORM _glue PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/)
-    list(TRANSFORM _glue APPEND .cpp)
-    set_property(SOURCE ${_glue} DIRECTORY emulator APPEND PROPERTY COMPILE_OPTIONS -O0)
-    # and compiled as one translation unit per target (the library's glue, rig-emu's
-    # serve.cpp + main.cpp): each file parsed the standard library, Eigen, toml++ or
-    # nlohmann-json again and instantiated the same templates; clang-14, loaded machine:
-    # the library's ten glue files 28.4 -> 13.2 s of CPU, main.cpp + serve.cpp 21.3 -> 14.7 s.
-    # Their file-local names are distinct (one TU); the line tables still name each file.
-    satmd_glue_unity(satmd_emu satmd_emu_glue ${_glue})
-    satmd_glue_unity(rig-emu rig_emu_glue ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/serve.cpp
-                     ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/main.cpp)
+    # the glue at -O0, as one translation unit per target (the library's, rig-emu's serve.cpp
+    # + main.cpp): each file parsed the standard library, Eigen, toml++ or nlohmann-json again and
+    # instantiated the same templates; clang-14, loaded machine: the library's ten glue files
+    # 28.4 -> 13.2 s of CPU, main.cpp + serve.cpp 21.3 -> 14.7 s; their file-local names are
+    # distinct, the line tables still name each file)
+    satmd_glue_unity(satmd_emu satmd_emu_glue -O0 transport_can transport_lcm config params
+                     excitation_config force_file lcm_bus can_bus progress npy)
+    satmd_glue_unity(rig-emu rig_emu_glue -O0 serve main)
     # the vector lanes (the fast path's batches, rig-emu serve) run in no test of this build
     # (CTest, test_sanitized_loop, the fuzz harnesses): instrumented as everything is, at -O0
     # (sim_batch.cpp 16 -> 6 s of CPU, sim_batch_avx2.cpp 12 -> 4 s with clang-14)
