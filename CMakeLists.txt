@@ -129,6 +129,11 @@ if(SATMD_SANITIZE)
     satmd_glue_unity(satmd_emu satmd_emu_glue -O0 transport_can transport_lcm config params
                      excitation_config force_file lcm_bus can_bus progress npy)
     satmd_glue_unity(rig-emu rig_emu_glue -O0 serve main)
+    # the models, the integrator and the analysis (their -O1; sweep_indices.cpp's -O3 is for
+    # the host's figures, its -ffp-contract=off for the whole unit) as one translation unit
+    # too: 17.5 -> 8.9 s of CPU (clang-14, loaded machine)
+    satmd_glue_unity(satmd_emu satmd_emu_models "-ffp-contract=off;-Wno-psabi" sim sensors
+                     physics mr_damper link_inproc excitation sweep_indices)
     # the vector lanes (the fast path's batches, rig-emu serve) run in no test of this build
     # (CTest, test_sanitized_loop, the fuzz harnesses): instrumented as everything is, at -O0
     # (sim_batch.cpp 16 -> 6 s of CPU, sim_batch_avx2.cpp 12 -> 4 s with clang-14)
