@@ -14,6 +14,23 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# ccache (scripts/debian-packages.txt) under every C and C++ compile of this tree, unless a
+# launcher is already given (-DCMAKE_<LANG>_COMPILER_LAUNCHER or that environment variable):
+# a second checkout, a clean clone or a `make clean` of the same sources on the same machine
+# compiles from the cache in ~/.cache/ccache. The checkout's own path is left out of the keys
+# (CCACHE_BASEDIR rewrites it to relative paths, CCACHE_NOHASHDIR leaves the working directory
+# out of the sanitizer tree's line-table keys), so that clones in different places share it.
+# A miss costs the compile plus a few percent. -DSATMD_CCACHE=OFF compiles without it.
+option(SATMD_CCACHE "compile through ccache when it is installed" ON)
+if(SATMD_CCACHE AND NOT CMAKE_C_COMPILER_LAUNCHER AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(SATMD_CCACHE_PROGRAM ccache)
+  if(SATMD_CCACHE_PROGRAM)
+    set(_launcher env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1 ${SATMD_CCACHE_PROGRAM})
+    set(CMAKE_C_COMPILER_LAUNCHER ${_launcher})
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${_launcher})
+  endif()
+endif()
+
 # Pinned LCM from the project venv (lcm==1.5.3 wheel): the Makefile passes its prefix.
 set(SATMD_LCM_PREFIX "" CACHE PATH "site-packages dir of the lcm==1.5.3 wheel")
 
@@ -48,7 +65,8 @@ endforeach()
 
 # satmd_glue_unity(TARGET NAME OPT SRC...): those of the emulator's sources SRC (names in src/,
 # no .cpp) that TARGET compiles, in this order, as the one translation unit
-# <build>/emulator/NAME.cpp (an #include of each), with the compile option OPT ("": none)
+# <build>/emulator/NAME.cpp (an #include of each, by its path relative to that file: the same
+# text in every checkout, which ccache keys on), with the compile option OPT ("": none)
 function(satmd_glue_unity target name opt)
   list(TRANSFORM ARGN PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/emulator/src/)
   list(TRANSFORM ARGN APPEND .cpp)
@@ -66,7 +84,8 @@ function(satmd_glue_unity target name opt)
     foreach(s ${_src})
       get_filename_component(_a ${s} ABSOLUTE BASE_DIR ${_dir})
       if(_a STREQUAL g)
-        string(APPEND _code "#include \"${g}\"\n")
+        file(RELATIVE_PATH _r ${CMAKE_BINARY_DIR}/emulator ${g})
+        string(APPEND _code "#include \"${_r}\"\n")
       endif()
     endforeach()
   endforeach()
