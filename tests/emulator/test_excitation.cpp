@@ -313,8 +313,9 @@ TEST(Excitation, TwoToneIsTheSumOfBothSines) {
     ExcitationGrid grid(rc.exc, 1e-4);
     for (int j = 0; j < 50000; ++j) {
         const double t = j * 1e-4, f = grid.next();
-        if (j % 997 == 0)
+        if (j % 997 == 0) {
             EXPECT_NEAR(f, 160 * std::sin(2 * M_PI * 21 * t) + 60 * std::sin(2 * M_PI * 25 * t), 1e-9) << t;
+        }
     }
 }
 
