@@ -1,8 +1,8 @@
 """No circular calls between the C files of firmware/ and hostio/ (the host build and,
 when built, the Cortex-M images): every file of build/compile_commands.json under those
 folders has its gcc -fcallgraph-info dump (the host build writes <object>.ci beside each
-object, root CMakeLists.txt; a unit built without it, or through ccache, which does not
-store .ci files, is compiled again with it into a scratch folder), the calls between files
+object, root CMakeLists.txt; a unit built without it, or through a launcher such as
+ccache, which does not store .ci files, is compiled again with it into a scratch folder), the calls between files
 are read from the .ci files, and any circle (a file that reaches itself) is printed. Calls to the contracts an upper layer implements for a lower one (satmd/port.h,
 canode_port_send / canode_port_config, the board's port_cm_* upcalls) are the designed
 way up and are left out, as in tests/python/test_target.py.
@@ -32,9 +32,10 @@ def contract_names():
 
 
 def built_dump(args, directory):
-    """the .ci file the build wrote beside this unit's object, or None: not asked for, made
-    through ccache (a hit restores the object only) or older than the object"""
-    if "-fcallgraph-info" not in args or any("ccache" in pathlib.Path(a).name for a in args[:2]):
+    """the .ci file the build wrote beside this unit's object, or None: not asked for, or
+    missing or older than the object (made through a compiler launcher such as ccache: a hit
+    restores the object only; compile_commands.json does not name the launcher)"""
+    if "-fcallgraph-info" not in args:
         return None
     obj = pathlib.Path(directory) / args[args.index("-o") + 1]
     ci = obj.with_suffix(".ci")
@@ -64,7 +65,7 @@ def callgraph(build, scratch):
         out = scratch / f"u{k}.o"
         i = args.index("-o")
         args = args[:i] + ["-o", str(out)] + args[i + 2:]
-        args = [a for a in args if "ccache" not in pathlib.Path(a).name] + ["-fcallgraph-info", "-Wno-error"]
+        args = args + ["-fcallgraph-info", "-Wno-error"]
         jobs.append((args, u["directory"]))
         dumps.append(out.with_suffix(".ci"))
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
