@@ -16,31 +16,31 @@ cd "$root"
 
 say() { echo "bootstrap: $*"; }
 took() { say "  done in $((SECONDS - $1)) s"; }
-# uv pip install ARGS... into .venv, its output in $log; on a failure the log's tail and one
-# error line naming what failed, and exit 1. uv (pinned in tools/requirements.txt) installs
+# logged WHAT CMD...: CMD with its output in $log (kept for the caller); on a failure the
+# log's tail and one error line naming WHAT, and exit 1
+logged() {
+  local what=$1; shift
+  log=$(mktemp -t satmd-bootstrap.XXXXXX)
+  if ! "$@" >"$log" 2>&1; then
+    tail -n 20 "$log" >&2
+    say "error: $what failed (full log: $log)" >&2
+    exit 1
+  fi
+}
+# uv pip install ARGS... into .venv (logged). uv (pinned in tools/requirements.txt) installs
 # the venv: the whole pinned set into a fresh venv in 3.0 s wall with a cold cache, against
 # pip's 35 s wall, 31 s CPU. Its TLS roots: SSL_CERT_FILE when set, else the system's
 # (--system-certs: a proxy's CA in /etc/ssl/certs works without SSL_CERT_FILE too); its
 # index: PyPI, or UV_DEFAULT_INDEX (uv reads no pip.conf nor PIP_* variable)
 venv_uv() {
-  log=$(mktemp -t satmd-uv.XXXXXX)
-  if ! .venv/bin/uv pip install --python .venv/bin/python --system-certs "$@" >"$log" 2>&1; then
-    tail -n 20 "$log" >&2
-    say "error: uv pip install $* failed (full log: $log)" >&2
-    exit 1
-  fi
+  logged "uv pip install $*" .venv/bin/uv pip install --python .venv/bin/python --system-certs "$@"
 }
 # .venv (created with $py if missing) with the pinned uv in it: pip installs uv, once
 need_uv() {
   [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
   local pin; pin=$(grep -E '^uv==' tools/requirements.txt)
   [ "$(.venv/bin/uv --version 2>/dev/null | cut -d' ' -f2)" = "${pin#uv==}" ] && return
-  log=$(mktemp -t satmd-pip.XXXXXX)
-  if ! .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$pin" >"$log" 2>&1; then
-    tail -n 20 "$log" >&2
-    say "error: pip install $pin failed (full log: $log)" >&2
-    exit 1
-  fi
+  logged "pip install $pin" .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$pin"
   rm -f "$log"
 }
 
