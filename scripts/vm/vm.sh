@@ -113,8 +113,8 @@ vmlinux_of() {
 }
 
 # Module dependencies from each .ko's own modinfo section (no depmod here). The kernel's
-# modules listed once (a find over its ~4000 files per lookup took 5.5 of the image's 19 s)
-# modules listed once by mod_index (in this shell, not in a $(...) subshell)
+# modules are listed once, by mod_index, in this shell (not in a $(...) subshell): a find over
+# its ~4000 files per lookup took 5.5 of the image's 19 s
 declare -A MOD_PATHS=()
 mod_index() {
   local f n
