@@ -78,12 +78,9 @@ def indices(trace, meta):
     return a.indices.I1, a.indices.I2
 
 
-def rt_ref(res):
-    """The real-time runs' reference: the in-process run of their configuration (lockstep over
-    vcan0 equals it bit for bit: test_lockstep_over_vcan_equals_in_process), or in results of
-    before the lockstep run of that configuration."""
-    with open(os.path.join(res, "run.json")) as f:
-        return json.load(f).get("rt_ref", "rtref")
+# The real-time runs' reference: the in-process run of their configuration (lockstep over
+# vcan0 equals it bit for bit: test_lockstep_over_vcan_equals_in_process)
+RT_REF = "rtref"
 
 
 def read_csv(path):
@@ -120,7 +117,7 @@ def test_every_vm_step_succeeded(res):
         steps = dict(ln.split() for ln in f if ln.strip())
     want = ["python_can_socket", "python_cantools", "satmd_cli", "inproc", "lockstep_emu", "lockstep_ctrl", "product_inproc", "product_lockstep_emu",
             "product_lockstep_ctrl", "realtime_emu", "realtime_ctrl", "rtfixed_emu",
-            "rtfixed_ctrl", "inject_ctrl"] + (["rtref"] if rt_ref(res) == "rtref" else [])
+            "rtfixed_ctrl", "inject_ctrl", RT_REF]
     assert [k for k in want if steps.get(k) != "0"] == [], steps
     with open(os.path.join(res, "timing.json")) as f:
         t = json.load(f)
@@ -183,7 +180,7 @@ def test_lockstep_over_vcan_equals_in_process(res, prefix):
 
 
 def test_realtime_within_5_percent_of_lockstep_and_drops_counted(res):
-    ref, ref_meta = load_run(res, rt_ref(res))
+    ref, ref_meta = load_run(res, RT_REF)
     rt, rt_meta = load_run(res, "realtime")
     assert rt_meta["transport"] == "can-realtime"
     assert ref_meta["transport"] in ("can-inproc", "can-lockstep")
@@ -216,7 +213,7 @@ def test_realtime_with_the_controller_on_its_own_timer(res):
     sample a timer tick sees depends on the timer's phase against the rig's clock, i.e.
     on start-up timing, and this model's I1 moves by half between zero and one period of
     loop delay (see the README's vcan section)."""
-    ref, ref_meta = load_run(res, rt_ref(res))
+    ref, ref_meta = load_run(res, RT_REF)
     rt, rt_meta = load_run(res, "rtfixed")
     assert rt_meta["sim_s"] == pytest.approx(ref_meta["sim_s"])
     i_ref, i_rt = indices(ref, ref_meta), indices(rt, rt_meta)

@@ -327,7 +327,7 @@ def main(argv=None):
     with open(os.path.join(out, "run.json"), "w") as f:
         json.dump({"duration_s": a.duration, "pair_duration_s": a.pair_duration, "model": MODEL,
                    "product": PRODUCT, "rt_sync_us": a.rt_sync_us, "rt_rate_hz": a.rt_rate,
-                   "rt_align_us": a.rt_align_us, "rt_ref": "rtref", "status_hz": a.status_hz,
+                   "rt_align_us": a.rt_align_us, "status_hz": a.status_hz,
                    "emu_sets": emu_sets, "pair_sets": pair_sets,
                    "rt_sets": rt_sets, "live_s": a.live_s, "live_w": LIVE_W}, f)
     shutil.copy(GUEST, os.path.join(out, "vcan_guest.sh"))
