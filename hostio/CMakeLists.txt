@@ -27,3 +27,9 @@ if(SATMD_HAVE_LCM AND TARGET satmd::lcm)
   target_compile_options(satmd-logger PRIVATE -Wall -Wextra -Werror)
   target_link_libraries(satmd-logger PRIVATE satmd::lcm satmd_hostio)
 endif()
+
+# satmd-stall-probe: the stalls of one CPU that a loop on it did not cause (the LCM
+# real-time tests tell the machine's stalls from the loop's with it).
+add_executable(satmd-stall-probe probe/satmd_stall_probe.c)
+target_compile_options(satmd-stall-probe PRIVATE -Wall -Wextra -Werror)
+set_target_properties(satmd-stall-probe PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)

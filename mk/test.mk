@@ -35,8 +35,8 @@
 TEST_LOGS      := $(BUILD)/test-logs
 PYTEST_JOBS    ?= $(JOBS)
 # what the VM's image (tests/can/vcan_run.py: satmd-ctrl, rig-emu, satmd-logger, the generated
-# LCM Python types) and tests/lcm (the same and the types' jar) need from the host build
-TEST_EARLY_BUILD := satmd-ctrl rig-emu satmd-logger satmd_lcm_python satmd_lcm_jar
+# LCM Python types) and tests/lcm (the same, the types' jar and the stall probe) need from the host build
+TEST_EARLY_BUILD := satmd-ctrl rig-emu satmd-logger satmd-stall-probe satmd_lcm_python satmd_lcm_jar
 TEST_LANE_VM   := test-vcan
 TEST_LANE_LCM  := test-lcm
 TEST_LANE_FUZZ := fuzz-build test-sanitize test-fuzz

@@ -78,6 +78,10 @@ def logger_path() -> str:
     return os.path.join(build_dir(), "bin", "satmd-logger")
 
 
+def stall_probe_path() -> str:
+    return os.path.join(build_dir(), "bin", "satmd-stall-probe")
+
+
 def spool():
     """A file for a child process's stdout or stderr (Popen(stderr=spool())).
 

@@ -85,6 +85,10 @@ def bench_lcm_request_flood():
                             ("jitter_max_us", "jitter max", "us"),
                             ("steps_failsafe", "fail-safe steps", "")):
         yield Figure(f"lcm flood: {name}", f[key], unit, f"quiet run: {q[key]:g}")
+    yield Figure("lcm flood: the loop's own stalls (> 3 periods)", f["own_stalls"], "",
+                 f"longest {f['own_stall_max_ms']:.1f} ms; quiet run {q['own_stalls']}; the "
+                 f"machine's (satmd-stall-probe saw them too): {f['machine_stalls']}, "
+                 f"{f['overruns_in_machine_stalls']} overruns (quiet {q['machine_stalls']})")
     books = (f["served"] or 0) + f["requests_limited"] + f["requests_dropped"]
     yield Figure("lcm flood: requests served (answered)", f["served"], "",
                  f"answers seen {f['answered']}; over their sender's rate "

@@ -15,12 +15,15 @@ from __future__ import annotations
 import functools
 import json
 import os
+import subprocess
 import sys
 import threading
 import time
 
 from . import lcm_netns, lcm_run
+from .. import binaries
 from ..analysis import lcmlog
+from .launcher import die_with_parent, pin, rt_prefix
 
 RATE_HZ = 500.0
 FIRST_ID = 1 << 40
@@ -63,6 +66,11 @@ def flooder(bus, done, sent, seconds, rate):
     until 1.5 s before its end."""
     import lcm
     _, ctrl_config_req, ctrl_params, _ = _types()
+    # this thread off the loop's CPU (a real sender has its own): the kernel delivers a
+    # loopback datagram on the sender's CPU, and that work is then not counted as the
+    # machine's by the stall probe (which that CPU's interrupts would stall too)
+    if pin("loop") and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {0})  # pid 0: this thread
     lc = lcm.LCM(os.environ.get("LCM_DEFAULT_URL", lcm_netns.URL))
     # from the loop's first steps (the rig has started: an older build, whose idle
     # heartbeat a flood silences, is then measured too)
@@ -98,16 +106,45 @@ def flooder(bus, done, sent, seconds, rate):
 
 def stalls(log_path: str, rate_hz: float = RATE_HZ, min_periods: float = 3.0) -> list:
     """The loop's stalls as the log holds them: gaps between consecutive damper commands
-    (their publish times) of more than min_periods periods, in ms, longest first."""
+    (their publish times) of more than min_periods periods, as (start, end) utimes in
+    us, longest first."""
     import lcm
     damper_cmd, = lcmlog.lcm_types("damper_cmd")
     t = [damper_cmd.decode(e.data).utime for e in lcm.EventLog(log_path, "r")
          if e.channel == "SATMD_CMD"]
-    gaps = [(b - a) / 1e3 for a, b in zip(t, t[1:]) if b - a > min_periods * 1e6 / rate_hz]
-    return sorted(gaps, reverse=True)
+    gaps = [(a, b) for a, b in zip(t, t[1:]) if b - a > min_periods * 1e6 / rate_hz]
+    return sorted(gaps, key=lambda g: g[0] - g[1])
 
 
-def _one(out_dir, seconds, rate, flood):
+def probe_gaps(path: str) -> list:
+    """satmd-stall-probe's gaps, (start, end) utimes in us ([] when it wrote nothing)."""
+    try:
+        with open(path) as f:
+            return [tuple(int(x) for x in ln.split()) for ln in f if not ln.startswith("#")]
+    except OSError:
+        return []
+
+
+def machine_share(stall, gaps) -> float:
+    """How much of a loop stall's lost time (all but one period) the probe's gaps cover:
+    1 when the whole CPU was away (the machine's stall), 0 when only the loop was."""
+    a, b = stall
+    lost = (b - a) - 1e6 / RATE_HZ
+    covered = sum(max(0, min(b, gb) - max(a, ga)) for ga, gb in gaps)
+    return min(1.0, covered / lost) if lost > 0 else 1.0
+
+
+def _probe(out):
+    """satmd-stall-probe on the loop's CPU, above the loop's priorities (satmd-ctrl 80,
+    rig-emu 50), until SIGTERM."""
+    return subprocess.Popen([*pin("loop"), *rt_prefix(90), binaries.stall_probe_path(),
+                             "--period-us", "1000", "--gap-us", "3000", out],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stderr=binaries.spool(), preexec_fn=die_with_parent)
+
+
+def run_once(out_dir, seconds, rate, flood):
+    """One run (flood: with the flooder), inside a namespace; its figures."""
     bus = Bus()
     done, sent = threading.Event(), {"n": 0, "s": 0.0}
     ft = threading.Thread(target=flooder, args=(bus, done, sent, seconds, rate),
@@ -115,9 +152,16 @@ def _one(out_dir, seconds, rate, flood):
     if ft:
         ft.start()
     out = os.path.join(out_dir, "flood" if flood else "quiet")
-    doc = lcm_run.run_loop("fw-davbg", sets=[f"excitation.duration_s={seconds:g}"],
-                           out_dir=out, realtime=True,
-                           ctrl_args=[f"--config-file={os.path.join(out, 'cfg.blk')}"])
+    os.makedirs(out, exist_ok=True)
+    probe_out = os.path.join(out, "stall_probe.txt")
+    probe = _probe(probe_out)
+    try:
+        doc = lcm_run.run_loop("fw-davbg", sets=[f"excitation.duration_s={seconds:g}"],
+                               out_dir=out, realtime=True,
+                               ctrl_args=[f"--config-file={os.path.join(out, 'cfg.blk')}"])
+    finally:
+        probe.terminate()
+        probe.wait(timeout=10)
     done.set()
     if ft:
         ft.join()
@@ -134,11 +178,23 @@ def _one(out_dir, seconds, rate, flood):
          "commands_applied": c["commands_applied"], "frames": doc["counters"]["frames"],
          "controller": doc["controller"]}
     gaps = stalls(os.path.join(out, "fw-davbg.lcm"))
-    # periods lost in the longest stall: one stall of the whole machine (a hypervisor, the
-    # kernel's real-time throttling) costs many overruns at once, a starved loop many stalls
-    r.update(stalls=len(gaps), stall_max_ms=gaps[0] if gaps else 0.0,
-             stall_second_ms=gaps[1] if len(gaps) > 1 else 0.0,
-             overruns_in_longest_stall=max(0, round(gaps[0] * RATE_HZ / 1e3) - 1) if gaps else 0)
+    machine = probe_gaps(probe_out)
+    # a stall the probe's gaps cover for the most part is the machine's (the CPU was away
+    # from the highest priority too: a hypervisor, the kernel's real-time throttling);
+    # the rest are the loop's own, which a flood that starves the loop would add
+    theirs = [g for g in gaps if machine_share(g, machine) >= 0.5]
+    own = [g for g in gaps if g not in theirs]
+    ms = [(b - a) / 1e3 for a, b in gaps]
+    r.update(stalls=len(gaps), stall_max_ms=ms[0] if ms else 0.0,
+             machine_stalls=len(theirs), own_stalls=len(own),
+             own_stall_max_ms=(own[0][1] - own[0][0]) / 1e3 if own else 0.0,
+             # periods the machine's stalls cost (one overrun per period lost)
+             overruns_in_machine_stalls=sum(max(0, round((b - a) * RATE_HZ / 1e6) - 1)
+                                            for a, b in theirs),
+             # every stall: start, end (utime, us) and how much of it the probe covers
+             stall_list=[(a, b, round(machine_share((a, b), machine), 3)) for a, b in gaps],
+             probe_gaps=len(machine),
+             probe_gap_max_ms=max(((b - a) / 1e3 for a, b in machine), default=0.0))
     if flood:
         import re
         m = re.search(r"requests (\d+) served", doc["controller"] or "")
@@ -155,8 +211,8 @@ def run_flood(out_dir: str, seconds: float = 8.0, rate: float = 5000.0) -> dict:
     """Both runs, the quiet one first; in a fresh namespace unless already in one."""
     if lcm_netns.inside():
         return {"seconds": seconds, "rate": rate,
-                "quiet": _one(out_dir, seconds, rate, False),
-                "flood": _one(out_dir, seconds, rate, True)}
+                "quiet": run_once(out_dir, seconds, rate, False),
+                "flood": run_once(out_dir, seconds, rate, True)}
     p = lcm_netns.run([sys.executable, "-m", "satmd_tools.bus.lcm_flood", out_dir, str(seconds),
                        str(rate)], capture_output=True, text=True, timeout=60 + 4 * seconds)
     lines = [ln for ln in p.stdout.splitlines() if ln.strip()]
