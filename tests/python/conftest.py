@@ -2,7 +2,6 @@
 
 import json
 import os
-import subprocess
 import sys
 
 import pytest
@@ -20,9 +19,10 @@ def rig_emu_path():
 
 
 def run_satmd(*args, timeout=600):
-    """Run ./satmd; returns CompletedProcess (text)."""
-    return subprocess.run([SATMD, *args], capture_output=True, text=True, timeout=timeout,
-                          cwd=ROOT)
+    """./satmd ARGS; returns CompletedProcess (text). The command runs in a child forked
+    from this process (cli_runner: the same command, without a new interpreter's start)."""
+    import cli_runner
+    return cli_runner.run(*args, timeout=timeout)
 
 
 def last_json(stdout):

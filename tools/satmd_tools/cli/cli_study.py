@@ -23,7 +23,8 @@ def _cell(v) -> str:
     return str(v)
 
 
-def _print_table(rows, cols, out=sys.stdout):
+def _print_table(rows, cols, out=None):
+    out = out or sys.stdout
     cells = [[_cell(r[c]) for c in cols] for _, r in rows.iterrows()]
     widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(cols)]
     print("  ".join(c.rjust(w) for c, w in zip(cols, widths)), file=out)
@@ -31,10 +32,11 @@ def _print_table(rows, cols, out=sys.stdout):
         print("  ".join(v.rjust(w) for v, w in zip(row, widths)), file=out)
 
 
-def summarise(df, spec, out=sys.stdout) -> None:
+def summarise(df, spec, out=None) -> None:
     """The best point and a short table: the 10 best rows (grid, optimisation) or the
     distribution of each index (Monte Carlo)."""
     from ..study.runner import best_row
+    out = out or sys.stdout
     weights = spec.objective
     a = df.attrs
     print(f"satmd study: {spec.name} ({spec.kind}, {spec.model}): {a.get('n_points', len(df))} "

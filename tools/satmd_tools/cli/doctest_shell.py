@@ -153,7 +153,8 @@ def _children_cpu_s() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def run(lines, timeout: float = 300.0, out=sys.stdout) -> int:
+def run(lines, timeout: float = 300.0, out=None) -> int:
+    out = out or sys.stdout
     env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "tools"))
     t0 = time.perf_counter()
     ran, failed, cpu_all = 0, [], 0.0

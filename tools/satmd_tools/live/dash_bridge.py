@@ -39,8 +39,8 @@ QUIET_AGAIN_S = 5.0
 class Out:
     """One JSON line per event on stdout, from any thread."""
 
-    def __init__(self, fh=sys.stdout):
-        self.fh, self.lock = fh, threading.Lock()
+    def __init__(self, fh=None):
+        self.fh, self.lock = fh or sys.stdout, threading.Lock()
 
     def __call__(self, **ev):
         try:

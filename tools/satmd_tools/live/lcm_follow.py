@@ -85,7 +85,8 @@ def _change(m) -> dict:
             "source": SOURCES[m.source] if 0 <= m.source < len(SOURCES) else int(m.source)}
 
 
-def follow(url=None, span_s=2.0, spans=None, idle_s=10.0, as_json=False, out=sys.stdout) -> int:
+def follow(url=None, span_s=2.0, spans=None, idle_s=10.0, as_json=False, out=None) -> int:
+    out = out or sys.stdout
     import lcm
     lcmlog.load_types()
     from satmd.ctrl_param_change import ctrl_param_change
