@@ -11,6 +11,7 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -262,7 +263,12 @@ def test_rig_reports_a_silent_controller(built, tmp_path):
     p = lcm_netns.run(["sh", "-c", script], capture_output=True, text=True, timeout=60)
     assert p.returncode == 1, p.stderr
     assert "no command answered 3 frames in a row" in p.stderr, p.stderr
-    assert p.stderr.count("warning: lcm lockstep: no command for frame") == 2
+    # the two frames before the third (the abort) each warned, consecutive; on a loaded
+    # machine a frame the live controller answered later than 0.05 s warns too (held,
+    # then the loop went on: seen once in a CI run, frame 2324 of a run aborted later)
+    missed = [int(n) for n in re.findall(r"warning: lcm lockstep: no command for frame (\d+)",
+                                         p.stderr)]
+    assert len(missed) >= 2 and missed[-1] == missed[-2] + 1, p.stderr
 
 
 @pytest.mark.realtime
