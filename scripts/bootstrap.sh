@@ -35,13 +35,26 @@ logged() {
 venv_uv() {
   logged "uv pip install $*" .venv/bin/uv pip install --python .venv/bin/python --system-certs "$@"
 }
-# .venv (created with $py if missing) with the pinned uv in it: pip installs uv, once
+# .venv (created with $py if missing, without pip: ensurepip's pip and setuptools cost
+# 5.4 s of the set-up's critical path, and nothing here uses them) with the pinned uv in
+# it. uv's binary is kept per machine ($cache/satmd/uv-VERSION/uv, copied into each new
+# .venv); only the first checkout on a machine makes it: pip, in a throw-away venv,
+# installs the pinned uv (~8 s)
 need_uv() {
-  [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv .venv; }
-  local pin; pin=$(grep -E '^uv==' tools/requirements.txt)
-  [ "$(.venv/bin/uv --version 2>/dev/null | cut -d' ' -f2)" = "${pin#uv==}" ] && return
-  logged "pip install $pin" .venv/bin/python -m pip install --disable-pip-version-check --no-compile "$pin"
-  rm -f "$log"
+  [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv --without-pip .venv; }
+  local pin ver; pin=$(grep -E '^uv==' tools/requirements.txt); ver=${pin#uv==}
+  [ "$(.venv/bin/uv --version 2>/dev/null | cut -d' ' -f2)" = "$ver" ] && return
+  local keep="${XDG_CACHE_HOME:-$HOME/.cache}/satmd/uv-$ver"
+  if [ "$("$keep/uv" --version 2>/dev/null | cut -d' ' -f2)" != "$ver" ]; then
+    say "  installing $pin with pip (once on this machine: kept in $keep)"
+    local tmp; tmp=$(mktemp -d -t satmd-uv.XXXXXX)
+    logged "python -m venv (for pip)" "$py" -m venv "$tmp/venv"
+    logged "pip install $pin" "$tmp/venv/bin/python" -m pip install --disable-pip-version-check --no-compile "$pin"
+    mkdir -p "$keep"
+    cp "$tmp/venv/bin/uv" "$keep/uv.$$" && mv -f "$keep/uv.$$" "$keep/uv"  # whole or not at all
+    rm -rf "$tmp" "$log"
+  fi
+  cp "$keep/uv" .venv/bin/uv  # a copy: the install of the uv package replaces it in place
 }
 
 pkgs=$(grep -v '^\s*#' scripts/debian-packages.txt | awk 'NF{print $1}')
@@ -93,15 +106,15 @@ if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
   n=$(grep -cE '^[A-Za-z0-9]' tools/requirements.txt)
   say "preparing .venv: $n pinned Python packages from tools/requirements.txt (numpy, scipy," \
       "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 10-40 s, ~600 MB)"
-  # bytecode for every module but the packages' own test suites (2 100 of the 6 800 files,
-  # never imported here) and pip's and setuptools' own (700 more: the tools never import
-  # them): pip's compile of all of them cost 28 s of CPU, half the install; compileall
-  # without tests/ dirs 15 s, on both cores (without pip/ and setuptools/ too 18.2 + 1.4
-  # instead of 20.9 + 1.8 s on a loaded machine). Explicit rather than left to the first
-  # import: with PYTHONDONTWRITEBYTECODE set, nothing would ever be written
+  # bytecode for every module but the packages' own test suites (2 100 of the 6 100 files,
+  # never imported here; the venv has no pip nor setuptools): pip's compile of all of them
+  # cost 28 s of CPU, half the install; compileall without tests/ dirs 15 s, on both cores.
+  # Explicit rather than left to the first import: with PYTHONDONTWRITEBYTECODE set,
+  # nothing would ever be written (an import of the modules the tools use, writing their
+  # bytecode, took 7.8 s of CPU on one core: no shorter on the set-up's critical path)
   need_uv
   venv_uv -r tools/requirements.txt
-  .venv/bin/python -m compileall -q -j 0 -x '/tests?/|/site-packages/(pip|setuptools)/' \
+  .venv/bin/python -m compileall -q -j 0 -x '/tests?/' \
     "$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null || true
   # uv's " + name==version" lines, one line for all
   { grep -E '^ \+ ' "$log" || true; } | awk '{printf "%s%s", (NR > 1 ? ", " : "bootstrap:   installed "), $2} END {if (NR) print ""}'
