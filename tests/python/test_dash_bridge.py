@@ -126,13 +126,16 @@ def test_raw_truth_costs_less_than_decoding_each_message():
     import time
     raws, rig_truth = _truth_messages(n_msgs=2000, gap_at=-1)
     best = {}
+    # this thread's CPU time (not the process's: the test process has threads of its own,
+    # pytest-xdist's and those earlier tests left, and a make test run measured 59 against
+    # 62 ms with process_time, 0.95 where it is ~0.6 alone)
     for name, feed in (("raw", lambda tel, d: tel.truth_raw(d)),
                        ("decoded", lambda tel, d: tel.truth(rig_truth.decode(d)))):
         ts = []
         for _ in range(3):
-            t0 = time.process_time()
+            t0 = time.thread_time()
             _run(feed, raws, rig_truth)
-            ts.append(time.process_time() - t0)
+            ts.append(time.thread_time() - t0)
         best[name] = min(ts)
     print(f"\ndash_bridge: 2000 rig_truth messages (4 s of a 500 Hz loop): {1e3 * best['raw']:.1f} ms "
           f"as raw batches, {1e3 * best['decoded']:.1f} ms decoded one by one")
