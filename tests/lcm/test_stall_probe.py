@@ -10,8 +10,8 @@ the split it relies on. fw-davbg over LCM in real time (fixed-rate satmd-ctrl, 5
 * the loop's own: twice, satmd-ctrl is stopped for 30 ms (SIGSTOP, SIGCONT). The CPU is
   free meanwhile, and the probe runs on time.
 
-Expected: each stall made is one stall of the loop (commands more than 3 periods apart)
-of its kind: the machine's at least 26 ms (a spin measured 53 ms here, interpreter start
+Expected: each stall made is the longest stall of the loop (commands more than 3 periods
+apart) in its window, of its kind: the machine's at least 26 ms (a spin measured 53 ms here, interpreter start
 included) and covered by the probe's gaps, the loop's own 30..60 ms and not; at least
 3 x 12 overruns counted as the machine's.
 """
@@ -122,16 +122,17 @@ def test_probe_tells_the_machines_stalls_from_the_loops(built, tmp_path):
     print("\nstall probe figures:", r)
     made = r["made"]
     assert made["pid"] and len(made["machine"]) == 3 and len(made["own"]) == 2, r
-    # each stall made shows as one stall of the loop, of the right kind (the machine's:
-    # the probe's gaps cover at least half of it); others the machine made meanwhile
-    # (a loaded CI machine) may come on top
+    # each stall made is the longest stall of the loop in its window, of the right kind
+    # (the machine's: the probe's gaps cover at least half of it). The spinning process
+    # stalls the CPU at its exit too (a clean-clone run: 52 ms, then 8 ms 15 ms later,
+    # both the machine's), and on a loaded machine others may come on top
     for w in made["machine"]:
         s = _stalls_within(r, w)
-        assert len(s) == 1 and s[0][2] >= 0.5, ("the machine's", w, s, r)
+        assert s and s[0][2] >= 0.5, ("the machine's", w, s, r)
         assert (s[0][1] - s[0][0]) / 1e3 >= 26.0, ("the machine's", w, s, r)
     for w in made["own"]:
         s = _stalls_within(r, w)
-        assert len(s) == 1 and s[0][2] < 0.5, ("the loop's own", w, s, r)
+        assert s and s[0][2] < 0.5, ("the loop's own", w, s, r)
         assert 30.0 <= (s[0][1] - s[0][0]) / 1e3 <= 60.0, ("the loop's own", w, s, r)
     assert r["machine_stalls"] >= 3 and r["overruns_in_machine_stalls"] >= 3 * 12, r
     assert r["own_stalls"] >= 2, r
