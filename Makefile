@@ -5,6 +5,12 @@ VENV  := .venv
 PY    := $(VENV)/bin/python
 OUT   := out
 export PYTHONPATH := $(CURDIR)/tools
+# Python writes bytecode for what it imports, even where the environment says not to (this
+# project's CI sets PYTHONDONTWRITEBYTECODE): each module of the venv and of tools/ is then
+# compiled once, by the first process that imports it, not by every process, and nothing is
+# compiled that nothing imports. (The set-up compiled all 4 000 modules of site-packages
+# ahead: 16 s of CPU and ~9 s on the set-up's critical path; ./satmd does the same.)
+unexport PYTHONDONTWRITEBYTECODE
 JOBS  ?= $(shell nproc)
 
 # site-packages of the pinned lcm wheel (bin/, include/, lib/, share/java/ live there)
@@ -32,11 +38,10 @@ build: bootstrap $(BUILD)/build.ninja
 	@$(if $(SATMD_IN_TEST_LANE),:,cmake --build $(BUILD) -j $(JOBS))
 	@$(if $(SATMD_IN_TEST_LANE),:,$(MAKE) --no-print-directory pycache)
 
-# bytecode of tools/ and tests/ in their __pycache__ (as bootstrap.sh does for the
-# venv): with PYTHONDONTWRITEBYTECODE set (this project's CI and shells) Python never writes
-# it, and every ./satmd, rig-emu-driving CLI, pool worker and pytest-xdist worker compiled
-# every module it imported from source again: ./satmd eval 0.54 -> 0.29 s of CPU, about
-# 600 Python starts in make test-unit. A stale file is recompiled (mtime and size checked).
+# bytecode of tools/ and tests/ in their __pycache__ ahead, on both cores: before make
+# test's lanes start, so that their first processes do not each compile the same modules
+# of tools/ (the venv's are compiled by their first importer: PYTHONDONTWRITEBYTECODE is
+# not passed on, above). A stale file is recompiled (mtime and size checked).
 .PHONY: pycache
 pycache:
 	@$(PY) -m compileall -q -j 0 tools/satmd_tools tests >/dev/null

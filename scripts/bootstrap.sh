@@ -106,16 +106,13 @@ if [ ! -x .venv/bin/python ] || [ "$(cat $stamp 2>/dev/null)" != "$want" ]; then
   n=$(grep -cE '^[A-Za-z0-9]' tools/requirements.txt)
   say "preparing .venv: $n pinned Python packages from tools/requirements.txt (numpy, scipy," \
       "matplotlib, pandas, pyarrow, dask, lcm, ...; first run: about 10-40 s, ~600 MB)"
-  # bytecode for every module but the packages' own test suites (2 100 of the 6 100 files,
-  # never imported here; the venv has no pip nor setuptools): pip's compile of all of them
-  # cost 28 s of CPU, half the install; compileall without tests/ dirs 15 s, on both cores.
-  # Explicit rather than left to the first import: with PYTHONDONTWRITEBYTECODE set,
-  # nothing would ever be written (an import of the modules the tools use, writing their
-  # bytecode, took 7.8 s of CPU on one core: no shorter on the set-up's critical path)
+  # no bytecode compiled here: each module is compiled by the first process that imports
+  # it, which writes its bytecode (make and ./satmd do not pass PYTHONDONTWRITEBYTECODE on).
+  # Compiling site-packages ahead cost 16 s of CPU (compileall on both cores, without the
+  # packages' own tests), ~9 s of the set-up's wall time; an import of what the tools use,
+  # compiling it, 7.8 s of CPU
   need_uv
   venv_uv -r tools/requirements.txt
-  .venv/bin/python -m compileall -q -j 0 -x '/tests?/' \
-    "$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null || true
   # uv's " + name==version" lines, one line for all
   { grep -E '^ \+ ' "$log" || true; } | awk '{printf "%s%s", (NR > 1 ? ", " : "bootstrap:   installed "), $2} END {if (NR) print ""}'
   rm -f "$log"
