@@ -44,17 +44,28 @@ need_uv() {
   [ -x .venv/bin/python ] || { say "  creating .venv with $py"; "$py" -m venv --without-pip .venv; }
   local pin ver; pin=$(grep -E '^uv==' tools/requirements.txt); ver=${pin#uv==}
   [ "$(.venv/bin/uv --version 2>/dev/null | cut -d' ' -f2)" = "$ver" ] && return
-  local keep="${XDG_CACHE_HOME:-$HOME/.cache}/satmd/uv-$ver"
+  local keep="${XDG_CACHE_HOME:-${HOME:-/nonexistent}/.cache}/satmd/uv-$ver" tmp= part=
   if [ "$("$keep/uv" --version 2>/dev/null | cut -d' ' -f2)" != "$ver" ]; then
+    tmp=$(mktemp -d -t satmd-uv.XXXXXX)
     say "  installing $pin with pip (once on this machine: kept in $keep)"
-    local tmp; tmp=$(mktemp -d -t satmd-uv.XXXXXX)
     logged "python -m venv (for pip)" "$py" -m venv "$tmp/venv"
+    rm -f "$log"
     logged "pip install $pin" "$tmp/venv/bin/python" -m pip install --disable-pip-version-check --no-compile "$pin"
-    mkdir -p "$keep"
-    cp "$tmp/venv/bin/uv" "$keep/uv.$$" && mv -f "$keep/uv.$$" "$keep/uv"  # whole or not at all
-    rm -rf "$tmp" "$log"
+    rm -f "$log"
+    # whole or not at all (a temporary name of its own, then a rename); a cache that cannot
+    # be written only costs the next checkout the same pip install
+    if mkdir -p "$keep" 2>/dev/null && part=$(mktemp "$keep/uv.XXXXXX" 2>/dev/null) &&
+        cp "$tmp/venv/bin/uv" "$part" && chmod 755 "$part" && mv -f "$part" "$keep/uv"; then :
+    else
+      rm -f "$part"
+      say "  note: cannot keep uv in $keep; using it from this install"
+      keep=$tmp/venv/bin
+    fi
   fi
-  cp "$keep/uv" .venv/bin/uv  # a copy: the install of the uv package replaces it in place
+  # a copy under a temporary name, then a rename: the install of the uv package replaces
+  # it later, and a uv of this venv that is running keeps its own file
+  cp "$keep/uv" .venv/bin/uv.new && mv -f .venv/bin/uv.new .venv/bin/uv
+  if [ -n "$tmp" ]; then rm -rf "$tmp"; fi
 }
 
 pkgs=$(grep -v '^\s*#' scripts/debian-packages.txt | awk 'NF{print $1}')

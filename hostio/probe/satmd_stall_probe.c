@@ -16,7 +16,8 @@
  *
  * Runs --seconds (0, the default: until SIGINT or SIGTERM), then writes OUT: a header
  * line, then one line per gap, "START_UTIME END_UTIME" (wall clock, us since the epoch,
- * the clock of LCM's utime fields), in the order seen. Nothing is written while it runs.
+ * the clock of LCM's utime fields; from the deadline it missed to its wake-up), in the
+ * order seen. Nothing is written while it runs.
  * At most 65536 gaps are kept; more are counted (the header's "lost=").
  */
 #define _GNU_SOURCE
@@ -130,7 +131,6 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     (void)mlockall(MCL_CURRENT | MCL_FUTURE); /* a page fault would be a stall of its own */
 
-    const int64_t wall_minus_mono = wall_ns() - mono_ns();
     const int64_t period_ns = period_us * 1000, gap_ns = gap_us * 1000;
     const int64_t t0 = mono_ns();
     const int64_t end = seconds > 0 ? t0 + seconds * 1000000000 : INT64_MAX;
@@ -148,8 +148,13 @@ int main(int argc, char **argv)
         ++wakes;
         if (now - prev > gap_ns) {
             if (n < MAX_GAPS) {
-                g_gaps[n].start_us = (prev + wall_minus_mono) / 1000;
-                g_gaps[n].end_us = (now + wall_minus_mono) / 1000;
+                /* from the deadline missed (not the wake-up before it) to now, on the wall
+                 * clock read now: a step of that clock (a guest's, after a pause) moves
+                 * only the gaps after it */
+                const int64_t wall_now = wall_ns();
+                const int64_t from = next < now ? next : prev;
+                g_gaps[n].start_us = (wall_now - (now - from)) / 1000;
+                g_gaps[n].end_us = wall_now / 1000;
                 ++n;
             } else {
                 ++lost;

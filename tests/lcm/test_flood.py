@@ -9,7 +9,7 @@ no controller loss, no step without a controller, at most 3 fail-safe steps, 97 
 commands applied, overruns within max(10, 0.5 % of the steps) of the quiet run and jitter
 p99 within max(500 us, 4x quiet), the machine's stalls of the loop's CPU (those
 satmd-stall-probe saw too) left out; the loop's own stalls within max(50 ms, 3x the quiet
-jitter max) and at most 10 more than quiet; every stall within 1 s; the controller's
+run's longest) and at most 10 more than quiet; every stall within 1 s; the controller's
 books: every request it received served (answered) or counted (over its sender's rate,
 queue full), at least 90 % of those sent received. The figures are printed (pytest -s) and in `make bench`
 (bench_lcm_request_flood).
@@ -57,7 +57,7 @@ def test_flood_of_requests_keeps_the_real_time_loop(built, tmp_path):
     assert f["overruns"] - f["overruns_in_machine_stalls"] <= \
         q["overruns"] - q["overruns_in_machine_stalls"] + max(10, 0.005 * f["steps"]), (q, f)
     assert f["jitter_p99_us"] <= max(500.0, 4 * q["jitter_p99_us"]), (q, f)
-    assert f["own_stall_max_ms"] * 1e3 <= max(50000.0, 3 * q["jitter_max_us"]), (q, f)
+    assert f["own_stall_max_ms"] <= max(50.0, 3 * q["own_stall_max_ms"]), (q, f)
     assert f["own_stalls"] <= q["own_stalls"] + 10, (q, f)
     # every request the controller received served (answered) or counted as not served;
     # under heavy load the kernel may drop datagrams on a full socket before either

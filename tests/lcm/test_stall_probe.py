@@ -10,9 +10,12 @@ the split it relies on. fw-davbg over LCM in real time (fixed-rate satmd-ctrl, 5
 * the loop's own: twice, satmd-ctrl is stopped for 30 ms (SIGSTOP, SIGCONT). The CPU is
   free meanwhile, and the probe runs on time.
 
+Both start once the run's satmd-ctrl is there and has run for a second.
+
 Expected: each stall made is the longest stall of the loop (commands more than 3 periods
 apart) in its window, of its kind: the machine's at least 26 ms (a spin measured 53 ms here, interpreter start
-included) and covered by the probe's gaps, the loop's own 30..60 ms and not; at least
+included) and covered by the probe's gaps, the loop's own from 30 ms to the stop's length
++ 10 ms and not; at least
 3 x 12 overruns counted as the machine's.
 """
 
@@ -62,20 +65,28 @@ def _controller_pid(out):
 
 
 def _inject(out, cpu, made):
-    time.sleep(1.5)
+    # once the run's controller is there and the loop has run a second (its start-up
+    # takes longer on a loaded machine)
+    t_end = time.monotonic() + 20
+    while made["pid"] is None and time.monotonic() < t_end:
+        made["pid"] = _controller_pid(out)
+        time.sleep(0.05)
+    if made["pid"] is None:
+        return
+    time.sleep(1.0)
     for _ in range(3):  # the machine's: above everything on that CPU
         t0 = time.time()
         subprocess.run(["chrt", "-f", "95", "taskset", "-c", str(cpu), sys.executable,
                         "-c", SPIN], check=True, timeout=10)
         made["machine"].append((t0 * 1e6, time.time() * 1e6))
         time.sleep(0.3)
-    pid = _controller_pid(out)
-    made["pid"] = pid
     for _ in range(2):  # the loop's own: the CPU stays free
         t0 = time.time()
-        os.kill(pid, signal.SIGSTOP)
-        time.sleep(0.03)
-        os.kill(pid, signal.SIGCONT)
+        os.kill(made["pid"], signal.SIGSTOP)
+        try:
+            time.sleep(0.03)
+        finally:
+            os.kill(made["pid"], signal.SIGCONT)
         made["own"].append((t0 * 1e6, time.time() * 1e6))
         time.sleep(0.3)
 
@@ -83,7 +94,7 @@ def _inject(out, cpu, made):
 def _run(out_dir):
     """inside a namespace: the loop, the stalls made beside it; the run's figures"""
     out = os.path.join(out_dir, "quiet")
-    made = {"machine": [], "own": [], "pid": None}
+    made = {"machine": [], "own": [], "pid": None}  # pid: set by _inject
     t = threading.Thread(target=_inject, args=(out, (os.cpu_count() or 1) - 1, made),
                          daemon=True)
     t.start()
@@ -133,7 +144,10 @@ def test_probe_tells_the_machines_stalls_from_the_loops(built, tmp_path):
     for w in made["own"]:
         s = _stalls_within(r, w)
         assert s and s[0][2] < 0.5, ("the loop's own", w, s, r)
-        assert 30.0 <= (s[0][1] - s[0][0]) / 1e3 <= 60.0, ("the loop's own", w, s, r)
+        # as long as the stop lasted (this process's sleep, longer on a loaded machine),
+        # give or take the periods around it
+        stop_ms = (w[1] - w[0]) / 1e3
+        assert 30.0 <= (s[0][1] - s[0][0]) / 1e3 <= stop_ms + 10.0, ("the loop's own", w, s, r)
     assert r["machine_stalls"] >= 3 and r["overruns_in_machine_stalls"] >= 3 * 12, r
     assert r["own_stalls"] >= 2, r
     assert r["controller_losses"] == 0 and r["steps_without_controller"] == 0, r

@@ -80,6 +80,9 @@ def _child(args, out_fd, err_fd):
         mp = sys.modules.get("multiprocessing.process")
         if mp is not None:
             mp._children = set()  # the test process's children are not this one's
+        dt = sys.modules.get("dask.threaded")
+        if dt is not None:
+            dt.default_pool = None  # its threads stayed in the test process
         atexit._clear()
         fp = sys.modules.get("satmd_tools.run.fastpath")
         if fp is not None:
@@ -98,13 +101,24 @@ def _child(args, out_fd, err_fd):
     except BaseException:
         traceback.print_exc()
         code = 1
-    try:
-        atexit._run_exitfuncs()
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except BaseException:
-        pass
+    # as an interpreter ends: its other threads joined (not the daemons), its exit handlers
+    # run, its output flushed; each step on its own (one failing skips none of the others)
+    for step in (_join_threads, atexit._run_exitfuncs, sys.stdout.flush, sys.stderr.flush):
+        try:
+            step()
+        except BaseException:
+            pass
     os._exit(code & 0xFF)
+
+
+def _join_threads():
+    """the child's threads that are not daemons (a fork from a thread other than the
+    test's main one leaves threading's own shutdown unusable)"""
+    import threading
+    me = threading.current_thread()
+    for t in threading.enumerate():
+        if t is not me and not t.daemon and t.is_alive():
+            t.join()
 
 
 def run(*args, timeout=600) -> subprocess.CompletedProcess:
@@ -120,22 +134,21 @@ def run(*args, timeout=600) -> subprocess.CompletedProcess:
         pid = os.fork()
         if pid == 0:
             _child(args, out.fileno(), err.fileno())
-        deadline = time.monotonic() + timeout
-        fd = os.pidfd_open(pid)
+        status = None
         try:
             import select
-            while True:
-                left = deadline - time.monotonic()
-                if left <= 0 or not select.select([fd], [], [], left)[0]:
-                    if time.monotonic() < deadline:
-                        continue
-                    os.kill(pid, signal.SIGKILL)
-                    os.waitpid(pid, 0)
-                    raise subprocess.TimeoutExpired([SATMD, *args], timeout)
-                _, status = os.waitpid(pid, 0)
-                break
+            deadline = time.monotonic() + timeout
+            with os.fdopen(os.pidfd_open(pid), "rb", buffering=0) as fd:
+                poller = select.poll()
+                poller.register(fd, select.POLLIN)
+                while not poller.poll(max(0.0, deadline - time.monotonic()) * 1e3):
+                    if time.monotonic() >= deadline:
+                        raise subprocess.TimeoutExpired([SATMD, *args], timeout)
+            _, status = os.waitpid(pid, 0)
         finally:
-            os.close(fd)
+            if status is None:  # a timeout, or this process interrupted: no child left behind
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
         out.seek(0)
         err.seek(0)
         return subprocess.CompletedProcess([SATMD, *args], os.waitstatus_to_exitcode(status),

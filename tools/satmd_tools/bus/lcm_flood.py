@@ -117,12 +117,18 @@ def stalls(log_path: str, rate_hz: float = RATE_HZ, min_periods: float = 3.0) ->
 
 
 def probe_gaps(path: str) -> list:
-    """satmd-stall-probe's gaps, (start, end) utimes in us ([] when it wrote nothing)."""
+    """satmd-stall-probe's gaps, (start, end) utimes in us; a LoopError when it wrote no
+    result (it did not start, or did not end on SIGTERM) or lost gaps."""
     try:
         with open(path) as f:
-            return [tuple(int(x) for x in ln.split()) for ln in f if not ln.startswith("#")]
-    except OSError:
-        return []
+            lines = f.read().splitlines()
+    except OSError as e:
+        raise lcm_run.LoopError(f"satmd-stall-probe wrote no result: {e}") from None
+    if not lines or not lines[0].startswith("# satmd-stall-probe "):
+        raise lcm_run.LoopError(f"satmd-stall-probe: {path}: no header line (it did not end)")
+    if " lost=0 " not in lines[0] + " ":
+        raise lcm_run.LoopError(f"satmd-stall-probe lost gaps: {lines[0]}")
+    return [tuple(int(x) for x in ln.split()) for ln in lines[1:]]
 
 
 def machine_share(stall, gaps) -> float:
@@ -136,11 +142,35 @@ def machine_share(stall, gaps) -> float:
 
 def _probe(out):
     """satmd-stall-probe on the loop's CPU, above the loop's priorities (satmd-ctrl 80,
-    rig-emu 50), until SIGTERM."""
-    return subprocess.Popen([*pin("loop"), *rt_prefix(90), binaries.stall_probe_path(),
-                             "--period-us", "1000", "--gap-us", "3000", out],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=binaries.spool(), preexec_fn=die_with_parent)
+    rig-emu 50), until SIGTERM; None without SCHED_FIFO (at the loop's own priority, a
+    busy loop would delay the probe too, and its own stalls would read as the machine's:
+    then no stall is counted as the machine's)."""
+    rt = rt_prefix(90)
+    if not rt:
+        return None
+    err = binaries.spool()
+    p = subprocess.Popen([*pin("loop"), *rt, binaries.stall_probe_path(),
+                          "--period-us", "1000", "--gap-us", "3000", out],
+                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err,
+                         preexec_fn=die_with_parent)
+    p.err = err
+    return p
+
+
+def _probe_stop(probe):
+    """SIGTERM, and its exit status checked (SIGKILL after 10 s)"""
+    if probe is None:
+        return
+    probe.terminate()
+    try:
+        rc = probe.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        probe.kill()
+        probe.wait()
+        raise lcm_run.LoopError("satmd-stall-probe did not end on SIGTERM") from None
+    if rc != 0:
+        why = binaries.spooled(probe.err).strip().splitlines()
+        raise lcm_run.LoopError(f"satmd-stall-probe exited {rc}: {why[-1] if why else ''}")
 
 
 def run_once(out_dir, seconds, rate, flood):
@@ -160,9 +190,8 @@ def run_once(out_dir, seconds, rate, flood):
                                out_dir=out, realtime=True,
                                ctrl_args=[f"--config-file={os.path.join(out, 'cfg.blk')}"])
     finally:
-        probe.terminate()
-        probe.wait(timeout=10)
-    done.set()
+        done.set()
+        _probe_stop(probe)
     if ft:
         ft.join()
     time.sleep(0.2)
@@ -178,7 +207,7 @@ def run_once(out_dir, seconds, rate, flood):
          "commands_applied": c["commands_applied"], "frames": doc["counters"]["frames"],
          "controller": doc["controller"]}
     gaps = stalls(os.path.join(out, "fw-davbg.lcm"))
-    machine = probe_gaps(probe_out)
+    machine = probe_gaps(probe_out) if probe is not None else []
     # a stall the probe's gaps cover for the most part is the machine's (the CPU was away
     # from the highest priority too: a hypervisor, the kernel's real-time throttling);
     # the rest are the loop's own, which a flood that starves the loop would add
@@ -193,7 +222,7 @@ def run_once(out_dir, seconds, rate, flood):
                                             for a, b in theirs),
              # every stall: start, end (utime, us) and how much of it the probe covers
              stall_list=[(a, b, round(machine_share((a, b), machine), 3)) for a, b in gaps],
-             probe_gaps=len(machine),
+             probe=probe is not None, probe_gaps=len(machine),
              probe_gap_max_ms=max(((b - a) / 1e3 for a, b in machine), default=0.0))
     if flood:
         import re
