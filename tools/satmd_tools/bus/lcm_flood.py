@@ -140,13 +140,24 @@ def machine_share(stall, gaps) -> float:
     return min(1.0, covered / lost) if lost > 0 else 1.0
 
 
+@functools.lru_cache(maxsize=None)
+def fifo_allowed(prio: int) -> bool:
+    """Whether SCHED_FIFO at prio is permitted here (RLIMIT_RTPRIO may allow the loop's
+    priorities and not one above them)."""
+    try:
+        return subprocess.run(["chrt", "-f", str(prio), "true"], capture_output=True,
+                              timeout=10).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
 def _probe(out):
     """satmd-stall-probe on the loop's CPU, above the loop's priorities (satmd-ctrl 80,
     rig-emu 50), until SIGTERM; None without SCHED_FIFO (at the loop's own priority, a
     busy loop would delay the probe too, and its own stalls would read as the machine's:
     then no stall is counted as the machine's)."""
     rt = rt_prefix(90)
-    if not rt:
+    if not rt or not fifo_allowed(90):
         return None
     err = binaries.spool()
     p = subprocess.Popen([*pin("loop"), *rt, binaries.stall_probe_path(),
