@@ -25,14 +25,11 @@
 # loaded the machine is), the sums per lane, and the count line.
 # The VM's guest and test-lcm run real-time steps (the VM under a hard timeout,
 # tests/can/vcan_run.py, 420 s, + 240 s with its opt-in dashboard step, SATMD_VCAN_DASH=1):
-# every other step after configure but build-early and build (TEST_NICE_STEPS: the
-# sanitizer's build and tests, the unit tests, the ARM images, the doc-test, ...) runs at nice
+# every other step after configure but build-early (TEST_NICE_STEPS: the builds, the
+# sanitizer's tests, the unit tests, the ARM images, the doc-test, ...) runs at nice
 # TEST_LANE_NICE (10) so that the VM keeps its core and the LCM loops meet their clock (one
 # clean-clone run with every step at the same priority on a loaded machine timed the VM out
-# at 420 s), and fuzz-build takes only the CPU that build-early leaves. build (the rest of the
-# host tree: 12 s of CPU with a warm compiler cache) is at the VM's priority: the main lane
-# waits for it and ends last (at nice 10 it took 32-43 s of wall for 10-12 s of CPU), and
-# the guest's first minute (boot, the lockstep pairs) is not real time.
+# at 420 s), and fuzz-build takes only the CPU that build-early leaves.
 # A failed step does not stop the other steps or lanes (a failed configure stops all: no
 # test can run); the exit status is 0 only if every step passed.
 TEST_LOGS      := $(BUILD)/test-logs
@@ -51,7 +48,7 @@ TEST_POOL       = $(filter test-docs,$(TEST_TARGETS)) $(filter test-target,$(TES
                   test-docs test-target,$(TEST_TARGETS))
 TEST_STEPS      = build-early $(TEST_LANE_VM) $(TEST_LANE_LCM) $(TEST_LANE_FUZZ) $(TEST_LANE_MAIN) $(TEST_POOL)
 TEST_LANE_NICE ?= 10
-TEST_NICE_STEPS = $(filter-out build-early build $(TEST_LANE_VM) $(TEST_LANE_LCM),$(TEST_STEPS))
+TEST_NICE_STEPS = $(filter-out build-early $(TEST_LANE_VM) $(TEST_LANE_LCM),$(TEST_STEPS))
 # the steps a step needs (it is skipped if one of them did not pass): the VM, the LCM tests and
 # the rest of the build need build-early; the sanitizer's tests the full venv too; every
 # other step the build
