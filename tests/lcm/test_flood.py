@@ -6,13 +6,13 @@ requests at up to 5000 per second (1600 .. 3700 reached from Python on a loaded 
 configuration reads, refused writes, refused LOADs, refused ctrl_params, sender ids -1 ..
 15; satmd_tools/bus/lcm_flood.py). Asserted with generous bounds (a loaded 2-core machine):
 no controller loss, no step without a controller, at most 3 fail-safe steps, 97 % of the
-commands applied, overruns within max(10, 0.5 % of the steps) of the quiet run and jitter
-p99 within max(500 us, 4x quiet), the machine's stalls of the loop's CPU (those
-satmd-stall-probe saw too) left out; the loop's own stalls within max(50 ms, 3x the quiet
-run's longest) and at most 10 more than quiet; every stall within 1 s; the controller's
-books: every request it received served (answered) or counted (over its sender's rate,
-queue full), at least 90 % of those sent received. The figures are printed (pytest -s) and in `make bench`
-(bench_lcm_request_flood).
+commands applied, overruns within max(10, 0.5 % of the steps) of the quiet run and the
+p99 of the commands' interval jitter within max(500 us, 4x quiet), the machine's stalls of
+the loop's CPU (those satmd-stall-probe saw too) left out of both; the loop's own stalls
+within max(50 ms, 3x the quiet run's longest) and at most 10 more than quiet; every stall
+within 1 s; the controller's books: every request it received served (answered) or counted
+(over its sender's rate, queue full), at least 90 % of those sent received. The figures are
+printed (pytest -s) and in `make bench` (bench_lcm_request_flood).
 
 Before the fix (the previous build, this flood from the loop's first step, 3200 per
 second): jitter p99 1064 us (quiet 40), 11 fail-safe steps, 170 steps without a frame,
@@ -56,7 +56,9 @@ def test_flood_of_requests_keeps_the_real_time_loop(built, tmp_path):
     assert f["stall_max_ms"] <= 1000.0, f
     assert f["overruns"] - f["overruns_in_machine_stalls"] <= \
         q["overruns"] - q["overruns_in_machine_stalls"] + max(10, 0.005 * f["steps"]), (q, f)
-    assert f["jitter_p99_us"] <= max(500.0, 4 * q["jitter_p99_us"]), (q, f)
+    # the jitter of the commands' intervals outside the machine's stalls (the controller's
+    # own p99 counts those: 553 us at 56 overruns in one clean-clone run, quiet 51)
+    assert f["own_jitter_p99_us"] <= max(500.0, 4 * q["own_jitter_p99_us"]), (q, f)
     assert f["own_stall_max_ms"] <= max(50.0, 3 * q["own_stall_max_ms"]), (q, f)
     assert f["own_stalls"] <= q["own_stalls"] + 10, (q, f)
     # every request the controller received served (answered) or counted as not served;

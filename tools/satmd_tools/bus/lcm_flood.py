@@ -104,16 +104,40 @@ def flooder(bus, done, sent, seconds, rate):
     sent["s"] = time.monotonic() - t0
 
 
-def stalls(log_path: str, rate_hz: float = RATE_HZ, min_periods: float = 3.0) -> list:
-    """The loop's stalls as the log holds them: gaps between consecutive damper commands
-    (their publish times) of more than min_periods periods, as (start, end) utimes in
-    us, longest first."""
+def command_times(log_path: str) -> list:
+    """The damper commands' publish times (utime, us) in the log, in order."""
     import lcm
     damper_cmd, = lcmlog.lcm_types("damper_cmd")
-    t = [damper_cmd.decode(e.data).utime for e in lcm.EventLog(log_path, "r")
-         if e.channel == "SATMD_CMD"]
+    return [damper_cmd.decode(e.data).utime for e in lcm.EventLog(log_path, "r")
+            if e.channel == "SATMD_CMD"]
+
+
+def stalls(t: list, rate_hz: float = RATE_HZ, min_periods: float = 3.0) -> list:
+    """The loop's stalls in command times t: gaps between consecutive damper commands of
+    more than min_periods periods, as (start, end) utimes in us, longest first."""
     gaps = [(a, b) for a, b in zip(t, t[1:]) if b - a > min_periods * 1e6 / rate_hz]
     return sorted(gaps, key=lambda g: g[0] - g[1])
+
+
+def own_jitter_p99_us(t: list, machine: list, rate_hz: float = RATE_HZ) -> float:
+    """p99 of |interval - period| between consecutive commands, over the intervals that no
+    gap of the probe overlaps: the loop's jitter without the machine's stalls (the
+    controller's own p99 counts every step, those stalls' too)."""
+    import bisect
+    period = 1e6 / rate_hz
+    starts = sorted(machine)
+    dev = []
+    for a, b in zip(t, t[1:]):
+        # the last gap that starts before b: the gaps follow one another, so it is the one
+        # that ends last of those, and (a, b) overlaps a gap if it overlaps that one
+        i = bisect.bisect_left(starts, (b, b))
+        if i and starts[i - 1][1] > a:
+            continue
+        dev.append(abs((b - a) - period))
+    if not dev:
+        return float("nan")
+    dev.sort()
+    return float(dev[min(len(dev) - 1, int(0.99 * len(dev)))])
 
 
 def probe_gaps(path: str) -> list:
@@ -217,7 +241,8 @@ def run_once(out_dir, seconds, rate, flood):
          "controller_losses": c["controller_losses"],
          "commands_applied": c["commands_applied"], "frames": doc["counters"]["frames"],
          "controller": doc["controller"]}
-    gaps = stalls(os.path.join(out, "fw-davbg.lcm"))
+    t_cmd = command_times(os.path.join(out, "fw-davbg.lcm"))
+    gaps = stalls(t_cmd)
     machine = probe_gaps(probe_out) if probe is not None else []
     # a stall the probe's gaps cover for the most part is the machine's (the CPU was away
     # from the highest priority too: a hypervisor, the kernel's real-time throttling);
@@ -233,6 +258,7 @@ def run_once(out_dir, seconds, rate, flood):
                                             for a, b in theirs),
              # every stall: start, end (utime, us) and how much of it the probe covers
              stall_list=[(a, b, round(machine_share((a, b), machine), 3)) for a, b in gaps],
+             own_jitter_p99_us=own_jitter_p99_us(t_cmd, machine),
              probe=probe is not None, probe_gaps=len(machine),
              probe_gap_max_ms=max(((b - a) / 1e3 for a, b in machine), default=0.0))
     if flood:
