@@ -7,8 +7,9 @@ the split it relies on. fw-davbg over LCM in real time (fixed-rate satmd-ctrl, 5
 * the machine's: three times, a process at SCHED_FIFO 95 (above the probe's 90 and the
   loop's 80 and 50) spins ~30 ms on the loop's CPU. No process below it runs, the probe
   included;
-* the loop's own: twice, satmd-ctrl is stopped for 30 ms (SIGSTOP, SIGCONT). The CPU is
-  free meanwhile, and the probe runs on time.
+* the loop's own: three times, satmd-ctrl is stopped for 30 ms (SIGSTOP, SIGCONT). The CPU
+  is free meanwhile, and the probe runs on time (at least two of the three must read so: a
+  stall of the machine may fall in the same 30 ms).
 
 Both start once the run's satmd-ctrl is there and has run for a second.
 
@@ -80,7 +81,7 @@ def _inject(out, cpu, made):
                         "-c", SPIN], check=True, timeout=10)
         made["machine"].append((t0 * 1e6, time.time() * 1e6))
         time.sleep(0.3)
-    for _ in range(2):  # the loop's own: the CPU stays free
+    for _ in range(3):  # the loop's own: the CPU stays free
         t0 = time.time()
         os.kill(made["pid"], signal.SIGSTOP)
         try:
@@ -133,7 +134,7 @@ def test_probe_tells_the_machines_stalls_from_the_loops(built, tmp_path):
     r.pop("controller", None)
     print("\nstall probe figures:", r)
     made = r["made"]
-    assert made["pid"] and len(made["machine"]) == 3 and len(made["own"]) == 2, r
+    assert made["pid"] and len(made["machine"]) == 3 and len(made["own"]) == 3, r
     # each stall made is the longest stall of the loop in its window, of the right kind
     # (the machine's: the probe's gaps cover at least half of it). The spinning process
     # stalls the CPU at its exit too (a clean-clone run: 52 ms, then 8 ms 15 ms later,
@@ -142,13 +143,19 @@ def test_probe_tells_the_machines_stalls_from_the_loops(built, tmp_path):
         s = _stalls_within(r, w)
         assert s and s[0][2] >= 0.5, ("the machine's", w, s, r)
         assert (s[0][1] - s[0][0]) / 1e3 >= 26.0, ("the machine's", w, s, r)
+    # the loop's own: a stall of the machine can fall in the same 30 ms (a clean-clone run
+    # on a noisy machine: the probe saw 54 % of one stop away, and counted it the machine's,
+    # as it should), so two of the three stops must read as the loop's own
+    own = 0
     for w in made["own"]:
         s = _stalls_within(r, w)
-        assert s and s[0][2] < 0.5, ("the loop's own", w, s, r)
+        assert s, ("the loop's own", w, r)
         # as long as the stop lasted (this process's sleep, longer on a loaded machine),
         # give or take the periods around it
         stop_ms = (w[1] - w[0]) / 1e3
         assert 30.0 <= (s[0][1] - s[0][0]) / 1e3 <= stop_ms + 10.0, ("the loop's own", w, s, r)
+        own += s[0][2] < 0.5
+    assert own >= 2, ("the loop's own", made["own"], r)
     assert r["machine_stalls"] >= 3 and r["overruns_in_machine_stalls"] >= 3 * 12, r
     assert r["own_stalls"] >= 2, r
     assert r["controller_losses"] == 0 and r["steps_without_controller"] == 0, r
