@@ -114,7 +114,7 @@ def _stalls_within(r, window):
 @pytest.mark.alone  # its stalls are counted: no other loop beside
 @pytest.mark.realtime
 def test_probe_tells_the_machines_stalls_from_the_loops(built, tmp_path):
-    if not rt_prefix(1) or not lcm_flood.fifo_allowed(95) or not pin("loop"):
+    if not rt_prefix(95) or not pin("loop"):
         pytest.skip("needs SCHED_FIFO up to priority 95 (chrt) and 2 CPUs: the probe ranks "
                     "above the loop, the stalls made above the probe")
     if lcm_netns.inside():

@@ -16,6 +16,7 @@ SATMD_TEST_EXEC=1 runs every command through ./satmd instead.
 """
 
 import atexit
+import functools
 import io
 import logging
 import os
@@ -39,6 +40,7 @@ _DEFAULT_FILTERS = [("default", None, DeprecationWarning, "__main__", 0),
                     ("ignore", None, ResourceWarning, None, 0)]
 
 
+@functools.lru_cache(maxsize=None)
 def _preload():
     """What nearly every command imports, once in this process (its children inherit it)."""
     import numpy  # noqa: F401

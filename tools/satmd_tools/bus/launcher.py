@@ -59,20 +59,21 @@ def controller_sets(model, sets, ctrl_args, config=None, over="as a separate pro
     return [] if boots_stored(ctrl_args) else ctl_sets
 
 
-_rt = None
+_rt = {}  # priority -> whether SCHED_FIFO at it is permitted
 
 
 def rt_prefix(prio: int) -> list:
-    """["chrt", "-f", prio] when SCHED_FIFO is permitted here (SATMD_LCM_RT=0: never), else []."""
-    global _rt
+    """["chrt", "-f", prio] when SCHED_FIFO at prio is permitted here (RLIMIT_RTPRIO may
+    allow some priorities and not others; SATMD_LCM_RT=0: never), else []."""
     if os.environ.get("SATMD_LCM_RT", "1") == "0":
         return []
-    if _rt is None:
+    if prio not in _rt:
         try:
-            _rt = subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode == 0
+            _rt[prio] = subprocess.run(["chrt", "-f", str(prio), "true"],
+                                       capture_output=True).returncode == 0
         except OSError:
-            _rt = False
-    return ["chrt", "-f", str(prio)] if _rt else []
+            _rt[prio] = False
+    return ["chrt", "-f", str(prio)] if _rt[prio] else []
 
 
 def pin(role: str) -> list:

@@ -164,24 +164,13 @@ def machine_share(stall, gaps) -> float:
     return min(1.0, covered / lost) if lost > 0 else 1.0
 
 
-@functools.lru_cache(maxsize=None)
-def fifo_allowed(prio: int) -> bool:
-    """Whether SCHED_FIFO at prio is permitted here (RLIMIT_RTPRIO may allow the loop's
-    priorities and not one above them)."""
-    try:
-        return subprocess.run(["chrt", "-f", str(prio), "true"], capture_output=True,
-                              timeout=10).returncode == 0
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-
-
 def _probe(out):
     """satmd-stall-probe on the loop's CPU, above the loop's priorities (satmd-ctrl 80,
     rig-emu 50), until SIGTERM; None without SCHED_FIFO (at the loop's own priority, a
     busy loop would delay the probe too, and its own stalls would read as the machine's:
     then no stall is counted as the machine's)."""
     rt = rt_prefix(90)
-    if not rt or not fifo_allowed(90):
+    if not rt:
         return None
     err = binaries.spool()
     p = subprocess.Popen([*pin("loop"), *rt, binaries.stall_probe_path(),
@@ -247,8 +236,9 @@ def run_once(out_dir, seconds, rate, flood):
     # a stall the probe's gaps cover for the most part is the machine's (the CPU was away
     # from the highest priority too: a hypervisor, the kernel's real-time throttling);
     # the rest are the loop's own, which a flood that starves the loop would add
-    theirs = [g for g in gaps if machine_share(g, machine) >= 0.5]
-    own = [g for g in gaps if g not in theirs]
+    shares = [machine_share(g, machine) for g in gaps]
+    theirs = [g for g, x in zip(gaps, shares) if x >= 0.5]
+    own = [g for g, x in zip(gaps, shares) if x < 0.5]
     ms = [(b - a) / 1e3 for a, b in gaps]
     r.update(stalls=len(gaps), stall_max_ms=ms[0] if ms else 0.0,
              machine_stalls=len(theirs), own_stalls=len(own),
@@ -257,7 +247,7 @@ def run_once(out_dir, seconds, rate, flood):
              overruns_in_machine_stalls=sum(max(0, round((b - a) * RATE_HZ / 1e6) - 1)
                                             for a, b in theirs),
              # every stall: start, end (utime, us) and how much of it the probe covers
-             stall_list=[(a, b, round(machine_share((a, b), machine), 3)) for a, b in gaps],
+             stall_list=[(a, b, round(x, 3)) for (a, b), x in zip(gaps, shares)],
              own_jitter_p99_us=own_jitter_p99_us(t_cmd, machine),
              probe=probe is not None, probe_gaps=len(machine),
              probe_gap_max_ms=max(((b - a) / 1e3 for a, b in machine), default=0.0))
