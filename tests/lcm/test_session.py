@@ -96,18 +96,38 @@ def test_stray_statuses_during_the_run_change_nothing(built, tmp_path):
 @pytest.mark.realtime
 def test_realtime_recovers_a_controller_restarted_as_a_new_process(built, tmp_path):
     # fixed-rate controller 1 stops after 1 s, controller 2 (new process) starts 0.3 s
-    # later; the rig at failsafe=5 meanwhile, then follows controller 2
-    script = (f"( {_ctrl('--duration 1')}; sleep 0.3; {_ctrl('--duration 30')} ) & C=$!; "
+    # later; the rig at failsafe=5 meanwhile, then follows controller 2. Placed and
+    # prioritised as ./satmd's real-time loop is (launcher: one CPU, rig-emu FIFO 50,
+    # satmd-ctrl FIFO 55 where permitted): at nice 0 beside a loaded make test, one run
+    # lost the controller a second time, 100 ms without a command outside the restart
+    from satmd_tools.bus import lcm_flood
+    from satmd_tools.bus.launcher import pin, rt_prefix
+    loop = " ".join(pin("loop"))
+    ctrl_rt = "--rt on --prio 55" if rt_prefix(55) else "--rt off"
+    rig_rt = " ".join(rt_prefix(50))
+    ctrl = f"{loop} '{lcm_run.satmd_ctrl_path()}' --quiet {ctrl_rt}"
+    script = (f"( {ctrl} --duration 1; sleep 0.3; {ctrl} --duration 30 ) & C=$!; {loop} {rig_rt} "
               + _rig(tmp_path, 4, "--realtime --on-controller-loss failsafe=5")
               + "; echo rc=$?; kill $C 2>/dev/null; pkill -P $C 2>/dev/null; wait")
-    rc, err, doc = _run(tmp_path, script, timeout=60)
+    # the stall probe beside it: a stall of the machine itself (the CPU away from every
+    # priority) of half the loss window or more may cost a loss of its own
+    probe_out = str(tmp_path / "stall_probe.txt")
+    probe = lcm_flood.probe_start(probe_out)
+    try:
+        rc, err, doc = _run(tmp_path, script, timeout=60)
+    finally:
+        lcm_flood.probe_stop(probe)
+    machine = lcm_flood.probe_gaps(probe_out) if probe is not None else []
+    window_us = 50 * 2000  # --controller-loss-periods (50) at 500 Hz
+    long_stalls = sum(1 for a, b in machine if b - a >= window_us / 2)
     assert rc == 0, err[-1500:]
     c = doc["counters"]["controller"]
     assert c["controller_handovers"] == 1 and c["controller_sessions"] == 2, c
-    assert c["controller_losses"] == 1 and c["controller_recoveries"] == 1, c
+    assert 1 <= c["controller_losses"] <= 1 + long_stalls, (c, machine)
+    assert c["controller_recoveries"] == c["controller_losses"], c
     # the restart's gap (~0.3 s, < 0.8 s at the 10 kHz integration), not the rest of the
     # run (before the fix: 29 004 steps, 0 recoveries, 1 242 commands refused)
-    assert c["steps_without_controller"] < 0.8 * 10000, c
+    assert c["steps_without_controller"] < 0.8 * 10000 + sum(b - a for a, b in machine) / 100, c
     # only controller 2's commands before its first status (one status period at most)
     assert c["commands_wrong_sender"] < 100, c
     assert c["commands_applied"] > 0.5 * c["frames_published"], c

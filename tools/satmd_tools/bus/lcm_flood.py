@@ -164,7 +164,7 @@ def machine_share(stall, gaps) -> float:
     return min(1.0, covered / lost) if lost > 0 else 1.0
 
 
-def _probe(out):
+def probe_start(out):
     """satmd-stall-probe on the loop's CPU, above the loop's priorities (satmd-ctrl 80,
     rig-emu 50), until SIGTERM; None without SCHED_FIFO (at the loop's own priority, a
     busy loop would delay the probe too, and its own stalls would read as the machine's:
@@ -181,8 +181,9 @@ def _probe(out):
     return p
 
 
-def _probe_stop(probe):
-    """SIGTERM, and its exit status checked (SIGKILL after 10 s)"""
+def probe_stop(probe):
+    """SIGTERM, and its exit status checked (SIGKILL after 10 s); the probe's result file is
+    then complete (probe_gaps reads it)."""
     if probe is None:
         return
     probe.terminate()
@@ -208,14 +209,14 @@ def run_once(out_dir, seconds, rate, flood):
     out = os.path.join(out_dir, "flood" if flood else "quiet")
     os.makedirs(out, exist_ok=True)
     probe_out = os.path.join(out, "stall_probe.txt")
-    probe = _probe(probe_out)
+    probe = probe_start(probe_out)
     try:
         doc = lcm_run.run_loop("fw-davbg", sets=[f"excitation.duration_s={seconds:g}"],
                                out_dir=out, realtime=True,
                                ctrl_args=[f"--config-file={os.path.join(out, 'cfg.blk')}"])
     finally:
         done.set()
-        _probe_stop(probe)
+        probe_stop(probe)
     if ft:
         ft.join()
     time.sleep(0.2)
