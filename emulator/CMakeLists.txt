@@ -36,6 +36,9 @@ set_source_files_properties(src/sim_batch.cpp PROPERTIES COMPILE_OPTIONS "-ffp-c
 # the analysis's FFT: vectorised loops (-O3), an AVX2 clone chosen at run time that gives
 # the baseline's bits (no fused multiply-add)
 set_source_files_properties(src/sweep_indices.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off;-Wno-psabi")
+# the sensors' normal draws: a block of the generator's words in vector operations, an AVX2
+# clone chosen at run time that gives the baseline's bits
+set_source_files_properties(src/sensors.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
 set_source_files_properties(src/sim_batch_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
 set_target_properties(satmd_emu PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
 

@@ -2,7 +2,12 @@
 #include "satmd_emu/sensors.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace satmd::emu {
 
@@ -63,6 +68,74 @@ void Mt64::refill() {
     p_ = 0;
 }
 
+// GCC: an AVX2 clone chosen at run time. clang (the sanitizer build) compiles the baseline
+// alone (it refuses the vector helpers' calls inside a clone without AVX). The operations
+// are the same IEEE ones in both, so the bits are too.
+#if defined(__clang__)
+#define SATMD_CLONES
+#else
+#define SATMD_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+
+namespace {
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4i __attribute__((vector_size(32)));
+typedef unsigned long long v4u __attribute__((vector_size(32)));
+
+// Gauss01::uniform of 4 words: (double)w * 2^-64, below 1. (double)w as the sum of its
+// exact halves, hi 2^32 + lo (each half exact through the 2^52 bias; the one rounding of
+// the sum is the conversion's own), the power of two exact.
+[[gnu::always_inline]] inline v4d uniform4(v4u w) {
+    const v4u bias = v4u{} + 0x4330000000000000ULL; // 2^52 as a double's bits
+    const v4d hi = (v4d)((w >> 32) | bias) - 0x1p52, lo = (v4d)((w & 0xffffffffULL) | bias) - 0x1p52;
+    const v4d u = (hi * 0x1p32 + lo) * 0x1p-64;
+    return u >= 1.0 ? v4d{} + 0x1.fffffffffffffp-1 : u;
+}
+
+// One block of 312 words: the normals of its accepted attempts, in Gauss01's order (the
+// pair's y * mult, then its x * mult); returns how many (even, at most 312)
+SATMD_CLONES int gauss_block(const uint64_t *w, double *out) {
+    constexpr int kPairs = static_cast<int>(Mt64::kN / 2); // 156 = 39 x 4
+    alignas(32) double ax[kPairs + 4], ay[kPairs + 4], ar[kPairs + 4], al[kPairs + 4];
+    int n = 0;
+    for (int k = 0; k < kPairs; k += 4) {
+        v4u w0, w1;
+        std::memcpy(&w0, w + 2 * k, sizeof w0);
+        std::memcpy(&w1, w + 2 * k + 4, sizeof w1);
+        const v4d x = 2.0 * uniform4(__builtin_shufflevector(w0, w1, 0, 2, 4, 6)) - 1.0;
+        const v4d y = 2.0 * uniform4(__builtin_shufflevector(w0, w1, 1, 3, 5, 7)) - 1.0;
+        const v4d r2 = x * x + y * y;
+        const v4i keep = ~((r2 > 1.0) | (r2 == 0.0)); // Gauss01's loop ends on these
+        for (int j = 0; j < 4; ++j) {
+            ax[n] = x[j], ay[n] = y[j], ar[n] = r2[j];
+            n += static_cast<int>(keep[j] & 1);
+        }
+    }
+    for (int i = 0; i < n; ++i) al[i] = std::log(ar[i]);
+    for (int i = n; i < ((n + 1) & ~1); ++i) al[i] = 0.0, ar[i] = 1.0, ax[i] = ay[i] = 0.0; // unused
+    for (int i = 0; i < n; i += 2) {
+#if defined(__SSE2__)
+        const __m128d l = _mm_loadu_pd(al + i), r = _mm_loadu_pd(ar + i);
+        const __m128d q = _mm_div_pd(_mm_mul_pd(_mm_set1_pd(-2.0), l), r);
+        double m[2];
+        _mm_storeu_pd(m, _mm_sqrt_pd(q));
+#else
+        const double m[2] = {std::sqrt(-2 * al[i] / ar[i]), std::sqrt(-2 * al[i + 1] / ar[i + 1])};
+#endif
+        for (int j = 0; j < 2; ++j) {
+            out[2 * (i + j)] = ay[i + j] * m[j] * 1.0 + 0.0;
+            out[2 * (i + j) + 1] = ax[i + j] * m[j] * 1.0 + 0.0;
+        }
+    }
+    return 2 * n;
+}
+} // namespace
+
+void GaussStream::refill() {
+    n_ = gauss_block(g_.next_block(), v_);
+    p_ = 0;
+}
+
 AdcChannel::AdcChannel(double range_, int bits) : range(range_) {
     step = bits > 0 ? 2.0 * range_ / std::ldexp(1.0, bits) : 0.0;
 }
@@ -88,7 +161,7 @@ SensorModel::SensorModel(const SensorConfig &c, double sim_rate_hz, uint64_t see
       hp_arm_(hp_table_), lp_table_(Biquad::butter_lowpass(c.accel_lp_hz, sim_rate_hz)), lp_aux_(lp_table_),
       lp_arm_(lp_table_), adc_acc_(c.accel_range_mps2, c.adc_bits), adc_arm_(c.armature_range_mps2, c.adc_bits),
       adc_lvdt_table_(c.lvdt_table_range_m, c.adc_bits), adc_lvdt_aux_(c.lvdt_aux_range_m, c.adc_bits),
-      drift_rng_(seed ^ 0x6472696674ULL), rng_(seed) {}
+      gauss_drift_(seed ^ 0x6472696674ULL), gauss_(seed) {}
 
 void SensorModel::offsets(double period_s, double out[3]) {
     const double sign[3] = {1.0, -1.0, 1.0}; // table, auxiliary, armature
@@ -100,7 +173,7 @@ void SensorModel::offsets(double period_s, double out[3]) {
     }
     for (int i = 0; i < 3; ++i) {
         out[i] += drift_[i].d;
-        drift_[i].d = drift_[i].a * drift_[i].d + drift_[i].gain * gauss_drift_(drift_rng_);
+        drift_[i].d = drift_[i].a * drift_[i].d + drift_[i].gain * gauss_drift_();
     }
 }
 

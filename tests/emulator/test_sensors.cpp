@@ -267,6 +267,22 @@ TEST(Sensors, Mt64IsStdMt19937_64WordForWord) {
     EXPECT_EQ(mismatches, 0u) << n << " draws";
 }
 
+// The sensors' streams (GaussStream: a block of words at a time) are the standard
+// library's normal draws on std::mt19937_64, number for number, across many blocks
+TEST(Sensors, GaussStreamIsNormalDistributionBitForBit) {
+    size_t mismatches = 0, n = 0;
+    for (const uint64_t seed : {0ull, 1ull, 42ull, 0x6472696674ull, 123456789ull, 0xffffffffffffffffull}) {
+        std::mt19937_64 g(seed);
+        std::normal_distribution<double> ref{0.0, 1.0};
+        GaussStream mine(seed);
+        for (int i = 0; i < 1000000; ++i, ++n) {
+            const double a = ref(g), b = mine();
+            mismatches += std::memcmp(&a, &b, sizeof a) != 0;
+        }
+    }
+    EXPECT_EQ(mismatches, 0u) << n << " draws";
+}
+
 TEST(Sensors, RoundHalfAwayIsStdRoundBitForBit) {
     std::vector<double> xs = {0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.49999999999999994, -0.49999999999999994,
                               0.3, -0.3, 4503599627370495.5, -4503599627370495.5, 0x1p52, -0x1p52, 0x1p60, 1e300,

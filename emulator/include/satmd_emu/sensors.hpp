@@ -65,6 +65,13 @@ public:
     }
     static constexpr uint64_t min() { return 0; }
     static constexpr uint64_t max() { return ~uint64_t{0}; }
+    // The next kN words at once, for a reader that takes whole blocks only (GaussStream):
+    // valid when every word of the block before was taken (p_ == kN), as at the start
+    const uint64_t *next_block() {
+        refill();
+        p_ = kN;
+        return out_;
+    }
 
 private:
     void refill(); // sensors.cpp
@@ -109,6 +116,28 @@ private:
     }
     double saved_ = 0;
     bool saved_available_ = false;
+};
+
+// Gauss01 on an Mt64 of the same seed, the same numbers bit for bit, a block of the
+// generator's words at a time (sensors.cpp): each attempt of the polar method takes two
+// words and a block holds 156 attempts whole, so the block's pairs are converted and tested
+// side by side, the accepted ones' std::log taken one after the other and their
+// multipliers (IEEE divide and square root) two at a time, and both normals of each pair
+// stored in the order Gauss01 returns them. 104 -> ~35 instructions a draw (callgrind), the
+// draws every sample of a run with noisy sensors takes (8 at each sample instant).
+class GaussStream {
+public:
+    explicit GaussStream(uint64_t seed) : g_(seed) {}
+    double operator()() {
+        while (p_ == n_) refill(); // (a block with no accepted attempt: refill again)
+        return v_[p_++];
+    }
+
+private:
+    void refill(); // sensors.cpp
+    Mt64 g_;
+    double v_[Mt64::kN];
+    int p_ = 0, n_ = 0;
 };
 
 // std::round (half away from zero) bit for bit, inline: the libm call was 1.5 % of a
@@ -186,7 +215,7 @@ public:
     const SensorCounters &counters() const { return counters_; }
 
 private:
-    double noise(double rms) { return rms > 0 ? rms * gauss_(rng_) : 0.0; }
+    double noise(double rms) { return rms > 0 ? rms * gauss_() : 0.0; }
     // offsets of the three accelerometers (bias + drift) for this sample
     void offsets(double period_s, double out[3]);
     SensorConfig c_;
@@ -197,9 +226,9 @@ private:
     AdcChannel adc_acc_, adc_arm_, adc_lvdt_table_, adc_lvdt_aux_;
     GaussMarkov drift_[3];
     double drift_dt_ = -1;
-    Mt64 drift_rng_;
-    Mt64 rng_;
-    Gauss01 gauss_, gauss_drift_; // std::normal_distribution<double>{0, 1}'s numbers
+    // std::normal_distribution<double>{0, 1}'s numbers on std::mt19937_64 (the drift's
+    // generator seeded with seed ^ "drift", the noise's with seed)
+    GaussStream gauss_drift_, gauss_;
     SensorCounters counters_;
 };
 
