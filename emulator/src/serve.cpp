@@ -17,6 +17,10 @@
 // ("series": [], 0 bytes); where it cannot (another kind, data numpy's analysis refuses)
 // meta "analysis" is {"why": "..."} and the requested series come as without it.
 // "analysis": "with-series" analyses as true does and sends the requested series anyway.
+// "analysis": "all-kinds" analyses as true does, and also a random force and an unbalance's
+// run-up or run-down; meta "analysis" then names the "kind" analysed, and for a random
+// force its figures are over the steady part, from "steady_from_s", with "x_rms_se_rel"
+// (null where too short); whether its band gives I1/I2 the caller judges (excited.judge).
 //
 // "out": PREFIX (optional) also writes PREFIX.npy and PREFIX.json as `rig-emu run --out
 // PREFIX` does (the same bytes; meta then has "npy" as in that file).
@@ -27,6 +31,7 @@
 // integrated side by side in vector lanes, each bit-identical to its run alone; "lanes" in
 // an item's meta says how ("avx2", "sse2", or "scalar" when it ran alone).
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -148,8 +153,9 @@ struct Prepared {
     std::string out; // PREFIX of PREFIX.npy / .json, or empty
     std::string model;
     std::vector<int> cols;
-    bool analyse = false;     // "analysis": true or "with-series"
+    bool analyse = false;     // "analysis": true, "with-series" or "all-kinds"
     bool keep_series = false; // "with-series"
+    bool any_kind = false;    // "all-kinds"
     ParamSet ps;
     RigConfig rc;
 };
@@ -174,29 +180,39 @@ Prepared prepare(const json &req) {
         if (!pf) throw ConfigError("--out " + out + ": cannot write " + probe + ": " + std::strerror(errno));
         std::fclose(pf);
     }
-    bool analyse = false, keep_series = false;
+    bool analyse = false, keep_series = false, any_kind = false;
     if (req.contains("analysis")) {
         const json &a = req["analysis"];
         if (a.is_boolean())
             analyse = a.get<bool>();
         else if (a.is_string() && a.get<std::string>() == "with-series")
             analyse = keep_series = true;
+        else if (a.is_string() && a.get<std::string>() == "all-kinds")
+            analyse = any_kind = true;
         else
-            throw ConfigError("request: \"analysis\": " + a.dump() + ": must be true, false or \"with-series\"");
+            throw ConfigError("request: \"analysis\": " + a.dump() +
+                              ": must be true, false, \"with-series\" or \"all-kinds\"");
     }
-    return Prepared{req.value("id", json()), out, model, std::move(cols), analyse, keep_series, std::move(ps),
-                    std::move(rc)};
+    return Prepared{req.value("id", json()), out,      model,        std::move(cols), analyse,
+                    keep_series,             any_kind, std::move(ps), std::move(rc)};
 }
 
 void answer_run(const Prepared &p, const RunResult &r, const json &lanes, std::FILE *out) {
     json meta = run_meta_json(p.model, "inproc", p.ps, p.rc, r);
     std::vector<int> cols = p.cols;
     if (p.analyse) {
-        const SweepIndices si = sweep_indices(r, p.rc);
+        const SweepIndices si = sweep_indices(r, p.rc, 0.5, 1.5, p.any_kind);
         if (si.ok) {
             meta["analysis"] = {{"I1", si.I1}, {"I2", si.I2}, {"r_peak", si.r_peak}, {"n_segments", si.n_segments},
                                 {"x_rms_m", si.x_rms_m}, {"x_peak_m", si.x_peak_m}, {"a_rms_mps2", si.a_rms_mps2},
                                 {"a_peak_mps2", si.a_peak_mps2}};
+            if (p.any_kind) meta["analysis"]["kind"] = si.kind; // (true: a chirp's, as before)
+            if (si.kind == "random") {
+                meta["analysis"]["steady_from_s"] = si.steady_from_s;
+                // NaN (too short for 20 batches of 10) as null: JSON has no NaN
+                if (std::isfinite(si.x_rms_se_rel)) meta["analysis"]["x_rms_se_rel"] = si.x_rms_se_rel;
+                else meta["analysis"]["x_rms_se_rel"] = nullptr;
+            }
             if (!p.keep_series) cols.clear(); // the indices are here: no series cross the pipe
         } else {
             meta["analysis"] = {{"why", si.why}};

@@ -151,10 +151,8 @@ void Fft4096::run(double *xr, double *xi) {
 // RMS about the mean and largest |v| of v; false if a value is not finite. 8 running sums
 // (independent chains, vector lanes), combined pairwise. v * 0 is 0 for a finite v and NaN
 // otherwise, so the sum of those tells a non-finite value in the same pass as the sums.
-SATMD_CLONES bool moments(const std::vector<double> &v, double &rms,
-                                                               double &peak) {
-    const size_t n = v.size(), n8 = n - n % 8;
-    const double *d = v.data();
+SATMD_CLONES bool moments(const double *d, size_t n, double &rms, double &peak) {
+    const size_t n8 = n - n % 8;
     // lane j of the 8 is element j of (lo, hi) (GCC had left the loop over j scalar)
     const v4i no_sign = {~(1LL << 63), ~(1LL << 63), ~(1LL << 63), ~(1LL << 63)};
     v4d sv[2] = {}, zv[2] = {}, pv[2] = {};
@@ -181,6 +179,30 @@ SATMD_CLONES bool moments(const std::vector<double> &v, double &rms,
     rms = std::sqrt(ss / static_cast<double>(n));
     peak = pk;
     return true;
+}
+
+// indices.batch_se_rel of v[0, n): the relative standard error of its RMS from the spread
+// of 20 batch mean squares (about v's mean), NaN when a batch holds fewer than 10 values or
+// the mean square is not positive. Sums in order (numpy's are pairwise: the last bits only).
+double batch_se_rel(const double *v, size_t n) {
+    constexpr size_t kBatches = 20;
+    const size_t m = n / kBatches;
+    if (m < 10) return NAN;
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) sum += v[i];
+    const double mean = sum / static_cast<double>(n);
+    double ms[kBatches], ms_sum = 0;
+    for (size_t b = 0; b < kBatches; ++b) {
+        double q = 0;
+        for (size_t i = b * m; i < (b + 1) * m; ++i) q += (v[i] - mean) * (v[i] - mean);
+        ms[b] = q / static_cast<double>(m);
+        ms_sum += ms[b];
+    }
+    const double ms_mean = ms_sum / kBatches;
+    double ss = 0;
+    for (double x : ms) ss += (x - ms_mean) * (x - ms_mean);
+    const double sd = std::sqrt(ss / (kBatches - 1)); // ddof 1
+    return ms_mean > 0 ? 0.5 * sd / std::sqrt(static_cast<double>(kBatches)) / ms_mean : NAN;
 }
 
 // The mean of a segment: 8 running sums (independent chains, vector lanes), then pairwise
@@ -219,10 +241,19 @@ SATMD_CLONES bool columns(const double *__restrict trace, size_t n,
 
 } // namespace
 
-SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, double hi) {
+SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, double hi, bool any_kind) {
     SweepIndices out;
-    if (rc.exc.kind != ExcitationKind::Chirp) {
-        out.why = "not a chirp";
+    const ExcitationKind kind = rc.exc.kind;
+    const bool run_up_down = kind == ExcitationKind::Unbalance &&
+                             (rc.exc.profile == SpeedProfile::Up || rc.exc.profile == SpeedProfile::Down);
+    if (kind == ExcitationKind::Chirp) {
+        out.kind = "chirp";
+    } else if (any_kind && kind == ExcitationKind::Random) {
+        out.kind = "random";
+    } else if (any_kind && run_up_down) {
+        out.kind = "unbalance";
+    } else {
+        out.why = any_kind ? "not a chirp, a random force or an unbalance run-up or run-down" : "not a chirp";
         return out;
     }
     const size_t n = r.rows;
@@ -231,16 +262,35 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
         out.why = "series shorter than a segment";
         return out;
     }
-    // response (indices.response, whole run) and the finiteness frm._check_series asks
+    // response (indices.response) and the finiteness frm._check_series asks: a sweep's over
+    // the whole run, a random force's over its steady part (excited.steady_mask: from
+    // ramp_s + max(10 s, 10 % of the run), at most the second half; the whole run if no row
+    // is that late) with x_rms_se_rel
     const PlantConfig &p = rc.plant;
     // kept between runs (fresh pages cost a fault per 4 kB)
     static thread_local std::vector<double> f, x, acc;
     f.resize(n), x.resize(n), acc.resize(n);
     const bool f_finite = columns(r.trace.data(), n, p, f.data(), x.data(), acc.data());
-    if (!f_finite || !moments(x, out.x_rms_m, out.x_peak_m) || !moments(acc, out.a_rms_mps2, out.a_peak_mps2)) {
+    size_t s0 = 0;
+    if (out.kind == "random") {
+        const double rate_hz = rc.analysis_rate_hz, T = static_cast<double>(n) / rate_hz;
+        out.steady_from_s = std::min(0.5 * T, rc.exc.ramp_s + std::max(10.0, 0.1 * T));
+        while (s0 < n && !(static_cast<double>(s0) / rate_hz >= out.steady_from_s)) ++s0;
+        if (s0 == n) s0 = 0; // no row in the steady part: the whole run, as steady_mask's caller
+    }
+    // the whole run must be finite (the FRM reads it), the figures are over [s0, n)
+    double x_rms_all, x_peak_all, a_rms_all, a_peak_all;
+    if (!f_finite || !moments(x.data(), n, x_rms_all, x_peak_all) || !moments(acc.data(), n, a_rms_all, a_peak_all)) {
         out.why = "a sample is not finite";
         return out;
     }
+    if (s0 == 0) {
+        out.x_rms_m = x_rms_all, out.x_peak_m = x_peak_all, out.a_rms_mps2 = a_rms_all, out.a_peak_mps2 = a_peak_all;
+    } else {
+        moments(x.data() + s0, n - s0, out.x_rms_m, out.x_peak_m);
+        moments(acc.data() + s0, n - s0, out.a_rms_mps2, out.a_peak_mps2);
+    }
+    if (out.kind == "random") out.x_rms_se_rel = batch_se_rel(x.data() + s0, n - s0);
 
     // the bins the indices read: the band and one either side (edge interpolation)
     const double rate = rc.analysis_rate_hz, f0 = p.f_hz;

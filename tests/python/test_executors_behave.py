@@ -73,12 +73,13 @@ batch = 2
 @pytest.mark.parametrize("ex", ["local", "dask"])
 def test_ctrl_c_prints_one_line_and_resumes(rig_emu, tmp_path, ex):
     f = tmp_path / "s.toml"
-    # 48 points of 200 s, run 2 at a time (one Parquet part per pair: 24 parts, ~6 s of CPU
+    # 24 points of 200 s, run 2 at a time (one Parquet part per pair: 12 parts, ~3 s of CPU
     # in all, interrupted and resumed). The Ctrl-C goes out once 2 parts are stored, polled
-    # every 50 ms: 4-6 of 48 rows were stored when it landed on a loaded machine (load 11),
-    # so 20+ pairs are still to run. (96 points took twice the CPU for the same assertions;
-    # 40 points of 40 s once ran 36 of 40 to the end before the Ctrl-C arrived: exit 0.)
-    n_points = 48
+    # every 50 ms: 4-6 rows were stored when it landed on a loaded machine (load 11), so 9+
+    # pairs are still to run. (48 and 96 points took 2x and 4x the CPU for the same
+    # assertions; 40 points of 40 s once ran 36 of 40 to the end before the Ctrl-C arrived:
+    # exit 0.)
+    n_points = 24
     f.write_text(GRID.format(dur=200, n=n_points))
     out = tmp_path / "out"
     p = subprocess.Popen([SATMD, "study", str(f), "--out", str(out), "--executor", ex,

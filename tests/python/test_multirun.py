@@ -30,7 +30,7 @@ def same(a: dict, b: dict, rel=1e-12):
     WORKER_KEYS, another FFT and summation order than numpy's) to rel, the rest exactly."""
     assert set(a) == set(b), (set(a) ^ set(b))
     for k in a:
-        if k in indices.WORKER_KEYS:
+        if k in indices.WORKER_KEYS or k == "x_rms_se_rel":
             assert a[k] == pytest.approx(b[k], rel=rel, abs=0), (k, a[k], b[k])
         elif k != "wall_s":
             assert a[k] == b[k], (k, a[k], b[k])
@@ -232,6 +232,49 @@ def test_worker_analysis_falls_back_to_the_series(rig_emu):
     with pytest.raises(frm.AnalysisError) as single:
         fastpath.evaluate_indices_single("ref-dbg", short)
     assert isinstance(got, frm.AnalysisError) and str(got) == str(single.value)
+
+
+RANDOM = {"excitation.kind": "random", "excitation.duration_s": 40, "excitation.rms_n": 113.1}
+OTHER_KINDS = [
+    ("fw-davbg", dict(RANDOM, **{"excitation.band_lo_hz": 11, "excitation.band_hi_hz": 35})),
+    # a band narrower than the index band: no I1/I2, indices_reason (excited.judge)
+    ("fw-auto", dict(RANDOM, **{"excitation.band_lo_hz": 20, "excitation.band_hi_hz": 26,
+                                "sim.seed": 3})),
+    ("ref-op", dict(RANDOM, **{"excitation.band_lo_hz": 5, "excitation.band_hi_hz": 50,
+                               "excitation.ramp_s": 12, "excitation.duration_s": 30})),
+    ("fw-davbg", {"excitation.kind": "unbalance", "excitation.speed_profile": "up",
+                  "excitation.duration_s": 40}),
+    ("ref-isa", {"excitation.kind": "unbalance", "excitation.speed_profile": "down",
+                 "excitation.duration_s": 40}),
+]
+
+
+@pytest.mark.parametrize("model,p", OTHER_KINDS)
+def test_worker_analysis_of_a_random_force_and_a_run_up_equals_the_single_run_path(rig_emu, model, p):
+    """"analysis": "all-kinds" (what evaluate_batch asks without the series): a random force
+    (its figures over the steady part, x_rms_se_rel, I1/I2 only where its band covers the
+    index band) and an unbalance's run-up or run-down are analysed in the worker, no series
+    sent, and give the single-run path's dict: the same keys in the same order, the figures
+    to 1e-12 relative, the rest exactly."""
+    meta, cols = fastpath.worker().request(model, binaries.set_args(p), fastpath.NEEDED,
+                                           analysis="all-kinds")
+    assert cols == {} and meta["analysis"]["kind"] == p["excitation.kind"], meta.get("analysis")
+    got = fastpath.evaluate_batch(model, [p])[0]
+    ref = fastpath.evaluate_indices_single(model, p)
+    assert list(got) == list(ref)
+    same(got, ref)
+    if p["excitation.kind"] == "random":
+        assert ref["steady_from_s"] > 0 and ref["x_rms_se_rel"] > 0
+        assert ("I1" in ref) == (p["excitation.band_hi_hz"] - p["excitation.band_lo_hz"] > 20), ref
+
+
+def test_worker_analysis_of_every_kind_falls_back_for_a_sine(rig_emu):
+    """"all-kinds" still leaves a tone to the series (no FRM: the steady RMS in Python)."""
+    sine = {"excitation.kind": "sine", "excitation.freq_hz": 23, "excitation.duration_s": 20}
+    meta, cols = fastpath.worker().request("fw-davbg", binaries.set_args(sine), fastpath.NEEDED,
+                                           analysis="all-kinds")
+    assert meta["analysis"] == {"why": "not a chirp, a random force or an unbalance run-up or "
+                                       "run-down"} and set(cols) == set(fastpath.NEEDED)
 
 
 def test_batch_writes_the_files_of_rig_emu_run(rig_emu, tmp_path):

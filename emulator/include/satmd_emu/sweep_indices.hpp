@@ -17,6 +17,7 @@
 // `why` says what: the caller then sends the series and the Python path gives its error.
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include "satmd_emu/config.hpp"
@@ -27,12 +28,21 @@ namespace satmd::emu {
 struct SweepIndices {
     bool ok = false;
     std::string why;
+    std::string kind; // what was analysed: "chirp", "random", "unbalance" (a run-up or run-down)
     double I1 = 0, I2 = 0, r_peak = 0;
     int n_segments = 0;
     double x_rms_m = 0, x_peak_m = 0, a_rms_mps2 = 0, a_peak_mps2 = 0;
+    // a random force: its figures above are over the steady part, which starts here, and the
+    // relative standard error of x_rms_m (indices.batch_se_rel); NaN otherwise
+    double steady_from_s = NAN, x_rms_se_rel = NAN;
 };
 
-// Only a chirp (ExcitationKind::Chirp) is analysed here; any other kind is not ok.
-SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double band_lo = 0.5, double band_hi = 1.5);
+// A chirp (ExcitationKind::Chirp); with any_kind also a random force and an unbalance's
+// run-up or run-down (its phase follows a chirp's: excited.phase_law), whose FRM is the same
+// Welch H1 over the whole run. A random force's I1/I2 stand only where its band covers the
+// index band: the caller judges that from the parameters (excited.judge). Any other kind
+// is not ok.
+SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double band_lo = 0.5, double band_hi = 1.5,
+                           bool any_kind = false);
 
 } // namespace satmd::emu

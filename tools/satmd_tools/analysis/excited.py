@@ -137,9 +137,17 @@ def judge(cols, meta: dict, a: frm.Analysis | None, band, rate_hz: float) -> dic
     if reason is not None or a is None:
         return {"I1": nan, "I2": nan, "r_peak": nan, "note": reason or "no FRM"}
     d = {"I1": a.indices.I1, "I2": a.indices.I2, "r_peak": a.indices.r_peak, "note": None}
-    exc = excited_band_hz(cols, params, rate_hz)
+    return judge_band(meta, d, excited_band_hz(cols, params, rate_hz), band)
+
+
+def judge_band(meta: dict, d: dict, exc, band) -> dict:
+    """judge's last step, also for indices the worker computed (indices.summarise_worker):
+    d's I1, I2, r_peak stand where the force excites the whole band (exc: (lo, hi) Hz,
+    None for a sweep), else they are NaN and d's note says why."""
     if exc is None:
         return d
+    nan = math.nan
+    params = meta.get("params", {})
     f0 = rundata._primary_freq(params, "run", meta)
     lo_r, hi_r = max(band[0], exc[0] / f0), min(band[1], exc[1] / f0)
     if lo_r <= band[0] * 1.001 and hi_r >= band[1] * 0.999:

@@ -82,9 +82,28 @@ def worker_analysed(meta: dict, band=frm.DEFAULT_BAND, analysis_rate_hz=None) ->
 
 
 def summarise_worker(meta: dict) -> dict:
-    """summarise's dict of a run rig-emu serve analysed itself (worker_analysed)."""
+    """summarise's dict of a run rig-emu serve analysed itself (worker_analysed): a sweep's
+    (a chirp, an unbalance's run-up or run-down: "analysis": "all-kinds"), or a random
+    force's, whose figures are over its steady part and whose I1/I2 stand only where its
+    band covers the index band (excited.judge_band, as summarise judges it)."""
     a = meta["analysis"]
-    d = {k: float(a[k]) for k in WORKER_KEYS}
+    if a.get("kind", "chirp") != "random":
+        d = {k: float(a[k]) for k in WORKER_KEYS}
+    else:
+        j = excited.judge_band(meta, {"I1": float(a["I1"]), "I2": float(a["I2"]),
+                                      "r_peak": float(a["r_peak"]), "note": None},
+                               excited.excited_band_hz(None, meta.get("params", {}),
+                                                       float(meta["analysis_rate_hz"])),
+                               frm._check_band(frm.DEFAULT_BAND))
+        if j["note"] is not None and math.isnan(j["I1"]) and math.isnan(j["I2"]):
+            d = {"indices_reason": j["note"]}
+        else:
+            d = {"I1": j["I1"], "I2": j["I2"], "r_peak": j["r_peak"]}
+        se = a.get("x_rms_se_rel")
+        d.update(x_rms_m=float(a["x_rms_m"]), x_peak_m=float(a["x_peak_m"]),
+                 steady_from_s=float(a["steady_from_s"]),
+                 x_rms_se_rel=math.nan if se is None else float(se),
+                 a_rms_mps2=float(a["a_rms_mps2"]), a_peak_mps2=float(a["a_peak_mps2"]))
     d.update(run_figures(meta))
     return d
 

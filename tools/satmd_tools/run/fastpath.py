@@ -242,7 +242,9 @@ def evaluate_batch(model: str, params_list: list, want_series: bool = False,
             out.append(None)
         except ValueError as e:
             out.append(e)
-    answers = (worker().request_batch(items, series, "with-series" if want_series else True)
+    # without the series: every kind the worker analyses (a chirp, a random force, an
+    # unbalance's run-up or run-down) crosses the pipe as figures only
+    answers = (worker().request_batch(items, series, "with-series" if want_series else "all-kinds")
                if items else [])
     for i, r in zip(where, answers):
         if isinstance(r, Exception):
