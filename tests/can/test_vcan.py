@@ -406,7 +406,9 @@ def test_configuration_over_vcan(res):
     vcan_config.check(got)
     print(f"\nvcan configuration: {len(got['set_all'])} entries set and read back over vcan0; refusals "
           f"{[d['result'] for d in got['bad']]}; restart store_boot {got['report2']['store_boot']}, corrupt "
-          f"store_boot {got['report3']['store_boot']}; CLI exits {[c['rc'] for c in got['cli']]}")
+          f"store_boot {got['report3']['store_boot']}; CLI exits {[c['rc'] for c in got['cli']]}; "
+          f"save with its fsync {got.get('slow_fsync_us', 0) / 1e3:.0f} ms late: answered in "
+          f"{got['save_s']:.2f} s, {got['report1']['timer_missed']} ticks missed")
 
 
 def test_dashboard_over_can_in_a_browser_on_the_host(res):

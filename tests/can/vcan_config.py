@@ -8,7 +8,11 @@ seconds under TCG) plus a few real `./satmd config --can` / `./satmd set --can` 
 Steps, each recorded in the JSON (answers as the tool's --json dicts):
   set_all / get_all   every entry of the table written (a valid other value) and read back
   bad                 cmd_on_V=12, hp_order=2.5 (range), gain=3 (unknown key), 200=1 (no entry)
-  reinit, save        the staged entries applied, the running configuration stored
+  reinit, save        the staged entries applied, the running configuration stored; with
+                      --slow-fsync SO (the VM) this controller's fsync is 300 ms late
+                      (tests/lcm/slow_fsync.py): the SAVE is answered once written, and the
+                      fixed-rate loop must keep its ticks meanwhile (the write runs on the
+                      store's writer thread: ctrl_can.c)
   wrong_sender        --sender 2 writes w: refused; right_sender: --sender 1 writes w, its token
   restart             a new satmd-ctrl on the same file: get_all again, its store_boot
   corrupt             one byte of the file flipped: get w (the default), load (store: crc), store_boot
@@ -62,7 +66,7 @@ class Ctrl:
     pipe:IN,OUT = satmd-ctrl --can replay:IN,OUT (lockstep, served as requests come), the
     pipes held open here between the tool's runs."""
 
-    def __init__(self, exe, block, writer):
+    def __init__(self, exe, block, writer, env=None):
         pipe = IFACE.startswith("pipe:")
         if pipe:
             self.inp, _, self.out = IFACE[5:].partition(",")
@@ -75,7 +79,8 @@ class Ctrl:
                 "--config-file", block, "--duration", "120"]
         if writer:
             args += ["--allow-writes", str(writer)]
-        self.p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                  env=env)
         self.hold = (os.open(self.inp, os.O_WRONLY), os.open(self.out, os.O_RDONLY)) if pipe else ()
 
     def stop(self):
@@ -137,7 +142,12 @@ def run(args):
     if os.path.exists(block):
         os.unlink(block)
     res = {}
-    c = Ctrl(args.ctrl, block, 1)
+    env, marks = None, os.path.join(args.dir, "fsync.marks")
+    if args.slow_fsync:  # this controller's fsync 300 ms late: the save's write
+        import slow_fsync
+        env = slow_fsync.preload(os.environ, args.slow_fsync, marks)
+        res["slow_fsync_us"] = 300000
+    c = Ctrl(args.ctrl, block, 1, env=env)
     one, two = client(db, 1), client(db, 2)
     res["up"] = wait_up(db, one)
     res["iface"] = IFACE
@@ -155,7 +165,10 @@ def run(args):
     res["right_sender"] = ask(db, one, "set", [f"w={plan['w_per_s'] * 1.5!r}"])
     plan["w_per_s"] = float(res["right_sender"][0].get("value", plan["w_per_s"]))
     res["plan_saved"] = dict(plan)  # ... and with the right sender's w: what save stores
+    t0 = time.monotonic()
     res["save"] = ask(db, one, "save")
+    res["save_s"] = time.monotonic() - t0
+    res["fsync_marks"] = open(marks).read() if os.path.exists(marks) else ""
     res["report1"], res["stderr1"] = c.stop()
 
     c = Ctrl(args.ctrl, block, 1)
@@ -208,6 +221,8 @@ if __name__ == "__main__":
     ap.add_argument("--dir", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--iface", default=IFACE, help="vcan0 (the VM), or pipe:IN,OUT (a host test)")
+    ap.add_argument("--slow-fsync", metavar="SO", help="the first controller's fsync 300 ms late "
+                    "through this LD_PRELOAD shim (tests/lcm/slow_fsync.py)")
     run(ap.parse_args())
 
 
@@ -233,6 +248,13 @@ def check(res):
     rs = res["right_sender"][0]
     assert rs["result"] == "ok" and rs["sender"] == 1 and rs["changes"], rs
     assert res["save"][0]["result"] == "written"
+    if res.get("slow_fsync_us"):
+        # the save's fsync 300 ms late, on the store's writer thread: answered once written,
+        # while the fixed-rate loop kept its ticks (on the loop, 300 ms at 500 Hz would have
+        # missed ~150 of them and held every command as long)
+        assert res["fsync_marks"] == "fsync delayed\n", res["fsync_marks"]
+        assert res["save_s"] >= 0.3, res["save_s"]
+        assert res["report1"]["timer_missed"] < 50, res["report1"]
     again = {d["key"]: d["value"] for d in res["restart"]}
     saved = res.get("plan_saved", plan)
     assert all(same(again[k], v) for k, v in saved.items()), \

@@ -132,7 +132,8 @@ kill $dump; wait $dump 2>/dev/null
 if [ -f "$ROOT/tests/can/vcan_config.py" ]; then
   # (its own session: bounded at 240 s, ~25 s when it passes, with its controllers)
   (cd "$ROOT" && exec setsid python3 tests/can/vcan_config.py --ctrl "$CTRL" --satmd ./satmd \
-      --dir /tmp/cfg --out /share/config.json) > /share/config.out 2>&1 &
+      --dir /tmp/cfg --out /share/config.json ${SLOW_FSYNC:+--slow-fsync "$SLOW_FSYNC"}) \
+      > /share/config.out 2>&1 &
   reap -g $! 0 240
   step config $?
 fi

@@ -321,6 +321,12 @@ def main(argv=None):
     if dash:
         a.timeout += DASH_BUDGET_S
         env.update(DASH_PORT="8023", DASH_S=str(dash_s), DASH_SETS=" ".join(shlex.quote(x) for x in DASH_SETS))
+    # the configuration step's slow store (tests/lcm/slow_fsync.py), built here: the guest
+    # has no compiler; it reads the shim from the shared directory
+    sys.path.insert(0, os.path.join(ROOT, "tests", "lcm"))
+    import slow_fsync
+    slow_fsync.build(out)
+    env["SLOW_FSYNC"] = "/share/slow_fsync.so"
     with open(os.path.join(out, "env.sh"), "w") as f:
         for k, v in env.items():
             f.write(f"{k}={shlex.quote(v)}\n")

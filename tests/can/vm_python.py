@@ -84,6 +84,8 @@ def guest_trees(root, modules=GUEST_MODULES, build=None):
     config_steps = os.path.join(root, "tests", "can", "vcan_config.py")  # the configuration over vcan0
     if os.path.exists(config_steps):
         trees.append(config_steps)
+        # its slow store's env (the shim itself is built on the host: no compiler in the guest)
+        trees.append(os.path.join(root, "tests", "lcm", "slow_fsync.py"))
     uplot = os.path.join(root, "tools", "web", "node_modules", "uplot", "dist")  # the page's plots
     if os.path.isdir(uplot) and "satmd_tools.live.dashboard" in modules:
         trees.append(uplot)

@@ -16,6 +16,7 @@ SATMD = os.path.join(ROOT, "satmd")
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 
 from satmd_tools import live  # noqa: E402
+from slow_fsync import slow_fsync_env  # noqa: E402
 
 
 def satmd(*args, env, timeout=60):
@@ -58,52 +59,6 @@ def start_in_background(env, out):
                 return pid
         time.sleep(0.1)
     raise AssertionError("the live loop did not come up" + log_tail(out))
-
-
-SLOW_FSYNC_C = r"""
-#define _GNU_SOURCE
-#include <dlfcn.h>
-#include <fcntl.h>
-#include <stdlib.h>
-#include <string.h>
-#include <time.h>
-#include <unistd.h>
-extern char *program_invocation_short_name;
-/* satmd-ctrl's fsync, SATMD_TEST_FSYNC_DELAY_US late, each one marked in
-   SATMD_TEST_FSYNC_MARK; every other program's as it is */
-int fsync(int fd)
-{
-    static int (*real)(int);
-    if (real == NULL)
-        real = (int (*)(int))dlsym(RTLD_NEXT, "fsync");
-    const char *us = getenv("SATMD_TEST_FSYNC_DELAY_US");
-    if (us != NULL && strcmp(program_invocation_short_name, "satmd-ctrl") == 0) {
-        const long v = atol(us);
-        const struct timespec ts = {v / 1000000, (v % 1000000) * 1000};
-        nanosleep(&ts, NULL);
-        const char *mark = getenv("SATMD_TEST_FSYNC_MARK");
-        const int m = mark != NULL ? open(mark, O_WRONLY | O_CREAT | O_APPEND, 0644) : -1;
-        if (m >= 0) {
-            (void)write(m, "fsync delayed\n", 14);
-            close(m);
-        }
-    }
-    return real(fd);
-}
-"""
-
-
-def slow_fsync_env(env, tmp_path, delay_us=300000):
-    """env whose satmd-ctrl's every fsync is delay_us late, as on a disk busy with a build
-    beside (an LD_PRELOAD shim built here; nothing traces the real-time loop); the marks
-    file gets a line per delayed fsync."""
-    src, so = tmp_path / "slow_fsync.c", tmp_path / "slow_fsync.so"
-    src.write_text(SLOW_FSYNC_C)
-    subprocess.run(["cc", "-shared", "-fPIC", "-O2", "-o", str(so), str(src), "-ldl"],
-                   check=True, capture_output=True)
-    marks = tmp_path / "fsync.marks"
-    return dict(env, LD_PRELOAD=str(so), SATMD_TEST_FSYNC_DELAY_US=str(delay_us),
-                SATMD_TEST_FSYNC_MARK=str(marks)), marks
 
 
 def stop_and_check(env, out):

@@ -14,6 +14,12 @@
  * CONFIG_PER_STEP per period (at least per the rig's period in lockstep), by the same configuration
  * server and file store as over LCM (ctrl_cfgfile.c: --config-file); writes
  * only from the sender of --allow-writes ID (default: off), OP_PARAM alike.
+ * At a fixed rate a SAVE's write runs on the store's writer thread, as over
+ * LCM (ctrl_cfgfile.h: an fsync on a busy disk outlasted the rig's 100 ms
+ * controller-loss limit): the loop steps on, the SAVE is answered once the
+ * write ended and the OP_CONFIGs after it wait until then. In lockstep the
+ * write stays on the loop: the rig waits for the answer anyway, and the
+ * answers keep the order a board sends them in (the HIL replays compare bytes).
  * Kernel filters pass the 0x1xx (rig) and 0x3xx (operator) blocks; within
  * them the codec rejects and counts unknown identifiers, wrong DLC, CRC
  * failures and stale / jumping alive counters.
@@ -69,6 +75,8 @@ typedef struct {
     uint64_t tick_t_us;
     int64_t last_seq;      /* seq of the newest sample stepped on */
     double cfg_budget, cfg_budget_t_us; /* OP_CONFIG requests that may be served now */
+    bool save_pending;                  /* a SAVE being written (fixed rate): ... */
+    canode_config_req_t save_req;       /* ... its request, answered when written */
     uint64_t cfg_budget_tick_us;        /* lockstep: the tick time of the last refill */
     uint64_t status_every;
     bool bus_off;              /* between a bus-off and a restarted error frame */
@@ -166,26 +174,58 @@ ctl_cfg_result_t canode_port_config(const canode_config_req_t *q, float *value_o
                              q->value, value_out);
 }
 
+/* the log line of a request answered with result r (--quiet: none; counted in
+ * CTRL_COUNTERS) */
+static void config_told(const canode_config_req_t *q, ctl_cfg_result_t r)
+{
+    if (s.o->quiet)
+        return;
+    char why[400], unknown[32], key[48] = "";
+    const bool entry = q->op == (uint8_t)CTL_CFG_GET || q->op == (uint8_t)CTL_CFG_SET;
+    snprintf(unknown, sizeof unknown, "index %u", (unsigned)q->index);
+    if (entry && q->index < ctl_params_count())
+        snprintf(key, sizeof key, " %s", ctl_params_table()[q->index].key);
+    else if (entry)
+        snprintf(key, sizeof key, " #%u", (unsigned)q->index);
+    ctrl_config_reason(&s.config, r, q->op, q->value, unknown, why, sizeof why);
+    ctrl_log("satmd-ctrl: config (CAN sender %u token %u) %s%s: %s%s%s",
+            (unsigned)q->sender, (unsigned)q->token, ctrl_config_op_name(q->op), key,
+            ctl_cfg_result_name(r), why[0] ? ": " : "", why);
+}
+
+/* the SAVE in flight answered once its write ended, waiting up to wait s for
+ * it; true when none is left in flight */
+static bool save_answered(double wait)
+{
+    ctl_cfg_result_t r;
+    if (!s.save_pending)
+        return true;
+    if (!ctrl_config_save_done(&s.config, &r, wait))
+        return false;
+    s.save_pending = false;
+    canode_config_done(&s.node, &s.save_req, r, NAN, &s.config.srv, &s.app->ctl);
+    config_told(&s.save_req, r);
+    return true;
+}
+
 static void serve_config(void)
 {
     refill_config_budget();
+    if (!save_answered(0.0))
+        return; /* the requests after a SAVE wait for its answer: their order is kept */
     canode_config_req_t q;
-    ctl_cfg_result_t r;
-    while (s.cfg_budget >= 1.0 && canode_serve_config(&s.node, &s.app->ctl, &q, &r)) {
+    while (s.cfg_budget >= 1.0 && canode_take_config(&s.node, &s.app->ctl, &q)) {
         s.cfg_budget -= 1.0;
-        if (s.o->quiet)
-            continue; /* --quiet: no line per request (counted in CTRL_COUNTERS) */
-        char why[400], unknown[32], key[48] = "";
-        const bool entry = q.op == (uint8_t)CTL_CFG_GET || q.op == (uint8_t)CTL_CFG_SET;
-        snprintf(unknown, sizeof unknown, "index %u", (unsigned)q.index);
-        if (entry && q.index < ctl_params_count())
-            snprintf(key, sizeof key, " %s", ctl_params_table()[q.index].key);
-        else if (entry)
-            snprintf(key, sizeof key, " #%u", (unsigned)q.index);
-        ctrl_config_reason(&s.config, r, q.op, q.value, unknown, why, sizeof why);
-        ctrl_log("satmd-ctrl: config (CAN sender %u token %u) %s%s: %s%s%s",
-                (unsigned)q.sender, (unsigned)q.token, ctrl_config_op_name(q.op), key,
-                ctl_cfg_result_name(r), why[0] ? ": " : "", why);
+        float value = NAN;
+        const ctl_cfgsrv_t *srv = NULL;
+        const ctl_cfg_result_t r = canode_port_config(&q, &value, &srv);
+        if (ctrl_config_saving(&s.config)) { /* on the writer thread: answered when written */
+            s.save_req = q;
+            s.save_pending = true;
+            return;
+        }
+        canode_config_done(&s.node, &q, r, value, srv, &s.app->ctl);
+        config_told(&q, r);
     }
 }
 
@@ -293,8 +333,8 @@ static bool wait_tick(uint64_t *t_us)
         if (s.loop.ended)
             break;
         serve_config(); /* queued ones, as the budget allows */
-        /* requests waiting for budget: wake again within a period */
-        s.loop.wait_ms = s.node.cfgq_n > 0 ? (int)(s.period_us / 1000.0) + 1 : 0;
+        /* requests waiting for budget or a SAVE's write: wake again within a period */
+        s.loop.wait_ms = s.node.cfgq_n > 0 || s.save_pending ? (int)(s.period_us / 1000.0) + 1 : 0;
         int ev = ctrl_loop_wait(&s.loop, s.sock.fd);
         if (ev < 0)
             break;
@@ -405,6 +445,7 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     s.cfg_budget = CONFIG_PER_STEP;
     s.cfg_budget_t_us = rt_mono_us();
     ctrl_config_init(&s.config, o, cfg);
+    s.config.async = !s.lockstep; /* a SAVE's write off the loop at a fixed rate (header) */
 
     /* the rig block 0x1xx and the operator block 0x3xx; our own 0x0xx/0x2xx stay out */
     const cansock_filter_t filt[] = {{0x100u, 0x700u}, {0x300u, 0x700u}};
@@ -425,6 +466,10 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     (void)ctl_app_run(app);
     s.loop.ended = true;
     drain();
+    /* a SAVE still being written: its answer, before the last status */
+    if (!save_answered(10.0))
+        fprintf(stderr, "satmd-ctrl: error: config save: the store's write did not end "
+                        "within 10 s; unanswered\n");
     send_telemetry(&app->ctl, &app->out);
     ctrl_log_flush_end(200); /* outside the loop: the lines still queued */
     report(app);

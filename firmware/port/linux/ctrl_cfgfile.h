@@ -10,7 +10,7 @@
  * (satmd/ctl_cfgsrv.h) through ctrl_config_serve; the transports (LCM:
  * ctrl_config.c, CAN: ctrl_can.c) decode the request and answer it.
  *
- * With c->async (LCM) a SAVE's write runs on a writer thread at normal
+ * With c->async (LCM; CAN at a fixed rate) a SAVE's write runs on a writer thread at normal
  * priority, not on the loop: open, write, fsync and rename wait on the disk,
  * and on a machine whose disk is busy (a build beside) one fsync took longer
  * than the 50 controller periods (100 ms) after which a real-time rig declares

@@ -193,15 +193,23 @@ bool canode_poll_config(canode_t *n, canode_config_req_t *req)
     return true;
 }
 
-bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_cfg_result_t *r)
+bool canode_take_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req)
 {
     if (!canode_poll_config(n, req)) {
         return false;
     }
-    float value = NAN;
-    const ctl_cfgsrv_t *srv; /* set by the port */
     /* the parameter requests that came before it first: arrival order */
     n->params_early += ctl_pq_take(n->cfg.params, ctl, UINT32_MAX);
+    return true;
+}
+
+bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_cfg_result_t *r)
+{
+    if (!canode_take_config(n, ctl, req)) {
+        return false;
+    }
+    float value = NAN;
+    const ctl_cfgsrv_t *srv; /* set by the port */
     *r = canode_port_config(req, &value, &srv);
     canode_config_done(n, req, *r, value, srv, ctl);
     return true;

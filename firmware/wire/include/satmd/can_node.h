@@ -64,7 +64,8 @@ struct canode_config_req;
 /* Supplied by the port, like canode_port_send: serve one OP_CONFIG request on
  * the port's configuration server and store (its result; *value_out as
  * ctl_cfgsrv_handle gives it) and name that server (*srv: for the answer's
- * fields). Called from canode_serve_config only. */
+ * fields). Called from canode_serve_config only (a port that answers later,
+ * after canode_take_config, calls its own server). */
 ctl_cfg_result_t canode_port_config(const struct canode_config_req *req, float *value_out,
                                     const ctl_cfgsrv_t **srv);
 
@@ -182,6 +183,13 @@ bool canode_poll_config(canode_t *n, canode_config_req_t *req);
  * and *r are the request and its result (for the port's log); false when
  * none was queued. */
 bool canode_serve_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req, ctl_cfg_result_t *r);
+
+/* canode_serve_config's first half, for a port that answers later (a SAVE whose
+ * write runs off the loop: the Linux port at a fixed rate): take the oldest
+ * queued OP_CONFIG into *req after the parameter requests queued before it;
+ * false when none was queued. The port serves it and, once it has the result,
+ * answers with canode_config_done. */
+bool canode_take_config(canode_t *n, ctl_t *ctl, canode_config_req_t *req);
 
 /* Answer req, which the port served on srv with result r (*value_out of
  * ctl_cfgsrv_handle in value): a CTRL_PARAM_CHANGE pair for every entry in
