@@ -170,12 +170,13 @@ static int writer_start(ctrl_config_t *c, size_t n)
 
 bool ctrl_config_saving(const ctrl_config_t *c)
 {
-    return c->saving;
+    /* 1 running, 2 ended and not yet answered; only the loop sets it back to 0 */
+    return __atomic_load_n(&c->write_state, __ATOMIC_ACQUIRE) != 0;
 }
 
 bool ctrl_config_save_done(ctrl_config_t *c, ctl_cfg_result_t *r, double wait)
 {
-    if (!c->saving)
+    if (!ctrl_config_saving(c))
         return false;
     const struct timespec nap = {0, 1000000L}; /* 1 ms */
     while (__atomic_load_n(&c->write_state, __ATOMIC_ACQUIRE) != 2) {
@@ -185,8 +186,7 @@ bool ctrl_config_save_done(ctrl_config_t *c, ctl_cfg_result_t *r, double wait)
         wait -= 1e-3;
     }
     pthread_join(c->writer, NULL);
-    c->write_state = 0;
-    c->saving = false;
+    __atomic_store_n(&c->write_state, 0, __ATOMIC_RELEASE);
     *r = CTL_CFG_WRITE;
     if (c->write_rc != 0) {
         c->save_errno = c->write_errno;
@@ -280,10 +280,8 @@ ctl_cfg_result_t ctrl_config_serve(ctrl_config_t *c, ctl_t *ctl, uint32_t sender
     }
     ctl_cfg_result_t r = ctl_cfgsrv_handle(&c->srv, ctl, sender, op, index, value, value_out, store,
                                            n < 0 ? 0u : (size_t)n);
-    if (r == CTL_CFG_WRITE && c->async && writer_start(c, ctl_store_size()) == 0) {
-        c->saving = true; /* answered by ctrl_config_save_done */
-        return r;
-    }
+    if (r == CTL_CFG_WRITE && c->async && writer_start(c, ctl_store_size()) == 0)
+        return r; /* in flight (ctrl_config_saving): answered by ctrl_config_save_done */
     if (r == CTL_CFG_WRITE && write_block(c, c->block, ctl_store_size()) != 0) {
         c->save_errno = errno;
         c->write_failures++;

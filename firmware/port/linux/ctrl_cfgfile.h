@@ -49,8 +49,8 @@ typedef struct {
     bool quiet;
     ctl_config_t product;      /* DEFAULTS' configuration under --product */
     bool async;                /* a SAVE's write on the writer thread (header comment) */
-    bool saving;               /* a SAVE's write in flight: answer it when it ended */
-    int write_state;           /* 0 idle, 1 running, 2 ended (atomic: loop and writer) */
+    int write_state;           /* a SAVE's write: 0 none, 1 running, 2 ended and to be
+                                * answered (atomic: loop and writer) */
     int write_rc, write_errno; /* the writer's outcome (write_block) */
     size_t write_n;
     uint8_t write_copy[CTRL_CONFIG_BLOCK_MAX]; /* what the writer writes */
