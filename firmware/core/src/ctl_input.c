@@ -13,7 +13,7 @@ void ctl_input_derive(ctl_input_derived_t *d, const ctl_config_t *cfg)
     d->period_nom_s = 1.0f / cfg->rate_hz;
     /* 0 = off: the runs stay 0, below the limit 1 */
     d->stuck_limit = (cfg->stuck_limit == 0u) ? 1u : cfg->stuck_limit;
-    d->stuck_inc = (cfg->stuck_limit == 0u) ? 0u : 1u;
+    d->stuck_inc = (cfg->stuck_limit == 0u) ? (uint32_t)0u : (uint32_t)1u;
 }
 
 void ctl_input_reset(ctl_input_state_t *s)

@@ -16,7 +16,7 @@
 static const char *const k_sense_names[CTL_SENSE_COUNT] = {"ideal", "accel"};
 static const char *const k_relvel_names[CTL_RELVEL_COUNT] = {"lvdt", "accel"};
 /* the laws' names from their table (ctl_laws.h), by id */
-#define LAW_NAME_(id, name, ops) [id] = name,
+#define LAW_NAME_(id, name, ops) [(id)] = (name),
 static const char *const k_law_names[CTL_LAW_COUNT] = {CTL_LAW_TABLE(LAW_NAME_)};
 #undef LAW_NAME_
 static const char *const k_rearm_names[CTL_REARM_COUNT] = {"auto", "manual"};

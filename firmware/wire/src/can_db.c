@@ -6,7 +6,7 @@
 #include "satmd/can_codec.h"
 
 /* ---- database ------------------------------------------------------------ */
-#define INFO_ROW(id, name, data_id_base, cycle_ms) {id, name, data_id_base, cycle_ms},
+#define INFO_ROW(id, name, data_id_base, cycle_ms) {(id), (name), (data_id_base), (cycle_ms)},
 static const canc_msg_info_t k_info[CANC_MSG_COUNT] = {CANC_DB_MESSAGES(INFO_ROW)};
 
 const canc_msg_info_t *canc_msg_info(canc_msg_t msg)

@@ -156,7 +156,7 @@ static inline ctl_law_decision_t ctl_laws_step(const ctl_config_t *c, ctl_law_st
     const uint32_t law = (uint32_t)c->law;
     ctl_law_decision_t d;
 #define CTL_LAW_STEP_(ops, configure, reset, step)                                                 \
-    if (((ops) == CTL_LAW_OPS_COUNT - 1) || ctl_law_ops_runs(ops, law)) {                          \
+    if ((((uint32_t)(ops) + 1u) == (uint32_t)CTL_LAW_OPS_COUNT) || ctl_law_ops_runs(ops, law)) {   \
         return step(c, st, in, est, gap);                                                          \
     }
     CTL_LAW_OPS_TABLE(CTL_LAW_STEP_)
