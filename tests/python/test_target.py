@@ -383,41 +383,27 @@ def test_hil_board_steps_on_its_own_ticks_when_the_rig_is_silent(built, tmp_path
 
 # ---- no circular calls between files ----------------------------------------------------------
 
-def _contract_names():
-    """Functions an upper layer implements for a lower one to call, by contract: the port
-    contract (satmd/port.h, called by ctl_app), the CAN node's send and configuration server (canode_port_send, canode_port_config) and
-    the board's upcalls (board.h: port_cm_*). Calls to them are the designed way up."""
-    names = {"canode_port_send", "canode_port_config"}
-    port_h = next(ROOT.glob("firmware/**/satmd/port.h"))
-    names |= set(re.findall(r"^\w[\w\s\*]*?\b(port_\w+)\(", port_h.read_text(), re.M))
-    names |= set(re.findall(r"\b(port_cm_\w+)\(", (ROOT / "firmware/port/cortexm/board.h").read_text()))
-    return names
+def _call_cycles():
+    """tests/target/call_cycles.py: the one reader of gcc's -fcallgraph-info dumps (and of
+    the contracts an upper layer implements for a lower one to call: satmd/port.h, the CAN
+    node's canode_port_send / canode_port_config, the board's port_cm_* upcalls; calls to
+    them are the designed way up)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("call_cycles", ROOT / "tests" / "target" / "call_cycles.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def _file_calls(dirs):
     """file -> files it calls, from gcc's -fcallgraph-info of the image's objects."""
-    defined, edges = {}, []
-    for d in dirs:
-        for ci in pathlib.Path(d).rglob("*.ci"):
-            t = ci.read_text()
-            for title, label, rest in re.findall(
-                    r'node: \{ title: "([^"]+)" label: "([^"]*)"([^}]*)\}', t):
-                if "ellipse" not in rest:  # defined in this object
-                    defined[title] = label.split("\\n")[1].rsplit(":", 2)[0]
-            edges += re.findall(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', t)
-    contract = _contract_names()
-    calls = {}
-    for a, b in edges:
-        fa, fb = defined.get(a), defined.get(b)
-        if fa and fb and fa != fb and b not in contract:
-            calls.setdefault(fa, set()).add(fb)
-    return calls
+    return _call_cycles().file_calls([ci for d in dirs for ci in pathlib.Path(d).rglob("*.ci")])
 
 
 @pytest.mark.parametrize("board", ["s32k144", "stm32f407", "mps2hil"])
 def test_no_circular_calls_between_files(built, board):
     """Every image's files call each other as a tree of layers, apart from the declared
-    upcalls (_contract_names): port_cortexm.c and port_cortexm_hil.c, board_mps2_hil.c and
+    upcalls (call_cycles.contract_names): port_cortexm.c and port_cortexm_hil.c, board_mps2_hil.c and
     board_mps2_store.c called each other before."""
     calls = _file_calls([ARM / board / "obj", ARM / "obj" / "firmware"])
     port = "firmware/port/cortexm/port_cortexm.c"

@@ -5,7 +5,8 @@ object, root CMakeLists.txt; a unit built without it, or through a launcher such
 ccache, which does not store .ci files, is compiled again with it into a scratch folder), the calls between files
 are read from the .ci files, and any circle (a file that reaches itself) is printed. Calls to the contracts an upper layer implements for a lower one (satmd/port.h,
 canode_port_send / canode_port_config, the board's port_cm_* upcalls) are the designed
-way up and are left out, as in tests/python/test_target.py.
+way up and are left out. tests/python/test_target.py reads the Cortex-M images' graphs
+with this file's file_calls.
 
     python3 tests/target/call_cycles.py [BUILD]     exit 0: none, 1: circles (listed)
 """
