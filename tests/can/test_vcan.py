@@ -408,7 +408,7 @@ def test_configuration_over_vcan(res):
           f"{[d['result'] for d in got['bad']]}; restart store_boot {got['report2']['store_boot']}, corrupt "
           f"store_boot {got['report3']['store_boot']}; CLI exits {[c['rc'] for c in got['cli']]}; "
           f"save with its fsync {got.get('slow_fsync_us', 0) / 1e3:.0f} ms late: answered in "
-          f"{got['save_s']:.2f} s, {got['report1']['timer_missed']} ticks missed")
+          f"{got.get('save_s', float('nan')):.2f} s, {got['report1'].get('timer_missed')} ticks missed")
 
 
 def test_dashboard_over_can_in_a_browser_on_the_host(res):

@@ -254,7 +254,10 @@ def check(res):
         # missed ~150 of them and held every command as long)
         assert res["fsync_marks"] == "fsync delayed\n", res["fsync_marks"]
         assert res["save_s"] >= 0.3, res["save_s"]
-        assert res["report1"]["timer_missed"] < 50, res["report1"]
+        # (the first controller's whole life, against the later ones' of about as long
+        # without a slow store: the guest's one CPU under TCG adds the same misses to each)
+        others = max(res[f"report{i}"].get("timer_missed", 0) for i in (2, 3, 4, 5))
+        assert res["report1"]["timer_missed"] < 50 + others, (res["report1"], others)
     again = {d["key"]: d["value"] for d in res["restart"]}
     saved = res.get("plan_saved", plan)
     assert all(same(again[k], v) for k, v in saved.items()), \

@@ -1,7 +1,8 @@
 """An LD_PRELOAD shim that makes satmd-ctrl's every fsync late, as on a disk busy with a
 build beside: what a SAVE's write must not hold the real-time loop for (tests/lcm/
-test_live_stop.py over LCM, tests/python/test_can_config_pipe.py over CAN). Built here
-with the system's cc; nothing traces the loop.
+test_live_stop.py over LCM; over CAN the VM's configuration step, tests/can/vcan_config.py,
+with the shim built by tests/can/vcan_run.py). Built with the system's cc; nothing traces
+the loop.
 
     env, marks = slow_fsync_env(env, tmp_path, delay_us=300000)
 """

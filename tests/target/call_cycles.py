@@ -86,8 +86,8 @@ def file_calls(dumps):
         for title, label, rest in NODE.findall(t):
             if "ellipse" not in rest:
                 f = label.split("\\n")[1].rsplit(":", 2)[0]
-                local[title] = str(pathlib.Path(f).resolve().relative_to(ROOT)) \
-                    if pathlib.Path(f).is_absolute() or (ROOT / f).exists() else f
+                p = pathlib.Path(f) if pathlib.Path(f).is_absolute() else ROOT / f
+                local[title] = str(p.resolve().relative_to(ROOT)) if p.exists() else f
         units.append((local, EDGE.findall(t)))
         defined.update(local)
     contract, calls = contract_names(), {}

@@ -17,7 +17,8 @@
  * At a fixed rate a SAVE's write runs on the store's writer thread, as over
  * LCM (ctrl_cfgfile.h: an fsync on a busy disk outlasted the rig's 100 ms
  * controller-loss limit): the loop steps on, the SAVE is answered once the
- * write ended and the OP_CONFIGs after it wait until then. In lockstep the
+ * write ended and the OP_CONFIGs after it wait until then (OP_PARAMs, applied
+ * at the steps, do not: what the SAVE stores was taken when it was served). In lockstep the
  * write stays on the loop: the rig waits for the answer anyway, and the
  * answers keep the order a board sends them in (the HIL replays compare bytes).
  * Kernel filters pass the 0x1xx (rig) and 0x3xx (operator) blocks; within
@@ -466,8 +467,11 @@ static int run(ctl_app_t *app, const ctrl_opts_t *o)
     (void)ctl_app_run(app);
     s.loop.ended = true;
     drain();
-    /* a SAVE still being written: its answer, before the last status */
-    if (!save_answered(10.0))
+    /* a SAVE still being written: its answer, then the requests queued behind it (as
+     * the last drain serves them without one), before the last status */
+    if (save_answered(10.0))
+        serve_config();
+    else
         fprintf(stderr, "satmd-ctrl: error: config save: the store's write did not end "
                         "within 10 s; unanswered\n");
     send_telemetry(&app->ctl, &app->out);

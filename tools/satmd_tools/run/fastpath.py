@@ -5,14 +5,17 @@
 runs one closed-loop sweep of `model` with the overrides `params` ({key: value}, any key
 `rig-emu params` lists) and returns its indices. The process keeps one `rig-emu serve`
 subprocess (started on first use, restarted if it died): no process start, no temporary
-files and no .npy/.json per point. A chirp (every sweep) is analysed in the worker itself
-(rig-emu serve "analysis": true, satmd_emu/sweep_indices.hpp: the same Welch H1, I1/I2,
-RMS and peaks as satmd_tools.analysis.indices.summarise, equal to numpy's to ~1e-13 relative,
-held to 1e-12 by tests/python/test_multirun.py) and no series cross the pipe; any other
-run sends the series the analysis needs as raw float64 and indices.summarise runs on the
-same arrays as the single-run path (`./satmd eval --json`, runner.run_inproc +
-frm.analyse), bit-for-bit identical to it. want_series also sends a chirp's series (bit
-for bit those of the single-run path) and keeps the worker's indices.
+files and no .npy/.json per point. A chirp (every sweep), a random force and an
+unbalance's run-up or run-down are analysed in the worker itself (rig-emu serve
+"analysis": "all-kinds", satmd_emu/sweep_indices.hpp: the same Welch H1, I1/I2, RMS and
+peaks, a random force's over its steady part with x_rms_se_rel, as
+satmd_tools.analysis.indices.summarise; equal to numpy's to ~1e-13 relative, held to 1e-12
+by tests/python/test_multirun.py) and no series cross the pipe; any other run (a tone,
+dwells, a force file) sends the series the analysis needs as raw float64 and
+indices.summarise runs on the same arrays as the single-run path (`./satmd eval --json`,
+runner.run_inproc + frm.analyse), bit-for-bit identical to it. want_series sends every
+run's series (bit for bit those of the single-run path) and keeps the worker's indices of
+a chirp ("with-series"); the other kinds are then analysed by numpy on those series.
 
 Returned keys (satmd_tools.analysis.indices): I1, I2, r_peak (frm.analyse, default
 band 0.5..1.5, at the data's 2 kHz), x_rms_m, x_peak_m (primary displacement: RMS about
@@ -220,7 +223,9 @@ def summarise_answer(meta: dict, cols: dict) -> dict:
 def evaluate_indices(model: str, params: dict | None = None, want_series: bool = False,
                      config: str | None = None) -> dict:
     """Indices of one sweep (see the module doc); a chirp's analysed in the worker
-    (summarise_answer), with or without want_series: the same numbers either way."""
+    (summarise_answer), with or without want_series: the same numbers either way (a random
+    force's or a run-up's: the worker's without the series, numpy's with them, equal to
+    ~1e-13)."""
     r = evaluate_batch(model, [params or {}], want_series, config)[0]
     if isinstance(r, Exception):
         raise r
