@@ -9,6 +9,8 @@
 echo 16777216 > /proc/sys/net/core/rmem_max 2>/dev/null
 step() { echo "$1 $2" >> /share/steps.txt; echo "vcan_guest: $1 exit $2 (uptime $(cut -d' ' -f1 /proc/uptime) s)"; }
 cut -d' ' -f1 /proc/uptime > /share/boot_s.txt
+# the guest's CPU features (qemu's default model has no AVX: the baseline code paths run)
+grep -m1 '^flags' /proc/cpuinfo > /share/cpu_flags.txt
 
 # A step's children must not outlive it: reap [-g] PID RC [GRACE_S] waits for PID (a
 # controller with --exit-on-last, ...) after the process it depends on (the rig) ended with
