@@ -9,6 +9,8 @@
 #include <emmintrin.h>
 #endif
 
+#include "vec4.hpp"
+
 namespace satmd::emu {
 
 Biquad Biquad::butter_lowpass(double corner_hz, double rate_hz) {
@@ -68,19 +70,11 @@ void Mt64::refill() {
     p_ = 0;
 }
 
-// GCC: an AVX2 clone chosen at run time. clang (the sanitizer build) compiles the baseline
-// alone (it refuses the vector helpers' calls inside a clone without AVX). The operations
-// are the same IEEE ones in both, so the bits are too.
-#if defined(__clang__)
-#define SATMD_CLONES
-#else
-#define SATMD_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
-
 namespace {
-typedef double v4d __attribute__((vector_size(32)));
-typedef long long v4i __attribute__((vector_size(32)));
-typedef unsigned long long v4u __attribute__((vector_size(32)));
+// the normal draws with an AVX2 clone chosen at run time (vec4.hpp)
+using vec4::v4d;
+using vec4::v4i;
+using vec4::v4u;
 
 // Gauss01::uniform of 4 words: (double)w * 2^-64, below 1. (double)w as the sum of its
 // exact halves, hi 2^32 + lo (each half exact through the 2^52 bias; the one rounding of
