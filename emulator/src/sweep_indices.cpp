@@ -7,6 +7,8 @@
 #include <cstring>
 #include <vector>
 
+#include "vec4.hpp"
+
 
 namespace satmd::emu {
 
@@ -17,22 +19,11 @@ constexpr double kOverlap = 0.75;
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kHalf = kNperseg / 2; // the complex FFT's length: 4096 = 4^6
 
-// GCC: each vectorised function with an AVX2 clone chosen at run time. clang (the sanitizer
-// build) compiles the baseline alone: clang 14 refuses the vector helpers' calls inside a
-// clone without AVX. The operations are the same, so the bits are too.
-#if defined(__clang__)
-#define SATMD_CLONES
-#else
-#define SATMD_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
-typedef double v4d __attribute__((vector_size(32))); // GCC's vector type: AVX2, or 2 x SSE2
-typedef long long v4i __attribute__((vector_size(32)));
-[[gnu::always_inline]] inline v4d ld(const double *p) {
-    v4d v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-}
-[[gnu::always_inline]] inline void st(double *p, v4d v) { std::memcpy(p, &v, sizeof v); }
+// each vectorised function with an AVX2 clone chosen at run time (vec4.hpp)
+using vec4::ld;
+using vec4::st;
+using vec4::v4d;
+using vec4::v4i;
 
 // The complex FFT of kHalf points, in place on split real / imaginary arrays (Stockham
 // radix 4, natural order in and out): stage by stage, y[q + s (4p + r)] = w^(r p) *
@@ -278,17 +269,15 @@ SweepIndices sweep_indices(const RunResult &r, const RigConfig &rc, double lo, d
         while (s0 < n && !(static_cast<double>(s0) / rate_hz >= out.steady_from_s)) ++s0;
         if (s0 == n) s0 = 0; // no row in the steady part: the whole run, as steady_mask's caller
     }
-    // the whole run must be finite (the FRM reads it), the figures are over [s0, n)
-    double x_rms_all, x_peak_all, a_rms_all, a_peak_all;
-    if (!f_finite || !moments(x.data(), n, x_rms_all, x_peak_all) || !moments(acc.data(), n, a_rms_all, a_peak_all)) {
+    // the figures are over [s0, n); the whole run must be finite (the FRM reads it): the
+    // rows before s0 are tested by a pass of their own (its figures unused)
+    double unused_rms, unused_peak;
+    const bool head_finite = s0 == 0 || (moments(x.data(), s0, unused_rms, unused_peak) &&
+                                         moments(acc.data(), s0, unused_rms, unused_peak));
+    if (!f_finite || !head_finite || !moments(x.data() + s0, n - s0, out.x_rms_m, out.x_peak_m) ||
+        !moments(acc.data() + s0, n - s0, out.a_rms_mps2, out.a_peak_mps2)) {
         out.why = "a sample is not finite";
         return out;
-    }
-    if (s0 == 0) {
-        out.x_rms_m = x_rms_all, out.x_peak_m = x_peak_all, out.a_rms_mps2 = a_rms_all, out.a_peak_mps2 = a_peak_all;
-    } else {
-        moments(x.data() + s0, n - s0, out.x_rms_m, out.x_peak_m);
-        moments(acc.data() + s0, n - s0, out.a_rms_mps2, out.a_peak_mps2);
     }
     if (out.kind == "random") out.x_rms_se_rel = batch_se_rel(x.data() + s0, n - s0);
 
