@@ -57,15 +57,20 @@ def summarise(cols, meta: dict, band=frm.DEFAULT_BAND, analysis_rate_hz=None,
     params = meta.get("params", {})
     a = analysis(cols, meta, band, analysis_rate_hz, source)
     j = excited.judge(cols, meta, a, frm._check_band(band), float(meta["analysis_rate_hz"]))
-    if j["note"] is not None and math.isnan(j["I1"]) and math.isnan(j["I2"]):
-        d = {"indices_reason": j["note"]}
-    else:
-        d = {"I1": j["I1"], "I2": j["I2"], "r_peak": j["r_peak"]}
+    d = _judged(j)
     d.update(response(cols, meta))
     if "Hs_max" in j:
         d.update(Hs_max=j["Hs_max"], Hs_r=j["Hs_r"])
     d.update(run_figures(meta))
     return d
+
+
+def _judged(j: dict) -> dict:
+    """The index keys of excited.judge's verdict j: I1, I2, r_peak, or indices_reason
+    alone where the excitation gives neither index."""
+    if j["note"] is not None and math.isnan(j["I1"]) and math.isnan(j["I2"]):
+        return {"indices_reason": j["note"]}
+    return {"I1": j["I1"], "I2": j["I2"], "r_peak": j["r_peak"]}
 
 
 # what rig-emu serve's own analysis of a chirp gives (meta "analysis"), in summarise's order
@@ -95,10 +100,7 @@ def summarise_worker(meta: dict) -> dict:
                                excited.excited_band_hz(None, meta.get("params", {}),
                                                        float(meta["analysis_rate_hz"])),
                                frm._check_band(frm.DEFAULT_BAND))
-        if j["note"] is not None and math.isnan(j["I1"]) and math.isnan(j["I2"]):
-            d = {"indices_reason": j["note"]}
-        else:
-            d = {"I1": j["I1"], "I2": j["I2"], "r_peak": j["r_peak"]}
+        d = _judged(j)
         se = a.get("x_rms_se_rel")
         d.update(x_rms_m=float(a["x_rms_m"]), x_peak_m=float(a["x_peak_m"]),
                  steady_from_s=float(a["steady_from_s"]),
