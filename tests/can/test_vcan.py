@@ -179,25 +179,24 @@ def test_lockstep_over_vcan_equals_in_process(res, prefix):
           f"{ls_meta['sim_s']:.0f} s simulated in {ls_meta['wall_s']:.1f} s")
 
 
-@pytest.mark.parametrize("prefix,model", [("", "fw-davbg"), ("product_", "fw-auto")])
-def test_the_guests_baseline_code_gives_this_machines_bytes(res, prefix, model):
+@pytest.mark.parametrize("prefix,which", [("", "model"), ("product_", "product")])
+def test_the_guests_baseline_code_gives_this_machines_bytes(res, prefix, which):
     """The guest's CPU (qemu's default model) has no AVX2, so its rig-emu runs the baseline
     clones where this machine runs the AVX2 ones (the sensors' normal draws, GaussStream;
     fw-auto's noisy sensors draw 8 normals a sample): its in-process run over the CAN codec
-    is, byte for byte, the run of the same binary and arguments here (.npy and the CAN log)."""
+    (fw-davbg, and the product model) is, byte for byte, the run of the same binary and
+    arguments here (.npy and the CAN log)."""
     with open(os.path.join(res, "cpu_flags.txt")) as f:
         flags = f.read().split()
     if "avx2" in flags:
         pytest.skip("the guest's CPU has AVX2: both runs take the same code paths")
-    import shlex
     import subprocess
     import tempfile
-    with open(os.path.join(res, "env.sh")) as f:  # KEY=<shell-quoted value>, as the guest read it
-        env = {k: shlex.split(v)[0] if v.strip() else "" for k, v in
-               (ln.rstrip("\n").split("=", 1) for ln in f if "=" in ln)}
-    sets = shlex.split(env["PAIR_SETS"])
+    with open(os.path.join(res, "run.json")) as f:  # what vcan_run gave the guest
+        run = json.load(f)
+    model = run[which]
     with tempfile.TemporaryDirectory() as d:
-        p = subprocess.run([os.path.join(BUILD, "bin", "rig-emu"), "run", "--model", model, *sets,
+        p = subprocess.run([os.path.join(BUILD, "bin", "rig-emu"), "run", "--model", model, *run["pair_sets"],
                             "--transport", "can-inproc", "--can-log", os.path.join(d, "r.csv"),
                             "--out", os.path.join(d, "r"), "--quiet"], capture_output=True, text=True,
                            timeout=120)
